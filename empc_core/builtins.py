@@ -1,0 +1,64 @@
+"""The core's own plugin: built-in policies, responders and observers, registered through the
+same hooks a third-party plugin uses."""
+
+from __future__ import annotations
+
+from .control.baselines import (
+    AlwaysQuery,
+    NeverQuery,
+    Periodic,
+    RandomQuery,
+    TaskConfidenceAware,
+    WorkloadAware,
+    WorkloadAwareOptions,
+)
+from .control.empc import EMPC, EMPCOptions
+from .hookspecs import hookimpl
+from .observers import JsonlLog, JsonlLogOptions, StepTable
+from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
+
+__all__ = ["empc_register_policies", "empc_register_responders", "empc_register_observers"]
+
+
+def _with_options(factory, options_model):
+    factory.Options = options_model
+    return factory
+
+
+def _empc_variant(name: str, **flags):
+    def factory(options: EMPCOptions) -> EMPC:
+        policy = EMPC(options.model_copy(update=flags))
+        policy.name = name
+        return policy
+
+    return _with_options(factory, EMPCOptions)
+
+
+def _plain(cls):
+    return lambda options: cls()
+
+
+@hookimpl
+def empc_register_policies(register):
+    register("empc", _empc_variant("EMPC"))
+    register("no_workload_cst", _empc_variant("NoWorkloadCst", workload_cost=False))
+    register("no_engagement_track", _empc_variant("NoEngagementTrack", engagement_cost=False))
+    register("no_fake_queries", _empc_variant("NoFakeQueries", fake_queries=False))
+    register("always_query", _plain(AlwaysQuery))
+    register("never_query", _plain(NeverQuery))
+    register("task_confidence_aware", _plain(TaskConfidenceAware))
+    register("workload_aware", _with_options(lambda options: WorkloadAware(options), WorkloadAwareOptions))
+    register("random", _plain(RandomQuery))
+    register("periodic", _plain(Periodic))
+
+
+@hookimpl
+def empc_register_responders(register):
+    register("simulated_user", _with_options(lambda options: SimulatedUser(options), SimulatedUserOptions))
+    register("terminal", lambda options: TerminalResponder(options))
+
+
+@hookimpl
+def empc_register_observers(register):
+    register("jsonl", _with_options(lambda options: JsonlLog(options), JsonlLogOptions))
+    register("table", lambda options: StepTable(options))

@@ -1,0 +1,138 @@
+"""The ``empc`` command: run, reproduce, plan, bench, plugins."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import EmpcError
+
+__all__ = ["main"]
+
+PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers", "robot": "robots"}
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .config import load_run_config
+    from .observers import JsonlLog, JsonlLogOptions, StepTable
+    from .runner import build_session
+
+    cfg = load_run_config(args.config)
+    if args.seed is not None:
+        cfg = cfg.model_copy(update={"seed": args.seed})
+    extra = [] if args.quiet else [StepTable()]
+    if args.log:
+        extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
+    session = build_session(cfg, str(args.config), extra_observers=extra)
+    try:
+        result = session.run()
+    finally:
+        for obs in session.observers:
+            obs.close()
+    m = result.metrics
+    print("\nmetrics")
+    print(f"  Skill Success        {m.skill_success:.3f}")
+    print(f"  Engagement Accuracy  {m.engagement_acc:.3f}")
+    print(f"  Workload Compliance  {m.workload_compliance:.3f}")
+    print(f"  Satisfaction         {m.satisfaction:.3f}")
+    return 0
+
+
+def _cmd_plugins(args: argparse.Namespace) -> int:
+    from .plugins import KINDS, get_registry
+
+    reg = get_registry()
+    if args.json:
+        print(json.dumps([p.__dict__ for p in reg.plugins.values()], indent=2))
+        return 0
+    for info in reg.plugins.values():
+        print(f"{info.name} {info.version} ({info.source})")
+        if info.error:
+            print(f"  FAILED: {info.error}")
+        for kind in KINDS:
+            names = info.registers.get(kind)
+            if names:
+                print(f"  {PLURAL[kind]}: {', '.join(sorted(names))}")
+    return 1 if reg.failures else 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .planning import plan_from_json
+
+    text = sys.stdin.read() if args.state == "-" else Path(args.state).read_text(encoding="utf-8")
+    out = plan_from_json(text, source="<stdin>" if args.state == "-" else args.state)
+    print(json.dumps(out, indent=None if args.compact else 2))
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    rows = run_bench(instances=args.instances, large_instances=args.large_instances, seed=args.seed,
+                     progress=not args.json)
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        for r in rows:
+            print(r)
+    return 0 if all(r["mismatches"] == 0 for r in rows) else 1
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .experiments.study import run_study
+
+    run_study(config=args.config, out=Path(args.out), rollouts=args.rollouts, workers=args.workers,
+              progress=not args.no_progress)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="empc", description="Engagement-aware human-in-the-loop robotics (E-MPC).")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run one YAML-configured task")
+    p.add_argument("config", type=Path)
+    p.add_argument("--seed", type=int, default=None, help="override the config's seed")
+    p.add_argument("--log", type=Path, default=None, help="append the session as JSON Lines to this file")
+    p.add_argument("--quiet", action="store_true", help="print only the metrics")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("reproduce", help="the paper's simulation study: tables, figures, report")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--config", type=Path, default=None, help="study config (default: the packaged paper_sim.yaml)")
+    p.add_argument("--rollouts", type=int, default=None, help="seeded rollouts per condition (default: the config's)")
+    p.add_argument("--workers", type=int, default=1, help="processes")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("plan", help="one E-MPC decision from a JSON state (docs/cli.md)")
+    p.add_argument("state", nargs="?", default="-", help="JSON file, or - for stdin")
+    p.add_argument("--compact", action="store_true", help="one-line JSON")
+    p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser("bench", help="exact solver against vectorised enumeration")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--instances", type=int, default=1000, help="random instances at the two small sizes")
+    p.add_argument("--large-instances", type=int, default=20, help="random instances at the two large sizes")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("plugins", help="installed plugins and what each registers")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_plugins)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except EmpcError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,186 @@
+"""YAML run configs, validated by pydantic.
+
+A run config is merged over the packaged defaults (``empc_core/defaults/run.yaml``), so every
+number of the paper lives in YAML. Unknown keys are rejected; every error names the file, the key
+path, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .defaults import deep_merge, load_defaults
+from .errors import ConfigError
+
+__all__ = [
+    "Component",
+    "TaskConfig",
+    "EngagementConfig",
+    "WorkloadConfig",
+    "GDesChange",
+    "UserConfig",
+    "RunConfig",
+    "read_yaml",
+    "load_run_config",
+    "parse_run_config",
+    "format_validation_error",
+]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Component(_Strict):
+    """A registered component by name, with its plugin-defined options."""
+
+    name: str = Field(description="registered name (see `empc plugins`)")
+    options: dict[str, Any] = Field(default_factory=dict, description="validated by the component's own options model")
+
+
+class TaskConfig(_Strict):
+    steps: int = Field(ge=1, le=10_000, description="T, planning steps of the task")
+    max_retries: int = Field(ge=0, le=100, description="τ_r, retries after a first failure")
+    tau_c: float = Field(ge=0, le=1, description="τ_c, confidence threshold of the task-success constraint")
+
+
+class EngagementConfig(_Strict):
+    lambda_g: float = Field(gt=0, description="λ_g, engagement decay rate [1/s]")
+    seconds_per_step: float = Field(gt=0, description="duration of one task step [s]")
+    g0: float = Field(ge=0, le=1, description="initial engagement g_0")
+
+
+class WorkloadConfig(_Strict):
+    horizon: int = Field(ge=1, le=1000, description="H, steps of interaction history that count")
+    weights: float | list[float] | list[list[float]] = Field(
+        description="w_j: one number (every lag, both components), H numbers (per lag), or H pairs [w_d, w_rd]"
+    )
+    bias: float = Field(description="γ·w_init + w_0")
+
+    @model_validator(mode="after")
+    def _shape(self) -> "WorkloadConfig":
+        self.kernel()
+        return self
+
+    def kernel(self) -> np.ndarray:
+        """The per-lag weights as shape (H, 2)."""
+        w = np.asarray(self.weights, dtype=float)
+        if w.ndim == 0:
+            k = np.full((self.horizon, 2), float(w))
+        elif w.ndim == 1 and w.shape[0] == self.horizon:
+            k = np.repeat(w[:, None], 2, axis=1)
+        elif w.ndim == 2 and w.shape == (self.horizon, 2):
+            k = w
+        else:
+            raise ValueError(
+                f"weights must be one number, {self.horizon} numbers or {self.horizon} pairs (horizon = {self.horizon}); got shape {w.shape}"
+            )
+        if np.any(k < 0):
+            raise ValueError("weights must be ≥ 0")
+        return k
+
+
+class GDesChange(_Strict):
+    step: int = Field(ge=1, description="task step from whose first decision the new g_des holds")
+    g_des: float = Field(ge=0, le=1)
+
+
+class UserConfig(_Strict):
+    g_des: float = Field(ge=0, le=1, description="desired engagement g_des")
+    tau_w: float = Field(ge=0, le=1, description="workload threshold τ_w")
+    impacts: dict[str, float] = Field(default_factory=dict, description="calibrated impact K(q) ∈ [0, 1] per query type")
+    g_des_schedule: list[GDesChange] = Field(default_factory=list)
+
+    @field_validator("impacts")
+    @classmethod
+    def _impacts(cls, v: dict[str, float]) -> dict[str, float]:
+        for name, k in v.items():
+            if not 0.0 <= k <= 1.0:
+                raise ValueError(f"impact of {name!r} must lie in [0, 1], got {k}")
+        return v
+
+
+class RunConfig(_Strict):
+    """One run: which domain, policy, responder and observers, and the model parameters."""
+
+    domain: Component
+    policy: Component
+    responder: Component
+    observers: list[Component] = Field(default_factory=list)
+    task: TaskConfig
+    engagement: EngagementConfig
+    workload: WorkloadConfig
+    user: UserConfig
+    seed: int = Field(ge=0)
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str] | None:
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(str(part))
+        if field is None:
+            return None
+        ann = field.annotation
+        inner = getattr(ann, "__args__", None)
+        candidates = [ann] + list(inner or [])
+        nxt = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
+        if nxt is None:
+            return None
+        model = nxt
+    return sorted(model.model_fields)
+
+
+def format_validation_error(exc: ValidationError, source: str, prefix: str = "", model: type[BaseModel] | None = None) -> str:
+    """One line per problem: ``file: key.path: message (got value)``, listing the allowed keys
+    for an unknown one."""
+    lines = []
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        path = prefix + ".".join(str(p) for p in loc) if loc else prefix.rstrip(".") or "(top level)"
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            allowed = _allowed_keys(model, loc) if model is not None else None
+            msg = f"unknown key {loc[-1]!r}" + (f"; allowed keys: {', '.join(allowed)}" if allowed else "")
+            lines.append(f"{source}: {path}: {msg}")
+            continue
+        got = err.get("input")
+        lines.append(f"{source}: {path}: {msg} (got {got!r})")
+    return "\n".join(lines)
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """A YAML mapping from ``path``; a missing file or bad syntax is a :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: invalid YAML: {exc}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p}: the top level must be a mapping of keys, got {type(data).__name__}")
+    return data
+
+
+def parse_run_config(data: dict[str, Any], source: str = "<config>") -> RunConfig:
+    """Merge ``data`` over the defaults and validate it."""
+    merged = deep_merge(load_defaults("run.yaml"), data)
+    try:
+        return RunConfig.model_validate(merged)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, source, model=RunConfig)) from None
+
+
+def load_run_config(path: str | Path) -> RunConfig:
+    """Read, merge over the defaults and validate the run config at ``path``."""
+    return parse_run_config(read_yaml(path), str(path))

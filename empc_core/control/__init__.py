@@ -1,0 +1,30 @@
+"""E-MPC and the baselines, all behind one :class:`Policy` interface."""
+
+from .enumeration import enumerate_solve
+from .policy import Decision, DecisionState, Policy
+from .problem import Evaluation, MPCProblem, evaluate
+from .solver import Solution, branch_and_bound
+
+__all__ = [
+    "Decision",
+    "DecisionState",
+    "Evaluation",
+    "MPCProblem",
+    "Policy",
+    "Solution",
+    "branch_and_bound",
+    "enumerate_solve",
+    "evaluate",
+    "solve",
+]
+
+#: Problems with at most this many action sequences are solved by enumeration, which is
+#: cheaper there than branch and bound; both are exact.
+ENUMERATION_LIMIT = 2048
+
+
+def solve(problem: MPCProblem) -> Solution:
+    """The exact optimum, by enumeration for small problems and branch and bound otherwise."""
+    if problem.n_actions**problem.horizon <= ENUMERATION_LIMIT:
+        return enumerate_solve(problem)
+    return branch_and_bound(problem)

@@ -1,0 +1,142 @@
+"""Exact solver of the E-MPC problem: a vectorised breadth-first branch and bound.
+
+The search keeps, level by level, the partial action sequences that can still be optimal. Two
+rules remove a partial sequence, and neither can remove an optimal one:
+
+* **Bound.** Its cost so far plus a lower bound on the rest exceeds the cost of a complete
+  feasible sequence found so far. The bound adds (a) the workload penalty the future incurs even
+  if nothing more is asked (queries only add workload: weights and loads are ≥ 0), and (b) the
+  engagement penalty of the distance from ``g_des`` to the interval every future ``g`` must lie
+  in: ``g_{t_k}·a^{age}`` from below (impacts are ≥ 0), and from above ``max(g_{t_k}, K_max)``
+  once a query can have been asked (a query mixes ``g_{t_k}`` with an impact ``≤ K_max``), else
+  ``g_{t_k}·a^{age}`` itself.
+* **Dominance.** Two partial sequences with the same step of last query and the same future
+  workload contributions differ, for every completion, only through ``g_{t_k}``, on which every
+  future ``g_s`` depends linearly with slope ``a^{s − t_k}`` whatever is asked in between. The
+  future cost is therefore Lipschitz in ``g_{t_k}`` with constant
+  ``M = 2·w_g·max(g_des, 1 − g_des)·Σ_s a^{s − t_k}``; a sequence whose cost exceeds another's
+  by more than ``M·|Δg_{t_k}|`` is beaten by it under every completion.
+
+Ties (within a relative 1e-12) go to the sequence whose first action adds the least workload,
+then to the lower action index, so "no query" wins a tie.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .problem import MPCProblem, evaluate
+
+__all__ = ["Solution", "branch_and_bound", "select_best"]
+
+_REL_TOL = 1e-12
+_UB_PROBES = 32
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The optimal action sequence (indices, length ``L``) and its cost; ``nodes`` counts the
+    partial sequences the search generated."""
+
+    sequence: tuple[int, ...]
+    cost: float
+    nodes: int
+
+    @property
+    def first(self) -> int:
+        return self.sequence[0]
+
+
+def select_best(problem: MPCProblem, sequences: np.ndarray, costs: np.ndarray) -> int:
+    """Index of the optimal row with the tie rule of the module docstring."""
+    best = float(costs.min())
+    tied = np.flatnonzero(costs <= best + _REL_TOL * max(1.0, abs(best)))
+    if tied.size == 1:
+        return int(tied[0])
+    first = sequences[tied, 0]
+    added = problem.lag_contributions()[0, first]
+    order = np.lexsort(tuple(sequences[tied, ::-1].T) + (added,))
+    return int(tied[order[0]])
+
+
+def _default_tail(problem: MPCProblem) -> np.ndarray:
+    """Per step, the feasible action adding the least workload (no query when allowed)."""
+    lag0 = problem.lag_contributions()[0]
+    return np.array([min(np.flatnonzero(row), key=lambda a: (lag0[a], a)) for row in problem.allowed])
+
+
+def branch_and_bound(problem: MPCProblem) -> Solution:
+    """The exact minimum of the E-MPC cost over all feasible sequences."""
+    n_l = problem.horizon
+    dec = problem.step_decay
+    impacts = problem.impacts
+    gd, wg, lw, tw = problem.g_des, problem.w_engagement, problem.lambda_w, problem.tau_w
+    contrib = problem.lag_contributions()
+    hist_w = problem.history_workload()
+    tail = _default_tail(problem)
+    query_allowed = problem.allowed.copy()
+    query_allowed[:, 0] = False
+    k_step = np.where(query_allowed, impacts[None, :], -np.inf).max(axis=1)
+    k_upto = np.maximum.accumulate(k_step)
+    slope = 2.0 * wg * max(gd, 1.0 - gd)
+
+    cost = np.zeros(1)
+    g_tk = np.array([problem.g_tk])
+    last = np.array([-problem.age])
+    future_w = np.zeros((1, n_l))
+    seqs = np.zeros((1, 0), dtype=np.intp)
+    upper = np.inf
+    nodes = 0
+
+    for l in range(n_l):
+        acts = np.flatnonzero(problem.allowed[l])
+        parent = np.repeat(np.arange(cost.size), acts.size)
+        a = np.tile(acts, cost.size)
+        nodes += a.size
+        queried = a != 0
+        decay = dec ** (l - last[parent])
+        g = decay * g_tk[parent] + np.where(queried, (1.0 - decay) * impacts[a], 0.0)
+        w_l = hist_w[l] + future_w[parent, l] + contrib[0, a]
+        cost = cost[parent] + wg * (gd - g) ** 2 + lw * np.maximum(0.0, w_l - tw) ** 2
+        g_tk = np.where(queried, g, g_tk[parent])
+        last = np.where(queried, l, last[parent])
+        future_w = future_w[parent]
+        future_w[:, l:] += contrib[: n_l - l, a].T
+        seqs = np.concatenate([seqs[parent], a[:, None]], axis=1)
+        if l == n_l - 1:
+            break
+
+        ahead = np.arange(l + 1, n_l)
+        decay_ahead = dec ** (ahead[None, :] - last[:, None])
+        lo = g_tk[:, None] * decay_ahead
+        hi = np.where(np.isfinite(k_upto[None, l + 1 :]), np.maximum(g_tk[:, None], k_upto[None, l + 1 :]), lo)
+        gap = np.maximum(0.0, lo - gd) + np.maximum(0.0, gd - hi)
+        w_rest = np.maximum(0.0, hist_w[None, l + 1 :] + future_w[:, l + 1 :] - tw)
+        bound = cost + wg * (gap**2).sum(axis=1) + lw * (w_rest**2).sum(axis=1)
+
+        probe = np.argsort(bound)[:_UB_PROBES]
+        full = np.concatenate([seqs[probe], np.broadcast_to(tail[l + 1 :], (probe.size, n_l - l - 1))], axis=1)
+        upper = min(upper, float(evaluate(problem, full).cost.min()))
+        keep = bound <= upper + _REL_TOL * max(1.0, upper)
+
+        if keep.sum() > 1:
+            idx = np.flatnonzero(keep)
+            key = np.round(future_w[idx, l + 1 :] * 1e9)
+            if wg > 0:  # without the engagement term g_{t_k} and t_k do not matter
+                key = np.concatenate([last[idx, None], key], axis=1)
+            _, group = np.unique(key, axis=0, return_inverse=True)
+            group = group.ravel()
+            order = np.lexsort((cost[idx], group))
+            starts = np.flatnonzero(np.r_[True, group[order][1:] != group[order][:-1]])
+            best_of = idx[order[starts]][group]
+            lipschitz = slope * decay_ahead[idx].sum(axis=1)
+            margin = lipschitz * np.abs(g_tk[idx] - g_tk[best_of])
+            dominated = cost[best_of] + margin < cost[idx] - _REL_TOL * max(1.0, upper)
+            keep[idx[dominated]] = False
+
+        cost, g_tk, last, future_w, seqs = cost[keep], g_tk[keep], last[keep], future_w[keep], seqs[keep]
+
+    i = select_best(problem, seqs, cost)
+    return Solution(tuple(int(x) for x in seqs[i]), float(cost[i]), nodes)

@@ -1,0 +1,32 @@
+"""The packaged default YAML files: the paper's numbers live here, not in code."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib.resources import files
+from typing import Any
+
+import yaml
+
+__all__ = ["load_defaults", "deep_merge"]
+
+
+@lru_cache(maxsize=None)
+def _read(name: str) -> str:
+    return files(__package__).joinpath(name).read_text(encoding="utf-8")
+
+
+def load_defaults(name: str) -> dict[str, Any]:
+    """A fresh copy of the packaged defaults file ``name`` (e.g. ``"run.yaml"``)."""
+    return yaml.safe_load(_read(name)) or {}
+
+
+def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``override`` merged over ``base``, key by key for nested dicts; other values replace."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out

@@ -1,0 +1,301 @@
+"""The small interfaces a task domain fills in.
+
+Only these change from one task to another (the paper's appendix, "Adapting E-MPC"): the skill
+library, the query set and the confidence model, plus the task plan and how an attempt runs.
+The controller never sees a domain; the session translates between them.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Literal, Sequence
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = [
+    "ANSWER_KINDS",
+    "AnswerKind",
+    "Skill",
+    "SkillLibrary",
+    "QueryType",
+    "QuerySet",
+    "TaskStep",
+    "TaskPlan",
+    "Attempt",
+    "QueryRequest",
+    "Answer",
+    "AttemptResult",
+    "ConfidenceModel",
+    "Domain",
+    "DomainContext",
+]
+
+AnswerKind = Literal["choice", "points", "yes_no"]
+ANSWER_KINDS: tuple[str, ...] = ("choice", "points", "yes_no")
+
+
+@dataclass(frozen=True)
+class Skill:
+    """One skill ``φ`` of the robot's skill library ``S``."""
+
+    name: str
+    description: str = ""
+
+
+class SkillLibrary:
+    """The skill library ``S``: skills by name, in declaration order."""
+
+    def __init__(self, skills: Iterable[Skill]):
+        self._skills: dict[str, Skill] = {}
+        for skill in skills:
+            if skill.name in self._skills:
+                raise ConfigError(f"skill {skill.name!r} is declared twice")
+            self._skills[skill.name] = skill
+        if not self._skills:
+            raise ConfigError("a skill library needs at least one skill")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._skills)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._skills
+
+    def __iter__(self):
+        return iter(self._skills.values())
+
+    def __len__(self) -> int:
+        return len(self._skills)
+
+    def get(self, name: str) -> Skill:
+        try:
+            return self._skills[name]
+        except KeyError:
+            raise ConfigError(f"unknown skill {name!r}; the skill library has {list(self._skills)}") from None
+
+
+@dataclass(frozen=True)
+class QueryType:
+    """A query type ``q = [q_d, q_rd]`` the robot can ask.
+
+    Attributes:
+        name: identifier used in configs and logs.
+        q_d: query difficulty (workload side), ``≥ 0``.
+        q_rd: query response difficulty (engagement side), ``≥ 0``.
+        impact: query impact ``K(q) ∈ [0, 1]``: the engagement that asking this query at every
+            step converges to (user-specific; calibrated per persona).
+        assists: the skills this query is *task-assistive* for; empty for an engagement-only
+            ("fake") query.
+        answer_kind: ``"choice"`` (multiple choice), ``"points"`` (points/angle on an image) or
+            ``"yes_no"``.
+    """
+
+    name: str
+    q_d: float
+    q_rd: float
+    impact: float
+    assists: frozenset[str] = frozenset()
+    answer_kind: AnswerKind = "choice"
+
+    def __post_init__(self) -> None:
+        if self.q_d < 0 or self.q_rd < 0:
+            raise ConfigError(f"query {self.name!r}: q_d and q_rd must be ≥ 0, got [{self.q_d}, {self.q_rd}]")
+        if not 0.0 <= self.impact <= 1.0:
+            raise ConfigError(f"query {self.name!r}: impact K(q) must lie in [0, 1], got {self.impact}")
+        if self.answer_kind not in ANSWER_KINDS:
+            raise ConfigError(
+                f"query {self.name!r}: answer_kind {self.answer_kind!r} is not one of {list(ANSWER_KINDS)}"
+            )
+        object.__setattr__(self, "assists", frozenset(self.assists))
+
+    @property
+    def vector(self) -> np.ndarray:
+        """``q = [q_d, q_rd]``, shape (2,)."""
+        return np.array([self.q_d, self.q_rd], dtype=float)
+
+    @property
+    def engagement_only(self) -> bool:
+        """True for a query that helps no skill (the paper's "fake" query)."""
+        return not self.assists
+
+    def is_task_assistive(self, skill: str) -> bool:
+        return skill in self.assists
+
+
+class QuerySet:
+    """The query set ``Q`` (without the no-query action ``0``), in declaration order."""
+
+    def __init__(self, queries: Iterable[QueryType], skills: SkillLibrary | None = None):
+        self._queries: dict[str, QueryType] = {}
+        for q in queries:
+            if q.name in self._queries:
+                raise ConfigError(f"query type {q.name!r} is declared twice")
+            if skills is not None:
+                unknown = sorted(q.assists - set(skills.names))
+                if unknown:
+                    raise ConfigError(
+                        f"query type {q.name!r} assists unknown skills {unknown}; skills are {list(skills.names)}"
+                    )
+            self._queries[q.name] = q
+
+    def __iter__(self):
+        return iter(self._queries.values())
+
+    def __len__(self) -> int:
+        return len(self._queries)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._queries
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._queries)
+
+    def get(self, name: str) -> QueryType:
+        try:
+            return self._queries[name]
+        except KeyError:
+            raise ConfigError(f"unknown query type {name!r}; the query set has {list(self._queries)}") from None
+
+    def task_assistive(self, skill: str) -> list[QueryType]:
+        """``Q^{assist, φ}``: the queries task-assistive for ``skill``."""
+        return [q for q in self._queries.values() if q.is_task_assistive(skill)]
+
+    def with_impacts(self, impacts: dict[str, float]) -> "QuerySet":
+        """A copy with per-user calibrated impacts ``K(q)``; unknown names are an error."""
+        unknown = sorted(set(impacts) - set(self._queries))
+        if unknown:
+            raise ConfigError(f"impacts given for unknown query types {unknown}; the query set has {list(self._queries)}")
+        from dataclasses import replace
+
+        return QuerySet(replace(q, impact=float(impacts.get(q.name, q.impact))) for q in self._queries.values())
+
+
+@dataclass(frozen=True)
+class TaskStep:
+    """One planning step of the task: the skill to run and what it acts on."""
+
+    index: int
+    skill: str
+    target: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class TaskPlan:
+    """The task plan: ``T`` steps, each naming a skill of the library."""
+
+    def __init__(self, steps: Sequence[TaskStep], skills: SkillLibrary):
+        for step in steps:
+            skills.get(step.skill)
+        self.steps: tuple[TaskStep, ...] = tuple(steps)
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def __iter__(self):
+        return iter(self.steps)
+
+    def __getitem__(self, i: int) -> TaskStep:
+        return self.steps[i]
+
+
+@dataclass
+class Attempt:
+    """One attempt at a step's skill, before it runs.
+
+    ``observation`` is what the robot perceives (the confidence model reads it); ``latent``
+    holds simulation ground truth that neither the confidence model nor the policy may read
+    (e.g. whether the autonomous attempt would succeed).
+    """
+
+    step: TaskStep
+    index: int
+    observation: Any = None
+    latent: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class QueryRequest:
+    """What a responder is shown: the prompt, the answer kind and its content.
+
+    ``truth`` is the correct answer where the simulation knows it (a simulated user answers from
+    it; a tablet never shows it)."""
+
+    query: QueryType
+    step: TaskStep
+    attempt: int
+    prompt: str
+    options: list[str] | None = None
+    image: np.ndarray | None = None
+    fields: dict[str, Any] = field(default_factory=dict)
+    truth: Any = None
+
+
+@dataclass
+class Answer:
+    """A responder's answer to one query."""
+
+    query: str
+    value: Any
+    source: str
+    response_time_s: float = 0.0
+    correct: bool | None = None
+
+
+@dataclass
+class AttemptResult:
+    """The outcome of one attempt; ``reason`` says why it failed (or ``""``)."""
+
+    success: bool
+    used_answer: bool = False
+    reason: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class ConfidenceModel(ABC):
+    """The skill confidence ``C(φ, o) ∈ [0, 1]``."""
+
+    @abstractmethod
+    def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
+        """Confidence of the attempt about to run, from its observation."""
+
+    def predict(self, step: TaskStep, lookahead: int) -> float | None:
+        """Predicted confidence of a future step ``lookahead ≥ 1`` steps ahead, or ``None``
+        when the model makes no prediction (then the controller does not force assistance
+        there, ``paper-notes`` §4)."""
+        return None
+
+
+@dataclass(frozen=True)
+class DomainContext:
+    """What a domain factory is told about the run: the number of task steps ``T``."""
+
+    steps: int
+
+
+class Domain(ABC):
+    """A task domain: skill library, query set, confidence model, task plan and execution."""
+
+    name: str
+    skills: SkillLibrary
+    queries: QuerySet
+    confidence_model: ConfidenceModel
+
+    @abstractmethod
+    def task_plan(self, rng: np.random.Generator) -> TaskPlan:
+        """The ``T`` steps of one run."""
+
+    @abstractmethod
+    def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
+        """Perceive and set up attempt ``index`` (0-based) of ``step``."""
+
+    @abstractmethod
+    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        """The content a responder is shown for ``query`` at ``attempt``."""
+
+    @abstractmethod
+    def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
+        """Run the attempt; ``answer`` is the user's task-assistive answer when one was given."""

@@ -1,0 +1,34 @@
+"""Exception types raised by empc. Each one says what was wrong and what is allowed."""
+
+__all__ = [
+    "EmpcError",
+    "ConfigError",
+    "RegistryError",
+    "PluginLoadError",
+    "InfeasibleProblemError",
+]
+
+
+class EmpcError(Exception):
+    """Base class of every error empc raises on purpose."""
+
+
+class ConfigError(EmpcError):
+    """A YAML or JSON input is invalid; the message names the file, the key path, the value and
+    what is allowed."""
+
+
+class RegistryError(EmpcError, KeyError):
+    """A name is unknown or registered twice; the message lists what is registered."""
+
+    def __str__(self) -> str:  # KeyError would otherwise quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class PluginLoadError(EmpcError):
+    """A plugin could not be imported or one of its hooks raised."""
+
+
+class InfeasibleProblemError(EmpcError):
+    """No action sequence satisfies the task-success constraint (a forced step has no
+    task-assistive query)."""

@@ -1,0 +1,67 @@
+"""The paper's four metrics (section VII, ``paper-notes`` §6), vectorised over rollouts.
+
+Every function takes arrays whose last axis is the task step ``t = 1..T`` and returns one value
+per rollout (the leading shape)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = [
+    "skill_success",
+    "engagement_accuracy",
+    "workload_compliance",
+    "satisfaction",
+    "Metrics",
+    "compute_metrics",
+    "METRIC_NAMES",
+]
+
+METRIC_NAMES = ("skill_success", "engagement_acc", "workload_compliance", "satisfaction")
+
+
+def skill_success(success: np.ndarray) -> np.ndarray:
+    """Fraction of steps whose skill succeeded within ``τ_r`` retries."""
+    return np.mean(np.asarray(success, dtype=float), axis=-1)
+
+
+def engagement_accuracy(engagement: np.ndarray, g_des: np.ndarray) -> np.ndarray:
+    """``1 − sqrt(mean_t (g_t − g_des)²)``."""
+    return 1.0 - np.sqrt(np.mean((np.asarray(engagement) - g_des) ** 2, axis=-1))
+
+
+def workload_compliance(workload: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
+    """Fraction of steps with ``w_t ≤ τ_w``."""
+    return np.mean(np.asarray(workload) <= tau_w, axis=-1)
+
+
+def satisfaction(engagement, workload, g_des, tau_w, success) -> np.ndarray:
+    """``mean_t s_t`` with ``s_t = 1 − |g_t − g_des|`` if ``w_t ≤ τ_w`` and step ``t``
+    succeeded, else 0."""
+    ok = (np.asarray(workload) <= tau_w) & np.asarray(success, dtype=bool)
+    return np.mean(np.where(ok, 1.0 - np.abs(np.asarray(engagement) - g_des), 0.0), axis=-1)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The four metrics of one rollout, fractions in [0, 1]."""
+
+    skill_success: float
+    engagement_acc: float
+    workload_compliance: float
+    satisfaction: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def compute_metrics(engagement, workload, g_des, tau_w, success) -> Metrics:
+    """All four metrics of one rollout from its per-step arrays (shape (T,))."""
+    return Metrics(
+        skill_success=float(skill_success(success)),
+        engagement_acc=float(engagement_accuracy(engagement, g_des)),
+        workload_compliance=float(workload_compliance(workload, tau_w)),
+        satisfaction=float(satisfaction(engagement, workload, g_des, tau_w, success)),
+    )

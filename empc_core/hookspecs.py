@@ -1,0 +1,45 @@
+"""The plugin contract of empc: five registration hooks.
+
+A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
+below. It is found through the ``empc`` entry-point group; the built-ins register through the
+very same hooks. Every hook receives one ``register`` callable, ``register(name, factory)``.
+The core checks each name and refuses duplicates, so a plugin never overwrites another's entry.
+
+All hooks run once, when the registry is first built (``empc_core.plugins.get_registry()``),
+in the order built-ins → entry points. A hook that raises is reported with the plugin's name and
+does not stop the other plugins from registering.
+"""
+
+import pluggy
+
+__all__ = ["hookspec", "hookimpl", "EmpcSpec"]
+
+hookspec = pluggy.HookspecMarker("empc")
+hookimpl = pluggy.HookimplMarker("empc")
+
+
+class EmpcSpec:
+    """Hook specifications. ``register(name, factory)`` in every hook."""
+
+    @hookspec
+    def empc_register_domains(self, register):
+        """Register task domains. ``factory(options: dict, context: DomainContext) -> Domain``.
+
+        A factory may carry ``Options``, a pydantic model validating ``options`` (then the
+        factory receives the validated model instead of the dict)."""
+
+    @hookspec
+    def empc_register_policies(self, register):
+        """Register query policies. ``factory(options) -> Policy`` (``Options`` as above)."""
+
+    @hookspec
+    def empc_register_responders(self, register):
+        """Register responders, who answer queries. ``factory(options, context) -> Responder``."""
+
+    @hookspec
+    def empc_register_observers(self, register):
+        """Register observers of session events. ``factory(options) -> Observer``."""
+
+    @hookspec
+    def empc_register_robots(self, register):
+        """Register robot models. ``factory(**options) -> robot`` (e.g. a kinematic chain)."""

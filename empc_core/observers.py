@@ -1,0 +1,85 @@
+"""Built-in observers: an append-only JSON Lines log and a per-step table on the terminal."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["JsonlLogOptions", "JsonlLog", "StepTable", "to_json"]
+
+
+def _default(obj: Any):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, (set, frozenset, tuple)):
+        return list(obj)
+    return str(obj)
+
+
+def to_json(event: dict[str, Any]) -> str:
+    """One event as a compact JSON line (numpy values converted)."""
+    return json.dumps(event, default=_default, ensure_ascii=False)
+
+
+class JsonlLogOptions(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    path: Path = Field(description="file the session is appended to, one JSON event per line")
+
+
+class JsonlLog:
+    """Appends each event as one line and flushes it at once, so a crash loses nothing that
+    happened before it and a reader can follow the file live."""
+
+    def __init__(self, options: JsonlLogOptions):
+        path = Path(options.path)
+        if path.parent and not path.parent.exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+        self._fh = open(path, "a", encoding="utf-8")
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        self._fh.write(to_json(event) + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+class StepTable:
+    """Prints one row per attempt and per step as the run goes."""
+
+    HEADER = f"{'t':>3} {'try':>3} {'skill':<10} {'conf':>5} {'query':<14} {'forced':<6} {'ok':<3} {'g_t':>6} {'g_des':>5} {'w_t':>6} {'tau_w':>5}"
+
+    def __init__(self, options: Any = None, stream: TextIO | None = None):
+        self.stream = stream or sys.stdout
+        self._pending: dict[str, Any] = {}
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        kind = event["event"]
+        if kind == "session_start":
+            print(f"domain {event['domain']}, policy {event['policy']}, T={event['T']}, "
+                  f"g_des={event['g_des']}, tau_w={event['tau_w']}", file=self.stream)
+            print(self.HEADER, file=self.stream)
+        elif kind == "decision":
+            self._pending = event
+        elif kind == "attempt":
+            d = self._pending
+            print(f"{event['t']:>3} {event['attempt']:>3} {event['skill']:<10} {d.get('confidence', float('nan')):>5.2f} "
+                  f"{d.get('query') or '-':<14} {str(d.get('forced', False)):<6} {'yes' if event['success'] else 'no':<3}"
+                  + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
+        elif kind == "step_end":
+            print(f"{'':>3} {'':>3} {'step end':<10} {'':>5} {'':<14} {'':<6} {'':<3} {event['engagement']:>6.3f} "
+                  f"{event['g_des']:>5.2f} {event['workload']:>6.3f} {event['tau_w']:>5.2f}", file=self.stream)
+        elif kind == "g_des_change":
+            print(f"{event['t']:>3}     g_des -> {event['g_des']} ({event['source']})", file=self.stream)
+
+    def close(self) -> None:
+        self.stream.flush()

@@ -1,0 +1,176 @@
+"""The plugin manager: built-ins first, then the ``empc`` entry points, each checked.
+
+``get_registry()`` builds the registry once per process. Names are unique per kind; a duplicate
+or an unknown name raises :class:`RegistryError` listing what is registered. A plugin that fails
+to import or whose hook raises is recorded in ``Registry.failures`` with its name and reason and
+the others still load.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import pluggy
+
+from . import hookspecs
+from .errors import RegistryError
+
+__all__ = ["KINDS", "Entry", "PluginInfo", "Registry", "get_registry", "reset_registry"]
+
+#: Registry kinds and the hook that fills each.
+KINDS = {
+    "domain": "empc_register_domains",
+    "policy": "empc_register_policies",
+    "responder": "empc_register_responders",
+    "observer": "empc_register_observers",
+    "robot": "empc_register_robots",
+}
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One registered factory: its kind, name and the plugin that registered it."""
+
+    kind: str
+    name: str
+    factory: Callable[..., Any]
+    plugin: str
+
+    @property
+    def options_model(self):
+        """The pydantic model validating this factory's options, or ``None``."""
+        return getattr(self.factory, "Options", None)
+
+
+@dataclass
+class PluginInfo:
+    """A plugin as ``empc plugins`` shows it."""
+
+    name: str
+    version: str
+    source: str
+    registers: dict[str, list[str]] = field(default_factory=dict)
+    error: str | None = None
+
+
+class Registry:
+    """Every registered domain, policy, responder, observer and robot."""
+
+    def __init__(self) -> None:
+        self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}
+        self.plugins: dict[str, PluginInfo] = {}
+
+    @property
+    def failures(self) -> list[PluginInfo]:
+        """Plugins that failed to import or whose hook raised."""
+        return [p for p in self.plugins.values() if p.error]
+
+    def add(self, kind: str, name: str, factory: Callable[..., Any], plugin: str) -> None:
+        """Register ``factory`` as ``name``; refuse an empty, non-string or duplicate name."""
+        if kind not in self._entries:
+            raise RegistryError(f"unknown registry kind {kind!r}; kinds are {sorted(KINDS)}")
+        if not isinstance(name, str) or not name:
+            raise RegistryError(f"plugin {plugin!r} registered a {kind} with an invalid name {name!r}")
+        if not callable(factory):
+            raise RegistryError(f"plugin {plugin!r} registered {kind} {name!r} with a non-callable factory")
+        existing = self._entries[kind].get(name)
+        if existing is not None:
+            raise RegistryError(
+                f"{kind} {name!r} is registered twice: by {existing.plugin!r} and by {plugin!r}"
+            )
+        self._entries[kind][name] = Entry(kind, name, factory, plugin)
+
+    def names(self, kind: str) -> list[str]:
+        """Registered names of ``kind``, sorted."""
+        return sorted(self._entries[kind])
+
+    def get(self, kind: str, name: str) -> Entry:
+        """The entry ``name`` of ``kind``; an unknown name lists the registered ones."""
+        try:
+            return self._entries[kind][name]
+        except KeyError:
+            known = ", ".join(self.names(kind)) or "none"
+            raise RegistryError(f"unknown {kind} {name!r}; registered {kind}s: {known}") from None
+
+    def create(self, kind: str, name: str, options: Any = None, *args: Any) -> Any:
+        """Build ``name`` of ``kind``: validate ``options`` with the factory's ``Options`` model
+        (pydantic ``ValidationError`` propagates for the caller to place in a file) and call it."""
+        entry = self.get(kind, name)
+        model = entry.options_model
+        if model is not None:
+            options = options if isinstance(options, model) else model.model_validate(options or {})
+        elif options is None:
+            options = {}
+        return entry.factory(options, *args)
+
+
+def _plugin_manager() -> pluggy.PluginManager:
+    pm = pluggy.PluginManager("empc")
+    pm.add_hookspecs(hookspecs.EmpcSpec)
+    return pm
+
+
+def _load(registry: Registry, entry_points: list | None = None) -> None:
+    from . import builtins
+
+    pm = _plugin_manager()
+    pm.register(builtins, name="empc")
+    version = md.version("empc") if _installed("empc") else "source"
+    registry.plugins["empc"] = PluginInfo("empc", version, "built-in")
+
+    eps = md.entry_points(group="empc") if entry_points is None else entry_points
+    for ep in eps:
+        dist = getattr(ep, "dist", None)
+        info = PluginInfo(ep.name, dist.version if dist else "unknown", ep.value)
+        registry.plugins[ep.name] = info
+        try:
+            pm.register(ep.load(), name=ep.name)
+        except Exception as exc:  # a broken plugin must not take the others down
+            info.error = f"import failed: {type(exc).__name__}: {exc}"
+
+    for kind, hook_name in KINDS.items():
+        for impl in getattr(pm.hook, hook_name).get_hookimpls():
+            info = registry.plugins[impl.plugin_name]
+
+            def register(name, factory, _kind=kind, _plugin=impl.plugin_name):
+                registry.add(_kind, name, factory, _plugin)
+
+            try:
+                impl.function(register)
+            except Exception as exc:  # reported by `empc plugins`; other plugins go on
+                info.error = f"hook {hook_name} raised {type(exc).__name__}: {exc}"
+    for kind, entries in registry._entries.items():
+        for entry in entries.values():
+            names = registry.plugins[entry.plugin].registers.setdefault(kind, [])
+            if entry.name not in names:
+                names.append(entry.name)
+
+
+def _installed(dist: str) -> bool:
+    try:
+        md.version(dist)
+        return True
+    except md.PackageNotFoundError:
+        return False
+
+
+_REGISTRY: Registry | None = None
+
+
+def get_registry() -> Registry:
+    """The process-wide registry, built on first use."""
+    global _REGISTRY
+    if _REGISTRY is None:
+        registry = Registry()
+        _load(registry)
+        _REGISTRY = registry
+    return _REGISTRY
+
+
+def reset_registry() -> None:
+    """Forget the registry so that the next ``get_registry()`` rediscovers plugins (tests, or
+    after installing a plugin in the same process)."""
+    global _REGISTRY
+    _REGISTRY = None

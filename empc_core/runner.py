@@ -1,0 +1,60 @@
+"""From a validated :class:`RunConfig` to a ready :class:`Session`, through the registry."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import ValidationError
+
+from .config import RunConfig, format_validation_error
+from .defaults import deep_merge, load_defaults
+from .domain import DomainContext
+from .errors import ConfigError, RegistryError
+from .models import EngagementParams, WorkloadModel
+from .plugins import Registry, get_registry
+from .session import Session, TaskSettings, UserProfile
+
+__all__ = ["build_component", "build_session"]
+
+
+def build_component(registry: Registry, kind: str, section: str, name: str, options: dict[str, Any],
+                    source: str, *args: Any) -> Any:
+    """Create a registered component, placing any error at ``source: section.options``."""
+    try:
+        entry = registry.get(kind, name)
+    except RegistryError as exc:
+        raise ConfigError(f"{source}: {section}.name: {exc}") from None
+    if kind == "policy":
+        options = deep_merge(load_defaults("policies.yaml").get(name, {}), options)
+    try:
+        return registry.create(kind, name, options, *args)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, source, f"{section}.options.", entry.options_model)) from None
+
+
+def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry | None = None,
+                  extra_observers: list | None = None) -> Session:
+    """The session ``cfg`` describes; ``extra_observers`` are appended (the CLI's table, a log)."""
+    reg = registry or get_registry()
+    domain = build_component(reg, "domain", "domain", cfg.domain.name, cfg.domain.options, source,
+                             DomainContext(steps=cfg.task.steps))
+    policy = build_component(reg, "policy", "policy", cfg.policy.name, cfg.policy.options, source)
+    responder = build_component(reg, "responder", "responder", cfg.responder.name, cfg.responder.options, source)
+    observers = [build_component(reg, "observer", f"observers[{i}]", o.name, o.options, source)
+                 for i, o in enumerate(cfg.observers)]
+    unknown = sorted(set(cfg.user.impacts) - set(domain.queries.names))
+    if unknown:
+        raise ConfigError(f"{source}: user.impacts: unknown query types {unknown}; "
+                          f"domain {cfg.domain.name!r} has {list(domain.queries.names)}")
+    return Session(
+        domain=domain,
+        policy=policy,
+        responder=responder,
+        task=TaskSettings(cfg.task.steps, cfg.task.max_retries, cfg.task.tau_c),
+        user=UserProfile(cfg.user.g_des, cfg.user.tau_w, dict(cfg.user.impacts),
+                         {c.step: c.g_des for c in cfg.user.g_des_schedule}),
+        engagement=EngagementParams(cfg.engagement.lambda_g, cfg.engagement.seconds_per_step, cfg.engagement.g0),
+        workload=WorkloadModel(cfg.workload.kernel(), cfg.workload.bias),
+        observers=observers + list(extra_observers or []),
+        seed=cfg.seed,
+    )

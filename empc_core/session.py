@@ -1,0 +1,229 @@
+"""The loop of one run: plan → confidence → decide → ask → execute → record (``paper-notes`` §5).
+
+The session emits events to its observers; it never draws, prints or sleeps for a UI. Time
+advances once per task step; a step takes up to ``1 + τ_r`` attempts and the policy decides
+before each. ``g_t`` and ``w_t`` are recorded at the end of each step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from .control.policy import DecisionState, Policy
+from .domain import Answer, Domain, QueryRequest
+from .experiments.metrics import Metrics, compute_metrics
+from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
+
+__all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord", "SessionResult", "Session"]
+
+
+class Responder(Protocol):
+    """Who answers queries: a simulated persona, a browser tablet, a terminal."""
+
+    def ask(self, request: QueryRequest) -> Answer | None:
+        """The answer to ``request``; ``None`` when none came (the attempt runs unassisted)."""
+
+
+class Observer(Protocol):
+    """Receives every session event (a JSON-serialisable dict with an ``"event"`` key)."""
+
+    def on_event(self, event: dict[str, Any]) -> None: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class TaskSettings:
+    """``T`` steps, ``τ_r`` retries after a first failure, confidence threshold ``τ_c``."""
+
+    steps: int
+    max_retries: int
+    tau_c: float
+
+
+@dataclass
+class UserProfile:
+    """The user's stated targets: ``g_des``, ``τ_w``, calibrated impacts ``K(q)``, and scripted
+    changes of ``g_des`` (``{step: g_des}``, effective from that step's first decision)."""
+
+    g_des: float
+    tau_w: float
+    impacts: dict[str, float] = field(default_factory=dict)
+    g_des_schedule: dict[int, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One task step as recorded at its end."""
+
+    t: int
+    skill: str
+    target: str
+    attempts: int
+    success: bool
+    queries: tuple[str, ...]
+    engagement: float
+    workload: float
+    g_des: float
+    tau_w: float
+
+
+@dataclass
+class SessionResult:
+    steps: list[StepRecord]
+    metrics: Metrics
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Per-step arrays, each shape (T,)."""
+        return {
+            "engagement": np.array([s.engagement for s in self.steps]),
+            "workload": np.array([s.workload for s in self.steps]),
+            "g_des": np.array([s.g_des for s in self.steps]),
+            "tau_w": np.array([s.tau_w for s in self.steps]),
+            "success": np.array([s.success for s in self.steps]),
+        }
+
+
+class Session:
+    """One run of a domain with a policy and a responder."""
+
+    def __init__(
+        self,
+        domain: Domain,
+        policy: Policy,
+        responder: Responder,
+        task: TaskSettings,
+        user: UserProfile,
+        engagement: EngagementParams,
+        workload: WorkloadModel,
+        observers: Sequence[Observer] = (),
+        seed: int = 0,
+        engagement_estimator: Callable[[EngagementParams], Any] = OpenLoopEngagement,
+    ):
+        self.domain = domain
+        self.policy = policy
+        self.responder = responder
+        self.task = task
+        self.user = user
+        self.engagement_params = engagement
+        self.workload_model = workload
+        self.observers = list(observers)
+        self.seed = seed
+        self.queries = domain.queries.with_impacts(user.impacts)
+        self._estimator_factory = engagement_estimator
+        self._g_des_request: float | None = None
+
+    def request_g_des(self, g_des: float) -> None:
+        """Change ``g_des`` from the next decision on (e.g. a slider on the tablet)."""
+        if not 0.0 <= g_des <= 1.0:
+            raise ValueError(f"g_des must lie in [0, 1], got {g_des}")
+        self._g_des_request = float(g_des)
+
+    def _emit(self, event: dict[str, Any]) -> None:
+        for obs in self.observers:
+            obs.on_event(event)
+
+    def run(self) -> SessionResult:
+        seeds = np.random.SeedSequence(self.seed)
+        plan_rng, policy_rng, user_rng = (np.random.default_rng(s) for s in seeds.spawn(3))
+        self.policy.reset(self.seed)
+        plan = self.domain.task_plan(plan_rng)
+        skills = [s.skill for s in plan]
+        engagement = self._estimator_factory(self.engagement_params)
+        workload = WorkloadTracker(self.workload_model)
+        step_decay = self.engagement_params.step_decay
+        g_des, tau_w = self.user.g_des, self.user.tau_w
+        emit = bool(self.observers)
+        if emit:
+            self._emit({"event": "session_start", "seed": self.seed, "domain": self.domain.name,
+                        "policy": self.policy.name, "T": len(plan), "g_des": g_des, "tau_w": tau_w,
+                        "skills": skills, "queries": [q.name for q in self.queries]})
+        records: list[StepRecord] = []
+        for step in plan:
+            t = step.index
+            asked: list[str] = []
+            success = False
+            attempts = 0
+            for r in range(self.task.max_retries + 1):
+                if t in self.user.g_des_schedule and r == 0:
+                    g_des = self._set_g_des(self.user.g_des_schedule[t], t, "schedule", emit)
+                if self._g_des_request is not None:
+                    g_des = self._set_g_des(self._g_des_request, t, "user", emit)
+                    self._g_des_request = None
+                # Common random numbers: the world draws the same per (seed, step, attempt)
+                # whatever the policy does, so methods are compared on equal footing.
+                world = np.random.default_rng([self.seed, t, r])
+                attempt = self.domain.prepare_attempt(step, r, world)
+                confidence = float(self.domain.confidence_model.confidence(attempt, world))
+                state = DecisionState(
+                    t=t, T=len(plan), attempt=r, skills=skills, confidence=confidence,
+                    predicted_confidence=[self.domain.confidence_model.predict(s, i + 1)
+                                          for i, s in enumerate(plan.steps[t:])],
+                    queries=self.queries, engagement=engagement.state, step_decay=step_decay,
+                    workload=self.workload_model, history=workload.history(), g_des=g_des,
+                    tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng,
+                )
+                decision = self.policy.decide(state)
+                if emit:
+                    self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
+                                "confidence": confidence, "query": decision.query.name if decision.query else None,
+                                "forced": decision.forced, "g_des": g_des, "tau_w": tau_w,
+                                "engagement_before": state.g_now, "workload_before": state.workload_now,
+                                **({"explanation": decision.explanation} if decision.explanation else {})})
+                answer = None
+                if decision.query is not None:
+                    query = decision.query
+                    request = self.domain.query_request(query, attempt)
+                    if emit:
+                        self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
+                                    "prompt": request.prompt, "answer_kind": query.answer_kind,
+                                    "options": request.options})
+                    reply = self.responder.ask(request)
+                    if emit:
+                        self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
+                                    "answered": reply is not None,
+                                    **({"source": reply.source, "value": reply.value,
+                                        "response_time_s": reply.response_time_s, "correct": reply.correct}
+                                       if reply is not None else {})})
+                    if reply is not None:
+                        asked.append(query.name)
+                        workload.add(query.vector)
+                        engagement.observe(t, query.impact)
+                        if query.is_task_assistive(step.skill):
+                            answer = reply
+                result = self.domain.execute(attempt, answer, world)
+                attempts = r + 1
+                if emit:
+                    self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
+                                "target": step.target, "success": result.success, "assisted": result.used_answer,
+                                "reason": result.reason, **({"info": result.info} if result.info else {})})
+                if result.success:
+                    success = True
+                    break
+            record = StepRecord(
+                t=t, skill=step.skill, target=step.target, attempts=attempts, success=success,
+                queries=tuple(asked), engagement=float(engagement.value(t)),
+                workload=float(np.clip(workload.current(), 0.0, 1.0)), g_des=g_des, tau_w=tau_w,
+            )
+            records.append(record)
+            if emit:
+                self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries)})
+            workload.advance()
+        result = SessionResult(records, compute_metrics(
+            engagement=np.array([s.engagement for s in records]),
+            workload=np.array([s.workload for s in records]),
+            g_des=np.array([s.g_des for s in records]),
+            tau_w=np.array([s.tau_w for s in records]),
+            success=np.array([s.success for s in records]),
+        ))
+        if emit:
+            self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
+        return result
+
+    def _set_g_des(self, value: float, t: int, source: str, emit: bool) -> float:
+        if emit:
+            self._emit({"event": "g_des_change", "t": t, "g_des": value, "source": source})
+        return value

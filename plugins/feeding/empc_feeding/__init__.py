@@ -1,0 +1,1 @@
+"""empc-feeding: robot-assisted bite acquisition for empc."""

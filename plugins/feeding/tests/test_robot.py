@@ -1,0 +1,222 @@
+"""The Gen3 model against Kinova's URDF (parsed here independently), the reference poses, IK and
+trajectory limits."""
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from empc_core.robots.chain import matrix_to_rotvec
+from empc_core.robots.trajectory import plan_cartesian_path, plan_joint_motion
+from empc_feeding.robot import DEFAULT_UTENSIL_OFFSET, HOME, RETRACT, UTENSIL_FRAME, kinova_gen3
+
+REPO_ROOT = Path(__file__).resolve().parents[3]
+URDF = REPO_ROOT.parent / "shared" / "data" / "kinova_gen3" / "gen3_7dof.urdf"
+needs_urdf = pytest.mark.skipif(not URDF.is_file(), reason=f"Kinova Gen3 reference URDF not found at {URDF}")
+
+LINKS = (
+    "base_link",
+    "shoulder_link",
+    "half_arm_1_link",
+    "half_arm_2_link",
+    "forearm_link",
+    "spherical_wrist_1_link",
+    "spherical_wrist_2_link",
+    "bracelet_link",
+    "end_effector_link",
+)
+
+
+@pytest.fixture(scope="module")
+def gen3():
+    return kinova_gen3()
+
+
+@pytest.fixture(scope="module")
+def urdf_joints():
+    """URDF joints keyed by child link: (parent, type, xyz, rpy, axis, lower, upper, velocity)."""
+    joints = {}
+    for joint in ET.parse(URDF).getroot().iter("joint"):
+        origin = joint.find("origin")
+        axis = joint.find("axis")
+        limit = joint.find("limit")
+        joints[joint.find("child").get("link")] = (
+            joint.find("parent").get("link"),
+            joint.get("type"),
+            [float(v) for v in origin.get("xyz").split()],
+            [float(v) for v in origin.get("rpy").split()],
+            [float(v) for v in axis.get("xyz").split()] if axis is not None else [1.0, 0.0, 0.0],
+            float(limit.get("lower", "-inf")) if limit is not None else None,
+            float(limit.get("upper", "inf")) if limit is not None else None,
+            float(limit.get("velocity")) if limit is not None else None,
+        )
+    return joints
+
+
+def textbook_fk(urdf_joints, q, link="end_effector_link"):
+    """``T = Π Trans(xyz)·Rz(y)·Ry(p)·Rx(r)·Rot(axis, q)`` from the base to ``link``."""
+    path = []
+    while link in urdf_joints:
+        path.append(urdf_joints[link])
+        link = urdf_joints[link][0]
+    t = np.eye(4)
+    values = iter(q)
+    for _, kind, xyz, (r, p, y), axis, *_ in reversed(path):
+        step = np.eye(4)
+        step[:3, :3] = _rot_z(y) @ _rot_y(p) @ _rot_x(r)
+        step[:3, 3] = xyz
+        t = t @ step
+        if kind != "fixed":
+            assert axis == [0.0, 0.0, 1.0]
+            turn = np.eye(4)
+            turn[:3, :3] = _rot_z(next(values))
+            t = t @ turn
+    return t
+
+
+def _rot_x(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _rot_y(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rot_z(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def angle_between(a, b):
+    return float(np.linalg.norm(matrix_to_rotvec(a[:3, :3] @ b[:3, :3].T)))
+
+
+def joint_box(chain, fraction):
+    """The limits shrunk to ``fraction`` about 0; continuous joints within ``±fraction·π``."""
+    low = np.where(np.isfinite(chain.lower), chain.lower, -math.pi)
+    high = np.where(np.isfinite(chain.upper), chain.upper, math.pi)
+    return fraction * low, fraction * high
+
+
+def test_structure(gen3):
+    assert gen3.link_names == LINKS
+    assert gen3.joint_names == tuple(f"joint_{i}" for i in range(1, 8))
+    assert gen3.dof == 7
+    assert set(gen3.frame_names) == {"camera_link", "camera_depth_frame", "camera_color_frame", UTENSIL_FRAME}
+
+
+def test_readme_sanity_values(gen3):
+    np.testing.assert_allclose(gen3.fk(np.zeros(7))[:3, 3], (0.0, -0.02486, 1.187385), atol=1e-5)
+    np.testing.assert_allclose(gen3.fk(HOME)[:3, 3], (0.4561, 0.0020, 0.4342), atol=1e-3)
+
+
+@needs_urdf
+def test_fk_matches_urdf(gen3, urdf_joints):
+    rng = np.random.default_rng(0)
+    low, high = joint_box(gen3, 1.0)
+    poses = [np.zeros(7), HOME, RETRACT, *rng.uniform(low, high, (20, 7))]
+    batched = gen3.fk(np.array(poses))
+    for q, from_batch in zip(poses, batched):
+        for link in LINKS[1:]:
+            expected = textbook_fk(urdf_joints, q, link)
+            actual = gen3.fk(q, link)
+            assert np.linalg.norm(actual[:3, 3] - expected[:3, 3]) < 1e-6
+            assert angle_between(actual, expected) < 1e-6
+        expected = textbook_fk(urdf_joints, q)
+        assert np.linalg.norm(from_batch[:3, 3] - expected[:3, 3]) < 1e-4
+        assert angle_between(from_batch, expected) < 1e-4
+
+
+@needs_urdf
+def test_camera_frames_match_urdf(gen3, urdf_joints):
+    for frame in ("camera_link", "camera_depth_frame", "camera_color_frame"):
+        for q in (np.zeros(7), HOME):
+            expected = textbook_fk(urdf_joints, q, frame)
+            actual = gen3.fk(q, frame)
+            np.testing.assert_allclose(actual, expected, atol=1e-9)
+
+
+@needs_urdf
+def test_limits_match_urdf(gen3, urdf_joints):
+    for i, link in enumerate(LINKS[1:8]):
+        _, kind, _, _, _, lower, upper, velocity = urdf_joints[link]
+        assert gen3.joints[i].kind == kind
+        assert gen3.lower[i] == lower and gen3.upper[i] == upper
+        assert gen3.velocity_limits[i] == velocity
+
+
+def test_utensil_tip_sits_on_the_flange_axis(gen3):
+    for q in (HOME, RETRACT):
+        flange, tip = gen3.fk(q), gen3.fk(q, UTENSIL_FRAME)
+        np.testing.assert_allclose(tip[:3, :3], flange[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(tip[:3, 3], flange[:3, 3] + flange[:3, :3] @ DEFAULT_UTENSIL_OFFSET, atol=1e-12)
+    custom = kinova_gen3(utensil_offset=(0.01, 0.0, 0.2))
+    np.testing.assert_allclose(
+        custom.fk(HOME, UTENSIL_FRAME)[:3, 3], custom.fk(HOME) @ np.array([0.01, 0.0, 0.2, 1.0]) @ np.eye(4)[:, :3]
+    )
+    with pytest.raises(ValueError, match="utensil_offset"):
+        kinova_gen3(utensil_offset=(0.0, 0.16))
+
+
+def test_named_poses_are_inside_the_limits(gen3):
+    assert gen3.within_limits(HOME) and gen3.within_limits(RETRACT)
+    assert not HOME.flags.writeable
+
+
+@pytest.mark.parametrize("frame", ["end_effector_link", UTENSIL_FRAME])
+def test_ik_solves_random_reachable_targets_from_home(gen3, frame):
+    rng = np.random.default_rng(42)
+    targets = gen3.fk(rng.uniform(*joint_box(gen3, 0.9), (100, 7)), frame)
+    solved = 0
+    for target in targets:
+        result = gen3.ik(target, q0=HOME, frame=frame)
+        assert gen3.within_limits(result.q)
+        reached = gen3.fk(result.q, frame)
+        pos_err = np.linalg.norm(reached[:3, 3] - target[:3, 3])
+        rot_err = angle_between(target, reached)
+        assert result.success == (pos_err <= 1e-3 and rot_err <= 1e-2)
+        solved += result.success
+    assert solved >= 99
+
+
+def assert_trajectory_within_limits(gen3, trajectory, cap, frame):
+    assert np.all(gen3.within_limits(trajectory.positions))
+    assert np.all(np.abs(trajectory.velocities) <= gen3.velocity_limits * (1 + 1e-9))
+    jv = gen3.jacobian(trajectory.positions, frame)[:, :3, :]
+    speed = np.linalg.norm(np.einsum("gij,gj->gi", jv, trajectory.velocities), axis=1)
+    assert np.all(speed <= cap * (1 + 1e-9))
+    tip = gen3.fk(trajectory.positions, frame)[:, :3, 3]
+    assert np.all(np.linalg.norm(np.diff(tip, axis=0), axis=1) / np.diff(trajectory.times) <= cap * (1 + 1e-9))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_joint_motions_respect_position_velocity_and_cartesian_limits(gen3, seed):
+    rng = np.random.default_rng(seed)
+    start, goal = rng.uniform(*joint_box(gen3, 1.0), (2, 7))
+    if seed == 0:
+        start, goal = HOME, RETRACT
+    cap = float(rng.uniform(0.05, 0.3))
+    trajectory = plan_joint_motion(gen3, start, goal, cart_speed_cap=cap, frame=UTENSIL_FRAME)
+    assert_trajectory_within_limits(gen3, trajectory, cap, UTENSIL_FRAME)
+    np.testing.assert_allclose(trajectory.positions[[0, -1]], [start, goal], atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cartesian_paths_respect_limits(gen3, seed):
+    rng = np.random.default_rng(seed)
+    start = gen3.fk(HOME, UTENSIL_FRAME)
+    waypoints = []
+    pose = start
+    for _ in range(2):
+        pose = pose.copy()
+        pose[:3, 3] += rng.uniform(-0.08, 0.08, 3)
+        waypoints.append(pose)
+    waypoints.append(start)
+    trajectory = plan_cartesian_path(gen3, HOME, waypoints, frame=UTENSIL_FRAME)
+    assert_trajectory_within_limits(gen3, trajectory, 0.15, UTENSIL_FRAME)
+    end = gen3.fk(trajectory.positions[-1], UTENSIL_FRAME)
+    assert np.linalg.norm(end[:3, 3] - start[:3, 3]) <= 1e-3
