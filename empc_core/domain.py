@@ -262,10 +262,10 @@ class ConfidenceModel(ABC):
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         """Confidence of the attempt about to run, from its observation."""
 
-    def predict(self, step: TaskStep, lookahead: int) -> float | None:
-        """Predicted confidence of a future step ``lookahead ≥ 1`` steps ahead, or ``None``
-        when the model makes no prediction (then the controller does not force assistance
-        there, ``paper-notes`` §4)."""
+    def predict(self, step: TaskStep) -> float | None:
+        """Confidence predicted for ``step`` before it is reached (asked once per run for every
+        step), or ``None`` when the model makes no prediction: then the controller does not
+        force assistance there (``paper-notes`` §4)."""
         return None
 
 

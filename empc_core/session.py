@@ -126,12 +126,16 @@ class Session:
         for obs in self.observers:
             obs.on_event(event)
 
-    def run(self) -> SessionResult:
+    def run(self, seed: int | None = None) -> SessionResult:
+        """Run the task once; ``seed`` (default: the session's) seeds every random draw."""
+        if seed is not None:
+            self.seed = seed
         seeds = np.random.SeedSequence(self.seed)
         plan_rng, policy_rng, user_rng = (np.random.default_rng(s) for s in seeds.spawn(3))
         self.policy.reset(self.seed)
         plan = self.domain.task_plan(plan_rng)
         skills = [s.skill for s in plan]
+        predicted = [self.domain.confidence_model.predict(s) for s in plan]
         engagement = self._estimator_factory(self.engagement_params)
         workload = WorkloadTracker(self.workload_model)
         step_decay = self.engagement_params.step_decay
@@ -160,11 +164,10 @@ class Session:
                 confidence = float(self.domain.confidence_model.confidence(attempt, world))
                 state = DecisionState(
                     t=t, T=len(plan), attempt=r, skills=skills, confidence=confidence,
-                    predicted_confidence=[self.domain.confidence_model.predict(s, i + 1)
-                                          for i, s in enumerate(plan.steps[t:])],
+                    predicted_confidence=predicted[t:],
                     queries=self.queries, engagement=engagement.state, step_decay=step_decay,
                     workload=self.workload_model, history=workload.history(), g_des=g_des,
-                    tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng,
+                    tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng, explain=emit,
                 )
                 decision = self.policy.decide(state)
                 if emit:
@@ -206,7 +209,7 @@ class Session:
             record = StepRecord(
                 t=t, skill=step.skill, target=step.target, attempts=attempts, success=success,
                 queries=tuple(asked), engagement=float(engagement.value(t)),
-                workload=float(np.clip(workload.current(), 0.0, 1.0)), g_des=g_des, tau_w=tau_w,
+                workload=min(1.0, max(0.0, workload.current())), g_des=g_des, tau_w=tau_w,
             )
             records.append(record)
             if emit:

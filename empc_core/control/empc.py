@@ -26,7 +26,12 @@ class EMPCOptions(BaseModel):
     engagement_cost: bool = Field(True, description="false: the NoEngagementTrack ablation")
     workload_cost: bool = Field(True, description="false: the NoWorkloadCst ablation")
     fake_queries: bool = Field(True, description="false: the NoFakeQueries ablation (no engagement-only queries)")
-    cache_size: int = Field(100_000, ge=0, description="decisions remembered per policy (exact: keyed by the whole problem)")
+    cache_size: int = Field(200_000, ge=0, description="optimal sequences remembered per process (exact: keyed by the whole problem); 0 disables")
+
+
+#: Solutions shared by every E-MPC instance of the process, keyed by the options that shape the
+#: problem and by everything the problem is built from (so a hit is exactly the same problem).
+_SOLUTIONS: OrderedDict[tuple, tuple[int, ...]] = OrderedDict()
 
 
 class EMPC(Policy):
@@ -36,7 +41,8 @@ class EMPC(Policy):
 
     def __init__(self, options: EMPCOptions):
         self.options = options
-        self._cache: OrderedDict[bytes, tuple] = OrderedDict()
+        o = options
+        self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries)
 
     def actions(self, state: DecisionState) -> list[QueryType | None]:
         """The action set: the no-query action, then the query types this variant may ask."""
@@ -81,33 +87,45 @@ class EMPC(Policy):
         )
         return problem, actions
 
+    def _key(self, state: DecisionState) -> tuple:
+        """Everything :meth:`problem` reads, so equal keys mean equal problems."""
+        length = min(self.options.horizon, state.T - state.t + 1)
+        return (
+            self._signature,
+            tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists) for q in state.queries),
+            tuple(state.skills[state.t - 1 : state.t - 1 + length]),
+            tuple(state.predicted_confidence[: length - 1]),
+            state.forced, state.tau_c, state.tau_r, state.engagement.g_tk, state.t - state.engagement.t_k,
+            state.step_decay, state.history.tobytes(), state.workload.kernel.tobytes(), state.workload.bias,
+            state.g_des, state.tau_w,
+        )
+
     def decide(self, state: DecisionState) -> Decision:
-        problem, actions = self.problem(state)
-        key = b"".join(
-            np.asarray(x, dtype=float).tobytes()
-            for x in (problem.impacts, problem.loads, problem.allowed, problem.history, problem.kernel,
-                      (problem.g_tk, problem.age, problem.g_des, problem.tau_w, problem.step_decay, problem.bias))
-        )
-        hit = self._cache.get(key)
-        if hit is None:
-            solution = solve(problem)
-            ev = evaluate(problem, np.array([solution.sequence]))
-            hit = (solution, ev)
-            if self.options.cache_size:
-                self._cache[key] = hit
-                if len(self._cache) > self.options.cache_size:
-                    self._cache.popitem(last=False)
-        solution, ev = hit
-        names = [None if a is None else a.name for a in actions]
-        return Decision(
-            query=actions[solution.first],
-            forced=bool(not problem.allowed[0, 0]),
-            explanation={
-                "planned": [names[a] for a in solution.sequence],
-                "cost": solution.cost,
-                "engagement_cost": ev.engagement_cost[0].tolist(),
-                "workload_cost": ev.workload_cost[0].tolist(),
-                "predicted_engagement": ev.engagement[0].tolist(),
-                "predicted_workload": ev.workload[0].tolist(),
-            },
-        )
+        key = self._key(state) if self.options.cache_size else None
+        sequence = _SOLUTIONS.get(key) if key is not None else None
+        problem = actions = None
+        if sequence is None:
+            problem, actions = self.problem(state)
+            sequence = solve(problem).sequence
+            if key is not None:
+                _SOLUTIONS[key] = sequence
+                if len(_SOLUTIONS) > self.options.cache_size:
+                    _SOLUTIONS.popitem(last=False)
+        if not state.explain:
+            return Decision(self.actions(state)[sequence[0]], forced=state.forced)
+        if problem is None:
+            problem, actions = self.problem(state)
+        return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))
+
+    @staticmethod
+    def explain(problem: MPCProblem, actions: list[QueryType | None], sequence: tuple[int, ...]) -> dict:
+        """The planned sequence with its predicted ``g``, ``w`` and each cost term per step."""
+        ev = evaluate(problem, np.array([sequence]))
+        return {
+            "planned": [None if actions[a] is None else actions[a].name for a in sequence],
+            "cost": float(ev.cost[0]),
+            "engagement_cost": ev.engagement_cost[0].tolist(),
+            "workload_cost": ev.workload_cost[0].tolist(),
+            "predicted_engagement": ev.engagement[0].tolist(),
+            "predicted_workload": ev.workload[0].tolist(),
+        }

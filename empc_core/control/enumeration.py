@@ -3,6 +3,8 @@ against (tests and ``empc bench``). Cost grows as ``A^L``; keep it for small pro
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .problem import MPCProblem, evaluate
@@ -11,6 +13,7 @@ from .solver import Solution, select_best
 __all__ = ["enumerate_solve", "all_sequences"]
 
 _CHUNK = 1 << 18
+_SMALL = 4096
 
 
 def all_sequences(problem: MPCProblem, start: int = 0, stop: int | None = None) -> np.ndarray:
@@ -23,9 +26,73 @@ def all_sequences(problem: MPCProblem, start: int = 0, stop: int | None = None) 
     return ((codes[:, None] // powers[None, :]) % a).astype(np.intp)
 
 
+@lru_cache(maxsize=4096)
+def _compiled(n_actions: int, allowed_bytes: bytes, horizon: int, step_decay: float):
+    """The feasible sequences of a small problem and the tensors that make its costs two
+    contractions: with ``a = step_decay`` and initial age ``τ``,
+
+    * ``g[n, l] = a^{τ+l}·g_{t_k} + P[n, l]·K − a^{τ}·Q[n, l]·K`` (eq. 1 unrolled: the first query
+      of a sequence mixes with weight ``1 − a^{τ+i}``, later ones with ``1 − a^{gap}``),
+    * ``w[n, l] = hist_w[l] + S[n, l]·C`` with ``C[d, a] = w_dᵀ q_a`` flattened.
+    """
+    allowed = np.frombuffer(allowed_bytes, dtype=bool).reshape(horizon, n_actions)
+    codes = np.arange(n_actions**horizon, dtype=np.int64)
+    powers = n_actions ** np.arange(horizon - 1, -1, -1, dtype=np.int64)
+    seqs = ((codes[:, None] // powers[None, :]) % n_actions).astype(np.intp)
+    seqs = seqs[allowed[np.arange(horizon), seqs].all(axis=1)]
+    n = seqs.shape[0]
+    s = np.zeros((n, horizon, horizon, n_actions))
+    rows = np.arange(n)
+    for i in range(horizon):
+        for l in range(i, horizon):
+            s[rows, l, l - i, seqs[:, i]] += 1.0
+    p, q = _engagement_coefficients(seqs, n_actions, step_decay)
+    s = s.reshape(n, horizon, horizon * n_actions)
+    for arr in (seqs, p, q, s):
+        arr.setflags(write=False)
+    return seqs, p, q, s
+
+
+def _engagement_coefficients(seqs: np.ndarray, n_actions: int, step_decay: float):
+    """``P``, ``Q`` of :func:`_compiled`, shape (N, L, A), by running eq. 1 on coefficients:
+    ``g_{t_k} = a^{τ+l}·g_0 + P·K − a^τ·Q·K``. Before the first query the age is ``τ + l``, so
+    the first impulse ``(1 − a^{τ+l})·K`` splits into ``K`` and ``−a^τ·a^l·K``."""
+    n, horizon = seqs.shape
+    p = np.zeros((n, horizon, n_actions))
+    q = np.zeros((n, horizon, n_actions))
+    cp = np.zeros((n, n_actions))  # coefficient of K in g_{t_k}
+    cq = np.zeros((n, n_actions))  # coefficient of a^τ·K in g_{t_k}
+    age = np.zeros(n, dtype=np.intp)  # steps since the last query, excluding τ before the first
+    seen = np.zeros(n, dtype=bool)
+    rows = np.arange(n)
+    for l in range(horizon):
+        a_l = seqs[:, l]
+        queried = a_l != 0
+        steps = np.where(seen, age, l)  # before the first query the age is τ + l
+        d = step_decay ** steps
+        new_cp = d[:, None] * cp
+        new_cq = d[:, None] * cq
+        onehot = np.zeros((n, n_actions))
+        onehot[rows[queried], a_l[queried]] = 1.0
+        new_cp += np.where(queried[:, None], onehot, 0.0) * np.where(seen, 1.0 - d, 1.0)[:, None]
+        new_cq += np.where(queried[:, None] & ~seen[:, None], onehot * d[:, None], 0.0)
+        p[:, l] = new_cp
+        q[:, l] = new_cq
+        cp = np.where(queried[:, None], new_cp, cp)
+        cq = np.where(queried[:, None], new_cq, cq)
+        age = np.where(queried, 1, age + 1)
+        seen |= queried
+    return p, q
+
+
 def enumerate_solve(problem: MPCProblem) -> Solution:
     """Evaluate every feasible sequence (in chunks) and return the optimum."""
     total = problem.n_actions**problem.horizon
+    if total <= _SMALL:  # small problems recur: compile their sequences once
+        seqs, p, q, s = _compiled(problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
+        costs = _compiled_cost(problem, p, q, s)
+        i = select_best(problem, seqs, costs)
+        return Solution(tuple(int(x) for x in seqs[i]), float(costs[i]), int(total))
     best_seq, best_cost = None, np.inf
     steps = np.arange(problem.horizon)
     for start in range(0, total, _CHUNK):
@@ -42,3 +109,15 @@ def enumerate_solve(problem: MPCProblem) -> Solution:
             j = select_best(problem, pair, np.array([best_cost, costs[i]]))
             best_seq, best_cost = pair[j], (best_cost, costs[i])[j]
     return Solution(tuple(int(x) for x in best_seq), float(best_cost), int(total))
+
+
+def _compiled_cost(problem: MPCProblem, p: np.ndarray, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Costs of every compiled sequence, shape (N,); equal to ``evaluate(problem, seqs).cost``."""
+    horizon = problem.horizon
+    a = problem.step_decay
+    a_tau = a**problem.age
+    decay = a_tau * a ** np.arange(horizon)
+    g = decay[None, :] * problem.g_tk + p @ problem.impacts - a_tau * (q @ problem.impacts)
+    w = problem.history_workload()[None, :] + s @ problem.lag_contributions().ravel()
+    return (problem.w_engagement * (problem.g_des - g) ** 2).sum(axis=1) + (
+        problem.lambda_w * np.maximum(0.0, w - problem.tau_w) ** 2).sum(axis=1)

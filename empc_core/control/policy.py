@@ -31,6 +31,8 @@ class DecisionState:
         workload: the workload model; ``history`` is (H, 2), newest first, with
             ``history[0]`` the queries already asked in step ``t``.
         g_des, tau_w, tau_c, tau_r: the user's targets and the task thresholds.
+        rng: the policy's own random stream (seeded per run).
+        explain: whether the decision should carry an explanation (someone is watching).
     """
 
     t: int
@@ -49,6 +51,7 @@ class DecisionState:
     tau_c: float
     tau_r: int
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    explain: bool = True
 
     @property
     def skill(self) -> str:

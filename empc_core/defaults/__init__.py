@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from functools import lru_cache
 from importlib.resources import files
 from typing import Any
@@ -12,13 +13,13 @@ __all__ = ["load_defaults", "deep_merge"]
 
 
 @lru_cache(maxsize=None)
-def _read(name: str) -> str:
-    return files(__package__).joinpath(name).read_text(encoding="utf-8")
+def _parsed(name: str) -> dict[str, Any]:
+    return yaml.safe_load(files(__package__).joinpath(name).read_text(encoding="utf-8")) or {}
 
 
 def load_defaults(name: str) -> dict[str, Any]:
     """A fresh copy of the packaged defaults file ``name`` (e.g. ``"run.yaml"``)."""
-    return yaml.safe_load(_read(name)) or {}
+    return copy.deepcopy(_parsed(name))
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:

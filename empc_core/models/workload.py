@@ -59,23 +59,30 @@ class WorkloadTracker:
 
     def __init__(self, model: WorkloadModel):
         self.model = model
-        self._steps: deque[np.ndarray] = deque([np.zeros(2)], maxlen=model.horizon)
+        self._steps: deque[tuple[float, float]] = deque([(0.0, 0.0)], maxlen=model.horizon)
+        self._weights = [tuple(map(float, row)) for row in model.kernel]
+        self._history: np.ndarray | None = None
 
-    def add(self, q: np.ndarray) -> None:
+    def add(self, q) -> None:
         """A query ``q = [q_d, q_rd]`` was asked in the current step."""
-        self._steps[0] = self._steps[0] + np.asarray(q, dtype=float)
+        d, rd = self._steps[0]
+        self._steps[0] = (d + float(q[0]), rd + float(q[1]))
+        self._history = None
 
     def advance(self) -> None:
         """Start the next step."""
-        self._steps.appendleft(np.zeros(2))
+        self._steps.appendleft((0.0, 0.0))
+        self._history = None
 
     def history(self) -> np.ndarray:
-        """Shape (H, 2), newest (current step) first, zero-padded."""
-        out = np.zeros((self.model.horizon, 2))
-        for j, q in enumerate(self._steps):
-            out[j] = q
-        return out
+        """Shape (H, 2), newest (current step) first, zero-padded; read-only."""
+        if self._history is None:
+            out = np.zeros((self.model.horizon, 2))
+            out[: len(self._steps)] = self._steps
+            out.setflags(write=False)
+            self._history = out
+        return self._history
 
     def current(self) -> float:
         """``w_t`` of the current step so far (unclipped)."""
-        return float(self.model.workload(self.history()))
+        return self.model.bias + sum(w[0] * q[0] + w[1] * q[1] for w, q in zip(self._weights, self._steps))

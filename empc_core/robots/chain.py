@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -190,7 +191,7 @@ class Joint:
         return self.kind != "fixed"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Step:
     """A joint compiled for the ``R·U`` recursion: ``p ← p + (R·U)·v``, ``(R·U) ← (R·U)·g``, then
     the planar rotation by ``q[index]`` (``index = -1`` for fixed joints)."""
@@ -202,7 +203,7 @@ class _Step:
     v_tuple: tuple
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _FrameRef:
     """A named frame: fixed offset ``(g, v)`` from the ``R·U`` state of link ``link``."""
 
@@ -215,7 +216,7 @@ class _FrameRef:
 
 
 class KinematicChain:
-    """A serial chain of :class:`Joint` s with extra fixed frames.
+    """A serial chain of :class:`Joint` objects with extra fixed frames.
 
     Args:
         joints: joints in order from the base; joint ``k``'s parent is joint ``k-1``'s child.
@@ -247,7 +248,7 @@ class KinematicChain:
         names = [j.name for j in joints]
         if len(set(names)) != len(names):
             raise ValueError(f"joint names must be unique, got {names}")
-        for prev, joint in zip(joints, joints[1:]):
+        for prev, joint in pairwise(joints):
             if joint.parent != prev.child:
                 raise ValueError(
                     f"joint {joint.name!r}: parent {joint.parent!r} is not the child {prev.child!r} of "
@@ -307,8 +308,6 @@ class KinematicChain:
 
     def __repr__(self) -> str:
         return f"KinematicChain(dof={self.dof}, links={list(self.link_names)}, frames={list(self.frame_names)})"
-
-    # ------------------------------------------------------------------ queries
 
     def fk(self, q, frame: str | None = None) -> np.ndarray:
         """Pose of ``frame`` in the base frame.
@@ -396,8 +395,6 @@ class KinematicChain:
         from .ik import solve_ik  # ik builds on this module
 
         return solve_ik(self, target, q0=q0, frame=frame, **options)
-
-    # ------------------------------------------------------------------ internals
 
     def _frame(self, frame: str | None) -> _FrameRef:
         name = self.tip_link if frame is None else frame

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .chain import KinematicChain, _check_pose, _rotvec9
+from .chain import KinematicChain, _check_pose, _frozen, _rotvec9
 
 __all__ = ["IKResult", "solve_ik"]
 
@@ -32,7 +32,7 @@ _STALL_RATIO = 0.95  # an attempt counts as stalled when ½eᵀe shrinks by less
 _STALL_ITERS = 8  # ... over this many iterations
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class IKResult:
     """Outcome of :func:`solve_ik`.
 
@@ -93,13 +93,10 @@ def solve_ik(
     if not rotation_weight > 0:
         raise ValueError(f"rotation_weight must be > 0 [m/rad], got {rotation_weight}")
     lower, upper = chain.lower, chain.upper
-    if q0 is None:
-        start = np.clip(np.zeros(chain.dof), lower, upper)
-    else:
-        start, _ = chain._check_q(q0)
-        if start.ndim != 1:
-            raise ValueError(f"q0 must have shape ({chain.dof},), got {start.shape}")
-        start = np.clip(start, lower, upper)
+    start = np.zeros(chain.dof) if q0 is None else np.asarray(q0, dtype=float)
+    if start.shape != (chain.dof,) or not np.all(np.isfinite(start)):
+        raise ValueError(f"q0 must be finite with shape ({chain.dof},), got shape {start.shape}")
+    start = np.clip(start, lower, upper)
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(0 if rng is None else rng)
     # Continuous joints restart within one turn.
     low = np.where(np.isfinite(lower), lower, -math.pi)
@@ -122,9 +119,9 @@ def solve_ik(
         if best is None or (pos_err + rotation_weight * rot_err) < (best[1] + rotation_weight * best[2]):
             best = (q, pos_err, rot_err)
         if pos_err <= pos_tol and rot_err <= rot_tol:
-            return IKResult(q, True, pos_err, rot_err, iterations, attempt)
+            return IKResult(_frozen(q), True, pos_err, rot_err, iterations, attempt)
     q, pos_err, rot_err = best
-    return IKResult(q, False, pos_err, rot_err, iterations, restarts)
+    return IKResult(_frozen(q), False, pos_err, rot_err, iterations, restarts)
 
 
 def _attempt(chain, ref, q, target_rows, target_p, tol, weights, identity, lower, upper, max_iters):

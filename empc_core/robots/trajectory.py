@@ -5,11 +5,12 @@ parameter ``s ∈ [0, 1]`` (knot ``j`` at ``s = j/K``). It is timed by the minim
 
     s(τ) = 10τ³ − 15τ⁴ + 6τ⁵,   ṡ = s'(τ)/T = 30τ²(1 − τ)²/T,   τ = t/T ∈ [0, 1],
 
-which starts and stops at rest with zero acceleration. The duration ``T`` [s] is the smallest
+which starts and stops at rest with zero acceleration. The duration ``T`` [s] is the shortest
 for which every joint speed ``|dq_i/ds|·ṡ`` stays within its limit [rad/s] and the linear
 speed ``‖J_v(q)·dq/ds‖·ṡ`` of the tool frame within the Cartesian cap [m/s]. The joint bound is
-exact; the Cartesian one is evaluated on a dense grid and at every returned sample, with a 1 %
-margin for the variation between grid points.
+exact (the largest ``s'`` over each knot interval is known in closed form); the Cartesian speed
+varies with ``q`` and is evaluated on a dense grid and at every returned sample, and ``T`` is
+lengthened by 1 % beyond the grid's need to cover the variation between grid points.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ __all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cart
 
 _GRID_PER_SEGMENT = 16  # Cartesian-speed checks per knot interval (at least _GRID_MIN overall)
 _GRID_MIN = 257  # odd, so the grid holds τ = ½, where s' peaks
-_MARGIN = 1.01
+_MARGIN = 1.01  # duration factor over the Cartesian grid's requirement
 
 
 class TrajectoryError(EmpcError):
@@ -290,7 +291,11 @@ def _check_configuration(chain: KinematicChain, q, name: str) -> np.ndarray:
     if arr.shape != (chain.dof,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be {chain.dof} finite joint positions [rad], got shape {arr.shape}")
     if not chain.within_limits(arr):
-        outside = [n for n, v, lo, hi in zip(chain.joint_names, arr, chain.lower, chain.upper) if not lo <= v <= hi]
+        outside = [
+            n
+            for n, v, lo, hi in zip(chain.joint_names, arr, chain.lower, chain.upper, strict=True)
+            if not lo <= v <= hi
+        ]
         raise ValueError(f"{name} is outside the joint limits at {outside}")
     return arr
 

@@ -125,9 +125,9 @@ def numeric_jacobian(chain, q, frame, h=1e-6):
         dq[i] = h
         plus, minus = chain.fk(q + dq, frame), chain.fk(q - dq, frame)
         jac[:3, i] = (plus[:3, 3] - minus[:3, 3]) / (2 * h)
-        jac[3:, i] = (matrix_to_rotvec(plus[:3, :3] @ t0[:3, :3].T) - matrix_to_rotvec(minus[:3, :3] @ t0[:3, :3].T)) / (
-            2 * h
-        )
+        jac[3:, i] = (
+            matrix_to_rotvec(plus[:3, :3] @ t0[:3, :3].T) - matrix_to_rotvec(minus[:3, :3] @ t0[:3, :3].T)
+        ) / (2 * h)
     return jac
 
 

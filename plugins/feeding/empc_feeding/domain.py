@@ -8,6 +8,7 @@ with probability ``p_success``, the confidence is a noisy binary estimate of tha
 
 from __future__ import annotations
 
+import copy
 from functools import lru_cache
 from importlib.resources import files
 from typing import Any, Literal
@@ -36,13 +37,13 @@ __all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_
 
 
 @lru_cache(maxsize=None)
-def _defaults_text() -> str:
-    return files(__package__).joinpath("defaults.yaml").read_text(encoding="utf-8")
+def _parsed_defaults() -> dict[str, Any]:
+    return yaml.safe_load(files(__package__).joinpath("defaults.yaml").read_text(encoding="utf-8"))
 
 
 def feeding_defaults() -> dict[str, Any]:
     """A fresh copy of ``defaults.yaml``."""
-    return yaml.safe_load(_defaults_text())
+    return copy.deepcopy(_parsed_defaults())
 
 
 class _Strict(BaseModel):

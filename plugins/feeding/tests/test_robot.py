@@ -120,7 +120,7 @@ def test_fk_matches_urdf(gen3, urdf_joints):
     low, high = joint_box(gen3, 1.0)
     poses = [np.zeros(7), HOME, RETRACT, *rng.uniform(low, high, (20, 7))]
     batched = gen3.fk(np.array(poses))
-    for q, from_batch in zip(poses, batched):
+    for q, from_batch in zip(poses, batched, strict=True):
         for link in LINKS[1:]:
             expected = textbook_fk(urdf_joints, q, link)
             actual = gen3.fk(q, link)
@@ -155,9 +155,7 @@ def test_utensil_tip_sits_on_the_flange_axis(gen3):
         np.testing.assert_allclose(tip[:3, :3], flange[:3, :3], atol=1e-12)
         np.testing.assert_allclose(tip[:3, 3], flange[:3, 3] + flange[:3, :3] @ DEFAULT_UTENSIL_OFFSET, atol=1e-12)
     custom = kinova_gen3(utensil_offset=(0.01, 0.0, 0.2))
-    np.testing.assert_allclose(
-        custom.fk(HOME, UTENSIL_FRAME)[:3, 3], custom.fk(HOME) @ np.array([0.01, 0.0, 0.2, 1.0]) @ np.eye(4)[:, :3]
-    )
+    np.testing.assert_allclose(custom.fk(HOME, UTENSIL_FRAME)[:3, 3], (custom.fk(HOME) @ [0.01, 0.0, 0.2, 1.0])[:3])
     with pytest.raises(ValueError, match="utensil_offset"):
         kinova_gen3(utensil_offset=(0.0, 0.16))
 
@@ -193,12 +191,16 @@ def assert_trajectory_within_limits(gen3, trajectory, cap, frame):
     assert np.all(np.linalg.norm(np.diff(tip, axis=0), axis=1) / np.diff(trajectory.times) <= cap * (1 + 1e-9))
 
 
+def test_home_to_retract(gen3):
+    trajectory = plan_joint_motion(gen3, HOME, RETRACT, frame=UTENSIL_FRAME)
+    assert_trajectory_within_limits(gen3, trajectory, 0.15, UTENSIL_FRAME)
+    np.testing.assert_allclose(trajectory.positions[[0, -1]], [HOME, RETRACT], atol=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_joint_motions_respect_position_velocity_and_cartesian_limits(gen3, seed):
     rng = np.random.default_rng(seed)
     start, goal = rng.uniform(*joint_box(gen3, 1.0), (2, 7))
-    if seed == 0:
-        start, goal = HOME, RETRACT
     cap = float(rng.uniform(0.05, 0.3))
     trajectory = plan_joint_motion(gen3, start, goal, cart_speed_cap=cap, frame=UTENSIL_FRAME)
     assert_trajectory_within_limits(gen3, trajectory, cap, UTENSIL_FRAME)

@@ -1,0 +1,122 @@
+"""The study's figures (matplotlib, Agg), drawn from the same rows as the CSVs."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from ..atomic import write_bytes_atomic  # noqa: E402
+
+__all__ = ["draw_all"]
+
+_LABEL = {"engagement_acc": "Engagement Acc.", "workload_compliance": "Workload Compliance",
+          "satisfaction": "Satisfaction", "skill_success": "Skill Success"}
+
+
+def _save(fig, path: Path) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    write_bytes_atomic(path, buf.getvalue())
+
+
+def _col(header, name):
+    return header.index(name)
+
+
+def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title=""):
+    facets = sorted({r[_col(header, facet)] for r in rows}) if facet else [None]
+    fig, axes = plt.subplots(len(metrics), len(facets), figsize=(3.6 * len(facets), 2.6 * len(metrics)),
+                             squeeze=False, sharex=True)
+    names = list(dict.fromkeys(r[_col(header, series)] for r in rows))
+    for j, f in enumerate(facets):
+        sub = [r for r in rows if facet is None or r[_col(header, facet)] == f]
+        for i, m in enumerate(metrics):
+            ax = axes[i][j]
+            for s in names:
+                pts = sorted((r[_col(header, x)], r[_col(header, m + "_mean")]) for r in sub if r[_col(header, series)] == s)
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, label=str(s))
+            if xlog:
+                ax.set_xscale("log")
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+            if j == 0:
+                ax.set_ylabel(_LABEL[m])
+            if i == 0 and facet:
+                ax.set_title(f"{facet} = {f}")
+            if i == len(metrics) - 1:
+                ax.set_xlabel(x)
+    axes[0][-1].legend(fontsize=7, loc="lower right", ncol=1 if len(names) < 6 else 2)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _bars(header, rows, ref, alpha, title):
+    g_values = sorted({r[0] for r in rows})
+    names = list(dict.fromkeys(r[1] for r in rows))
+    width = 0.8 / len(names)
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    for k, m in enumerate(names):
+        sub = [next(r for r in rows if r[0] == g and r[1] == m) for g in g_values]
+        xs = [i + (k - (len(names) - 1) / 2) * width for i in range(len(g_values))]
+        ax.bar(xs, [r[2] for r in sub], width, yerr=[r[3] for r in sub], capsize=3, label=m)
+        for xv, r in zip(xs, sub):
+            if r[4] is not None and r[4] < alpha:
+                ax.text(xv, min(1.0, r[2] + r[3]) + 0.02, "*", ha="center")
+    ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("Satisfaction")
+    ax.legend(fontsize=8)
+    ax.set_title(title + f"  (* p < {alpha} vs {ref}, Mann-Whitney U)", fontsize=9)
+    return fig
+
+
+def _table1(cfg, header, rows):
+    paper = {(c.g_des, c.method): c for c in cfg.paper_table1}
+    metrics = ["engagement_acc", "workload_compliance", "satisfaction"]
+    g_values = sorted({r[0] for r in rows})
+    names = list(dict.fromkeys(r[1] for r in rows))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8), sharey=True)
+    width = 0.8 / len(names)
+    for ax, m in zip(axes, metrics):
+        for k, name in enumerate(names):
+            sub = [next(r for r in rows if r[0] == g and r[1] == name) for g in g_values]
+            xs = [i + (k - (len(names) - 1) / 2) * width for i in range(len(g_values))]
+            ax.bar(xs, [r[_col(header, m + "_mean")] for r in sub], width, label=name)
+            for xv, g in zip(xs, g_values):
+                if (g, name) in paper:
+                    ax.plot(xv, getattr(paper[(g, name)], m), "k_", ms=8, mew=2)
+        ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
+        ax.set_title(_LABEL[m] + " (black: the paper)")
+        ax.set_ylim(0, 1.05)
+    axes[0].legend(fontsize=6, ncol=2, loc="lower left")
+    return fig
+
+
+def draw_all(cfg, tabs, out: Path) -> None:
+    """One PNG per table or figure of the study."""
+    h, r = tabs["table1"]
+    _save(_table1(cfg, h, r), out / "table1.png")
+    metrics = ["engagement_acc", "skill_success", "satisfaction"]
+    h, r = tabs["fig3a"]
+    _save(_lines(h, r, "p_success", "g_des", metrics, title="Fig. 3a (averaged over tau_w)"), out / "fig3a.png")
+    h, r = tabs["fig3b"]
+    _save(_lines(h, r, "tau_w", None, metrics, title=f"Fig. 3b (g_des = {cfg.fig3b.g_des}, averaged over p_success)"),
+          out / "fig3b.png")
+    for fig in ("fig4a", "fig4b"):
+        h, r = tabs[fig]
+        _save(_bars(h, r, getattr(cfg, fig)[0], cfg.significance_level, f"Fig. {fig[3:]}"), out / f"{fig}.png")
+    h, r = tabs["figA1"]
+    _save(_lines(h, r, "tau_w", "g_des", ["engagement_acc", "satisfaction"], title="A1: across tau_w"), out / "figA1.png")
+    h, r = tabs["figA2"]
+    _save(_lines(h, r, "impact_hard", None, ["engagement_acc", "satisfaction"], series="g_des",
+                 title="A2: query impact K (easy = K/2)"), out / "figA2.png")
+    h, r = tabs["figA3"]
+    _save(_lines(h, r, "lambda_g", None, ["engagement_acc", "satisfaction"], series="g_des", xlog=True,
+                 title="A3: lambda_g [1/s]"), out / "figA3.png")

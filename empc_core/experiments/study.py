@@ -1,0 +1,223 @@
+"""The paper's simulation study: every method on every condition, seeded rollouts, and the
+appendix sweeps (``paper-notes`` §6). ``run_study`` is what ``empc reproduce`` calls.
+
+Every rollout goes through the same :class:`~empc_core.session.Session` as ``empc run``; the
+rollout seeds are the same for every method, so methods meet the same skill outcomes and
+confidence draws (common random numbers).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..config import format_validation_error, parse_run_config, read_yaml
+from ..defaults import deep_merge
+from ..errors import ConfigError
+from ..runner import build_session
+from .metrics import METRIC_NAMES
+
+__all__ = ["StudyConfig", "Job", "study_jobs", "run_jobs", "run_study", "load_study_config"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Tune(_Strict):
+    option: str = Field(description="policy option chosen per condition")
+    values: list[float] = Field(min_length=1)
+
+
+class Method(_Strict):
+    policy: str = Field(description="registered policy name")
+    options: dict[str, Any] = Field(default_factory=dict)
+    tune: Tune | None = None
+
+
+class Grid(_Strict):
+    g_des: list[float] = Field(min_length=1)
+    p_success: list[float] = Field(min_length=1)
+    tau_w: list[float] = Field(min_length=1)
+
+
+class Cell(_Strict):
+    p_success: float
+    tau_w: float
+
+
+class Fig3b(_Strict):
+    g_des: float
+
+
+class ImpactSweep(_Strict):
+    method: str
+    hard: str
+    easy: str
+    values: list[float] = Field(min_length=1)
+
+
+class LambdaSweep(_Strict):
+    method: str
+    values: list[float] = Field(min_length=1)
+
+
+class Appendix(_Strict):
+    query_impact: ImpactSweep
+    lambda_g: LambdaSweep
+
+
+class PaperCell(_Strict):
+    g_des: float
+    method: str
+    engagement_acc: float
+    workload_compliance: float
+    satisfaction: float
+
+
+class StudyConfig(_Strict):
+    base: dict[str, Any]
+    rollouts: int = Field(ge=1)
+    grid: Grid
+    p_success_key: str
+    methods: dict[str, Method] = Field(min_length=1)
+    table1: Cell
+    fig3b: Fig3b
+    fig4a: list[str]
+    fig4b: list[str]
+    appendix: Appendix
+    paper_table1: list[PaperCell] = Field(default_factory=list)
+    table1_tolerance: float = Field(gt=0)
+    significance_level: float = Field(gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _names(self) -> "StudyConfig":
+        known = set(self.methods)
+        for where, names in (("fig4a", self.fig4a), ("fig4b", self.fig4b),
+                             ("appendix.query_impact.method", [self.appendix.query_impact.method]),
+                             ("appendix.lambda_g.method", [self.appendix.lambda_g.method])):
+            bad = [n for n in names if n not in known]
+            if bad:
+                raise ValueError(f"{where} names unknown methods {bad}; methods are {sorted(known)}")
+        return self
+
+
+def load_study_config(path: str | Path) -> StudyConfig:
+    data = read_yaml(path)
+    try:
+        cfg = StudyConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, str(path), model=StudyConfig)) from None
+    parse_run_config(cfg.base, f"{path}: base")  # fail early, with the file named
+    return cfg
+
+
+class Job(BaseModel):
+    """One condition of one method variant: ``rollouts`` seeded runs of one run config."""
+
+    key: tuple
+    run: dict[str, Any]
+    rollouts: int
+
+
+def _set(d: dict[str, Any], dotted: str, value: Any) -> None:
+    parts = dotted.split(".")
+    for p in parts[:-1]:
+        d = d.setdefault(p, {})
+    d[parts[-1]] = value
+
+
+def _run_config(cfg: StudyConfig, method: Method, g_des: float, p: float, tau_w: float,
+                options: dict[str, Any] | None = None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    run = copy.deepcopy(cfg.base)
+    run = deep_merge(run, {"policy": {"name": method.policy, "options": {**method.options, **(options or {})}},
+                           "user": {"g_des": g_des, "tau_w": tau_w}})
+    _set(run, cfg.p_success_key, p)
+    return deep_merge(run, extra or {})
+
+
+def study_jobs(cfg: StudyConfig, rollouts: int) -> list[Job]:
+    """Every job of the study: the grid for each method (each tuned value for a tuned one),
+    then the appendix sweeps."""
+    jobs: list[Job] = []
+    conditions = [(g, p, w) for g in cfg.grid.g_des for p in cfg.grid.p_success for w in cfg.grid.tau_w]
+    for name, method in cfg.methods.items():
+        variants = [((name,), None)] if method.tune is None else [
+            ((name, v), {method.tune.option: v}) for v in method.tune.values]
+        for label, options in variants:
+            for g, p, w in conditions:
+                jobs.append(Job(key=(label, g, p, w), run=_run_config(cfg, method, g, p, w, options), rollouts=rollouts))
+    qi = cfg.appendix.query_impact
+    for k in qi.values:
+        for g, p, w in conditions:
+            extra = {"user": {"impacts": {qi.hard: k, qi.easy: k / 2}}}
+            jobs.append(Job(key=(("A2", k), g, p, w), run=_run_config(cfg, cfg.methods[qi.method], g, p, w, extra=extra),
+                            rollouts=rollouts))
+    for lam in cfg.appendix.lambda_g.values:
+        for g, p, w in conditions:
+            extra = {"engagement": {"lambda_g": lam}}
+            jobs.append(Job(key=(("A3", lam), g, p, w),
+                            run=_run_config(cfg, cfg.methods[cfg.appendix.lambda_g.method], g, p, w, extra=extra),
+                            rollouts=rollouts))
+    return jobs
+
+
+def _run_job(job: Job) -> tuple[tuple, np.ndarray]:
+    """Metrics of every rollout of ``job``, shape (rollouts, 4) in ``METRIC_NAMES`` order."""
+    session = build_session(parse_run_config(job.run, "study"))
+    out = np.empty((job.rollouts, len(METRIC_NAMES)))
+    for seed in range(job.rollouts):
+        m = session.run(seed).metrics
+        out[seed] = [getattr(m, n) for n in METRIC_NAMES]
+    return job.key, out
+
+
+def run_jobs(jobs: list[Job], workers: int = 1, progress: bool = False) -> Iterator[tuple[tuple, np.ndarray]]:
+    """Run ``jobs`` in this process or in ``workers`` processes, yielding results as they come."""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), unit="cond", desc="reproduce", smoothing=0.05)
+    try:
+        if workers <= 1:
+            for job in jobs:
+                yield _run_job(job)
+                if bar:
+                    bar.update()
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                for result in pool.map(_run_job, jobs, chunksize=8):
+                    yield result
+                    if bar:
+                        bar.update()
+    finally:
+        if bar:
+            bar.close()
+
+
+def run_study(config: str | Path | None, out: Path, rollouts: int | None = None, workers: int = 1,
+              progress: bool = True) -> dict[str, Any]:
+    """Run the study and write every table, figure and ``report.md`` into ``out``."""
+    from .outputs import write_outputs
+
+    path = Path(config) if config is not None else Path("configs/paper_sim.yaml")
+    if config is None and not path.exists():
+        raise ConfigError("no study config given and configs/paper_sim.yaml is not in the current directory; "
+                          "pass --config PATH")
+    cfg = load_study_config(path)
+    n = rollouts if rollouts is not None else cfg.rollouts
+    if n < 1:
+        raise ConfigError(f"--rollouts must be ≥ 1, got {n}")
+    jobs = study_jobs(cfg, n)
+    t0 = time.perf_counter()
+    results = dict(run_jobs(jobs, workers=workers, progress=progress))
+    elapsed = time.perf_counter() - t0
+    return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, workers=workers,
+                         config_path=str(path))
