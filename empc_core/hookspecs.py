@@ -34,7 +34,7 @@ class EmpcSpec:
 
     @hookspec
     def empc_register_responders(self, register):
-        """Register responders, who answer queries. ``factory(options, context) -> Responder``."""
+        """Register responders, who answer queries. ``factory(options) -> Responder``."""
 
     @hookspec
     def empc_register_observers(self, register):
@@ -42,4 +42,4 @@ class EmpcSpec:
 
     @hookspec
     def empc_register_robots(self, register):
-        """Register robot models. ``factory(**options) -> robot`` (e.g. a kinematic chain)."""
+        """Register robot models. ``factory(**options) -> KinematicChain`` (``load_robot``)."""

@@ -85,10 +85,14 @@ def _engagement_coefficients(seqs: np.ndarray, n_actions: int, step_decay: float
     return p, q
 
 
-def enumerate_solve(problem: MPCProblem) -> Solution:
-    """Evaluate every feasible sequence (in chunks) and return the optimum."""
+def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution:
+    """Evaluate every feasible sequence (in chunks) and return the optimum.
+
+    With ``compile_small`` a problem of at most 4096 sequences reuses its compiled tensors
+    (the cheapest exact method for the small problems the paper's study solves by the ten
+    thousand); otherwise every call enumerates afresh."""
     total = problem.n_actions**problem.horizon
-    if total <= _SMALL:  # small problems recur: compile their sequences once
+    if compile_small and total <= _SMALL:
         seqs, p, q, s = _compiled(problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
         costs = _compiled_cost(problem, p, q, s)
         i = select_best(problem, seqs, costs)

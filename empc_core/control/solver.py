@@ -61,10 +61,30 @@ def select_best(problem: MPCProblem, sequences: np.ndarray, costs: np.ndarray) -
     return int(tied[order[0]])
 
 
-def _default_tail(problem: MPCProblem) -> np.ndarray:
-    """Per step, the feasible action adding the least workload (no query when allowed)."""
-    lag0 = problem.lag_contributions()[0]
-    return np.array([min(np.flatnonzero(row), key=lambda a: (lag0[a], a)) for row in problem.allowed])
+def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w, contrib) -> np.ndarray:
+    """Complete partial sequences (state after step ``l``) greedily, each step taking the
+    feasible action of least stage cost; returns the completed tails, shape (K, L − l − 1).
+    Any feasible completion gives an upper bound; a greedy one gives a tight one cheaply."""
+    n_l = problem.horizon
+    k = g_tk.size
+    g_tk, last, future_w = g_tk.copy(), last.copy(), future_w.copy()
+    tails = np.empty((k, n_l - l - 1), dtype=np.intp)
+    rows = np.arange(k)
+    for m in range(l + 1, n_l):
+        acts = np.flatnonzero(problem.allowed[m])
+        decay = problem.step_decay ** (m - last)
+        queried = acts != 0
+        g = decay[:, None] * g_tk[:, None] + np.where(queried, (1.0 - decay[:, None]) * problem.impacts[acts], 0.0)
+        w = hist_w[m] + future_w[:, m, None] + contrib[0, acts][None, :]
+        stage = problem.w_engagement * (problem.g_des - g) ** 2 + problem.lambda_w * np.maximum(0.0, w - problem.tau_w) ** 2
+        pick = np.argmin(stage, axis=1)
+        a = acts[pick]
+        tails[:, m - l - 1] = a
+        q = a != 0
+        g_tk = np.where(q, g[rows, pick], g_tk)
+        last = np.where(q, m, last)
+        future_w[:, m:] += contrib[: n_l - m, a].T
+    return tails
 
 
 def branch_and_bound(problem: MPCProblem) -> Solution:
@@ -75,7 +95,6 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
     gd, wg, lw, tw = problem.g_des, problem.w_engagement, problem.lambda_w, problem.tau_w
     contrib = problem.lag_contributions()
     hist_w = problem.history_workload()
-    tail = _default_tail(problem)
     query_allowed = problem.allowed.copy()
     query_allowed[:, 0] = False
     k_step = np.where(query_allowed, impacts[None, :], -np.inf).max(axis=1)
@@ -117,7 +136,8 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
         bound = cost + wg * (gap**2).sum(axis=1) + lw * (w_rest**2).sum(axis=1)
 
         probe = np.argsort(bound)[:_UB_PROBES]
-        full = np.concatenate([seqs[probe], np.broadcast_to(tail[l + 1 :], (probe.size, n_l - l - 1))], axis=1)
+        tails = _greedy_completion(problem, l, g_tk[probe], last[probe], future_w[probe], hist_w, contrib)
+        full = np.concatenate([seqs[probe], tails], axis=1)
         upper = min(upper, float(evaluate(problem, full).cost.min()))
         keep = bound <= upper + _REL_TOL * max(1.0, upper)
 

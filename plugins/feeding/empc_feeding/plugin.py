@@ -3,8 +3,9 @@
 from empc_core.hookspecs import hookimpl
 
 from .domain import FeedingDomain, FeedingOptions
+from .robot import kinova_gen3
 
-__all__ = ["empc_register_domains"]
+__all__ = ["empc_register_domains", "empc_register_robots"]
 
 
 def _feeding(options: FeedingOptions, context) -> FeedingDomain:
@@ -17,3 +18,8 @@ _feeding.Options = FeedingOptions
 @hookimpl
 def empc_register_domains(register):
     register("feeding", _feeding)
+
+
+@hookimpl
+def empc_register_robots(register):
+    register("kinova_gen3", kinova_gen3)

@@ -1,0 +1,81 @@
+"""``empc bench``: the exact solver against a vectorised exhaustive search of the same random
+problems, in the same run. Figures are printed, never asserted by timed tests."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from .control.enumeration import enumerate_solve
+from .control.problem import MPCProblem
+from .control.solver import branch_and_bound
+
+__all__ = ["SIZES", "random_problem", "run_bench"]
+
+#: (|A| including the no-query action, L)
+SIZES = ((3, 5), (3, 10), (5, 8), (5, 10))
+_SMALL_SIZES = SIZES[:2]
+_H = 10
+
+
+def random_problem(rng: np.random.Generator, actions: int, horizon: int, kernel: str = "default") -> MPCProblem:
+    """A random E-MPC problem: integer difficulties 1–3, impacts in [0.2, 1], about one step in
+    five forced (a random non-empty subset of the queries allowed), a random history, ``g_tk``,
+    age, ``g_des`` and ``τ_w``; the default kernel (0.025 on every lag) or a general one
+    (independent weights in [0, 0.05] per lag and component)."""
+    loads = np.zeros((actions, 2))
+    loads[1:] = rng.integers(1, 4, size=(actions - 1, 2))
+    impacts = np.r_[0.0, rng.uniform(0.2, 1.0, actions - 1)]
+    allowed = np.ones((horizon, actions), dtype=bool)
+    for l in range(horizon):
+        if rng.random() < 0.2:
+            subset = rng.random(actions) < 0.5
+            subset[0] = False
+            if not subset.any():
+                subset[rng.integers(1, actions)] = True
+            allowed[l] = subset
+    weights = np.full((_H, 2), 0.025) if kernel == "default" else rng.uniform(0.0, 0.05, (_H, 2))
+    history = np.zeros((_H, 2))
+    past = rng.integers(0, _H, size=3)
+    history[past] = rng.integers(0, 3, size=(3, 2))
+    return MPCProblem(
+        loads=loads, impacts=impacts, allowed=allowed, g_tk=float(rng.uniform()), age=int(rng.integers(0, 5)),
+        step_decay=float(np.exp(-0.5)), kernel=weights, bias=0.0, history=history,
+        g_des=float(rng.uniform()), tau_w=float(rng.choice([0.25, 0.5, 0.75, 1.0])), w_engagement=1.0, lambda_w=100.0,
+    )
+
+
+def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random.Generator) -> dict[str, Any]:
+    solver_ms, enum_ms, mismatches = [], [], 0
+    for _ in range(instances):
+        problem = random_problem(rng, actions, horizon, kernel)
+        t0 = time.perf_counter()
+        s = branch_and_bound(problem)
+        t1 = time.perf_counter()
+        e = enumerate_solve(problem, compile_small=False)
+        t2 = time.perf_counter()
+        solver_ms.append((t1 - t0) * 1e3)
+        enum_ms.append((t2 - t1) * 1e3)
+        if abs(s.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)):
+            mismatches += 1
+    sm, em = float(np.median(solver_ms)), float(np.median(enum_ms))
+    return {"actions": actions, "horizon": horizon, "kernel": kernel, "instances": instances,
+            "mismatches": mismatches, "solver_ms_median": round(sm, 4), "enumeration_ms_median": round(em, 4),
+            "speedup": round(em / sm, 2)}
+
+
+def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, progress: bool = False) -> list[dict]:
+    """Rows for every size with the default kernel, and for the two small sizes with a general
+    per-lag kernel. ``instances`` random problems at the small sizes, ``large_instances`` at the
+    large ones (where one enumeration takes seconds)."""
+    rng = np.random.default_rng(seed)
+    plan = [(a, l, "default", instances if (a, l) in _SMALL_SIZES else large_instances) for a, l in SIZES]
+    plan += [(a, l, "general", instances) for a, l in _SMALL_SIZES]
+    rows = []
+    for a, l, kernel, n in plan:
+        if progress:
+            print(f"|A|={a} L={l} kernel={kernel}: {n} instances ...", flush=True)
+        rows.append(_row(a, l, kernel, n, rng))
+    return rows

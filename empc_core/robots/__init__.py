@@ -1,0 +1,33 @@
+"""Robot models (numpy only): serial kinematic chains, inverse kinematics and trajectories.
+
+Plugins register robots through the ``empc_register_robots`` hook; ``load_robot(name)`` builds
+one by its registered name, e.g. ``load_robot("kinova_gen3")`` from the feeding plugin.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .chain import Joint, KinematicChain
+from .ik import IKResult, solve_ik
+from .trajectory import JointTrajectory, TrajectoryError, plan_cartesian_path, plan_joint_motion
+
+__all__ = [
+    "Joint",
+    "KinematicChain",
+    "IKResult",
+    "solve_ik",
+    "JointTrajectory",
+    "TrajectoryError",
+    "plan_joint_motion",
+    "plan_cartesian_path",
+    "load_robot",
+]
+
+
+def load_robot(name: str, **options: Any) -> KinematicChain:
+    """The robot registered as ``name``, built with ``options``; an unknown name lists the
+    registered robots."""
+    from ..plugins import get_registry
+
+    return get_registry().get("robot", name).factory(**options)

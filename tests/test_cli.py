@@ -1,0 +1,147 @@
+"""End to end: the ``empc`` command as a user runs it."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from empc_core.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+METHODS = ["EMPC", "NoWorkloadCst", "NoEngagementTrack", "NoFakeQueries", "AlwaysQuery", "NeverQuery",
+           "TaskConfidenceAware", "WorkloadAware", "Random", "Periodic"]
+METRICS = ["engagement_acc_mean", "engagement_acc_std", "workload_compliance_mean", "workload_compliance_std",
+           "satisfaction_mean", "satisfaction_std", "skill_success_mean"]
+
+
+def _rows(path: Path) -> tuple[list[str], list[dict]]:
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        return reader.fieldnames, list(reader)
+
+
+def test_run_prints_table_and_metrics_and_writes_jsonl(tmp_path, capsys):
+    log = tmp_path / "session.jsonl"
+    assert main(["run", str(ROOT / "configs/feeding.yaml"), "--seed", "3", "--log", str(log)]) == 0
+    out = capsys.readouterr().out
+    for label in ("Skill Success", "Engagement Accuracy", "Workload Compliance", "Satisfaction", "step end"):
+        assert label in out
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert events[0]["event"] == "session_start" and events[0]["seed"] == 3
+    assert events[-1]["event"] == "session_end"
+    steps = [e for e in events if e["event"] == "step_end"]
+    assert [s["t"] for s in steps] == list(range(1, 11))
+    decisions = [e for e in events if e["event"] == "decision"]
+    assert all("planned" in d["explanation"] for d in decisions)
+    # the scripted change of configs/feeding.yaml: g_des 0.5 until step 5, then 0.3
+    assert [s["g_des"] for s in steps] == [0.5] * 5 + [0.3] * 5
+    metrics = events[-1]["metrics"]
+    assert set(metrics) == {"skill_success", "engagement_acc", "workload_compliance", "satisfaction"}
+
+
+def test_log_is_appended_not_overwritten(tmp_path):
+    log = tmp_path / "s.jsonl"
+    cfg = str(ROOT / "configs/feeding.yaml")
+    main(["run", cfg, "--quiet", "--log", str(log)])
+    first = log.read_text().splitlines()
+    main(["run", cfg, "--quiet", "--log", str(log)])
+    lines = log.read_text().splitlines()
+    assert len(lines) == 2 * len(first) and lines[: len(first)] == first
+
+
+def test_run_reports_bad_config_with_file_key_and_value(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("domain: {name: feeding}\nuser: {g_des: 1.5}\n")
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "user.g_des" in err and "1.5" in err and "less than or equal to 1" in err
+
+
+def test_run_unknown_policy_lists_registered(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("domain: {name: feeding}\npolicy: {name: greedy}\n")
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "policy.name" in err and "'greedy'" in err and "empc" in err and "workload_aware" in err
+
+
+def test_plan_explains_decision(capsys):
+    assert main(["plan", str(ROOT / "docs/examples/plan_state.json")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["policy"] == "EMPC"
+    assert out["planned"][0] == out["query"]
+    assert len(out["predicted_engagement"]) == len(out["predicted_workload"]) == 5
+    assert out["cost"] == pytest.approx(sum(out["engagement_cost"]) + sum(out["workload_cost"]))
+
+
+def test_plan_forced_when_confidence_low_and_retries_used(capsys, monkeypatch):
+    state = json.loads((ROOT / "docs/examples/plan_state.json").read_text())
+    state.update(confidence=0.0, attempt=2, g_des=0.0)
+    monkeypatch.setattr(sys, "stdin", __import__("io").StringIO(json.dumps(state)))
+    assert main(["plan", "-"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["forced"] and out["query"] == "draw_points" and out["task_assistive"]
+
+
+def test_plugins_lists_builtins_and_feeding(capsys):
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "feeding" in out and "domains: feeding" in out and "robots: kinova_gen3" in out
+    assert "policies: always_query, empc" in out
+
+
+def test_bench_small_has_no_mismatches(capsys):
+    assert main(["bench", "--json", "--instances", "20", "--large-instances", "1"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    sizes = {(r["actions"], r["horizon"], r["kernel"]) for r in rows}
+    assert {(3, 5, "default"), (3, 10, "default"), (5, 8, "default"), (5, 10, "default"),
+            (3, 5, "general"), (3, 10, "general")} == sizes
+    assert all(r["mismatches"] == 0 for r in rows)
+    assert all({"solver_ms_median", "enumeration_ms_median", "instances"} <= set(r) for r in rows)
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    rc = main(["reproduce", "--out", str(out), "--rollouts", "2", "--config", str(ROOT / "configs/paper_sim.yaml"),
+               "--no-progress"])
+    assert rc == 0
+    return out
+
+
+def test_reproduce_writes_every_artifact(study):
+    for name in ("table1", "fig3a", "fig3b", "fig4a", "fig4b", "figA1", "figA2", "figA3"):
+        assert (study / f"{name}.csv").stat().st_size > 0
+        assert (study / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (study / "report.md").read_text()
+    assert "Table I beside the paper's" in report and "Mann-Whitney" in report and "gamma_scale" in report
+
+
+def test_reproduce_csv_contract(study):
+    header, rows = _rows(study / "table1.csv")
+    assert header == ["g_des", "method", *METRICS]
+    assert sorted({r["method"] for r in rows}) == sorted(METHODS)
+    assert {float(r["g_des"]) for r in rows} == {0.2, 0.5, 0.8}
+    for r in rows:
+        for m in METRICS:
+            assert 0.0 <= float(r[m]) <= 1.0
+    header, rows = _rows(study / "fig3a.csv")
+    assert header == ["g_des", "p_success", "method", *METRICS] and len(rows) == 3 * 5 * 10
+    header, rows = _rows(study / "fig3b.csv")
+    assert header == ["tau_w", "method", *METRICS] and len(rows) == 4 * 10
+    for fig, others in (("fig4a", {"NoFakeQueries"}), ("fig4b", {"Random", "Periodic"})):
+        header, rows = _rows(study / f"{fig}.csv")
+        assert header == ["g_des", "method", "satisfaction_mean", "satisfaction_std", "p_value_vs_EMPC"]
+        assert {r["method"] for r in rows} == {"EMPC"} | others
+        for r in rows:
+            assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC")
+
+
+def test_module_entry_point_runs():
+    res = subprocess.run([sys.executable, "-m", "empc_core.cli", "plugins"], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0 and "feeding" in res.stdout
