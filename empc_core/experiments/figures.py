@@ -51,9 +51,12 @@ def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title="
                 ax.set_title(f"{facet} = {f}")
             if i == len(metrics) - 1:
                 ax.set_xlabel(x)
-    axes[0][-1].legend(fontsize=7, loc="lower right", ncol=1 if len(names) < 6 else 2)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(5, len(names)), fontsize=8,
+               bbox_to_anchor=(0.5, -0.06 if len(names) > 5 else -0.03), title=None if series == "method" else series)
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
     return fig
 
 
@@ -72,7 +75,7 @@ def _bars(header, rows, ref, alpha, title):
     ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
     ax.set_ylim(0, 1.1)
     ax.set_ylabel("Satisfaction")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title + f"  (* p < {alpha} vs {ref}, Mann-Whitney U)", fontsize=9)
     return fig
 
@@ -95,7 +98,9 @@ def _table1(cfg, header, rows):
         ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
         ax.set_title(_LABEL[m] + " (black: the paper)")
         ax.set_ylim(0, 1.05)
-    axes[0].legend(fontsize=6, ncol=2, loc="lower left")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, -0.08))
+    fig.tight_layout()
     return fig
 
 

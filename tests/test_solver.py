@@ -1,0 +1,318 @@
+"""The exact E-MPC optimisation (paper eq. 5–7, paper-notes §4) against a brute force."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from empc_core.control import MPCProblem, branch_and_bound, enumerate_solve, evaluate, solve
+from empc_core.control import enumeration
+from empc_core.errors import ConfigError, InfeasibleProblemError
+
+A = math.exp(-0.5)
+SOLVERS = {"branch_and_bound": branch_and_bound, "enumerate_solve": enumerate_solve, "solve": solve}
+
+
+# ---------------------------------------------------------------- the reference, in plain Python
+
+
+def sequence_cost(p: MPCProblem, seq) -> float:
+    """The paper's cost of one action sequence, written out step by step with Python floats."""
+    loads = p.loads.tolist()
+    impacts = p.impacts.tolist()
+    kernel = p.kernel.tolist()
+    history = p.history.tolist()
+    g_tk, age = float(p.g_tk), int(p.age)
+    total = 0.0
+    for l, act in enumerate(seq):
+        # eq. 1
+        a = p.step_decay**age
+        if act != 0:
+            g = a * g_tk + (1.0 - a) * impacts[act]
+            g_tk, age = g, 1
+        else:
+            g = a * g_tk
+            age += 1
+        # eq. 3 at task step t + l: lag j looks at step t + l − j
+        w = float(p.bias)
+        for j, (wd, wrd) in enumerate(kernel):
+            i = l - j
+            if i > 0:
+                qd, qrd = loads[seq[i]]
+            elif i == 0:
+                qd = loads[seq[0]][0] + history[0][0]
+                qrd = loads[seq[0]][1] + history[0][1]
+            else:
+                qd, qrd = history[-i]
+            w += wd * qd + wrd * qrd
+        total += p.w_engagement * (p.g_des - g) ** 2 + p.lambda_w * max(0.0, w - p.tau_w) ** 2
+    return total
+
+
+def brute_force(p: MPCProblem) -> dict[tuple, float]:
+    """Cost of every feasible sequence."""
+    allowed = p.allowed.tolist()
+    out = {}
+    for seq in itertools.product(range(p.n_actions), repeat=p.horizon):
+        if all(allowed[l][a] for l, a in enumerate(seq)):
+            out[seq] = sequence_cost(p, seq)
+    return out
+
+
+def random_problem(rng: np.random.Generator, n_actions=None, horizon=None) -> MPCProblem:
+    n_a = int(rng.integers(2, 5)) if n_actions is None else n_actions
+    n_l = int(rng.integers(1, 7)) if horizon is None else horizon
+    loads = np.vstack([[0.0, 0.0], rng.choice([0.5, 1.0, 2.0, 3.0], size=(n_a - 1, 2))])
+    if rng.random() < 0.5:
+        loads[1:] = rng.uniform(0.0, 3.0, (n_a - 1, 2))
+    impacts = np.r_[0.0, rng.uniform(0.0, 1.0, n_a - 1)]
+    allowed = np.ones((n_l, n_a), dtype=bool)
+    for l in range(n_l):
+        if rng.random() < 0.3:  # a forced step: only some queries
+            allowed[l, 0] = False
+            subset = rng.random(n_a - 1) < 0.5
+            subset[rng.integers(n_a - 1)] = True
+            allowed[l, 1:] = subset
+        elif rng.random() < 0.2:  # some query types infeasible here
+            allowed[l, 1:] = rng.random(n_a - 1) < 0.5
+    h = int(rng.integers(1, 9))
+    if rng.random() < 0.5:
+        kernel = np.full((h, 2), float(rng.choice([0.025, rng.uniform(0.0, 0.2)])))
+    else:
+        kernel = rng.uniform(0.0, 0.15, (h, 2))
+    history = rng.choice([0.0, 1.0, 2.0, 3.0], size=(h, 2)) * (rng.random((h, 1)) < 0.5)
+    variant = rng.integers(4)
+    return MPCProblem(
+        loads=loads,
+        impacts=impacts,
+        allowed=allowed,
+        g_tk=float(rng.uniform(0, 1)),
+        age=int(rng.integers(0, 5)),
+        step_decay=A if rng.random() < 0.5 else float(rng.uniform(0.2, 1.0)),
+        kernel=kernel,
+        bias=float(rng.uniform(0.0, 0.3)) if rng.random() < 0.5 else 0.0,
+        history=history,
+        g_des=float(rng.uniform(0, 1)),
+        tau_w=float(rng.uniform(0, 1)),
+        w_engagement=0.0 if variant == 1 else 1.0,
+        lambda_w=0.0 if variant == 2 else (float(rng.uniform(1, 200)) if variant == 3 else 100.0),
+    )
+
+
+def check_optimal(problem: MPCProblem, solution, costs: dict) -> None:
+    best = min(costs.values())
+    tol = 1e-9 * max(1.0, abs(best))
+    assert solution.sequence in costs, "the solution must be feasible"
+    assert len(solution.sequence) == problem.horizon
+    assert solution.cost == pytest.approx(best, abs=tol)
+    assert costs[solution.sequence] == pytest.approx(best, abs=tol)
+    # when the first action of the optimum is unique by a clear margin, it is the one chosen
+    firsts = {}
+    for seq, c in costs.items():
+        firsts[seq[0]] = min(firsts.get(seq[0], math.inf), c)
+    ranked = sorted(firsts.items(), key=lambda kv: kv[1])
+    if len(ranked) == 1 or ranked[1][1] > ranked[0][1] + 1e-7:
+        assert solution.first == ranked[0][0]
+
+
+# ---------------------------------------------------------------- against the brute force
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_optimal_on_random_instances(solver):
+    rng = np.random.default_rng(20240611)
+    fn = SOLVERS[solver]
+    for _ in range(320):
+        problem = random_problem(rng)
+        check_optimal(problem, fn(problem), brute_force(problem))
+
+
+def test_evaluate_matches_the_plain_cost():
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        problem = random_problem(rng)
+        costs = brute_force(problem)
+        seqs = np.array(list(costs))
+        ev = evaluate(problem, seqs)
+        np.testing.assert_allclose(ev.cost, list(costs.values()), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ev.cost, ev.engagement_cost.sum(axis=1) + ev.workload_cost.sum(axis=1))
+
+
+def test_enumeration_in_chunks(monkeypatch):
+    # force the chunked path (no compiled tensors, tiny chunks) so chunk results are merged
+    monkeypatch.setattr(enumeration, "_SMALL", 0)
+    monkeypatch.setattr(enumeration, "_CHUNK", 7)
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        problem = random_problem(rng)
+        check_optimal(problem, enumeration.enumerate_solve(problem), brute_force(problem))
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_larger_instances(solver):
+    # A^L > 4096: enumeration chunks, solve() dispatches to branch and bound
+    rng = np.random.default_rng(99)
+    for _ in range(3):
+        problem = random_problem(rng, n_actions=5, horizon=6)
+        check_optimal(problem, SOLVERS[solver](problem), brute_force(problem))
+
+
+# ---------------------------------------------------------------- ties
+
+
+def tie_problem(allowed, loads=((0, 0), (1, 1), (2, 2)), impacts=(0.0, 0.5, 1.0), **kw) -> MPCProblem:
+    base = dict(
+        loads=np.array(loads, dtype=float),
+        impacts=np.array(impacts),
+        allowed=np.array(allowed, dtype=bool),
+        g_tk=0.1,
+        age=1,
+        step_decay=A,
+        kernel=np.full((10, 2), 0.025),
+        bias=0.0,
+        history=np.zeros((10, 2)),
+        g_des=0.5,
+        tau_w=1.0,
+        w_engagement=0.0,
+    )
+    return MPCProblem(**(base | kw))
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("horizon", [1, 3, 5])
+def test_ties_go_to_no_query_first(solver, horizon):
+    # w_engagement = 0 and τ_w = 1 (never reached): every sequence costs 0
+    problem = tie_problem(np.ones((horizon, 3)))
+    sol = SOLVERS[solver](problem)
+    assert sol.cost == 0.0
+    assert sol.first == 0
+    # λ_w = 0 as well: still a tie, still no query
+    sol = SOLVERS[solver](tie_problem(np.ones((horizon, 3)), lambda_w=0.0, tau_w=0.0))
+    assert sol.first == 0
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_forced_tie_goes_to_the_query_adding_least_workload(solver):
+    # first step forced: both queries tie (cost 0), the easy one adds 0.05 < 0.10
+    allowed = [[False, True, True], [True, True, True]]
+    sol = SOLVERS[solver](tie_problem(allowed, loads=((0, 0), (2, 2), (1, 1)), impacts=(0.0, 1.0, 0.5)))
+    assert sol.first == 2
+    assert sol.sequence[1] == 0
+
+
+# ---------------------------------------------------------------- a hand-worked instance
+
+
+def hand_problem(tau_w: float) -> MPCProblem:
+    return MPCProblem(
+        loads=np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
+        impacts=np.array([0.0, 0.5, 1.0]),
+        allowed=np.ones((1, 3), dtype=bool),
+        g_tk=0.1,
+        age=1,
+        step_decay=A,
+        kernel=np.full((10, 2), 0.025),
+        bias=0.0,
+        history=np.zeros((10, 2)),
+        g_des=0.8,
+        tau_w=tau_w,
+    )
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_single_step_by_hand(solver):
+    # a = e^{−0.5} = 0.6065306597, g_tk = 0.1, age 1, g_des = 0.8
+    # no query:  g = 0.1·a                          = 0.0606530660, cost = 0.7393469² = 0.5466339
+    # easy:      g = 0.0606530660 + 0.3934693403·0.5 = 0.2573877361, cost = 0.5426123² = 0.2944281
+    # hard:      g = 0.0606530660 + 0.3934693403     = 0.4541224063, cost = 0.3458776² = 0.1196313
+    # w = 0.05 (easy) or 0.10 (hard), both below τ_w = 0.5: no workload cost
+    g = {0: 0.1 * A, 1: 0.1 * A + (1 - A) * 0.5, 2: 0.1 * A + (1 - A) * 1.0}
+    assert g[0] == pytest.approx(0.0606530660, abs=1e-10)
+    assert g[1] == pytest.approx(0.2573877361, abs=1e-10)
+    assert g[2] == pytest.approx(0.4541224063, abs=1e-10)
+    cost = {a: (0.8 - g[a]) ** 2 for a in g}
+    assert cost[0] == pytest.approx(0.5466339, abs=1e-7)
+    assert cost[1] == pytest.approx(0.2944281, abs=1e-7)
+    assert cost[2] == pytest.approx(0.1196313, abs=1e-7)
+    sol = SOLVERS[solver](hand_problem(tau_w=0.5))
+    assert sol.sequence == (2,)
+    assert sol.cost == pytest.approx(cost[2], abs=1e-12)
+
+    # τ_w = 0.06: the hard query costs 100·(0.10 − 0.06)² = 0.16 more → 0.2796313,
+    # the easy one nothing (0.05 ≤ 0.06) → 0.2944281; the hard query still wins
+    sol = SOLVERS[solver](hand_problem(tau_w=0.06))
+    assert sol.sequence == (2,)
+    assert sol.cost == pytest.approx(cost[2] + 0.16, abs=1e-12)
+
+    # τ_w = 0.03: hard costs 100·0.07² = 0.49 more → 0.6096313, easy 100·0.02² = 0.04 more →
+    # 0.3344281, no query 0.5466339: the easy query wins
+    sol = SOLVERS[solver](hand_problem(tau_w=0.03))
+    assert sol.sequence == (1,)
+    assert sol.cost == pytest.approx(cost[1] + 0.04, abs=1e-12)
+
+    # τ_w = 0: hard +1.0 → 1.1196313, easy +0.25 → 0.5444281 < 0.5466339: easy still (just) wins
+    sol = SOLVERS[solver](hand_problem(tau_w=0.0))
+    assert sol.sequence == (1,)
+    assert sol.cost == pytest.approx(cost[1] + 0.25, abs=1e-12)
+
+
+# ---------------------------------------------------------------- errors
+
+
+def valid_kwargs(**kw) -> dict:
+    base = dict(
+        loads=np.array([[0.0, 0.0], [1.0, 1.0]]),
+        impacts=np.array([0.0, 0.5]),
+        allowed=np.ones((2, 2), dtype=bool),
+        g_tk=0.1,
+        age=1,
+        step_decay=A,
+        kernel=np.full((3, 2), 0.025),
+        bias=0.0,
+        history=np.zeros((3, 2)),
+        g_des=0.5,
+        tau_w=0.5,
+    )
+    return base | kw
+
+
+def test_infeasible_problem_raises():
+    allowed = np.array([[True, True], [False, False], [True, False]])
+    with pytest.raises(InfeasibleProblemError, match="prediction step 1"):
+        MPCProblem(**valid_kwargs(allowed=allowed))
+
+
+def test_infeasible_is_not_a_config_error():
+    assert not issubclass(InfeasibleProblemError, ConfigError)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"loads": np.array([[1.0, 0.0], [1.0, 1.0]])}, "row 0 = \\[0, 0\\]"),
+        ({"loads": np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])}, "loads must have shape \\(A, 2\\)"),
+        ({"loads": np.array([[0.0, 0.0], [-1.0, 1.0]])}, "must be ≥ 0"),
+        ({"impacts": np.array([0.0, 1.5])}, "impacts must have shape \\(2,\\) with values in \\[0, 1\\]"),
+        ({"impacts": np.array([0.0, 0.5, 0.5])}, "impacts must have shape \\(2,\\)"),
+        ({"allowed": np.ones((2, 3), dtype=bool)}, "allowed must have shape \\(L, 2\\)"),
+        ({"allowed": np.ones((0, 2), dtype=bool)}, "allowed must have shape"),
+        ({"kernel": np.full((3, 2), -0.1)}, "kernel must have shape \\(H, 2\\) with weights ≥ 0"),
+        ({"history": np.zeros((4, 2))}, "history must have the kernel's shape \\(3, 2\\)"),
+        ({"g_tk": 1.2}, "g_tk and g_des must lie in \\[0, 1\\]"),
+        ({"g_des": -0.1}, "g_tk and g_des must lie in \\[0, 1\\]"),
+        ({"age": -1}, "age must be ≥ 0"),
+        ({"step_decay": 0.0}, "step_decay in \\(0, 1\\]"),
+        ({"step_decay": 1.5}, "step_decay in \\(0, 1\\]"),
+    ],
+)
+def test_problem_validation(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        MPCProblem(**valid_kwargs(**kw))
+
+
+def test_problem_arrays_are_read_only():
+    p = MPCProblem(**valid_kwargs())
+    for arr in (p.loads, p.impacts, p.allowed, p.kernel, p.history):
+        with pytest.raises(ValueError):
+            arr.flat[0] = 1
