@@ -11,7 +11,6 @@ from .errors import EmpcError
 
 __all__ = ["main"]
 
-PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers", "robot": "robots"}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -41,7 +40,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_plugins(args: argparse.Namespace) -> int:
-    from .plugins import KINDS, get_registry
+    from .plugins import KINDS, PLURAL, get_registry
 
     reg = get_registry()
     if args.json:

@@ -62,27 +62,37 @@ class WorkloadConfig(_Strict):
     )
     bias: float = Field(description="γ·w_init + w_0")
 
-    @model_validator(mode="after")
-    def _shape(self) -> "WorkloadConfig":
-        self.kernel()
-        return self
+    @field_validator("weights")
+    @classmethod
+    def _shape(cls, weights, info):
+        horizon = info.data.get("horizon")
+        if horizon is not None:
+            _kernel(weights, horizon)
+        return weights
 
     def kernel(self) -> np.ndarray:
         """The per-lag weights as shape (H, 2)."""
-        w = np.asarray(self.weights, dtype=float)
-        if w.ndim == 0:
-            k = np.full((self.horizon, 2), float(w))
-        elif w.ndim == 1 and w.shape[0] == self.horizon:
-            k = np.repeat(w[:, None], 2, axis=1)
-        elif w.ndim == 2 and w.shape == (self.horizon, 2):
-            k = w
-        else:
-            raise ValueError(
-                f"weights must be one number, {self.horizon} numbers or {self.horizon} pairs (horizon = {self.horizon}); got shape {w.shape}"
-            )
-        if np.any(k < 0):
-            raise ValueError("weights must be ≥ 0")
-        return k
+        return _kernel(self.weights, self.horizon)
+
+
+def _kernel(weights, horizon: int) -> np.ndarray:
+    try:
+        w = np.asarray(weights, dtype=float)
+    except ValueError:
+        raise ValueError(f"weights must be one number, {horizon} numbers or {horizon} pairs (horizon = {horizon})") from None
+    if w.ndim == 0:
+        k = np.full((horizon, 2), float(w))
+    elif w.ndim == 1 and w.shape[0] == horizon:
+        k = np.repeat(w[:, None], 2, axis=1)
+    elif w.ndim == 2 and w.shape == (horizon, 2):
+        k = w
+    else:
+        raise ValueError(
+            f"weights must be one number, {horizon} numbers or {horizon} pairs (horizon = {horizon}); got shape {w.shape}"
+        )
+    if np.any(k < 0):
+        raise ValueError("weights must be ≥ 0")
+    return k
 
 
 class GDesChange(_Strict):
@@ -149,8 +159,10 @@ def format_validation_error(exc: ValidationError, source: str, prefix: str = "",
             msg = f"unknown key {loc[-1]!r}" + (f"; allowed keys: {', '.join(allowed)}" if allowed else "")
             lines.append(f"{source}: {path}: {msg}")
             continue
-        got = err.get("input")
-        lines.append(f"{source}: {path}: {msg} (got {got!r})")
+        if err["type"] == "missing":
+            lines.append(f"{source}: {path}: {msg}")
+            continue
+        lines.append(f"{source}: {path}: {msg} (got {err.get('input')!r})")
     return "\n".join(lines)
 
 

@@ -17,7 +17,7 @@ import pluggy
 from . import hookspecs
 from .errors import RegistryError
 
-__all__ = ["KINDS", "Entry", "PluginInfo", "Registry", "get_registry", "reset_registry"]
+__all__ = ["KINDS", "PLURAL", "Entry", "PluginInfo", "Registry", "get_registry", "reset_registry"]
 
 #: Registry kinds and the hook that fills each.
 KINDS = {
@@ -27,6 +27,9 @@ KINDS = {
     "observer": "empc_register_observers",
     "robot": "empc_register_robots",
 }
+
+PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
+          "robot": "robots"}
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,7 @@ class Registry:
             return self._entries[kind][name]
         except KeyError:
             known = ", ".join(self.names(kind)) or "none"
-            raise RegistryError(f"unknown {kind} {name!r}; registered {kind}s: {known}") from None
+            raise RegistryError(f"unknown {kind} {name!r}; registered {PLURAL[kind]}: {known}") from None
 
     def create(self, kind: str, name: str, options: Any = None, *args: Any) -> Any:
         """Build ``name`` of ``kind``: validate ``options`` with the factory's ``Options`` model

@@ -39,6 +39,10 @@ class SimulatedUser:
         self.options = options
         self.rng = np.random.default_rng(options.seed)
 
+    def reset(self, seed: int) -> None:
+        """Start a run: the persona's draws depend on its own seed and the run's."""
+        self.rng = np.random.default_rng([self.options.seed, seed])
+
     def ask(self, request: QueryRequest) -> Answer:
         o = self.options
         truth = request.truth

@@ -21,7 +21,10 @@ __all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord",
 
 
 class Responder(Protocol):
-    """Who answers queries: a simulated persona, a browser tablet, a terminal."""
+    """Who answers queries: a simulated persona, a browser tablet, a terminal.
+
+    A responder with randomness of its own may also define ``reset(seed: int)``; the session
+    calls it at the start of every run so that a run depends on its seed alone."""
 
     def ask(self, request: QueryRequest) -> Answer | None:
         """The answer to ``request``; ``None`` when none came (the attempt runs unassisted)."""
@@ -133,6 +136,9 @@ class Session:
         seeds = np.random.SeedSequence(self.seed)
         plan_rng, policy_rng, user_rng = (np.random.default_rng(s) for s in seeds.spawn(3))
         self.policy.reset(self.seed)
+        reset = getattr(self.responder, "reset", None)
+        if reset is not None:
+            reset(int(user_rng.integers(2**63)))
         plan = self.domain.task_plan(plan_rng)
         skills = [s.skill for s in plan]
         predicted = [self.domain.confidence_model.predict(s) for s in plan]

@@ -103,6 +103,15 @@ def test_step_record_invariants(policy, sections, seed):
     assert result.metrics.skill_success == pytest.approx(np.mean(arrays["success"]))
 
 
+def test_calibrated_impacts_drive_the_engagement():
+    # the hard query asked at every step with K = 0.8: g_t − 0.8 = a^t (0.1 − 0.8)
+    result = session("always_query", user={"impacts": {"draw_points": 0.8}}).run()
+    a = math.exp(-0.5)
+    for s in result.steps:
+        assert s.queries[0] == "draw_points"
+        assert s.engagement == pytest.approx(0.8 + a**s.t * (0.1 - 0.8), abs=1e-12)
+
+
 def test_forced_decisions_are_assisted_and_succeed():
     # p_assisted = 1: a forced (task-assistive) query always makes the attempt succeed
     n_forced = 0
@@ -126,6 +135,18 @@ def test_same_seed_same_run():
     s = session("empc", seed=3)
     assert s.run().steps == s.run().steps
     assert s.run(seed=4).steps == session("empc", seed=4).run().steps
+
+
+def test_same_seed_same_run_when_answers_matter():
+    # make the multiple-choice question task-assistive and let the simulated user err half the
+    # time: a wrong answer leaves the attempt unassisted, so the user's draws decide outcomes
+    s = session(
+        "always_query",
+        domain={"options": {"p_success": 0.3, "queries": {"shape_mcq": {"assists": ["skewer", "scoop", "twirl"]}}}},
+        responder={"options": {"choice_error": 0.5}},
+    )
+    runs = [tuple(r.success for r in s.run(seed=0).steps) for _ in range(4)]
+    assert len(set(runs)) == 1
 
 
 def test_different_seeds_differ():

@@ -201,6 +201,17 @@ def test_forced_tie_goes_to_the_query_adding_least_workload(solver):
     assert sol.sequence[1] == 0
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("horizon", [1, 3, 7])
+def test_identical_query_types_tie_to_the_lower_index(solver, horizon):
+    # actions 1 and 2 are the same query: every optimum has a twin; the lower index wins
+    problem = tie_problem(np.ones((horizon, 3)), loads=((0, 0), (1, 1), (1, 1)), impacts=(0.0, 0.7, 0.7),
+                          w_engagement=1.0, g_des=0.9)
+    sol = SOLVERS[solver](problem)
+    assert 2 not in sol.sequence
+    assert sol.first == 1
+
+
 # ---------------------------------------------------------------- a hand-worked instance
 
 
@@ -308,6 +319,12 @@ def test_infeasible_is_not_a_config_error():
 )
 def test_problem_validation(kw, match):
     with pytest.raises(ConfigError, match=match):
+        MPCProblem(**valid_kwargs(**kw))
+
+
+@pytest.mark.parametrize("kw", [{"lambda_w": -100.0}, {"w_engagement": -1.0}])
+def test_negative_cost_weights_are_rejected(kw):
+    with pytest.raises(ConfigError):
         MPCProblem(**valid_kwargs(**kw))
 
 

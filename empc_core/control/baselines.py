@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from pydantic import BaseModel, ConfigDict, Field
 
 from .policy import Decision, DecisionState, Policy
@@ -36,7 +38,7 @@ class NeverQuery(Policy):
     name = "NeverQuery"
 
     def decide(self, state: DecisionState) -> Decision:
-        return Decision(None)
+        return Decision(None, forced=state.forced)
 
 
 class TaskConfidenceAware(Policy):
@@ -87,13 +89,13 @@ class RandomQuery(Policy):
 
 
 class Periodic(Policy):
-    """Asks every ``round(1/g_des)`` steps (a type drawn uniformly from the feasible ones) at the
+    """Asks every ``round(1/g_des)`` steps (halves round up) (a type drawn uniformly from the feasible ones) at the
     step's first attempt; otherwise only when the task-success constraint forces it."""
 
     name = "Periodic"
 
     def decide(self, state: DecisionState) -> Decision:
-        period = max(1, round(1.0 / state.g_des)) if state.g_des > 0 else 0
+        period = max(1, math.floor(1.0 / state.g_des + 0.5)) if state.g_des > 0 else 0
         if state.attempt == 0 and period and state.t % period == 0:
             return _random_query(state)
         return _assist(state) if state.forced else Decision(None)

@@ -17,7 +17,7 @@ __all__ = ["EMPCOptions", "EMPC"]
 
 
 class EMPCOptions(BaseModel):
-    """Options of E-MPC; the defaults live in ``empc_core/defaults/run.yaml``."""
+    """Options of E-MPC; the paper's values are the defaults of ``empc_core/defaults/policies.yaml``."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -103,6 +103,8 @@ class EMPC(Policy):
     def decide(self, state: DecisionState) -> Decision:
         key = self._key(state) if self.options.cache_size else None
         sequence = _SOLUTIONS.get(key) if key is not None else None
+        if sequence is not None:
+            _SOLUTIONS.move_to_end(key)
         problem = actions = None
         if sequence is None:
             problem, actions = self.problem(state)

@@ -75,6 +75,8 @@ class MPCProblem:
             raise ConfigError(f"history must have the kernel's shape {kernel.shape}, got {history.shape}")
         if not 0.0 <= self.g_tk <= 1.0 or not 0.0 <= self.g_des <= 1.0:
             raise ConfigError(f"g_tk and g_des must lie in [0, 1], got {self.g_tk}, {self.g_des}")
+        if self.w_engagement < 0 or self.lambda_w < 0:
+            raise ConfigError(f"cost weights must be ≥ 0, got w_engagement={self.w_engagement}, lambda_w={self.lambda_w}")
         if self.age < 0 or not 0.0 < self.step_decay <= 1.0:
             raise ConfigError("age must be ≥ 0 and step_decay in (0, 1]")
         if not allowed.any(axis=1).all():
