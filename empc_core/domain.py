@@ -290,7 +290,10 @@ class Domain(ABC):
 
     @abstractmethod
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
-        """Perceive and set up attempt ``index`` (0-based) of ``step``."""
+        """Perceive and set up attempt ``index`` (0-based) of ``step``.
+
+        ``rng`` here, in the confidence model and in :meth:`execute` is the attempt's world
+        stream, the same for every policy; draw from it during the call, never keep it."""
 
     @abstractmethod
     def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:

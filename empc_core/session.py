@@ -16,6 +16,7 @@ from .control.policy import DecisionState, Policy
 from .domain import Answer, Domain, QueryRequest
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
+from .streams import KeyedStream
 
 __all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord", "SessionResult", "Session"]
 
@@ -118,6 +119,9 @@ class Session:
         self.queries = domain.queries.with_impacts(user.impacts)
         self._estimator_factory = engagement_estimator
         self._g_des_request: float | None = None
+        self._world = KeyedStream("world")
+        self._plan_stream = KeyedStream("plan")
+        self._policy_stream = KeyedStream("policy")
 
     def request_g_des(self, g_des: float) -> None:
         """Change ``g_des`` from the next decision on (e.g. a slider on the tablet)."""
@@ -133,13 +137,12 @@ class Session:
         """Run the task once; ``seed`` (default: the session's) seeds every random draw."""
         if seed is not None:
             self.seed = seed
-        seeds = np.random.SeedSequence(self.seed)
-        plan_rng, policy_rng, user_rng = (np.random.default_rng(s) for s in seeds.spawn(3))
+        policy_rng = self._policy_stream.stream(self.seed)
         self.policy.reset(self.seed)
         reset = getattr(self.responder, "reset", None)
         if reset is not None:
-            reset(int(user_rng.integers(2**63)))
-        plan = self.domain.task_plan(plan_rng)
+            reset(self._world.seed_for(self.seed, -1) >> 64)
+        plan = self.domain.task_plan(self._plan_stream.stream(self.seed))
         skills = [s.skill for s in plan]
         predicted = [self.domain.confidence_model.predict(s) for s in plan]
         engagement = self._estimator_factory(self.engagement_params)
@@ -165,7 +168,7 @@ class Session:
                     self._g_des_request = None
                 # Common random numbers: the world draws the same per (seed, step, attempt)
                 # whatever the policy does, so methods are compared on equal footing.
-                world = np.random.default_rng([self.seed, t, r])
+                world = self._world.stream(self.seed, t, r)
                 attempt = self.domain.prepare_attempt(step, r, world)
                 confidence = float(self.domain.confidence_model.confidence(attempt, world))
                 state = DecisionState(

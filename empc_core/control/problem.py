@@ -97,19 +97,27 @@ class MPCProblem:
 
     def lag_contributions(self) -> np.ndarray:
         """``C[d, a] = w_dᵀ q_a``: what action ``a`` adds to the workload ``d`` steps later,
-        shape (L, A) (zero beyond the kernel's length)."""
-        c = np.zeros((self.horizon, self.n_actions))
-        n = min(self.horizon, self.kernel.shape[0])
-        c[:n] = self.kernel[:n] @ self.loads.T
+        shape (L, A) (zero beyond the kernel's length); read-only, computed once."""
+        c = self.__dict__.get("_lag")
+        if c is None:
+            c = np.zeros((self.horizon, self.n_actions))
+            n = min(self.horizon, self.kernel.shape[0])
+            c[:n] = self.kernel[:n] @ self.loads.T
+            c.setflags(write=False)
+            self.__dict__["_lag"] = c
         return c
 
     def history_workload(self) -> np.ndarray:
         """Workload at each prediction step from the past alone (plus the bias), shape (L,):
-        ``bias + Σ_m w_{l+m}ᵀ history[m]``."""
-        h = self.kernel.shape[0]
-        out = np.full(self.horizon, self.bias)
-        for l in range(min(self.horizon, h)):
-            out[l] += float(np.sum(self.kernel[l:] * self.history[: h - l]))
+        ``bias + Σ_m w_{l+m}ᵀ history[m]``; read-only, computed once."""
+        out = self.__dict__.get("_hist_w")
+        if out is None:
+            products = self.kernel @ self.history.T  # [j, m] = w_jᵀ history[m]
+            n = min(self.horizon, self.kernel.shape[0])
+            out = np.full(self.horizon, self.bias)
+            out[:n] += [products.diagonal(-l).sum() for l in range(n)]
+            out.setflags(write=False)
+            self.__dict__["_hist_w"] = out
         return out
 
 
