@@ -1,0 +1,65 @@
+"""Plugin discovery: a broken plugin is reported with its name and reason and breaks nothing."""
+
+from __future__ import annotations
+
+import types
+
+from empc_core.hookspecs import hookimpl
+from empc_core.plugins import Registry, _load
+
+
+class FakeEntryPoint:
+    def __init__(self, name, target=None, error=None):
+        self.name, self.value, self.dist = name, f"{name}.plugin", None
+        self._target, self._error = target, error
+
+    def load(self):
+        if self._error:
+            raise self._error
+        return self._target
+
+
+def _plugin(**hooks):
+    mod = types.ModuleType("fake_plugin")
+    for name, fn in hooks.items():
+        setattr(mod, name, hookimpl(fn))
+    return mod
+
+
+def test_import_error_is_reported_and_others_load():
+    reg = Registry()
+    ok = _plugin(empc_register_domains=lambda register: register("toy", lambda o, c: None))
+    _load(reg, [FakeEntryPoint("broken", error=ImportError("No module named 'missing_dep'")),
+                FakeEntryPoint("toy", ok)])
+    assert reg.plugins["broken"].error == "import failed: ImportError: No module named 'missing_dep'"
+    assert reg.names("domain") == ["toy"]
+    assert "empc" in reg.names("policy")
+    assert [p.name for p in reg.failures] == ["broken"]
+
+
+def test_hook_exception_is_reported_with_the_hook():
+    reg = Registry()
+
+    def boom(register):
+        raise RuntimeError("cannot find the camera")
+
+    _load(reg, [FakeEntryPoint("camera", _plugin(empc_register_observers=boom))])
+    err = reg.plugins["camera"].error
+    assert err == "hook empc_register_observers raised RuntimeError: cannot find the camera"
+    assert "jsonl" in reg.names("observer")
+
+
+def test_duplicate_name_from_a_plugin_is_refused_naming_both():
+    reg = Registry()
+    dup = _plugin(empc_register_policies=lambda register: register("empc", lambda o: None))
+    _load(reg, [FakeEntryPoint("copycat", dup)])
+    assert "policy 'empc' is registered twice: by 'empc' and by 'copycat'" in reg.plugins["copycat"].error
+    assert reg.get("policy", "empc").plugin == "empc"
+
+
+def test_registers_lists_what_each_plugin_added():
+    reg = Registry()
+    ok = _plugin(empc_register_domains=lambda register: register("toy", lambda o, c: None),
+                 empc_register_robots=lambda register: register("arm", lambda: None))
+    _load(reg, [FakeEntryPoint("toy", ok)])
+    assert reg.plugins["toy"].registers == {"domain": ["toy"], "robot": ["arm"]}
