@@ -9,6 +9,7 @@ confidence draws (common random numbers).
 from __future__ import annotations
 
 import copy
+import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -216,8 +217,20 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
     if n < 1:
         raise ConfigError(f"--rollouts must be ≥ 1, got {n}")
     jobs = study_jobs(cfg, n)
+    # A sweep value equal to the base (e.g. λ_g = 1/60) repeats a main-grid job: run it once.
+    same: dict[str, list[tuple]] = {}
+    unique: list[Job] = []
+    for job in jobs:
+        keys = same.setdefault(json.dumps(job.run, sort_keys=True), [])
+        if not keys:
+            unique.append(job)
+        keys.append(job.key)
+    aliases = {keys[0]: keys for keys in same.values()}
     t0 = time.perf_counter()
-    results = dict(run_jobs(jobs, workers=workers, progress=progress))
+    results = {}
+    for key, values in run_jobs(unique, workers=workers, progress=progress):
+        for alias in aliases[key]:
+            results[alias] = values
     elapsed = time.perf_counter() - t0
     return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, workers=workers,
                          config_path=str(path))
