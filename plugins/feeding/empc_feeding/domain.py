@@ -1,9 +1,14 @@
 """Robot-assisted bite acquisition (paper section VI): skewer, scoop and twirl, a hard drawing
 query that assists every skill and an easy shape question that only engages.
 
-This is the abstract form used by the paper's simulation study: an attempt succeeds without help
-with probability ``p_success``, the confidence is a noisy binary estimate of that outcome
-(TPR/FPR), and a task-assistive answer makes the attempt succeed with ``p_assisted``.
+The options select one of two models of the robot (``model``):
+
+* ``abstract`` (the default, the paper's simulation study): an attempt succeeds without help
+  with probability ``p_success``, the confidence is a noisy binary estimate of that outcome
+  (TPR/FPR), and a task-assistive answer makes the attempt succeed with ``p_assisted``. This
+  module holds it.
+* ``embodied``: a plate of food, a skill-parameter estimator with Monte-Carlo-dropout confidence,
+  arm motions planned with IK and success decided by geometry (:mod:`empc_feeding.embodied`).
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from typing import Any, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from empc_core.domain import (
     Answer,
@@ -33,7 +38,15 @@ from empc_core.domain import (
     TaskStep,
 )
 
-__all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_defaults"]
+from .acquisition import AcquisitionOptions
+from .execution import ExecutionOptions, placement_problems
+from .geometry import GeometryOptions
+from .perception import PerceptionOptions
+from .plates import FoodType, Plate, plates_file, resolve_plate
+from .render import RenderOptions
+
+__all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_defaults", "feeding_library",
+           "feeding_prompt"]
 
 
 @lru_cache(maxsize=None)
@@ -42,8 +55,8 @@ def _parsed_defaults() -> dict[str, Any]:
 
 
 def feeding_defaults() -> dict[str, Any]:
-    """A fresh copy of ``defaults.yaml``."""
-    return copy.deepcopy(_parsed_defaults())
+    """A fresh copy of ``defaults.yaml`` with the food types of ``plates.yaml``."""
+    return {**copy.deepcopy(_parsed_defaults()), "food_types": plates_file()["food_types"]}
 
 
 class _Strict(BaseModel):
@@ -71,7 +84,15 @@ class Food(_Strict):
 
 
 class FeedingOptions(_Strict):
-    """Options of the feeding domain; defaults in ``empc_feeding/defaults.yaml``."""
+    """Options of the feeding domain; defaults in ``empc_feeding/defaults.yaml`` (and the food
+    types of ``plates.yaml``).
+
+    ``model`` selects the abstract model (``confidence``, ``p_success``, ``p_assisted``,
+    ``foods``) or the embodied one (``plate``, ``food_types``, ``geometry``, ``perception``,
+    ``acquisition``, ``execution``, ``render``); the skills, queries, prompts and shapes serve
+    both. With the embodied model every item of the plate must be on it and within the arm's
+    reach; that is checked here, when the config is loaded.
+    """
 
     skills: dict[str, str]
     queries: dict[str, QueryOptions]
@@ -80,7 +101,15 @@ class FeedingOptions(_Strict):
     confidence: ConfidenceOptions
     p_success: float = Field(ge=0, le=1, description="P(a skill succeeds without asking)")
     p_assisted: float = Field(ge=0, le=1, description="P(success | a task-assistive answer was used)")
-    foods: list[Food] = Field(min_length=1)
+    foods: list[Food] = Field(min_length=1, description="what the abstract model's plans draw from")
+    model: Literal["abstract", "embodied"] = Field(description="the abstract outcome model or the embodied plate")
+    food_types: dict[str, FoodType] = Field(description="colour and estimator errors per food (plates.yaml)")
+    geometry: GeometryOptions
+    perception: PerceptionOptions
+    acquisition: AcquisitionOptions
+    execution: ExecutionOptions
+    render: RenderOptions
+    plate: Plate = Field(description="a preset of plates.yaml by name, or a plate inline (embodied model)")
 
     @model_validator(mode="before")
     @classmethod
@@ -90,6 +119,33 @@ class FeedingOptions(_Strict):
 
             return deep_merge(feeding_defaults(), data)
         return data
+
+    @field_validator("plate", mode="before")
+    @classmethod
+    def _preset(cls, value: Any) -> Any:
+        return resolve_plate(value) if isinstance(value, str) else value
+
+    @field_validator("plate")
+    @classmethod
+    def _placed(cls, plate: Plate, info: ValidationInfo) -> Plate:
+        # The fields this check reads are declared before ``plate``; one that failed is absent
+        # and is reported on its own. The abstract model never reads the plate: a run that
+        # changes the skills or shapes must not trip over the default preset.
+        data = info.data
+        if data.get("model") != "embodied":
+            return plate
+        problems = []
+        for item in plate.items:
+            for kind, known, value in (("food type", data.get("food_types"), item.food),
+                                       ("skill", data.get("skills"), item.skill),
+                                       ("shape", data.get("shapes"), item.shape)):
+                if known is not None and value not in known:
+                    problems.append(f"item {item.name!r} has {kind} {value!r}; known are {sorted(known)}")
+        if not problems and {"acquisition", "execution"} <= set(data):
+            problems = placement_problems(plate, data["acquisition"], data["execution"])
+        if problems:
+            raise ValueError("; ".join(problems))
+        return plate
 
     @model_validator(mode="after")
     def _consistent(self) -> "FeedingOptions":
@@ -117,6 +173,24 @@ class NoisyBinaryConfidence(ConfidenceModel):
         return float(rng.random() < p)
 
 
+def feeding_library(options: FeedingOptions) -> tuple[SkillLibrary, QuerySet]:
+    """The skill library and the query set the options declare (the same for both models)."""
+    skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
+    queries = QuerySet(
+        (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
+        skills,
+    )
+    return skills, queries
+
+
+def feeding_prompt(options: FeedingOptions, query: QueryType, skill: str) -> str:
+    """The prompt of ``query`` for ``skill`` (a per-skill prompt falls back to its first entry)."""
+    prompt = options.prompts.get(query.name, query.name)
+    if isinstance(prompt, dict):
+        prompt = prompt.get(skill, next(iter(prompt.values())))
+    return prompt
+
+
 class FeedingDomain(Domain):
     """Bite acquisition with the abstract confidence model."""
 
@@ -125,11 +199,7 @@ class FeedingDomain(Domain):
     def __init__(self, options: FeedingOptions, context: DomainContext):
         self.options = options
         self.steps = context.steps
-        self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
-        self.queries = QuerySet(
-            (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
-            self.skills,
-        )
+        self.skills, self.queries = feeding_library(options)
         self.confidence_model = NoisyBinaryConfidence(options.confidence.tpr, options.confidence.fpr)
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
@@ -145,9 +215,7 @@ class FeedingDomain(Domain):
         return Attempt(step, index, observation=None, latent={"would_succeed": bool(rng.random() < self.options.p_success)})
 
     def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
-        prompt = self.options.prompts.get(query.name, query.name)
-        if isinstance(prompt, dict):
-            prompt = prompt.get(attempt.step.skill, next(iter(prompt.values())))
+        prompt = feeding_prompt(self.options, query, attempt.step.skill)
         if query.answer_kind == "choice":
             return QueryRequest(query, attempt.step, attempt.index, prompt, options=list(self.options.shapes),
                                 truth=attempt.step.info.get("shape"))

@@ -2,13 +2,19 @@
 
 from empc_core.hookspecs import hookimpl
 
+from empc_core.domain import Domain, DomainContext
+
 from .domain import FeedingDomain, FeedingOptions
+from .embodied import EmbodiedFeedingDomain
 from .robot import kinova_gen3
 
 __all__ = ["empc_register_domains", "empc_register_robots"]
 
 
-def _feeding(options: FeedingOptions, context) -> FeedingDomain:
+def _feeding(options: FeedingOptions, context: DomainContext) -> Domain:
+    """The feeding domain of the options' ``model``: abstract (the default) or embodied."""
+    if options.model == "embodied":
+        return EmbodiedFeedingDomain(options, context)
     return FeedingDomain(options, context)
 
 

@@ -1,0 +1,172 @@
+"""The embodied feeding domain (``model: embodied``): a plate of food, perception, an arm.
+
+A plan visits the plate's items in rounds (every item once per round, in an order drawn per
+run). Before each attempt the skill-parameter estimator looks at the item (drawing from the
+attempt's world stream) and the confidence model reads its output. A task-assistive answer's
+drawn points, given on the item's crop, are mapped back to the plate and replace the estimate;
+then the arm's motion is planned and the attempt succeeds when the arm can reach the action and
+the action acquires the item by its geometry (and the bite does not slip off).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from empc_core.domain import (
+    Answer,
+    Attempt,
+    AttemptResult,
+    Domain,
+    DomainContext,
+    QueryRequest,
+    QueryType,
+    TaskPlan,
+    TaskStep,
+)
+
+from .acquisition import Action, Judgement, ideal_action, judge
+from .domain import FeedingOptions, feeding_library, feeding_prompt
+from .execution import arm_planner
+from .perception import EstimatorConfidence, Perception, SkillEstimator
+from .plates import FoodItem
+from .render import render_crop
+
+__all__ = ["EmbodiedFeedingDomain"]
+
+_VERB = {"skewer": "skewered", "scoop": "scooped", "twirl": "twirled"}
+
+
+class EmbodiedFeedingDomain(Domain):
+    """Bite acquisition from the options' plate with the Kinova Gen3."""
+
+    name = "feeding"
+
+    def __init__(self, options: FeedingOptions, context: DomainContext):
+        self.options = options
+        self.steps = context.steps
+        self.skills, self.queries = feeding_library(options)
+        self.plate = options.plate
+        self.crops = {item.name: render_crop(self.plate, item, options.food_types[item.food], options.render,
+                                             options.geometry) for item in self.plate.items}
+        self.estimator = SkillEstimator(options.perception)
+        self.confidence_model = EstimatorConfidence(options.perception)
+        self.planner = arm_planner(options.execution)
+
+    def task_plan(self, rng: np.random.Generator) -> TaskPlan:
+        items = self.plate.items
+        rounds = -(-self.steps // len(items))
+        order = np.concatenate([rng.permutation(len(items)) for _ in range(rounds)])[: self.steps]
+        steps = [TaskStep(t + 1, items[i].skill, f"{items[i].name}_{t + 1}",
+                          {"item": items[i].name, "food": items[i].food, "shape": items[i].shape})
+                 for t, i in enumerate(order)]
+        return TaskPlan(steps, self.skills)
+
+    def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
+        item = self.plate.item(step.info["item"])
+        ideal = ideal_action(item, step.skill, self.options.acquisition)
+        perception = self.estimator.estimate(ideal, step.skill, self.options.food_types[item.food],
+                                             self.crops[item.name], rng)
+        return Attempt(step, index, observation=perception)
+
+    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step = attempt.step
+        item = self.plate.item(step.info["item"])
+        crop = self.crops[item.name]
+        prompt = feeding_prompt(self.options, query, step.skill)
+        if query.answer_kind == "choice":
+            shapes = list(self.options.shapes)
+            return QueryRequest(query, step, attempt.index, prompt, options=shapes, image=crop.image,
+                                fields={"options": shapes}, truth=item.shape)
+        if query.answer_kind == "points":
+            ideal = ideal_action(item, step.skill, self.options.acquisition)
+            pixels = crop.to_px(ideal.points).tolist()
+            if step.skill == "scoop":
+                return QueryRequest(query, step, attempt.index, prompt, image=crop.image, fields={"points": 2},
+                                    truth={"points": pixels})
+            return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
+                                fields={"points": 1, "angle": True},
+                                truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)})
+        return QueryRequest(query, step, attempt.index, prompt, image=crop.image)
+
+    def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
+        """Plan and judge the attempt; ``reason`` is one line for the step table (reach, whose
+        point, outcome) also on success.
+
+        ``info``: ``item``, ``food``, ``source`` (``"estimated"`` or ``"drawn"``), ``points_m``
+        (contact points in base_link, (P, 3) [m]), ``angle_rad`` (utensil roll), ``point_error_m``
+        and ``angle_error_rad`` (against the ideal action), ``inside_region``, ``angle_ok``,
+        ``reach_ok``, ``approach_ik_error_m``, ``trajectory_s`` (planned duration [s]),
+        ``slipped``, the estimate's ``point_variance_m2``, ``angle_variance_rad2`` and ``in_mask``
+        (None where not checked), and ``answer_note`` when a drawn answer was not used as given.
+        """
+        o = self.options
+        step = attempt.step
+        item = self.plate.item(step.info["item"])
+        perception: Perception = attempt.observation
+        # Drawn first, whatever the path, so that every policy meets the same slips.
+        slipped = bool(rng.random() < o.acquisition.slip_probability)
+        action, source, note = perception.action, "estimated", ""
+        if answer is not None and answer.correct is not False:
+            drawn, note = self._drawn_action(answer, perception)
+            if drawn is not None:
+                action, source = drawn, "drawn"
+        verdict = judge(action, item, step.skill, o.acquisition, o.geometry)
+        contact = self.plate.to_base(action.points) + [0.0, 0.0, o.execution.contact_height_m]
+        motion = self.planner.plan(step.skill, contact, action.angle)
+        assessment = self.confidence_model.assess(perception)
+        acquired = motion.ok and verdict.acquired
+        info: dict[str, Any] = {
+            "item": item.name, "food": item.food, "source": source,
+            "points_m": contact.tolist(), "angle_rad": float(action.angle),
+            "point_error_m": verdict.point_error_m, "angle_error_rad": verdict.angle_error_rad,
+            "inside_region": verdict.inside_region, "angle_ok": verdict.angle_ok,
+            "reach_ok": motion.ok, "approach_ik_error_m": float(motion.approach_ik_error_m),
+            "trajectory_s": float(motion.duration), "slipped": slipped and acquired,
+            "point_variance_m2": perception.point_variance, "angle_variance_rad2": perception.angle_variance,
+            "in_mask": assessment.in_mask,
+        }
+        if note:
+            info["answer_note"] = note
+        success = acquired and not slipped
+        reason = self._reason(item, step.skill, source, motion.reason, verdict, motion.duration, success)
+        return AttemptResult(success, used_answer=source == "drawn", reason=reason, info=info)
+
+    def _reason(self, item: FoodItem, skill: str, source: str, motion_reason: str, verdict: Judgement,
+                duration: float, success: bool) -> str:
+        """One line for the step table: reach, where the point came from and the outcome."""
+        tolerance = self.options.acquisition.angle_tolerance_rad[item.shape]
+        if motion_reason:
+            return f"{item.name}: {motion_reason}"
+        reach = f"reach ok, {source} point"
+        if not verdict.inside_region:
+            return f"{item.name}: {reach} outside the acquirable region ({verdict.point_error_m * 1e3:.1f} mm off)"
+        if not verdict.angle_ok:
+            return (f"{item.name}: {reach} in region, angle off by {abs(verdict.angle_error_rad):.2f} rad "
+                    f"(tolerance {tolerance:.2f})")
+        if not success:
+            return f"{item.name}: {reach} in region, the bite slipped off"
+        return (f"{item.name}: {reach} in region, {_VERB[skill]} in {duration:.1f} s "
+                f"({verdict.point_error_m * 1e3:.1f} mm, {abs(verdict.angle_error_rad):.2f} rad off)")
+
+    def _drawn_action(self, answer: Answer, perception: Perception) -> tuple[Action | None, str]:
+        """The action a drawn answer gives (image points and angle mapped back to the plate), or
+        ``None`` and why it was not usable; an angle left out is taken from the estimate."""
+        value = answer.value if isinstance(answer.value, dict) else {}
+        try:
+            pixels = np.asarray(value.get("points", []), dtype=float).reshape(-1, 2)
+        except (TypeError, ValueError):
+            return None, "answer ignored: points are not (u, v) pairs"
+        needed = 2 if perception.skill == "scoop" else 1
+        if len(pixels) < needed:
+            return None, f"answer ignored: {needed} point(s) needed, got {len(pixels)}"
+        if not np.all(np.isfinite(pixels)):
+            return None, "answer ignored: points are not finite"
+        points = perception.crop.from_px(pixels[:needed])
+        if perception.skill == "scoop":
+            return Action.scoop(points[0], points[1]), ""
+        angle = value.get("angle")
+        if isinstance(angle, (int, float)) and np.isfinite(angle):
+            return Action(points, perception.crop.angle_from_image(float(angle))), ""
+        return Action(points, perception.action.angle), "angle from the estimate"
