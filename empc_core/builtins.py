@@ -16,6 +16,8 @@ from .control.empc import EMPC, EMPCOptions
 from .hookspecs import hookimpl
 from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
+from .viz.monitor import MonitorObserver, MonitorOptions
+from .viz.tablet import TabletOptions, TabletResponder
 
 __all__ = ["empc_register_policies", "empc_register_responders", "empc_register_observers"]
 
@@ -56,9 +58,11 @@ def empc_register_policies(register):
 def empc_register_responders(register):
     register("simulated_user", _with_options(lambda options: SimulatedUser(options), SimulatedUserOptions))
     register("terminal", lambda options: TerminalResponder(options))
+    register("tablet", _with_options(lambda options: TabletResponder(options), TabletOptions))
 
 
 @hookimpl
 def empc_register_observers(register):
     register("jsonl", _with_options(lambda options: JsonlLog(options), JsonlLogOptions))
     register("table", lambda options: StepTable(options))
+    register("monitor", _with_options(lambda options: MonitorObserver(options), MonitorOptions))

@@ -1,4 +1,4 @@
-"""The ``empc`` command: run, reproduce, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, plan, bench, plugins."""
 
 from __future__ import annotations
 
@@ -26,7 +26,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
     session = build_session(cfg, str(args.config), extra_observers=extra)
     try:
-        result = session.run()
+        if args.ui:
+            from .viz.app import run_with_ui
+
+            result = run_with_ui(session, host=args.host, port=args.port)
+            if result is None:
+                print("interrupted before the run finished", file=sys.stderr)
+                return 130
+        else:
+            result = session.run()
     finally:
         for obs in session.observers:
             obs.close()
@@ -36,6 +44,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  Engagement Accuracy  {m.engagement_acc:.3f}")
     print(f"  Workload Compliance  {m.workload_compliance:.3f}")
     print(f"  Satisfaction         {m.satisfaction:.3f}")
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .observers import StepTable
+    from .viz.replay import read_sessions
+
+    sessions = read_sessions(args.log)
+    index = len(sessions) if args.session is None else args.session
+    if not 1 <= index <= len(sessions):
+        raise EmpcError(f"{args.log}: --session {index}: the log holds sessions 1 to {len(sessions)}")
+    events = sessions[index - 1]
+    if args.ui:
+        from .viz.replay import serve_replay
+
+        serve_replay(events, host=args.host or "127.0.0.1", port=8080 if args.port is None else args.port)
+        return 0
+    table = StepTable()
+    for event in events:
+        table.on_event(event)
+        if event["event"] == "session_end":
+            print("\nmetrics")
+            for name, value in event["metrics"].items():
+                print(f"  {name:<20} {value:.3f}")
+    table.close()
     return 0
 
 
@@ -96,7 +129,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="override the config's seed")
     p.add_argument("--log", type=Path, default=None, help="append the session as JSON Lines to this file")
     p.add_argument("--quiet", action="store_true", help="print only the metrics")
+    p.add_argument("--ui", action="store_true",
+                   help="serve the monitor (PORT) and the tablet (PORT + 1) in the browser (docs/ui.md)")
+    p.add_argument("--host", default=None, help="address the views bind with --ui (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=None,
+                   help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")
+    p.add_argument("log", type=Path)
+    p.add_argument("--session", type=int, default=None, help="which session of the log, from 1 (default: the last)")
+    p.add_argument("--ui", action="store_true", help="serve the monitor with a step slider (docs/ui.md)")
+    p.add_argument("--host", default=None, help="address the monitor binds with --ui (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=None, help="monitor port with --ui (default 8080; 0: any free port)")
+    p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("reproduce", help="the paper's simulation study: tables, figures, report")
     p.add_argument("--out", required=True, help="output directory")
@@ -125,7 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command in ("run", "replay") and not args.ui and (args.host is not None or args.port is not None):
+        parser.error("--host and --port need --ui")
     try:
         return args.func(args)
     except EmpcError as exc:

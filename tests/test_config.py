@@ -233,10 +233,10 @@ def test_unknown_policy_message_spells_policies(write):
 
 
 def test_unknown_responder_and_observer(write):
-    msg = error_of(write("domain: {name: feeding}\nresponder: {name: tablet}\n"))
-    assert "responder.name: unknown responder 'tablet'; registered responders: simulated_user, terminal" in msg
+    msg = error_of(write("domain: {name: feeding}\nresponder: {name: telepathy}\n"))
+    assert "responder.name: unknown responder 'telepathy'; registered responders: simulated_user, tablet, terminal" in msg
     msg = error_of(write("domain: {name: feeding}\nobservers: [{name: csv}]\n"))
-    assert "observers[0].name: unknown observer 'csv'; registered observers: jsonl, table" in msg
+    assert "observers[0].name: unknown observer 'csv'; registered observers: jsonl, monitor, table" in msg
 
 
 # ---------------------------------------------------------------- the file itself

@@ -1,0 +1,302 @@
+"""The operator's monitor: an observer that serves the run live in a browser.
+
+``on_event`` runs in the session thread and only queues the event (and, when the operator
+paused or slowed the run, waits there). A background thread folds the queued events into a
+:class:`~.state.MonitorState` and redraws at most ``rate_hz`` times per second, so bursts of
+events are drawn once, never one by one, and drawing never holds up the session.
+
+Shown: step / attempt / skill / confidence / retries; live curves of ``g_t``, ``g_des``,
+``w_t`` and ``τ_w`` (the last ``window_steps`` steps) with a marker per query, one series per
+query type; the last decision
+explained (chosen query, planned sequence, predicted ``g`` and ``w``, each cost term, whether
+the task-success constraint forced it); pause / resume and the run speed; and, when the domain
+names a robot (its ``robot`` attribute, a registered robot name, with ``robot_home`` joint
+positions [rad]), the arm, animated along any ``info["trajectory"]`` an attempt reports.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .curves import CurveBuffer
+from .explain import decision_markdown, metrics_markdown, status_markdown
+from .pacing import Pacer
+from .server import server_url, start_server
+from .state import MonitorState
+
+if TYPE_CHECKING:
+    import viser
+
+    from .arm import ArmView
+
+__all__ = ["MonitorOptions", "MonitorObserver", "chart_series"]
+
+log = logging.getLogger(__name__)
+
+_MARKER_COLORS = ("#2f9e44", "#ae3ec9", "#e03131", "#1098ad", "#f08c00", "#5c7cfa")
+
+
+class MonitorOptions(BaseModel):
+    """Where the monitor is served and how it paces the run."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    host: str = Field("127.0.0.1", description="address to bind; 0.0.0.0 serves every interface")
+    port: int = Field(8080, ge=0, le=65535, description="port (0: any free port; a busy one moves to the next)")
+    rate_hz: float = Field(20.0, gt=0, le=60, description="most redraws per second [Hz]")
+    window_steps: int = Field(100, ge=1, description="the chart shows the last this many steps")
+    speed: float = Field(0.0, ge=0, description="run speed limit [steps/s]; 0: none")
+    robot: str | None = Field(None, description="registered robot to draw; default: the domain's `robot`")
+
+
+def chart_series(query_names: Sequence[str]) -> tuple[dict[str, Any], ...]:
+    """uPlot series for :meth:`CurveBuffer.arrays`: x, the four curves, a marker per query type."""
+    lines = (
+        {"label": "step"},
+        {"label": "g_t", "stroke": "#1c7ed6", "width": 2},
+        {"label": "g_des", "stroke": "#1c7ed6", "width": 1.5, "dash": (6, 4)},
+        {"label": "w_t", "stroke": "#f76707", "width": 2},
+        {"label": "τ_w", "stroke": "#f76707", "width": 1.5, "dash": (6, 4)},
+    )
+    markers = tuple(
+        {"label": name, "stroke": color, "width": 0,
+         "points": {"show": True, "size": 11, "width": 2, "stroke": color, "fill": color}}
+        for name, color in ((n, _MARKER_COLORS[i % len(_MARKER_COLORS)]) for i, n in enumerate(query_names))
+    )
+    return lines + markers
+
+
+class MonitorObserver:
+    """Observer serving the monitor view; start it with :meth:`start` (or it starts itself at
+    the first event and prints its address).
+
+    Attributes:
+        pacer: pause / resume and the speed limit the session thread obeys.
+        state: what is drawn (read it only from the drawing thread, or after :meth:`close`).
+        frames: redraws so far.
+    """
+
+    def __init__(self, options: MonitorOptions | None = None):
+        self.options = options or MonitorOptions()
+        self.pacer = Pacer(self.options.speed)
+        self.state = MonitorState()
+        self.frames = 0
+        self.server: "viser.ViserServer | None" = None
+        self._robot_name = self.options.robot
+        self._robot_home: Sequence[float] | None = None
+        self._cond = threading.Condition()
+        self._queue: list[dict[str, Any]] = []
+        self._restart = False
+        self._closing = False
+        self._thread: threading.Thread | None = None
+        self._chart: Any = None
+        self._chart_series = 0
+        self._arm: "ArmView | None" = None
+        self._trajectory_seen = 0
+        self._trajectory_start = 0.0
+        self._drawing = False
+
+    def bind(self, domain: Any) -> None:
+        """Take the robot to draw from ``domain`` (its ``robot`` and ``robot_home``), unless
+        the options name one; call before :meth:`start`."""
+        if self._robot_name is None:
+            self._robot_name = getattr(domain, "robot", None)
+        self._robot_home = getattr(domain, "robot_home", None)
+
+    @property
+    def url(self) -> str | None:
+        """The monitor's address once started."""
+        return None if self.server is None else server_url(self.server)
+
+    def start(self, host: str | None = None, port: int | None = None) -> str:
+        """Serve the monitor (``host``/``port`` override the options) and start drawing; the
+        address. Idempotent."""
+        if self.server is not None:
+            return server_url(self.server)
+        server = start_server(host or self.options.host, self.options.port if port is None else port, "empc monitor")
+        self.server = server
+        self._build_gui(server)
+        self._build_scene(server)
+        self._thread = threading.Thread(target=self._draw_loop, name="empc-monitor", daemon=True)
+        self._thread.start()
+        return server_url(server)
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        if self.server is None and not self._closing:
+            print(f"monitor: {self.start()}", flush=True)
+        with self._cond:
+            self._queue.append(event)
+            self._cond.notify_all()
+        kind = event.get("event")
+        if kind == "decision":
+            self.pacer.before_decision()
+        elif kind == "step_end":
+            self.pacer.after_step()
+
+    def show(self, events: list[dict[str, Any]]) -> None:
+        """Draw ``events`` from a blank state, dropping what was shown (a replay's slider)."""
+        with self._cond:
+            self._queue = list(events)
+            self._restart = True
+            self._cond.notify_all()
+
+    def flush(self, timeout: float = 5.0) -> bool:
+        """Wait until every queued event has been drawn (tests, replays); False on timeout [s]."""
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            return self._cond.wait_for(lambda: not (self._queue or self._restart or self._drawing),
+                                       deadline - time.monotonic())
+
+    def close(self) -> None:
+        """Draw what is queued, stop drawing and stop the server (a run still going stops with
+        :class:`~.pacing.RunStopped` at its next event). Idempotent."""
+        self.pacer.stop()
+        with self._cond:
+            self._closing = True
+            self._cond.notify_all()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        server, self.server = self.server, None
+        if server is not None:
+            server.stop()
+
+    # -- drawing thread --------------------------------------------------------------------
+
+    def _animating(self) -> bool:
+        traj = self.state.trajectory
+        if self._arm is None or traj is None or traj.dof != self._arm.chain.dof:
+            return False
+        return self._trajectory_seen != self.state.trajectory_serial or (
+            time.monotonic() - self._trajectory_start <= traj.duration)
+
+    def _draw_loop(self) -> None:
+        period = 1.0 / self.options.rate_hz
+        next_frame = 0.0
+        while True:
+            with self._cond:
+                self._cond.wait_for(lambda: self._closing or self._queue or self._restart or self._animating(),
+                                    timeout=period if self._animating() else None)
+                if self._closing and not self._queue:
+                    return
+            delay = next_frame - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            with self._cond:
+                events, self._queue = self._queue, []
+                if self._restart:
+                    self.state, self._restart = MonitorState(), False
+                self._drawing = True
+            try:
+                for event in events:
+                    self.state.apply(event)
+                self._draw()
+            except Exception:  # a drawing failure must not end the monitor
+                log.exception("monitor: drawing failed")
+            finally:
+                with self._cond:
+                    self._drawing = False
+                    self._cond.notify_all()
+            self.frames += 1
+            next_frame = time.monotonic() + period
+
+    def _draw(self) -> None:
+        state = self.state
+        self._status.content = self._status_text()
+        self._decision.content = decision_markdown(state.decision)
+        self._metrics.content = metrics_markdown(state.metrics)
+        self._metrics.visible = state.metrics is not None
+        self._draw_chart(state.curves)
+        if self._arm is not None and state.trajectory is not None and state.trajectory.dof == self._arm.chain.dof:
+            if self._trajectory_seen != state.trajectory_serial:
+                self._trajectory_seen = state.trajectory_serial
+                self._trajectory_start = time.monotonic()
+            self._arm.show(state.trajectory.at(time.monotonic() - self._trajectory_start))
+
+    def _draw_chart(self, curves: CurveBuffer) -> None:
+        if not len(curves):
+            if self._chart is not None:
+                self._chart.remove()
+                self._chart = None
+            return
+        data = curves.arrays(float(self.options.window_steps))
+        if self._chart is not None and self._chart_series != len(data):
+            self._chart.remove()
+            self._chart = None
+        if self._chart is None:
+            with self._chart_folder:
+                self._chart = self.server.gui.add_uplot(
+                    data, chart_series(curves.query_names), title="engagement and workload",
+                    scales={"x": {"time": False}, "y": {"range": (0.0, 1.05)}}, aspect=1.6,
+                )
+            self._chart_series = len(data)
+        else:
+            self._chart.data = data
+
+    # -- layout ----------------------------------------------------------------------------
+
+    def _build_gui(self, server: "viser.ViserServer") -> None:
+        gui = server.gui
+        gui.main_panel.dock_right()
+        gui.main_panel.set_width(480)
+        self._status = gui.add_markdown(status_markdown(self.state))
+        self._chart_folder = gui.add_folder("Curves")
+        with self._chart_folder:
+            gui.add_markdown("x: task step (retries inside it); markers: queries asked, by type")
+        with gui.add_folder("Last decision"):
+            self._decision = gui.add_markdown(decision_markdown(None))
+        with gui.add_folder("Run"):
+            self._build_controls(gui)
+            self._metrics = gui.add_markdown("", visible=False)
+
+    def _status_text(self) -> str:
+        return status_markdown(self.state, "paused" if self.pacer.paused else "running")
+
+    def _build_controls(self, gui: "viser.GuiApi") -> None:
+        """Pause / resume and the run speed."""
+        pause = gui.add_button("Pause", icon="player-pause")
+        unlimited = gui.add_checkbox("Unlimited speed", self.pacer.speed == 0)
+        speed = gui.add_slider("Speed [steps/s]", 0.1, 50.0, 0.1, min(50.0, self.pacer.speed or 1.0),
+                               disabled=self.pacer.speed == 0)
+
+        @pause.on_click
+        def _(_event) -> None:
+            if self.pacer.paused:
+                self.pacer.resume()
+                pause.label, pause.icon = "Pause", "player-pause"
+            else:
+                self.pacer.pause()
+                pause.label, pause.icon = "Resume", "player-play"
+            self._status.content = self._status_text()
+
+        @unlimited.on_update
+        def _(_event) -> None:
+            speed.disabled = unlimited.value
+            self.pacer.set_speed(0.0 if unlimited.value else float(speed.value))
+
+        @speed.on_update
+        def _(_event) -> None:
+            if not unlimited.value:
+                self.pacer.set_speed(float(speed.value))
+
+    def _build_scene(self, server: "viser.ViserServer") -> None:
+        server.scene.add_grid("/floor", width=1.5, height=1.5, cell_size=0.1)
+        server.initial_camera.position = (1.2, -1.2, 0.9)
+        server.initial_camera.look_at = (0.0, 0.0, 0.4)
+        if not self._robot_name:
+            return
+        from ..robots import load_robot
+        from .arm import ArmView
+
+        try:
+            chain = load_robot(self._robot_name)
+        except Exception as exc:  # the monitor still shows everything else
+            log.warning("monitor: cannot draw robot %r: %s", self._robot_name, exc)
+            return
+        home = np.zeros(chain.dof) if self._robot_home is None else np.asarray(self._robot_home, dtype=float)
+        self._arm = ArmView(server.scene, chain, home)

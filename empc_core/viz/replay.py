@@ -1,0 +1,99 @@
+"""``empc replay LOG --ui``: a JSON Lines session log in the monitor, with a step slider.
+
+A log may hold several sessions (``--log`` appends); each starts at a ``session_start``
+event. The slider's position ``k`` shows the session as it stood at the end of step ``k``
+(0: before the first step), the end of the run including its metrics.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import ConfigError
+from .explain import status_markdown
+from .monitor import MonitorObserver, MonitorOptions
+
+if TYPE_CHECKING:
+    import viser
+
+__all__ = ["read_sessions", "step_cuts", "ReplayMonitor", "serve_replay"]
+
+
+def read_sessions(path: str | Path) -> list[list[dict[str, Any]]]:
+    """The sessions in the log at ``path``, each its list of events, in file order."""
+    p = Path(path)
+    try:
+        lines = p.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+    sessions: list[list[dict[str, Any]]] = []
+    for number, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"{p}:{number}: not a JSON event: {exc.msg}") from None
+        if not isinstance(event, dict) or "event" not in event:
+            raise ConfigError(f"{p}:{number}: an event is a JSON object with an \"event\" key")
+        if event["event"] == "session_start" or not sessions:
+            sessions.append([])
+        sessions[-1].append(event)
+    if not sessions:
+        raise ConfigError(f"{p}: the log holds no session")
+    return sessions
+
+
+def step_cuts(events: list[dict[str, Any]]) -> list[int]:
+    """``cuts[k]``: how many of ``events`` make up the session at the end of step ``k``;
+    ``cuts[0]`` covers what precedes the first decision and the last cut every event."""
+    first = next((i for i, e in enumerate(events) if e["event"] == "decision"), len(events))
+    ends = [i + 1 for i, e in enumerate(events) if e["event"] == "step_end"]
+    if ends:
+        ends[-1] = len(events)
+    return [first, *ends]
+
+
+class ReplayMonitor(MonitorObserver):
+    """The monitor showing a logged session; a step slider replaces pause and speed."""
+
+    def __init__(self, events: list[dict[str, Any]], options: MonitorOptions | None = None):
+        super().__init__(options)
+        self.events = events
+        self.cuts = step_cuts(events)
+
+    def _status_text(self) -> str:
+        return status_markdown(self.state, "replay")
+
+    def _build_controls(self, gui: "viser.GuiApi") -> None:
+        """The step slider (and the whole run shown at start)."""
+        steps = len(self.cuts) - 1
+        slider = gui.add_slider("Replay up to step", 0, max(steps, 1), 1, steps, disabled=steps == 0)
+
+        @slider.on_update
+        def _(_event) -> None:
+            self.show(self.events[: self.cuts[int(slider.value)]])
+
+    def start(self, host: str | None = None, port: int | None = None) -> str:
+        """Serve the replay, showing the whole session."""
+        url = super().start(host, port)
+        self.show(self.events)
+        return url
+
+
+def serve_replay(events: list[dict[str, Any]], host: str = "127.0.0.1", port: int = 8080, out: Any = None) -> None:
+    """Serve ``events`` in a :class:`ReplayMonitor`, print its address, and serve until Ctrl-C."""
+    out = out or sys.stdout
+    monitor = ReplayMonitor(events, MonitorOptions(host=host, port=port))
+    print(f"replay: {monitor.start()}", file=out, flush=True)
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        monitor.close()

@@ -1,0 +1,134 @@
+"""What the monitor shows, built from session events alone (live, or replayed from a log).
+
+Applying events is cheap and never draws: the monitor folds every queued event into one
+:class:`MonitorState` and then draws that state once per frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .curves import CurveBuffer
+
+__all__ = ["Trajectory", "MonitorState"]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A joint trajectory carried by an ``attempt`` event's ``info["trajectory"]``.
+
+    Attributes:
+        times: (K,) strictly increasing knot times [s].
+        positions: (K, n) joint positions [rad] at the knots.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+
+    @classmethod
+    def from_info(cls, info: Any) -> "Trajectory | None":
+        """The trajectory in ``info`` (``{"times": [...], "positions": [[...], ...]}``), or None
+        when there is none or it is malformed (a monitor never fails on a domain's payload)."""
+        if not isinstance(info, dict) or not isinstance(info.get("trajectory"), dict):
+            return None
+        spec = info["trajectory"]
+        try:
+            times = np.asarray(spec["times"], dtype=float).reshape(-1)
+            positions = np.asarray(spec["positions"], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            return None
+        if positions.ndim != 2 or len(times) != len(positions) or len(times) == 0:
+            return None
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))) or np.any(np.diff(times) <= 0):
+            return None
+        return cls(times - times[0], positions)
+
+    @property
+    def dof(self) -> int:
+        """Joints per knot."""
+        return int(self.positions.shape[1])
+
+    @property
+    def duration(self) -> float:
+        """Length of the trajectory [s]."""
+        return float(self.times[-1])
+
+    def at(self, elapsed: float) -> np.ndarray:
+        """Joint positions (n,) [rad] ``elapsed`` seconds in, linear between knots and held at
+        either end."""
+        return np.array([np.interp(elapsed, self.times, self.positions[:, j]) for j in range(self.positions.shape[1])])
+
+
+@dataclass
+class MonitorState:
+    """The monitor's view model: status line, curves, last decision, trajectory, result."""
+
+    domain: str = ""
+    policy: str = ""
+    steps: int = 0
+    t: int = 0
+    attempt: int = 0
+    skill: str = ""
+    target: str = ""
+    confidence: float | None = None
+    g_des: float | None = None
+    tau_w: float | None = None
+    engagement: float | None = None
+    workload: float | None = None
+    retries_used: int = 0
+    last_query: str | None = None
+    last_answer: dict[str, Any] | None = None
+    decision: dict[str, Any] | None = None
+    outcome: str = ""
+    outcome_at: tuple[int, int] = (0, 0)
+    metrics: dict[str, float] | None = None
+    finished: bool = False
+    events: int = 0
+    trajectory: Trajectory | None = None
+    trajectory_serial: int = 0
+    curves: CurveBuffer = field(default_factory=CurveBuffer)
+
+    def apply(self, event: dict[str, Any]) -> None:
+        """Fold one event into the state."""
+        self.events += 1
+        self.curves.apply(event)
+        kind = event.get("event")
+        if kind == "session_start":
+            self.domain, self.policy = str(event.get("domain", "")), str(event.get("policy", ""))
+            self.steps = int(event.get("T", 0))
+            self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
+            self.t = self.attempt = self.retries_used = 0
+            self.decision = self.last_answer = self.metrics = None
+            self.last_query, self.outcome, self.finished = None, "", False
+        elif kind == "g_des_change":
+            self.g_des = event["g_des"]
+        elif kind == "decision":
+            if int(event["t"]) != self.t:
+                self.target = ""
+            self.t, self.attempt = int(event["t"]), int(event["attempt"])
+            self.retries_used = self.attempt
+            self.skill = str(event.get("skill", ""))
+            self.confidence = event.get("confidence")
+            self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
+            self.engagement, self.workload = event.get("engagement_before"), event.get("workload_before")
+            self.decision = event
+        elif kind == "query":
+            self.last_query = event.get("query")
+        elif kind == "answer":
+            self.last_answer = event
+        elif kind == "attempt":
+            self.target = str(event.get("target", ""))
+            self.outcome = "success" if event.get("success") else (event.get("reason") or "failed")
+            self.outcome_at = (int(event["t"]), int(event["attempt"]))
+            trajectory = Trajectory.from_info(event.get("info"))
+            if trajectory is not None:
+                self.trajectory = trajectory
+                self.trajectory_serial += 1
+        elif kind == "step_end":
+            self.engagement, self.workload = event.get("engagement"), event.get("workload")
+        elif kind == "session_end":
+            self.metrics = event.get("metrics")
+            self.finished = True

@@ -1,0 +1,52 @@
+"""``empc run CONFIG --ui``: both addresses printed, both views served, Ctrl-C ends it."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("viser")
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_run_ui_serves_both_views_until_interrupted(tmp_path):
+    config = tmp_path / "ui.yaml"
+    config.write_text("domain: {name: feeding}\nobservers: [{name: monitor, options: {speed: 0}}]\n"
+                      "task: {steps: 3}\nseed: 2\n", encoding="utf-8")
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
+                             "--quiet", "--log", str(log)], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    try:
+        deadline = time.monotonic() + 60
+        while not any("run finished" in line for line in lines):
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
+            lines.append(proc.stdout.readline())
+        text = "".join(lines)
+        urls = dict(re.findall(r"^(monitor|tablet):\s+(http://127\.0\.0\.1:\d+/)$", text, re.M))
+        assert set(urls) == {"monitor", "tablet"} and urls["monitor"] != urls["tablet"]
+        for url in urls.values():
+            with urllib.request.urlopen(url, timeout=10) as page:
+                body = page.read().decode("utf-8")
+            assert page.status == 200 and "<html" in body.lower()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert "Satisfaction" in out
+    assert log.read_text(encoding="utf-8").count('"event": "step_end"') == 3
+
+
+def test_host_and_port_need_ui(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--port", "9000"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 2 and "--host and --port need --ui" in out.stderr

@@ -1,0 +1,303 @@
+"""The parts of the browser views that need no browser: curves, state, text, marks, pacing,
+the tablet's answering rules and timeouts, and the monitor's queueing."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
+
+from ui_harness import picture_domain, picture_session, read_log  # noqa: E402
+
+from empc_core.domain import QueryRequest, QueryType, TaskStep  # noqa: E402
+from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
+from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
+from empc_core.viz.marks import blank_canvas, draw_marks, ray_to_pixel  # noqa: E402
+from empc_core.viz.pacing import Pacer, RunStopped  # noqa: E402
+from empc_core.viz.state import MonitorState, Trajectory  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def decision(t, attempt=0, g=0.2, w=0.1, query=None, **extra):
+    return {"event": "decision", "t": t, "attempt": attempt, "skill": "look", "confidence": 1.0, "query": query,
+            "forced": False, "g_des": 0.5, "tau_w": 0.5, "engagement_before": g, "workload_before": w, **extra}
+
+
+# ---------------------------------------------------------------- curves and state
+
+
+def test_decisions_of_a_step_stay_inside_its_first_half():
+    xs = [decision_x(3, r) for r in range(6)]
+    assert xs[0] == 3 and all(a < b for a, b in zip(xs, xs[1:])) and xs[-1] < 3.5
+
+
+def test_curve_buffer_samples_decisions_and_step_ends_with_markers_per_query_type():
+    c = CurveBuffer()
+    c.apply({"event": "session_start", "queries": ["mcq", "draw"]})
+    c.apply(decision(1, g=0.1, w=0.0))
+    c.apply({"event": "query", "query": "draw"})
+    c.apply({"event": "step_end", "t": 1, "engagement": 0.4, "workload": 1.7, "g_des": 0.5, "tau_w": 0.5})
+    x, g, g_des, w, tau_w, mcq, draw = c.arrays()
+    assert x.tolist() == [1.0, 2.0] and g.tolist() == [0.1, 0.4]
+    assert w.tolist() == [0.0, 1.0]  # clipped as recorded
+    assert np.isnan(mcq).all() and draw[0] == 0.1 and np.isnan(draw[1])
+    assert {len(a) for a in c.arrays()} == {2}
+
+
+def test_trajectory_from_info_interpolates_and_rejects_malformed_payloads():
+    traj = Trajectory.from_info({"trajectory": {"times": [1.0, 2.0, 3.0], "positions": [[0, 0], [1, 2], [1, 4]]}})
+    assert traj.duration == 2.0
+    assert traj.at(0.5).tolist() == [0.5, 1.0] and traj.at(9).tolist() == [1.0, 4.0]
+    for bad in (None, {}, {"trajectory": {"times": [0, 0], "positions": [[0], [1]]}},
+                {"trajectory": {"times": [0, 1], "positions": [[0]]}}, {"trajectory": {"times": "x"}}):
+        assert Trajectory.from_info(bad) is None
+
+
+def test_state_and_text_follow_a_logged_session(tmp_path):
+    log = tmp_path / "run.jsonl"
+    with picture_domain():
+        session = picture_session(log, responder={"name": "simulated_user"})
+        session.run()
+        for obs in session.observers:
+            obs.close()
+    state = MonitorState()
+    for event in read_log(log):
+        state.apply(event)
+    assert state.finished and state.steps == 4 and state.t == 4
+    assert state.trajectory is not None and state.trajectory_serial == 4
+    text = status_markdown(state)
+    assert "**Step 4 / 4**" in text and "finished" in text
+    forced = next(e for e in read_log(log) if e["event"] == "decision" and e["forced"])
+    explained = decision_markdown(forced)
+    assert "ask `draw_point`" in explained and "**forced**" in explained
+    assert explained.count("\n| ") == len(forced["explanation"]["planned"]) + 1  # header + one row per step
+    assert f"{forced['explanation']['cost']:.4f}" in explained
+
+
+def test_decision_text_without_an_explanation():
+    assert "no plan to explain" in decision_markdown(decision(2, query="mcq"))
+    assert decision_markdown(None) == "No decision yet."
+
+
+# ---------------------------------------------------------------- the drawing surface
+
+
+def test_ray_to_pixel_maps_the_image_plane_and_misses_outside():
+    size, render = (240, 320), (4 / 3, 1.0)
+    assert ray_to_pixel((0, 0, -3), (0, 0, 1), size, render) == (160.0, 120.0)
+    x, y = ray_to_pixel((0, 0, -3), (-2 / 9, -1 / 9, 1), size, render)  # towards the top-left
+    assert x == pytest.approx(160 - 2 / 3 / (4 / 3) * 320) and y == pytest.approx(120 - 1 / 3 * 240)
+    assert ray_to_pixel((0, 0, -3), (1, 0, 1), size, render) is None  # beside the image
+    assert ray_to_pixel((0, 0, -3), (0, 0, -1), size, render) is None  # pointing away
+
+
+def test_marks_are_drawn_at_the_points_and_along_the_angle():
+    base = blank_canvas(100, 200)
+    out = draw_marks(base, [[50.0, 50.0]], angle=0.0)
+    assert out.shape == base.shape and (base == blank_canvas(100, 200)).all()
+    assert (out[49, 49] != base[49, 49]).any()  # the disc
+    assert (out[49, 75] != base[49, 75]).any() and (out[20, 50] == base[20, 50]).all()  # a horizontal line
+    assert (draw_marks(base, []) == base).all()
+
+
+# ---------------------------------------------------------------- pacing
+
+
+def test_pacer_spaces_steps_pauses_and_stops():
+    pacer = Pacer(speed=20.0)
+    start = time.monotonic()
+    for _ in range(4):
+        pacer.after_step()
+    assert time.monotonic() - start >= 3 / 20 - 0.01
+    pacer.pause()
+    released = threading.Event()
+
+    def session():
+        pacer.before_decision()
+        released.set()
+
+    thread = threading.Thread(target=session)
+    thread.start()
+    assert not released.wait(0.2)
+    pacer.resume()
+    assert released.wait(2.0)
+    thread.join()
+    pacer.stop()
+    with pytest.raises(RunStopped):
+        pacer.before_decision()
+
+
+# ---------------------------------------------------------------- the tablet's rules
+
+
+def request(kind="choice", assists=frozenset(), truth="red"):
+    query = QueryType("q", 1, 1, 0.5, assists, kind)
+    return QueryRequest(query, TaskStep(1, "poke"), 0, "Which?", options=["red", "blue"], truth=truth)
+
+
+@pytest.fixture
+def tablet():
+    from empc_core.viz.tablet import TabletOptions, TabletResponder
+
+    responders = []
+
+    def make(**options):
+        t = TabletResponder(TabletOptions(port=0, **options))
+        t.start()
+        responders.append(t)
+        return t
+
+    yield make
+    for t in responders:
+        t.close()
+
+
+def answer_later(tablet, value, delay=0.1, results=None):
+    def run():
+        deadline = time.monotonic() + 5
+        while tablet.pending is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(delay)
+        outcome = tablet.submit(7, tablet.pending.serial, value)
+        if results is not None:
+            results.append(outcome)
+            results.append(tablet.submit(8, tablet.last.serial, "blue"))
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    return thread
+
+
+def test_first_answer_counts_and_later_ones_are_told_it_was_answered(tablet):
+    t = tablet()
+    results = []
+    thread = answer_later(t, "red", results=results)
+    answer = t.ask(request())
+    thread.join()
+    assert results == ["accepted", "answered"]
+    assert answer.value == "red" and answer.source == "tablet" and answer.correct is True
+    assert answer.response_time_s >= 0.1 and t.last.answered_by == 7 and t.pending is None
+
+
+def test_engagement_only_question_lapses_with_proceed_and_is_logged(tablet, caplog):
+    t = tablet(on_timeout="proceed", timeout_s=0.2)
+    start = time.monotonic()
+    with caplog.at_level("WARNING"):
+        assert t.ask(request()) is None
+    assert 0.2 <= time.monotonic() - start < 2.0
+    assert t.timeouts == 1 and t.last.outcome == "lapsed"
+    assert "lapsed after 0.2 s" in caplog.text
+    assert t.submit(7, t.last.serial, "red") == "closed"
+
+
+def test_task_assistive_question_never_lapses(tablet):
+    t = tablet(on_timeout="proceed", timeout_s=0.1)
+    thread = answer_later(t, {"points": [[1.0, 2.0]]}, delay=0.5)
+    answer = t.ask(request("points", frozenset({"poke"}), truth=None))
+    thread.join()
+    assert answer.value == {"points": [[1.0, 2.0]]} and answer.correct is None and t.timeouts == 0
+
+
+def test_closing_the_tablet_stops_a_waiting_run(tablet):
+    t = tablet()
+    threading.Timer(0.2, t.close).start()
+    with pytest.raises(RunStopped):
+        t.ask(request())
+    with pytest.raises(RunStopped):
+        t.ask(request())
+
+
+def test_slider_requests_reach_the_session_at_its_next_decision(tablet, tmp_path):
+    t = tablet()
+    with picture_domain():
+        session = picture_session(tmp_path / "run.jsonl", responder={"name": "simulated_user"})
+        t.bind(session)
+        assert t.g_des == 0.9
+        t.request_g_des(0.25)
+        session.run()
+        for obs in session.observers:
+            obs.close()
+    events = read_log(tmp_path / "run.jsonl")
+    first = next(e for e in events if e["event"] == "decision")
+    assert first["g_des"] == 0.25
+    assert any(e["event"] == "g_des_change" and e["source"] == "user" for e in events)
+
+
+# ---------------------------------------------------------------- the monitor
+
+
+def test_monitor_queues_events_and_redraws_at_most_at_its_rate():
+    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
+
+    monitor = MonitorObserver(MonitorOptions(port=0, rate_hz=10.0))
+    monitor.start()
+    try:
+        monitor.on_event({"event": "session_start", "T": 2000, "queries": ["mcq"], "g_des": 0.5, "tau_w": 0.5,
+                          "domain": "d", "policy": "p"})
+        start = time.monotonic()
+        for t in range(1, 2001):
+            monitor.on_event(decision(t))
+            monitor.on_event({"event": "step_end", "t": t, "engagement": 0.3, "workload": 0.1, "g_des": 0.5,
+                              "tau_w": 0.5})
+        queued = time.monotonic() - start
+        assert monitor.flush(10.0)
+        elapsed = time.monotonic() - start
+    finally:
+        monitor.close()
+    assert queued < 1.0  # 4000 events; drawing never ran in the session thread
+    assert monitor.state.t == 2000 and len(monitor.state.curves) == 4000
+    assert monitor.frames <= elapsed * 10.0 + 2
+
+
+def test_the_core_imports_without_viser():
+    code = ("import sys; sys.modules['viser'] = None\n"
+            "import empc_core.builtins, empc_core.viz, empc_core.cli\n"
+            "from empc_core.viz.server import require_viser, UiUnavailableError\n"
+            "try:\n    require_viser()\nexcept UiUnavailableError as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert "pip install 'empc[ui]'" in out.stdout
+
+
+# ---------------------------------------------------------------- replay
+
+
+def test_replay_splits_sessions_and_cuts_at_step_ends(tmp_path):
+    from empc_core.errors import ConfigError
+    from empc_core.viz.replay import read_sessions, step_cuts
+
+    log = tmp_path / "run.jsonl"
+    with picture_domain():
+        for seed in (0, 1):
+            session = picture_session(log, responder={"name": "simulated_user"}, seed=seed)
+            session.run()
+            for obs in session.observers:
+                obs.close()
+    sessions = read_sessions(log)
+    assert [s[0]["seed"] for s in sessions] == [0, 1]
+    cuts = step_cuts(sessions[1])
+    assert len(cuts) == 5 and cuts[-1] == len(sessions[1])
+    assert sessions[1][cuts[1] - 1]["event"] == "step_end" and sessions[1][cuts[0]]["event"] == "decision"
+    (tmp_path / "bad.jsonl").write_text('{"event": "session_start"}\nnot json\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match="bad.jsonl:2: not a JSON event"):
+        read_sessions(tmp_path / "bad.jsonl")
+
+
+def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
+    log = tmp_path / "run.jsonl"
+    subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--quiet", "--log",
+                    str(log), "--seed", "4"], cwd=ROOT, check=True, capture_output=True)
+    out = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("step end") == 10 and "satisfaction" in out.stdout
+    bad = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log), "--session", "2"], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "the log holds sessions 1 to 1" in bad.stderr

@@ -1,0 +1,220 @@
+"""Test tooling for the browser views: a small domain with pictures, free ports, headless
+Chromium, and a session served by :class:`empc_core.viz.app.UiApp` in a worker thread.
+
+Used by ``tests/viz/test_ui.py`` and by ``benchmarks/bench_ui.py`` and
+``benchmarks/ui_screenshots.py``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import socket
+import time
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from empc_core.config import parse_run_config
+from empc_core.defaults import deep_merge
+from empc_core.domain import (
+    Answer,
+    Attempt,
+    AttemptResult,
+    ConfidenceModel,
+    Domain,
+    DomainContext,
+    QueryRequest,
+    QuerySet,
+    QueryType,
+    Skill,
+    SkillLibrary,
+    TaskPlan,
+    TaskStep,
+)
+from empc_core.observers import JsonlLog, JsonlLogOptions
+from empc_core.plugins import get_registry, reset_registry
+from empc_core.runner import build_session
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+COLORS = {"red": (214, 48, 49), "green": (39, 174, 96), "blue": (41, 98, 255)}
+HOME = [0.0, 0.26, 3.14, -2.27, 0.0, 0.96, 1.57]  # Kinova Gen3 home [rad]
+REACH = [0.3, 0.6, 3.14, -1.9, 0.0, 1.2, 1.57]  # a pose above the table [rad]
+
+
+def picture(t: int, height: int = 240, width: int = 320) -> tuple[np.ndarray, str, tuple[float, float]]:
+    """The item image of step ``t``: a coloured disc on a plate; its colour and centre [px]."""
+    color = list(COLORS)[t % len(COLORS)]
+    yy, xx = np.mgrid[0:height, 0:width] + 0.5
+    image = np.empty((height, width, 3), dtype=np.uint8)
+    image[:] = (196, 164, 120)
+    image[np.hypot(xx - width / 2, yy - height / 2) < 0.45 * height] = (245, 245, 240)
+    centre = (width / 2 + 40.0 * np.cos(t), height / 2 + 30.0 * np.sin(t))
+    image[np.hypot(xx - centre[0], yy - centre[1]) < 28] = COLORS[color]
+    return image, color, (float(centre[0]), float(centre[1]))
+
+
+class ByName(ConfidenceModel):
+    """``look`` is sure of itself (1), ``poke`` never is (0)."""
+
+    def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
+        return 1.0 if attempt.step.skill == "look" else 0.0
+
+
+class PictureDomain(Domain):
+    """Two skills and two queries: ``color_mcq`` (choice, engagement-only) and ``draw_point``
+    (a point and an angle on the item image, task-assistive for ``poke``). Options: ``plan``,
+    the skill of each step in turn (cycled over ``T`` steps)."""
+
+    name = "picture"
+    robot = "kinova_gen3"
+    robot_home = HOME
+
+    def __init__(self, options: dict, context: DomainContext):
+        self.plan = list(options.get("plan", ["look", "poke", "look"]))
+        self.steps = context.steps
+        self.skills = SkillLibrary([Skill("look", "look at the item"), Skill("poke", "poke the item")])
+        self.queries = QuerySet([
+            QueryType("color_mcq", 1, 1, 0.5, frozenset(), "choice"),
+            QueryType("draw_point", 2, 2, 1.0, frozenset({"poke"}), "points"),
+        ], self.skills)
+        self.confidence_model = ByName()
+
+    def task_plan(self, rng: np.random.Generator) -> TaskPlan:
+        steps = [TaskStep(t, self.plan[(t - 1) % len(self.plan)], f"item_{t}") for t in range(1, self.steps + 1)]
+        return TaskPlan(steps, self.skills)
+
+    def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
+        return Attempt(step, index)
+
+    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        image, color, centre = picture(attempt.step.index)
+        if query.answer_kind == "choice":
+            return QueryRequest(query, attempt.step, attempt.index, "What colour is the item?",
+                                options=list(COLORS), image=image, truth=color)
+        return QueryRequest(query, attempt.step, attempt.index, "Where should I poke it, and at what angle?",
+                            image=image, fields={"points": 1, "angle": True},
+                            truth={"points": [list(centre)], "angle": 0.0})
+
+    def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
+        ok = attempt.step.skill == "look" or answer is not None
+        trajectory = {"times": [0.0, 0.6, 1.2], "positions": [HOME, REACH, HOME]}
+        return AttemptResult(ok, used_answer=answer is not None, reason="" if ok else "no point given",
+                             info={"trajectory": trajectory})
+
+
+@contextlib.contextmanager
+def picture_domain() -> Iterator[None]:
+    """Register :class:`PictureDomain` as domain ``picture`` for the duration."""
+    get_registry().add("domain", "picture", PictureDomain, "tests.viz")
+    try:
+        yield
+    finally:
+        reset_registry()
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def picture_session(log: Path | None, responder: dict | None = None, **sections: Any):
+    """A session of the picture domain logging to ``log`` (None: no log); the tablet answers
+    unless ``responder`` says otherwise. Four steps, look / poke / look / look, no retries."""
+    base = {"domain": {"name": "picture"}, "responder": responder or {"name": "tablet", "options": {"port": 0}},
+            "task": {"steps": 4, "max_retries": 0}, "user": {"g_des": 0.9}, "seed": 0}
+    cfg = parse_run_config(deep_merge(base, sections))
+    return build_session(cfg, extra_observers=[] if log is None else [JsonlLog(JsonlLogOptions(path=log))])
+
+
+def read_log(path: Path) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+
+
+def chromium_available() -> bool:
+    return shutil.which(CHROMIUM) is not None
+
+
+@contextlib.contextmanager
+def browser() -> Iterator[Any]:
+    """A headless Chromium (the system one) driven by Playwright."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        chromium = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            yield chromium
+        finally:
+            chromium.close()
+
+
+def open_view(chromium: Any, url: str, shows: str, width: int = 1280, height: int = 800,
+              requests: list[str] | None = None) -> Any:
+    """A page showing ``url`` once the text ``shows`` is visible on it; the address of every
+    request it makes is appended to ``requests`` when given."""
+    page = chromium.new_page(viewport={"width": width, "height": height})
+    if requests is not None:
+        page.on("request", lambda request: requests.append(request.url))
+    page.goto(url)
+    page.get_by_text(shows).first.wait_for(timeout=15_000)
+    return page
+
+
+def wait_for(predicate: Callable[[], Any], timeout: float = 10.0, what: str = "condition") -> Any:
+    """Poll ``predicate`` until it is truthy (its value) or fail after ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.02)
+
+
+def canvas_point(page: Any, fx: float, fy: float) -> tuple[float, float]:
+    """The page position at fractions ``(fx, fy)`` of the 3D canvas's width and height."""
+    box = page.locator("canvas").first.bounding_box()
+    return box["x"] + fx * box["width"], box["y"] + fy * box["height"]
+
+
+def slider_input(page: Any, label: str) -> Any:
+    """The number box beside the viser slider labelled ``label``."""
+    slider_id = page.locator("label", has_text=label).first.get_attribute("for")
+    return page.locator(f"[id='{slider_id}'] ~ div input.mantine-NumberInput-input").first
+
+
+def set_slider(page: Any, label: str, value: float) -> None:
+    """Type ``value`` into the slider labelled ``label``, as a user would."""
+    box = slider_input(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def image_point(page: Any, x: float, y: float, image_shape: tuple[int, ...], fill: float = 0.9) -> tuple[float, float]:
+    """The page position of image pixel ``(x, y)`` [px] on the tablet, whose camera frames the
+    image centred and filling ``fill`` of the view along its tighter dimension."""
+    box = page.locator("canvas").first.bounding_box()
+    height, width = image_shape[:2]
+    if box["width"] / box["height"] >= width / height:
+        shown_h = fill * box["height"]
+        shown_w = shown_h * width / height
+    else:
+        shown_w = fill * box["width"]
+        shown_h = shown_w * height / width
+    return (box["x"] + box["width"] / 2 + (x / width - 0.5) * shown_w,
+            box["y"] + box["height"] / 2 + (y / height - 0.5) * shown_h)
+
+
+def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
+    """Close the notifications containing ``text`` (headless Chromium renders WebGL in
+    software, and viser says so)."""
+    notices = page.locator(".mantine-Notification-root", has_text=text)
+    for i in range(notices.count()):
+        notices.nth(i).locator("button").first.click()
