@@ -28,7 +28,8 @@ from empc_core.domain import (
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .domain import FeedingOptions, feeding_library, feeding_prompt
-from .execution import arm_planner
+from .execution import ROBOT, MotionPlan, arm_planner
+from .robot import HOME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
 from .render import render_crop
@@ -39,9 +40,14 @@ _VERB = {"skewer": "skewered", "scoop": "scooped", "twirl": "twirled"}
 
 
 class EmbodiedFeedingDomain(Domain):
-    """Bite acquisition from the options' plate with the Kinova Gen3."""
+    """Bite acquisition from the options' plate with the Kinova Gen3.
+
+    ``robot`` and ``robot_home`` tell a monitor which registered arm to draw; each attempt's
+    ``info["trajectory"]`` carries its planned motion for the monitor to animate."""
 
     name = "feeding"
+    robot = ROBOT
+    robot_home = [float(x) for x in HOME]
 
     def __init__(self, options: FeedingOptions, context: DomainContext):
         self.options = options
@@ -123,7 +129,8 @@ class EmbodiedFeedingDomain(Domain):
             "point_error_m": verdict.point_error_m, "angle_error_rad": verdict.angle_error_rad,
             "inside_region": verdict.inside_region, "angle_ok": verdict.angle_ok,
             "reach_ok": motion.ok, "approach_ik_error_m": float(motion.approach_ik_error_m),
-            "trajectory_s": float(motion.duration), "slipped": slipped and acquired,
+            "trajectory_s": float(motion.duration), "trajectory": _display_trajectory(motion),
+            "slipped": slipped and acquired,
             "point_variance_m2": perception.point_variance, "angle_variance_rad2": perception.angle_variance,
             "in_mask": assessment.in_mask,
         }
@@ -170,3 +177,22 @@ class EmbodiedFeedingDomain(Domain):
         if isinstance(angle, (int, float)) and np.isfinite(angle):
             return Action(points, perception.crop.angle_from_image(float(angle))), ""
         return Action(points, perception.action.angle), "angle from the estimate"
+
+
+_DISPLAY_DT_S = 0.1  # [s] a monitor animates at ≤ 20 Hz; finer samples only bloat the event log
+
+
+def _display_trajectory(motion: MotionPlan) -> dict[str, list]:
+    """The attempt's planned joint motion, segments joined and resampled every 0.1 s:
+    ``{"times": (M,) [s], "positions": (M, 7) [rad]}`` as lists (empty when nothing was planned)."""
+    times, positions, offset = [], [], 0.0
+    for _, traj in motion.segments:
+        t = np.append(np.arange(0.0, traj.duration, _DISPLAY_DT_S), traj.duration)
+        t = t[np.r_[True, np.diff(t) > 1e-9]]
+        if times:  # a segment starts where the previous one ended
+            t = t[1:]
+        q = np.stack([np.interp(t, traj.times, traj.positions[:, j]) for j in range(traj.positions.shape[1])], axis=1)
+        times.extend((t + offset).tolist())
+        positions.extend(q.tolist())
+        offset += traj.duration
+    return {"times": times, "positions": positions}

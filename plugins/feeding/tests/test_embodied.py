@@ -238,3 +238,33 @@ def test_assisted_attempts_use_the_drawn_points():
 
 def test_an_embodied_run_repeats_with_its_seed():
     assert run(seed=4, steps=5)[1] == run(seed=4, steps=5)[1]
+
+
+def test_attempt_info_carries_a_display_trajectory_for_the_monitor():
+    """The monitor animates ``info["trajectory"]``: strictly increasing times, 7 joints, the
+    planned duration, inside the joint limits."""
+    from empc_core.robots import load_robot
+
+    events = []
+
+    class Keep:
+        def on_event(self, event):
+            events.append(event)
+
+        def close(self):
+            pass
+
+    cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied"}},
+                            "task": {"steps": 2}, "seed": 4})
+    session = build_session(cfg, extra_observers=[Keep()])
+    assert (session.domain.robot, len(session.domain.robot_home)) == ("kinova_gen3", 7)
+    session.run()
+    arm = load_robot("kinova_gen3")
+    attempts = [e for e in events if e["event"] == "attempt" and e["info"]["reach_ok"]]
+    assert attempts
+    for e in attempts:
+        traj = e["info"]["trajectory"]
+        times, q = np.array(traj["times"]), np.array(traj["positions"])
+        assert q.shape == (times.size, 7) and np.all(np.diff(times) > 0)
+        assert times[0] == 0.0 and times[-1] == pytest.approx(e["info"]["trajectory_s"])
+        assert np.all(arm.within_limits(q, tol=1e-9))
