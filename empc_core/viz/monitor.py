@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
     from .arm import ArmView
 
-__all__ = ["MonitorOptions", "MonitorObserver", "chart_series"]
+__all__ = ["MonitorOptions", "MonitorObserver", "chart_series", "add_scene_object"]
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +101,7 @@ class MonitorObserver:
         self._trajectory_seen = 0
         self._trajectory_start = 0.0
         self._drawing = False
+        self._scene_objects: list[dict[str, Any]] = []
 
     def bind(self, domain: Any) -> None:
         """Take the robot to draw from ``domain`` (its ``robot`` and ``robot_home``), unless
@@ -108,6 +109,7 @@ class MonitorObserver:
         if self._robot_name is None:
             self._robot_name = getattr(domain, "robot", None)
         self._robot_home = getattr(domain, "robot_home", None)
+        self._scene_objects = list(getattr(domain, "scene_objects", None) or [])
 
     @property
     def url(self) -> str | None:
@@ -288,6 +290,11 @@ class MonitorObserver:
         server.scene.add_grid("/floor", width=1.5, height=1.5, cell_size=0.1)
         server.initial_camera.position = (1.2, -1.2, 0.9)
         server.initial_camera.look_at = (0.0, 0.0, 0.4)
+        for i, obj in enumerate(self._scene_objects):
+            try:
+                add_scene_object(server.scene, f"/scene/{i}_{obj.get('name', 'object')}", obj)
+            except (KeyError, TypeError, ValueError) as exc:  # a bad object must not hide the rest
+                log.warning("monitor: cannot draw scene object %r: %s", obj.get("name"), exc)
         if not self._robot_name:
             return
         from ..robots import load_robot
@@ -300,3 +307,25 @@ class MonitorObserver:
             return
         home = np.zeros(chain.dof) if self._robot_home is None else np.asarray(self._robot_home, dtype=float)
         self._arm = ArmView(server.scene, chain, home)
+
+
+def add_scene_object(scene: "viser.SceneApi", name: str, obj: dict[str, Any]) -> None:
+    """Draw one of a domain's ``scene_objects``: ``{"shape": "box" | "cylinder" | "sphere",
+    "position": (x, y, z) [m], "color": (r, g, b) 0-255, "yaw": rad about z}`` with
+    ``"dimensions": (x, y, z)`` [m] for a box, ``"radius"`` and ``"height"`` [m] for a cylinder
+    (its axis along z) and ``"radius"`` for a sphere."""
+    shape = obj["shape"]
+    yaw = float(obj.get("yaw", 0.0))
+    wxyz = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    position = tuple(float(v) for v in obj["position"])
+    color = tuple(int(c) for c in obj.get("color", (200, 200, 200)))
+    if shape == "box":
+        scene.add_box(name, color=color, dimensions=tuple(obj["dimensions"]), wxyz=wxyz, position=position)
+    elif shape == "cylinder":
+        # viser's cylinder runs along its local z axis
+        scene.add_cylinder(name, radius=float(obj["radius"]), height=float(obj["height"]), color=color,
+                           wxyz=wxyz, position=position)
+    elif shape == "sphere":
+        scene.add_icosphere(name, radius=float(obj["radius"]), color=color, position=position)
+    else:
+        raise ValueError(f"shape {shape!r} is not one of box, cylinder, sphere")

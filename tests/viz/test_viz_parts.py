@@ -301,3 +301,23 @@ def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log), "--session", "2"], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "the log holds sessions 1 to 1" in bad.stderr
+
+
+def test_scene_objects_are_drawn_and_a_bad_one_is_refused():
+    from empc_core.viz.monitor import add_scene_object
+    from empc_core.viz.server import start_server
+
+    server = start_server("127.0.0.1", 0, "scene test")
+    try:
+        scene = server.scene
+        add_scene_object(scene, "/s/plate", {"shape": "cylinder", "radius": 0.13, "height": 0.01,
+                                              "position": [0.45, 0, 0.015], "color": [245, 245, 240]})
+        add_scene_object(scene, "/s/bean", {"shape": "box", "dimensions": [0.06, 0.01, 0.02], "yaw": 0.5,
+                                             "position": [0.4, 0.05, 0.03]})
+        add_scene_object(scene, "/s/grape", {"shape": "sphere", "radius": 0.01, "position": [0.5, 0, 0.03]})
+        with pytest.raises(ValueError, match="'cone' is not one of box, cylinder, sphere"):
+            add_scene_object(scene, "/s/x", {"shape": "cone", "position": [0, 0, 0]})
+        with pytest.raises(KeyError):
+            add_scene_object(scene, "/s/y", {"shape": "box", "position": [0, 0, 0]})
+    finally:
+        server.stop()

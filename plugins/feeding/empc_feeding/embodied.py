@@ -59,6 +59,27 @@ class EmbodiedFeedingDomain(Domain):
         self.estimator = SkillEstimator(options.perception)
         self.confidence_model = EstimatorConfidence(options.perception)
         self.planner = arm_planner(options.execution)
+        self.scene_objects = self._scene_objects()
+
+    def _scene_objects(self) -> list[dict[str, Any]]:
+        """The plate and its items for a monitor's 3D view (base frame [m]): the plate a thin
+        cylinder, each item a box (a cylinder when round) of its size, in its food's colour."""
+        plate = self.plate
+        objects: list[dict[str, Any]] = [{
+            "name": "plate", "shape": "cylinder", "radius": plate.radius, "height": 0.01,
+            "position": [plate.centre[0], plate.centre[1], plate.centre[2] - 0.005],
+            "color": list(self.options.render.plate_colour)}]
+        for item in plate.items:
+            (x, y, yaw), (length, width) = item.pose, item.size
+            centre = plate.to_base([[x, y]])[0] + [0.0, 0.0, 0.01]
+            colour = list(self.options.food_types[item.food].colour)
+            if item.shape == "round":
+                objects.append({"name": item.name, "shape": "cylinder", "radius": length / 2, "height": 0.02,
+                                "position": centre.tolist(), "color": colour})
+            else:
+                objects.append({"name": item.name, "shape": "box", "dimensions": [length, width, 0.02],
+                                "yaw": yaw, "position": centre.tolist(), "color": colour})
+        return objects
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         items = self.plate.items

@@ -268,3 +268,17 @@ def test_attempt_info_carries_a_display_trajectory_for_the_monitor():
         assert q.shape == (times.size, 7) and np.all(np.diff(times) > 0)
         assert times[0] == 0.0 and times[-1] == pytest.approx(e["info"]["trajectory_s"])
         assert np.all(arm.within_limits(q, tol=1e-9))
+
+
+def test_scene_objects_show_the_plate_and_every_item_in_the_base_frame():
+    cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied", "plate": "fruit_salad"}}})
+    domain = build_session(cfg).domain
+    plate = domain.plate
+    objects = {o["name"]: o for o in domain.scene_objects}
+    assert set(objects) == {"plate"} | {i.name for i in plate.items}
+    assert objects["plate"]["shape"] == "cylinder" and objects["plate"]["radius"] == plate.radius
+    for item in plate.items:
+        o = objects[item.name]
+        assert o["position"][:2] == pytest.approx([plate.centre[0] + item.pose[0], plate.centre[1] + item.pose[1]])
+        assert o["shape"] == ("cylinder" if item.shape == "round" else "box")
+    json.dumps(domain.scene_objects)
