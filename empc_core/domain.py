@@ -27,6 +27,7 @@ __all__ = [
     "Attempt",
     "QueryRequest",
     "Answer",
+    "NoAnswer",
     "AttemptResult",
     "ConfidenceModel",
     "Domain",
@@ -243,6 +244,14 @@ class Answer:
     source: str
     response_time_s: float = 0.0
     correct: bool | None = None
+
+
+@dataclass(frozen=True)
+class NoAnswer:
+    """What a responder returns when no answer came, and why (e.g. a question that lapsed); the
+    attempt runs as if nothing had been asked and ``reason`` goes into the session log."""
+
+    reason: str
 
 
 @dataclass

@@ -13,7 +13,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from .control.policy import DecisionState, Policy
-from .domain import Answer, Domain, QueryRequest
+from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .streams import KeyedStream
@@ -27,8 +27,9 @@ class Responder(Protocol):
     A responder with randomness of its own may also define ``reset(seed: int)``; the session
     calls it at the start of every run so that a run depends on its seed alone."""
 
-    def ask(self, request: QueryRequest) -> Answer | None:
-        """The answer to ``request``; ``None`` when none came (the attempt runs unassisted)."""
+    def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
+        """The answer to ``request``; ``NoAnswer(reason)`` or ``None`` when none came (the
+        attempt runs unassisted)."""
 
 
 class Observer(Protocol):
@@ -194,9 +195,12 @@ class Session:
                                     "prompt": request.prompt, "answer_kind": query.answer_kind,
                                     "options": request.options})
                     reply = self.responder.ask(request)
+                    missed = reply.reason if isinstance(reply, NoAnswer) else None
+                    if missed is not None:
+                        reply = None
                     if emit:
                         self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
-                                    "answered": reply is not None,
+                                    "answered": reply is not None, **({"reason": missed} if missed else {}),
                                     **({"source": reply.source, "value": reply.value,
                                         "response_time_s": reply.response_time_s, "correct": reply.correct}
                                        if reply is not None else {})})

@@ -265,3 +265,29 @@ def test_decision_states_match_what_was_recorded():
         assert st.attempt < by_step[st.t].attempts
         if st.attempt == 0:  # nothing asked yet in this step
             assert not st.history[0].any()
+
+
+def test_a_missed_answer_is_logged_with_its_reason_and_the_attempt_runs_unassisted():
+    from empc_core.domain import NoAnswer
+
+    class Lapsing:
+        def ask(self, request):
+            return NoAnswer("timeout: no answer within 30 s")
+
+    events = []
+
+    class Keep:
+        def on_event(self, event):
+            events.append(event)
+
+        def close(self):
+            pass
+
+    cfg = parse_run_config({"domain": {"name": "feeding"}, "policy": {"name": "always_query"}, "task": {"steps": 3}})
+    session = build_session(cfg, extra_observers=[Keep()])
+    session.responder = Lapsing()
+    result = session.run(0)
+    answers = [e for e in events if e["event"] == "answer"]
+    assert answers and all(a["answered"] is False and a["reason"] == "timeout: no answer within 30 s" for a in answers)
+    assert all(not e["assisted"] for e in events if e["event"] == "attempt")
+    assert all(s.queries == () and s.workload == 0.0 for s in result.steps)  # nothing counts as asked

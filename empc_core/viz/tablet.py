@@ -5,7 +5,7 @@ when the request has one, and multiple-choice buttons, or a drawing surface for 
 queries) and blocks the session thread until an answer arrives. Every browser that connects,
 or reloads, sees the pending query; the first answer counts and the other tablets are told it
 was answered. With ``on_timeout: proceed`` an *engagement-only* question lapses after
-``timeout_s`` seconds (``ask`` returns ``None`` and the lapse is logged; the session records
+``timeout_s`` seconds (``ask`` returns ``NoAnswer`` and the lapse is logged; the session records
 ``answered: false``); a task-assistive query always waits.
 
 The tablet also carries the "Desired engagement" slider once bound to a session
@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..domain import Answer, QueryRequest
+from ..domain import Answer, NoAnswer, QueryRequest
 from .marks import blank_canvas
 from .pacing import RunStopped
 from .server import server_url, start_server
@@ -194,7 +194,7 @@ class TabletResponder:
 
     # -- answering -------------------------------------------------------------------------
 
-    def ask(self, request: QueryRequest) -> Answer | None:
+    def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
         """Show ``request`` and wait for the first answer (see the module docstring)."""
         if self.server is None:
             self.reset(0)
@@ -222,6 +222,8 @@ class TabletResponder:
             self._each_view("refresh")
         if pending.outcome == "cancelled":
             raise RunStopped("the tablet was closed during the run")
+        if pending.outcome == "lapsed":
+            return NoAnswer(f"timeout: no answer within {self.options.timeout_s:g} s (on_timeout: proceed)")
         return pending.answer
 
     def submit(self, client_id: int, serial: int, value: Any) -> str:

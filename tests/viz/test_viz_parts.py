@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside t
 
 from ui_harness import picture_domain, picture_session, read_log  # noqa: E402
 
-from empc_core.domain import QueryRequest, QueryType, TaskStep  # noqa: E402
+from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
 from empc_core.viz.marks import blank_canvas, draw_marks, ray_to_pixel  # noqa: E402
@@ -191,7 +191,8 @@ def test_engagement_only_question_lapses_with_proceed_and_is_logged(tablet, capl
     t = tablet(on_timeout="proceed", timeout_s=0.2)
     start = time.monotonic()
     with caplog.at_level("WARNING"):
-        assert t.ask(request()) is None
+        missed = t.ask(request())
+    assert missed == NoAnswer("timeout: no answer within 0.2 s (on_timeout: proceed)")
     assert 0.2 <= time.monotonic() - start < 2.0
     assert t.timeouts == 1 and t.last.outcome == "lapsed"
     assert "lapsed after 0.2 s" in caplog.text
