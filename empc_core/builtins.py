@@ -18,8 +18,9 @@ from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
 from .viz.monitor import MonitorObserver, MonitorOptions
 from .viz.tablet import TabletOptions, TabletResponder
+from .yaml_domain import YamlDomain, YamlDomainOptions
 
-__all__ = ["empc_register_policies", "empc_register_responders", "empc_register_observers"]
+__all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers"]
 
 
 def _with_options(factory, options_model):
@@ -38,6 +39,11 @@ def _empc_variant(name: str, **flags):
 
 def _plain(cls):
     return lambda options: cls()
+
+
+@hookimpl
+def empc_register_domains(register):
+    register("yaml", _with_options(lambda options, context: YamlDomain(options, context), YamlDomainOptions))
 
 
 @hookimpl

@@ -1,7 +1,7 @@
 """Robot models (numpy only): serial kinematic chains, inverse kinematics and trajectories.
 
 Plugins register robots through the ``empc_register_robots`` hook; ``load_robot(name)`` builds
-one by its registered name, e.g. ``load_robot("kinova_gen3")`` from the feeding plugin.
+one by its registered name, e.g. ``load_robot(name)`` for a robot a plugin registered.
 """
 
 from __future__ import annotations

@@ -1,0 +1,177 @@
+"""A domain declared entirely in YAML: ``domain: {name: yaml, options: {...}}``.
+
+The options list the skill library, the query set (``q_d``, ``q_rd``, impact ``K(q)``, the
+skills each query is task-assistive for), a confidence model chosen from the built-in ones and
+the task plan. Outcomes are simulated as in the paper's study: an attempt at skill ``φ`` succeeds
+unassisted with ``p_success[φ]``; a task-assistive answer makes it succeed with ``p_assisted``.
+
+Built-in confidence models (``confidence.model``):
+
+* ``noisy_binary``: ``C = 1`` with probability ``tpr`` when the attempt would succeed, ``fpr``
+  when it would fail (the paper's simulation study);
+* ``oracle``: ``C`` is the attempt's true outcome;
+* ``constant``: ``C = value`` whatever happens (a robot that cannot tell).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from .domain import (
+    Answer,
+    Attempt,
+    AttemptResult,
+    ConfidenceModel,
+    Domain,
+    DomainContext,
+    QueryRequest,
+    QuerySet,
+    QueryType,
+    Skill,
+    SkillLibrary,
+    TaskPlan,
+    TaskStep,
+)
+
+__all__ = ["YamlDomainOptions", "YamlDomain", "NoisyBinary", "Oracle", "Constant"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class QuerySpec(_Strict):
+    q_d: float = Field(ge=0, description="query difficulty")
+    q_rd: float = Field(ge=0, description="query response difficulty")
+    impact: float = Field(ge=0, le=1, description="K(q)")
+    assists: list[str] = Field(default_factory=list, description="skills it is task-assistive for (empty: engagement-only)")
+    answer_kind: Literal["choice", "points", "yes_no"] = "choice"
+    prompt: str = Field("", description="what the user is asked")
+    options: list[str] = Field(default_factory=list, description="choices of a multiple-choice query")
+
+
+class NoisyBinarySpec(_Strict):
+    model: Literal["noisy_binary"]
+    tpr: float = Field(ge=0, le=1, description="P(C = 1 | the attempt would succeed)")
+    fpr: float = Field(ge=0, le=1, description="P(C = 1 | the attempt would fail)")
+
+
+class OracleSpec(_Strict):
+    model: Literal["oracle"]
+
+
+class ConstantSpec(_Strict):
+    model: Literal["constant"]
+    value: float = Field(ge=0, le=1)
+
+
+ConfidenceSpec = Annotated[Union[NoisyBinarySpec, OracleSpec, ConstantSpec], Field(discriminator="model")]
+
+
+class YamlDomainOptions(_Strict):
+    """A whole domain: skills, queries, confidence, outcomes and the plan."""
+
+    name: str = Field("yaml", description="the domain's name in logs")
+    skills: dict[str, str] = Field(min_length=1, description="skill name -> description")
+    queries: dict[str, QuerySpec] = Field(min_length=1)
+    confidence: ConfidenceSpec
+    p_success: float | dict[str, float] = Field(description="P(unassisted success), one number or per skill")
+    p_assisted: float = Field(ge=0, le=1, description="P(success | a task-assistive answer was used)")
+    plan: list[str] = Field(min_length=1, description="skills in order; repeated to fill the run's task.steps")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "YamlDomainOptions":
+        known = set(self.skills)
+        for name, q in self.queries.items():
+            bad = sorted(set(q.assists) - known)
+            if bad:
+                raise ValueError(f"query {name!r} assists unknown skills {bad}; skills are {sorted(known)}")
+            if q.answer_kind == "choice" and len(q.options) < 2:
+                raise ValueError(f"query {name!r} is multiple choice and needs at least 2 options")
+        bad = sorted(set(self.plan) - known)
+        if bad:
+            raise ValueError(f"plan names unknown skills {bad}; skills are {sorted(known)}")
+        probs = self.p_success if isinstance(self.p_success, dict) else {s: self.p_success for s in known}
+        missing = sorted(known - set(probs))
+        if missing:
+            raise ValueError(f"p_success misses skills {missing}")
+        for skill, p in probs.items():
+            if skill not in known or not 0.0 <= p <= 1.0:
+                raise ValueError(f"p_success[{skill!r}] must be a known skill with a value in [0, 1], got {p}")
+        return self
+
+    def success_probability(self, skill: str) -> float:
+        return self.p_success[skill] if isinstance(self.p_success, dict) else float(self.p_success)
+
+
+class NoisyBinary(ConfidenceModel):
+    def __init__(self, tpr: float, fpr: float):
+        self.tpr, self.fpr = tpr, fpr
+
+    def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
+        return float(rng.random() < (self.tpr if attempt.latent["would_succeed"] else self.fpr))
+
+
+class Oracle(ConfidenceModel):
+    def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
+        return float(attempt.latent["would_succeed"])
+
+
+class Constant(ConfidenceModel):
+    def __init__(self, value: float):
+        self.value = value
+
+    def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
+        return self.value
+
+
+def _confidence_model(spec) -> ConfidenceModel:
+    if spec.model == "noisy_binary":
+        return NoisyBinary(spec.tpr, spec.fpr)
+    if spec.model == "oracle":
+        return Oracle()
+    return Constant(spec.value)
+
+
+class YamlDomain(Domain):
+    """The domain a :class:`YamlDomainOptions` declares."""
+
+    def __init__(self, options: YamlDomainOptions, context: DomainContext):
+        self.options = options
+        self.name = options.name
+        self.steps = context.steps
+        self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
+        self.queries = QuerySet(
+            (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
+            self.skills,
+        )
+        self.confidence_model = _confidence_model(options.confidence)
+
+    def task_plan(self, rng: np.random.Generator) -> TaskPlan:
+        plan = self.options.plan
+        return TaskPlan([TaskStep(t + 1, plan[t % len(plan)], f"{plan[t % len(plan)]}_{t + 1}")
+                         for t in range(self.steps)], self.skills)
+
+    def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
+        p = self.options.success_probability(step.skill)
+        return Attempt(step, index, latent={"would_succeed": bool(rng.random() < p)})
+
+    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        spec = self.options.queries[query.name]
+        truth: Any = None
+        if query.answer_kind == "choice":
+            truth = spec.options[attempt.step.index % len(spec.options)]
+        elif query.answer_kind == "yes_no":
+            truth = bool(attempt.latent["would_succeed"])
+        return QueryRequest(query, attempt.step, attempt.index, spec.prompt or query.name,
+                            options=list(spec.options) or None, truth=truth)
+
+    def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
+        if answer is not None and answer.correct is not False:
+            ok = bool(rng.random() < self.options.p_assisted)
+            return AttemptResult(ok, used_answer=True, reason="" if ok else "assisted attempt failed")
+        ok = attempt.latent["would_succeed"]
+        return AttemptResult(ok, used_answer=answer is not None, reason="" if ok else "skill failed")
