@@ -120,6 +120,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .experiments.compare import run_compare
+
+    run_compare(args.config, Path(args.out), study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
+                workers=args.workers, progress=not args.no_progress)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="empc", description="Engagement-aware human-in-the-loop robotics (E-MPC).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -151,6 +159,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="processes")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("compare", help="E-MPC against the baselines on any run config's domain")
+    p.add_argument("config", type=Path, help="run config (its domain, responder, task...)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--study", type=Path, default=Path("configs/paper_sim.yaml"), help="methods and personas")
+    p.add_argument("--rollouts", type=int, default=10)
+    p.add_argument("--tau-w", type=float, nargs="+", default=None, help="workload limits (default: Table I's)")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("plan", help="one E-MPC decision from a JSON state (docs/cli.md)")
     p.add_argument("state", nargs="?", default="-", help="JSON file, or - for stdin")

@@ -145,3 +145,16 @@ def test_reproduce_csv_contract(study):
 def test_module_entry_point_runs():
     res = subprocess.run([sys.executable, "-m", "empc_core.cli", "plugins"], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0 and "feeding" in res.stdout
+
+
+def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
+    assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "2",
+                 "--study", str(ROOT / "configs/paper_sim.yaml"), "--no-progress"]) == 0
+    header, rows = _rows(tmp_path / "compare.csv")
+    assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC"]
+    assert sorted({r["method"] for r in rows}) == sorted(METHODS) and len(rows) == 3 * len(METHODS)
+    for r in rows:
+        assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC")
+        assert all(0.0 <= float(r[m]) <= 1.0 for m in METRICS)
+    report = (tmp_path / "compare.md").read_text()
+    assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report

@@ -1,0 +1,87 @@
+"""``empc compare``: the paper's comparison on any domain — every method of a study config
+against E-MPC, for each persona ``g_des`` and workload limit ``τ_w``, on one run config.
+
+The run config gives the domain (and everything else); the study config (default
+``configs/paper_sim.yaml``) gives the methods, their tuning grids and the personas. Writes
+``compare.csv`` and ``compare.md`` into the output directory.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from pathlib import Path
+from typing import Any
+
+from ..atomic import write_csv_atomic, write_text_atomic
+from ..config import parse_run_config, read_yaml
+from ..defaults import deep_merge
+from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
+from .study import Job, load_study_config, run_jobs
+
+__all__ = ["compare_jobs", "run_compare"]
+
+
+def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int) -> list[Job]:
+    """One job per method variant (each tuned value), persona and workload limit."""
+    jobs = []
+    for name, method in study.methods.items():
+        variants = [((name,), {})] if method.tune is None else [
+            ((name, v), {method.tune.option: v}) for v in method.tune.values]
+        for label, options in variants:
+            for g in g_values:
+                for w in tau_values:
+                    cfg = deep_merge(copy.deepcopy(run), {
+                        "policy": {"name": method.policy, "options": {**method.options, **options}},
+                        "user": {"g_des": g, "tau_w": w}})
+                    jobs.append(Job(key=(label, g, None, w), run=cfg, rollouts=rollouts))
+    return jobs
+
+
+def run_compare(config: str | Path, out: Path, study_path: str | Path = "configs/paper_sim.yaml",
+                rollouts: int = 10, tau_w: list[float] | None = None, workers: int = 1,
+                progress: bool = True) -> list[list]:
+    """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows."""
+    run = read_yaml(config)
+    parse_run_config(run, str(config))  # fail early, naming the file
+    study = load_study_config(study_path)
+    g_values = study.grid.g_des
+    tau_values = tau_w or [study.table1.tau_w]
+    jobs = compare_jobs(run, study, g_values, tau_values, rollouts)
+    t0 = time.perf_counter()
+    raw = dict(run_jobs(jobs, workers=workers, progress=progress))
+    elapsed = time.perf_counter() - t0
+    tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
+    res = StudyResults.from_jobs(raw, tuned)
+    methods = list(study.methods)
+    header = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC"]
+    rows = []
+    for g in g_values:
+        ref = res.satisfaction("EMPC", g)
+        for m in methods:
+            p = None if m == "EMPC" else mann_whitney(ref, res.satisfaction(m, g))
+            rows.append([g, m, *metric_row(res.pooled(m, g)), p])
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv_atomic(out / "compare.csv", header, rows)
+    domain = run.get("domain", {}).get("name", "?")
+    lines = [f"# E-MPC against the baselines on `{domain}`", "",
+             f"`empc compare {config} --out {out} --rollouts {rollouts}"
+             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + f" --workers {workers}`: "
+             f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
+             f"for every method; {elapsed:.1f} s. Satisfaction p-values: two-sided Mann-Whitney U against EMPC.", "",
+             "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | p vs EMPC |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        d = dict(zip(header, r))
+        p = d["p_value_vs_EMPC"]
+        lines.append(f"| {d['g_des']} | {d['method']} | {d['satisfaction_mean']:.3f} ± {d['satisfaction_std']:.3f} | "
+                     f"{d['engagement_acc_mean']:.3f} | {d['workload_compliance_mean']:.3f} | {d['skill_success_mean']:.3f} | "
+                     f"{'' if p is None else f'{p:.2g}'} |")
+    lines.append("")
+    for g in g_values:
+        sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
+        best = max((m for m in methods if m != "EMPC"), key=sat.get)
+        verdict = "holds" if sat["EMPC"] >= sat[best] else "does not hold"
+        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — the advantage {verdict}.")
+    write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
+    return rows
