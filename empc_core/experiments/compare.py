@@ -81,7 +81,10 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path = "configs
     for g in g_values:
         sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
         best = max((m for m in methods if m != "EMPC"), key=sat.get)
-        verdict = "holds" if sat["EMPC"] >= sat[best] else "does not hold"
-        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — the advantage {verdict}.")
+        if abs(sat["EMPC"] - sat[best]) <= 1e-12:
+            verdict = "ties (the same Satisfaction)"
+        else:
+            verdict = "holds" if sat["EMPC"] > sat[best] else "does not hold"
+        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — E-MPC's advantage {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
     return rows
