@@ -211,7 +211,11 @@ def test_workload_weights_forms():
 def test_unknown_domain_lists_the_registered_ones(write):
     path = write("domain: {name: cooking}\n")
     msg = error_of(path)
-    assert msg == f"{path}: domain.name: unknown domain 'cooking'; registered domains: feeding"
+    from empc_core.plugins import get_registry
+
+    registered = ", ".join(get_registry().names("domain"))
+    assert "feeding" in registered and "yaml" in registered
+    assert msg == f"{path}: domain.name: unknown domain 'cooking'; registered domains: {registered}"
 
 
 def test_unknown_policy_lists_the_registered_ones(write):

@@ -32,7 +32,7 @@ def test_import_error_is_reported_and_others_load():
     _load(reg, [FakeEntryPoint("broken", error=ImportError("No module named 'missing_dep'")),
                 FakeEntryPoint("toy", ok)])
     assert reg.plugins["broken"].error == "import failed: ImportError: No module named 'missing_dep'"
-    assert reg.names("domain") == ["toy"]
+    assert reg.names("domain") == ["toy", "yaml"]  # the plugin's and the built-in YAML domain
     assert "empc" in reg.names("policy")
     assert [p.name for p in reg.failures] == ["broken"]
 

@@ -1,0 +1,210 @@
+"""The hair-grooming domain: the Kinova Gen3 combing the sections of a head model.
+
+Task plan: the sections in an order drawn per run; each section takes ``detangle_spray`` (only
+when its initial tangle is at least ``tangle.spray_threshold``), then ``comb``, then ``smooth``;
+when every section is done a new round starts in a new order, until the run's ``T`` steps are
+planned (the plan is cut after step ``T``). The initial tangle levels are drawn with the plan.
+
+Queries: ``draw_stroke`` (hard, assists ``comb``): the user draws the stroke's start and end on
+the section's picture; they are mapped back to the head and replace the planner's stroke.
+``choose_section`` and ``style_mcq`` (easy) are engagement-only: the plan fixes the order of the
+sections and no answer about preference changes whether a skill succeeds, so declaring either
+task-assistive would let the controller count on an answer that cannot rescue a step.
+
+Success: ``detangle_spray`` when the nozzle pose is reachable and the nozzle does not clog;
+``comb`` when the motion is planned, the stroke is usable (``stroke.py``) and it does not snag
+(``tangle.py``); ``smooth`` when planned and it does not snag.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from empc_core.domain import (
+    Answer,
+    Attempt,
+    AttemptResult,
+    Domain,
+    DomainContext,
+    QueryRequest,
+    QuerySet,
+    QueryType,
+    Skill,
+    SkillLibrary,
+    TaskPlan,
+    TaskStep,
+)
+
+from .execution import HOME, ROBOT, MotionPlan, display_trajectory, grooming_planner
+from .options import HairGroomingOptions
+from .perception import GroomingConfidence, Perception, TangleDetector
+from .render import render_section
+from .stroke import StrokeJudgement, ideal_stroke, judge_stroke
+from .tangle import TangleState
+
+__all__ = ["HairGroomingDomain"]
+
+
+class HairGroomingDomain(Domain):
+    """Grooming a spherical head's sections with a comb on the Kinova Gen3.
+
+    ``robot``, ``robot_home`` and ``scene_objects`` tell a monitor what to draw; each attempt's
+    ``info["trajectory"]`` carries its planned motion."""
+
+    name = "hair_grooming"
+    robot = ROBOT
+    robot_home = [float(x) for x in HOME]
+
+    def __init__(self, options: HairGroomingOptions, context: DomainContext):
+        self.options = options
+        self.steps = context.steps
+        self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
+        self.queries = QuerySet((QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind)
+                                 for n, q in options.queries.items()), self.skills)
+        self.head = options.build_head()
+        self.ideal = {name: ideal_stroke(self.head, s, options.stroke.span) for name, s in self.head.sections.items()}
+        self.views = {name: render_section(self.head, s, options.render) for name, s in self.head.sections.items()}
+        self.detector = TangleDetector(self.head, options.perception)
+        self.confidence_model = GroomingConfidence(options.perception)
+        self.planner = grooming_planner(self.head, options.execution)
+        self.tangle = TangleState.draw(options.tangle, list(self.head.sections), np.random.default_rng(0))
+        self.scene_objects = self._scene_objects()
+
+    def _scene_objects(self) -> list[dict[str, Any]]:
+        """The head as a sphere and a small sphere at each section's centre (base frame [m])."""
+        head = self.head
+        objects: list[dict[str, Any]] = [{"name": "head", "shape": "sphere", "radius": head.radius,
+                                          "position": head.centre.tolist(),
+                                          "color": list(self.options.render.hair_colour)}]
+        for name, s in head.sections.items():
+            objects.append({"name": name, "shape": "sphere", "radius": 0.008,
+                            "position": head.point(s.theta, s.phi).tolist(),
+                            "color": list(self.options.render.highlight_colour)})
+        return objects
+
+    def task_plan(self, rng: np.random.Generator) -> TaskPlan:
+        names = list(self.head.sections)
+        self.tangle = TangleState.draw(self.options.tangle, names, rng)
+        initial = dict(self.tangle.level)
+        steps: list[TaskStep] = []
+        while len(steps) < self.steps:
+            for i in rng.permutation(len(names)):
+                section = names[i]
+                skills = (["detangle_spray"] if initial[section] >= self.options.tangle.spray_threshold else [])
+                for skill in skills + ["comb", "smooth"]:
+                    t = len(steps) + 1
+                    steps.append(TaskStep(t, skill, f"{section}_{t}", {"section": section}))
+        return TaskPlan(steps[: self.steps], self.skills)
+
+    def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
+        section = step.info["section"]
+        level = self.tangle.level[section]
+        perception = self.detector.perceive(step.skill, section, level, self.ideal[section], rng)
+        return Attempt(step, index, observation=perception, latent={"tangle": level})
+
+    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step = attempt.step
+        section = step.info["section"]
+        view = self.views[section]
+        prompt = self.options.prompts.get(query.name, query.name)
+        if query.answer_kind == "points":
+            return QueryRequest(query, step, attempt.index, prompt, image=view.image, fields={"points": 2},
+                                truth={"points": view.to_px(self.ideal[section]).tolist()})
+        if query.name == "choose_section":
+            names = list(self.head.sections)
+            return QueryRequest(query, step, attempt.index, prompt, options=names, image=view.image,
+                                fields={"options": names}, truth=section)
+        if query.answer_kind == "choice":
+            styles = list(self.options.styles)
+            return QueryRequest(query, step, attempt.index, prompt, options=styles, image=view.image,
+                                fields={"options": styles}, truth=styles[0])
+        return QueryRequest(query, step, attempt.index, prompt, image=view.image)
+
+    def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
+        """Plan and judge the attempt; ``reason`` is one line for the step table.
+
+        ``info`` (JSON): ``section``, ``tangle_before``/``tangle_after``, ``tangle_estimate``,
+        ``reach_ok``, ``approach_ik_error_m``, ``trajectory_s``, ``trajectory`` (0.1 s samples),
+        for ``comb`` also ``source`` (``"planned"`` or ``"drawn"``), ``stroke_m`` (2, 3) [m],
+        ``stroke_variance_m2``, ``inside``, ``length_m``, ``direction_error_rad``, ``quality``,
+        ``p_snag``, ``snagged``, and ``answer_note`` when a drawn answer was not used."""
+        step = attempt.step
+        section = step.info["section"]
+        perception: Perception = attempt.observation
+        u = float(rng.random())  # drawn first on every path: the same world for every policy
+        before = self.tangle.level[section]
+        info: dict[str, Any] = {"section": section, "tangle_before": before,
+                                "tangle_estimate": perception.tangle_estimate}
+        if step.skill == "detangle_spray":
+            s = self.head.section(section)
+            motion = self.planner.spray(self.head.point(s.theta, s.phi), self.head.growth_direction(s))
+            clogged = u < self.options.tangle.clog_probability
+            success = motion.ok and not clogged
+            if success:
+                self.tangle.spray(section)
+            reason = motion.reason or ("the nozzle clogged" if clogged else f"sprayed in {motion.duration:.1f} s")
+            used = False
+        elif step.skill == "smooth":
+            motion = self.planner.stroke(self.ideal[section], self.options.execution.smooth_clearance_m, "smooth")
+            p = self.tangle.smooth_snag_probability(section)
+            snagged = motion.ok and u < p
+            success = motion.ok and not snagged
+            if success:
+                self.tangle.smooth(section)
+            info.update(p_snag=p, snagged=snagged)
+            reason = motion.reason or ("the pass snagged on tangles" if snagged else f"smoothed in {motion.duration:.1f} s")
+            used = False
+        else:
+            success, motion, reason, used = self._comb(section, perception, answer, u, info)
+        info.update(tangle_after=self.tangle.level[section], reach_ok=motion.ok,
+                    approach_ik_error_m=float(motion.approach_ik_error_m), trajectory_s=float(motion.duration),
+                    trajectory=display_trajectory(motion))
+        return AttemptResult(bool(success), used_answer=used, reason=f"{section}: {reason}", info=info)
+
+    def _comb(self, section: str, perception: Perception, answer: Answer | None, u: float,
+              info: dict[str, Any]) -> tuple[bool, MotionPlan, str, bool]:
+        stroke, source = perception.stroke, "planned"
+        if answer is not None and answer.correct is not False:
+            drawn, note = self._drawn_stroke(section, answer)
+            if drawn is not None:
+                stroke, source = drawn, "drawn"
+            else:
+                info["answer_note"] = note
+        verdict: StrokeJudgement = judge_stroke(self.head, self.head.section(section), stroke, self.options.stroke)
+        motion = self.planner.stroke(stroke)
+        info.update(source=source, stroke_m=np.asarray(stroke).tolist(),
+                    stroke_variance_m2=perception.stroke_variance_m2, inside=verdict.inside,
+                    length_m=verdict.length_m, direction_error_rad=verdict.direction_error_rad,
+                    quality=verdict.quality)
+        used = source == "drawn"
+        if not motion.ok:
+            return False, motion, motion.reason, used
+        if not verdict.usable:
+            why = ("a stroke end is outside the section" if not verdict.inside else
+                   f"the stroke is {verdict.length_m * 1e3:.0f} mm long" if verdict.length_m < self.options.stroke.min_length_m
+                   else f"the stroke is {verdict.direction_error_rad:.2f} rad off the hair's direction")
+            info.update(p_snag=None, snagged=False)
+            return False, motion, f"{source} stroke: {why}", used
+        p = self.tangle.snag_probability(section, verdict.quality)
+        snagged = u < p
+        self.tangle.comb(section, verdict.quality, snagged)
+        info.update(p_snag=p, snagged=snagged)
+        if snagged:
+            return False, motion, f"{source} stroke (quality {verdict.quality:.2f}) snagged on tangles", used
+        return True, motion, f"{source} stroke (quality {verdict.quality:.2f}) combed in {motion.duration:.1f} s", used
+
+    def _drawn_stroke(self, section: str, answer: Answer) -> tuple[np.ndarray | None, str]:
+        """The stroke (2, 3) [m] under the drawn pixels, or ``None`` and why it is unusable."""
+        value = answer.value if isinstance(answer.value, dict) else {}
+        try:
+            pixels = np.asarray(value.get("points", []), dtype=float).reshape(-1, 2)
+        except (TypeError, ValueError):
+            return None, "answer ignored: points are not (u, v) pairs"
+        if len(pixels) < 2:
+            return None, f"answer ignored: 2 points needed, got {len(pixels)}"
+        points = self.views[section].from_px(pixels[:2])
+        if not np.all(np.isfinite(points)):
+            return None, "answer ignored: a point is off the head"
+        return points, ""
