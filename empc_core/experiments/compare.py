@@ -82,9 +82,9 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path = "configs
         sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
         best = max((m for m in methods if m != "EMPC"), key=sat.get)
         if abs(sat["EMPC"] - sat[best]) <= 1e-12:
-            verdict = "ties (the same Satisfaction)"
+            verdict = "E-MPC ties (the same Satisfaction)"
         else:
-            verdict = "holds" if sat["EMPC"] > sat[best] else "does not hold"
-        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — E-MPC's advantage {verdict}.")
+            verdict = "E-MPC's advantage " + ("holds" if sat["EMPC"] > sat[best] else "does not hold")
+        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
     return rows
