@@ -10,7 +10,7 @@ from typing import Any
 
 from .chain import Joint, KinematicChain
 from .ik import IKResult, solve_ik
-from .trajectory import JointTrajectory, TrajectoryError, plan_cartesian_path, plan_joint_motion
+from .trajectory import JointTrajectory, TrajectoryError, display_payload, plan_cartesian_path, plan_joint_motion
 
 __all__ = [
     "Joint",
@@ -21,6 +21,7 @@ __all__ = [
     "TrajectoryError",
     "plan_joint_motion",
     "plan_cartesian_path",
+    "display_payload",
     "load_robot",
 ]
 

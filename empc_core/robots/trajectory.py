@@ -15,6 +15,8 @@ lengthened by 1 % beyond the grid's need to cover the variation between grid poi
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import math
 from dataclasses import dataclass
 
@@ -24,7 +26,7 @@ from ..errors import EmpcError
 from .chain import KinematicChain, _check_pose, matrix_to_rotvec, rotvec_to_matrix
 from .ik import solve_ik
 
-__all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cartesian_path"]
+__all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cartesian_path", "display_payload"]
 
 _GRID_PER_SEGMENT = 16  # Cartesian-speed checks per knot interval (at least _GRID_MIN overall)
 _GRID_MIN = 257  # odd, so the grid holds τ = ½, where s' peaks
@@ -305,3 +307,23 @@ def _check_rates(cap: float, dt: float) -> None:
         raise ValueError(f"cart_speed_cap must be > 0 [m/s], got {cap}")
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"dt must be a finite number > 0 [s], got {dt}")
+
+
+def display_payload(trajectories: Iterable[JointTrajectory], dt: float = 0.1) -> dict[str, list]:
+    """Trajectories played one after another, resampled every ``dt`` [s], as the JSON-ready
+    ``{"times": (M,) [s], "positions": (M, n) [rad]}`` a monitor animates (an attempt's
+    ``info["trajectory"]``); empty lists when there is none. A monitor draws at ≤ 20 Hz, so finer
+    samples would only bloat the event log."""
+    times: list[float] = []
+    positions: list[list[float]] = []
+    offset = 0.0
+    for traj in trajectories:
+        t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
+        t = t[np.r_[True, np.diff(t) > 1e-9]]
+        if times:  # a trajectory starts where the previous one ended
+            t = t[1:]
+        q = np.stack([np.interp(t, traj.times, traj.positions[:, j]) for j in range(traj.positions.shape[1])], axis=1)
+        times.extend((t + offset).tolist())
+        positions.extend(q.tolist())
+        offset += traj.duration
+    return {"times": times, "positions": positions}

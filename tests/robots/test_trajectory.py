@@ -159,3 +159,16 @@ def test_joint_trajectory_validation_and_sampling():
         JointTrajectory([0.0, 1.0], np.zeros((2, 1)), np.zeros((2, 2)))
     with pytest.raises(ValueError):
         trajectory.positions[0, 0] = 1.0  # read-only
+
+
+def test_display_payload_joins_and_resamples_trajectories():
+    from empc_core.robots import JointTrajectory, display_payload
+
+    a = JointTrajectory(np.array([0.0, 0.25]), np.array([[0.0, 0.0], [1.0, 2.0]]), np.zeros((2, 2)))
+    b = JointTrajectory(np.array([0.0, 0.1]), np.array([[1.0, 2.0], [1.0, 3.0]]), np.zeros((2, 2)))
+    out = display_payload([a, b], dt=0.1)
+    times, q = np.array(out["times"]), np.array(out["positions"])
+    # a: 0, 0.1, 0.2, 0.25; b (shifted by 0.25, its start dropped): 0.35
+    np.testing.assert_allclose(times, [0.0, 0.1, 0.2, 0.25, 0.35])
+    np.testing.assert_allclose(q, [[0, 0], [0.4, 0.8], [0.8, 1.6], [1, 2], [1, 3]])
+    assert display_payload([]) == {"times": [], "positions": []}

@@ -17,7 +17,7 @@ from functools import lru_cache
 import numpy as np
 
 from empc_core.robots import IKResult, JointTrajectory, KinematicChain, TrajectoryError, load_robot
-from empc_core.robots import plan_cartesian_path, plan_joint_motion
+from empc_core.robots import display_payload, plan_cartesian_path, plan_joint_motion
 
 from .options import ExecutionOptions
 
@@ -32,7 +32,6 @@ except ImportError:  # pragma: no cover - empc-feeding is a dependency
     _HOME = np.array([0.0, 0.26, 3.14, -2.27, 0.0, 0.96, 1.57])
 HOME: tuple[float, ...] = tuple(float(x) for x in _HOME)  # [rad]
 
-_DISPLAY_DT_S = 0.1  # [s] a monitor animates at ≤ 20 Hz
 
 
 def tool_pose(point, yaw: float) -> np.ndarray:
@@ -117,18 +116,5 @@ def arm_planner(options: ExecutionOptions) -> ArmPlanner:
 
 
 def display_trajectory(motion: MotionPlan) -> dict[str, list]:
-    """The motion's segments joined and resampled every 0.1 s: ``{"times": (M,) [s],
-    "positions": (M, 7) [rad]}`` as lists (empty when nothing was planned)."""
-    times: list[float] = []
-    positions: list[list[float]] = []
-    offset = 0.0
-    for _, traj in motion.segments:
-        t = np.append(np.arange(0.0, traj.duration, _DISPLAY_DT_S), traj.duration)
-        t = t[np.r_[True, np.diff(t) > 1e-9]]
-        if times:
-            t = t[1:]
-        q = np.stack([np.interp(t, traj.times, traj.positions[:, j]) for j in range(traj.positions.shape[1])], axis=1)
-        times.extend((t + offset).tolist())
-        positions.extend(q.tolist())
-        offset += traj.duration
-    return {"times": times, "positions": positions}
+    """The motion's segments as the monitor's ``info["trajectory"]`` (see ``display_payload``)."""
+    return display_payload(traj for _, traj in motion.segments)

@@ -25,10 +25,11 @@ from empc_core.domain import (
     TaskPlan,
     TaskStep,
 )
+from empc_core.robots import display_payload
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .domain import FeedingOptions, feeding_library, feeding_prompt
-from .execution import ROBOT, MotionPlan, arm_planner
+from .execution import ROBOT, arm_planner
 from .robot import HOME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
@@ -150,7 +151,7 @@ class EmbodiedFeedingDomain(Domain):
             "point_error_m": verdict.point_error_m, "angle_error_rad": verdict.angle_error_rad,
             "inside_region": verdict.inside_region, "angle_ok": verdict.angle_ok,
             "reach_ok": motion.ok, "approach_ik_error_m": float(motion.approach_ik_error_m),
-            "trajectory_s": float(motion.duration), "trajectory": _display_trajectory(motion),
+            "trajectory_s": float(motion.duration), "trajectory": display_payload(traj for _, traj in motion.segments),
             "slipped": slipped and acquired,
             "point_variance_m2": perception.point_variance, "angle_variance_rad2": perception.angle_variance,
             "in_mask": assessment.in_mask,
@@ -198,22 +199,3 @@ class EmbodiedFeedingDomain(Domain):
         if isinstance(angle, (int, float)) and np.isfinite(angle):
             return Action(points, perception.crop.angle_from_image(float(angle))), ""
         return Action(points, perception.action.angle), "angle from the estimate"
-
-
-_DISPLAY_DT_S = 0.1  # [s] a monitor animates at ≤ 20 Hz; finer samples only bloat the event log
-
-
-def _display_trajectory(motion: MotionPlan) -> dict[str, list]:
-    """The attempt's planned joint motion, segments joined and resampled every 0.1 s:
-    ``{"times": (M,) [s], "positions": (M, 7) [rad]}`` as lists (empty when nothing was planned)."""
-    times, positions, offset = [], [], 0.0
-    for _, traj in motion.segments:
-        t = np.append(np.arange(0.0, traj.duration, _DISPLAY_DT_S), traj.duration)
-        t = t[np.r_[True, np.diff(t) > 1e-9]]
-        if times:  # a segment starts where the previous one ended
-            t = t[1:]
-        q = np.stack([np.interp(t, traj.times, traj.positions[:, j]) for j in range(traj.positions.shape[1])], axis=1)
-        times.extend((t + offset).tolist())
-        positions.extend(q.tolist())
-        offset += traj.duration
-    return {"times": times, "positions": positions}

@@ -23,7 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from empc_core.robots import JointTrajectory, KinematicChain, TrajectoryError, load_robot
-from empc_core.robots import plan_cartesian_path, plan_joint_motion
+from empc_core.robots import display_payload, plan_cartesian_path, plan_joint_motion
 
 from empc_feeding.robot import HOME as _FEEDING_HOME
 
@@ -36,7 +36,6 @@ ROBOT = "kinova_gen3"
 TOOL_FRAME = "utensil_tip"
 # The arm's home pose (7,) [rad], from the plugin that registers the arm.
 HOME = tuple(float(x) for x in _FEEDING_HOME)
-_DISPLAY_DT_S = 0.1  # [s] sample spacing of the trajectory shown by a monitor
 
 
 class ExecutionOptions(BaseModel):
@@ -157,16 +156,5 @@ def grooming_planner(head: Head, options: ExecutionOptions) -> GroomingPlanner:
 
 
 def display_trajectory(motion: MotionPlan) -> dict[str, list]:
-    """The planned joint motion, segments joined and resampled every 0.1 s:
-    ``{"times": (M,) [s], "positions": (M, 7) [rad]}`` as lists (empty when nothing was planned)."""
-    times, positions, offset = [], [], 0.0
-    for _, traj in motion.segments:
-        t = np.append(np.arange(0.0, traj.duration, _DISPLAY_DT_S), traj.duration)
-        t = t[np.r_[True, np.diff(t) > 1e-9]]
-        if times:
-            t = t[1:]
-        q = np.stack([np.interp(t, traj.times, traj.positions[:, j]) for j in range(traj.positions.shape[1])], axis=1)
-        times.extend((t + offset).tolist())
-        positions.extend(q.tolist())
-        offset += traj.duration
-    return {"times": times, "positions": positions}
+    """The motion's segments as the monitor's ``info["trajectory"]`` (see ``display_payload``)."""
+    return display_payload(traj for _, traj in motion.segments)
