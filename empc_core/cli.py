@@ -35,6 +35,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 return 130
         else:
             result = session.run()
+    except EmpcError:
+        raise
+    except Exception as exc:  # a plugin's bug: name the plugin; the append-only log stays intact
+        print(f"error: the run stopped: {_culprit(exc)} raised {type(exc).__name__}: {exc}"
+              + (f"; the session up to here is in {args.log}" if args.log else ""), file=sys.stderr)
+        return 1
     finally:
         for obs in session.observers:
             obs.close()
@@ -45,6 +51,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  Workload Compliance  {m.workload_compliance:.3f}")
     print(f"  Satisfaction         {m.satisfaction:.3f}")
     return 0
+
+
+def _culprit(exc: BaseException) -> str:
+    """The plugin whose code raised ``exc`` (innermost frame first), e.g. ``plugin 'feeding'``."""
+    import traceback
+
+    from .plugins import get_registry
+
+    packages = {info.source.split(".")[0]: name for name, info in get_registry().plugins.items() if name != "empc"}
+    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+        parts = Path(frame.filename).parts
+        for package, plugin in packages.items():
+            if package in parts:
+                return f"plugin {plugin!r} ({frame.filename}:{frame.lineno})"
+    return "code outside any plugin"
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:

@@ -158,3 +158,47 @@ def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
         assert all(0.0 <= float(r[m]) <= 1.0 for m in METRICS)
     report = (tmp_path / "compare.md").read_text()
     assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report
+
+
+def test_a_plugin_failing_mid_run_leaves_a_readable_log(tmp_path, monkeypatch, capsys):
+    """An exception inside a plugin's code stops the run, and every line logged so far is a
+    complete JSON event: the log is never left half written."""
+    from empc_feeding.domain import FeedingDomain
+
+    calls = {"n": 0}
+    original = FeedingDomain.execute
+
+    def flaky(self, attempt, answer, rng):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("gripper driver crashed")
+        return original(self, attempt, answer, rng)
+
+    monkeypatch.setattr(FeedingDomain, "execute", flaky)
+    cfg = tmp_path / "abstract.yaml"
+    cfg.write_text("domain: {name: feeding}\n")
+    log = tmp_path / "s.jsonl"
+    assert main(["run", str(cfg), "--quiet", "--log", str(log)]) == 1
+    err = capsys.readouterr().err
+    # the patched method lives in this test file, so no plugin is to blame
+    assert "error: the run stopped: code outside any plugin raised RuntimeError: gripper driver crashed" in err
+    assert str(log) in err
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert events[0]["event"] == "session_start"
+    assert sum(e["event"] == "attempt" for e in events) == 2 and events[-1]["event"] != "session_end"
+
+
+def test_a_plugin_bug_is_reported_with_the_plugin_name(tmp_path, capsys):
+    """A bad value that only a plugin's own code trips over is blamed on that plugin."""
+    cfg = tmp_path / "bad_plate.yaml"
+    cfg.write_text("domain: {name: feeding, options: {model: embodied}}\ntask: {steps: 2}\n")
+    from empc_feeding import embodied
+
+    original = embodied.EmbodiedFeedingDomain.query_request
+    try:
+        embodied.EmbodiedFeedingDomain.query_request = lambda self, q, a: original(self, q, None)
+        assert main(["run", str(cfg), "--quiet"]) == 1
+    finally:
+        embodied.EmbodiedFeedingDomain.query_request = original
+    err = capsys.readouterr().err
+    assert "error: the run stopped: plugin 'feeding' (" in err and "embodied.py" in err
