@@ -8,8 +8,9 @@ from importlib.resources import files
 from typing import Any
 
 import yaml
+from pydantic import BaseModel, ConfigDict, model_validator
 
-__all__ = ["load_defaults", "deep_merge"]
+__all__ = ["load_defaults", "deep_merge", "package_yaml", "DefaultedOptions"]
 
 
 @lru_cache(maxsize=None)
@@ -31,3 +32,31 @@ def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]
         else:
             out[key] = value
     return out
+
+
+@lru_cache(maxsize=None)
+def _parsed_package(package: str, name: str) -> dict[str, Any]:
+    return yaml.safe_load(files(package).joinpath(name).read_text(encoding="utf-8")) or {}
+
+
+def package_yaml(package: str, name: str = "defaults.yaml") -> dict[str, Any]:
+    """A fresh copy of the YAML file ``name`` shipped inside ``package`` (parsed once)."""
+    return copy.deepcopy(_parsed_package(package, name))
+
+
+class DefaultedOptions(BaseModel):
+    """Base of a plugin's options model whose defaults are a YAML file of its package: the
+    user's options are merged over :meth:`defaults` before validation, so every number lives in
+    that file and unknown keys are still refused."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    @classmethod
+    def defaults(cls) -> dict[str, Any]:
+        """A fresh dict of the defaults (override; e.g. ``package_yaml(__package__)``)."""
+        return {}
+
+    @model_validator(mode="before")
+    @classmethod
+    def _merge_defaults(cls, data: Any) -> Any:
+        return deep_merge(cls.defaults(), data) if isinstance(data, dict) else data

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import copy
-from functools import lru_cache
-from importlib.resources import files
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from empc_core.defaults import DefaultedOptions, package_yaml
 
 __all__ = [
     "RGB",
@@ -32,14 +30,9 @@ RGB = tuple[int, int, int]
 XY = tuple[float, float]
 
 
-@lru_cache(maxsize=None)
-def _parsed_defaults() -> dict[str, Any]:
-    return yaml.safe_load(files(__package__).joinpath("defaults.yaml").read_text(encoding="utf-8"))
-
-
 def assembly_defaults() -> dict[str, Any]:
     """A fresh copy of ``defaults.yaml``."""
-    return copy.deepcopy(_parsed_defaults())
+    return package_yaml(__package__)
 
 
 class _Strict(BaseModel):
@@ -128,7 +121,7 @@ class RenderOptions(_Strict):
     estimate_colour: RGB
 
 
-class AssemblyOptions(_Strict):
+class AssemblyOptions(DefaultedOptions):
     """Options of the assembly domain; defaults in ``empc_assembly/defaults.yaml``.
 
     Checked here: the five skills are declared, queries assist known skills, every part's kind
@@ -146,14 +139,11 @@ class AssemblyOptions(_Strict):
     execution: ExecutionOptions
     render: RenderOptions
 
-    @model_validator(mode="before")
-    @classmethod
-    def _merge_defaults(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            from empc_core.defaults import deep_merge
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
-            return deep_merge(assembly_defaults(), data)
-        return data
+    @classmethod
+    def defaults(cls) -> dict[str, Any]:
+        return assembly_defaults()
 
     @model_validator(mode="after")
     def _consistent(self) -> "AssemblyOptions":

@@ -13,14 +13,12 @@ The options select one of two models of the robot (``model``):
 
 from __future__ import annotations
 
-import copy
-from functools import lru_cache
-from importlib.resources import files
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+from empc_core.defaults import DefaultedOptions, package_yaml
 
 from empc_core.domain import (
     Answer,
@@ -49,14 +47,9 @@ __all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_
            "feeding_prompt"]
 
 
-@lru_cache(maxsize=None)
-def _parsed_defaults() -> dict[str, Any]:
-    return yaml.safe_load(files(__package__).joinpath("defaults.yaml").read_text(encoding="utf-8"))
-
-
 def feeding_defaults() -> dict[str, Any]:
     """A fresh copy of ``defaults.yaml`` with the food types of ``plates.yaml``."""
-    return {**copy.deepcopy(_parsed_defaults()), "food_types": plates_file()["food_types"]}
+    return {**package_yaml(__package__), "food_types": plates_file()["food_types"]}
 
 
 class _Strict(BaseModel):
@@ -83,7 +76,7 @@ class Food(_Strict):
     shape: str
 
 
-class FeedingOptions(_Strict):
+class FeedingOptions(DefaultedOptions):
     """Options of the feeding domain; defaults in ``empc_feeding/defaults.yaml`` (and the food
     types of ``plates.yaml``).
 
@@ -111,14 +104,9 @@ class FeedingOptions(_Strict):
     render: RenderOptions
     plate: Plate = Field(description="a preset of plates.yaml by name, or a plate inline (embodied model)")
 
-    @model_validator(mode="before")
     @classmethod
-    def _merge_defaults(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            from empc_core.defaults import deep_merge
-
-            return deep_merge(feeding_defaults(), data)
-        return data
+    def defaults(cls) -> dict[str, Any]:
+        return feeding_defaults()
 
     @field_validator("plate", mode="before")
     @classmethod

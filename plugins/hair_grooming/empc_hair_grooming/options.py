@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import copy
 import math
-from functools import lru_cache
-from importlib.resources import files
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from empc_core.defaults import DefaultedOptions, package_yaml
 
 from .execution import ExecutionOptions
 from .head import Head, Section
@@ -23,14 +21,9 @@ __all__ = ["SKILLS", "HairGroomingOptions", "grooming_defaults"]
 SKILLS = ("detangle_spray", "comb", "smooth")
 
 
-@lru_cache(maxsize=None)
-def _parsed() -> dict[str, Any]:
-    return yaml.safe_load(files(__package__).joinpath("defaults.yaml").read_text(encoding="utf-8"))
-
-
 def grooming_defaults() -> dict[str, Any]:
     """A fresh copy of ``defaults.yaml``."""
-    return copy.deepcopy(_parsed())
+    return package_yaml(__package__)
 
 
 class _Strict(BaseModel):
@@ -59,7 +52,7 @@ class SectionOptions(_Strict):
     growth_deg: float
 
 
-class HairGroomingOptions(_Strict):
+class HairGroomingOptions(DefaultedOptions):
     """Options of the domain; defaults in ``empc_hair_grooming/defaults.yaml``."""
 
     skills: dict[str, str]
@@ -74,14 +67,9 @@ class HairGroomingOptions(_Strict):
     execution: ExecutionOptions
     render: RenderOptions
 
-    @model_validator(mode="before")
     @classmethod
-    def _merge_defaults(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            from empc_core.defaults import deep_merge
-
-            return deep_merge(grooming_defaults(), data)
-        return data
+    def defaults(cls) -> dict[str, Any]:
+        return grooming_defaults()
 
     @model_validator(mode="after")
     def _consistent(self) -> "HairGroomingOptions":
