@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -50,6 +51,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  Engagement Accuracy  {m.engagement_acc:.3f}")
     print(f"  Workload Compliance  {m.workload_compliance:.3f}")
     print(f"  Satisfaction         {m.satisfaction:.3f}")
+    if args.ui:
+        # Everything is written and closed. viser's callback pool is joined at interpreter exit,
+        # and a straggling browser callback must not keep a finished run alive after Ctrl-C.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
     return 0
 
 

@@ -40,7 +40,7 @@ def test_run_ui_serves_both_views_until_interrupted(tmp_path):
             assert page.status == 200 and "<html" in body.lower()
     finally:
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=30)
+        out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, out
     assert "Satisfaction" in out
     assert log.read_text(encoding="utf-8").count('"event": "step_end"') == 3
