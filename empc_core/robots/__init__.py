@@ -10,6 +10,7 @@ from typing import Any
 
 from .chain import Joint, KinematicChain
 from .ik import IKResult, solve_ik
+from .motion import MotionPlan
 from .trajectory import JointTrajectory, TrajectoryError, display_payload, plan_cartesian_path, plan_joint_motion
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "plan_joint_motion",
     "plan_cartesian_path",
     "display_payload",
+    "MotionPlan",
     "load_robot",
 ]
 

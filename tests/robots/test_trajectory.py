@@ -172,3 +172,14 @@ def test_display_payload_joins_and_resamples_trajectories():
     np.testing.assert_allclose(times, [0.0, 0.1, 0.2, 0.25, 0.35])
     np.testing.assert_allclose(q, [[0, 0], [0.4, 0.8], [0.8, 1.6], [1, 2], [1, 3]])
     assert display_payload([]) == {"times": [], "positions": []}
+
+
+def test_motion_plan_duration_and_display_cover_every_segment():
+    from empc_core.robots import JointTrajectory, MotionPlan
+
+    a = JointTrajectory(np.array([0.0, 0.25]), np.zeros((2, 2)), np.zeros((2, 2)))
+    b = JointTrajectory(np.array([0.0, 0.1]), np.ones((2, 2)), np.zeros((2, 2)))
+    plan = MotionPlan(True, "", 0.0, (("approach", a), ("act", b)))
+    assert plan.duration == pytest.approx(0.35)
+    assert plan.display()["times"][-1] == pytest.approx(0.35)
+    assert MotionPlan(False, "out of reach", 0.2).display() == {"times": [], "positions": []}

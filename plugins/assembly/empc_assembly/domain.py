@@ -47,7 +47,7 @@ from empc_core.domain import (
     TaskPlan,
 )
 
-from .execution import HOME, ROBOT, MotionPlan, arm_planner, display_trajectory
+from .execution import HOME, ROBOT, MotionPlan, arm_planner
 from .motions import align_motion, fasten_motion, insert_motion, pick_motion, verify_motion
 from .options import AssemblyOptions
 from .perception import PoseEstimate, PoseEstimator, VarianceConfidence, wrap_angle
@@ -168,7 +168,7 @@ class AssemblyDomain(Domain):
         success, reason, motion, used = handler(attempt, part, ps, answer, settle, info)
         info["reach_ok"] = motion.ok if motion is not None else None
         info["trajectory_s"] = motion.duration if motion is not None else 0.0
-        info["trajectory"] = display_trajectory(motion) if motion is not None else {"times": [], "positions": []}
+        info["trajectory"] = motion.display() if motion is not None else {"times": [], "positions": []}
         info["in_place"] = ps.in_place(part)
         return AttemptResult(bool(success), used_answer=used, reason=f"{part.name}: {reason}", info=info)
 

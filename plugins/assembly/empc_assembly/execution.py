@@ -11,18 +11,18 @@ pose without IK solution, or a Cartesian segment whose IK fails or jumps, gives 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from empc_core.robots import IKResult, JointTrajectory, KinematicChain, TrajectoryError, load_robot
-from empc_core.robots import display_payload, plan_cartesian_path, plan_joint_motion
+from empc_core.robots import IKResult, KinematicChain, TrajectoryError, load_robot
+from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
 
 from .options import ExecutionOptions
 
 __all__ = ["ROBOT", "HOME", "Waypoint", "MotionPlan", "ArmPlanner", "arm_planner", "tool_pose",
-           "display_trajectory"]
+           ]
 
 ROBOT = "kinova_gen3"
 
@@ -50,27 +50,6 @@ class Waypoint:
 
     point: tuple[float, float, float]
     yaw: float
-
-
-@dataclass(frozen=True, eq=False)
-class MotionPlan:
-    """The planned motion of one attempt.
-
-    Attributes:
-        ok: every phase was planned; ``reason`` why not, or ``""``.
-        approach_ik_error_m: position error of the approach pose's IK [m] (``nan`` if none).
-        segments: ``(phase, trajectory)``: ``"approach"`` (joint move from home), then ``"act"``.
-    """
-
-    ok: bool
-    reason: str
-    approach_ik_error_m: float
-    segments: tuple[tuple[str, JointTrajectory], ...] = field(default_factory=tuple)
-
-    @property
-    def duration(self) -> float:
-        """Total duration of the planned segments [s]."""
-        return float(sum(traj.duration for _, traj in self.segments))
 
 
 class ArmPlanner:
@@ -113,8 +92,3 @@ class ArmPlanner:
 def arm_planner(options: ExecutionOptions) -> ArmPlanner:
     """One planner per set of options (loading the robot and planning are deterministic)."""
     return ArmPlanner(options)
-
-
-def display_trajectory(motion: MotionPlan) -> dict[str, list]:
-    """The motion's segments as the monitor's ``info["trajectory"]`` (see ``display_payload``)."""
-    return display_payload(traj for _, traj in motion.segments)

@@ -25,7 +25,6 @@ from empc_core.domain import (
     TaskPlan,
     TaskStep,
 )
-from empc_core.robots import display_payload
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .domain import FeedingOptions, feeding_library, feeding_prompt
@@ -151,7 +150,7 @@ class EmbodiedFeedingDomain(Domain):
             "point_error_m": verdict.point_error_m, "angle_error_rad": verdict.angle_error_rad,
             "inside_region": verdict.inside_region, "angle_ok": verdict.angle_ok,
             "reach_ok": motion.ok, "approach_ik_error_m": float(motion.approach_ik_error_m),
-            "trajectory_s": float(motion.duration), "trajectory": display_payload(traj for _, traj in motion.segments),
+            "trajectory_s": float(motion.duration), "trajectory": motion.display(),
             "slipped": slipped and acquired,
             "point_variance_m2": perception.point_variance, "angle_variance_rad2": perception.angle_variance,
             "in_mask": assessment.in_mask,

@@ -17,14 +17,13 @@ reason; nothing here raises for an unreachable target.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from empc_core.robots import IKResult, JointTrajectory, KinematicChain, TrajectoryError, load_robot
-from empc_core.robots import plan_cartesian_path, plan_joint_motion
+from empc_core.robots import IKResult, KinematicChain, TrajectoryError, load_robot
+from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
 
 from .acquisition import AcquisitionOptions, ideal_action
 from .plates import Plate
@@ -57,29 +56,6 @@ def utensil_pose(point, roll: float) -> np.ndarray:
     pose[:3, :3] = [[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]]  # columns x, y = z × x, z = −e_z
     pose[:3, 3] = point
     return pose
-
-
-@dataclass(frozen=True, eq=False)
-class MotionPlan:
-    """The planned motion of one attempt.
-
-    Attributes:
-        ok: every phase was planned.
-        reason: why not, or ``""``.
-        approach_ik_error_m: position error of the approach pose's IK solution [m].
-        segments: ``(phase, trajectory)`` in execution order: ``"approach"`` (joint motion from
-            home) then ``"act"`` (the Cartesian segments, ending lifted); only those planned.
-    """
-
-    ok: bool
-    reason: str
-    approach_ik_error_m: float
-    segments: tuple[tuple[str, JointTrajectory], ...] = field(default_factory=tuple)
-
-    @property
-    def duration(self) -> float:
-        """Total duration of the planned segments [s]."""
-        return sum(traj.duration for _, traj in self.segments)
 
 
 class ArmPlanner:

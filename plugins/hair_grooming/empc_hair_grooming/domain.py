@@ -37,7 +37,7 @@ from empc_core.domain import (
     TaskStep,
 )
 
-from .execution import HOME, ROBOT, MotionPlan, display_trajectory, grooming_planner
+from .execution import HOME, ROBOT, MotionPlan, grooming_planner
 from .options import HairGroomingOptions
 from .perception import GroomingConfidence, Perception, TangleDetector
 from .render import render_section
@@ -160,7 +160,7 @@ class HairGroomingDomain(Domain):
             success, motion, reason, used = self._comb(section, perception, answer, u, info)
         info.update(tangle_after=self.tangle.level[section], reach_ok=motion.ok,
                     approach_ik_error_m=float(motion.approach_ik_error_m), trajectory_s=float(motion.duration),
-                    trajectory=display_trajectory(motion))
+                    trajectory=motion.display())
         return AttemptResult(bool(success), used_answer=used, reason=f"{section}: {reason}", info=info)
 
     def _comb(self, section: str, perception: Perception, answer: Answer | None, u: float,

@@ -16,21 +16,20 @@ plan with its reason; nothing here raises for an unreachable target.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from empc_core.robots import JointTrajectory, KinematicChain, TrajectoryError, load_robot
-from empc_core.robots import display_payload, plan_cartesian_path, plan_joint_motion
+from empc_core.robots import KinematicChain, TrajectoryError, load_robot
+from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
 
 from empc_feeding.robot import HOME as _FEEDING_HOME
 
 from .head import Head
 
 __all__ = ["ROBOT", "TOOL_FRAME", "HOME", "ExecutionOptions", "MotionPlan", "GroomingPlanner", "grooming_planner",
-           "comb_pose", "display_trajectory"]
+           "comb_pose"]
 
 ROBOT = "kinova_gen3"
 TOOL_FRAME = "utensil_tip"
@@ -70,28 +69,6 @@ def comb_pose(point, normal, direction) -> np.ndarray:
     pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
     pose[:3, 3] = point
     return pose
-
-
-@dataclass(frozen=True, eq=False)
-class MotionPlan:
-    """The planned motion of one attempt.
-
-    Attributes:
-        ok: every phase was planned.
-        reason: why not, or ``""``.
-        approach_ik_error_m: position error of the approach pose's IK solution [m].
-        segments: ``(phase, trajectory)`` in order: ``"approach"`` then ``"act"``; those planned.
-    """
-
-    ok: bool
-    reason: str
-    approach_ik_error_m: float
-    segments: tuple[tuple[str, JointTrajectory], ...] = field(default_factory=tuple)
-
-    @property
-    def duration(self) -> float:
-        """Total duration of the planned segments [s]."""
-        return sum(traj.duration for _, traj in self.segments)
 
 
 class GroomingPlanner:
@@ -153,8 +130,3 @@ def _chain() -> KinematicChain:
 def grooming_planner(head: Head, options: ExecutionOptions) -> GroomingPlanner:
     """A planner for ``head`` sharing one loaded robot model."""
     return GroomingPlanner(head, options, _chain())
-
-
-def display_trajectory(motion: MotionPlan) -> dict[str, list]:
-    """The motion's segments as the monitor's ``info["trajectory"]`` (see ``display_payload``)."""
-    return display_payload(traj for _, traj in motion.segments)
