@@ -168,6 +168,11 @@ def test_random_obeys_the_constraint_at_the_first_attempt():
         (1.0, list(range(1, 11))),
         (0.3, [3, 6, 9]),  # round(3.33) = 3
         (0.0, []),
+        # halves round up (1/0.4 = 2.5 and 1/(2/9) = 4.5 exactly in binary floating point):
+        # Python's round() would give 2 and 4 (half to even), floor() 2 and 4
+        (0.4, [3, 6, 9]),
+        (2 / 9, [5, 10]),
+        (2 / 3, [2, 4, 6, 8, 10]),  # 1.5 → 2 either way
     ],
 )
 def test_periodic_asks_every_round_one_over_g_des_steps(g_des, steps):
