@@ -105,6 +105,8 @@ class UserConfig(_Strict):
     tau_w: float = Field(ge=0, le=1, description="workload threshold τ_w")
     impacts: dict[str, float] = Field(default_factory=dict, description="calibrated impact K(q) ∈ [0, 1] per query type")
     g_des_schedule: list[GDesChange] = Field(default_factory=list)
+    schedule_overrides_user: bool = Field(
+        False, description="a scripted g_des change applies even after the user chose a g_des themselves")
 
     @field_validator("impacts")
     @classmethod

@@ -223,7 +223,12 @@ class QueryRequest:
     """What a responder is shown: the prompt, the answer kind and its content.
 
     ``truth`` is the correct answer where the simulation knows it (a simulated user answers from
-    it; a tablet never shows it)."""
+    it; a tablet never shows it).
+
+    Optional, for a person's screen: ``subject``, the item's name in plain words (``"turkey"``;
+    the tablet announces a new question with it), and ``context_image``, a wider picture
+    ((H, W, 3) uint8, e.g. the whole plate with the item highlighted) shown beside ``image``,
+    which stays the picture drawn on."""
 
     query: QueryType
     step: TaskStep
@@ -233,25 +238,33 @@ class QueryRequest:
     image: np.ndarray | None = None
     fields: dict[str, Any] = field(default_factory=dict)
     truth: Any = None
+    subject: str = ""
+    context_image: np.ndarray | None = None
 
 
 @dataclass
 class Answer:
-    """A responder's answer to one query."""
+    """A responder's answer to one query.
+
+    ``details`` is what the responder wants in the session log beside the answer (e.g. how the
+    question was shown: ``{"labelled_engagement_only": true}``); JSON-serialisable."""
 
     query: str
     value: Any
     source: str
     response_time_s: float = 0.0
     correct: bool | None = None
+    details: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class NoAnswer:
     """What a responder returns when no answer came, and why (e.g. a question that lapsed); the
-    attempt runs as if nothing had been asked and ``reason`` goes into the session log."""
+    attempt runs as if nothing had been asked and ``reason`` (and ``details``, as for
+    :class:`Answer`) go into the session log."""
 
     reason: str
+    details: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -311,3 +324,15 @@ class Domain(ABC):
     @abstractmethod
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         """Run the attempt; ``answer`` is the user's task-assistive answer when one was given."""
+
+    def on_stop(self, source: str) -> None:
+        """The user or the operator pressed Stop (``source``: ``"tablet"``, ``"monitor"``, ...).
+
+        Called at once, from the thread that received the press (not the session's), while
+        :meth:`execute` may be running: a domain driving a real robot cancels or halts its
+        motion here. The session itself holds before its next decision or motion until
+        :meth:`on_continue`. The default does nothing (a simulated arm needs nothing)."""
+
+    def on_continue(self, source: str) -> None:
+        """Continue was pressed after a Stop; the session goes on from where it held. The
+        default does nothing."""

@@ -6,6 +6,8 @@ __all__ = [
     "RegistryError",
     "PluginLoadError",
     "InfeasibleProblemError",
+    "RunStopped",
+    "UiUnavailableError",
 ]
 
 
@@ -32,3 +34,12 @@ class PluginLoadError(EmpcError):
 class InfeasibleProblemError(EmpcError):
     """No action sequence satisfies the task-success constraint (a forced step has no
     task-assistive query)."""
+
+
+class RunStopped(EmpcError):
+    """The run was ended from outside while it was still going (its views closed, its
+    responder cancelled): nothing more is decided, asked or executed."""
+
+
+class UiUnavailableError(EmpcError):
+    """A browser view needs the optional ``ui`` extra, which is not installed."""

@@ -46,15 +46,20 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
     if unknown:
         raise ConfigError(f"{source}: user.impacts: unknown query types {unknown}; "
                           f"domain {cfg.domain.name!r} has {list(domain.queries.names)}")
-    return Session(
+    session = Session(
         domain=domain,
         policy=policy,
         responder=responder,
         task=TaskSettings(cfg.task.steps, cfg.task.max_retries, cfg.task.tau_c),
         user=UserProfile(cfg.user.g_des, cfg.user.tau_w, dict(cfg.user.impacts),
-                         {c.step: c.g_des for c in cfg.user.g_des_schedule}),
+                         {c.step: c.g_des for c in cfg.user.g_des_schedule},
+                         schedule_overrides_user=cfg.user.schedule_overrides_user),
         engagement=EngagementParams(cfg.engagement.lambda_g, cfg.engagement.seconds_per_step, cfg.engagement.g0),
         workload=WorkloadModel(cfg.workload.kernel(), cfg.workload.bias),
         observers=observers + list(extra_observers or []),
         seed=cfg.seed,
     )
+    bind = getattr(responder, "bind", None)
+    if bind is not None:  # a responder that follows its session (the tablet: Stop, events)
+        bind(session)
+    return session

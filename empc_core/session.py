@@ -16,6 +16,7 @@ from .control.policy import DecisionState, Policy
 from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
+from .run_control import RunControl
 from .streams import KeyedStream
 
 __all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord", "SessionResult", "Session"]
@@ -52,12 +53,17 @@ class TaskSettings:
 @dataclass
 class UserProfile:
     """The user's stated targets: ``g_des``, ``τ_w``, calibrated impacts ``K(q)``, and scripted
-    changes of ``g_des`` (``{step: g_des}``, effective from that step's first decision)."""
+    changes of ``g_des`` (``{step: g_des}``, effective from that step's first decision).
+
+    Once the user has chosen a ``g_des`` themselves (:meth:`Session.request_g_des`, e.g. on the
+    tablet), later scripted changes are skipped (and logged as ``g_des_schedule_skipped``)
+    unless ``schedule_overrides_user``."""
 
     g_des: float
     tau_w: float
     impacts: dict[str, float] = field(default_factory=dict)
     g_des_schedule: dict[int, float] = field(default_factory=dict)
+    schedule_overrides_user: bool = False
 
 
 @dataclass(frozen=True)
@@ -93,7 +99,13 @@ class SessionResult:
 
 
 class Session:
-    """One run of a domain with a policy and a responder."""
+    """One run of a domain with a policy and a responder.
+
+    Attributes:
+        control: Stop / Continue of the run (:class:`~.run_control.RunControl`); the session
+            holds at its checkpoints, before each decision and each motion, while stopped,
+            and tells the domain at once (``Domain.on_stop`` / ``on_continue``).
+    """
 
     def __init__(
         self,
@@ -123,6 +135,13 @@ class Session:
         self._world = KeyedStream("world")
         self._plan_stream = KeyedStream("plan")
         self._policy_stream = KeyedStream("policy")
+        self.control = RunControl()
+        self.control.add_listener(self._tell_domain)
+
+    def _tell_domain(self, kind: str, source: str) -> None:
+        hook = getattr(self.domain, "on_stop" if kind == "stop" else "on_continue", None)
+        if hook is not None:
+            hook(source)
 
     def request_g_des(self, g_des: float) -> None:
         """Change ``g_des`` from the next decision on (e.g. a slider on the tablet)."""
@@ -150,11 +169,20 @@ class Session:
         workload = WorkloadTracker(self.workload_model)
         step_decay = self.engagement_params.step_decay
         g_des, tau_w = self.user.g_des, self.user.tau_w
+        user_chose = False
+        control = self.control
+        query_id = 0
         emit = bool(self.observers)
         if emit:
+            robot = getattr(self.domain, "robot", None)
+            home = getattr(self.domain, "robot_home", None)
             self._emit({"event": "session_start", "seed": self.seed, "domain": self.domain.name,
                         "policy": self.policy.name, "T": len(plan), "g_des": g_des, "tau_w": tau_w,
-                        "skills": skills, "queries": [q.name for q in self.queries]})
+                        "skills": skills, "targets": [s.target for s in plan],
+                        "queries": [q.name for q in self.queries],
+                        "engagement_only": [q.name for q in self.queries if q.engagement_only],
+                        **({"robot": str(robot)} if robot else {}),
+                        **({"robot_home": [float(x) for x in home]} if robot and home is not None else {})})
         records: list[StepRecord] = []
         for step in plan:
             t = step.index
@@ -162,11 +190,8 @@ class Session:
             success = False
             attempts = 0
             for r in range(self.task.max_retries + 1):
-                if t in self.user.g_des_schedule and r == 0:
-                    g_des = self._set_g_des(self.user.g_des_schedule[t], t, "schedule", emit)
-                if self._g_des_request is not None:
-                    g_des = self._set_g_des(self._g_des_request, t, "user", emit)
-                    self._g_des_request = None
+                control.checkpoint("decision", t, r, self._emit if emit else None)
+                g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
                 # Common random numbers: the world draws the same per (seed, step, attempt)
                 # whatever the policy does, so methods are compared on equal footing.
                 world = self._world.stream(self.seed, t, r)
@@ -189,27 +214,37 @@ class Session:
                 answer = None
                 if decision.query is not None:
                     query = decision.query
+                    query_id += 1
                     request = self.domain.query_request(query, attempt)
                     if emit:
                         self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
-                                    "prompt": request.prompt, "answer_kind": query.answer_kind,
-                                    "options": request.options})
+                                    "query_id": query_id, "prompt": request.prompt,
+                                    "answer_kind": query.answer_kind, "options": request.options,
+                                    "task_assistive": query.is_task_assistive(step.skill),
+                                    **({"subject": request.subject} if request.subject else {})})
                     reply = self.responder.ask(request)
+                    details = getattr(reply, "details", None) or {}
                     missed = reply.reason if isinstance(reply, NoAnswer) else None
                     if missed is not None:
                         reply = None
                     if emit:
                         self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
-                                    "answered": reply is not None, **({"reason": missed} if missed else {}),
+                                    "query_id": query_id, "answered": reply is not None,
+                                    **({"reason": missed} if missed else {}),
                                     **({"source": reply.source, "value": reply.value,
                                         "response_time_s": reply.response_time_s, "correct": reply.correct}
-                                       if reply is not None else {})})
+                                       if reply is not None else {}),
+                                    **({"details": details} if details else {})})
                     if reply is not None:
                         asked.append(query.name)
                         workload.add(query.vector)
                         engagement.observe(t, query.impact)
                         if query.is_task_assistive(step.skill):
                             answer = reply
+                control.checkpoint("motion", t, r, self._emit if emit else None)
+                if emit:
+                    self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
+                                "assisted": answer is not None})
                 result = self.domain.execute(attempt, answer, world)
                 attempts = r + 1
                 if emit:
@@ -236,8 +271,33 @@ class Session:
             success=np.array([s.success for s in records]),
         ))
         if emit:
+            control.checkpoint("end", len(plan), 0, self._emit, hold=False)
             self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
         return result
+
+    def _next_g_des(self, g_des: float, t: int, r: int, user_chose: bool, emit: bool) -> tuple[float, bool]:
+        """``g_des`` for the decision before attempt ``r`` of step ``t``, and whether the user
+        has chosen one: the user's latest choice and the step's scripted change, by the rule of
+        :class:`UserProfile`."""
+        scheduled = self.user.g_des_schedule.get(t) if r == 0 else None
+        requested, self._g_des_request = self._g_des_request, None
+        if self.user.schedule_overrides_user:
+            if requested is not None:
+                g_des, user_chose = self._set_g_des(requested, t, "user", emit), True
+            if scheduled is not None:
+                g_des = self._set_g_des(scheduled, t, "schedule", emit)
+            return g_des, user_chose
+        if scheduled is not None:
+            if user_chose or requested is not None:
+                if emit:
+                    self._emit({"event": "g_des_schedule_skipped", "t": t, "g_des": scheduled,
+                                "kept": requested if requested is not None else g_des,
+                                "reason": "the user's own choice wins (user.schedule_overrides_user: false)"})
+            else:
+                g_des = self._set_g_des(scheduled, t, "schedule", emit)
+        if requested is not None:
+            g_des, user_chose = self._set_g_des(requested, t, "user", emit), True
+        return g_des, user_chose
 
     def _set_g_des(self, value: float, t: int, source: str, emit: bool) -> float:
         if emit:

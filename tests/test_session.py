@@ -189,7 +189,7 @@ def test_observers_receive_events_in_order():
         elif "t" in e:
             assert e["t"] == t_seen + 1
         if e["event"] == "attempt":
-            assert last["event"] in ("decision", "answer") and last["attempt"] == e["attempt"]
+            assert last["event"] == "motion" and last["attempt"] == e["attempt"]
         last = e
     assert rec.events[-1]["metrics"] == result.metrics.as_dict()
     for e, s in zip(ends, result.steps):

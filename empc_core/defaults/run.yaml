@@ -17,6 +17,7 @@ user:
   tau_w: 0.5
   impacts: {}          # K(q) per query type; the domain's defaults when absent
   g_des_schedule: []   # [{step: 4, g_des: 0.3}, ...]
+  schedule_overrides_user: false   # true: a scripted change applies even after the user chose
 policy:
   name: empc
 responder:

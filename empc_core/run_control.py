@@ -1,0 +1,118 @@
+"""Stop and Continue: holding a run from outside the session thread.
+
+Whoever holds the session's :class:`RunControl` (the participant's tablet, the operator's
+monitor, a robot driver) may :meth:`~RunControl.stop` the run at any moment, from any thread.
+Listeners hear of it at once, in the caller's thread, so a monitor can freeze its arm playback
+and a robot driver can cancel the motion in progress (:meth:`empc_core.domain.Domain.on_stop`).
+The session itself holds at its next *checkpoint* — before every decision and before every
+motion (:meth:`~empc_core.domain.Domain.execute`) — and waits there until somebody
+deliberately calls :meth:`~RunControl.resume`. Every press is logged by the session, in its
+own thread and in order, at the checkpoint that follows it: a ``stop`` and a ``continue`` event
+with who pressed (``source``), the wall-clock time of the press (``at``, seconds since the
+epoch) and where the run was held (``before``), so a Stop pressed and withdrawn while a
+question was open is logged too.
+
+A run nobody stops pays one attribute read per checkpoint.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Any, Callable
+
+from .errors import RunStopped
+
+__all__ = ["RunControl", "StopListener"]
+
+log = logging.getLogger(__name__)
+
+StopListener = Callable[[str, str], None]
+"""``listener(kind, source)`` with ``kind`` ``"stop"`` or ``"continue"`` and ``source`` who
+pressed it (``"tablet"``, ``"monitor"``, ...)."""
+
+
+class RunControl:
+    """The Stop / Continue state of one session (thread-safe).
+
+    Attributes:
+        stopped_by: who stopped the run while it is stopped, else None.
+    """
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self.stopped_by: str | None = None
+        self._stopped_at = 0.0
+        self._presses: list[dict[str, Any]] = []
+        self._closed = False
+        self._listeners: list[StopListener] = []
+
+    @property
+    def stopped(self) -> bool:
+        return self.stopped_by is not None
+
+    def add_listener(self, listener: StopListener) -> None:
+        """Call ``listener(kind, source)`` at every stop and continue, from the caller's thread."""
+        with self._cond:
+            self._listeners.append(listener)
+
+    def stop(self, source: str) -> bool:
+        """Hold the run before its next decision or motion; False when it was already stopped."""
+        with self._cond:
+            if self.stopped_by is not None or self._closed:
+                return False
+            self.stopped_by, self._stopped_at = source, time.monotonic()
+            self._presses.append({"event": "stop", "source": source, "at": round(time.time(), 3)})
+            listeners = list(self._listeners)
+        self._tell(listeners, "stop", source)
+        return True
+
+    def resume(self, source: str) -> bool:
+        """Let a stopped run go on; False when it was not stopped."""
+        with self._cond:
+            if self.stopped_by is None:
+                return False
+            self.stopped_by = None
+            self._presses.append({"event": "continue", "source": source, "at": round(time.time(), 3),
+                                  "held_s": round(time.monotonic() - self._stopped_at, 3)})
+            self._cond.notify_all()
+            listeners = list(self._listeners)
+        self._tell(listeners, "continue", source)
+        return True
+
+    def close(self) -> None:
+        """End the run: a checkpoint waiting now, or reached later, raises :class:`RunStopped`."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+
+    def checkpoint(self, before: str, t: int, attempt: int,
+                   emit: Callable[[dict[str, Any]], None] | None = None, hold: bool = True) -> None:
+        """Called by the session before a decision (``before="decision"``) or a motion
+        (``"motion"``) of attempt ``attempt`` of step ``t``: logs the presses since the last
+        checkpoint through ``emit`` and, while the run is stopped (and ``hold``), waits for
+        Continue. The session's last call, before ``session_end``, only logs."""
+        if not self._presses and self.stopped_by is None and not self._closed:
+            return
+        while True:
+            with self._cond:
+                if self._closed:
+                    raise RunStopped("the run was closed")
+                presses, self._presses = self._presses, []
+                held = hold and self.stopped_by is not None
+            if emit is not None:
+                for press in presses:
+                    emit({**press, "t": t, "attempt": attempt, "before": before})
+            if not held:
+                return
+            with self._cond:
+                self._cond.wait_for(lambda: self._closed or self.stopped_by is None)
+
+    @staticmethod
+    def _tell(listeners: list[StopListener], kind: str, source: str) -> None:
+        for listener in listeners:
+            try:
+                listener(kind, source)
+            except Exception:  # one listener's failure must not keep the others from hearing
+                log.exception("run control: a %s listener failed", kind)
