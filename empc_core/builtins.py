@@ -17,7 +17,7 @@ from .hookspecs import hookimpl
 from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
 from .viz.monitor import MonitorObserver, MonitorOptions
-from .viz.tablet import TabletOptions, TabletResponder
+from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
 __all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers"]

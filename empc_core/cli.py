@@ -30,7 +30,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.ui:
             from .viz.app import run_with_ui
 
-            result = run_with_ui(session, host=args.host, port=args.port)
+            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host)
             if result is None:
                 print("interrupted before the run finished", file=sys.stderr)
                 return 130
@@ -167,7 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="print only the metrics")
     p.add_argument("--ui", action="store_true",
                    help="serve the monitor (PORT) and the tablet (PORT + 1) in the browser (docs/ui.md)")
-    p.add_argument("--host", default=None, help="address the views bind with --ui (default 127.0.0.1)")
+    p.add_argument("--host", default=None,
+                   help="address the participant's tablet binds with --ui, e.g. this machine's LAN address "
+                        "(default 127.0.0.1; docs/ui.md)")
+    p.add_argument("--monitor-host", default=None,
+                   help="address the operator's monitor binds with --ui (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=None,
                    help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
     p.set_defaults(func=_cmd_run)
@@ -219,8 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command in ("run", "replay") and not args.ui and (args.host is not None or args.port is not None):
-        parser.error("--host and --port need --ui")
+    if args.command in ("run", "replay") and not args.ui and (
+            args.host is not None or args.port is not None or getattr(args, "monitor_host", None) is not None):
+        parser.error("--host, --monitor-host and --port need --ui")
     try:
         return args.func(args)
     except EmpcError as exc:

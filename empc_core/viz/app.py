@@ -1,10 +1,12 @@
-"""``empc run CONFIG --ui``: the monitor and the tablet around a session run in a worker thread.
+"""``empc run CONFIG --ui``: the monitor and the participant's tablet around a session run in a
+worker thread.
 
 Given ``port``, the monitor is served on ``port`` and the tablet on ``port + 1`` (``port`` 0:
 each on any free port); otherwise each on the port of its options (by default 8080 and 8081).
-``host`` likewise overrides both (default: their options, loopback). When the run's responder
-is the tablet, the queries are answered there; otherwise the tablet still carries the
-desired-engagement slider.
+``host`` is the tablet's address (default: its options, loopback); the monitor binds
+``monitor_host`` (default: its options, loopback), so putting the tablet on the local network
+never exposes the operator's controls. When the run's responder is the tablet, the queries are
+answered there; otherwise the tablet still carries Stop and the engagement control.
 """
 
 from __future__ import annotations
@@ -14,10 +16,11 @@ import threading
 import time
 from typing import Any
 
+from ..errors import RunStopped
 from ..session import Session, SessionResult
+from ..tablet import TabletOptions, TabletResponder
+from ..tablet.access import exposure_warning, qr_text
 from .monitor import MonitorObserver, MonitorOptions
-from .pacing import RunStopped
-from .tablet import TabletOptions, TabletResponder
 
 __all__ = ["UiApp", "run_with_ui"]
 
@@ -26,10 +29,11 @@ class UiApp:
     """Serves ``session`` in the monitor and the tablet and runs it in a worker thread.
 
     Args:
-        host, port: override both views' addresses as in the module docstring (None: each
-            view's own options).
+        host: the tablet's address (None: its options').
+        port: the monitor's port, the tablet on the next (None: each view's options').
         speed: the run speed limit [steps/s] (0: none) of the monitor added when the session
             has none of its own.
+        monitor_host: the monitor's address (None: its options', loopback by default).
 
     Attributes:
         monitor: the monitor observer (added to the session's observers).
@@ -38,20 +42,20 @@ class UiApp:
         error: the exception that ended the run, if one did.
     """
 
-    def __init__(self, session: Session, host: str | None = None, port: int | None = None, speed: float = 0.0):
+    def __init__(self, session: Session, host: str | None = None, port: int | None = None, speed: float = 0.0,
+                 monitor_host: str | None = None):
         self.session = session
         self.host = host
         self.port = port
+        self.monitor_host = monitor_host
         self.monitor = next((o for o in session.observers if isinstance(o, MonitorObserver)), None)
         if self.monitor is None:
             self.monitor = MonitorObserver(MonitorOptions(speed=speed))
             session.observers.append(self.monitor)
-        self.monitor.bind(session.domain)
         responder = session.responder
         self.tablet = responder if isinstance(responder, TabletResponder) else TabletResponder(TabletOptions())
         self.tablet.bind(session)
-        if self.tablet not in session.observers:
-            session.observers.append(self.tablet)
+        self.monitor.bind(session.domain, control=session.control, tablet=self.tablet)
         self.result: SessionResult | None = None
         self.error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="empc-session", daemon=True)
@@ -62,12 +66,23 @@ class UiApp:
 
     @property
     def tablet_url(self) -> str | None:
+        """The tablet's address with its token, as a device on its network opens it."""
         return self.tablet.url
+
+    @property
+    def tablet_local_url(self) -> str | None:
+        """The tablet's address through loopback (this machine's browser, tests)."""
+        return self.tablet.local_url
+
+    def warnings(self) -> list[str]:
+        """What to tell the operator about the addresses bound."""
+        found = [self.tablet.warning, exposure_warning("monitor", self.monitor.bound_host or "127.0.0.1")]
+        return [w for w in found if w]
 
     def start(self) -> "UiApp":
         """Start both servers, then the run."""
-        self.monitor.start(self.host, self.port)
         self.tablet.start(self.host, None if self.port is None else (self.port + 1 if self.port else 0))
+        self.monitor.start(self.monitor_host, self.port)
         self._thread.start()
         return self
 
@@ -94,20 +109,25 @@ class UiApp:
     def close(self) -> None:
         """Stop the run if it is still going and stop both servers (the session's other
         observers are the caller's to close)."""
+        self.session.control.close()
         self.tablet.close()
         self.monitor.close()
         self._thread.join(timeout=5.0)
 
 
 def run_with_ui(session: Session, host: str | None = None, port: int | None = None, speed: float = 1.0,
-                out: Any = None) -> SessionResult | None:
-    """Run ``session`` with both views, print their addresses, and keep serving after the run
-    until Ctrl-C; the result, or None when interrupted before the run finished. ``speed`` is
-    the initial run speed limit [steps/s] (0: none) unless the run configures a monitor of its
-    own; it can be changed on the monitor."""
+                out: Any = None, monitor_host: str | None = None, qr: bool = True) -> SessionResult | None:
+    """Run ``session`` with both views, print their addresses (the tablet's also as a QR code)
+    and any exposure warning, and keep serving after the run until Ctrl-C; the result, or None
+    when interrupted before the run finished. ``speed`` is the initial run speed limit
+    [steps/s] (0: none) unless the run configures a monitor of its own."""
     out = out or sys.stdout
-    app = UiApp(session, host, port, speed).start()
+    app = UiApp(session, host, port, speed, monitor_host=monitor_host).start()
     print(f"monitor: {app.monitor_url}\ntablet:  {app.tablet_url}", file=out, flush=True)
+    for warning in app.warnings():
+        print(warning, file=sys.stderr, flush=True)
+    if qr:
+        print("scan with the tablet to open it:\n" + qr_text(app.tablet_url), file=out, flush=True)
     try:
         while app.running:
             time.sleep(0.2)

@@ -18,7 +18,7 @@ def status_markdown(state: MonitorState, mode: str = "running") -> str:
     ``mode`` says what the run is doing until it has finished."""
     if not state.events:
         return "**Waiting for the session to start…**"
-    run = "finished" if state.finished else mode
+    run = "finished" if state.finished else f"**stopped** by the {state.stopped_by}" if state.stopped_by else mode
     lines = [
         f"**Step {state.t} / {state.steps}** · attempt {state.attempt + 1} · {run}",
         "",
@@ -30,7 +30,7 @@ def status_markdown(state: MonitorState, mode: str = "running") -> str:
     ]
     if state.last_query:
         answer = state.last_answer
-        if answer is None or answer.get("query") != state.last_query:
+        if answer is None or not _answers(answer, state):
             said = "waiting for the answer"
         elif not answer.get("answered"):
             said = "no answer"
@@ -41,6 +41,14 @@ def status_markdown(state: MonitorState, mode: str = "running") -> str:
         t, attempt = state.outcome_at
         lines += ["", f"last attempt (step {t}, attempt {attempt + 1}): {state.outcome}"]
     return "\n".join(lines)
+
+
+def _answers(answer: dict[str, Any], state: MonitorState) -> bool:
+    """Whether ``answer`` is the answer to the latest query: by its ``query_id`` (logs written
+    before query ids existed fall back to the query's type)."""
+    if state.last_query_id is not None or answer.get("query_id") is not None:
+        return answer.get("query_id") == state.last_query_id
+    return answer.get("query") == state.last_query
 
 
 def decision_markdown(event: dict[str, Any] | None) -> str:

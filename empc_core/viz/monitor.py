@@ -33,6 +33,8 @@ from .state import MonitorState
 if TYPE_CHECKING:
     import viser
 
+    from ..run_control import RunControl
+    from ..tablet import TabletResponder
     from .arm import ArmView
 
 __all__ = ["MonitorOptions", "MonitorObserver", "chart_series", "add_scene_object"]
@@ -102,14 +104,49 @@ class MonitorObserver:
         self._trajectory_start = 0.0
         self._drawing = False
         self._scene_objects: list[dict[str, Any]] = []
+        self.control: "RunControl | None" = None
+        self.tablet: "TabletResponder | None" = None
+        self._dirty = False
+        self._frozen: float | None = None  # arm playback held at this many seconds in (Stop)
+        self._stop_button: Any = None
+        self._tablet_text: Any = None
+        self._tablet_image: Any = None
+        self._tablet_qr: Any = None
+        self._answer_shown: int | None = None
+        self.bound_host: str | None = None
 
-    def bind(self, domain: Any) -> None:
+    def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None) -> None:
         """Take the robot to draw from ``domain`` (its ``robot`` and ``robot_home``), unless
-        the options name one; call before :meth:`start`."""
+        the options name one; with ``control`` (the session's), the Stop / Continue button
+        acts on the run and a Stop freezes the arm's playback at once; with ``tablet``, the
+        monitor shows its connections, its address as a QR code and the user's last answer.
+        Call before :meth:`start`."""
         if self._robot_name is None:
             self._robot_name = getattr(domain, "robot", None)
         self._robot_home = getattr(domain, "robot_home", None)
         self._scene_objects = list(getattr(domain, "scene_objects", None) or [])
+        if control is not None:
+            self.control = control
+            control.add_listener(self._on_control)
+        if tablet is not None:
+            self.tablet = tablet
+            tablet.add_listener(self._wake)
+
+    def _wake(self) -> None:
+        with self._cond:
+            self._dirty = True
+            self._cond.notify_all()
+
+    def _on_control(self, kind: str, source: str) -> None:
+        """Stop freezes the arm where it is, at once; Continue plays on from there."""
+        now = time.monotonic()
+        with self._cond:
+            if kind == "stop" and self._frozen is None:
+                self._frozen = now - self._trajectory_start
+            elif kind == "continue" and self._frozen is not None:
+                self._trajectory_start = now - self._frozen
+                self._frozen = None
+        self._wake()
 
     @property
     def url(self) -> str | None:
@@ -121,7 +158,8 @@ class MonitorObserver:
         address. Idempotent."""
         if self.server is not None:
             return server_url(self.server)
-        server = start_server(host or self.options.host, self.options.port if port is None else port, "empc monitor")
+        self.bound_host = host or self.options.host
+        server = start_server(self.bound_host, self.options.port if port is None else port, "empc monitor")
         self.server = server
         self._build_gui(server)
         self._build_scene(server)
@@ -174,6 +212,8 @@ class MonitorObserver:
         traj = self.state.trajectory
         if self._arm is None or traj is None or traj.dof != self._arm.chain.dof:
             return False
+        if self._frozen is not None:
+            return self._trajectory_seen != self.state.trajectory_serial
         return self._trajectory_seen != self.state.trajectory_serial or (
             time.monotonic() - self._trajectory_start <= traj.duration)
 
@@ -182,8 +222,8 @@ class MonitorObserver:
         next_frame = 0.0
         while True:
             with self._cond:
-                self._cond.wait_for(lambda: self._closing or self._queue or self._restart or self._animating(),
-                                    timeout=period if self._animating() else None)
+                self._cond.wait_for(lambda: self._closing or self._queue or self._restart or self._dirty
+                                    or self._animating(), timeout=period if self._animating() else None)
                 if self._closing and not self._queue:
                     return
             delay = next_frame - time.monotonic()
@@ -193,7 +233,7 @@ class MonitorObserver:
                 events, self._queue = self._queue, []
                 if self._restart:
                     self.state, self._restart = MonitorState(), False
-                self._drawing = True
+                self._drawing, self._dirty = True, False
             try:
                 for event in events:
                     self.state.apply(event)
@@ -218,7 +258,12 @@ class MonitorObserver:
             if self._trajectory_seen != state.trajectory_serial:
                 self._trajectory_seen = state.trajectory_serial
                 self._trajectory_start = time.monotonic()
-            self._arm.show(state.trajectory.at(time.monotonic() - self._trajectory_start))
+                if self._frozen is not None:
+                    self._frozen = 0.0
+            elapsed = self._frozen if self._frozen is not None else time.monotonic() - self._trajectory_start
+            self._arm.show(state.trajectory.at(elapsed))
+        self._draw_controls()
+        self._draw_tablet()
 
     def _draw_chart(self, curves: CurveBuffer) -> None:
         if not len(curves):
@@ -255,13 +300,83 @@ class MonitorObserver:
         with gui.add_folder("Run"):
             self._build_controls(gui)
             self._metrics = gui.add_markdown("", visible=False)
+        if self.tablet is not None:
+            self._build_tablet(gui)
 
     def _status_text(self) -> str:
+        control = self.control
+        if control is not None and control.stopped_by and not self.state.finished:
+            return status_markdown(self.state, f"**stopped** by the {control.stopped_by} (Continue resumes)")
         return status_markdown(self.state, "paused" if self.pacer.paused else "running")
 
+    def _draw_controls(self) -> None:
+        button, control = self._stop_button, self.control
+        if button is None or control is None:
+            return
+        label = "Continue" if control.stopped else "Stop"
+        if button.label != label:
+            button.label = label
+            button.icon = "player-play" if control.stopped else "player-stop"
+            button.color = "green" if control.stopped else "red"
+
+    def _draw_tablet(self) -> None:
+        tablet = self.tablet
+        if tablet is None or self._tablet_text is None:
+            return
+        n = tablet.connections
+        text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + f"\n\n`{tablet.url}`"
+        if self._tablet_text.content != text:
+            self._tablet_text.content = text
+        if tablet.last is not None and tablet.last.outcome and tablet.last.number != self._answer_shown:
+            self._answer_shown = tablet.last.number
+            self._show_answer(tablet.last)
+
+    def _show_answer(self, question: Any) -> None:
+        """The last question's picture with what the user drew on it (or chose)."""
+        from ..tablet.marks import draw_marks
+        from ..tablet.question import summarize
+
+        image = question.image
+        answer = question.answer
+        if answer is not None and isinstance(answer.value, dict) and image is not None:
+            image = draw_marks(image, answer.value.get("points", []), answer.value.get("angle"))
+        said = summarize(answer.value) if answer is not None else question.outcome
+        self._tablet_answer.content = f"question {question.number} ({question.request.query.name}): {said}"
+        if image is None:
+            self._tablet_image.visible = False
+            return
+        self._tablet_image.image = image
+        self._tablet_image.visible = True
+
+    def _build_tablet(self, gui: "viser.GuiApi") -> None:
+        """Connections, the address as a QR code, and the user's last answer."""
+        tablet = self.tablet
+        with gui.add_folder("Tablet"):
+            self._tablet_text = gui.add_markdown("")
+            url = tablet.url
+            if url:
+                from ..tablet.access import qr_matrix
+
+                qr = np.asarray(qr_matrix(url), dtype=np.uint8)
+                pixels = np.repeat(np.repeat(255 - 255 * qr, 6, axis=0), 6, axis=1)
+                self._tablet_qr = gui.add_image(np.stack([pixels] * 3, axis=-1), label="scan to open the tablet")
+            self._tablet_answer = gui.add_markdown("No answer yet.")
+            self._tablet_image = gui.add_image(np.zeros((8, 8, 3), dtype=np.uint8), label="last answer",
+                                               visible=False)
+
     def _build_controls(self, gui: "viser.GuiApi") -> None:
-        """Pause / resume and the run speed."""
-        pause = gui.add_button("Pause", icon="player-pause")
+        """Stop / Continue (or Pause / Resume without a session's control) and the run speed."""
+        if self.control is not None:
+            control = self.control
+            self._stop_button = gui.add_button("Stop", icon="player-stop", color="red")
+
+            @self._stop_button.on_click
+            def _(_event) -> None:
+                if control.stopped:
+                    control.resume("monitor")
+                else:
+                    control.stop("monitor")
+        pause = gui.add_button("Pause", icon="player-pause", visible=self.control is None)
         unlimited = gui.add_checkbox("Unlimited speed", self.pacer.speed == 0)
         speed = gui.add_slider("Speed [steps/s]", 0.1, 50.0, 0.1, min(50.0, self.pacer.speed or 1.0),
                                disabled=self.pacer.speed == 0)

@@ -11,13 +11,9 @@ from __future__ import annotations
 import threading
 import time
 
-from ..errors import EmpcError
+from ..errors import RunStopped
 
 __all__ = ["RunStopped", "Pacer"]
-
-
-class RunStopped(EmpcError):
-    """The views were closed while the run was still going."""
 
 
 class Pacer:

@@ -9,16 +9,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..errors import EmpcError
+from ..errors import UiUnavailableError
 
 if TYPE_CHECKING:
     import viser
 
 __all__ = ["UiUnavailableError", "require_viser", "start_server", "server_url"]
-
-
-class UiUnavailableError(EmpcError):
-    """viser, the optional ``ui`` extra, is not installed."""
 
 
 def require_viser():

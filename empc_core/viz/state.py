@@ -80,7 +80,11 @@ class MonitorState:
     workload: float | None = None
     retries_used: int = 0
     last_query: str | None = None
+    last_query_id: int | None = None
     last_answer: dict[str, Any] | None = None
+    stopped_by: str | None = None
+    robot: str | None = None
+    robot_home: list[float] | None = None
     decision: dict[str, Any] | None = None
     outcome: str = ""
     outcome_at: tuple[int, int] = (0, 0)
@@ -102,7 +106,9 @@ class MonitorState:
             self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
             self.t = self.attempt = self.retries_used = 0
             self.decision = self.last_answer = self.metrics = None
-            self.last_query, self.outcome, self.finished = None, "", False
+            self.last_query, self.last_query_id, self.outcome, self.finished = None, None, "", False
+            self.stopped_by = None
+            self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
         elif kind == "g_des_change":
             self.g_des = event["g_des"]
         elif kind == "decision":
@@ -116,7 +122,7 @@ class MonitorState:
             self.engagement, self.workload = event.get("engagement_before"), event.get("workload_before")
             self.decision = event
         elif kind == "query":
-            self.last_query = event.get("query")
+            self.last_query, self.last_query_id = event.get("query"), event.get("query_id")
         elif kind == "answer":
             self.last_answer = event
         elif kind == "attempt":
@@ -129,6 +135,10 @@ class MonitorState:
                 self.trajectory_serial += 1
         elif kind == "step_end":
             self.engagement, self.workload = event.get("engagement"), event.get("workload")
+        elif kind == "stop":
+            self.stopped_by = str(event.get("source", "?"))
+        elif kind == "continue":
+            self.stopped_by = None
         elif kind == "session_end":
             self.metrics = event.get("metrics")
             self.finished = True

@@ -1,8 +1,6 @@
-"""The tablet's drawing surface: where a click lands on the item image, and the marks drawn.
+"""A drawing answer's marks on the question's picture (the monitor shows what the user drew).
 
-The image lies in the plane ``z = 0`` of the tablet's scene, centred on the origin,
-``render_width × render_height`` scene units, row 0 towards ``−y`` and column 0 towards
-``−x`` (viser's convention for a scene image). Pixel coordinates are continuous: ``(0, 0)``
+Pixel coordinates are continuous: ``(0, 0)``
 is the image's top-left corner, ``x`` grows to the right and ``y`` downwards [px]; the
 centre of pixel ``(i, j)`` (row, column) is ``(j + 0.5, i + 0.5)``. An angle is in [rad],
 0 along ``+x`` (to the right) and positive counter-clockwise as seen on the screen.
@@ -15,37 +13,11 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["ray_to_pixel", "draw_marks", "blank_canvas"]
+__all__ = ["draw_marks", "blank_canvas"]
 
 _POINT_FILL = np.array([255, 214, 0], dtype=np.uint8)
 _POINT_EDGE = np.array([20, 20, 20], dtype=np.uint8)
 _ANGLE_COLOR = np.array([230, 30, 120], dtype=np.uint8)
-
-
-def ray_to_pixel(origin: Sequence[float], direction: Sequence[float], image_size: tuple[int, int],
-                 render_size: tuple[float, float]) -> tuple[float, float] | None:
-    """The pixel ``(x, y)`` [px] where the ray ``origin + s·direction`` (``s > 0``, scene
-    units) meets the image, or None when it misses.
-
-    Args:
-        image_size: ``(height, width)`` of the image [px].
-        render_size: ``(render_width, render_height)`` of the image in the scene.
-    """
-    o = np.asarray(origin, dtype=float)
-    d = np.asarray(direction, dtype=float)
-    if abs(d[2]) < 1e-12:
-        return None
-    s = -o[2] / d[2]
-    if s <= 0:
-        return None
-    hit = o + s * d
-    height, width = image_size
-    render_width, render_height = render_size
-    x = (hit[0] / render_width + 0.5) * width
-    y = (hit[1] / render_height + 0.5) * height
-    if not (0.0 <= x <= width and 0.0 <= y <= height):
-        return None
-    return float(x), float(y)
 
 
 def blank_canvas(height: int = 480, width: int = 640) -> np.ndarray:

@@ -1,0 +1,152 @@
+"""One question on the participant's tablet, from the moment it is asked until it closes."""
+
+from __future__ import annotations
+
+import io
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..domain import Answer, QueryRequest
+from .marks import blank_canvas
+
+__all__ = ["Question", "summarize", "as_rgb", "png_bytes", "check_value"]
+
+
+def summarize(value: Any) -> str:
+    """A short plain form of an answer value ("green", "yes", "2 points, angle 30°")."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, dict) and "points" in value:
+        n = len(value["points"])
+        text = f"{n} point{'s' if n != 1 else ''}"
+        if value.get("angle") is not None:
+            text += f", angle {math.degrees(value['angle']):.0f}°"
+        return text
+    return str(value)
+
+
+def as_rgb(image: Any) -> np.ndarray | None:
+    """``image`` as a contiguous (H, W, 3) uint8 array (grey is repeated, alpha dropped)."""
+    if image is None:
+        return None
+    array = np.asarray(image)
+    if array.ndim == 2:
+        array = np.repeat(array[:, :, None], 3, axis=2)
+    return np.ascontiguousarray(array[:, :, :3], dtype=np.uint8)
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """``image`` (H, W, 3) uint8 as PNG."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(image, "RGB").save(buffer, format="PNG", compress_level=3)
+    return buffer.getvalue()
+
+
+def check_value(request: QueryRequest, value: Any) -> str | None:
+    """Why ``value`` cannot answer ``request`` (None when it can): the page's answer is checked
+    before it reaches the session."""
+    kind = request.query.answer_kind
+    if kind == "choice":
+        if request.options and value not in request.options:
+            return f"not one of the options {request.options}"
+        return None
+    if kind == "yes_no":
+        return None if isinstance(value, bool) else "a yes/no answer is true or false"
+    if not isinstance(value, dict) or not isinstance(value.get("points"), list):
+        return 'a drawing answer is {"points": [[x, y], ...]}'
+    points = value["points"]
+    wanted = (request.fields or {}).get("points")
+    if not points or (wanted and len(points) != int(wanted)):
+        return f"needs {wanted or 'at least 1'} point(s), got {len(points)}"
+    for p in points:
+        if not (isinstance(p, list) and len(p) == 2 and all(isinstance(c, (int, float)) and math.isfinite(c) for c in p)):
+            return "each point is [x, y] in image pixels"
+    angle = value.get("angle")
+    if (request.fields or {}).get("angle"):
+        if not isinstance(angle, (int, float)) or not math.isfinite(angle):
+            return "this drawing needs an angle [rad]"
+    elif angle is not None:
+        return "this drawing takes no angle"
+    return None
+
+
+@dataclass
+class Question:
+    """A question on the tablet.
+
+    Attributes:
+        number: 1, 2, … per tablet; the page sends it back with the answer, and an answer
+            naming any other number is refused as stale.
+        asked_at: ``time.monotonic()`` when it was opened [s].
+        deadline: ``time.monotonic()`` when it lapses, or None when it waits.
+        labelled: shown as engagement-only ("just for you").
+        outcome: ``""`` while open, then ``"answered"``, ``"lapsed"`` or ``"cancelled"``.
+        answered_by: the connection whose answer counted.
+    """
+
+    number: int
+    request: QueryRequest
+    asked_at: float
+    deadline: float | None = None
+    labelled: bool = False
+    answer: Answer | None = None
+    outcome: str = ""
+    answered_by: int | None = None
+    closed: threading.Event = field(default_factory=threading.Event)
+    _png: dict[str, bytes] = field(default_factory=dict)
+
+    @property
+    def task_assistive(self) -> bool:
+        return self.request.query.is_task_assistive(self.request.step.skill)
+
+    @property
+    def image(self) -> np.ndarray | None:
+        """The picture shown (and drawn on): the request's, or a blank surface for a drawing."""
+        image = as_rgb(self.request.image)
+        if image is None and self.request.query.answer_kind == "points":
+            image = blank_canvas()
+        return image
+
+    def png(self, which: str) -> bytes | None:
+        """The PNG of ``"image"`` or ``"context"`` (encoded once), None when there is none."""
+        if which not in self._png:
+            image = self.image if which == "image" else as_rgb(self.request.context_image)
+            if image is None:
+                return None
+            self._png[which] = png_bytes(image)
+        return self._png[which]
+
+    def view(self, token: str, lock_ms: int) -> dict[str, Any]:
+        """What the page needs to show this question (JSON)."""
+        request = self.request
+        fields = request.fields or {}
+        image = self.image
+        angle = fields.get("angle")
+        if angle:
+            low, high = -math.pi, math.pi
+            if isinstance(angle, dict):
+                low, high = float(angle.get("min", low)), float(angle.get("max", high))
+            angle = {"min": low, "max": high}
+        remaining = None if self.deadline is None else max(0.0, self.deadline - time.monotonic())
+        return {
+            "number": self.number,
+            "kind": request.query.answer_kind,
+            "prompt": request.prompt,
+            "subject": request.subject,
+            "options": list(request.options or []),
+            "image": None if image is None else f"image/{self.number}/image.png?t={token}",
+            "size": None if image is None else [int(image.shape[1]), int(image.shape[0])],
+            "context_image": None if request.context_image is None else f"image/{self.number}/context.png?t={token}",
+            "points": None if fields.get("points") is None else int(fields["points"]),
+            "angle": angle or None,
+            "just_for_you": self.labelled,
+            "remaining_s": None if remaining is None else round(remaining, 2),
+            "lock_ms": lock_ms,
+        }

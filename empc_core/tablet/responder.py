@@ -1,0 +1,356 @@
+"""The participant's tablet: a responder whose questions are answered on the person's own device.
+
+:meth:`TabletResponder.ask` puts the question on every connected page and blocks the session
+thread until the first valid answer arrives. Each question has a number; an answer that names
+any other number (a question that lapsed, was answered on another tablet, or was replaced) is
+refused as *stale* and the page says so, so a tap can never land on the wrong question. With
+``on_timeout: proceed`` an engagement-only question lapses after ``timeout_s`` seconds (the
+page shows a countdown; ``ask`` returns :class:`~empc_core.domain.NoAnswer`); a task-assistive
+question always waits.
+
+Bound to a session (:meth:`TabletResponder.bind`, done by :func:`empc_core.runner.build_session`
+and by ``--ui``), the tablet also observes the session: it shows what the robot is doing in
+plain words (:mod:`.words`), carries the Stop button (the session's
+:class:`~empc_core.run_control.RunControl`), and the desired-engagement control ("How
+involved do you want to be?"), whose choice applies from the next decision.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import TYPE_CHECKING, Any, Callable, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..domain import Answer, NoAnswer, QueryRequest
+from ..errors import RunStopped
+from .access import exposure_warning, new_token, shown_host
+from .question import Question, check_value, summarize
+from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words
+
+if TYPE_CHECKING:
+    from ..run_control import RunControl
+    from ..session import Session
+    from .server import TabletServer
+
+__all__ = ["TabletOptions", "TabletResponder"]
+
+log = logging.getLogger(__name__)
+
+
+class TabletOptions(BaseModel):
+    """Where the tablet is served, what happens when nobody answers, and how questions show."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    host: str = Field("127.0.0.1", description="address to bind; another device needs the LAN address (or 0.0.0.0)")
+    port: int = Field(8081, ge=0, le=65535, description="port (0: any free port)")
+    on_timeout: Literal["wait", "proceed"] = Field(
+        "wait", description="proceed: an engagement-only question lapses after timeout_s (task-assistive ones wait)")
+    timeout_s: float = Field(60.0, gt=0, description="how long an engagement-only question waits with proceed [s]")
+    lock_ms: int = Field(600, ge=0, le=5000,
+                         description="a new question's answers stay locked this long after it appears [ms]")
+    label_engagement_only: bool = Field(
+        False, description="mark engagement-only questions: 'this one is just for you; it does not change what "
+                           "the robot does'")
+
+
+class TabletResponder:
+    """Responder answered on the participant's tablet (``source = "tablet"``).
+
+    Attributes:
+        token: this run's access token (in :attr:`url`).
+        current: the open question, or None.
+        last: the most recent question, open or not.
+        timeouts: questions that lapsed.
+        connections: pages connected now.
+    """
+
+    source = "tablet"
+
+    def __init__(self, options: TabletOptions | None = None):
+        self.options = options or TabletOptions()
+        self.token = new_token()
+        self.server: "TabletServer | None" = None
+        self.current: Question | None = None
+        self.last: Question | None = None
+        self.timeouts = 0
+        self.connections = 0
+        self.g_des: float | None = None
+        self.g_des_requested: float | None = None
+        self._session: "Session | None" = None
+        self._control: "RunControl | None" = None
+        self._words = StatusWords()
+        self._status = ("starting", "Waiting for the robot to start")
+        self._step = (0, 0)
+        self._retries_left = True
+        self._finished = False
+        self._lock = threading.RLock()
+        self._number = 0
+        self._closed = False
+        self._listeners: list[Callable[[], None]] = []
+        self._stopped_flag = False
+        self._bound_host: str | None = None
+
+    # -- serving ---------------------------------------------------------------------------
+
+    @property
+    def url(self) -> str | None:
+        """The address to open on the tablet (with the token) once started."""
+        if self.server is None:
+            return None
+        return f"http://{shown_host(self._bound_host or self.options.host)}:{self.server.port}/?t={self.token}"
+
+    @property
+    def local_url(self) -> str | None:
+        """The same address through loopback (for this machine's own browser or tests)."""
+        return None if self.server is None else f"http://127.0.0.1:{self.server.port}/?t={self.token}"
+
+    @property
+    def bound(self) -> bool:
+        """Whether the tablet reaches a session (Stop and the engagement control work)."""
+        return self._session is not None
+
+    def start(self, host: str | None = None, port: int | None = None) -> str:
+        """Serve the tablet (``host``/``port`` override the options); its address. Idempotent."""
+        from .server import TabletServer
+
+        with self._lock:
+            if self.server is None:
+                self._bound_host = host or self.options.host
+                self.server = TabletServer(self, self._bound_host, self.options.port if port is None else port)
+            return self.url
+
+    @property
+    def warning(self) -> str | None:
+        """The exposure warning for the bound address, if it is not loopback."""
+        return exposure_warning("tablet", self._bound_host or self.options.host)
+
+    def add_listener(self, listener: Callable[[], None]) -> None:
+        """Call ``listener()`` whenever what the tablet shows changes (any thread)."""
+        self._listeners.append(listener)
+
+    def bind(self, session: "Session") -> None:
+        """Follow ``session``: its events, its Stop / Continue, its ``g_des``. Idempotent."""
+        with self._lock:
+            if self._session is session:
+                return
+            self._session = session
+            self._control = session.control
+            self.g_des = session.user.g_des
+            self._words = StatusWords(getattr(session.domain, "status_words", None))
+        session.control.add_listener(lambda kind, source: self._changed())
+        if self not in session.observers:
+            session.observers.append(self)
+        self._changed()
+
+    def reset(self, seed: int) -> None:
+        """At the start of a run: serve the tablet if nobody started it, and say where."""
+        if self.server is None and not self._closed:
+            url = self.start()
+            print(f"tablet: {url}", flush=True)
+            if self.warning:
+                print(self.warning, flush=True)
+        with self._lock:
+            self._finished = False
+
+    def close(self) -> None:
+        """Cancel the open question (``ask`` raises :class:`RunStopped`) and stop serving."""
+        with self._lock:
+            self._closed = True
+            question = self.current
+            if question is not None and not question.outcome:
+                question.outcome = "cancelled"
+                question.closed.set()
+            server, self.server = self.server, None
+        if server is not None:
+            server.stop()
+
+    def connections_changed(self, count: int) -> None:
+        with self._lock:
+            self.connections = count
+        self._changed()
+
+    def _changed(self) -> None:
+        server = self.server
+        if server is not None:
+            server.notify()
+        for listener in list(self._listeners):
+            try:
+                listener()
+            except Exception:
+                log.exception("tablet: a listener failed")
+
+    # -- answering -------------------------------------------------------------------------
+
+    def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
+        """Show ``request`` and wait for its first valid answer (see the module docstring)."""
+        if self.server is None:
+            self.reset(0)
+        with self._lock:
+            if self._closed:
+                raise RunStopped("the tablet was closed during the run")
+            self._number += 1
+            question = Question(self._number, request, time.monotonic())
+            question.labelled = self.options.label_engagement_only and not question.task_assistive
+            if self.options.on_timeout == "proceed" and not question.task_assistive:
+                question.deadline = question.asked_at + self.options.timeout_s
+            self.current = self.last = question
+            self._status = ("waiting", self._words.say("waiting", request.step.target))
+        self._changed()
+        while not question.closed.wait(None if question.deadline is None else
+                                       max(0.0, question.deadline - time.monotonic())):
+            with self._lock:
+                if question.outcome or question.deadline is None or time.monotonic() < question.deadline:
+                    continue
+                if self._control is not None and self._control.stopped:  # no lapse while stopped
+                    question.deadline = time.monotonic() + self.options.timeout_s
+                    continue
+                question.outcome = "lapsed"
+                question.closed.set()
+                self.timeouts += 1
+                log.warning("tablet: question %d (%r, step %d, attempt %d) lapsed after %.1f s without an answer",
+                            question.number, request.query.name, request.step.index, request.attempt,
+                            self.options.timeout_s)
+        with self._lock:
+            if self.current is question:
+                self.current = None
+        self._changed()
+        details = {"tablet_question": question.number,
+                   **({"labelled_engagement_only": True} if question.labelled else {})}
+        if question.outcome == "cancelled":
+            raise RunStopped("the tablet was closed during the run")
+        if question.outcome == "lapsed":
+            return NoAnswer(f"timeout: no answer within {self.options.timeout_s:g} s (on_timeout: proceed)", details)
+        question.answer.details = details
+        return question.answer
+
+    def submit(self, connection: int, number: Any, value: Any) -> str:
+        """An answer from page ``connection`` to question ``number``: ``"accepted"`` for the
+        first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
+        lapsed, replaced); ``"stopped"`` while the run is stopped; ``"invalid: why"``."""
+        with self._lock:
+            question = self.current
+            if question is None or question.number != number or question.outcome:
+                return "stale"
+            if self._control is not None and self._control.stopped:
+                return "stopped"
+            problem = check_value(question.request, value)
+            if problem:
+                return f"invalid: {problem}"
+            request = question.request
+            kind = request.query.answer_kind
+            correct = None if request.truth is None or kind == "points" else value == request.truth
+            question.answer = Answer(request.query.name, value, self.source,
+                                     response_time_s=round(time.monotonic() - question.asked_at, 4), correct=correct)
+            question.answered_by = connection
+            question.outcome = "answered"
+            question.closed.set()
+        self._changed()
+        return "accepted"
+
+    def picture(self, number: int, which: str) -> bytes | None:
+        """The PNG of question ``number``'s ``"image"`` or ``"context"`` (the current or the last)."""
+        with self._lock:
+            question = next((q for q in (self.current, self.last) if q is not None and q.number == number), None)
+        return None if question is None else question.png(which)
+
+    # -- Stop, Continue, desired engagement ------------------------------------------------
+
+    def press_stop(self, source: str = "tablet") -> str:
+        control = self._control
+        if control is None:
+            return "no session"
+        return "stopped" if control.stop(source) else "already stopped"
+
+    def press_continue(self, source: str = "tablet") -> str:
+        control = self._control
+        if control is None:
+            return "no session"
+        return "continued" if control.resume(source) else "not stopped"
+
+    def choose_g_des(self, value: Any) -> str:
+        """The person chose how involved they want to be: ``g_des = value`` from the next
+        decision (one of the levels of :data:`~.words.ENGAGEMENT_LEVELS`, or any number in [0, 1])."""
+        try:
+            g_des = float(value)
+        except (TypeError, ValueError):
+            return "invalid: a number in [0, 1]"
+        if not 0.0 <= g_des <= 1.0:
+            return "invalid: a number in [0, 1]"
+        with self._lock:
+            session = self._session
+            if session is None:
+                return "no session"
+            session.request_g_des(g_des)
+            self.g_des_requested = g_des
+        self._changed()
+        return "accepted"
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        """Follow the session (the tablet observes it once bound)."""
+        kind = event.get("event")
+        with self._lock:
+            if kind == "session_start":
+                self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
+                self._step = (0, int(event.get("T", 0)))
+            elif kind == "g_des_change":
+                self.g_des = float(event["g_des"])
+                if event.get("source") == "user":
+                    self.g_des_requested = None
+            elif kind == "decision":
+                self._step = (int(event["t"]), self._step[1])
+                self._retries_left = True
+            elif kind == "session_end":
+                self._finished = True
+            if kind == "attempt" and self._session is not None:
+                self._retries_left = int(event.get("attempt", 0)) < self._session.task.max_retries
+            said = self._words.for_event(event, self._retries_left)
+            if said is not None:
+                self._status = said
+        if said is not None or kind in ("session_start", "g_des_change"):
+            self._changed()
+
+    # -- the view --------------------------------------------------------------------------
+
+    def view(self) -> dict[str, Any]:
+        """Everything a page shows (JSON), pushed whenever it changes."""
+        with self._lock:
+            control = self._control
+            stopped_by = control.stopped_by if control is not None else None
+            question = self.current
+            last = self.last
+            finished = self._finished
+            phase = "done" if finished else "stopped" if stopped_by else "question" if question else "status"
+            last_view = None
+            if last is not None and last.outcome:
+                last_view = {"number": last.number, "outcome": last.outcome, "by": last.answered_by,
+                             "summary": summarize(last.answer.value) if last.answer is not None else "",
+                             "subject": last.request.subject}
+            g_des = self.g_des
+            return {
+                "phase": phase,
+                "status": {"kind": "stopped" if stopped_by else self._status[0],
+                           "text": "Stopped" if stopped_by else self._status[1]},
+                "stopped_by": stopped_by,
+                "stop_text": self._stop_text(stopped_by) if stopped_by else "",
+                "question": None if question is None else question.view(self.token, self.options.lock_ms),
+                "last": last_view,
+                "step": {"t": self._step[0], "T": self._step[1]},
+                "engagement": {
+                    "enabled": self._session is not None and not finished,
+                    "value": g_des,
+                    "words": None if g_des is None else engagement_words(g_des),
+                    "requested": self.g_des_requested,
+                    "levels": [{"value": v, "words": w} for v, w in ENGAGEMENT_LEVELS],
+                },
+                "can_stop": control is not None and not finished,
+                "connections": self.connections,
+            }
+
+    @staticmethod
+    def _stop_text(source: str) -> str:
+        who = "you" if source == "tablet" else "the operator" if source == "monitor" else source
+        return f"Stopped by {who}. The robot will not move until you press Continue."

@@ -1,0 +1,261 @@
+"""The tablet's web server: Starlette on uvicorn in a thread of its own, pushing over WebSocket.
+
+Routes (every one needs the run's token, ``?t=TOKEN``; anything else is 403):
+
+* ``GET /`` — the page (plain HTML, CSS and JavaScript shipped in the package: no build
+  step, no CDN);
+* ``GET /static/{file}`` — its CSS and JavaScript;
+* ``GET /image/{number}/{image|context}.png`` — a question's pictures;
+* ``WS /ws`` — the page's connection: the server pushes the whole view (JSON) whenever it
+  changes, the page sends answers, Stop, Continue and the desired engagement. The WebSocket
+  must also come from the tablet's own origin.
+
+The server never blocks the session: the session thread only marks the view as changed, and
+each connection's sender sends the latest view (bursts of changes are sent once).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import socket
+import threading
+from importlib import resources
+from typing import TYPE_CHECKING, Any, Callable
+
+from ..errors import UiUnavailableError
+from .access import origin_ok, token_ok
+
+if TYPE_CHECKING:
+    from .responder import TabletResponder
+
+__all__ = ["TabletServer", "UiUnavailableError", "require_web"]
+
+log = logging.getLogger(__name__)
+
+_STATIC = {"tablet.css": "text/css", "tablet.js": "text/javascript"}
+_HEADERS = {
+    "Cache-Control": "no-store",
+    "Referrer-Policy": "no-referrer",
+    "X-Frame-Options": "DENY",
+    "X-Content-Type-Options": "nosniff",
+    "Content-Security-Policy": "default-src 'self'; img-src 'self'; connect-src 'self'; frame-ancestors 'none'",
+}
+
+def require_web():
+    """Starlette and uvicorn (the optional ``ui`` extra), or :class:`UiUnavailableError`."""
+    try:
+        import starlette  # noqa: F401
+        import uvicorn  # noqa: F401
+    except ImportError as exc:
+        raise UiUnavailableError(
+            f"the participant's tablet needs starlette and uvicorn, the optional 'ui' extra ({exc}); "
+            "install it with: pip install 'empc[ui]'") from None
+
+
+def _asset(name: str) -> str:
+    return resources.files("empc_core.tablet").joinpath("static", name).read_text(encoding="utf-8")
+
+
+class _Guard:
+    """ASGI middleware: the token on every request, the Origin on every WebSocket."""
+
+    def __init__(self, app: Any, token: str):
+        self.app, self.token = app, token
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+        from urllib.parse import parse_qs
+
+        query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
+        given = (query.get("t") or [None])[0]
+        headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers", [])}
+        allowed = token_ok(given, self.token)
+        if allowed and scope["type"] == "websocket":
+            allowed = origin_ok(headers.get("origin"), headers.get("host"))
+        elif allowed and headers.get("origin") and headers.get("origin") != "null":
+            allowed = origin_ok(headers.get("origin"), headers.get("host"))
+        if allowed:
+            return await self.app(scope, receive, send)
+        if scope["type"] == "websocket":
+            await receive()  # websocket.connect
+            await send({"type": "websocket.close", "code": 1008})  # before accept: HTTP 403
+            return
+        body = b"403: this address needs the tablet's token; use the address printed when the run started"
+        await send({"type": "http.response.start", "status": 403,
+                    "headers": [(b"content-type", b"text/plain; charset=utf-8"),
+                                (b"content-length", str(len(body)).encode()), (b"cache-control", b"no-store")]})
+        await send({"type": "http.response.body", "body": body})
+
+
+class TabletServer:
+    """Serves ``tablet`` on ``host:port`` (``port`` 0: any free port) until :meth:`stop`.
+
+    Attributes:
+        port: the port actually bound.
+        connections: open WebSocket connections.
+    """
+
+    def __init__(self, tablet: "TabletResponder", host: str, port: int):
+        require_web()
+        import uvicorn
+
+        self.tablet = tablet
+        self.host = host
+        self.connections = 0
+        self._next_id = 0
+        self._wakers: dict[int, asyncio.Event] = {}
+        self._loop: asyncio.AbstractEventLoop | None = None
+        family = socket.AF_INET6 if ":" in host else socket.AF_INET
+        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((host, port))
+        except OSError as exc:
+            sock.close()
+            from ..errors import ConfigError
+
+            raise ConfigError(f"tablet: cannot listen on {host}:{port}: {exc.strerror}; "
+                              "choose another port (0: any free port)") from None
+        sock.listen(64)
+        self._sock = sock
+        self.port = sock.getsockname()[1]
+        config = uvicorn.Config(self._app(), log_level="warning", ws="websockets-sansio" if _has_sansio() else "auto",
+                                lifespan="off", access_log=False, ws_ping_interval=10.0, ws_ping_timeout=10.0)
+        self._server = uvicorn.Server(config)
+        self._server.install_signal_handlers = lambda: None  # older uvicorn; newer checks the thread
+        self._thread = threading.Thread(target=self._serve, name="empc-tablet", daemon=True)
+        self._ready = threading.Event()
+        self._thread.start()
+        self._ready.wait(10.0)
+
+    def _serve(self) -> None:
+        loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(loop)
+        self._loop = loop
+        self._ready.set()
+        try:
+            loop.run_until_complete(self._server.serve(sockets=[self._sock]))
+        finally:
+            loop.close()
+
+    def notify(self) -> None:
+        """The view changed: every connection sends the latest view (callable from any thread)."""
+        loop = self._loop
+        if loop is None or loop.is_closed():
+            return
+        try:
+            loop.call_soon_threadsafe(self._wake_all)
+        except RuntimeError:  # the loop closed meanwhile
+            pass
+
+    def _wake_all(self) -> None:
+        for waker in self._wakers.values():
+            waker.set()
+
+    def stop(self) -> None:
+        """Close every connection and stop serving. Idempotent."""
+        self._server.should_exit = True
+        self.notify()
+        self._thread.join(timeout=5.0)
+        try:
+            self._sock.close()
+        except OSError:
+            pass
+
+    # -- the app ---------------------------------------------------------------------------
+
+    def _app(self):
+        from starlette.applications import Starlette
+        from starlette.responses import HTMLResponse, Response
+        from starlette.routing import Route, WebSocketRoute
+        from starlette.websockets import WebSocket, WebSocketDisconnect
+
+        tablet = self.tablet
+
+        async def page(request):
+            # the token was checked (URL-safe characters only): the page's links carry it
+            return HTMLResponse(_asset("tablet.html").replace("{{TOKEN}}", tablet.token), headers=_HEADERS)
+
+        async def static(request):
+            name = request.path_params["name"]
+            if name not in _STATIC:
+                return Response("not found", status_code=404, headers=_HEADERS)
+            return Response(_asset(name), media_type=_STATIC[name], headers=_HEADERS)
+
+        async def image(request):
+            try:
+                number = int(request.path_params["number"])
+            except ValueError:
+                return Response("not found", status_code=404)
+            which = request.path_params["which"]
+            data = tablet.picture(number, which) if which in ("image", "context") else None
+            if data is None:
+                return Response("not found", status_code=404, headers=_HEADERS)
+            return Response(data, media_type="image/png", headers={**_HEADERS, "Cache-Control": "private, max-age=3600"})
+
+        async def ws(websocket: WebSocket):
+            await websocket.accept()
+            self._next_id += 1
+            conn = self._next_id
+            waker = asyncio.Event()
+            self._wakers[conn] = waker
+            self.connections += 1
+            tablet.connections_changed(self.connections)
+            await websocket.send_text(json.dumps({"type": "hello", "connection": conn}))
+            waker.set()
+
+            async def sender():
+                while True:
+                    await waker.wait()
+                    waker.clear()
+                    await websocket.send_text(json.dumps({"type": "view", **tablet.view()}))
+
+            task = asyncio.create_task(sender())
+            try:
+                while True:
+                    text = await websocket.receive_text()
+                    reply = await asyncio.to_thread(self._handle, conn, text)
+                    if reply is not None:
+                        await websocket.send_text(json.dumps(reply))
+            except WebSocketDisconnect:
+                pass
+            except Exception:  # a broken page must not take the server down
+                log.exception("tablet: connection %d failed", conn)
+            finally:
+                task.cancel()
+                self._wakers.pop(conn, None)
+                self.connections -= 1
+                tablet.connections_changed(self.connections)
+
+        routes = [Route("/", page), Route("/static/{name}", static),
+                  Route("/image/{number}/{which}.png", image), WebSocketRoute("/ws", ws)]
+        return _Guard(Starlette(routes=routes), tablet.token)
+
+    def _handle(self, conn: int, text: str) -> dict[str, Any] | None:
+        """One message from a page; the reply to send back, if any."""
+        try:
+            message = json.loads(text)
+            kind = message["type"]
+        except (ValueError, KeyError, TypeError):
+            return {"type": "error", "message": "not a tablet message"}
+        handlers: dict[str, Callable[[], dict[str, Any] | None]] = {
+            "answer": lambda: {"type": "ack", "number": message.get("number"),
+                               "result": self.tablet.submit(conn, message.get("number"), message.get("value"))},
+            "stop": lambda: {"type": "ack", "for": "stop", "result": self.tablet.press_stop("tablet")},
+            "continue": lambda: {"type": "ack", "for": "continue", "result": self.tablet.press_continue("tablet")},
+            "g_des": lambda: {"type": "ack", "for": "g_des", "result": self.tablet.choose_g_des(message.get("value"))},
+            "ping": lambda: {"type": "pong"},
+        }
+        handler = handlers.get(kind)
+        return handler() if handler else {"type": "error", "message": f"unknown message type {kind!r}"}
+
+
+def _has_sansio() -> bool:
+    try:
+        import uvicorn.protocols.websockets.websockets_sansio_impl  # noqa: F401
+    except ImportError:
+        return False
+    return True

@@ -1,0 +1,402 @@
+// The participant's tablet. The server pushes the whole view over a WebSocket whenever it
+// changes; this page draws it and sends back answers (naming the question's number), Stop,
+// Continue and the chosen engagement. Every answer input locks for `lock_ms` after a new
+// question appears and after it has been sent once, so a tap meant for something else never
+// answers this question.
+(function () {
+  "use strict";
+  const token = new URLSearchParams(location.search).get("t") || "";
+  const $ = (id) => document.getElementById(id);
+  const el = (tag, props, text) => {
+    const node = document.createElement(tag);
+    Object.assign(node, props || {});
+    if (text !== undefined) node.textContent = text;
+    return node;
+  };
+  const CONTINUE_LOCK_MS = 1000;
+  const ANGLE_STEP = Math.PI / 12; // 15 degrees per tap
+
+  let socket = null;
+  let connection = null;
+  let view = null;
+  let shown = null;          // number of the question on screen
+  let lockedUntil = 0;
+  let sent = null;           // number of the question whose answer was sent
+  let marks = [];
+  let angle = null;
+  let countdownTimer = null;
+  let lockTimer = null;
+  let retryMs = 500;
+  let stoppedShownAt = 0;
+  let told = null;           // number of the question whose outcome the notice tells
+
+  // -- the connection ----------------------------------------------------------------------
+  function connect() {
+    const scheme = location.protocol === "https:" ? "wss" : "ws";
+    socket = new WebSocket(`${scheme}://${location.host}/ws?t=${encodeURIComponent(token)}`);
+    socket.onopen = () => { retryMs = 500; };
+    socket.onmessage = (event) => handle(JSON.parse(event.data));
+    socket.onclose = () => {
+      socket = null;
+      setStatus("Connection lost. Trying again…");
+      setNotice("", false);
+      setTimeout(connect, retryMs);
+      retryMs = Math.min(retryMs * 2, 5000);
+    };
+  }
+  function send(message) {
+    if (socket && socket.readyState === WebSocket.OPEN) { socket.send(JSON.stringify(message)); return true; }
+    setNotice("Not connected. Ask your helper to stop the robot.", true);
+    return false;
+  }
+  function handle(message) {
+    if (message.type === "hello") { connection = message.connection; return; }
+    if (message.type === "view") { render(message); return; }
+    if (message.type === "ack") { acknowledged(message); }
+  }
+
+  // -- small helpers -----------------------------------------------------------------------
+  function setStatus(text) { $("status").textContent = text; }
+  function setNotice(text, warn) {
+    const notice = $("notice");
+    notice.textContent = text;
+    notice.classList.toggle("warn", !!warn);
+  }
+  function announce(text) { $("announce").textContent = text; }
+  function show(id, visible) { $(id).hidden = !visible; }
+  function capital(text) { return text ? text.charAt(0).toUpperCase() + text.slice(1) : text; }
+  function plain(text) { return String(text).replace(/[_-]+/g, " "); }
+  function locked() { return Date.now() < lockedUntil || sent === shown; }
+
+  // -- drawing the view --------------------------------------------------------------------
+  function render(next) {
+    const before = view;
+    view = next;
+    setStatus(view.status.text);
+    show("waiting", view.phase === "status");
+    show("question", view.phase === "question");
+    show("stopped", view.phase === "stopped");
+    show("done", view.phase === "done");
+    $("waiting-title").textContent = view.status.text;
+    $("waiting-more").textContent = view.phase === "status" ? "The robot will ask you when it needs you." : "";
+    renderStop();
+    renderInvolve();
+    tellLast(before);
+    if (view.phase === "question") renderQuestion(view.question);
+    else if (view.phase !== "stopped") stopCountdown();
+  }
+
+  function renderStop() {
+    const stop = $("stop");
+    const stopped = view.phase === "stopped";
+    stop.textContent = view.phase === "done" ? "Finished" : stopped ? "Stopped" : "Stop";
+    stop.disabled = stopped || !view.can_stop;
+    stop.setAttribute("aria-label", stopped ? "The robot is stopped" : view.phase === "done" ? "The robot has finished" : "Stop the robot");
+    if (stopped && !stoppedShownAt) {
+      stoppedShownAt = Date.now();
+      const go = $("continue");
+      go.disabled = true;
+      setTimeout(() => { go.disabled = false; }, CONTINUE_LOCK_MS);
+      $("stopped-more").textContent = view.stop_text;
+      setNotice("", false);
+      announce("Stopped. " + view.stop_text);
+    }
+    if (!stopped) stoppedShownAt = 0;
+  }
+
+  function renderInvolve() {
+    const e = view.engagement;
+    show("involve", e.enabled && view.phase !== "done" && view.phase !== "stopped");
+    const levels = $("levels");
+    if (!levels.childElementCount) {
+      for (const level of e.levels) {
+        const b = el("button", { type: "button", className: "quiet" }, level.words);
+        b.dataset.value = level.value;
+        b.addEventListener("click", () => {
+          if (send({ type: "g_des", value: level.value })) setNotice(`You chose: ${level.words}. The robot uses it from its next step.`);
+        });
+        levels.appendChild(b);
+      }
+    }
+    const wanted = e.requested !== null && e.requested !== undefined ? e.requested : e.value;
+    for (const b of levels.children) b.setAttribute("aria-pressed", String(Math.abs(Number(b.dataset.value) - wanted) < 0.125));
+    const now = e.words ? `In effect now: ${e.words}.` : "";
+    const asked = e.requested !== null && e.requested !== undefined ? " Your new choice applies from the robot's next step." : "";
+    $("involve-now").textContent = now + asked;
+  }
+
+  function tellLast(before) {
+    const last = view.last;
+    if (!last || (before && before.last && before.last.number === last.number && before.last.outcome === last.outcome)) return;
+    if (last.number !== shown && last.number !== sent) return;
+    told = last.number;
+    if (last.outcome === "answered" && last.by === connection) setNotice(`✓ Answer received: ${plain(last.summary)}. Thank you!`);
+    else if (last.outcome === "answered") setNotice("Answered on another tablet.", true);
+    else if (last.outcome === "lapsed") setNotice("No answer in time. The robot went on without it.", true);
+  }
+
+  function renderQuestion(q) {
+    if (q.number !== shown) buildQuestion(q);
+    startCountdown(q);
+  }
+
+  function buildQuestion(q) {
+    shown = q.number;
+    sent = null;
+    marks = [];
+    angle = q.angle ? Math.min(Math.max(0, q.angle.min), q.angle.max) : null;
+    const title = `Question ${q.number}` + (q.subject ? ` · ${capital(plain(q.subject))}` : "");
+    $("q-title").textContent = title;
+    $("q-prompt").textContent = q.prompt;
+    show("q-just", q.just_for_you);
+    announce(`New question. ${title}. ${q.prompt}` + (q.just_for_you ? " This one is just for you." : ""));
+    const picture = $("q-picture");
+    const img = $("q-img");
+    picture.hidden = !q.image;
+    picture.classList.toggle("drawable", q.kind === "points");
+    if (q.image) {
+      img.alt = q.kind === "points" ? `Picture for: ${q.prompt}. Tap it to mark the points.` : `Picture for: ${q.prompt}`;
+      img.src = q.image;
+      img.width = q.size[0];
+      img.height = q.size[1];
+    }
+    const context = $("q-context");
+    context.hidden = !q.context_image;
+    if (q.context_image) {
+      $("q-context-img").src = q.context_image;
+      $("q-context-img").alt = q.subject ? `The whole plate, with the ${plain(q.subject)} marked` : "The whole plate";
+    }
+    const controls = $("q-controls");
+    controls.replaceChildren();
+    if (q.kind === "choice") buildChoices(controls, q.options.map((o) => [capital(plain(o)), o]));
+    else if (q.kind === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
+    else buildDrawing(controls, q);
+    lock(q.lock_ms);
+    layout();
+  }
+
+  function lock(ms) {
+    lockedUntil = Date.now() + ms;
+    updateLock();
+    clearTimeout(lockTimer);
+    lockTimer = setTimeout(updateLock, ms + 10);
+  }
+  function updateLock() {
+    const isLocked = locked();
+    $("question").classList.toggle("locked", isLocked);
+    for (const b of $("q-controls").querySelectorAll("button")) {
+      if (b.dataset.role === "submit") b.disabled = isLocked || !ready();
+      else if (b.dataset.role === "undo") b.disabled = isLocked || !marks.length;
+      else b.disabled = isLocked;
+    }
+  }
+
+  function buildChoices(parent, choices) {
+    const list = el("div", { className: "choices" });
+    for (const [label, value] of choices) {
+      const b = el("button", { type: "button" }, label);
+      b.addEventListener("click", () => answer(value));
+      list.appendChild(b);
+    }
+    parent.appendChild(list);
+  }
+
+  function wantedPoints() { return view && view.question ? view.question.points : null; }
+  function ready() {
+    const wanted = wantedPoints();
+    return marks.length > 0 && (!wanted || marks.length === wanted);
+  }
+
+  function buildDrawing(parent, q) {
+    parent.appendChild(el("p", { className: "hint", id: "q-hint" }));
+    if (q.angle) {
+      parent.appendChild(el("p", { className: "angle-words", id: "q-angle-words" }));
+      const turn = el("div", { className: "row" });
+      const left = el("button", { type: "button", className: "quiet" }, "⟲ Turn left");
+      const right = el("button", { type: "button", className: "quiet" }, "Turn right ⟳");
+      left.setAttribute("aria-label", "Turn the angle left by 15 degrees");
+      right.setAttribute("aria-label", "Turn the angle right by 15 degrees");
+      left.addEventListener("click", () => turnBy(ANGLE_STEP));
+      right.addEventListener("click", () => turnBy(-ANGLE_STEP));
+      turn.append(left, right);
+      parent.appendChild(turn);
+    }
+    const edit = el("div", { className: "row" });
+    const undo = el("button", { type: "button", className: "quiet" }, "Undo");
+    undo.dataset.role = "undo";
+    const clear = el("button", { type: "button", className: "quiet" }, "Clear");
+    undo.addEventListener("click", () => { if (!locked()) { marks.pop(); redraw(); } });
+    clear.addEventListener("click", () => { if (!locked()) { marks = []; redraw(); } });
+    edit.append(undo, clear);
+    parent.appendChild(edit);
+    const submit = el("button", { type: "button", className: "go" }, "Send my drawing");
+    submit.dataset.role = "submit";
+    submit.addEventListener("click", () => {
+      if (!ready()) return;
+      const value = { points: marks.map((p) => [p[0], p[1]]) };
+      if (angle !== null) value.angle = angle;
+      answer(value);
+    });
+    parent.appendChild(submit);
+    redraw();
+  }
+
+  function turnBy(delta) {
+    if (locked() || angle === null) return;
+    const q = view.question;
+    angle = Math.min(Math.max(angle + delta, q.angle.min), q.angle.max);
+    redraw();
+  }
+
+  function hintText() {
+    const wanted = wantedPoints();
+    const n = marks.length;
+    if (wanted === 2) return n === 0 ? "Tap the picture where to start (1)." : n === 1 ? "Now tap where to end (2)." : "Both points are placed. Tap again to move the end.";
+    if (wanted === 1) return n === 0 ? "Tap the picture to place the point." : "Point placed. Tap again to move it.";
+    if (wanted) return `Tap the picture: ${n} of ${wanted} points placed.`;
+    return `Tap the picture to place points: ${n} placed.`;
+  }
+
+  function redraw() {
+    const hint = $("q-hint");
+    if (hint) hint.textContent = hintText();
+    const words = $("q-angle-words");
+    if (words && angle !== null) {
+      const deg = Math.round(angle * 180 / Math.PI);
+      words.textContent = `The arrow on the picture shows the angle: ${deg}°. Turn it with the buttons below.`;
+    }
+    updateLock();
+    drawMarks();
+  }
+
+  function drawMarks() {
+    const q = view && view.question;
+    const canvas = $("q-marks");
+    const img = $("q-img");
+    const w = img.clientWidth, h = img.clientHeight;
+    const ratio = window.devicePixelRatio || 1;
+    canvas.width = Math.max(1, Math.round(w * ratio));
+    canvas.height = Math.max(1, Math.round(h * ratio));
+    const ctx = canvas.getContext("2d");
+    ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
+    ctx.clearRect(0, 0, w, h);
+    if (!q || q.kind !== "points" || !q.size) return;
+    const sx = w / q.size[0], sy = h / q.size[1];
+    const screen = marks.map((p) => [p[0] * sx, p[1] * sy]);
+    if (screen.length > 1) {
+      ctx.strokeStyle = "#ffd54a"; ctx.lineWidth = 4; ctx.beginPath();
+      screen.forEach((p, i) => (i ? ctx.lineTo(p[0], p[1]) : ctx.moveTo(p[0], p[1])));
+      ctx.stroke();
+    }
+    if (angle !== null && screen.length) {
+      const [x, y] = screen[0];
+      const len = Math.min(w, h) * 0.28;
+      const dx = Math.cos(angle) * len, dy = -Math.sin(angle) * len;
+      ctx.strokeStyle = "#e6007a"; ctx.lineWidth = 5; ctx.beginPath();
+      ctx.moveTo(x - dx, y - dy); ctx.lineTo(x + dx, y + dy); ctx.stroke();
+      const ax = x + dx, ay = y + dy, back = Math.atan2(dy, dx);
+      ctx.beginPath(); ctx.moveTo(ax, ay);
+      ctx.lineTo(ax - 16 * Math.cos(back - 0.45), ay - 16 * Math.sin(back - 0.45));
+      ctx.lineTo(ax - 16 * Math.cos(back + 0.45), ay - 16 * Math.sin(back + 0.45));
+      ctx.closePath(); ctx.fillStyle = "#e6007a"; ctx.fill();
+    }
+    screen.forEach((p, i) => {
+      ctx.beginPath(); ctx.arc(p[0], p[1], 17, 0, 2 * Math.PI);
+      ctx.fillStyle = "#ffd54a"; ctx.fill();
+      ctx.lineWidth = 3; ctx.strokeStyle = "#1a1a1a"; ctx.stroke();
+      ctx.fillStyle = "#1a1a1a"; ctx.font = "bold 18px system-ui, sans-serif";
+      ctx.textAlign = "center"; ctx.textBaseline = "middle"; ctx.fillText(String(i + 1), p[0], p[1] + 1);
+    });
+  }
+
+  function tap(event) {
+    const q = view && view.question;
+    if (!q || q.kind !== "points" || locked()) return;
+    const img = $("q-img");
+    const box = img.getBoundingClientRect();
+    const x = (event.clientX - box.left) / box.width * q.size[0];
+    const y = (event.clientY - box.top) / box.height * q.size[1];
+    if (x < 0 || y < 0 || x > q.size[0] || y > q.size[1]) return;
+    const point = [Math.round(x * 10) / 10, Math.round(y * 10) / 10];
+    if (q.points && marks.length >= q.points) marks[marks.length - 1] = point;
+    else marks.push(point);
+    redraw();
+  }
+
+  function layout() {
+    // The picture fills the width it has, and leaves room for the prompt and the Stop bar.
+    const q = view && view.question;
+    if (!q || !q.size) return;
+    const picture = $("q-picture");
+    const landscape = window.innerWidth >= 900 && window.innerWidth > window.innerHeight;
+    const main = $("main").clientWidth - 32;
+    const maxWidth = landscape ? main * 0.58 : main;
+    const top = picture.getBoundingClientRect().top + window.scrollY;
+    const stopBar = document.querySelector(".stopbar").offsetHeight;
+    // Upright, a choice's answers stay in view under the picture; a drawing takes the width.
+    const below = landscape ? 0 : q.kind === "points" ? window.innerHeight * 0.3 : $("q-controls").offsetHeight + 14;
+    const maxHeight = Math.max(170, window.innerHeight - top - below - stopBar - 16);
+    const scale = Math.min(maxWidth / q.size[0], maxHeight / q.size[1]);
+    picture.style.width = `${Math.floor(q.size[0] * scale)}px`;
+    picture.style.height = `${Math.floor(q.size[1] * scale)}px`;
+    drawMarks();
+  }
+
+  function answer(value) {
+    const q = view && view.question;
+    if (!q || locked()) return;
+    sent = q.number;
+    updateLock();
+    setNotice("Sending your answer…");
+    send({ type: "answer", number: q.number, value: value });
+  }
+
+  function acknowledged(message) {
+    if (message.for === "stop" || message.for === "continue" || message.for === "g_des") {
+      if (typeof message.result === "string" && message.result.startsWith("invalid")) setNotice("That choice was not understood.", true);
+      return;
+    }
+    if (message.result === "accepted") {
+      if (told !== message.number) setNotice("✓ Answer received. Thank you!");
+    } else if (message.result === "stale") {
+      setNotice("That question had already closed. Nothing was changed.", true);
+    } else if (message.result === "stopped") {
+      setNotice("The robot is stopped. Press Continue first.", true);
+      if (sent === message.number) { sent = null; updateLock(); }
+    } else {
+      setNotice("That answer was not understood. Please try again.", true);
+      if (sent === message.number) { sent = null; updateLock(); }
+    }
+  }
+
+  function startCountdown(q) {
+    stopCountdown();
+    const box = $("q-countdown");
+    if (q.remaining_s === null || q.remaining_s === undefined) { box.hidden = true; return; }
+    const end = Date.now() + q.remaining_s * 1000;
+    const tick = () => {
+      const left = Math.max(0, Math.ceil((end - Date.now()) / 1000));
+      box.textContent = `Time left to answer: ${left} s. The robot goes on without an answer after that.`;
+    };
+    box.hidden = false;
+    tick();
+    countdownTimer = setInterval(tick, 1000);
+  }
+  function stopCountdown() {
+    if (countdownTimer) clearInterval(countdownTimer);
+    countdownTimer = null;
+    $("q-countdown").hidden = true;
+  }
+
+  // -- wiring ------------------------------------------------------------------------------
+  $("q-marks").addEventListener("click", tap);
+  $("q-img").addEventListener("load", layout);
+  window.addEventListener("resize", layout);
+  $("stop").addEventListener("click", () => {
+    if (send({ type: "stop" })) setNotice("Stopping the robot…", true);
+  });
+  $("continue").addEventListener("click", () => {
+    if (!$("continue").disabled) send({ type: "continue" });
+  });
+  connect();
+})();

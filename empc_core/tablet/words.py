@@ -1,0 +1,75 @@
+"""What the person sees the robot doing, in plain words, from session events.
+
+A domain may override any phrase with an optional ``status_words`` attribute: a mapping from a
+phase (``"starting"``, ``"thinking"``, ``"waiting"``, ``"retrying"``, ``"done"``) or a skill
+name (what the robot is doing during that skill's motion) to a phrase, where ``{target}``
+stands for the step's item in plain words. For example the feeding domain says
+``{"skewer": "Picking up the {target}"}``.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Mapping
+
+__all__ = ["DEFAULT_WORDS", "plain_name", "engagement_words", "ENGAGEMENT_LEVELS", "StatusWords"]
+
+DEFAULT_WORDS: dict[str, str] = {
+    "starting": "Getting ready",
+    "thinking": "Thinking about the next step",
+    "waiting": "Waiting for your answer",
+    "moving": "Working on the {target}",
+    "retrying": "That did not work. Trying the {target} again",
+    "done": "All done. Thank you!",
+}
+
+# The desired-engagement control: (g_des, words) from "not at all" to "as much as possible".
+ENGAGEMENT_LEVELS: tuple[tuple[float, str], ...] = (
+    (0.0, "Not at all"),
+    (0.25, "A little"),
+    (0.5, "Some"),
+    (0.75, "A lot"),
+    (1.0, "As much as I can"),
+)
+
+
+def plain_name(name: str) -> str:
+    """``"mashed_potato_2"`` → ``"mashed potato"``: an identifier as a person would say it."""
+    text = re.sub(r"[_\-]+", " ", str(name)).strip()
+    text = re.sub(r"\s+\d+$", "", text)
+    return text or "item"
+
+
+def engagement_words(g_des: float) -> str:
+    """The words of the level nearest ``g_des`` ∈ [0, 1]."""
+    return min(ENGAGEMENT_LEVELS, key=lambda level: abs(level[0] - g_des))[1]
+
+
+class StatusWords:
+    """The phrases of one domain: the defaults, overridden by its ``status_words``."""
+
+    def __init__(self, overrides: Mapping[str, str] | None = None):
+        self.words = {**DEFAULT_WORDS, **{str(k): str(v) for k, v in (overrides or {}).items()}}
+
+    def say(self, phase: str, target: str = "", skill: str = "") -> str:
+        template = self.words.get(skill) if phase == "moving" and skill in self.words else None
+        template = template or self.words.get(phase, phase)
+        try:
+            return template.format(target=plain_name(target) if target else "item")
+        except (KeyError, IndexError, ValueError):
+            return template
+
+    def for_event(self, event: Mapping[str, Any], retries_left: bool = True) -> tuple[str, str] | None:
+        """``(phase, text)`` the event puts on screen, or None when it changes nothing."""
+        kind = event.get("event")
+        if kind == "session_start":
+            return "starting", self.say("starting")
+        if kind == "decision":
+            return "thinking", self.say("thinking", str(event.get("target", "")))
+        if kind == "motion":
+            return "moving", self.say("moving", str(event.get("target", "")), str(event.get("skill", "")))
+        if kind == "attempt" and not event.get("success") and retries_left:
+            return "retrying", self.say("retrying", str(event.get("target", "")))
+        if kind == "session_end":
+            return "done", self.say("done")
+        return None
