@@ -333,3 +333,79 @@ def test_problem_arrays_are_read_only():
     for arr in (p.loads, p.impacts, p.allowed, p.kernel, p.history):
         with pytest.raises(ValueError):
             arr.flat[0] = 1
+
+
+# ---------------------------------------------------------------- pruning at work
+
+
+def paper_like_problem(rng: np.random.Generator, horizon: int) -> MPCProblem:
+    """The feeding queries (easy [1, 1] K 0.5, hard [2, 2] K 1), the default kernel, a random
+    history, engagement state and targets, and some forced steps."""
+    allowed = np.ones((horizon, 3), dtype=bool)
+    forced = rng.random(horizon) < 0.2
+    allowed[forced, 0] = allowed[forced, 1] = False
+    history = rng.choice([0.0, 1.0, 2.0], size=(10, 1)) * np.ones((1, 2)) * (rng.random((10, 1)) < 0.4)
+    return MPCProblem(loads=np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]), impacts=np.array([0.0, 0.5, 1.0]),
+                      allowed=allowed, g_tk=float(rng.uniform()), age=int(rng.integers(0, 4)), step_decay=A,
+                      kernel=np.full((10, 2), 0.025), bias=0.0, history=history, g_des=float(rng.uniform()),
+                      tau_w=float(rng.choice([0.25, 0.5, 0.75])))
+
+
+def test_branch_and_bound_prunes_and_stays_exact_on_problems_big_enough_to_prune():
+    # 4^8 = 65536, 5^7 = 78125 and 3^10 = 59049 sequences: enumeration evaluates every one
+    rng = np.random.default_rng(20250107)
+    bounded = dominated = 0
+    for i in range(90):
+        if i % 4 == 3:
+            problem = paper_like_problem(rng, 10)
+        else:
+            n_a, n_l = [(4, 8), (5, 7), (3, 10)][i % 4]
+            problem = random_problem(rng, n_actions=n_a, horizon=n_l)
+        sol, ref = branch_and_bound(problem), enumerate_solve(problem)
+        tol = 1e-9 * max(1.0, abs(ref.cost))
+        assert sol.cost == pytest.approx(ref.cost, abs=tol), i
+        assert evaluate(problem, np.array([sol.sequence])).cost[0] == pytest.approx(ref.cost, abs=tol)
+        assert problem.allowed[np.arange(problem.horizon), list(sol.sequence)].all()
+        assert sol.bounded + sol.dominated <= sol.nodes < problem.n_actions**problem.horizon
+        bounded += sol.bounded
+        dominated += sol.dominated
+    # both rules fired, often: the optimum above survived them
+    assert bounded > 1000 and dominated > 100
+
+
+def test_dominance_fires_on_the_paper_sized_problem():
+    rng = np.random.default_rng(3)
+    fired = 0
+    for _ in range(30):
+        problem = paper_like_problem(rng, 10)
+        sol = branch_and_bound(problem)
+        assert sol.cost == pytest.approx(enumerate_solve(problem).cost, abs=1e-9 * max(1.0, sol.cost))
+        fired += sol.dominated > 0
+    assert fired >= 5
+
+
+def test_enumeration_reports_no_pruning():
+    problem = random_problem(np.random.default_rng(1), n_actions=3, horizon=4)
+    sol = enumerate_solve(problem)
+    assert (sol.bounded, sol.dominated, sol.nodes) == (0, 0, 81)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_the_dominance_margin_is_needed_in_full(solver):
+    # Two first actions with the same last-query step and no future workload (H = 1): action 1
+    # (impact 0, no load) keeps g = 0; action 2 (K = 0.2, load [1, 1]) gives g_s = 0.02·0.9^s
+    # but pays 100·(2·0.0215)² = 0.1849 of workload now. g_des = 1; later steps cannot ask.
+    #   action 1: Σ_{s<6} 1² = 6
+    #   action 2: Σ (1 − 0.02·0.9^s)² + 0.1849 = 6 − 0.04·4.68559 + 0.0004·3.776684 + 0.1849
+    #           = 5.9989871, the optimum by 0.001.
+    # After step 0 action 2 costs 0.1849 − (1 − 0.98²) = 0.1453 more, while the margin is
+    # M·Δg = 2·1·Σ_{s=1..5} 0.9^s·0.02 = 0.1474: a margin 1.5 % smaller prunes the optimum.
+    allowed = np.zeros((6, 3), dtype=bool)
+    allowed[0] = [False, True, True]
+    allowed[1:, 0] = True
+    problem = MPCProblem(loads=np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]), impacts=np.array([0.0, 0.0, 0.2]),
+                         allowed=allowed, g_tk=0.0, age=1, step_decay=0.9, kernel=np.array([[0.0215, 0.0215]]),
+                         bias=0.0, history=np.zeros((1, 2)), g_des=1.0, tau_w=0.0)
+    sol = SOLVERS[solver](problem)
+    assert sol.sequence == (2, 0, 0, 0, 0, 0)
+    assert sol.cost == pytest.approx(6 - 0.04 * 4.68559 + 0.0004 * 3.7766842 + 0.1849, abs=1e-6)

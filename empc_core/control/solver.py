@@ -38,11 +38,14 @@ _UB_PROBES = 32
 @dataclass(frozen=True)
 class Solution:
     """The optimal action sequence (indices, length ``L``) and its cost; ``nodes`` counts the
-    partial sequences the search generated."""
+    partial sequences the search generated, ``bounded`` and ``dominated`` how many of them the
+    bound and the dominance rule removed (0 for enumeration)."""
 
     sequence: tuple[int, ...]
     cost: float
     nodes: int
+    bounded: int = 0
+    dominated: int = 0
 
     @property
     def first(self) -> int:
@@ -107,7 +110,7 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
     future_w = np.zeros((1, n_l))
     seqs = np.zeros((1, 0), dtype=np.intp)
     upper = np.inf
-    nodes = 0
+    nodes = bounded = n_dominated = 0
 
     for l in range(n_l):
         acts = np.flatnonzero(problem.allowed[l])
@@ -140,6 +143,7 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
         full = np.concatenate([seqs[probe], tails], axis=1)
         upper = min(upper, float(evaluate(problem, full).cost.min()))
         keep = bound <= upper + _REL_TOL * max(1.0, upper)
+        bounded += int(keep.size - np.count_nonzero(keep))
 
         if keep.sum() > 1:
             idx = np.flatnonzero(keep)
@@ -155,8 +159,9 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
             margin = lipschitz * np.abs(g_tk[idx] - g_tk[best_of])
             dominated = cost[best_of] + margin < cost[idx] - _REL_TOL * max(1.0, upper)
             keep[idx[dominated]] = False
+            n_dominated += int(np.count_nonzero(dominated))
 
         cost, g_tk, last, future_w, seqs = cost[keep], g_tk[keep], last[keep], future_w[keep], seqs[keep]
 
     i = select_best(problem, seqs, cost)
-    return Solution(tuple(int(x) for x in seqs[i]), float(cost[i]), nodes)
+    return Solution(tuple(int(x) for x in seqs[i]), float(cost[i]), nodes, bounded, n_dominated)
