@@ -114,6 +114,82 @@ def test_readme_sanity_values(gen3):
     np.testing.assert_allclose(gen3.fk(HOME)[:3, 3], (0.4561, 0.0020, 0.4342), atol=1e-3)
 
 
+# ---------------------------------------------------------------- against the stored reference
+# tests/data/gen3_fk_reference.json: poses of every link of Kinova's URDF at 22 configurations,
+# computed from the URDF by benchmarks/gen3_reference.py (independent of empc_core.robots; its
+# header says which file). These tests always run; the URDF comparisons below run when the
+# file is beside the checkout, and also check that the stored reference is still that file's.
+
+REFERENCE_FILE = Path(__file__).parent / "data" / "gen3_fk_reference.json"
+
+
+@pytest.fixture(scope="module")
+def reference():
+    import json
+
+    return json.loads(REFERENCE_FILE.read_text())
+
+
+def test_reference_says_where_it_came_from(reference):
+    prov = reference["provenance"]
+    assert "ros_kortex" in prov["source_header"] and "gen3.xacro" in prov["source_header"]
+    assert len(prov["source_sha256"]) == 64 and prov["generated_by"].startswith("benchmarks/gen3_reference.py")
+    names = [c["name"] for c in reference["configurations"]]
+    assert {"zero", "home", "retract"} <= set(names) and sum(n.startswith("joint_") for n in names) == 7
+
+
+def test_fk_of_every_link_matches_the_reference(gen3, reference):
+    frames = [*LINKS[1:], "camera_link", "camera_depth_frame", "camera_color_frame"]
+    for config in reference["configurations"]:
+        q = np.array(config["q"])
+        for link in frames:
+            expected = np.array(config["poses"][link])
+            actual = gen3.fk(q, link)
+            where = f"{link} at {config['name']}"
+            assert np.linalg.norm(actual[:3, 3] - expected[:3, 3]) < 1e-9, where
+            assert angle_between(actual, expected) < 1e-9, where
+
+
+def test_batched_fk_matches_the_reference(gen3, reference):
+    configs = reference["configurations"]
+    batched = gen3.fk(np.array([c["q"] for c in configs]))
+    for config, actual in zip(configs, batched, strict=True):
+        expected = np.array(config["poses"]["end_effector_link"])
+        assert np.linalg.norm(actual[:3, 3] - expected[:3, 3]) < 1e-9, config["name"]
+        assert angle_between(actual, expected) < 1e-9, config["name"]
+
+
+def test_joint_table_matches_the_reference(gen3, reference):
+    movable = [j for j in reference["joints"] if j["type"] != "fixed"]
+    assert [j["name"] for j in movable] == list(gen3.joint_names)
+    by_name = {j["name"]: j for j in reference["joints"]}
+    for joint in gen3.joints:
+        ref = by_name[joint.name]
+        assert (joint.parent, joint.child, joint.kind) == (ref["parent"], ref["child"], ref["type"])
+        if joint.kind == "fixed":
+            continue
+        np.testing.assert_array_equal(joint.axis, ref["axis"])
+        assert joint.lower == (-math.inf if ref["lower"] is None else ref["lower"])
+        assert joint.upper == (math.inf if ref["upper"] is None else ref["upper"])
+        assert joint.velocity == ref["velocity"]
+
+
+@needs_urdf
+def test_the_stored_reference_is_the_urdf_beside_the_checkout(reference):
+    import hashlib
+    import importlib.util
+
+    assert hashlib.sha256(URDF.read_bytes()).hexdigest() == reference["provenance"]["source_sha256"]
+    spec = importlib.util.spec_from_file_location("gen3_reference", REPO_ROOT / "benchmarks" / "gen3_reference.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    joints = script.parse(URDF)
+    for config in reference["configurations"]:
+        poses = script.link_poses(joints, config["q"])
+        for link, expected in config["poses"].items():
+            np.testing.assert_allclose(poses[link], expected, atol=1e-11)
+
+
 @needs_urdf
 def test_fk_matches_urdf(gen3, urdf_joints):
     rng = np.random.default_rng(0)
