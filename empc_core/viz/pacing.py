@@ -31,6 +31,12 @@ class Pacer:
         self._paused = False
         self._stopped = False
         self._last_step: float | None = None
+        self._waiting = 0
+
+    @property
+    def waiting(self) -> int:
+        """Session threads held in :meth:`before_decision` now."""
+        return self._waiting
 
     @property
     def paused(self) -> bool:
@@ -67,7 +73,11 @@ class Pacer:
     def before_decision(self) -> None:
         """Block while paused."""
         with self._cond:
-            self._cond.wait_for(lambda: self._stopped or not self._paused)
+            self._waiting += 1
+            try:
+                self._cond.wait_for(lambda: self._stopped or not self._paused)
+            finally:
+                self._waiting -= 1
             self._check()
 
     def after_step(self) -> None:

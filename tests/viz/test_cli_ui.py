@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -32,12 +33,17 @@ def test_run_ui_serves_both_views_until_interrupted(tmp_path):
             assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
             lines.append(proc.stdout.readline())
         text = "".join(lines)
-        urls = dict(re.findall(r"^(monitor|tablet):\s+(http://127\.0\.0\.1:\d+/)$", text, re.M))
+        urls = dict(re.findall(r"^(monitor|tablet):\s+(http://127\.0\.0\.1:\d+/\S*)$", text, re.M))
         assert set(urls) == {"monitor", "tablet"} and urls["monitor"] != urls["tablet"]
+        assert re.fullmatch(r"http://127\.0\.0\.1:\d+/\?t=[\w-]{22}", urls["tablet"])  # the run's token
+        assert "scan with the tablet to open it" in text and "█" in text  # the QR code
+        assert "warning" not in text  # loopback: nothing to warn about
         for url in urls.values():
             with urllib.request.urlopen(url, timeout=10) as page:
                 body = page.read().decode("utf-8")
             assert page.status == 200 and "<html" in body.lower()
+        with pytest.raises(urllib.error.HTTPError, match="403"):
+            urllib.request.urlopen(urls["tablet"].split("?")[0], timeout=10)
     finally:
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
@@ -49,4 +55,32 @@ def test_run_ui_serves_both_views_until_interrupted(tmp_path):
 def test_host_and_port_need_ui(tmp_path):
     out = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--port", "9000"],
                          cwd=ROOT, capture_output=True, text=True)
-    assert out.returncode == 2 and "--host and --port need --ui" in out.stderr
+    assert out.returncode == 2 and "--host, --monitor-host and --port need --ui" in out.stderr
+
+
+def test_a_tablet_on_every_interface_is_warned_about_and_the_monitor_stays_on_loopback(tmp_path):
+    """Binds 0.0.0.0 for the tablet; the test connects through 127.0.0.1 only."""
+    config = tmp_path / "ui.yaml"
+    config.write_text("domain: {name: feeding}\ntask: {steps: 1}\nseed: 2\n", encoding="utf-8")
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
+                             "--host", "0.0.0.0", "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    try:
+        deadline = time.monotonic() + 60
+        while not any("run finished" in line for line in lines):
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
+            lines.append(proc.stdout.readline())
+        text = "".join(lines)
+        assert "warning: the tablet is served on 0.0.0.0: any device on every network this machine is on" in text
+        monitor = re.search(r"^monitor:\s+(http://127\.0\.0\.1:\d+/)$", text, re.M)
+        tablet = re.search(r"^tablet:\s+http://\S+:(\d+)/\?t=([\w-]{22})$", text, re.M)
+        assert monitor and tablet
+        local = f"http://127.0.0.1:{tablet.group(1)}/"
+        with urllib.request.urlopen(f"{local}?t={tablet.group(2)}", timeout=10) as page:
+            assert page.status == 200
+        with pytest.raises(urllib.error.HTTPError, match="403"):
+            urllib.request.urlopen(local, timeout=10)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)

@@ -1,9 +1,9 @@
 """The monitor and the tablet in a real headless browser (Chromium through Playwright).
 
 A session of a small picture domain runs with the tablet responder and the monitor on free
-ports; the browser answers a multiple-choice and a drawing query, moves the desired-engagement
-slider, and the JSON Lines log must show the answers (source "tablet") and the new ``g_des``
-at the next decision.
+ports; the browser answers a multiple-choice and a drawing query on the tablet, chooses the
+engagement, stops and continues from the monitor, and the JSON Lines log must show the answers
+(source "tablet"), the new ``g_des`` at the next decision, and the stop.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
 from ui_harness import (  # noqa: E402
+    DEVICES,
     browser,
-    canvas_point,
     chromium_available,
     free_port,
     open_view,
@@ -57,47 +57,60 @@ def ui(tmp_path):
                 observer.close()
 
 
-def test_answers_and_desired_engagement_reach_the_session(ui):
+def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
     app, log = ui
     requests: list[str] = []
     with browser() as chromium:
-        monitor = open_view(chromium, app.monitor_url, "Step 1 / 4", requests=requests)
-        tablet = open_view(chromium, app.tablet_url, "What colour is the item?", requests=requests)
+        monitor = open_view(chromium, app.monitor_url, "Last decision", requests=requests)
+        context = chromium.new_context(**DEVICES["tablet"])
+        tablet = context.new_page()
+        tablet.on("request", lambda request: requests.append(request.url))
+        tablet.goto(app.tablet_local_url)
+        tablet.get_by_text("What colour is the item?").first.wait_for()
+        monitor.get_by_text("Tablet: 1 connected").first.wait_for()
+        monitor.get_by_text("waiting for the answer").first.wait_for()
 
         # The monitor follows the run: the step counter and the chart's data grow.
         samples = len(app.monitor.state.curves)
-        tablet.get_by_role("button", name="green").click()  # step 1 shows a green item
-        tablet.get_by_text("Answer received for “What colour is the item?”: green").first.wait_for()
+        tablet.wait_for_timeout(700)
+        tablet.get_by_role("button", name="Green").tap()  # step 1 shows a green item
+        tablet.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
         tablet.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
         monitor.get_by_text("Step 2 / 4").first.wait_for()
         wait_for(lambda: len(app.monitor.state.curves) > samples, what="the chart to grow")
         monitor.get_by_text("forced").first.wait_for()
+        monitor.get_by_text("question 1 (color_mcq): green").first.wait_for()
 
-        # Drawing: a click at the centre of the view lands at the image centre.
-        submit = tablet.get_by_role("button", name="Submit")
-        assert submit.is_disabled()
-        tablet.mouse.click(*canvas_point(tablet, 0.5, 0.5))
-        tablet.get_by_text("1 of 1 point placed").first.wait_for()
-        set_slider(tablet, "Angle [deg]", 30)
-        set_slider(tablet, "Desired engagement", 0)
-        tablet.get_by_text("applies at the next decision").first.wait_for()
-        wait_for(lambda: submit.is_enabled(), what="Submit to be enabled")
-        submit.click()
-        tablet.get_by_text("1 point, angle 30°").first.wait_for()
+        # Drawing: a tap at the centre of the picture lands at the image centre; two turns left
+        # make the angle 30°; "Not at all" sets g_des 0 from the next decision.
+        send = tablet.get_by_role("button", name="Send my drawing")
+        tablet.wait_for_timeout(700)
+        assert send.is_disabled()
+        box = tablet.locator("#q-picture").bounding_box()
+        tablet.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
+        for _ in range(2):
+            tablet.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+        tablet.get_by_text("the angle: 30°").first.wait_for()
+        tablet.get_by_role("button", name="Not at all").tap()
+        send.tap()
+        tablet.get_by_text("✓ Answer received: 1 point, angle 30°. Thank you!").first.wait_for()
         monitor.get_by_text("finished").first.wait_for(timeout=20_000)
+        monitor.get_by_text("question 2 (draw_point): 1 point, angle 30°").first.wait_for()
     assert app.join(timeout=10) is not None
-    served = (app.monitor_url, app.tablet_url, app.monitor_url.replace("http", "ws"),
-              app.tablet_url.replace("http", "ws"))
+    tablet_base = app.tablet_local_url.split("?")[0]
+    served = (app.monitor_url, tablet_base, app.monitor_url.replace("http", "ws"), tablet_base.replace("http", "ws"))
     assert requests and all(url.startswith(served + ("data:", "blob:")) for url in requests), requests
 
     events = read_log(log)
     answers = [e for e in events if e["event"] == "answer"]
     assert [a["query"] for a in answers] == ["color_mcq", "draw_point"]
+    assert [a["query_id"] for a in answers] == [1, 2]
     assert all(a["answered"] and a["source"] == "tablet" for a in answers)
     assert answers[0]["value"] == "green" and answers[0]["correct"] is True
     image, _, _ = picture(2)
     (x, y), = answers[1]["value"]["points"]
-    assert abs(x - image.shape[1] / 2) < 4 and abs(y - image.shape[0] / 2) < 4
+    assert abs(x - image.shape[1] / 2) < 3 and abs(y - image.shape[0] / 2) < 3
     assert answers[1]["value"]["angle"] == pytest.approx(math.radians(30))
     change = next(e for e in events if e["event"] == "g_des_change")
     assert change["source"] == "user" and change["g_des"] == 0.0 and change["t"] == 3
@@ -106,74 +119,60 @@ def test_answers_and_desired_engagement_reach_the_session(ui):
     assert decisions[3]["query"] is None  # nothing to gain from asking at g_des = 0
 
 
-def test_clicks_map_to_image_pixels(ui):
-    """Off-centre clicks land right and below the centre in image pixels; Clear empties."""
-    app, _ = ui
-    with browser() as chromium:
-        tablet = open_view(chromium, app.tablet_url, "What colour is the item?")
-        tablet.get_by_role("button", name="green").click()
-        tablet.get_by_text("Where should I poke it").first.wait_for()
-        tablet.mouse.click(*canvas_point(tablet, 0.7, 0.7))
-        tablet.get_by_text("1 of 1 point placed").first.wait_for()
-        view = next(iter(app.tablet._views.values()))
-        (x, y), = view.points
-        assert x > 160 + 20 and y > 120 + 20
-        tablet.get_by_role("button", name="Clear").click()
-        tablet.get_by_text("0 of 1 point placed").first.wait_for()
-        assert view.points == []
-
-
-def test_reload_and_second_tablet_see_the_pending_query(ui):
+def test_taps_off_centre_map_to_image_pixels_and_undo_removes_the_last(ui):
+    """Taps right of and below the centre land right of and below the centre in image pixels."""
     app, log = ui
     with browser() as chromium:
-        first = open_view(chromium, app.tablet_url, "What colour is the item?")
-        second = open_view(chromium, app.tablet_url, "What colour is the item?")
-        first.reload()
-        first.get_by_text("What colour is the item?").first.wait_for()
-        set_slider(first, "Desired engagement", 0)  # no questions after the forced drawing one
-        second.get_by_text("applies at the next decision").first.wait_for()
-        second.get_by_role("button", name="green").click()
-        second.get_by_text("Answer received").first.wait_for()
-        first.get_by_text("Where should I poke it").first.wait_for()
-        # A late answer to the question already answered is refused as answered.
-        assert app.tablet.submit(0, app.tablet.last.serial - 1, "red") == "answered"
-        # Both tablets show the drawing query; the first to submit wins.
-        second.get_by_text("Where should I poke it").first.wait_for()
-        first.mouse.click(*canvas_point(first, 0.5, 0.5))
-        first.get_by_text("1 of 1 point placed").first.wait_for()
-        first.get_by_role("button", name="Submit").click()
-        first.get_by_text("Answer received").first.wait_for()
-        second.get_by_text("Another tablet answered “Where should I poke it").first.wait_for()
-    assert app.join(timeout=10) is not None
-    answers = [e for e in read_log(log) if e["event"] == "answer"]
-    assert len(answers) == 2 and all(a["source"] == "tablet" for a in answers)
+        context = chromium.new_context(**DEVICES["phone"])
+        tablet = context.new_page()
+        tablet.goto(app.tablet_local_url)
+        tablet.get_by_text("What colour is the item?").first.wait_for()
+        tablet.wait_for_timeout(700)
+        tablet.get_by_role("button", name="Green").tap()
+        tablet.get_by_text("Where should I poke it").first.wait_for()
+        tablet.wait_for_timeout(700)
+        box = tablet.locator("#q-picture").bounding_box()
+        tablet.touchscreen.tap(box["x"] + 0.75 * box["width"], box["y"] + 0.75 * box["height"])
+        tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
+        tablet.get_by_role("button", name="Undo").tap()
+        tablet.get_by_text("Tap the picture to place the point.").first.wait_for()
+        box = tablet.locator("#q-picture").bounding_box()  # tapping Undo scrolled it into view
+        tablet.touchscreen.tap(box["x"] + 0.25 * box["width"], box["y"] + 0.75 * box["height"])
+        tablet.get_by_role("button", name="Send my drawing").tap()
+        wait_for(lambda: len([e for e in read_log(log) if e["event"] == "answer"]) == 2, what="the drawing")
+    (x, y), = [e for e in read_log(log) if e["event"] == "answer"][1]["value"]["points"]
+    assert x == pytest.approx(0.25 * 320, abs=3) and y == pytest.approx(0.75 * 240, abs=3)
 
 
-def test_pause_holds_the_run_and_resume_releases_it(tmp_path):
+def test_stop_on_the_monitor_holds_the_run_and_continue_releases_it(tmp_path):
     log = tmp_path / "run.jsonl"
     with picture_domain():
         session = picture_session(log, responder={"name": "simulated_user"}, task={"steps": 40})
         port = free_port()
         app = UiApp(session, host="127.0.0.1", port=port, speed=20.0)
-        app.monitor.start(app.host, port)
+        app.monitor.start(None, port)
         try:
             assert app.monitor.server.get_port() == port  # the port asked for, read back
             with browser() as chromium:
                 monitor = open_view(chromium, app.monitor_url, "Waiting for the session")
-                monitor.get_by_role("button", name="Pause").click()
-                wait_for(lambda: app.monitor.pacer.paused, what="the pause to arrive")
+                monitor.get_by_role("button", name="Stop").click()
+                wait_for(lambda: session.control.stopped_by == "monitor", what="the stop to arrive")
                 app.start()
-                monitor.get_by_text("paused").first.wait_for()
-                time.sleep(0.5)
-                assert app.monitor.state.t == 1 and app.running  # held at the first decision
-                monitor.get_by_role("button", name="Resume").click()
+                monitor.get_by_text("stopped by the monitor").first.wait_for()
+                wait_for(lambda: any(e["event"] == "stop" for e in read_log(log)), what="the stop in the log")
+                kinds = [e["event"] for e in read_log(log)]
+                assert kinds == ["session_start", "stop"] and app.running  # held before the first decision
+                monitor.get_by_role("button", name="Continue").click()
                 monitor.get_by_text("finished").first.wait_for(timeout=20_000)
             assert app.join(timeout=10) is not None
         finally:
             app.close()
             for observer in session.observers:
                 observer.close()
-    assert sum(e["event"] == "step_end" for e in read_log(log)) == 40
+    events = read_log(log)
+    assert sum(e["event"] == "step_end" for e in events) == 40
+    assert [(e["event"], e["source"]) for e in events if e["event"] in ("stop", "continue")] == [
+        ("stop", "monitor"), ("continue", "monitor")]
 
 
 def test_replay_slider_shows_the_session_at_each_step(tmp_path):

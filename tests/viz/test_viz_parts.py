@@ -1,5 +1,5 @@
-"""The parts of the browser views that need no browser: curves, state, text, marks, pacing,
-the tablet's answering rules and timeouts, and the monitor's queueing."""
+"""The parts of the monitor that need no browser: curves, state, text, marks, pacing, and the
+monitor's queueing (the tablet's rules are in ``test_tablet.py``)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from ui_harness import picture_domain, picture_session, read_log  # noqa: E402
 from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
-from empc_core.viz.marks import blank_canvas, draw_marks, ray_to_pixel  # noqa: E402
+from empc_core.tablet.marks import blank_canvas, draw_marks  # noqa: E402
 from empc_core.viz.pacing import Pacer, RunStopped  # noqa: E402
 from empc_core.viz.state import MonitorState, Trajectory  # noqa: E402
 
@@ -90,15 +90,6 @@ def test_decision_text_without_an_explanation():
 # ---------------------------------------------------------------- the drawing surface
 
 
-def test_ray_to_pixel_maps_the_image_plane_and_misses_outside():
-    size, render = (240, 320), (4 / 3, 1.0)
-    assert ray_to_pixel((0, 0, -3), (0, 0, 1), size, render) == (160.0, 120.0)
-    x, y = ray_to_pixel((0, 0, -3), (-2 / 9, -1 / 9, 1), size, render)  # towards the top-left
-    assert x == pytest.approx(160 - 2 / 3 / (4 / 3) * 320) and y == pytest.approx(120 - 1 / 3 * 240)
-    assert ray_to_pixel((0, 0, -3), (1, 0, 1), size, render) is None  # beside the image
-    assert ray_to_pixel((0, 0, -3), (0, 0, -1), size, render) is None  # pointing away
-
-
 def test_marks_are_drawn_at_the_points_and_along_the_angle():
     base = blank_canvas(100, 200)
     out = draw_marks(base, [[50.0, 50.0]], angle=0.0)
@@ -126,110 +117,16 @@ def test_pacer_spaces_steps_pauses_and_stops():
 
     thread = threading.Thread(target=session)
     thread.start()
-    assert not released.wait(0.2)
+    deadline = time.monotonic() + 10
+    while not pacer.waiting and time.monotonic() < deadline:  # the session thread is held there
+        time.sleep(0.005)
+    assert pacer.waiting == 1 and not released.is_set()
     pacer.resume()
     assert released.wait(2.0)
     thread.join()
     pacer.stop()
     with pytest.raises(RunStopped):
         pacer.before_decision()
-
-
-# ---------------------------------------------------------------- the tablet's rules
-
-
-def request(kind="choice", assists=frozenset(), truth="red"):
-    query = QueryType("q", 1, 1, 0.5, assists, kind)
-    return QueryRequest(query, TaskStep(1, "poke"), 0, "Which?", options=["red", "blue"], truth=truth)
-
-
-@pytest.fixture
-def tablet():
-    from empc_core.viz.tablet import TabletOptions, TabletResponder
-
-    responders = []
-
-    def make(**options):
-        t = TabletResponder(TabletOptions(port=0, **options))
-        t.start()
-        responders.append(t)
-        return t
-
-    yield make
-    for t in responders:
-        t.close()
-
-
-def answer_later(tablet, value, delay=0.1, results=None):
-    def run():
-        deadline = time.monotonic() + 5
-        while tablet.pending is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(delay)
-        outcome = tablet.submit(7, tablet.pending.serial, value)
-        if results is not None:
-            results.append(outcome)
-            results.append(tablet.submit(8, tablet.last.serial, "blue"))
-
-    thread = threading.Thread(target=run)
-    thread.start()
-    return thread
-
-
-def test_first_answer_counts_and_later_ones_are_told_it_was_answered(tablet):
-    t = tablet()
-    results = []
-    thread = answer_later(t, "red", results=results)
-    answer = t.ask(request())
-    thread.join()
-    assert results == ["accepted", "answered"]
-    assert answer.value == "red" and answer.source == "tablet" and answer.correct is True
-    assert answer.response_time_s >= 0.1 and t.last.answered_by == 7 and t.pending is None
-
-
-def test_engagement_only_question_lapses_with_proceed_and_is_logged(tablet, caplog):
-    t = tablet(on_timeout="proceed", timeout_s=0.2)
-    start = time.monotonic()
-    with caplog.at_level("WARNING"):
-        missed = t.ask(request())
-    assert missed == NoAnswer("timeout: no answer within 0.2 s (on_timeout: proceed)")
-    assert 0.2 <= time.monotonic() - start < 2.0
-    assert t.timeouts == 1 and t.last.outcome == "lapsed"
-    assert "lapsed after 0.2 s" in caplog.text
-    assert t.submit(7, t.last.serial, "red") == "closed"
-
-
-def test_task_assistive_question_never_lapses(tablet):
-    t = tablet(on_timeout="proceed", timeout_s=0.1)
-    thread = answer_later(t, {"points": [[1.0, 2.0]]}, delay=0.5)
-    answer = t.ask(request("points", frozenset({"poke"}), truth=None))
-    thread.join()
-    assert answer.value == {"points": [[1.0, 2.0]]} and answer.correct is None and t.timeouts == 0
-
-
-def test_closing_the_tablet_stops_a_waiting_run(tablet):
-    t = tablet()
-    threading.Timer(0.2, t.close).start()
-    with pytest.raises(RunStopped):
-        t.ask(request())
-    with pytest.raises(RunStopped):
-        t.ask(request())
-
-
-def test_slider_requests_reach_the_session_at_its_next_decision(tablet, tmp_path):
-    t = tablet()
-    with picture_domain():
-        session = picture_session(tmp_path / "run.jsonl", responder={"name": "simulated_user"})
-        t.bind(session)
-        assert t.g_des == 0.9
-        t.request_g_des(0.25)
-        session.run()
-        for obs in session.observers:
-            obs.close()
-    events = read_log(tmp_path / "run.jsonl")
-    first = next(e for e in events if e["event"] == "decision")
-    assert first["g_des"] == 0.25
-    assert any(e["event"] == "g_des_change" and e["source"] == "user" for e in events)
 
 
 # ---------------------------------------------------------------- the monitor
@@ -248,12 +145,13 @@ def test_monitor_queues_events_and_redraws_at_most_at_its_rate():
             monitor.on_event(decision(t))
             monitor.on_event({"event": "step_end", "t": t, "engagement": 0.3, "workload": 0.1, "g_des": 0.5,
                               "tau_w": 0.5})
-        queued = time.monotonic() - start
+        queued_frames = monitor.frames
         assert monitor.flush(10.0)
         elapsed = time.monotonic() - start
     finally:
         monitor.close()
-    assert queued < 1.0  # 4000 events; drawing never ran in the session thread
+    # 4000 events in far fewer frames: a burst of events is drawn once, never event by event
+    assert queued_frames < 4000 and monitor.frames < 400
     assert monitor.state.t == 2000 and len(monitor.state.curves) == 4000
     assert monitor.frames <= elapsed * 10.0 + 2
 

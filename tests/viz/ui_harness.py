@@ -218,3 +218,68 @@ def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
     notices = page.locator(".mantine-Notification-root", has_text=text)
     for i in range(notices.count()):
         notices.nth(i).locator("button").first.click()
+
+
+# ---------------------------------------------------------------- the participant's tablet
+
+DEVICES = {
+    "phone": {"viewport": {"width": 390, "height": 844}, "is_mobile": True, "has_touch": True,
+              "device_scale_factor": 2},
+    "tablet": {"viewport": {"width": 1024, "height": 768}, "is_mobile": False, "has_touch": True,
+               "device_scale_factor": 1},
+}
+
+# What a person's screen must satisfy, measured in the page: every visible control at least
+# 44 × 44 CSS px, every visible text at least 16 px, and the question's picture inside the
+# viewport and under neither the header nor the Stop bar.
+LAYOUT_CHECK = """() => {
+  const problems = [];
+  const visible = (el) => { const r = el.getBoundingClientRect(); const s = getComputedStyle(el);
+    return r.width > 0 && r.height > 0 && s.visibility !== 'hidden' && s.display !== 'none'; };
+  for (const el of document.querySelectorAll('button, input, select, a, [role=button]')) {
+    if (!visible(el)) continue;
+    const r = el.getBoundingClientRect();
+    if (r.width < 44 || r.height < 44) problems.push(`target ${el.textContent.trim()} is ${r.width}x${r.height}`);
+  }
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    const node = walker.currentNode;
+    if (!node.textContent.trim()) continue;
+    const el = node.parentElement;
+    if (!visible(el) || el.closest('.visually-hidden')) continue;
+    const size = parseFloat(getComputedStyle(el).fontSize);
+    if (size < 16) problems.push(`text "${node.textContent.trim().slice(0, 30)}" is ${size}px`);
+  }
+  const picture = document.getElementById('q-picture');
+  let pictureBox = null;
+  if (picture && visible(picture)) {
+    const p = picture.getBoundingClientRect();
+    pictureBox = {x: p.x, y: p.y, width: p.width, height: p.height};
+    const stop = document.querySelector('.stopbar').getBoundingClientRect();
+    const bar = document.querySelector('.bar').getBoundingClientRect();
+    if (p.bottom > stop.top + 0.5) problems.push(`picture bottom ${p.bottom} under the Stop bar at ${stop.top}`);
+    if (p.top < bar.bottom - 0.5) problems.push('picture under the header');
+    if (p.right > innerWidth + 0.5 || p.left < -0.5) problems.push('picture wider than the screen');
+  }
+  return {problems, picture: pictureBox, width: innerWidth, height: innerHeight};
+}"""
+
+
+def tablet_page(chromium: Any, url: str, device: str = "phone", shows: str | None = None) -> Any:
+    """A touch page of the given device size showing the tablet at ``url`` (once ``shows`` is
+    visible on it, when given)."""
+    context = chromium.new_context(**DEVICES[device])
+    page = context.new_page()
+    page.goto(url)
+    if shows:
+        page.get_by_text(shows).first.wait_for(timeout=15_000)
+    return page
+
+
+def axe_violations(page: Any, impacts: tuple[str, ...] = ("serious", "critical")) -> list[str]:
+    """axe-core's violations of the given impacts on ``page``, one line each."""
+    from axe_playwright_python.sync_playwright import Axe
+
+    results = Axe().run(page)
+    return [f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes']]}"
+            for v in results.response["violations"] if v.get("impact") in impacts]
