@@ -1,11 +1,18 @@
 """A stranger's plugin: a package in a temporary directory, installed through the ``empc``
-entry-point group, used for a run, then uninstalled."""
+entry-point group into a throwaway virtual environment, used for a run, then uninstalled.
+
+The throwaway environment (``python -m venv --without-pip`` in ``tmp_path``) sees this
+environment's packages through a ``.pth`` file, so nothing is downloaded and the live
+environment is never changed: a crash mid-test leaves nothing registered."""
 
 from __future__ import annotations
 
+import site
 import subprocess
 import sys
+import sysconfig
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -85,12 +92,26 @@ task: {steps: 6}
 """
 
 
-def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "empc_core.cli", *args], capture_output=True, text=True, cwd=cwd)
+def _cli(python, *args, cwd=None):
+    return subprocess.run([str(python), "-m", "empc_core.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
-def _pip(*args):
-    return subprocess.run([sys.executable, "-m", "pip", *args], capture_output=True, text=True)
+def _pip(python, *args):
+    # this environment's pip, acting on the throwaway one
+    return subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "--disable-pip-version-check",
+                           "--no-input", *args], capture_output=True, text=True)
+
+
+def _throwaway_venv(where: Path) -> Path:
+    """A venv without pip whose site-packages adds this environment's (editable installs included)."""
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(where)], check=True)
+    python = where / "bin" / "python"
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+    ours = [sysconfig.get_paths()["purelib"], *site.getsitepackages()]
+    lines = "".join(f"import site; site.addsitedir({p!r})\n" for p in dict.fromkeys(ours))
+    (Path(purelib) / "_empc_parent_env.pth").write_text(lines)
+    return python
 
 
 @pytest.fixture
@@ -99,28 +120,32 @@ def installed_toy(tmp_path):
     (src / "empc_toy_plugin").mkdir(parents=True)
     (src / "pyproject.toml").write_text(textwrap.dedent(PYPROJECT))
     (src / "empc_toy_plugin" / "__init__.py").write_text(MODULE)
-    res = _pip("install", "--quiet", "--no-deps", "--no-build-isolation", str(src))
+    python = _throwaway_venv(tmp_path / "venv")
+    res = _pip(python, "install", "--quiet", "--no-deps", "--no-build-isolation", "--no-index", str(src))
     assert res.returncode == 0, res.stderr
-    try:
-        yield tmp_path
-    finally:
-        _pip("uninstall", "--yes", "empc-toy-plugin")
+    yield tmp_path, python
+    # nothing to clean up in this environment: the plugin only ever lived in tmp_path/venv
 
 
 def test_install_run_uninstall(installed_toy):
-    listing = _cli("plugins")
+    where, python = installed_toy
+    listing = _cli(python, "plugins")
     assert listing.returncode == 0, listing.stdout + listing.stderr
     assert "toy 0.3.1 (empc_toy_plugin)" in listing.stdout and "domains: toy" in listing.stdout
-    cfg = installed_toy / "toy.yaml"
+    assert "domains: feeding" in listing.stdout  # this environment's plugins are there too
+    # the live environment never saw it
+    assert "empc_toy_plugin" not in _cli(sys.executable, "plugins").stdout
+    cfg = where / "toy.yaml"
     cfg.write_text(RUN)
-    log = installed_toy / "toy.jsonl"
-    run = _cli("run", str(cfg), "--log", str(log))
+    log = where / "toy.jsonl"
+    run = _cli(python, "run", str(cfg), "--log", str(log))
     assert run.returncode == 0, run.stderr
     assert "Satisfaction" in run.stdout and "domain toy, policy EMPC, T=6" in run.stdout
     assert log.read_text().count('"event": "step_end"') == 6
 
-    _pip("uninstall", "--yes", "empc-toy-plugin")
-    after = _cli("plugins")
-    assert "toy" not in after.stdout
-    gone = _cli("run", str(cfg))
+    res = _pip(python, "uninstall", "--yes", "empc-toy-plugin")
+    assert res.returncode == 0, res.stderr
+    after = _cli(python, "plugins")
+    assert after.returncode == 0 and "toy" not in after.stdout
+    gone = _cli(python, "run", str(cfg))
     assert gone.returncode == 2 and "unknown domain 'toy'; registered domains:" in gone.stderr

@@ -21,7 +21,14 @@ class _Collect:
 
 
 def test_registered():
-    assert get_registry().get("domain", "assembly") is not None
+    # get() raises for an unknown name; check what was registered, by whom, and what it builds
+    from empc_core.domain import DomainContext
+    from empc_assembly.domain import AssemblyDomain
+
+    entry = get_registry().get("domain", "assembly")
+    assert (entry.kind, entry.name, entry.plugin) == ("domain", "assembly", "assembly")
+    domain = get_registry().create("domain", "assembly", {}, DomainContext(steps=5))
+    assert isinstance(domain, AssemblyDomain) and domain.name == "assembly"
 
 
 def test_end_to_end_run_gives_T_steps_and_serialisable_events():

@@ -27,6 +27,15 @@ def test_end_to_end_run():
     assert {"session_start", "decision", "attempt", "step_end", "session_end"} <= kinds
     attempts = [e for e in sink.events if e["event"] == "attempt"]
     assert all("trajectory" in e["info"] for e in attempts)
-    # the plan: spray only first on a section, then comb, then smooth
-    skills = [s.skill for s in result.steps]
-    assert set(skills) <= {"detangle_spray", "comb", "smooth"} and "comb" in skills
+    # the plan: section by section, spray (only where tangled, and first), then comb, then smooth
+    blocks: list[tuple[str, list[str]]] = []
+    for step in result.steps:
+        section = step.target.rsplit("_", 1)[0]
+        if not blocks or blocks[-1][0] != section:
+            blocks.append((section, []))
+        blocks[-1][1].append(step.skill)
+    assert len(blocks) >= 2
+    for i, (section, skills) in enumerate(blocks):
+        full = ["detangle_spray", "comb", "smooth"] if skills[0] == "detangle_spray" else ["comb", "smooth"]
+        # only the last block may be cut short by the end of the task
+        assert skills == full if i < len(blocks) - 1 else skills == full[: len(skills)], (section, skills)
