@@ -32,7 +32,7 @@ from .execution import ROBOT, arm_planner
 from .robot import HOME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
-from .render import render_crop
+from .render import render_crop, render_plate
 
 __all__ = ["EmbodiedFeedingDomain"]
 
@@ -48,6 +48,15 @@ class EmbodiedFeedingDomain(Domain):
     name = "feeding"
     robot = ROBOT
     robot_home = [float(x) for x in HOME]
+    # What the participant's tablet says the robot is doing ({target}: the item, in plain words).
+    status_words = {
+        "thinking": "Looking at the plate",
+        "skewer": "Picking up the {target}",
+        "scoop": "Scooping the {target}",
+        "twirl": "Twirling the {target}",
+        "retrying": "That bite did not work. Trying the {target} again",
+        "done": "All done. Enjoy your meal!",
+    }
 
     def __init__(self, options: FeedingOptions, context: DomainContext):
         self.options = options
@@ -102,20 +111,29 @@ class EmbodiedFeedingDomain(Domain):
         item = self.plate.item(step.info["item"])
         crop = self.crops[item.name]
         prompt = feeding_prompt(self.options, query, step.skill)
+        shown = {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
         if query.answer_kind == "choice":
             shapes = list(self.options.shapes)
             return QueryRequest(query, step, attempt.index, prompt, options=shapes, image=crop.image,
-                                fields={"options": shapes}, truth=item.shape)
+                                fields={"options": shapes}, truth=item.shape, **shown)
         if query.answer_kind == "points":
             ideal = ideal_action(item, step.skill, self.options.acquisition)
             pixels = crop.to_px(ideal.points).tolist()
             if step.skill == "scoop":
                 return QueryRequest(query, step, attempt.index, prompt, image=crop.image, fields={"points": 2},
-                                    truth={"points": pixels})
+                                    truth={"points": pixels}, **shown)
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
                                 fields={"points": 1, "angle": True},
-                                truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)})
-        return QueryRequest(query, step, attempt.index, prompt, image=crop.image)
+                                truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
+        return QueryRequest(query, step, attempt.index, prompt, image=crop.image, **shown)
+
+    def _plate_image(self, item: FoodItem) -> np.ndarray:
+        """The whole plate with ``item`` ringed (drawn once per item, then kept)."""
+        cache = self.__dict__.setdefault("_plate_images", {})
+        if item.name not in cache:
+            cache[item.name] = render_plate(self.plate, self.options.food_types, self.options.render,
+                                            self.options.geometry, highlight=item)
+        return cache[item.name]
 
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         """Plan and judge the attempt; ``reason`` is one line for the step table (reach, whose

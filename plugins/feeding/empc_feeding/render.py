@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from .geometry import GeometryOptions, inside_shape, to_item_frame, wrap_angle
 from .plates import RGB, FoodItem, FoodType, Plate
 
-__all__ = ["RenderOptions", "Crop", "render_crop"]
+__all__ = ["RenderOptions", "Crop", "render_crop", "render_plate"]
 
 
 class RenderOptions(BaseModel):
@@ -108,3 +108,30 @@ def _to_px(points, centre: np.ndarray, px_per_m: float, n: int) -> np.ndarray:
 def _from_px(pixels, centre: np.ndarray, px_per_m: float, n: int) -> np.ndarray:
     q = np.asarray(pixels, dtype=float).reshape(-1, 2)
     return np.column_stack((centre[0] - (q[:, 1] - 0.5 * n) / px_per_m, centre[1] - (q[:, 0] - 0.5 * n) / px_per_m))
+
+
+_HIGHLIGHT = np.array([255, 213, 0], dtype=np.uint8)
+_OUTLINE = np.array([25, 25, 25], dtype=np.uint8)
+
+
+def render_plate(plate: Plate, foods: dict[str, FoodType], options: RenderOptions, geometry: GeometryOptions,
+                 highlight: FoodItem | None = None, size_px: int = 320) -> np.ndarray:
+    """The whole plate seen from above, ``size_px`` square (H, W, 3) uint8, in the crop's
+    orientation (image up = the plate's +x), every item in its food's colour and ``highlight``
+    ringed in yellow: the tablet's "where it is on the plate" picture."""
+    n = int(size_px)
+    px_per_m = n / (2.15 * plate.radius)
+    centre = np.zeros(2)
+    jj, ii = np.meshgrid(np.arange(n) + 0.5, np.arange(n) + 0.5)
+    points = _from_px(np.column_stack((jj.ravel(), ii.ravel())), centre, px_per_m, n)
+    image = np.empty((n * n, 3), dtype=np.uint8)
+    image[:] = options.table_colour
+    image[np.hypot(points[:, 0], points[:, 1]) <= plate.radius] = options.plate_colour
+    for item in plate.items:
+        image[inside_shape(to_item_frame(points, item.pose), item.shape, item.size, geometry)] = foods[item.food].colour
+    if highlight is not None:
+        r = 0.5 * max(highlight.size) * px_per_m + 6.0
+        d = np.hypot(*(points - np.asarray(highlight.pose[:2])).T) * px_per_m
+        image[(d >= r - 1.5) & (d <= r + 5.5)] = _OUTLINE
+        image[(d >= r) & (d <= r + 4.0)] = _HIGHLIGHT
+    return image.reshape(n, n, 3)

@@ -282,3 +282,13 @@ def test_scene_objects_show_the_plate_and_every_item_in_the_base_frame():
         assert o["position"][:2] == pytest.approx([plate.centre[0] + item.pose[0], plate.centre[1] + item.pose[1]])
         assert o["shape"] == ("cylinder" if item.shape == "round" else "box")
     json.dumps(domain.scene_objects)
+
+
+def test_a_question_names_its_item_and_shows_the_plate_for_the_tablet(thanksgiving):
+    domain = thanksgiving
+    attempt = first_attempt(domain, "mashed_potato")
+    for query in domain.queries:
+        request = domain.query_request(query, attempt)
+        assert request.subject == "mashed potato"
+        assert request.context_image.shape == (320, 320, 3) and request.context_image.dtype == np.uint8
+    assert domain.status_words["scoop"].format(target="mashed potato") == "Scooping the mashed potato"

@@ -79,3 +79,25 @@ def test_in_mask_at_the_centre_beside_the_item_and_off_the_crop(thanksgiving):
     across = np.array([-math.sin(yaw), math.cos(yaw)])
     points = [crop.centre, crop.centre + 0.01 * across, crop.centre + [1.0, 0.0]]
     assert crop.in_mask(points).tolist() == [True, False, False]
+
+
+def test_the_plate_picture_shows_every_item_and_rings_the_one_asked_about(thanksgiving):
+    from empc_feeding.render import render_plate
+
+    options = thanksgiving.options
+    plate = thanksgiving.plate
+    turkey = plate.item("turkey")
+    image = render_plate(plate, options.food_types, options.render, options.geometry, highlight=turkey, size_px=320)
+    assert image.shape == (320, 320, 3) and image.dtype == np.uint8
+    colours = {tuple(c) for c in image.reshape(-1, 3)}
+    for item in plate.items:
+        assert tuple(options.food_types[item.food].colour) in colours, item.name
+    ring = (image == (255, 213, 0)).all(axis=2)
+    rows, cols = np.nonzero(ring)
+    # The ring's centre is the turkey's pixel: image up is the plate's +x, image left its +y.
+    px_per_m = 320 / (2.15 * plate.radius)
+    x, y = turkey.pose[:2]
+    assert cols.mean() == pytest.approx(160 - y * px_per_m, abs=2.0)
+    assert rows.mean() == pytest.approx(160 - x * px_per_m, abs=2.0)
+    plain = render_plate(plate, options.food_types, options.render, options.geometry)
+    assert not (plain == (255, 213, 0)).all(axis=2).any()
