@@ -1,5 +1,6 @@
-"""Helpers for a domain's tests: a policy that always asks one query, and a record of what each
-attempt's ``Domain.execute`` received.
+"""Helpers for a domain's tests: a policy that always asks one query, a record of what each
+attempt's ``Domain.execute`` received, and a check that a run's records and metrics follow from
+what was asked.
 
 The session passes an answer to ``execute`` only when the query was task-assistive for the
 attempt's skill; an engagement-only answer never assists. ``assistance_seen`` lets a domain's
@@ -16,7 +17,7 @@ from typing import Any
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
 
-__all__ = ["AskAlways", "assistance_seen"]
+__all__ = ["AskAlways", "assistance_seen", "check_records"]
 
 
 class AskAlways(Policy):
@@ -68,3 +69,53 @@ def assistance_seen(session: Any, query: str, seed: int = 0) -> list[tuple[str, 
             else:
                 setattr(obj, attr, value)
     return seen
+
+
+def check_records(session: Any, result: Any) -> None:
+    """Assert that a run's step records and metrics follow from what was asked, replaying
+    eq. 1, eq. 3 and the four metrics in plain Python (not through ``empc_core.models`` or
+    ``empc_core.experiments``):
+
+    * steps ``1..T``, ``1 ≤ attempts ≤ 1 + τ_r``, a failed step used every retry, at most one
+      answered query per attempt;
+    * ``g_t`` from the recorded queries, their impacts ``K(q)``, ``g_0`` and the decay;
+    * ``w_t`` (clipped to [0, 1]) from the recorded queries and the workload kernel;
+    * Skill Success, Engagement Accuracy, Workload Compliance and Satisfaction from the records.
+    """
+    import math
+
+    steps = result.steps
+    tau_r = session.task.max_retries
+    assert [s.t for s in steps] == list(range(1, len(steps) + 1)), "steps must be 1..T"
+    params = session.engagement_params
+    a = math.exp(-params.lambda_g * params.seconds_per_step)
+    impact = {q.name: q.impact for q in session.queries}
+    load = {q.name: (q.q_d, q.q_rd) for q in session.queries}
+    kernel = [tuple(map(float, row)) for row in session.workload_model.kernel]
+    bias = float(session.workload_model.bias)
+    g_tk, t_k = params.g0, 0
+    asked: list[tuple[float, float]] = []
+    sat, acc, ok_w = [], [], []
+    for s in steps:
+        assert 1 <= s.attempts <= 1 + tau_r, (s.t, s.attempts)
+        assert s.success or s.attempts == 1 + tau_r, f"step {s.t} failed before using its retries"
+        assert len(s.queries) <= s.attempts, (s.t, s.queries)
+        for q in s.queries:
+            d = a ** (s.t - t_k)
+            g_tk, t_k = d * g_tk + (1 - d) * impact[q], s.t
+        g = g_tk * a ** (s.t - t_k)
+        assert abs(s.engagement - g) <= 1e-12, (s.t, s.engagement, g)
+        asked.append((sum(load[q][0] for q in s.queries), sum(load[q][1] for q in s.queries)))
+        w = bias + sum(wd * asked[-1 - j][0] + wrd * asked[-1 - j][1]
+                       for j, (wd, wrd) in enumerate(kernel) if j < len(asked))
+        w = min(1.0, max(0.0, w))
+        assert abs(s.workload - w) <= 1e-12, (s.t, s.workload, w)
+        ok_w.append(w <= s.tau_w)
+        acc.append((g - s.g_des) ** 2)
+        sat.append(1 - abs(g - s.g_des) if ok_w[-1] and s.success else 0.0)
+    n = len(steps)
+    m = result.metrics
+    assert abs(m.skill_success - sum(s.success for s in steps) / n) <= 1e-12
+    assert abs(m.engagement_acc - (1 - math.sqrt(sum(acc) / n))) <= 1e-12
+    assert abs(m.workload_compliance - sum(ok_w) / n) <= 1e-12
+    assert abs(m.satisfaction - sum(sat) / n) <= 1e-12

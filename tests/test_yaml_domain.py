@@ -11,6 +11,7 @@ from empc_core.config import load_run_config
 from empc_core.domain import Attempt, DomainContext, TaskStep
 from empc_core.errors import ConfigError
 from empc_core.runner import build_session
+from empc_core.testing import check_records
 from empc_core.yaml_domain import YamlDomain, YamlDomainOptions
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,9 +37,9 @@ def test_example_config_runs_and_reports_the_four_metrics():
     assert set(session.domain.queries.names) == {"mark_cut_line", "confirm_done", "pick_spice"}
     result = session.run()
     assert [s.skill for s in result.steps] == ["cut", "cut", "stir", "cut", "stir", "plate", "stir", "plate", "cut", "plate"]
-    m = result.metrics
-    for value in (m.skill_success, m.engagement_acc, m.workload_compliance, m.satisfaction):
-        assert 0.0 <= value <= 1.0
+    # every record and metric follows from what was asked (eq. 1, eq. 3, the metric formulas)
+    check_records(session, result)
+    assert any(s.queries for s in result.steps)  # E-MPC asked something in this run
 
 
 def test_plan_repeats_to_fill_the_steps_and_queries_keep_their_roles():

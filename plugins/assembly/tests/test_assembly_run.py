@@ -8,6 +8,7 @@ from empc_core.errors import ConfigError
 from empc_core.config import parse_run_config
 from empc_core.plugins import get_registry
 from empc_core.runner import build_session
+from empc_core.testing import check_records
 
 CONFIG = Path(__file__).resolve().parents[3] / "configs" / "assembly.yaml"
 
@@ -43,7 +44,7 @@ def test_end_to_end_run_gives_T_steps_and_serialisable_events():
         json.dumps(e)
     attempts = [e for e in sink.events if e["event"] == "attempt"]
     assert all("trajectory" in e["info"] for e in attempts)
-    assert 0.0 <= result.metrics.satisfaction <= 1.0
+    check_records(session, result)
 
 
 def test_unknown_option_is_refused():

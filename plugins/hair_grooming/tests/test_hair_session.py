@@ -3,6 +3,7 @@ from pathlib import Path
 
 from empc_core.config import load_run_config
 from empc_core.runner import build_session
+from empc_core.testing import check_records
 
 CONFIG = Path(__file__).resolve().parents[3] / "configs" / "hair_grooming.yaml"
 
@@ -21,6 +22,7 @@ def test_end_to_end_run():
     session = build_session(cfg, str(CONFIG), extra_observers=[sink])
     result = session.run(3)
     assert len(result.steps) == cfg.task.steps
+    check_records(session, result)
     for event in sink.events:
         json.dumps(event)
     kinds = {e["event"] for e in sink.events}
