@@ -158,6 +158,25 @@ def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
         assert all(0.0 <= float(r[m]) <= 1.0 for m in METRICS)
     report = (tmp_path / "compare.md").read_text()
     assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report
+    # each verdict agrees with the table: "ties" only for equal means, "holds" only above
+    sat = {(float(r["g_des"]), r["method"]): float(r["satisfaction_mean"]) for r in rows}
+    pval = {(float(r["g_des"]), r["method"]): float(r["p_value_vs_EMPC"] or "nan") for r in rows}
+    verdicts = [line for line in report.splitlines() if line.startswith("- g_des = ")]
+    assert len(verdicts) == 3
+    for line in verdicts:
+        g = float(line.split("g_des = ")[1].split(":")[0])
+        best = max((m for m in METHODS if m != "EMPC"), key=lambda m: sat[(g, m)])
+        assert f"best other {best} " in line or sat[(g, best)] == sat[(g, line.split("best other ")[1].split()[0])]
+        empc, other = sat[(g, "EMPC")], sat[(g, best)]
+        if "E-MPC ties" in line:
+            assert empc == other
+        elif "advantage holds" in line:
+            # equal means are possible only after rounding to six decimals, never for identical
+            # rollouts (p = 1), which are a tie
+            assert empc > other or (empc == other and pval[(g, best)] < 1.0)
+        else:
+            assert "does not hold" in line
+            assert empc < other or (empc == other and pval[(g, best)] < 1.0)
 
 
 def test_a_plugin_failing_mid_run_leaves_a_readable_log(tmp_path, monkeypatch, capsys):
