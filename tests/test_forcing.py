@@ -200,3 +200,30 @@ def test_a_predicted_low_confidence_is_planned_for_from_the_steps_before(tau_r, 
         if s.t < 4:
             assert d.explanation["planned"][4 - s.t] == ("show" if forced else None), s.t
         assert not d.forced  # the current confidence is always 1
+
+
+def test_each_future_step_offers_what_its_own_skill_allows():
+    # "show" assists only a; "tell" only b: at a b step "show" is not feasible, and the reverse
+    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
+                        QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
+                        QueryType("tell", 1.0, 1.0, 0.5, frozenset({"b"}), "yes_no")])
+    s = state(t=2, T=6, skills=["a", "a", "b", "b", "a", "b"], queries=queries, predicted_confidence=[None] * 4)
+    problem, actions = empc().problem(s)
+    assert [None if q is None else q.name for q in actions] == [None, "chat", "show", "tell"]
+    # steps 2..6 have skills a, b, b, a, b
+    assert problem.allowed.tolist() == [[True, True, True, False], [True, True, False, True],
+                                        [True, True, False, True], [True, True, True, False],
+                                        [True, True, False, True]]
+    # forced at step 4 (a b step, predicted 0): only "tell"
+    s = state(t=2, T=6, skills=["a", "a", "b", "b", "a", "b"], queries=queries,
+              predicted_confidence=[None, 0.0, None, None], tau_r=0)
+    problem, _ = empc().problem(s)
+    assert problem.allowed[2].tolist() == [False, False, False, True]
+
+
+def test_feasible_is_for_the_skill_asked_about():
+    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5), QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points")])
+    s = state(skills=["a", "b", "a", "b"], queries=queries)
+    assert [q.name for q in s.feasible()] == ["chat", "show"]  # the current skill, a
+    assert [q.name for q in s.feasible("b")] == ["chat"]
+    assert [q.name for q in s.task_assistive("b")] == [] and [q.name for q in s.task_assistive()] == ["show"]
