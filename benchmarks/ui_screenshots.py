@@ -1,8 +1,11 @@
-"""Screenshots of the monitor and the tablet in headless Chromium, for the documentation.
+"""Screenshots of the participant's tablet (every state, phone and tablet sizes) and of the
+operator's monitor, in headless Chromium, for the documentation.
 
-Runs the test suite's picture domain (``tests/viz/ui_harness.py``) with the tablet answering
-and answers every question in the browser; at the second drawing query it places a point and
-an angle and saves the tablet and the monitor as PNG files before submitting.
+The tablet states come from the embodied feeding domain (``configs/feeding.yaml``): its real
+questions (the item's crop, the plate with the item ringed) are put on the tablet one by one,
+touched as a person would, and each state is saved as ``docs/tablet/<device>_<state>.png``.
+The monitor is then shot during a feeding run whose questions are answered on the tablet
+(``docs/monitor.png``).
 
 Run from the repository root: ``python benchmarks/ui_screenshots.py [--out docs]``.
 """
@@ -12,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parents[1]
@@ -19,69 +23,152 @@ for _path in (_ROOT, _ROOT / "tests" / "viz"):
     if str(_path) not in sys.path:  # runnable from a checkout without installing
         sys.path.insert(0, str(_path))
 
-from ui_harness import (  # noqa: E402
-    browser,
-    dismiss_notices,
-    image_point,
-    open_view,
-    picture,
-    picture_domain,
-    picture_session,
-    set_slider,
-    wait_for,
-)
+from ui_harness import DEVICES, browser, dismiss_notices, open_view, wait_for  # noqa: E402
 
+from empc_core.config import parse_run_config, read_yaml  # noqa: E402
+from empc_core.runner import build_session  # noqa: E402
 from empc_core.viz.app import UiApp  # noqa: E402
 
-
-def shoot(app: UiApp, monitor, tablet, out: Path) -> None:
-    """Both views as PNG files, once the monitor has drawn everything so far."""
-    monitor.get_by_text("forced by the task-success").first.wait_for()
-    app.monitor.flush()
-    for page in (monitor, tablet):
-        dismiss_notices(page)
-    tablet.wait_for_timeout(800)
-    tablet.screenshot(path=str(out / "tablet.png"))
-    monitor.screenshot(path=str(out / "monitor.png"))
+STATES = ("status", "choice", "drawing", "scoop", "answered", "stopped", "done")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=_ROOT / "docs", help="directory for monitor.png and tablet.png")
-    args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp, picture_domain():
-        session = picture_session(Path(tmp) / "run.jsonl", task={"steps": 6, "max_retries": 0})
-        app = UiApp(session, host="127.0.0.1", port=0).start()
+def feeding_session(log: Path | None = None, **tablet_options):
+    data = read_yaml(_ROOT / "configs" / "feeding.yaml")
+    data["responder"] = {"name": "tablet", "options": {"port": 0, **tablet_options}}
+    from empc_core.observers import JsonlLog, JsonlLogOptions
+
+    extra = [] if log is None else [JsonlLog(JsonlLogOptions(path=log))]
+    return build_session(parse_run_config(data, "configs/feeding.yaml"), extra_observers=extra)
+
+
+def question(session, item: str, query: str):
+    """The feeding domain's request for ``query`` on the first step that serves ``item``."""
+    import numpy as np
+
+    domain = session.domain
+    plan = domain.task_plan(np.random.default_rng(0))
+    step = next(s for s in plan if s.info["item"] == item)
+    attempt = domain.prepare_attempt(step, 0, np.random.default_rng(1))
+    return domain.query_request(domain.queries.get(query), attempt)
+
+
+def shoot_tablet(out: Path) -> list[Path]:
+    session = feeding_session(label_engagement_only=True, on_timeout="proceed", timeout_s=90)
+    tablet = session.responder
+    tablet.start()
+    tablet.bind(session)
+    written: list[Path] = []
+    asking: list[threading.Thread] = []
+
+    def ask(request):
+        number = (tablet.last.number if tablet.last is not None else 0) + 1
+        thread = threading.Thread(target=tablet.ask, args=(request,), daemon=True)
+        thread.start()
+        asking.append(thread)
+        wait_for(lambda: tablet.current is not None and tablet.current.number >= number, what="the question")
+
+    try:
+        with browser() as chromium:
+            pages = {}
+            for device, spec in DEVICES.items():
+                context = chromium.new_context(**{**spec, "device_scale_factor": 1})
+                pages[device] = context.new_page()
+                pages[device].goto(tablet.local_url)
+
+            def snap(state: str):
+                for device, page in pages.items():
+                    page.wait_for_timeout(700)
+                    path = out / f"{device}_{state}.png"
+                    page.screenshot(path=str(path))
+                    written.append(path)
+
+            tablet.on_event({"event": "session_start", "g_des": 0.5, "T": 10})
+            tablet.on_event({"event": "motion", "t": 1, "attempt": 0, "skill": "skewer", "target": "turkey_1"})
+            snap("status")
+            ask(question(session, "noodles", "shape_mcq"))
+            snap("choice")
+            tablet.submit(1, tablet.current.number, "irregular")
+            ask(question(session, "turkey", "draw_points"))
+            for page in pages.values():
+                page.get_by_text("Draw the skewer point and angle").first.wait_for()
+                page.wait_for_timeout(700)
+                box = page.locator("#q-picture").bounding_box()
+                page.touchscreen.tap(box["x"] + 0.52 * box["width"], box["y"] + 0.47 * box["height"])
+                for _ in range(3):
+                    page.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+                page.evaluate("() => window.scrollTo(0, 0)")
+            snap("drawing")
+            number = tablet.current.number
+            pages["tablet"].get_by_role("button", name="Send my drawing").tap()
+            wait_for(lambda: tablet.last.number == number and tablet.last.outcome, what="the drawing")
+            ask(question(session, "mashed_potato", "draw_points"))
+            for page in pages.values():
+                page.get_by_text("Draw the start and end of the scoop").first.wait_for()
+                page.wait_for_timeout(700)
+                box = page.locator("#q-picture").bounding_box()
+                page.touchscreen.tap(box["x"] + 0.3 * box["width"], box["y"] + 0.55 * box["height"])
+                page.touchscreen.tap(box["x"] + 0.68 * box["width"], box["y"] + 0.45 * box["height"])
+                page.evaluate("() => window.scrollTo(0, 0)")
+            snap("scoop")
+            number = tablet.current.number
+            pages["phone"].get_by_role("button", name="Send my drawing").tap()
+            wait_for(lambda: tablet.last.number == number and tablet.last.outcome, what="the scoop")
+            tablet.on_event({"event": "decision", "t": 3, "attempt": 0, "target": "mashed_potato_3"})
+            tablet.on_event({"event": "motion", "t": 3, "attempt": 0, "skill": "scoop", "target": "mashed_potato_3"})
+            snap("answered")
+            session.control.stop("tablet")
+            pages["phone"].wait_for_timeout(1200)
+            snap("stopped")
+            session.control.resume("tablet")
+            tablet.on_event({"event": "session_end", "metrics": {}})
+            snap("done")
+    finally:
+        session.control.close()
+        tablet.close()
+    return written
+
+
+def shoot_monitor(out: Path) -> Path:
+    with tempfile.TemporaryDirectory() as tmp:
+        session = feeding_session(Path(tmp) / "run.jsonl")
+        app = UiApp(session, host="127.0.0.1", port=0, speed=2.0).start()
+        tablet = app.tablet
         try:
             with browser() as chromium:
-                monitor = open_view(chromium, app.monitor_url, "Step", width=1400, height=900)
-                tablet = open_view(chromium, app.tablet_url, "Desired engagement", width=1180, height=820)
-                drawings = 0
-                while app.running:
-                    pending = app.tablet.pending
-                    if pending is None or pending.outcome:
-                        tablet.wait_for_timeout(20)
+                monitor = open_view(chromium, app.monitor_url, "Last decision", width=1400, height=1000)
+                page = chromium.new_context(**DEVICES["tablet"]).new_page()
+                page.goto(app.tablet_local_url)
+                answered = 0
+                while app.running and answered < 3:
+                    q = tablet.current
+                    if q is None or q.outcome:
+                        page.wait_for_timeout(20)
                         continue
-                    request = pending.request
-                    image, color, centre = picture(request.step.index)
-                    if request.query.answer_kind == "choice":
-                        tablet.get_by_role("button", name=color).click()
-                    else:
-                        drawings += 1
-                        tablet.get_by_text("0 of 1 point placed").first.wait_for()
-                        tablet.mouse.click(*image_point(tablet, *centre, image.shape))
-                        tablet.get_by_text("1 of 1 point placed").first.wait_for()
-                        if drawings == 2:
-                            set_slider(tablet, "Angle [deg]", 35)
-                            shoot(app, monitor, tablet, args.out)
-                        tablet.get_by_role("button", name="Submit").click()
-                    wait_for(lambda: app.tablet.pending is not pending, what="the answer to arrive")
+                    truth = q.request.truth
+                    tablet.submit(0, q.number, truth if not isinstance(truth, dict) else
+                                  {k: v for k, v in truth.items()})
+                    answered += 1
+                monitor.get_by_text("Tablet: 1 connected").first.wait_for()
+                app.monitor.flush()
+                dismiss_notices(monitor)
+                monitor.wait_for_timeout(1500)
+                path = out / "monitor.png"
+                monitor.screenshot(path=str(path))
         finally:
             app.close()
             for observer in session.observers:
                 observer.close()
-    print(f"wrote {args.out / 'monitor.png'} and {args.out / 'tablet.png'}")
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=_ROOT / "docs", help="directory for the pictures")
+    args = parser.parse_args(argv)
+    (args.out / "tablet").mkdir(parents=True, exist_ok=True)
+    written = shoot_tablet(args.out / "tablet") + [shoot_monitor(args.out)]
+    for path in written:
+        print(f"wrote {path}")
     return 0
 
 

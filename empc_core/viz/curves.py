@@ -2,7 +2,9 @@
 
 The x axis is the task step. Step ``t`` spans ``[t, t + 1)``: its decisions are sampled at
 ``t + (1 − 2^−r) / 2`` for attempt ``r`` (``t``, ``t + 0.25``, ``t + 0.375``, …, always before
-``t + 0.5``), and its end-of-step record at ``t + 1``. A decision sample holds the engagement
+``t + 0.5``), and its end-of-step record at ``t + 0.9`` (never at ``t + 1``, where the next
+step's first decision is: the chart draws a marker only on the first of equal x values, so the
+newest query's marker would wait for the next sample). A decision sample holds the engagement
 and workload the policy saw; the end-of-step sample holds the recorded ``g_t`` and ``w_t``.
 Workload is shown clipped to [0, 1], as it is recorded. Each query type has a marker series,
 ``NaN`` except where a query of that type was asked, placed on the engagement curve.
@@ -16,7 +18,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["decision_x", "CurveBuffer"]
+__all__ = ["decision_x", "STEP_END_X", "CurveBuffer"]
+
+STEP_END_X = 0.9
+"""Where in step ``t``'s span ``[t, t + 1)`` its end-of-step record is drawn."""
 
 
 def decision_x(t: int, attempt: int) -> float:
@@ -62,7 +67,7 @@ class CurveBuffer:
             self._markers[name][-1] = self._lines["g_t"][-1]
             return True
         if kind == "step_end":
-            self._append(event["t"] + 1.0, event["engagement"], event["g_des"], event["workload"], event["tau_w"])
+            self._append(event["t"] + STEP_END_X, event["engagement"], event["g_des"], event["workload"], event["tau_w"])
             return True
         return False
 

@@ -46,7 +46,8 @@ def test_curve_buffer_samples_decisions_and_step_ends_with_markers_per_query_typ
     c.apply({"event": "query", "query": "draw"})
     c.apply({"event": "step_end", "t": 1, "engagement": 0.4, "workload": 1.7, "g_des": 0.5, "tau_w": 0.5})
     x, g, g_des, w, tau_w, mcq, draw = c.arrays()
-    assert x.tolist() == [1.0, 2.0] and g.tolist() == [0.1, 0.4]
+    assert x.tolist() == [1.0, 1.9] and g.tolist() == [0.1, 0.4]
+    assert len(set(x.tolist())) == len(x)  # no two samples share an x: every marker is drawn at once
     assert w.tolist() == [0.0, 1.0]  # clipped as recorded
     assert np.isnan(mcq).all() and draw[0] == 0.1 and np.isnan(draw[1])
     assert {len(a) for a in c.arrays()} == {2}

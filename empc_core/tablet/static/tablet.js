@@ -334,7 +334,7 @@
     const top = picture.getBoundingClientRect().top + window.scrollY;
     const stopBar = document.querySelector(".stopbar").offsetHeight;
     // Upright, a choice's answers stay in view under the picture; a drawing takes the width.
-    const below = landscape ? 0 : q.kind === "points" ? window.innerHeight * 0.3 : $("q-controls").offsetHeight + 14;
+    const below = landscape || q.kind === "points" ? 0 : $("q-controls").offsetHeight + 14;
     const maxHeight = Math.max(170, window.innerHeight - top - below - stopBar - 16);
     const scale = Math.min(maxWidth / q.size[0], maxHeight / q.size[1]);
     picture.style.width = `${Math.floor(q.size[0] * scale)}px`;
