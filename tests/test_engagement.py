@@ -124,3 +124,9 @@ def test_params_reject_bad_values_naming_the_field(kwargs, field):
     msg = str(exc.value)
     assert field in msg
     assert str(next(iter(kwargs.values()))) in msg
+
+
+def test_params_accept_a_step_shorter_than_a_second():
+    p = EngagementParams(lambda_g=1 / 60, seconds_per_step=0.5, g0=0.1)
+    assert p.step_decay == pytest.approx(math.exp(-0.5 / 60))
+

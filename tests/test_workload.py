@@ -164,3 +164,24 @@ def test_model_rejects_bad_shapes(kernel, shape):
 def test_kernel_is_frozen(default_model):
     with pytest.raises(ValueError):
         default_model.kernel[0, 0] = 1.0
+
+
+def test_the_two_load_components_have_their_own_weights():
+    # w_j = [0.1, 0.0]: only q_d counts. A query [2, 0] adds 0.2, a query [0, 2] adds nothing.
+    model = WorkloadModel(np.array([[0.1, 0.0], [0.05, 0.0]]))
+    for q, expected in (([2.0, 0.0], [0.2, 0.1, 0.0]), ([0.0, 2.0], [0.0, 0.0, 0.0])):
+        tracker = WorkloadTracker(model)
+        tracker.add(q)
+        seen = []
+        for _ in range(3):
+            seen.append(tracker.current())
+            assert float(model.workload(tracker.history())) == pytest.approx(seen[-1], abs=1e-15)
+            tracker.advance()
+        assert seen == pytest.approx(expected, abs=1e-15)
+
+
+def test_a_kernel_given_as_lists_becomes_a_frozen_float_array():
+    model = WorkloadModel([[0.025, 0.025]] * 3)
+    assert isinstance(model.kernel, np.ndarray) and model.kernel.dtype == float and model.horizon == 3
+    with pytest.raises(ValueError):
+        model.kernel[0, 0] = 1.0
