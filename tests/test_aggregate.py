@@ -127,11 +127,17 @@ def tiny_config() -> StudyConfig:
     })
 
 
+def rows_against(*sat):
+    """Like rows(), but the other metrics fall as satisfaction rises (tuning must read the
+    satisfaction column, not some mix of the four)."""
+    return np.array([[1.0 - s, 1.0 - s, 1.0 - s, s] for s in sat])
+
+
 def tiny_results(reverse: bool = False) -> StudyResults:
     raw = {((m,), g, p, W): rows(*s) for (m, g, p), s in SAT.items()}
     for (g, p), by_gamma in TUNED.items():
         for gamma, s in sorted(by_gamma.items(), reverse=reverse):  # jobs may finish in any order
-            raw[(("WorkloadAware", gamma), g, p, W)] = rows(*s)
+            raw[(("WorkloadAware", gamma), g, p, W)] = rows_against(*s)
     for g in G:
         for p in P:
             raw[(("A2", 1.0), g, p, W)] = rows(0.5, 0.5)
@@ -205,6 +211,14 @@ def test_fig4_p_values_by_hand():
     assert fig4b[(0.2, "Random")]["p_value_vs_EMPC"] == pytest.approx(1.0)
     # g_des 0.8: EMPC (0.6, 0.6, 0.5, 0.7) against four 0.2s: every pair won
     assert fig4b[(0.8, "Random")]["p_value_vs_EMPC"] < 0.05
+
+
+def test_satisfaction_and_pooled_take_the_condition_by_keyword():
+    res = tiny_results()
+    np.testing.assert_allclose(res.satisfaction("EMPC", g_des=0.2, p_success=1.0), [0.8, 1.0])
+    np.testing.assert_allclose(res.satisfaction("EMPC", p_success=0.5, g_des=0.8), [0.6, 0.6])
+    assert res.pooled("EMPC", tau_w=W).shape == (8, 4)
+    assert StudyResults.values(res.main, 1) == [0.2, 0.8] and StudyResults.values(res.main, 2) == [0.5, 1.0]
 
 
 def test_pooled_names_what_is_missing():
