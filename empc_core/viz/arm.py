@@ -26,6 +26,10 @@ def link_poses(chain: KinematicChain, q) -> tuple[np.ndarray, np.ndarray]:
 class ArmView:
     """Draws ``chain`` under ``/robot`` in ``scene`` and re-poses it with :meth:`show`.
 
+    Each link is a frame node (its axes) with its bone to the next link's origin drawn inside
+    it: in a serial chain the next origin is fixed in the link's own frame, so re-posing the arm
+    only moves the frames (a transform per link), and the browser rebuilds no geometry.
+
     Args:
         scene: a viser scene (``server.scene``).
         chain: the robot.
@@ -41,22 +45,20 @@ class ArmView:
         self.chain = chain
         self.q = np.asarray(q, dtype=float)
         positions, rotations = link_poses(chain, self.q)
-        self._links = scene.add_line_segments("/robot/links", self._segments(positions), self.LINK_COLOR,
-                                              thickness=0.03)
-        self._frames = scene.add_batched_axes("/robot/frames", self._wxyzs(rotations), positions,
-                                              axes_length=0.06, axes_radius=0.004)
+        self._frames = []
+        for k, name in enumerate(chain.link_names):
+            frame = scene.add_frame(f"/robot/{k}_{name}", axes_length=0.06, axes_radius=0.004,
+                                    wxyz=self._so3.from_matrix(rotations[k]).wxyz, position=positions[k])
+            if k + 1 < len(positions):
+                bone = rotations[k].T @ (positions[k + 1] - positions[k])  # the next origin, in this link's frame
+                scene.add_line_segments(f"/robot/{k}_{name}/bone", np.array([[[0.0, 0.0, 0.0], bone]], dtype=np.float32),
+                                        self.LINK_COLOR, thickness=0.03)
+            self._frames.append(frame)
 
     def show(self, q: Sequence[float]) -> None:
         """Pose the arm at joint positions ``q`` (n,) [rad]."""
         self.q = np.asarray(q, dtype=float)
         positions, rotations = link_poses(self.chain, self.q)
-        self._links.points = self._segments(positions)
-        self._frames.batched_positions = positions.astype(np.float32)
-        self._frames.batched_wxyzs = self._wxyzs(rotations)
-
-    @staticmethod
-    def _segments(positions: np.ndarray) -> np.ndarray:
-        return np.stack([positions[:-1], positions[1:]], axis=1).astype(np.float32)
-
-    def _wxyzs(self, rotations: np.ndarray) -> np.ndarray:
-        return np.stack([self._so3.from_matrix(r).wxyz for r in rotations]).astype(np.float32)
+        for frame, position, rotation in zip(self._frames, positions, rotations):
+            frame.wxyz = self._so3.from_matrix(rotation).wxyz
+            frame.position = position

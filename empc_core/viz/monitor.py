@@ -52,6 +52,8 @@ class MonitorOptions(BaseModel):
     host: str = Field("127.0.0.1", description="address to bind; 0.0.0.0 serves every interface")
     port: int = Field(8080, ge=0, le=65535, description="port (0: any free port; a busy one moves to the next)")
     rate_hz: float = Field(20.0, gt=0, le=60, description="most redraws per second [Hz]")
+    arm_hz: float = Field(6.0, gt=0, le=60, description="most re-posings of the arm per second [Hz]")
+    detail_hz: float = Field(4.0, gt=0, le=60, description="most redraws of the decision's explanation per second [Hz]")
     window_steps: int = Field(100, ge=1, description="the chart shows the last this many steps")
     speed: float = Field(0.0, ge=0, description="run speed limit [steps/s]; 0: none")
     robot: str | None = Field(None, description="registered robot to draw; default: the domain's `robot`")
@@ -114,6 +116,9 @@ class MonitorObserver:
         self._tablet_qr: Any = None
         self._answer_shown: int | None = None
         self.bound_host: str | None = None
+        self._decision_shown: Any = ()
+        self._arm_drawn = 0.0
+        self._detail_drawn = 0.0
 
     def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None) -> None:
         """Take the robot to draw from ``domain`` (its ``robot`` and ``robot_home``), unless
@@ -222,8 +227,9 @@ class MonitorObserver:
         next_frame = 0.0
         while True:
             with self._cond:
+                busy = self._animating() or self._detail_pending()
                 self._cond.wait_for(lambda: self._closing or self._queue or self._restart or self._dirty
-                                    or self._animating(), timeout=period if self._animating() else None)
+                                    or self._animating(), timeout=period if busy else None)
                 if self._closing and not self._queue:
                     return
             delay = next_frame - time.monotonic()
@@ -237,7 +243,9 @@ class MonitorObserver:
             try:
                 for event in events:
                     self.state.apply(event)
-                self._draw()
+                with self.server.atomic():  # one frame reaches the browser as one update
+                    self._draw()
+                self.server.flush()
             except Exception:  # a drawing failure must not end the monitor
                 log.exception("monitor: drawing failed")
             finally:
@@ -247,12 +255,27 @@ class MonitorObserver:
             self.frames += 1
             next_frame = time.monotonic() + period
 
+    @staticmethod
+    def _set(handle: Any, name: str, value: Any) -> None:
+        """Send a GUI property only when it changed (the browser re-renders what it is sent)."""
+        if getattr(handle, name) != value:
+            setattr(handle, name, value)
+
+    def _detail_pending(self) -> bool:
+        return self.state.decision is not self._decision_shown
+
     def _draw(self) -> None:
         state = self.state
-        self._status.content = self._status_text()
-        self._decision.content = decision_markdown(state.decision)
-        self._metrics.content = metrics_markdown(state.metrics)
-        self._metrics.visible = state.metrics is not None
+        self._set(self._status, "content", self._status_text())
+        now = time.monotonic()
+        if self._detail_pending() and (now - self._detail_drawn >= 1.0 / self.options.detail_hz
+                                       or state.finished or self._frozen is not None):
+            # the explanation table at most detail_hz times a second: nobody reads it faster,
+            # and re-rendering it would starve the status line and the chart
+            self._decision_shown, self._detail_drawn = state.decision, now
+            self._set(self._decision, "content", decision_markdown(state.decision))
+        self._set(self._metrics, "content", metrics_markdown(state.metrics))
+        self._set(self._metrics, "visible", state.metrics is not None)
         self._draw_chart(state.curves)
         if self._arm is not None and state.trajectory is not None and state.trajectory.dof == self._arm.chain.dof:
             if self._trajectory_seen != state.trajectory_serial:
@@ -260,8 +283,13 @@ class MonitorObserver:
                 self._trajectory_start = time.monotonic()
                 if self._frozen is not None:
                     self._frozen = 0.0
-            elapsed = self._frozen if self._frozen is not None else time.monotonic() - self._trajectory_start
-            self._arm.show(state.trajectory.at(elapsed))
+            now = time.monotonic()
+            if now - self._arm_drawn >= 1.0 / self.options.arm_hz or self._frozen is not None:
+                # the arm is re-posed at most arm_hz times a second: each pose costs the browser a
+                # render of the whole 3D view, which would starve the text and the chart
+                self._arm_drawn = now
+                elapsed = self._frozen if self._frozen is not None else now - self._trajectory_start
+                self._arm.show(state.trajectory.at(elapsed))
         self._draw_controls()
         self._draw_tablet()
 

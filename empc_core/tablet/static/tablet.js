@@ -172,6 +172,7 @@
     else if (q.kind === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
     else buildDrawing(controls, q);
     lock(q.lock_ms);
+    window.scrollTo(0, 0);  // a new question is read from its top (its inputs are locked meanwhile)
     layout();
   }
 
