@@ -136,7 +136,8 @@ def test_taps_off_centre_map_to_image_pixels_and_undo_removes_the_last(ui):
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
         tablet.get_by_role("button", name="Undo").tap()
         tablet.get_by_text("Tap the picture to place the point.").first.wait_for()
-        box = tablet.locator("#q-picture").bounding_box()  # tapping Undo scrolled it into view
+        tablet.evaluate("() => window.scrollTo(0, 0)")  # back up to the picture, as a person would
+        box = tablet.locator("#q-picture").bounding_box()
         tablet.touchscreen.tap(box["x"] + 0.25 * box["width"], box["y"] + 0.75 * box["height"])
         tablet.get_by_role("button", name="Send my drawing").tap()
         wait_for(lambda: len([e for e in read_log(log) if e["event"] == "answer"]) == 2, what="the drawing")
