@@ -221,6 +221,9 @@ class Session:
                                     "query_id": query_id, "prompt": request.prompt,
                                     "answer_kind": query.answer_kind, "options": request.options,
                                     "task_assistive": query.is_task_assistive(step.skill),
+                                    **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
+                                       if getattr(request.image, "shape", None) is not None
+                                       and len(request.image.shape) >= 2 else {}),
                                     **({"subject": request.subject} if request.subject else {})})
                     reply = self.responder.ask(request)
                     details = getattr(reply, "details", None) or {}

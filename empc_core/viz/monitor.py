@@ -114,6 +114,7 @@ class MonitorObserver:
         self._tablet_text: Any = None
         self._tablet_image: Any = None
         self._tablet_qr: Any = None
+        self._tablet_answer: Any = None
         self._answer_shown: int | None = None
         self.bound_host: str | None = None
         self._decision_shown: Any = ()
@@ -330,6 +331,8 @@ class MonitorObserver:
             self._metrics = gui.add_markdown("", visible=False)
         if self.tablet is not None:
             self._build_tablet(gui)
+        else:
+            self._build_answers(gui)
 
     def _status_text(self) -> str:
         control = self.control
@@ -347,9 +350,49 @@ class MonitorObserver:
             button.icon = "player-play" if control.stopped else "player-stop"
             button.color = "green" if control.stopped else "red"
 
+    def _build_answers(self, gui: "viser.GuiApi") -> None:
+        """Without a live tablet (a replay, a monitor of its own): the last answer from the log."""
+        with gui.add_folder("Answers"):
+            self._tablet_answer = gui.add_markdown("No answer yet.")
+            self._tablet_image = gui.add_image(np.zeros((8, 8, 3), dtype=np.uint8), label="drawn points",
+                                               visible=False)
+
+    def _draw_logged_answer(self) -> None:
+        """The last answered query as the log tells it: who answered what, and drawn points on
+        a blank surface of the picture's size (a log holds no pictures)."""
+        if self._tablet_answer is None:
+            return
+        answered = self.state.answered
+        if len(answered) == self._answer_shown:
+            return
+        self._answer_shown = len(answered)
+        if not answered:
+            self._set(self._tablet_answer, "content", "No answer yet.")
+            self._set(self._tablet_image, "visible", False)
+            return
+        from ..tablet.marks import blank_canvas, draw_marks
+        from ..tablet.question import summarize
+
+        query, answer = answered[-1]
+        said = (f"{summarize(answer.get('value'))} ({answer.get('source', '?')})" if answer.get("answered")
+                else f"no answer: {answer.get('reason', '')}")
+        self._set(self._tablet_answer, "content",
+                  f"query {answer.get('query_id', '?')} (`{answer.get('query')}`) at step {answer.get('t')}: {said}")
+        value = answer.get("value")
+        size = query.get("image_size")
+        if isinstance(value, dict) and isinstance(value.get("points"), list) and size:
+            width, height = int(size[0]), int(size[1])
+            self._tablet_image.image = draw_marks(blank_canvas(height, width), value["points"], value.get("angle"))
+            self._set(self._tablet_image, "visible", True)
+        else:
+            self._set(self._tablet_image, "visible", False)
+
     def _draw_tablet(self) -> None:
         tablet = self.tablet
-        if tablet is None or self._tablet_text is None:
+        if tablet is None:
+            self._draw_logged_answer()
+            return
+        if self._tablet_text is None:
             return
         n = tablet.connections
         text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + f"\n\n`{tablet.url}`"

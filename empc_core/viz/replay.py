@@ -65,6 +65,10 @@ class ReplayMonitor(MonitorObserver):
         super().__init__(options)
         self.events = events
         self.cuts = step_cuts(events)
+        start = next((e for e in events if e.get("event") == "session_start"), {})
+        if self._robot_name is None and start.get("robot"):  # the log names the robot that ran
+            self._robot_name = str(start["robot"])
+            self._robot_home = start.get("robot_home")
 
     def _status_text(self) -> str:
         return status_markdown(self.state, "replay")

@@ -82,6 +82,8 @@ class MonitorState:
     last_query: str | None = None
     last_query_id: int | None = None
     last_answer: dict[str, Any] | None = None
+    last_query_event: dict[str, Any] | None = None
+    answered: list[tuple[dict[str, Any], dict[str, Any]]] = field(default_factory=list)
     stopped_by: str | None = None
     robot: str | None = None
     robot_home: list[float] | None = None
@@ -107,7 +109,7 @@ class MonitorState:
             self.t = self.attempt = self.retries_used = 0
             self.decision = self.last_answer = self.metrics = None
             self.last_query, self.last_query_id, self.outcome, self.finished = None, None, "", False
-            self.stopped_by = None
+            self.stopped_by, self.last_query_event, self.answered = None, None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
         elif kind == "g_des_change":
             self.g_des = event["g_des"]
@@ -123,8 +125,11 @@ class MonitorState:
             self.decision = event
         elif kind == "query":
             self.last_query, self.last_query_id = event.get("query"), event.get("query_id")
+            self.last_query_event = event
         elif kind == "answer":
             self.last_answer = event
+            if self.last_query_event is not None:
+                self.answered.append((self.last_query_event, event))
         elif kind == "attempt":
             self.target = str(event.get("target", ""))
             self.outcome = "success" if event.get("success") else (event.get("reason") or "failed")

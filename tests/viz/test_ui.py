@@ -192,6 +192,11 @@ def test_replay_slider_shows_the_session_at_each_step(tmp_path):
         with browser() as chromium:
             page = open_view(chromium, monitor.url, "Step 4 / 4")
             page.get_by_text("finished").first.wait_for()
+            assert monitor._arm is not None and monitor._arm.chain.dof == 7  # the log names the robot
+            last = [e for e in events if e["event"] == "answer"][-1]
+            page.get_by_text(f"query {last['query_id']} (").first.wait_for()
+            drawn = [a for q, a in monitor.state.answered if isinstance(a.get("value"), dict)]
+            assert drawn and monitor.state.answered[-1][0]["image_size"] == [320, 240]
             set_slider(page, "Replay up to step", 2)
             page.get_by_text("Step 2 / 4").first.wait_for()
             page.get_by_text("replay").first.wait_for()
