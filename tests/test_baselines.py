@@ -212,3 +212,21 @@ def test_baseline_names():
     for key, name in expected.items():
         assert policy(key).name == name
     assert policy("workload_aware", {"gamma_scale": 1.0}).name == "WorkloadAware"
+
+
+def test_the_cheapest_assistive_query_is_cheapest_at_lag_zero():
+    # lag 0 weighs q_d only, lag 1 q_rd only: "push" [2, 0] adds 0.2 now, "nod" [0, 1] nothing
+    queries = QuerySet([QueryType("push", 2.0, 0.0, 1.0, frozenset(SKILLS), "points"),
+                        QueryType("nod", 0.0, 1.0, 0.5, frozenset(SKILLS), "yes_no")])
+    model = WorkloadModel(np.array([[0.1, 0.0], [0.0, 0.1]] + [[0.0, 0.0]] * 8))
+    s = state(queries=queries, workload=model)
+    assert s.cheapest_assistive().name == "nod"
+    assert name_of(policy("always_query").decide(s)) == "nod"
+
+
+def test_never_query_reports_whether_the_decision_was_forced():
+    p = policy("never_query")
+    for case in ALL_CASES:
+        s = state(**case)
+        assert p.decide(s).forced == s.forced
+    assert p.decide(state(confidence=0.0, attempt=2)).forced is True

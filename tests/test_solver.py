@@ -409,3 +409,12 @@ def test_the_dominance_margin_is_needed_in_full(solver):
     sol = SOLVERS[solver](problem)
     assert sol.sequence == (2, 0, 0, 0, 0, 0)
     assert sol.cost == pytest.approx(6 - 0.04 * 4.68559 + 0.0004 * 3.7766842 + 0.1849, abs=1e-6)
+
+
+def test_all_sequences_are_every_action_sequence_in_lexicographic_order():
+    problem = MPCProblem(**valid_kwargs(allowed=np.ones((3, 2), dtype=bool)))
+    seqs = enumeration.all_sequences(problem)
+    assert seqs.tolist() == [list(s) for s in itertools.product(range(2), repeat=3)]
+    assert seqs.dtype == np.intp
+    assert enumeration.all_sequences(problem, 3, 6).tolist() == seqs[3:6].tolist()
+    assert enumeration.all_sequences(problem, stop=2).tolist() == seqs[:2].tolist()

@@ -1,0 +1,109 @@
+"""E-MPC remembers solutions per process, keyed by everything the problem is built from
+(docs/model.md): a repeated state is not solved twice, two states that differ in anything the
+problem reads are never confused, and the cache keeps its most recently used entries."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import numpy as np
+import pytest
+
+from empc_core.control import empc as empc_module
+from empc_core.control.policy import DecisionState
+from empc_core.domain import QuerySet, QueryType
+from empc_core.models import EngagementState, WorkloadModel
+from empc_core.plugins import get_registry
+
+QUERIES = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
+                    QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
+                    QueryType("tell", 2.0, 2.0, 1.0, frozenset({"b"}), "points")])
+
+
+def state(**kw) -> DecisionState:
+    base = dict(t=1, T=6, attempt=0, skills=["a"] * 6, confidence=1.0, predicted_confidence=[None] * 5,
+                queries=QUERIES, engagement=EngagementState(0.1, 0), step_decay=math.exp(-0.5),
+                workload=WorkloadModel(np.full((10, 2), 0.025)), history=np.zeros((10, 2)),
+                g_des=0.0, tau_w=0.5, tau_c=0.5, tau_r=0, explain=False)
+    return DecisionState(**(base | kw))
+
+
+@pytest.fixture
+def solves(monkeypatch):
+    """A fresh cache, and a count of the problems actually solved."""
+    monkeypatch.setattr(empc_module, "_SOLUTIONS", OrderedDict())
+    calls = []
+    real = empc_module.solve
+
+    def counting(problem):
+        calls.append(problem)
+        return real(problem)
+
+    monkeypatch.setattr(empc_module, "solve", counting)
+    return calls
+
+
+def policy(**options):
+    return get_registry().create("policy", "empc", {"horizon": 5, "lambda_w": 100.0, **options})
+
+
+def names(decisions):
+    return [None if d.query is None else d.query.name for d in decisions]
+
+
+def test_a_repeated_state_is_solved_once(solves):
+    p = policy()
+    first, again = p.decide(state()), p.decide(state())
+    assert len(solves) == 1 and names([first]) == names([again])
+    other = policy()  # the cache is the process's, not the instance's
+    other.decide(state())
+    assert len(solves) == 1
+
+
+def test_without_a_cache_every_decision_is_solved(solves):
+    p = policy(cache_size=0)
+    p.decide(state())
+    p.decide(state())
+    assert len(solves) == 2 and len(empc_module._SOLUTIONS) == 0
+
+
+def test_the_cache_keeps_the_most_recently_used(solves):
+    p = policy(cache_size=2)
+    a, b, c = state(g_des=0.1), state(g_des=0.2), state(g_des=0.3)
+    for s in (a, b, a, c):  # a is used again before c arrives: b is the one dropped
+        p.decide(s)
+    assert len(solves) == 3
+    p.decide(a)
+    assert len(solves) == 3
+    p.decide(b)
+    assert len(solves) == 4
+    assert len(empc_module._SOLUTIONS) == 2
+
+
+# Pairs of states that differ only in what the key must see; each forced step asks the query
+# that assists its skill, so confusing the two states would ask the wrong one.
+PAIRS = {
+    "the current skill": (dict(skills=["a"] * 6, confidence=0.0), dict(skills=["b"] + ["a"] * 5, confidence=0.0)),
+    "the skill at the horizon's last step": (
+        dict(skills=["a"] * 6, predicted_confidence=[None, None, None, 0.0, None]),
+        dict(skills=["a"] * 4 + ["b", "a"], predicted_confidence=[None, None, None, 0.0, None])),
+    "the prediction for the horizon's last step": (
+        dict(predicted_confidence=[None] * 5), dict(predicted_confidence=[None, None, None, 0.0, None])),
+    "the age of the last query": (
+        dict(t=3, skills=["a"] * 8, T=8, engagement=EngagementState(0.9, 1), g_des=0.9),
+        dict(t=2, skills=["a"] * 8, T=8, engagement=EngagementState(0.9, 2), g_des=0.9)),
+}
+
+
+@pytest.mark.parametrize("what", PAIRS)
+def test_states_that_differ_in_what_the_problem_reads_are_not_confused(solves, what):
+    one, two = (state(**kw, explain=True) for kw in PAIRS[what])
+    if what == "the age of the last query":
+        one.predicted_confidence = two.predicted_confidence = [None] * 7
+    fresh = [policy(cache_size=0).decide(s).explanation["planned"] for s in (one, two)]
+    assert fresh[0] != fresh[1]  # the two states call for different plans
+    cached = policy()
+    # the explanation replays the remembered sequence: a confused key would show here
+    assert [cached.decide(s).explanation["planned"] for s in (one, two)] == fresh
+    assert len(solves) == 4
