@@ -270,7 +270,7 @@ def test_stop_on_the_tablet_shows_on_the_monitor_and_continue_there_resumes(tmp_
 
     log = tmp_path / "run.jsonl"
     with picture_domain():
-        session = picture_session(log, responder={"name": "simulated_user"}, task={"steps": 30})
+        session = picture_session(log, responder={"name": "simulated_user"}, task={"steps": 300})
     app = UiApp(session, host="127.0.0.1", port=0, speed=5.0).start()
     try:
         tablet = tablet_page(chromium, app.tablet_local_url, "tablet", shows="How involved do you want to be?")
