@@ -5,8 +5,8 @@
   paced at ``--speed`` steps/s, no log) streams events into the monitor while the browser shows
   the monitor and the tablet; reported are the monitor's redraws per second and the
   step-counter changes per second the browser actually rendered (a MutationObserver on the
-  page). Measured twice in one run: on the idle machine, and loaded by ``--load`` processes
-  each spinning a core in a Python busy loop.
+  page). Measured in one run on the idle machine and loaded by each ``--load`` count of
+  processes, each spinning a core in a Python busy loop.
 * **Tablet latency** (the participant's tablet at phone size, touch): with Periodic at
   ``g_des = 1`` (a multiple-choice and a drawing question in turn), the time from a touch tap
   on an answer (or on "Send my drawing") to the session's ``answer`` event written and fsynced
@@ -186,12 +186,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2000, help="steps of the streaming run")
     parser.add_argument("--speed", type=float, default=200.0, help="pace of the streaming run [steps/s]")
-    parser.add_argument("--load", type=int, default=2, help="busy-loop processes for the loaded measurement")
+    parser.add_argument("--load", type=int, nargs="+", default=[1, 2],
+                        help="busy-loop processes of each loaded measurement (an idle one is always made)")
     parser.add_argument("--rounds", type=int, default=15, help="multiple-choice + drawing question pairs")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    rows = [monitor_rate(args.steps, args.speed, 0), monitor_rate(args.steps, args.speed, args.load),
-            tablet_latency(args.rounds)]
+    rows = [monitor_rate(args.steps, args.speed, n) for n in (0, *args.load)] + [tablet_latency(args.rounds)]
     if args.json:
         print(json.dumps(rows))
     else:
