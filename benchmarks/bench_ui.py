@@ -77,13 +77,15 @@ def _spin() -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
-def monitor_rate(steps: int, speed: float, load: int) -> dict:
+def monitor_rate(steps: int, speed: float, load: int, arm: bool = True) -> dict:
     burners = [_spin() for _ in range(load)]
     try:
         with picture_domain():
             session = picture_session(None, responder={"name": "simulated_user"},
                                       task={"steps": steps, "max_retries": 1},
                                       domain={"options": {"plan": ["look"]}})
+            if not arm:
+                session.domain.robot = None  # an instance attribute: the monitor draws no arm
             app = UiApp(session, host="127.0.0.1", port=0, speed=speed)
             app.tablet.start("127.0.0.1", 0)
             app.monitor.start(None, 0)
@@ -112,7 +114,7 @@ def monitor_rate(steps: int, speed: float, load: int) -> dict:
             burner.wait()
     seen = [s for s in stamps if s >= page_start]
     window_s = (seen[-1] - seen[0]) / 1e3 if len(seen) > 1 else float("nan")
-    return {"what": "monitor", "busy_loop_processes": load, "steps": steps, "speed_steps_per_s": speed,
+    return {"what": "monitor", "arm": arm, "busy_loop_processes": load, "steps": steps, "speed_steps_per_s": speed,
             "events": app.monitor.state.events, "run_s": round(elapsed, 2),
             "monitor_redraws_per_s": round(frames / elapsed, 1),
             "browser_updates_per_s": round((len(seen) - 1) / window_s, 1) if len(seen) > 1 else 0.0}
@@ -189,9 +191,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--load", type=int, nargs="+", default=[1, 2],
                         help="busy-loop processes of each loaded measurement (an idle one is always made)")
     parser.add_argument("--rounds", type=int, default=15, help="multiple-choice + drawing question pairs")
+    parser.add_argument("--no-arm", action="store_true", help="the monitor draws no arm (what the arm costs)")
+    parser.add_argument("--no-tablet", action="store_true", help="skip the tablet's latency")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    rows = [monitor_rate(args.steps, args.speed, n) for n in (0, *args.load)] + [tablet_latency(args.rounds)]
+    rows = [monitor_rate(args.steps, args.speed, n, arm=not args.no_arm) for n in (0, *args.load)]
+    if not args.no_tablet:
+        rows.append(tablet_latency(args.rounds))
     if args.json:
         print(json.dumps(rows))
     else:
