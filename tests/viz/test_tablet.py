@@ -474,3 +474,20 @@ def test_a_busy_port_is_an_error_not_a_silent_move(tablet):
     second = TabletResponder(TabletOptions(port=first.server.port))
     with pytest.raises(ConfigError, match=f"tablet: cannot listen on 127.0.0.1:{first.server.port}"):
         second.start()
+
+
+def test_the_old_import_path_still_works_and_says_where_the_tablet_moved():
+    import importlib
+
+    sys.modules.pop("empc_core.viz.tablet", None)
+    with pytest.warns(DeprecationWarning, match="import TabletResponder and TabletOptions from empc_core.tablet"):
+        old = importlib.import_module("empc_core.viz.tablet")
+    assert old.TabletResponder is TabletResponder and old.TabletOptions is TabletOptions
+
+
+def test_the_tablet_is_registered_as_the_responder_named_tablet():
+    from empc_core.plugins import get_registry
+
+    entry = get_registry().get("responder", "tablet")
+    assert entry.options_model is TabletOptions
+    assert TabletOptions().lock_ms == 600 and TabletOptions().host == "127.0.0.1"
