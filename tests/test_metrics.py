@@ -84,3 +84,9 @@ def test_compute_metrics_of_one_rollout():
     d = m.as_dict()
     assert tuple(d) == METRIC_NAMES
     assert all(isinstance(v, float) for v in d.values())
+
+
+def test_success_may_be_given_as_numbers():
+    # 1.0 / 0.0 (e.g. read back from a CSV) count like True / False
+    assert satisfaction(np.array([0.5, 0.5]), np.zeros(2), 0.5, 0.5, np.array([1.0, 0.0])) == pytest.approx(0.5)
+    assert skill_success(np.array([1.0, 0.0, 1.0])) == pytest.approx(2 / 3)

@@ -185,3 +185,9 @@ def test_a_kernel_given_as_lists_becomes_a_frozen_float_array():
     assert isinstance(model.kernel, np.ndarray) and model.kernel.dtype == float and model.horizon == 3
     with pytest.raises(ValueError):
         model.kernel[0, 0] = 1.0
+
+
+def test_negative_weights_are_refused_with_the_reason():
+    with pytest.raises(ConfigError) as exc:
+        WorkloadModel(np.array([[0.1, -0.01]]))
+    assert str(exc.value) == "workload.weights must be ≥ 0 (a query never lowers workload)"
