@@ -66,6 +66,11 @@ def test_without_a_cache_every_decision_is_solved(solves):
     p.decide(state())
     p.decide(state())
     assert len(solves) == 2 and len(empc_module._SOLUTIONS) == 0
+    # nor does it read what a caching instance remembered
+    policy().decide(state())
+    assert len(solves) == 3 and len(empc_module._SOLUTIONS) == 1
+    p.decide(state())
+    assert len(solves) == 4 and len(empc_module._SOLUTIONS) == 1
 
 
 def test_the_cache_keeps_the_most_recently_used(solves):
