@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .defaults import deep_merge, load_defaults
 from .errors import ConfigError
+from .safe_yaml import load_yaml_file
 
 __all__ = [
     "Component",
@@ -169,16 +170,11 @@ def format_validation_error(exc: ValidationError, source: str, prefix: str = "",
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """A YAML mapping from ``path``; a missing file or bad syntax is a :class:`ConfigError`."""
+    """A YAML mapping from ``path``, read by the rules of :mod:`.safe_yaml` (size, UTF-8, nesting,
+    aliases, duplicate keys, finite numbers, YAML 1.2 booleans); anything else is a
+    :class:`ConfigError` naming the file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: invalid YAML: {exc}") from None
+    data = load_yaml_file(p)
     if data is None:
         return {}
     if not isinstance(data, dict):

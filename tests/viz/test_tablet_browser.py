@@ -102,9 +102,8 @@ def wait_for_question(s: Served, number: int):
 
 @pytest.mark.parametrize("device", ["phone", "tablet"])
 def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, device, tmp_path):
-    s = served({"label_engagement_only": True, "on_timeout": "proceed", "timeout_s": 300}).start()
-    page = tablet_page(chromium, s.url, device, shows="What colour is the item?")
-    page.wait_for_timeout(700)  # the input lock
+    s = served({"label_engagement_only": True, "on_timeout": "proceed", "timeout_s": 300})
+    page = tablet_page(chromium, s.url, device, shows="Waiting for the robot to start")
     states = {}
 
     def check(state: str):
@@ -113,6 +112,10 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
         assert axe_violations(page) == [], state
         states[state] = layout
 
+    check("before the run, between questions")
+    s.start()
+    page.get_by_text("What colour is the item?").first.wait_for()
+    page.wait_for_timeout(700)  # the input lock
     check("choice, labelled, countdown")
     assert page.locator("#q-just").is_visible() and page.locator("#q-countdown").is_visible()
     assert page.get_by_role("img", name="Picture for: What colour is the item?").is_visible()
@@ -137,8 +140,6 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     page.get_by_role("heading", name="Stopped").wait_for(state="hidden")
     s.tablet.choose_g_des(0.0)  # no more questions after this one: the run goes to its end
     page.get_by_role("button", name="Send my drawing").tap()
-    page.locator("#waiting-title").wait_for()
-    check("between questions")
     page.get_by_role("heading", name="All done. Thank you!").wait_for(timeout=20_000)
     check("done")
     stop = page.get_by_role("button", name="The robot has finished")

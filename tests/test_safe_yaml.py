@@ -1,0 +1,100 @@
+"""YAML that people write: refused with the file, the place and what to do, never guessed."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from empc_core.config import load_run_config, read_yaml
+from empc_core.errors import ConfigError
+from empc_core.safe_yaml import MAX_DEPTH, MAX_NODES, load_yaml_file, load_yaml_text
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def write(tmp_path, text, name="run.yaml") -> Path:
+    path = tmp_path / name
+    path.write_bytes(text.encode("utf-8") if isinstance(text, str) else text)
+    return path
+
+
+@pytest.mark.parametrize("config", sorted((ROOT / "configs").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_config_reads_as_plain_yaml_does(config):
+    assert read_yaml(config) == (yaml.safe_load(config.read_text(encoding="utf-8")) or {})
+
+
+def test_yes_is_not_a_number_and_not_a_boolean(tmp_path):
+    path = write(tmp_path, "user: {g_des: yes}\n")
+    assert read_yaml(path) == {"user": {"g_des": "yes"}}
+    with pytest.raises(ConfigError, match=r"run.yaml: user.g_des: Input should be a valid number.*got 'yes'"):
+        load_run_config(path)
+    assert load_yaml_text("a: true\nb: False\nc: on\n", "x") == {"a": True, "b": False, "c": "on"}
+
+
+def test_a_key_given_twice_is_refused_with_both_lines(tmp_path):
+    path = write(tmp_path, "seed: 1\nuser:\n  g_des: 0.2\n  g_des: 0.8\n")
+    with pytest.raises(ConfigError, match=r"run.yaml: line 4: key 'user.g_des' is given twice \(first on line 3\)"):
+        read_yaml(path)
+    with pytest.raises(ConfigError, match=r"line 2: key 'seed' is given twice"):
+        load_yaml_text("seed: 1\nseed: 2\n", "x")
+    assert load_yaml_text("- {a: 1}\n- {a: 2}\n", "x") == [{"a": 1}, {"a": 2}]  # the same key in two mappings
+
+
+def test_an_alias_bomb_is_refused_before_it_is_built(tmp_path):
+    lines = ['a0: &a0 ["x", "x", "x", "x", "x", "x", "x", "x", "x", "x"]']
+    for i in range(1, 10):
+        lines.append(f"a{i}: &a{i} [{', '.join(['*a%d' % (i - 1)] * 10)}]")
+    path = write(tmp_path, "\n".join(lines) + "\n")  # 10^10 strings once expanded
+    start = time.process_time()
+    with pytest.raises(ConfigError, match=f"more than {MAX_NODES} values once its aliases are expanded"):
+        read_yaml(path)
+    assert time.process_time() - start < 5  # CPU seconds: it never expanded them
+    assert load_yaml_text("a: &x [1, 2]\nb: *x\n", "x") == {"a": [1, 2], "b": [1, 2]}  # an honest alias
+
+
+def test_deep_nesting_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match=f"nested more than {MAX_DEPTH} levels deep"):
+        read_yaml(write(tmp_path, "a: " + "[" * 200 + "]" * 200 + "\n"))
+    with pytest.raises(ConfigError, match="run.yaml: nested"):
+        read_yaml(write(tmp_path, "a: " + "[" * 100_000 + "\n"))
+
+
+@pytest.mark.parametrize("value, shown", [(".nan", "nan"), (".inf", "inf"), ("-.inf", "-inf")])
+def test_numbers_that_are_not_finite_are_refused_with_their_path(tmp_path, value, shown):
+    path = write(tmp_path, f"workload:\n  weights: [0.1, {value}]\n")
+    with pytest.raises(ConfigError, match=rf"run.yaml: workload.weights\[1\]: {shown} is not a finite number"):
+        read_yaml(path)
+
+
+def test_bytes_that_are_not_utf8_are_refused_with_their_line(tmp_path):
+    path = write(tmp_path, b"seed: 1\nuser: {g_des: 0.5}  # caf\xe9\n")
+    with pytest.raises(ConfigError, match=r"run.yaml: line 2: not UTF-8 text \(byte 33: 0xe9\); save the file as UTF-8"):
+        read_yaml(path)
+
+
+def test_a_file_past_the_size_limit_a_directory_and_a_missing_file(tmp_path):
+    path = write(tmp_path, "seed: 1\n" + "# padding\n" * 200)
+    with pytest.raises(ConfigError, match=r"run.yaml: \d+ bytes is larger than the 100 bytes a YAML input may have"):
+        load_yaml_file(path, max_bytes=100)
+    with pytest.raises(ConfigError, match="is a directory; give a YAML file"):
+        read_yaml(tmp_path)
+    with pytest.raises(ConfigError, match="missing.yaml: cannot read: No such file or directory"):
+        read_yaml(tmp_path / "missing.yaml")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("user:\n  g_des: 0.2\n  g_des: 0.8\n", "is given twice"),
+    ("seed: .nan\n", "is not a finite number"),
+    ("user: {g_des: yes}\n", "user.g_des: Input should be a valid number"),
+    ("a: [1, 2\n", "invalid YAML"),
+])
+def test_empc_run_refuses_them_with_exit_2_and_no_traceback(tmp_path, text, message):
+    path = write(tmp_path, text)
+    out = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", str(path)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
