@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import EmpcError
+from .errors import EmpcError, PluginContractError
 
 __all__ = ["main"]
 
@@ -36,6 +36,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 return 130
         else:
             result = session.run()
+    except PluginContractError as exc:  # a plugin returned what the contract does not allow
+        print(f"error: the run stopped: {exc}" + (f"; the session up to here is in {args.log}" if args.log else ""),
+              file=sys.stderr)
+        return 1
     except EmpcError:
         raise
     except Exception as exc:  # a plugin's bug: name the plugin; the append-only log stays intact

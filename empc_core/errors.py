@@ -8,6 +8,7 @@ __all__ = [
     "InfeasibleProblemError",
     "RunStopped",
     "UiUnavailableError",
+    "PluginContractError",
 ]
 
 
@@ -43,3 +44,8 @@ class RunStopped(EmpcError):
 
 class UiUnavailableError(EmpcError):
     """A browser view needs the optional ``ui`` extra, which is not installed."""
+
+
+class PluginContractError(EmpcError):
+    """A plugin's code returned what the documented contract does not allow; the message names
+    the domain, the plugin, the method and what was wrong."""

@@ -34,6 +34,7 @@ class SimulatedUser:
     ``points`` a dict with ``points`` (list of [x, y] px) and optionally ``angle`` [rad]."""
 
     source = "simulated_user"
+    needs_truth = True  # the session refuses a query without QueryRequest.truth, naming the domain
 
     def __init__(self, options: SimulatedUserOptions):
         self.options = options

@@ -59,6 +59,8 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         observers=observers + list(extra_observers or []),
         seed=cfg.seed,
     )
+    plugin = reg.get("domain", cfg.domain.name).plugin
+    session.domain_label = f"domain {cfg.domain.name!r} (plugin {plugin!r})"
     bind = getattr(responder, "bind", None)
     if bind is not None:  # a responder that follows its session (the tablet: Stop, events)
         bind(session)

@@ -12,6 +12,7 @@ from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
+from . import contract
 from .control.policy import DecisionState, Policy
 from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .experiments.metrics import Metrics, compute_metrics
@@ -102,6 +103,7 @@ class Session:
     """One run of a domain with a policy and a responder.
 
     Attributes:
+        domain_label: how errors name the domain (``build_session`` adds its plugin).
         control: Stop / Continue of the run (:class:`~.run_control.RunControl`); the session
             holds at its checkpoints, before each decision and each motion, while stopped,
             and tells the domain at once (``Domain.on_stop`` / ``on_continue``).
@@ -137,6 +139,7 @@ class Session:
         self._policy_stream = KeyedStream("policy")
         self.control = RunControl()
         self.control.add_listener(self._tell_domain)
+        self.domain_label = f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
 
     def _tell_domain(self, kind: str, source: str) -> None:
         hook = getattr(self.domain, "on_stop" if kind == "stop" else "on_continue", None)
@@ -162,9 +165,11 @@ class Session:
         reset = getattr(self.responder, "reset", None)
         if reset is not None:
             reset(self._world.seed_for(self.seed, -1) >> 64)
-        plan = self.domain.task_plan(self._plan_stream.stream(self.seed))
+        who = self.domain_label
+        plan = contract.check_plan(self.domain.task_plan(self._plan_stream.stream(self.seed)), who)
         skills = [s.skill for s in plan]
-        predicted = [self.domain.confidence_model.predict(s) for s in plan]
+        predicted = [contract.check_prediction(self.domain.confidence_model.predict(s), who, s.index) for s in plan]
+        needs_truth = bool(getattr(self.responder, "needs_truth", False))
         engagement = self._estimator_factory(self.engagement_params)
         workload = WorkloadTracker(self.workload_model)
         step_decay = self.engagement_params.step_decay
@@ -195,8 +200,8 @@ class Session:
                 # Common random numbers: the world draws the same per (seed, step, attempt)
                 # whatever the policy does, so methods are compared on equal footing.
                 world = self._world.stream(self.seed, t, r)
-                attempt = self.domain.prepare_attempt(step, r, world)
-                confidence = float(self.domain.confidence_model.confidence(attempt, world))
+                attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
+                confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
                 state = DecisionState(
                     t=t, T=len(plan), attempt=r, skills=skills, confidence=confidence,
                     predicted_confidence=predicted[t:],
@@ -215,7 +220,9 @@ class Session:
                 if decision.query is not None:
                     query = decision.query
                     query_id += 1
-                    request = self.domain.query_request(query, attempt)
+                    request = contract.check_request(self.domain.query_request(query, attempt), query, who)
+                    if needs_truth:
+                        contract.check_truth(request, who)
                     if emit:
                         self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
                                     "query_id": query_id, "prompt": request.prompt,
@@ -248,7 +255,7 @@ class Session:
                 if emit:
                     self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
                                 "assisted": answer is not None})
-                result = self.domain.execute(attempt, answer, world)
+                result = contract.check_result(self.domain.execute(attempt, answer, world), who)
                 attempts = r + 1
                 if emit:
                     self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,

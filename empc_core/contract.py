@@ -1,0 +1,100 @@
+"""What a domain plugin hands the session, checked at the boundary.
+
+A plugin's mistake (a confidence of NaN or 1.4, ``execute`` returning nothing, a float image)
+is reported where it happens, naming the domain, the plugin that registered it, the method and
+what was wrong, instead of surfacing later as a bare ``NaN`` in the log or a traceback deep in
+the controller. Each check costs a type test and a comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+from typing import Any
+
+import numpy as np
+
+from .domain import Attempt, AttemptResult, QueryRequest, QueryType, TaskPlan
+from .errors import PluginContractError
+
+__all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
+           "check_result", "check_truth"]
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, Real) and not isinstance(value, bool)
+
+
+def check_confidence(value: Any, who: str) -> float:
+    """``C(φ, o)`` as a float, or :class:`PluginContractError`."""
+    if not _number(value) or not math.isfinite(float(value)) or not 0.0 <= float(value) <= 1.0:
+        raise PluginContractError(f"{who}: confidence_model.confidence returned {value!r}; "
+                                  "it must be a finite number in [0, 1] (1: sure to succeed)")
+    return float(value)
+
+
+def check_prediction(value: Any, who: str, step: int) -> float | None:
+    """A predicted confidence: None (no prediction) or a finite number in [0, 1]."""
+    if value is None:
+        return None
+    if not _number(value) or not math.isfinite(float(value)) or not 0.0 <= float(value) <= 1.0:
+        raise PluginContractError(f"{who}: confidence_model.predict returned {value!r} for step {step}; "
+                                  "it must be None (no prediction) or a finite number in [0, 1]")
+    return float(value)
+
+
+def check_plan(plan: Any, who: str) -> TaskPlan:
+    if not isinstance(plan, TaskPlan):
+        raise PluginContractError(f"{who}: task_plan returned {type(plan).__name__}; it must return a TaskPlan")
+    return plan
+
+
+def check_attempt(attempt: Any, who: str) -> Attempt:
+    if not isinstance(attempt, Attempt):
+        raise PluginContractError(f"{who}: prepare_attempt returned {type(attempt).__name__}; "
+                                  "it must return an Attempt")
+    return attempt
+
+
+def _image(image: Any, who: str, field: str) -> None:
+    if image is None:
+        return
+    ok = isinstance(image, np.ndarray) and image.dtype == np.uint8 and (
+        image.ndim == 2 or (image.ndim == 3 and image.shape[2] in (3, 4))) and min(image.shape[:2]) > 0
+    if not ok:
+        what = (f"an array of dtype {image.dtype} and shape {image.shape}" if isinstance(image, np.ndarray)
+                else type(image).__name__)
+        raise PluginContractError(f"{who}: query_request's {field} is {what}; it must be a uint8 array "
+                                  "(H, W, 3) RGB, 0-255 (convert with (image * 255).astype(np.uint8))")
+
+
+def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
+    """The request for ``query``: a QueryRequest, its pictures uint8 (H, W, 3), options for a choice."""
+    if not isinstance(request, QueryRequest):
+        raise PluginContractError(f"{who}: query_request returned {type(request).__name__} for query "
+                                  f"{query.name!r}; it must return a QueryRequest")
+    _image(request.image, who, "image")
+    _image(request.context_image, who, "context_image")
+    if query.answer_kind == "choice" and request.options is not None and not all(
+            isinstance(o, str) for o in request.options):
+        raise PluginContractError(f"{who}: query_request's options for {query.name!r} must be strings, "
+                                  f"got {request.options!r}")
+    return request
+
+
+def check_result(result: Any, who: str) -> AttemptResult:
+    if not isinstance(result, AttemptResult):
+        raise PluginContractError(f"{who}: execute returned {type(result).__name__}; it must return an "
+                                  "AttemptResult(success, used_answer, reason, info), also when the attempt failed")
+    return result
+
+
+def check_truth(request: QueryRequest, who: str) -> None:
+    """A simulated user picks a choice or a yes/no from ``truth``: such a query without one
+    cannot be simulated. (A drawing may come without one: the simulated user then answers
+    ``None``, "a drawing was given", for domains that only need to know that it was.)"""
+    kind = request.query.answer_kind
+    if request.truth is None and (kind == "yes_no" or (kind == "choice" and request.options)):
+        raise PluginContractError(
+            f"{who}: query_request gave no truth for query {request.query.name!r}; the simulated user answers "
+            "from QueryRequest.truth (the correct option, a bool, or {'points': [[x, y], ...]})")
