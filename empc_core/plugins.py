@@ -95,7 +95,9 @@ class Registry:
             return self._entries[kind][name]
         except KeyError:
             known = ", ".join(self.names(kind)) or "none"
-            raise RegistryError(f"unknown {kind} {name!r}; registered {PLURAL[kind]}: {known}") from None
+            broken = "".join(f"; plugin {p.name!r} failed to load ({p.error}), so nothing it registers is "
+                             "available: fix it and check with `empc plugins`" for p in self.failures)
+            raise RegistryError(f"unknown {kind} {name!r}; registered {PLURAL[kind]}: {known}{broken}") from None
 
     def create(self, kind: str, name: str, options: Any = None, *args: Any) -> Any:
         """Build ``name`` of ``kind``: validate ``options`` with the factory's ``Options`` model
@@ -129,9 +131,19 @@ def _load(registry: Registry, entry_points: list | None = None) -> None:
         info = PluginInfo(ep.name, dist.version if dist else "unknown", ep.value)
         registry.plugins[ep.name] = info
         try:
-            pm.register(ep.load(), name=ep.name)
+            module = ep.load()
         except Exception as exc:  # a broken plugin must not take the others down
             info.error = f"import failed: {type(exc).__name__}: {exc}"
+            continue
+        problem = _misspelled_hooks(pm, module)
+        if problem:
+            info.error = problem
+        try:
+            pm.register(module, name=ep.name)
+        except Exception as exc:  # pluggy refused a hook implementation
+            info.error = f"{type(exc).__name__}: {exc}"
+            continue
+
 
     for kind, hook_name in KINDS.items():
         for impl in getattr(pm.hook, hook_name).get_hookimpls():
@@ -149,6 +161,21 @@ def _load(registry: Registry, entry_points: list | None = None) -> None:
             names = registry.plugins[entry.plugin].registers.setdefault(kind, [])
             if entry.name not in names:
                 names.append(entry.name)
+
+
+def _misspelled_hooks(pm: pluggy.PluginManager, module: Any) -> str:
+    """What in ``module`` looks like an empc hook but is none: an ``@hookimpl`` or an
+    ``empc_register*`` function whose name is not one of the hooks (e.g. ``empc_register_domain``).
+    pluggy's ``check_pending`` finds the first kind across all plugins; this names the plugin,
+    and the plugin's correctly named hooks still register."""
+    hooks = set(KINDS.values())
+    wrong = sorted(name for name in dir(module)
+                   if name not in hooks and callable(getattr(module, name, None))
+                   and (name.startswith("empc_register") or pm.parse_hookimpl_opts(module, name) is not None))
+    if not wrong:
+        return ""
+    return (f"{', '.join(wrong)} {'is' if len(wrong) == 1 else 'are'} not an empc hook (misspelled?); "
+            f"the hooks are {', '.join(sorted(hooks))}")
 
 
 def _installed(dist: str) -> bool:

@@ -63,3 +63,29 @@ def test_registers_lists_what_each_plugin_added():
                  empc_register_robots=lambda register: register("arm", lambda: None))
     _load(reg, [FakeEntryPoint("toy", ok)])
     assert reg.plugins["toy"].registers == {"domain": ["toy"], "robot": ["arm"]}
+
+
+def test_a_misspelled_hook_is_reported_and_the_rest_of_the_plugin_still_registers():
+    reg = Registry()
+    plugin = _plugin(empc_register_domain=lambda register: register("toy", lambda o, c: None),
+                     empc_register_policies=lambda register: register("mine", lambda o: None))
+    _load(reg, [FakeEntryPoint("typo", plugin)])
+    assert reg.plugins["typo"].error == (
+        "empc_register_domain is not an empc hook (misspelled?); the hooks are empc_register_domains, "
+        "empc_register_observers, empc_register_policies, empc_register_responders, empc_register_robots")
+    assert "toy" not in reg.names("domain") and "mine" in reg.names("policy")
+
+
+def test_an_unknown_name_says_which_plugin_failed_to_load_and_why():
+    import pytest
+
+    from empc_core.errors import RegistryError
+
+    reg = Registry()
+    _load(reg, [FakeEntryPoint("feeding", error=ModuleNotFoundError("No module named 'scipy_extra'"))])
+    with pytest.raises(RegistryError) as err:
+        reg.get("domain", "feeding")
+    assert str(err.value) == (
+        "unknown domain 'feeding'; registered domains: yaml; plugin 'feeding' failed to load (import failed: "
+        "ModuleNotFoundError: No module named 'scipy_extra'), so nothing it registers is available: fix it and "
+        "check with `empc plugins`")
