@@ -13,6 +13,42 @@ from .errors import EmpcError, PluginContractError
 __all__ = ["main"]
 
 
+def _count(minimum: int):
+    """An argparse type: an integer ≥ ``minimum``, refused naming the value and what is allowed."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{value} is not allowed; give a whole number ≥ {minimum}")
+        return value
+
+    parse.__name__ = f"integer ≥ {minimum}"
+    return parse
+
+
+_POSITIVE, _NATURAL = _count(1), _count(0)
+
+
+def _port(text: str) -> int:
+    value = _NATURAL(text)
+    if value > 65535:
+        raise argparse.ArgumentTypeError(f"{value} is not a port; give 0 (any free port) to 65535")
+    return value
+
+
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:  # also refuses nan
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number in [0, 1]")
+    return value
+
+
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import load_run_config
@@ -40,7 +76,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"error: the run stopped: {exc}" + (f"; the session up to here is in {args.log}" if args.log else ""),
               file=sys.stderr)
         return 1
-    except EmpcError:
+    except (EmpcError, BrokenPipeError):
         raise
     except Exception as exc:  # a plugin's bug: name the plugin; the append-only log stays intact
         print(f"error: the run stopped: {_culprit(exc)} raised {type(exc).__name__}: {exc}"
@@ -166,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run one YAML-configured task")
     p.add_argument("config", type=Path)
-    p.add_argument("--seed", type=int, default=None, help="override the config's seed")
+    p.add_argument("--seed", type=_NATURAL, default=None, help="override the config's seed (≥ 0)")
     p.add_argument("--log", type=Path, default=None, help="append the session as JSON Lines to this file")
     p.add_argument("--quiet", action="store_true", help="print only the metrics")
     p.add_argument("--ui", action="store_true",
@@ -176,23 +212,23 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default 127.0.0.1; docs/ui.md)")
     p.add_argument("--monitor-host", default=None,
                    help="address the operator's monitor binds with --ui (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=None,
+    p.add_argument("--port", type=_port, default=None,
                    help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")
     p.add_argument("log", type=Path)
-    p.add_argument("--session", type=int, default=None, help="which session of the log, from 1 (default: the last)")
+    p.add_argument("--session", type=_POSITIVE, default=None, help="which session of the log, from 1 (default: the last)")
     p.add_argument("--ui", action="store_true", help="serve the monitor with a step slider (docs/ui.md)")
     p.add_argument("--host", default=None, help="address the monitor binds with --ui (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=None, help="monitor port with --ui (default 8080; 0: any free port)")
+    p.add_argument("--port", type=_port, default=None, help="monitor port with --ui (default 8080; 0: any free port)")
     p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("reproduce", help="the paper's simulation study: tables, figures, report")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--config", type=Path, default=None, help="study config (default: the packaged paper_sim.yaml)")
-    p.add_argument("--rollouts", type=int, default=None, help="seeded rollouts per condition (default: the config's)")
-    p.add_argument("--workers", type=int, default=1, help="processes")
+    p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per condition (default: the config's)")
+    p.add_argument("--workers", type=_POSITIVE, default=1, help="processes")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_reproduce)
 
@@ -200,9 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", type=Path, help="run config (its domain, responder, task...)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--study", type=Path, default=Path("configs/paper_sim.yaml"), help="methods and personas")
-    p.add_argument("--rollouts", type=int, default=10)
-    p.add_argument("--tau-w", type=float, nargs="+", default=None, help="workload limits (default: Table I's)")
-    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--rollouts", type=_POSITIVE, default=10)
+    p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
+    p.add_argument("--workers", type=_POSITIVE, default=1)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_compare)
 
@@ -213,9 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="exact solver against vectorised enumeration")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--instances", type=int, default=1000, help="random instances at the two small sizes")
-    p.add_argument("--large-instances", type=int, default=20, help="random instances at the two large sizes")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--instances", type=_POSITIVE, default=1000, help="random instances at the two small sizes")
+    p.add_argument("--large-instances", type=_POSITIVE, default=20, help="random instances at the two large sizes")
+    p.add_argument("--seed", type=_NATURAL, default=0)
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("plugins", help="installed plugins and what each registers")
@@ -235,6 +271,10 @@ def main(argv: list[str] | None = None) -> int:
     except EmpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `empc run … | head`: the reader has what it wanted
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error while Python flushes stdout at exit
+        return 0
 
 
 if __name__ == "__main__":
