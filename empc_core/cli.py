@@ -85,12 +85,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         for obs in session.observers:
             obs.close()
-    m = result.metrics
-    print("\nmetrics")
-    print(f"  Skill Success        {m.skill_success:.3f}")
-    print(f"  Engagement Accuracy  {m.engagement_acc:.3f}")
-    print(f"  Workload Compliance  {m.workload_compliance:.3f}")
-    print(f"  Satisfaction         {m.satisfaction:.3f}")
+    _print_metrics(result.metrics.as_dict())
     if args.ui:
         # Everything is written and closed. viser's callback pool is joined at interpreter exit,
         # and a straggling browser callback must not keep a finished run alive after Ctrl-C.
@@ -98,6 +93,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sys.stderr.flush()
         os._exit(0)
     return 0
+
+
+_METRIC_NAMES = {"skill_success": "Skill Success", "engagement_acc": "Engagement Accuracy",
+                 "workload_compliance": "Workload Compliance", "satisfaction": "Satisfaction"}
+
+
+def _print_metrics(metrics: dict) -> None:
+    """The four metrics, each a fraction in [0, 1] (higher is better), as ``run`` and ``replay`` show them."""
+    print("\nmetrics (fractions in [0, 1], higher is better)")
+    for key, value in metrics.items():
+        print(f"  {_METRIC_NAMES.get(key, key):<20} {float(value):.3f}")
 
 
 def _culprit(exc: BaseException) -> str:
@@ -133,9 +139,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     for event in events:
         table.on_event(event)
         if event["event"] == "session_end":
-            print("\nmetrics")
-            for name, value in event["metrics"].items():
-                print(f"  {name:<20} {value:.3f}")
+            _print_metrics(event["metrics"])
     table.close()
     return 0
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import sys
+import time
+import uuid
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -35,17 +37,36 @@ class JsonlLogOptions(BaseModel):
 
 
 class JsonlLog:
-    """Appends each event as one line and flushes it at once, so a crash loses nothing that
-    happened before it and a reader can follow the file live."""
+    """Appends each event as one line and flushes and syncs it at once, so a crash loses nothing
+    that happened before it and a reader can follow the file live. Each line carries the run's
+    ``run_id`` and its ``logged_at`` time; appending to a log whose last line was cut starts on a
+    new line."""
 
     def __init__(self, options: JsonlLogOptions):
         path = Path(options.path)
         if path.parent and not path.parent.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(path, "a", encoding="utf-8")
+        if path.is_dir():
+            from .errors import ConfigError
+
+            raise ConfigError(f"{path}: is a directory; --log takes a file to append the session to")
+        self._fh = open(path, "a+b")
+        self._fh.seek(0, os.SEEK_END)
+        if self._fh.tell() > 0:  # a log cut mid-line (power loss, a full disk): start on a line of its own
+            self._fh.seek(-1, os.SEEK_END)
+            last = self._fh.read(1)
+            self._fh.seek(0, os.SEEK_END)
+            if last != b"\n":
+                self._fh.write(b"\n")
+        self.run_id = ""
 
     def on_event(self, event: dict[str, Any]) -> None:
-        self._fh.write(to_json(event) + "\n")
+        """Append ``event`` with the run's id (new at every ``session_start``) and the time it
+        was written (``logged_at``, seconds since the epoch)."""
+        if event.get("event") == "session_start" or not self.run_id:
+            self.run_id = uuid.uuid4().hex[:12]
+        line = to_json({**event, "run_id": self.run_id, "logged_at": round(time.time(), 3)})
+        self._fh.write((line + "\n").encode("utf-8"))
         self._fh.flush()
         os.fsync(self._fh.fileno())
 

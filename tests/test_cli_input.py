@@ -59,3 +59,41 @@ def test_atomic_output_has_the_permissions_open_would_give(tmp_path):
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "a.csv").stat().st_mode) == 0o644
     assert stat.S_IMODE((tmp_path / "b.csv").stat().st_mode) == 0o600
+
+
+def test_a_log_cut_mid_line_replays_its_complete_sessions_and_a_new_run_starts_on_a_new_line(tmp_path):
+    import json
+
+    log = tmp_path / "run.jsonl"
+    first = empc("run", "configs/feeding.yaml", "--quiet", "--log", str(log))
+    assert first.returncode == 0
+    whole = log.read_bytes()
+    log.write_bytes(whole + whole[: len(whole) // 3 + 7])  # a second session cut mid-line
+    replay = empc("replay", str(log), "--session", "1")
+    assert replay.returncode == 0 and "Skill Success" in replay.stdout
+    lines = whole.count(b"\n") + (whole[: len(whole) // 3 + 7]).count(b"\n") + 1
+    assert f"run.jsonl:{lines}: not a complete JSON event (cut by a crash?); skipped" in replay.stderr
+    assert "session 2 is incomplete" in replay.stderr
+    again = empc("run", "configs/feeding.yaml", "--quiet", "--log", str(log), "--seed", "4")
+    assert again.returncode == 0
+    events = []
+    for line in log.read_bytes().split(b"\n"):
+        try:
+            events.append(json.loads(line))
+        except ValueError:
+            pass
+    starts = [e for e in events if e["event"] == "session_start"]
+    assert [e["seed"] for e in starts] == [1, 1, 4]  # the third run's first line is whole
+    assert len({e["run_id"] for e in events}) == 2  # the cut copy repeats the first run's id
+    assert all(isinstance(e["logged_at"], float) for e in events)
+    third = empc("replay", str(log))
+    assert third.returncode == 0 and "Skill Success" in third.stdout
+
+
+def test_run_and_replay_print_the_same_metric_names(tmp_path):
+    log = tmp_path / "run.jsonl"
+    run = empc("run", "configs/feeding.yaml", "--log", str(log))
+    replay = empc("replay", str(log))
+    tail = lambda text: text[text.index("metrics (fractions"):]  # noqa: E731
+    assert tail(run.stdout) == tail(replay.stdout)
+    assert "Engagement Accuracy" in tail(run.stdout) and "engagement_acc" not in tail(run.stdout)

@@ -11,7 +11,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import ConfigError
 from .explain import status_markdown
@@ -23,28 +23,42 @@ if TYPE_CHECKING:
 __all__ = ["read_sessions", "step_cuts", "ReplayMonitor", "serve_replay"]
 
 
-def read_sessions(path: str | Path) -> list[list[dict[str, Any]]]:
-    """The sessions in the log at ``path``, each its list of events, in file order."""
+def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None) -> list[list[dict[str, Any]]]:
+    """The sessions in the log at ``path``, each its list of events, in file order.
+
+    A line that is not a JSON event (a line cut by a crash or a full disk) is skipped and
+    ``warn`` (default: print to stderr) names it; so is a session without its
+    ``session_end`` (the run did not finish)."""
+    warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr))
     p = Path(path)
     try:
-        lines = p.read_text(encoding="utf-8").splitlines()
+        raw = p.read_bytes()
+    except IsADirectoryError:
+        raise ConfigError(f"{p}: is a directory; give a JSON Lines log") from None
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
     sessions: list[list[dict[str, Any]]] = []
-    for number, line in enumerate(lines, 1):
+    for number, line in enumerate(raw.split(b"\n"), 1):
         if not line.strip():
             continue
         try:
-            event = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"{p}:{number}: not a JSON event: {exc.msg}") from None
+            event = json.loads(line.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            warn(f"{p}:{number}: not a complete JSON event (cut by a crash?); skipped")
+            continue
         if not isinstance(event, dict) or "event" not in event:
-            raise ConfigError(f"{p}:{number}: an event is a JSON object with an \"event\" key")
+            warn(f"{p}:{number}: not an event (a JSON object with an \"event\" key); skipped")
+            continue
         if event["event"] == "session_start" or not sessions:
             sessions.append([])
         sessions[-1].append(event)
     if not sessions:
         raise ConfigError(f"{p}: the log holds no session")
+    for index, events in enumerate(sessions, 1):
+        if events[-1]["event"] != "session_end":
+            steps = [e["t"] for e in events if e["event"] == "step_end"]
+            warn(f"{p}: session {index} is incomplete: it stops after step {steps[-1] if steps else 0} "
+                 "(no session_end; the run did not finish)")
     return sessions
 
 

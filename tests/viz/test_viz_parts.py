@@ -185,9 +185,16 @@ def test_replay_splits_sessions_and_cuts_at_step_ends(tmp_path):
     cuts = step_cuts(sessions[1])
     assert len(cuts) == 5 and cuts[-1] == len(sessions[1])
     assert sessions[1][cuts[1] - 1]["event"] == "step_end" and sessions[1][cuts[0]]["event"] == "decision"
-    (tmp_path / "bad.jsonl").write_text('{"event": "session_start"}\nnot json\n', encoding="utf-8")
-    with pytest.raises(ConfigError, match="bad.jsonl:2: not a JSON event"):
-        read_sessions(tmp_path / "bad.jsonl")
+    (tmp_path / "bad.jsonl").write_text('{"event": "session_start"}\nnot json\n[1]\n', encoding="utf-8")
+    said: list[str] = []
+    assert read_sessions(tmp_path / "bad.jsonl", said.append) == [[{"event": "session_start"}]]
+    assert said == [f"{tmp_path / 'bad.jsonl'}:2: not a complete JSON event (cut by a crash?); skipped",
+                    f"{tmp_path / 'bad.jsonl'}:3: not an event (a JSON object with an \"event\" key); skipped",
+                    f"{tmp_path / 'bad.jsonl'}: session 1 is incomplete: it stops after step 0 "
+                    "(no session_end; the run did not finish)"]
+    (tmp_path / "empty.jsonl").write_text("not json\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="empty.jsonl: the log holds no session"):
+        read_sessions(tmp_path / "empty.jsonl", said.append)
 
 
 def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
@@ -197,7 +204,7 @@ def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
     out = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log)], cwd=ROOT,
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.count("step end") == 10 and "satisfaction" in out.stdout
+    assert out.stdout.count("step end") == 10 and "Satisfaction" in out.stdout
     bad = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log), "--session", "2"], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "the log holds sessions 1 to 1" in bad.stderr
