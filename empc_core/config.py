@@ -131,6 +131,18 @@ class RunConfig(_Strict):
     user: UserConfig
     seed: int = Field(ge=0)
 
+    @model_validator(mode="after")
+    def _schedule_within_the_task(self) -> "RunConfig":
+        steps = [change.step for change in self.user.g_des_schedule]
+        late = [s for s in steps if s > self.task.steps]
+        if late:
+            raise ValueError(f"user.g_des_schedule: step {late[0]} is past the task's last step "
+                             f"(task.steps = {self.task.steps}); steps run from 1 to {self.task.steps}")
+        twice = sorted({s for s in steps if steps.count(s) > 1})
+        if twice:
+            raise ValueError(f"user.g_des_schedule: step {twice[0]} is given twice; give each step once")
+        return self
+
 
 def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str] | None:
     for part in loc[:-1]:
@@ -165,7 +177,13 @@ def format_validation_error(exc: ValidationError, source: str, prefix: str = "",
         if err["type"] == "missing":
             lines.append(f"{source}: {path}: {msg}")
             continue
-        lines.append(f"{source}: {path}: {msg} (got {err.get('input')!r})")
+        if err["type"] == "value_error":
+            msg = msg.removeprefix("Value error, ")
+            if not loc:  # a rule across keys: the message names them
+                lines.append(f"{source}: {msg}")
+                continue
+        got = repr(err.get("input"))
+        lines.append(f"{source}: {path}: {msg} (got {got if len(got) <= 120 else got[:117] + '...'})")
     return "\n".join(lines)
 
 

@@ -18,7 +18,11 @@ from .models import EngagementParams, EngagementState, WorkloadModel
 from .plugins import get_registry
 from .runner import build_component
 
-__all__ = ["PlanRequest", "plan_from_json", "plan"]
+__all__ = ["PlanRequest", "plan_from_json", "plan", "MAX_SEQUENCES"]
+
+MAX_SEQUENCES = 10**9
+"""Most action sequences ``(|Q| + 1)^L`` a plan may have: the exact solver's worst case searches
+them all, so a state past this is refused before anything is allocated."""
 
 
 class _Strict(BaseModel):
@@ -89,6 +93,13 @@ def plan(request: PlanRequest, source: str = "<state>") -> dict[str, Any]:
         g_des=request.g_des, tau_w=request.tau_w, tau_c=request.task.tau_c, tau_r=request.task.max_retries,
     )
     policy = build_component(get_registry(), "policy", "policy", request.policy.name, request.policy.options, source)
+    horizon = min(int(getattr(getattr(policy, "options", None), "horizon", 1)), len(request.skills))
+    sequences = (len(queries) + 1) ** horizon
+    if sequences > MAX_SEQUENCES:
+        raise ConfigError(f"{source}: queries × horizon: {len(queries)} query types and no query over a horizon of "
+                          f"{horizon} steps make {len(queries) + 1}^{horizon} = {sequences:.3g} action sequences, more "
+                          f"than the {MAX_SEQUENCES:.0e} the exact solver may search; use fewer query types or a "
+                          "shorter policy.options.horizon")
     decision = policy.decide(state)
     return {
         "policy": policy.name,
@@ -103,10 +114,15 @@ def plan(request: PlanRequest, source: str = "<state>") -> dict[str, Any]:
 
 def plan_from_json(text: str, source: str = "<stdin>") -> dict[str, Any]:
     """Parse and validate a JSON state (defaults merged in) and decide."""
+    def refuse(constant: str):
+        raise ConfigError(f"{source}: {constant} is not a finite number; JSON states take finite numbers only")
+
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=refuse)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{source}: invalid JSON: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: nested too deeply to read") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: the state must be a JSON object, got {type(data).__name__}")
     try:

@@ -98,3 +98,33 @@ def test_empc_run_refuses_them_with_exit_2_and_no_traceback(tmp_path, text, mess
     out = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", str(path)], cwd=ROOT,
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("schedule, message", [
+    ([{"step": 11, "g_des": 0.2}], "user.g_des_schedule: step 11 is past the task's last step (task.steps = 10)"),
+    ([{"step": 3, "g_des": 0.2}, {"step": 3, "g_des": 0.4}], "user.g_des_schedule: step 3 is given twice"),
+])
+def test_a_schedule_step_past_the_task_or_given_twice_is_refused(tmp_path, schedule, message):
+    path = write(tmp_path, yaml.safe_dump({"domain": {"name": "feeding"}, "user": {"g_des_schedule": schedule}}))
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        load_run_config(path)
+
+
+def test_a_plan_state_with_nan_or_too_many_sequences_is_refused():
+    import json
+
+    from empc_core.planning import plan_from_json
+
+    state = json.loads((ROOT / "docs" / "examples" / "plan_state.json").read_text(encoding="utf-8"))
+    assert plan_from_json(json.dumps(state), "state.json")["query"] in (None, "shape_mcq", "draw_points")
+    text = json.dumps(state).replace('"confidence": ' + json.dumps(state["confidence"]), '"confidence": NaN')
+    with pytest.raises(ConfigError, match="state.json: NaN is not a finite number"):
+        plan_from_json(text, "state.json")
+    many = dict(state, queries=[{"name": f"q{i}", "q_d": 1, "q_rd": 1, "impact": 0.5} for i in range(40)],
+                skills=["skewer"] * 12, policy={"name": "empc", "options": {"horizon": 12}})
+    start = time.process_time()
+    with pytest.raises(ConfigError, match=r"40 query types and no query over a horizon of 12 steps make 41\^12"):
+        plan_from_json(json.dumps(many), "state.json")
+    assert time.process_time() - start < 5
+    with pytest.raises(ConfigError, match="nested too deeply"):
+        plan_from_json("[" * 100_000, "state.json")
