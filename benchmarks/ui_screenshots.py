@@ -88,27 +88,26 @@ def shoot_tablet(out: Path) -> list[Path]:
             ask(question(session, "noodles", "shape_mcq"))
             snap("choice")
             tablet.submit(1, tablet.current.number, "irregular")
+            def draw(prompt: str, taps: list[tuple[float, float]], turns: int = 0):
+                """On every page: tap the picture at ``taps`` (fractions of its size), turn the angle."""
+                for page in pages.values():
+                    page.get_by_text(prompt).first.wait_for()
+                    page.wait_for_timeout(700)  # the input lock
+                    box = page.locator("#q-picture").bounding_box()
+                    for fx, fy in taps:
+                        page.touchscreen.tap(box["x"] + fx * box["width"], box["y"] + fy * box["height"])
+                    for _ in range(turns):
+                        page.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+                    page.evaluate("() => window.scrollTo(0, 0)")
+
             ask(question(session, "turkey", "draw_points"))
-            for page in pages.values():
-                page.get_by_text("Draw the skewer point and angle").first.wait_for()
-                page.wait_for_timeout(700)
-                box = page.locator("#q-picture").bounding_box()
-                page.touchscreen.tap(box["x"] + 0.52 * box["width"], box["y"] + 0.47 * box["height"])
-                for _ in range(3):
-                    page.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
-                page.evaluate("() => window.scrollTo(0, 0)")
+            draw("Draw the skewer point and angle", [(0.52, 0.47)], turns=3)
             snap("drawing")
             number = tablet.current.number
             pages["tablet"].get_by_role("button", name="Send my drawing").tap()
             wait_for(lambda: tablet.last.number == number and tablet.last.outcome, what="the drawing")
             ask(question(session, "mashed_potato", "draw_points"))
-            for page in pages.values():
-                page.get_by_text("Draw the start and end of the scoop").first.wait_for()
-                page.wait_for_timeout(700)
-                box = page.locator("#q-picture").bounding_box()
-                page.touchscreen.tap(box["x"] + 0.3 * box["width"], box["y"] + 0.55 * box["height"])
-                page.touchscreen.tap(box["x"] + 0.68 * box["width"], box["y"] + 0.45 * box["height"])
-                page.evaluate("() => window.scrollTo(0, 0)")
+            draw("Draw the start and end of the scoop", [(0.3, 0.55), (0.68, 0.45)])
             snap("scoop")
             number = tablet.current.number
             pages["phone"].get_by_role("button", name="Send my drawing").tap()

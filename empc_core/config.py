@@ -180,7 +180,7 @@ def format_validation_error(exc: ValidationError, source: str, prefix: str = "",
         if err["type"] == "value_error":
             msg = msg.removeprefix("Value error, ")
             if not loc:  # a rule across keys: the message names them
-                lines.append(f"{source}: {msg}")
+                lines.append(f"{source}: {prefix.rstrip('.') + ': ' if prefix else ''}{msg}")
                 continue
         got = repr(err.get("input"))
         lines.append(f"{source}: {path}: {msg} (got {got if len(got) <= 120 else got[:117] + '...'})")

@@ -25,9 +25,13 @@ def _number(value: Any) -> bool:
     return isinstance(value, Real) and not isinstance(value, bool)
 
 
+def _fraction(value: Any) -> bool:
+    return _number(value) and math.isfinite(float(value)) and 0.0 <= float(value) <= 1.0
+
+
 def check_confidence(value: Any, who: str) -> float:
     """``C(φ, o)`` as a float, or :class:`PluginContractError`."""
-    if not _number(value) or not math.isfinite(float(value)) or not 0.0 <= float(value) <= 1.0:
+    if not _fraction(value):
         raise PluginContractError(f"{who}: confidence_model.confidence returned {value!r}; "
                                   "it must be a finite number in [0, 1] (1: sure to succeed)")
     return float(value)
@@ -35,25 +39,26 @@ def check_confidence(value: Any, who: str) -> float:
 
 def check_prediction(value: Any, who: str, step: int) -> float | None:
     """A predicted confidence: None (no prediction) or a finite number in [0, 1]."""
-    if value is None:
-        return None
-    if not _number(value) or not math.isfinite(float(value)) or not 0.0 <= float(value) <= 1.0:
+    if value is not None and not _fraction(value):
         raise PluginContractError(f"{who}: confidence_model.predict returned {value!r} for step {step}; "
                                   "it must be None (no prediction) or a finite number in [0, 1]")
-    return float(value)
+    return None if value is None else float(value)
+
+
+def _returns(value: Any, cls: type, who: str, method: str, shape: str = "") -> Any:
+    """``value`` when it is a ``cls``; else the error naming ``method`` and what it must return."""
+    if not isinstance(value, cls):
+        raise PluginContractError(f"{who}: {method} returned {type(value).__name__}; it must return "
+                                  f"{'an' if cls.__name__[0] in 'AEIOU' else 'a'} {cls.__name__}{shape}")
+    return value
 
 
 def check_plan(plan: Any, who: str) -> TaskPlan:
-    if not isinstance(plan, TaskPlan):
-        raise PluginContractError(f"{who}: task_plan returned {type(plan).__name__}; it must return a TaskPlan")
-    return plan
+    return _returns(plan, TaskPlan, who, "task_plan")
 
 
 def check_attempt(attempt: Any, who: str) -> Attempt:
-    if not isinstance(attempt, Attempt):
-        raise PluginContractError(f"{who}: prepare_attempt returned {type(attempt).__name__}; "
-                                  "it must return an Attempt")
-    return attempt
+    return _returns(attempt, Attempt, who, "prepare_attempt")
 
 
 def _image(image: Any, who: str, field: str) -> None:
@@ -83,10 +88,8 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
 
 
 def check_result(result: Any, who: str) -> AttemptResult:
-    if not isinstance(result, AttemptResult):
-        raise PluginContractError(f"{who}: execute returned {type(result).__name__}; it must return an "
-                                  "AttemptResult(success, used_answer, reason, info), also when the attempt failed")
-    return result
+    return _returns(result, AttemptResult, who, "execute",
+                    "(success, used_answer, reason, info), also when the attempt failed")
 
 
 def check_truth(request: QueryRequest, who: str) -> None:

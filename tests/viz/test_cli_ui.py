@@ -18,21 +18,27 @@ pytest.importorskip("viser")
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def start_ui(config, *args) -> tuple[subprocess.Popen, str]:
+    """``empc run CONFIG --ui --port 0 ARGS`` and what it printed until the run finished."""
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0", *args],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    deadline = time.monotonic() + 60
+    while not any("run finished" in line for line in lines):
+        if time.monotonic() > deadline or proc.poll() is not None:
+            proc.kill()
+            raise AssertionError("".join(lines))
+        lines.append(proc.stdout.readline())
+    return proc, "".join(lines)
+
+
 def test_run_ui_serves_both_views_until_interrupted(tmp_path):
     config = tmp_path / "ui.yaml"
     config.write_text("domain: {name: feeding}\nobservers: [{name: monitor, options: {speed: 0}}]\n"
                       "task: {steps: 3}\nseed: 2\n", encoding="utf-8")
     log = tmp_path / "run.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
-                             "--quiet", "--log", str(log)], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    lines: list[str] = []
+    proc, text = start_ui(config, "--quiet", "--log", str(log))
     try:
-        deadline = time.monotonic() + 60
-        while not any("run finished" in line for line in lines):
-            assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
-            lines.append(proc.stdout.readline())
-        text = "".join(lines)
         urls = dict(re.findall(r"^(monitor|tablet):\s+(http://127\.0\.0\.1:\d+/\S*)$", text, re.M))
         assert set(urls) == {"monitor", "tablet"} and urls["monitor"] != urls["tablet"]
         assert re.fullmatch(r"http://127\.0\.0\.1:\d+/\?t=[\w-]{22}", urls["tablet"])  # the run's token
@@ -62,16 +68,8 @@ def test_a_tablet_on_every_interface_is_warned_about_and_the_monitor_stays_on_lo
     """Binds 0.0.0.0 for the tablet; the test connects through 127.0.0.1 only."""
     config = tmp_path / "ui.yaml"
     config.write_text("domain: {name: feeding}\ntask: {steps: 1}\nseed: 2\n", encoding="utf-8")
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
-                             "--host", "0.0.0.0", "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    lines: list[str] = []
+    proc, text = start_ui(config, "--host", "0.0.0.0", "--quiet")
     try:
-        deadline = time.monotonic() + 60
-        while not any("run finished" in line for line in lines):
-            assert time.monotonic() < deadline and proc.poll() is None, "".join(lines)
-            lines.append(proc.stdout.readline())
-        text = "".join(lines)
         assert "warning: the tablet is served on 0.0.0.0: any device on every network this machine is on" in text
         monitor = re.search(r"^monitor:\s+(http://127\.0\.0\.1:\d+/)$", text, re.M)
         tablet = re.search(r"^tablet:\s+http://\S+:(\d+)/\?t=([\w-]{22})$", text, re.M)
