@@ -239,7 +239,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="E-MPC against the baselines on any run config's domain")
     p.add_argument("config", type=Path, help="run config (its domain, responder, task...)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--study", type=Path, default=Path("configs/paper_sim.yaml"), help="methods and personas")
+    p.add_argument("--study", type=Path, default=None,
+                   help="methods and personas (default: the packaged study, empc_core/defaults/paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=10)
     p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
     p.add_argument("--workers", type=_POSITIVE, default=1)

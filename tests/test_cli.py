@@ -108,7 +108,7 @@ def test_bench_small_has_no_mismatches(capsys):
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    rc = main(["reproduce", "--out", str(out), "--rollouts", "2", "--config", str(ROOT / "configs/paper_sim.yaml"),
+    rc = main(["reproduce", "--out", str(out), "--rollouts", "2", "--config", str(ROOT / "empc_core/defaults/paper_sim.yaml"),
                "--no-progress"])
     assert rc == 0
     return out
@@ -149,7 +149,7 @@ def test_module_entry_point_runs():
 
 def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
     assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "2",
-                 "--study", str(ROOT / "configs/paper_sim.yaml"), "--no-progress"]) == 0
+                 "--study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0
     header, rows = _rows(tmp_path / "compare.csv")
     assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC"]
     assert sorted({r["method"] for r in rows}) == sorted(METHODS) and len(rows) == 3 * len(METHODS)

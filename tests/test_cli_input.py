@@ -97,3 +97,11 @@ def test_run_and_replay_print_the_same_metric_names(tmp_path):
     tail = lambda text: text[text.index("metrics (fractions"):]  # noqa: E731
     assert tail(run.stdout) == tail(replay.stdout)
     assert "Engagement Accuracy" in tail(run.stdout) and "engagement_acc" not in tail(run.stdout)
+
+
+def test_compare_works_from_any_directory_with_the_packaged_study(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "empc_core.cli", "compare", str(ROOT / "configs" / "meal_prep.yaml"),
+                          "--out", str(tmp_path / "cmp"), "--rollouts", "1", "--no-progress"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "cmp" / "compare.csv").read_text(encoding="utf-8").startswith("g_des,method,")

@@ -2,7 +2,7 @@
 against E-MPC, for each persona ``g_des`` and workload limit ``τ_w``, on one run config.
 
 The run config gives the domain (and everything else); the study config (default
-``configs/paper_sim.yaml``) gives the methods, their tuning grids and the personas. Writes
+``empc_core/defaults/paper_sim.yaml``) gives the methods, their tuning grids and the personas. Writes
 ``compare.csv`` and ``compare.md`` into the output directory.
 """
 
@@ -17,7 +17,7 @@ from ..atomic import write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
 from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
-from .study import Job, load_study_config, run_jobs
+from .study import PAPER_STUDY, Job, load_study_config, run_jobs
 
 __all__ = ["compare_jobs", "run_compare"]
 
@@ -38,13 +38,13 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
     return jobs
 
 
-def run_compare(config: str | Path, out: Path, study_path: str | Path = "configs/paper_sim.yaml",
+def run_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
                 rollouts: int = 10, tau_w: list[float] | None = None, workers: int = 1,
                 progress: bool = True) -> list[list]:
     """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows."""
     run = read_yaml(config)
     parse_run_config(run, str(config))  # fail early, naming the file
-    study = load_study_config(study_path)
+    study = load_study_config(PAPER_STUDY if study_path is None else study_path)
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts)

@@ -24,7 +24,11 @@ from ..errors import ConfigError
 from ..runner import build_session
 from .metrics import METRIC_NAMES
 
-__all__ = ["StudyConfig", "Job", "study_jobs", "run_jobs", "run_study", "load_study_config"]
+__all__ = ["StudyConfig", "Job", "study_jobs", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
+
+PAPER_STUDY = Path(__file__).resolve().parent.parent / "defaults" / "paper_sim.yaml"
+"""The paper's simulation study, shipped in the package (``empc reproduce`` and ``empc compare``
+use it unless given another), so both work from any directory."""
 
 
 class _Strict(BaseModel):
@@ -208,10 +212,7 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
     """Run the study and write every table, figure and ``report.md`` into ``out``."""
     from .outputs import write_outputs
 
-    path = Path(config) if config is not None else Path("configs/paper_sim.yaml")
-    if config is None and not path.exists():
-        raise ConfigError("no study config given and configs/paper_sim.yaml is not in the current directory; "
-                          "pass --config PATH")
+    path = Path(config) if config is not None else PAPER_STUDY
     cfg = load_study_config(path)
     n = rollouts if rollouts is not None else cfg.rollouts
     if n < 1:
