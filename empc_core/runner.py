@@ -29,7 +29,22 @@ def build_component(registry: Registry, kind: str, section: str, name: str, opti
     try:
         return registry.create(kind, name, options, *args)
     except ValidationError as exc:
+        if all(not _given(options, err["loc"]) for err in exc.errors()):  # nothing of it is the user's
+            source = f"plugin {entry.plugin!r} (its packaged defaults, not your config: tell the plugin's authors)"
         raise ConfigError(format_validation_error(exc, source, f"{section}.options.", entry.options_model)) from None
+
+
+def _given(options: Any, loc: tuple) -> bool:
+    """Whether the key path ``loc`` of a validation error is in the user's ``options``."""
+    node = options
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            return False
+    return True
 
 
 def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry | None = None,

@@ -129,3 +129,41 @@ def test_empc_run_reports_a_contract_error_with_exit_1_and_keeps_the_log(run, tm
     assert err.startswith("error: the run stopped: domain 'flawed' (plugin 'acme-robots'): execute returned NoneType")
     assert f"the session up to here is in {log}" in err and "Traceback" not in err
     assert '"event": "motion"' in log.read_text(encoding="utf-8")
+
+
+def test_an_invalid_packaged_default_is_blamed_on_the_plugin_not_the_user(tmp_path, monkeypatch):
+    from pydantic import Field
+
+    from empc_core.defaults import DefaultedOptions, _parsed_package, package_yaml
+    from empc_core.errors import ConfigError
+
+    class Options(DefaultedOptions):
+        speed: float = Field(gt=0)
+
+        @classmethod
+        def defaults(cls):
+            return {"speed": -1.0}  # the plugin's own mistake
+
+    def factory(options, context):
+        return Flawed(options, context)
+
+    factory.Options = Options
+    get_registry().add("domain", "shipped", factory, "acme-robots")
+    try:
+        with pytest.raises(ConfigError) as err:
+            build_session(parse_run_config({"domain": {"name": "shipped"}}))
+        assert str(err.value).startswith("plugin 'acme-robots' (its packaged defaults, not your config: tell the "
+                                         "plugin's authors): domain.options.speed: Input should be greater than 0")
+        with pytest.raises(ConfigError) as err:  # the user's own bad value is the user's
+            build_session(parse_run_config({"domain": {"name": "shipped", "options": {"speed": -2}}}), "run.yaml")
+        assert str(err.value).startswith("run.yaml: domain.options.speed: Input should be greater than 0")
+    finally:
+        reset_registry()
+    package = tmp_path / "acme_pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("", encoding="utf-8")
+    (package / "defaults.yaml").write_text("speed: [1, 2\n", encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    _parsed_package.cache_clear()
+    with pytest.raises(ConfigError, match=r"^acme_pkg/defaults.yaml \(a file the plugin ships, not your config"):
+        package_yaml("acme_pkg")

@@ -10,6 +10,8 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, model_validator
 
+from ..errors import ConfigError
+
 __all__ = ["load_defaults", "deep_merge", "package_yaml", "DefaultedOptions"]
 
 
@@ -36,7 +38,16 @@ def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]
 
 @lru_cache(maxsize=None)
 def _parsed_package(package: str, name: str) -> dict[str, Any]:
-    return yaml.safe_load(files(package).joinpath(name).read_text(encoding="utf-8")) or {}
+    where = f"{package}/{name} (a file the plugin ships, not your config: tell the plugin's authors)"
+    try:
+        data = yaml.safe_load(files(package).joinpath(name).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{where}: cannot read: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where}: invalid YAML: {exc}") from None
+    if data is not None and not isinstance(data, dict):
+        raise ConfigError(f"{where}: the top level must be a mapping of keys, got {type(data).__name__}")
+    return data or {}
 
 
 def package_yaml(package: str, name: str = "defaults.yaml") -> dict[str, Any]:
