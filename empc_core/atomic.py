@@ -9,7 +9,10 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
-__all__ = ["write_text_atomic", "write_bytes_atomic", "write_csv_atomic"]
+__all__ = ["write_text_atomic", "write_bytes_atomic", "write_csv_atomic", "MANIFEST", "begin_outputs",
+           "finish_outputs"]
+
+MANIFEST = "MANIFEST.json"
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
@@ -47,3 +50,27 @@ def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Seq
     for row in rows:
         w.writerow(["" if v is None else (f"{v:.6f}" if isinstance(v, float) else v) for v in row])
     write_text_atomic(path, buf.getvalue())
+
+
+def begin_outputs(out: str | Path) -> Path:
+    """Start writing a folder of results: create it and remove its ``MANIFEST.json``, so that
+    until :func:`finish_outputs` the folder does not look complete (an older complete run's
+    files may still be there, or a killed run's half)."""
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / MANIFEST).unlink(missing_ok=True)
+    return folder
+
+
+def finish_outputs(out: str | Path, command: str, files: Iterable[str]) -> None:
+    """Write ``MANIFEST.json`` last: the command, when it finished, and each file with its
+    SHA-256. A folder of results is complete when, and only when, it has one."""
+    import hashlib
+    import json
+    import time
+
+    folder = Path(out)
+    listing = {name: hashlib.sha256((folder / name).read_bytes()).hexdigest() for name in sorted(files)}
+    manifest = {"complete": True, "command": command,
+                "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": listing}
+    write_text_atomic(folder / MANIFEST, json.dumps(manifest, indent=2) + "\n")

@@ -105,3 +105,31 @@ def test_compare_works_from_any_directory_with_the_packaged_study(tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "cmp" / "compare.csv").read_text(encoding="utf-8").startswith("g_des,method,")
+
+
+def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
+    import json
+    import signal
+    import time
+
+    out = tmp_path / "study"
+    args = [sys.executable, "-m", "empc_core.cli", "reproduce", "--out", str(out), "--rollouts", "1", "--no-progress"]
+    assert subprocess.run(args, cwd=tmp_path, capture_output=True, timeout=600).returncode == 0
+    manifest = json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))
+    assert manifest["complete"] and "table1.csv" in manifest["files"] and "report.md" in manifest["files"]
+    for name, digest in manifest["files"].items():
+        import hashlib
+
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == digest, name
+    # A second run killed while it writes its results: the old manifest is gone from the start.
+    proc = subprocess.Popen(args[:-1] + ["--rollouts", "2"], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while (out / "MANIFEST.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(60)
+    if proc.returncode == -signal.SIGKILL:
+        assert not (out / "MANIFEST.json").exists()
+    else:  # it finished before the kill: then it is complete, with a manifest of its own
+        assert json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))["command"].endswith("--rollouts 2")

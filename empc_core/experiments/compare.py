@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..atomic import write_csv_atomic, write_text_atomic
+from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
 from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
@@ -61,7 +61,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
         for m in methods:
             p = None if m == "EMPC" else mann_whitney(ref, res.satisfaction(m, g))
             rows.append([g, m, *metric_row(res.pooled(m, g)), p])
-    out.mkdir(parents=True, exist_ok=True)
+    begin_outputs(out)
     write_csv_atomic(out / "compare.csv", header, rows)
     domain = run.get("domain", {}).get("name", "?")
     lines = [f"# E-MPC against the baselines on `{domain}`", "",
@@ -87,4 +87,5 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
             verdict = "E-MPC's advantage " + ("holds" if sat["EMPC"] > sat[best] else "does not hold")
         lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
+    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}", ["compare.csv", "compare.md"])
     return rows

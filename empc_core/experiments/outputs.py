@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..atomic import write_csv_atomic
+from ..atomic import begin_outputs, finish_outputs, write_csv_atomic
 from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
 
 __all__ = ["tables", "write_outputs"]
@@ -62,10 +63,14 @@ def write_outputs(cfg, raw: dict[tuple, np.ndarray], out: Path, rollouts: int, e
     tuned = {m: spec.tune.values for m, spec in cfg.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)
     tabs = tables(cfg, res)
-    out.mkdir(parents=True, exist_ok=True)
+    begin_outputs(out)
+    started = time.time() - 1.0  # mtime resolution
     for name, (header, rows) in tabs.items():
         write_csv_atomic(out / f"{name}.csv", header, rows)
     draw_all(cfg, tabs, out)
     write_report(cfg, res, tabs, out, rollouts=rollouts, elapsed_s=elapsed_s, workers=workers,
                  config_path=config_path)
+    written = [p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")
+               and p.suffix in (".csv", ".png", ".md") and p.stat().st_mtime >= started]
+    finish_outputs(out, f"empc reproduce --config {config_path} --rollouts {rollouts}", written)
     return tabs
