@@ -98,7 +98,10 @@ def check_finite(data: Any, source: str, path: str = "") -> None:
 
 def load_yaml_text(text: str, source: str) -> Any:
     """The YAML document in ``text`` under the rules of this module (``source`` names it in errors)."""
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)
+    except yaml.YAMLError as exc:  # e.g. a control character the YAML reader refuses
+        raise ConfigError(f"{source}: invalid YAML: {exc}") from None
     try:
         try:
             root = loader.get_single_node()
