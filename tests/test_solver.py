@@ -418,3 +418,72 @@ def test_all_sequences_are_every_action_sequence_in_lexicographic_order():
     assert seqs.dtype == np.intp
     assert enumeration.all_sequences(problem, 3, 6).tolist() == seqs[3:6].tolist()
     assert enumeration.all_sequences(problem, stop=2).tolist() == seqs[:2].tolist()
+
+
+def test_the_search_counts_by_hand_on_a_one_step_problem():
+    # one step, three feasible actions: three nodes, and the last level is never pruned
+    problem = hand_problem(tau_w=0.5)
+    sol = branch_and_bound(problem)
+    assert (sol.nodes, sol.bounded, sol.dominated) == (3, 0, 0)
+    # two of the three actions feasible
+    allowed = np.array([[False, True, True]])
+    sol = branch_and_bound(MPCProblem(**{**valid_kwargs(), "loads": np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
+                                         "impacts": np.array([0.0, 0.5, 1.0]), "allowed": allowed}))
+    assert (sol.nodes, sol.bounded, sol.dominated) == (2, 0, 0)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_steps_where_no_query_is_allowed_yet(solver):
+    # the bound's engagement interval has no upper end until a query can be asked
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        problem = random_problem(rng, n_actions=3, horizon=7)
+        allowed = problem.allowed.copy()
+        allowed[:2] = [True, False, False]
+        problem = MPCProblem(**{f: getattr(problem, f) for f in (
+            "loads", "impacts", "g_tk", "age", "step_decay", "kernel", "bias", "history", "g_des", "tau_w",
+            "w_engagement", "lambda_w")}, allowed=allowed)
+        check_optimal(problem, SOLVERS[solver](problem), brute_force(problem))
+
+
+def test_enumeration_compiles_problems_of_at_most_4096_sequences(monkeypatch):
+    calls = []
+    real = enumeration._compiled
+
+    def spy(*args):
+        calls.append(args)
+        return real(*args)
+
+    monkeypatch.setattr(enumeration, "_compiled", spy)
+    rng = np.random.default_rng(4)
+    exactly = random_problem(rng, n_actions=4, horizon=6)  # 4^6 = 4096
+    above = random_problem(rng, n_actions=5, horizon=6)    # 5^6 = 15625
+    for problem, compiled in ((exactly, 1), (above, 0)):
+        calls.clear()
+        sol = enumeration.enumerate_solve(problem)
+        assert len(calls) == compiled
+        calls.clear()
+        assert enumeration.enumerate_solve(problem, compile_small=False).sequence == sol.sequence
+        assert calls == []  # compile_small=False never compiles
+
+
+def test_derived_arrays_are_computed_once_and_read_only():
+    p = MPCProblem(**valid_kwargs())
+    for method in (p.lag_contributions, p.history_workload):
+        first = method()
+        assert method() is first
+        with pytest.raises(ValueError):
+            first.flat[0] = 1.0
+
+
+def test_evaluate_accepts_sequences_as_any_integral_array():
+    p = MPCProblem(**valid_kwargs())
+    as_int = evaluate(p, np.array([[0, 1], [1, 1]])).cost
+    np.testing.assert_array_equal(evaluate(p, np.array([[0.0, 1.0], [1.0, 1.0]])).cost, as_int)
+    np.testing.assert_array_equal(evaluate(p, [[0, 1], [1, 1]]).cost, as_int)
+
+
+def test_chunked_enumeration_reports_every_sequence_as_a_node(monkeypatch):
+    monkeypatch.setattr(enumeration, "_SMALL", 0)
+    problem = random_problem(np.random.default_rng(2), n_actions=3, horizon=4)
+    assert enumeration.enumerate_solve(problem).nodes == 81
