@@ -487,3 +487,10 @@ def test_chunked_enumeration_reports_every_sequence_as_a_node(monkeypatch):
     monkeypatch.setattr(enumeration, "_SMALL", 0)
     problem = random_problem(np.random.default_rng(2), n_actions=3, horizon=4)
     assert enumeration.enumerate_solve(problem).nodes == 81
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_tie_of_exactly_two_goes_to_the_query_adding_least_workload(solver):
+    # one forced step, two queries, every cost 0: the easy one (listed second) adds less
+    sol = SOLVERS[solver](tie_problem([[False, True, True]], loads=((0, 0), (2, 2), (1, 1)), impacts=(0.0, 1.0, 0.5)))
+    assert sol.sequence == (2,)
