@@ -18,12 +18,17 @@ from a random configuration inside the limits.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .chain import KinematicChain, _check_pose, _frozen, _rotvec9
+from .rotations import _rotvec9, check_pose as _check_pose, frozen as _frozen
+
+if TYPE_CHECKING:
+    from .chain import KinematicChain
 
 __all__ = ["IKResult", "solve_ik"]
 
