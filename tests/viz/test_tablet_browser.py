@@ -180,18 +180,30 @@ def test_a_double_tap_answers_only_one_question(served, chromium):
 
 
 def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromium):
-    s = served({"lock_ms": 1500}).start()
-    page = tablet_page(chromium, s.url, "tablet")
-    # Record, in the page, when question 1 appears and when its first answer button unlocks.
-    page.evaluate("""() => { window.lockSeen = null; const tick = () => {
-        const t = document.getElementById('q-title').textContent;
-        const b = document.querySelector('#q-controls button');
-        if (t.startsWith('Question 1') && b && window.appeared === undefined) window.appeared = performance.now();
-        if (window.appeared !== undefined && b && !b.disabled) { window.unlocked = performance.now(); return; }
-        requestAnimationFrame(tick); }; requestAnimationFrame(tick); }""")
+    s = served({"lock_ms": 1500})
+    page = tablet_page(chromium, s.url, "tablet", shows="Waiting for the robot to start")
+    # In the page: when question 1 is built (a MutationObserver runs right after the page builds
+    # it, and the lock starts there) and when its first answer button is first seen enabled.
+    page.evaluate("""() => {
+        const title = document.getElementById('q-title');
+        new MutationObserver(() => {
+            if (window.appeared === undefined && title.textContent.startsWith('Question 1')) {
+                window.appeared = performance.now();
+                window.lockedAtFirst = document.querySelector('#q-controls button').disabled;
+            }
+        }).observe(document.body, {subtree: true, childList: true, characterData: true});
+        const tick = () => {
+            const b = document.querySelector('#q-controls button');
+            if (window.appeared !== undefined && b && !b.disabled) { window.unlocked = performance.now(); return; }
+            requestAnimationFrame(tick);
+        };
+        requestAnimationFrame(tick);
+    }""")
+    s.start()
     page.wait_for_function("() => window.unlocked !== undefined", timeout=15_000)
-    held = page.evaluate("window.unlocked - window.appeared")
-    assert held >= 1400  # ms; the page was locked at least the configured 1500 ms (one frame's slack)
+    assert page.evaluate("() => window.lockedAtFirst") is True
+    held = page.evaluate("() => window.unlocked - window.appeared")
+    assert held >= 1490  # ms: locked at least the configured 1500 ms (timer slack below 10 ms)
     page.get_by_role("button", name="Green").tap()
     wait_for(lambda: len(s.events("answer")) == 1, what="the answer")
 
