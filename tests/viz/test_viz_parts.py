@@ -210,21 +210,32 @@ def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
     assert bad.returncode == 2 and "the log holds sessions 1 to 1" in bad.stderr
 
 
-def test_scene_objects_are_drawn_and_a_bad_one_is_refused():
+def test_scene_objects_are_drawn_as_given_and_a_bad_one_is_refused():
     from empc_core.viz.monitor import add_scene_object
-    from empc_core.viz.server import start_server
 
-    server = start_server("127.0.0.1", 0, "scene test")
-    try:
-        scene = server.scene
-        add_scene_object(scene, "/s/plate", {"shape": "cylinder", "radius": 0.13, "height": 0.01,
-                                              "position": [0.45, 0, 0.015], "color": [245, 245, 240]})
-        add_scene_object(scene, "/s/bean", {"shape": "box", "dimensions": [0.06, 0.01, 0.02], "yaw": 0.5,
-                                             "position": [0.4, 0.05, 0.03]})
-        add_scene_object(scene, "/s/grape", {"shape": "sphere", "radius": 0.01, "position": [0.5, 0, 0.03]})
-        with pytest.raises(ValueError, match="'cone' is not one of box, cylinder, sphere"):
-            add_scene_object(scene, "/s/x", {"shape": "cone", "position": [0, 0, 0]})
-        with pytest.raises(KeyError):
-            add_scene_object(scene, "/s/y", {"shape": "box", "position": [0, 0, 0]})
-    finally:
-        server.stop()
+    class Scene:  # records what the monitor asks viser's scene to draw
+        def __init__(self):
+            self.calls = []
+
+        def __getattr__(self, method):
+            return lambda name, **kw: self.calls.append((method, name, kw))
+
+    scene = Scene()
+    add_scene_object(scene, "/s/plate", {"shape": "cylinder", "radius": 0.13, "height": 0.01,
+                                          "position": [0.45, 0, 0.015], "color": [245, 245, 240]})
+    add_scene_object(scene, "/s/bean", {"shape": "box", "dimensions": [0.06, 0.01, 0.02], "yaw": 0.5,
+                                         "position": [0.4, 0.05, 0.03]})
+    add_scene_object(scene, "/s/grape", {"shape": "sphere", "radius": 0.01, "position": [0.5, 0, 0.03]})
+    (m1, n1, plate), (m2, n2, bean), (m3, n3, grape) = scene.calls
+    assert (m1, n1) == ("add_cylinder", "/s/plate") and plate["radius"] == 0.13 and plate["height"] == 0.01
+    assert plate["position"] == (0.45, 0.0, 0.015) and plate["color"] == (245, 245, 240)
+    assert plate["wxyz"] == pytest.approx((1.0, 0.0, 0.0, 0.0))
+    assert (m2, n2) == ("add_box", "/s/bean") and bean["dimensions"] == (0.06, 0.01, 0.02)
+    assert bean["wxyz"] == pytest.approx((np.cos(0.25), 0.0, 0.0, np.sin(0.25)))  # yaw 0.5 rad about z
+    assert bean["color"] == (200, 200, 200)  # the default grey
+    assert (m3, n3) == ("add_icosphere", "/s/grape") and grape["radius"] == 0.01
+    with pytest.raises(ValueError, match="'cone' is not one of box, cylinder, sphere"):
+        add_scene_object(scene, "/s/x", {"shape": "cone", "position": [0, 0, 0]})
+    with pytest.raises(KeyError):
+        add_scene_object(scene, "/s/y", {"shape": "box", "position": [0, 0, 0]})  # no dimensions
+    assert len(scene.calls) == 3
