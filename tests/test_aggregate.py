@@ -316,3 +316,16 @@ def test_study_jobs_cover_the_grid_once_per_method_and_sweep():
     assert a2.run["user"]["impacts"] == {"draw_points": 1.0, "shape_mcq": 0.5}
     a3 = next(j for j in jobs if j.key[0] == ("A3", 0.01))
     assert a3.run["engagement"] == {"lambda_g": 0.01}
+
+
+def test_a_study_without_the_ablations_reports_only_the_claims_it_can_check(tmp_path):
+    data = yaml.safe_load(study_file(tmp_path).read_text())
+    data["methods"] = {"EMPC": {"policy": "never_query"}, "Always": {"policy": "always_query"}}
+    data["fig4a"], data["fig4b"] = ["EMPC", "Always"], ["EMPC", "Always"]
+    data["appendix"]["query_impact"]["method"] = "Always"
+    path = tmp_path / "two_methods.yaml"
+    path.write_text(yaml.safe_dump(data))
+    run_study(path, tmp_path / "out", progress=False)
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "E-MPC has the highest Satisfaction of all methods at g_des = 0.2" in report
+    assert "NoWorkloadCst exceeds" not in report and "NoEngagementTrack tracks" not in report

@@ -34,7 +34,9 @@ def claims(cfg, res: StudyResults, tabs) -> list[tuple[str, bool, str]]:
     alpha = cfg.significance_level
     g_values = cfg.grid.g_des
     methods = list(cfg.methods)
-    for g in g_values:
+    if "EMPC" not in methods:  # every claim is about E-MPC: a study without it makes none
+        return out
+    for g in g_values if len(methods) > 1 else ():
         means = {m: float(res.satisfaction(m, g).mean()) for m in methods}
         other = max((m for m in methods if m != "EMPC"), key=means.get)
         tied = abs(means[other] - means["EMPC"]) <= 1e-12
@@ -45,10 +47,12 @@ def claims(cfg, res: StudyResults, tabs) -> list[tuple[str, bool, str]]:
     h, rows = tabs["table1"]
     cell = {(r[0], r[1]): dict(zip(h, r)) for r in rows}
     g_hi = max(g_values)
-    comp = cell[(g_hi, "NoWorkloadCst")]["workload_compliance_mean"]
-    out.append((f"NoWorkloadCst exceeds tau_w about half the time at g_des = {g_hi} (Table I cell)",
-                abs(comp - 0.5) <= cfg.table1_tolerance, f"compliance {comp:.3f}"))
-    for g in g_values:
+    if "NoWorkloadCst" in methods:
+        comp = cell[(g_hi, "NoWorkloadCst")]["workload_compliance_mean"]
+        out.append((f"NoWorkloadCst exceeds tau_w about half the time at g_des = {g_hi} (Table I cell)",
+                    abs(comp - 0.5) <= cfg.table1_tolerance, f"compliance {comp:.3f}"))
+    ablations = {"NoWorkloadCst", "NoEngagementTrack"} <= set(methods)
+    for g in g_values if ablations else ():  # the claim compares E-MPC with both ablations
         acc = {m: cell[(g, m)]["engagement_acc_mean"] for m in ("EMPC", "NoWorkloadCst", "NoEngagementTrack")}
         out.append((f"NoEngagementTrack tracks engagement worst of E-MPC and its two ablations at g_des = {g}",
                     min(acc, key=acc.get) == "NoEngagementTrack",
