@@ -30,7 +30,7 @@ bench: $(STAMP)
 # the aggregation and the session, in a copy of the working tree (build/mutate); see
 # docs/testing.md. Extra mutmut arguments, e.g. one module: make mutate MUTMUT_ARGS='empc_core.session*'
 mutate: $(STAMP)
-	$(VENV)/bin/pip install --quiet mutmut
+	$(VENV)/bin/pip install --quiet 'mutmut>=3.2'
 	mkdir -p build/mutate
 	git ls-files -co --exclude-standard -z | tar --null --ignore-failed-read -T - -cf - 2>/dev/null | tar -xf - -C build/mutate
 	cp mutmut.cfg build/mutate/setup.cfg
