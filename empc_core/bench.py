@@ -6,6 +6,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import sys
+
 import numpy as np
 
 from .control.enumeration import enumerate_solve
@@ -75,7 +77,7 @@ def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, p
     plan += [(a, l, "general", instances) for a, l in _SMALL_SIZES]
     rows = []
     for a, l, kernel, n in plan:
-        if progress:
-            print(f"|A|={a} L={l} kernel={kernel}: {n} instances ...", flush=True)
+        if progress:  # on stderr, so that --json output stays clean
+            print(f"bench: |A|={a} L={l} kernel={kernel}: {n} instances ...", file=sys.stderr, flush=True)
         rows.append(_row(a, l, kernel, n, rng))
     return rows

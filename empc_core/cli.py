@@ -99,11 +99,17 @@ _METRIC_NAMES = {"skill_success": "Skill Success", "engagement_acc": "Engagement
                  "workload_compliance": "Workload Compliance", "satisfaction": "Satisfaction"}
 
 
+_METRIC_MEANINGS = {"skill_success": "steps that succeeded within the retries",
+                    "engagement_acc": "1 - RMS(g_t - g_des): engagement on target",
+                    "workload_compliance": "steps with workload w_t <= tau_w",
+                    "satisfaction": "mean over steps of 1 - |g_t - g_des|, 0 where w_t > tau_w or the step failed"}
+
+
 def _print_metrics(metrics: dict) -> None:
     """The four metrics, each a fraction in [0, 1] (higher is better), as ``run`` and ``replay`` show them."""
     print("\nmetrics (fractions in [0, 1], higher is better)")
     for key, value in metrics.items():
-        print(f"  {_METRIC_NAMES.get(key, key):<20} {float(value):.3f}")
+        print(f"  {_METRIC_NAMES.get(key, key):<20} {float(value):.3f}   {_METRIC_MEANINGS.get(key, '')}")
 
 
 def _culprit(exc: BaseException) -> str:
@@ -175,7 +181,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
     rows = run_bench(instances=args.instances, large_instances=args.large_instances, seed=args.seed,
-                     progress=not args.json)
+                     progress=True)
     if args.json:
         print(json.dumps(rows))
     else:
@@ -187,16 +193,23 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.study import run_study
 
-    run_study(config=args.config, out=Path(args.out), rollouts=args.rollouts, workers=args.workers,
+    from .experiments.report import claims_summary
+
+    out = Path(args.out)
+    run_study(config=args.config, out=out, rollouts=args.rollouts, workers=args.workers,
               progress=not args.no_progress)
+    print(f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json")
+    print(claims_summary(out / "report.md"))
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import run_compare
 
-    run_compare(args.config, Path(args.out), study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
+    out = Path(args.out)
+    run_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
                 workers=args.workers, progress=not args.no_progress)
+    print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
     return 0
 
 

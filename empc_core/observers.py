@@ -74,6 +74,12 @@ class JsonlLog:
         self._fh.close()
 
 
+def _fit(text: str, width: int) -> str:
+    """``text`` in exactly ``width`` columns: padded, or cut with an ellipsis."""
+    text = str(text)
+    return f"{text:<{width}}" if len(text) <= width else text[: width - 1] + "…"
+
+
 class StepTable:
     """Prints one row per attempt and per step as the run goes."""
 
@@ -93,8 +99,9 @@ class StepTable:
             self._pending = event
         elif kind == "attempt":
             d = self._pending
-            print(f"{event['t']:>3} {event['attempt']:>3} {event['skill']:<10} {d.get('confidence', float('nan')):>5.2f} "
-                  f"{d.get('query') or '-':<14} {str(d.get('forced', False)):<6} {'yes' if event['success'] else 'no':<3}"
+            print(f"{event['t']:>3} {event['attempt']:>3} {_fit(event['skill'], 10)} {d.get('confidence', float('nan')):>5.2f} "
+                  f"{_fit(d.get('query') or '-', 14)} {'yes' if d.get('forced') else 'no':<6} "
+                  f"{'yes' if event['success'] else 'no':<3}"
                   + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
         elif kind == "step_end":
             print(f"{'':>3} {'':>3} {'step end':<10} {'':>5} {'':<14} {'':<6} {'':<3} {event['engagement']:>6.3f} "

@@ -133,3 +133,21 @@ def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
         assert not (out / "MANIFEST.json").exists()
     else:  # it finished before the kill: then it is complete, with a manifest of its own
         assert json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))["command"].endswith("--rollouts 2")
+
+
+def test_what_the_commands_print_reads_plainly(tmp_path):
+    import json
+
+    bench = empc("bench", "--json", "--instances", "2", "--large-instances", "1")
+    assert bench.returncode == 0 and isinstance(json.loads(bench.stdout), list)  # stdout is the JSON alone
+    assert "bench: |A|=" in bench.stderr  # progress on stderr
+    run = empc("run", "configs/feeding.yaml")
+    assert "False" not in run.stdout and "True" not in run.stdout
+    rows = [line for line in run.stdout.splitlines() if line[:3].strip().isdigit()]
+    assert rows and len({line.index(" yes ") if " yes " in line[:60] else -1 for line in rows} - {-1}) >= 1
+    assert "steps with workload w_t <= tau_w" in run.stdout
+    out = tmp_path / "study"
+    reproduce = empc("reproduce", "--out", str(out), "--rollouts", "1", "--no-progress")
+    assert reproduce.returncode == 0, reproduce.stderr
+    assert f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json" in reproduce.stdout
+    assert "the paper's claims: " in reproduce.stdout and " of 16 hold" in reproduce.stdout  # 1 rollout: some may not

@@ -49,7 +49,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts)
     t0 = time.perf_counter()
-    raw = dict(run_jobs(jobs, workers=workers, progress=progress))
+    raw = dict(run_jobs(jobs, workers=workers, progress=progress, desc=f"compare: conditions × {rollouts} rollouts"))
     elapsed = time.perf_counter() - t0
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)

@@ -156,3 +156,14 @@ def write_report(cfg, res: StudyResults, tabs, out: Path, rollouts: int, elapsed
         "",
     ]
     write_text_atomic(out / "report.md", "\n".join(parts))
+
+
+def claims_summary(report: Path) -> str:
+    """One line on the claims' verdict in ``report`` (a ``report.md``): how many hold, which do not."""
+    text = Path(report).read_text(encoding="utf-8")
+    section = text.split("## The paper's claims", 1)[-1].split("\n## ", 1)[0]
+    rows = [line.strip("| ").split(" | ") for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| claim |")]
+    failed = [cells[0] for cells in rows if len(cells) > 1 and cells[1].strip("*") != "yes"]
+    summary = f"the paper's claims: {len(rows) - len(failed)} of {len(rows)} hold"
+    return summary + ("" if not failed else "; do not hold: " + "; ".join(failed))

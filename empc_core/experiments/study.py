@@ -183,13 +183,15 @@ def _run_job(job: Job) -> tuple[tuple, np.ndarray]:
     return job.key, out
 
 
-def run_jobs(jobs: list[Job], workers: int = 1, progress: bool = False) -> Iterator[tuple[tuple, np.ndarray]]:
-    """Run ``jobs`` in this process or in ``workers`` processes, yielding results as they come."""
+def run_jobs(jobs: list[Job], workers: int = 1, progress: bool = False,
+             desc: str = "conditions run") -> Iterator[tuple[tuple, np.ndarray]]:
+    """Run ``jobs`` in this process or in ``workers`` processes, yielding results as they come;
+    ``progress`` shows a bar (on stderr) labelled ``desc``."""
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), unit="cond", desc="reproduce", smoothing=0.05)
+        bar = tqdm(total=len(jobs), unit="cond", desc=desc, smoothing=0.05)
     try:
         if workers <= 1:
             for job in jobs:
@@ -229,7 +231,8 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
     aliases = {keys[0]: keys for keys in same.values()}
     t0 = time.perf_counter()
     results = {}
-    for key, values in run_jobs(unique, workers=workers, progress=progress):
+    for key, values in run_jobs(unique, workers=workers, progress=progress,
+                                desc=f"reproduce: conditions × {n} rollouts"):
         for alias in aliases[key]:
             results[alias] = values
     elapsed = time.perf_counter() - t0
