@@ -171,7 +171,18 @@ def _cmd_plugins(args: argparse.Namespace) -> int:
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .planning import plan_from_json
 
-    text = sys.stdin.read() if args.state == "-" else Path(args.state).read_text(encoding="utf-8")
+    if args.state == "-":
+        text = sys.stdin.read()
+    else:
+        path = Path(args.state)
+        if path.is_dir():
+            raise EmpcError(f"{path}: is a directory; give a JSON file (or - for stdin)")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise EmpcError(f"{path}: cannot read: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise EmpcError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
     out = plan_from_json(text, source="<stdin>" if args.state == "-" else args.state)
     print(json.dumps(out, indent=None if args.compact else 2))
     return 0

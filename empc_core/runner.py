@@ -29,7 +29,12 @@ def build_component(registry: Registry, kind: str, section: str, name: str, opti
     try:
         return registry.create(kind, name, options, *args)
     except ValidationError as exc:
-        if all(not _given(options, err["loc"]) for err in exc.errors()):  # nothing of it is the user's
+        from .defaults import DefaultedOptions
+
+        model = entry.options_model
+        packaged = isinstance(model, type) and issubclass(model, DefaultedOptions)
+        if packaged and all(err["type"] != "missing" and not _given(options, err["loc"]) for err in exc.errors()):
+            # every refused value came from the plugin's packaged defaults, none from the user
             source = f"plugin {entry.plugin!r} (its packaged defaults, not your config: tell the plugin's authors)"
         raise ConfigError(format_validation_error(exc, source, f"{section}.options.", entry.options_model)) from None
 
