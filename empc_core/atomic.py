@@ -56,9 +56,17 @@ def begin_outputs(out: str | Path) -> Path:
     """Start writing a folder of results: create it and remove its ``MANIFEST.json``, so that
     until :func:`finish_outputs` the folder does not look complete (an older complete run's
     files may still be there, or a killed run's half)."""
+    from .errors import ConfigError
+
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / MANIFEST).unlink(missing_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / MANIFEST).unlink(missing_ok=True)
+        probe = folder / f".{MANIFEST}.probe"
+        probe.write_bytes(b"")  # a read-only folder or a full disk is found now, not after the work
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"{folder}: cannot write results here: {exc.strerror}; choose another --out") from None
     return folder
 
 

@@ -50,7 +50,12 @@ class JsonlLog:
             from .errors import ConfigError
 
             raise ConfigError(f"{path}: is a directory; --log takes a file to append the session to")
-        self._fh = open(path, "a+b")
+        try:
+            self._fh = open(path, "a+b")
+        except OSError as exc:
+            from .errors import ConfigError
+
+            raise ConfigError(f"{path}: cannot open the log to append to it: {exc.strerror}") from None
         self._fh.seek(0, os.SEEK_END)
         if self._fh.tell() > 0:  # a log cut mid-line (power loss, a full disk): start on a line of its own
             self._fh.seek(-1, os.SEEK_END)
@@ -59,6 +64,8 @@ class JsonlLog:
             if last != b"\n":
                 self._fh.write(b"\n")
         self.run_id = ""
+        self.path = path
+        self._failed = False
 
     def on_event(self, event: dict[str, Any]) -> None:
         """Append ``event`` with the run's id (new at every ``session_start``) and the time it
@@ -66,12 +73,23 @@ class JsonlLog:
         if event.get("event") == "session_start" or not self.run_id:
             self.run_id = uuid.uuid4().hex[:12]
         line = to_json({**event, "run_id": self.run_id, "logged_at": round(time.time(), 3)})
-        self._fh.write((line + "\n").encode("utf-8"))
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        try:
+            self._fh.write((line + "\n").encode("utf-8"))
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:
+            from .errors import EmpcError
+
+            self._failed = True
+            raise EmpcError(f"{self.path}: cannot write the log: {exc.strerror}; the run stopped here, and every "
+                            "line before this one is complete") from None
 
     def close(self) -> None:
-        self._fh.close()
+        try:
+            self._fh.close()
+        except OSError:
+            if not self._failed:  # a failure already reported needs no second report
+                raise
 
 
 def _fit(text: str, width: int) -> str:

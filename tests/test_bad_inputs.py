@@ -200,6 +200,11 @@ def test_run_refuses_a_file_it_cannot_use(tmp_path, make, fragment):
     (["compare", "{ROOT}/configs/feeding.yaml", "--out", "{d}/o", "--tau-w", "-1"], "argument --tau-w: -1 is not allowed"),
     (["replay", "{d}/one.jsonl", "--ui", "--port", "-1"], "argument --port: -1 is not allowed"),
     (["frobnicate"], "invalid choice: 'frobnicate'"),
+    (["run", "{ROOT}/configs/feeding.yaml", "--quiet", "--log", "/dev/full"],
+     "/dev/full: cannot write the log: No space left on device"),
+    (["run", "{ROOT}/configs/feeding.yaml", "--quiet", "--log", "{d}/one.jsonl/x.jsonl"], "one.jsonl/x.jsonl"),
+    (["reproduce", "--out", "/dev/full/study", "--rollouts", "1"], "cannot write results here: Not a directory"),
+    (["compare", "{ROOT}/configs/feeding.yaml", "--out", "{d}/one.jsonl/cmp"], "cannot write results here"),
 ])
 def test_every_command_refuses_what_it_cannot_use(tmp_path, args, fragment):
     (tmp_path / "junk.jsonl").write_text("not json\n[\n", encoding="utf-8")

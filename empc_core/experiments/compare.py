@@ -45,6 +45,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     run = read_yaml(config)
     parse_run_config(run, str(config))  # fail early, naming the file
     study = load_study_config(PAPER_STUDY if study_path is None else study_path)
+    begin_outputs(out)  # before any work: an unwritable --out is said at once
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts)

@@ -214,8 +214,11 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
     """Run the study and write every table, figure and ``report.md`` into ``out``."""
     from .outputs import write_outputs
 
+    from ..atomic import begin_outputs
+
     path = Path(config) if config is not None else PAPER_STUDY
     cfg = load_study_config(path)
+    begin_outputs(out)  # before any work: an unwritable --out is said at once
     n = rollouts if rollouts is not None else cfg.rollouts
     if n < 1:
         raise ConfigError(f"--rollouts must be ≥ 1, got {n}")
