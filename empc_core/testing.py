@@ -17,7 +17,23 @@ from typing import Any
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
 
-__all__ = ["AskAlways", "assistance_seen", "check_records"]
+__all__ = ["AskAlways", "EventRecorder", "assistance_seen", "check_records"]
+
+
+class EventRecorder:
+    """An observer that keeps every session event (``events``; ``kinds()`` their names)."""
+
+    def __init__(self) -> None:
+        self.events: list[dict[str, Any]] = []
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        self.events.append(event)
+
+    def kinds(self) -> list[str]:
+        return [e["event"] for e in self.events]
+
+    def close(self) -> None:
+        pass
 
 
 class AskAlways(Policy):

@@ -4,6 +4,7 @@ policy's own random stream follows the run's seed."""
 import numpy as np
 
 from empc_core.config import parse_run_config
+from empc_core.testing import EventRecorder as Keep
 from empc_core.runner import build_session
 
 KEYS = {  # docs/cli.md, "Events"
@@ -16,17 +17,6 @@ KEYS = {  # docs/cli.md, "Events"
     "step_end": {"t", "skill", "target", "attempts", "success", "queries", "engagement", "workload", "g_des", "tau_w"},
     "session_end": {"metrics"},
 }
-
-
-class Keep:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(event)
-
-    def close(self):
-        pass
 
 
 def session(policy="always_query", p_success=0.5, steps=6):

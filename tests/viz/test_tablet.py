@@ -27,20 +27,7 @@ from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
 from empc_core.tablet.access import exposure_warning, is_loopback, origin_ok, qr_matrix, token_ok  # noqa: E402
 from empc_core.tablet.question import check_value  # noqa: E402
 from empc_core.tablet.words import StatusWords, engagement_words, plain_name  # noqa: E402
-
-
-class Recorder:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(event)
-
-    def close(self):
-        pass
-
-    def kinds(self):
-        return [e["event"] for e in self.events]
+from empc_core.testing import EventRecorder as Recorder  # noqa: E402
 
 
 def request(kind="choice", assists=frozenset(), truth="red", fields=None, skill="poke"):
