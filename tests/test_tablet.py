@@ -13,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
+# ui_harness (the picture domain) lives with the browser tests; these tests need no browser, so
+# they sit here, where `make mutate` runs them against the session's Stop and tablet paths
+sys.path.insert(0, str(Path(__file__).resolve().parent / "viz"))
 
 from ui_harness import picture_domain, picture_session, read_log, wait_for  # noqa: E402
 
