@@ -78,6 +78,7 @@
     show("stopped", view.phase === "stopped");
     show("done", view.phase === "done");
     $("waiting-title").textContent = view.status.text;
+    if (view.phase === "done") $("done-title").textContent = view.status.text;
     $("waiting-more").textContent = view.phase === "status" ? "The robot will ask you when it needs you." : "";
     renderStop();
     renderInvolve();
@@ -193,7 +194,8 @@
   }
 
   function buildChoices(parent, choices) {
-    const list = el("div", { className: "choices" });
+    const short = choices.every(([label]) => String(label).length <= 12);
+    const list = el("div", { className: choices.length >= 4 && short ? "choices many" : "choices" });
     for (const [label, value] of choices) {
       const b = el("button", { type: "button" }, label);
       b.addEventListener("click", () => answer(value));
