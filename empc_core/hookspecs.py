@@ -42,4 +42,4 @@ class EmpcSpec:
 
     @hookspec
     def empc_register_robots(self, register):
-        """Register robot models. ``factory(**options) -> KinematicChain`` (``load_robot``)."""
+        """Register robot models. ``factory(**options) -> KinematicChain`` (``empc_core.plugins.load_robot``)."""

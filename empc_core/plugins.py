@@ -199,6 +199,12 @@ def get_registry() -> Registry:
     return _REGISTRY
 
 
+def load_robot(name: str, **options: Any) -> Any:
+    """The robot registered as ``name`` (a :class:`~empc_core.robots.KinematicChain`), built with
+    ``options``; an unknown name lists the registered robots."""
+    return get_registry().get("robot", name).factory(**options)
+
+
 def reset_registry() -> None:
     """Forget the registry so that the next ``get_registry()`` rediscovers plugins (tests, or
     after installing a plugin in the same process)."""

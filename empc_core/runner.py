@@ -79,6 +79,9 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         observers=observers + list(extra_observers or []),
         seed=cfg.seed,
     )
+    for observer in session.observers:  # a monitor draws the domain's robot: it is built by name here
+        if hasattr(observer, "robot_loader") and observer.robot_loader is None:
+            observer.robot_loader = lambda name, _reg=reg: _reg.get("robot", name).factory()
     plugin = reg.get("domain", cfg.domain.name).plugin
     session.domain_label = f"domain {cfg.domain.name!r} (plugin {plugin!r})"
     bind = getattr(responder, "bind", None)

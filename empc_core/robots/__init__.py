@@ -1,7 +1,8 @@
 """Robot models (numpy only): serial kinematic chains, inverse kinematics and trajectories.
 
-Plugins register robots through the ``empc_register_robots`` hook; ``load_robot(name)`` builds
-one by its registered name, e.g. ``load_robot(name)`` for a robot a plugin registered.
+Plugins register robots through the ``empc_register_robots`` hook;
+``empc_core.plugins.load_robot(name)`` builds one by its registered name. This package knows no
+registry: it is a floor the registry builds on (``load_robot`` here is a deprecated alias).
 """
 
 from __future__ import annotations
@@ -29,8 +30,11 @@ __all__ = [
 
 
 def load_robot(name: str, **options: Any) -> KinematicChain:
-    """The robot registered as ``name``, built with ``options``; an unknown name lists the
-    registered robots."""
-    from ..plugins import get_registry
+    """Deprecated alias of :func:`empc_core.plugins.load_robot` (kept working)."""
+    import warnings
 
-    return get_registry().get("robot", name).factory(**options)
+    warnings.warn("empc_core.robots.load_robot is deprecated: use empc_core.plugins.load_robot",
+                  DeprecationWarning, stacklevel=2)
+    from ..plugins import load_robot as load  # the registry is above this package; only this alias reaches up
+
+    return load(name, **options)

@@ -56,6 +56,10 @@ class UiApp:
         self.tablet = responder if isinstance(responder, TabletResponder) else TabletResponder(TabletOptions())
         self.tablet.bind(session)
         self.monitor.bind(session.domain, control=session.control, tablet=self.tablet)
+        if self.monitor.robot_loader is None:
+            from ..plugins import load_robot  # the app is the top floor: it may ask the registry
+
+            self.monitor.robot_loader = load_robot
         self.result: SessionResult | None = None
         self.error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="empc-session", daemon=True)

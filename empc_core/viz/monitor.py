@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -118,6 +118,9 @@ class MonitorObserver:
         self._answer_shown: int | None = None
         self.bound_host: str | None = None
         self._decision_shown: Any = ()
+        # how to build the robot to draw by name (``empc_core.plugins.load_robot``), handed down by
+        # whoever builds the monitor (the runner, ``--ui``, replay): the monitor knows no registry
+        self.robot_loader: Callable[[str], Any] | None = None
         self._arm_drawn = 0.0
         self._detail_drawn = 0.0
 
@@ -483,11 +486,13 @@ class MonitorObserver:
                 log.warning("monitor: cannot draw scene object %r: %s", obj.get("name"), exc)
         if not self._robot_name:
             return
-        from ..robots import load_robot
         from .arm import ArmView
 
+        if self.robot_loader is None:  # nobody above told the monitor how to build robots
+            log.warning("monitor: cannot draw robot %r: no robot loader was given", self._robot_name)
+            return
         try:
-            chain = load_robot(self._robot_name)
+            chain = self.robot_loader(self._robot_name)
         except Exception as exc:  # the monitor still shows everything else
             log.warning("monitor: cannot draw robot %r: %s", self._robot_name, exc)
             return

@@ -79,6 +79,9 @@ class ReplayMonitor(MonitorObserver):
         super().__init__(options)
         self.events = events
         self.cuts = step_cuts(events)
+        from ..plugins import load_robot  # a replay is a command, above the registry
+
+        self.robot_loader = load_robot
         start = next((e for e in events if e.get("event") == "session_start"), {})
         if self._robot_name is None and start.get("robot"):  # the log names the robot that ran
             self._robot_name = str(start["robot"])

@@ -16,7 +16,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from empc_core.robots import IKResult, KinematicChain, TrajectoryError, load_robot
+from empc_core.plugins import load_robot
+from empc_core.robots import IKResult, KinematicChain, TrajectoryError
 from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
 
 from .options import ExecutionOptions

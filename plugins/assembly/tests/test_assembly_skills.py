@@ -3,7 +3,7 @@ import json
 import numpy as np
 
 from empc_core.domain import Answer
-from empc_core.robots import load_robot
+from empc_core.plugins import load_robot
 
 
 def _step(domain, skill, part="peg_1", seed=0):

@@ -243,7 +243,7 @@ def test_an_embodied_run_repeats_with_its_seed():
 def test_attempt_info_carries_a_display_trajectory_for_the_monitor():
     """The monitor animates ``info["trajectory"]``: strictly increasing times, 7 joints, the
     planned duration, inside the joint limits."""
-    from empc_core.robots import load_robot
+    from empc_core.plugins import load_robot
 
     events = []
 

@@ -21,7 +21,8 @@ from functools import lru_cache
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from empc_core.robots import KinematicChain, TrajectoryError, load_robot
+from empc_core.plugins import load_robot
+from empc_core.robots import KinematicChain, TrajectoryError
 from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
 
 from empc_feeding.robot import HOME as _FEEDING_HOME
