@@ -230,7 +230,7 @@ def test_an_answer_to_a_question_that_has_closed_is_refused_and_the_page_says_so
     page.goto(s.url)
     page.get_by_text("What colour is the item?").first.wait_for()
     hold["on"] = True  # the page hears nothing more: it still shows question 1 when it lapses
-    wait_for(lambda: s.tablet.last.outcome == "lapsed", what="question 1 to lapse")
+    wait_for(lambda: s.tablet.timeouts >= 1, what="question 1 to lapse")  # the next one may be open already
     page.get_by_role("button", name="Green").tap()
     hold["on"] = False  # the server's reply (and the views held back) reach the page
     for message in hold["queued"]:
