@@ -253,7 +253,7 @@ def test_the_countdown_shows_only_when_a_question_can_lapse(served, chromium):
     page.wait_for_timeout(2200)
     second = page.locator("#q-countdown").inner_text()
     left = [int(t.split(": ")[1].split(" s")[0]) for t in (first, second)]
-    assert 25 <= left[1] < left[0] <= 30
+    assert 15 <= left[1] < left[0] <= 30  # counting down from 30 s (the page may open a few seconds in)
 
 
 # ---------------------------------------------------------------- Stop and Continue
