@@ -90,3 +90,16 @@ def test_success_may_be_given_as_numbers():
     # 1.0 / 0.0 (e.g. read back from a CSV) count like True / False
     assert satisfaction(np.array([0.5, 0.5]), np.zeros(2), 0.5, 0.5, np.array([1.0, 0.0])) == pytest.approx(0.5)
     assert skill_success(np.array([1.0, 0.0, 1.0])) == pytest.approx(2 / 3)
+
+
+def test_a_workload_that_equals_the_limit_up_to_rounding_complies():
+    from empc_core.experiments.metrics import WORKLOAD_TOLERANCE, satisfaction, workload_compliance
+
+    w = 0.0
+    for _ in range(20):  # twenty loads of 0.025: 0.5 on paper, 0.5000000000000001 in floating point
+        w += 0.025
+    assert w > 0.5
+    assert workload_compliance(np.array([w, 0.5 + 1e-6, 0.4]), 0.5) == pytest.approx(2 / 3)
+    assert WORKLOAD_TOLERANCE < 1e-6  # a real excess still counts
+    s = satisfaction(np.array([0.5, 0.5]), np.array([w, 0.5 + 1e-6]), 0.5, 0.5, np.array([True, True]))
+    assert s == pytest.approx(0.5)  # the first step scores 1, the second 0

@@ -32,15 +32,25 @@ def engagement_accuracy(engagement: np.ndarray, g_des: np.ndarray) -> np.ndarray
     return 1.0 - np.sqrt(np.mean((np.asarray(engagement) - g_des) ** 2, axis=-1))
 
 
+WORKLOAD_TOLERANCE = 1e-9
+"""``w_t ≤ τ_w`` is tested as ``w_t ≤ τ_w + 1e-9``: a window of loads that sums to exactly
+``τ_w`` on paper (twenty loads of 0.025 add to 0.5000000000000001 in floating point) complies."""
+
+
+def complies(workload: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
+    """``w_t ≤ τ_w`` per step, with :data:`WORKLOAD_TOLERANCE` for floating-point sums."""
+    return np.asarray(workload) <= np.asarray(tau_w) + WORKLOAD_TOLERANCE
+
+
 def workload_compliance(workload: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
     """Fraction of steps with ``w_t ≤ τ_w``."""
-    return np.mean(np.asarray(workload) <= tau_w, axis=-1)
+    return np.mean(complies(workload, tau_w), axis=-1)
 
 
 def satisfaction(engagement, workload, g_des, tau_w, success) -> np.ndarray:
     """``mean_t s_t`` with ``s_t = 1 − |g_t − g_des|`` if ``w_t ≤ τ_w`` and step ``t``
     succeeded, else 0."""
-    ok = (np.asarray(workload) <= tau_w) & np.asarray(success, dtype=bool)
+    ok = complies(workload, tau_w) & np.asarray(success, dtype=bool)
     return np.mean(np.where(ok, 1.0 - np.abs(np.asarray(engagement) - g_des), 0.0), axis=-1)
 
 
