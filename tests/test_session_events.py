@@ -1,7 +1,6 @@
 """The session's events carry the keys docs/cli.md lists (a log reader relies on them), and the
 policy's own random stream follows the run's seed."""
 
-import numpy as np
 
 from empc_core.config import parse_run_config
 from empc_core.testing import EventRecorder as Keep

@@ -21,7 +21,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .ik import solve_ik
-from .rotations import _rotvec9, _skew, check_pose as _check_pose, frozen as _frozen, matrix_to_rotvec
+from .rotations import check_pose as _check_pose, frozen as _frozen, matrix_to_rotvec
 from .rotations import rotvec_to_matrix, rpy_to_matrix
 
 __all__ = [

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import EmpcError
-from .chain import KinematicChain, _check_pose, matrix_to_rotvec, rotvec_to_matrix
+from .chain import KinematicChain
+from .rotations import check_pose as _check_pose, matrix_to_rotvec, rotvec_to_matrix
 from .ik import solve_ik
 
 __all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cartesian_path", "display_payload"]

@@ -35,8 +35,8 @@ def origin_ok(origin: str | None, host_header: str | None) -> bool:
 
 def is_loopback(host: str) -> bool:
     """Whether binding ``host`` keeps a server on this machine alone."""
-    if host in ("localhost", ""):
-        return host == "localhost"
+    if host == "localhost":
+        return True
     try:
         return ipaddress.ip_address(host.strip("[]")).is_loopback
     except ValueError:

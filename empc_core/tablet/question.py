@@ -7,6 +7,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -106,9 +107,10 @@ class Question:
     def task_assistive(self) -> bool:
         return self.request.query.is_task_assistive(self.request.step.skill)
 
-    @property
+    @cached_property
     def image(self) -> np.ndarray | None:
-        """The picture shown (and drawn on): the request's, or a blank surface for a drawing."""
+        """The picture shown (and drawn on): the request's, or a blank surface for a drawing
+        (made once per question: every push of the view reads its size)."""
         image = as_rgb(self.request.image)
         if image is None and self.request.query.answer_kind == "points":
             image = blank_canvas()

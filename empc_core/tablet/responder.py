@@ -91,7 +91,6 @@ class TabletResponder:
         self._number = 0
         self._closed = False
         self._listeners: list[Callable[[], None]] = []
-        self._stopped_flag = False
         self._bound_host: str | None = None
 
     # -- serving ---------------------------------------------------------------------------

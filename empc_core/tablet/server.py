@@ -124,8 +124,7 @@ class TabletServer:
         self.port = sock.getsockname()[1]
         config = uvicorn.Config(self._app(), log_level="warning", ws="websockets-sansio" if _has_sansio() else "auto",
                                 lifespan="off", access_log=False, ws_ping_interval=10.0, ws_ping_timeout=10.0)
-        self._server = uvicorn.Server(config)
-        self._server.install_signal_handlers = lambda: None  # older uvicorn; newer checks the thread
+        self._server = uvicorn.Server(config)  # it installs no signal handlers off the main thread
         self._thread = threading.Thread(target=self._serve, name="empc-tablet", daemon=True)
         self._ready = threading.Event()
         self._thread.start()

@@ -16,7 +16,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside t
 
 from ui_harness import picture_domain, picture_session, read_log  # noqa: E402
 
-from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
 from empc_core.tablet.marks import blank_canvas, draw_marks  # noqa: E402

@@ -178,12 +178,6 @@ def wait_for(predicate: Callable[[], Any], timeout: float = 10.0, what: str = "c
         time.sleep(0.02)
 
 
-def canvas_point(page: Any, fx: float, fy: float) -> tuple[float, float]:
-    """The page position at fractions ``(fx, fy)`` of the 3D canvas's width and height."""
-    box = page.locator("canvas").first.bounding_box()
-    return box["x"] + fx * box["width"], box["y"] + fy * box["height"]
-
-
 def slider_input(page: Any, label: str) -> Any:
     """The number box beside the viser slider labelled ``label``."""
     slider_id = page.locator("label", has_text=label).first.get_attribute("for")
@@ -195,21 +189,6 @@ def set_slider(page: Any, label: str, value: float) -> None:
     box = slider_input(page, label)
     box.fill(str(value))
     box.press("Enter")
-
-
-def image_point(page: Any, x: float, y: float, image_shape: tuple[int, ...], fill: float = 0.9) -> tuple[float, float]:
-    """The page position of image pixel ``(x, y)`` [px] on the tablet, whose camera frames the
-    image centred and filling ``fill`` of the view along its tighter dimension."""
-    box = page.locator("canvas").first.bounding_box()
-    height, width = image_shape[:2]
-    if box["width"] / box["height"] >= width / height:
-        shown_h = fill * box["height"]
-        shown_w = shown_h * width / height
-    else:
-        shown_w = fill * box["width"]
-        shown_h = shown_w * height / width
-    return (box["x"] + box["width"] / 2 + (x / width - 0.5) * shown_w,
-            box["y"] + box["height"] / 2 + (y / height - 0.5) * shown_h)
 
 
 def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
