@@ -17,6 +17,7 @@ from .control.policy import DecisionState, Policy
 from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
+from .resume import ResumePoint
 from .run_control import RunControl
 from .streams import KeyedStream
 
@@ -156,8 +157,16 @@ class Session:
         for obs in self.observers:
             obs.on_event(event)
 
-    def run(self, seed: int | None = None) -> SessionResult:
-        """Run the task once; ``seed`` (default: the session's) seeds every random draw."""
+    def run(self, seed: int | None = None, resume: "ResumePoint | None" = None) -> SessionResult:
+        """Run the task once; ``seed`` (default: the session's) seeds every random draw.
+
+        ``resume`` (:class:`~empc_core.resume.ResumePoint`, read from the log of a run that was
+        cut short) keeps that run's finished steps and goes on from its first unfinished one,
+        with its seed, engagement, workload history and ``g_des``."""
+        if resume is not None:
+            if seed is not None and seed != resume.seed:
+                raise ValueError(f"resume: the log's run has seed {resume.seed}, not {seed}")
+            seed = resume.seed
         if seed is not None:
             self.seed = seed
         policy_rng = self._policy_stream.stream(self.seed)
@@ -178,6 +187,15 @@ class Session:
         control = self.control
         query_id = 0
         emit = bool(self.observers)
+        records: list[StepRecord] = []
+        if resume is not None:
+            if resume.next_step >= len(plan):
+                raise ValueError(f"resume: all {len(plan)} steps have finished; nothing to resume")
+            records = self._restore(resume, plan, engagement, workload)
+            g_des, user_chose, query_id = resume.g_des, resume.user_chose, resume.query_id
+        # the cut step's answered queries count in its record: the person did answer them
+        carried = {} if resume is None else {
+            plan[resume.next_step].index: [n for t, n in resume.answered if t == plan[resume.next_step].index]}
         if emit:
             robot = getattr(self.domain, "robot", None)
             home = getattr(self.domain, "robot_home", None)
@@ -187,11 +205,11 @@ class Session:
                         "queries": [q.name for q in self.queries],
                         "engagement_only": [q.name for q in self.queries if q.engagement_only],
                         **({"robot": str(robot)} if robot else {}),
-                        **({"robot_home": [float(x) for x in home]} if robot and home is not None else {})})
-        records: list[StepRecord] = []
-        for step in plan:
+                        **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
+                        **({"resumed_at_step": resume.next_step} if resume is not None else {})})
+        for step in plan[len(records):]:
             t = step.index
-            asked: list[str] = []
+            asked: list[str] = carried.pop(t, [])
             success = False
             attempts = 0
             for r in range(self.task.max_retries + 1):
@@ -284,6 +302,31 @@ class Session:
             control.checkpoint("end", len(plan), 0, self._emit, hold=False)
             self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
         return result
+
+    def _restore(self, resume: "ResumePoint", plan: list, engagement: Any, workload: WorkloadTracker) -> list[StepRecord]:
+        """Replay a cut-short run's answered queries into ``engagement`` and ``workload`` (in
+        the log's order, each step advancing the workload window) and return its finished steps."""
+        by_name = {q.name: q for q in self.queries}
+        records = []
+        answered = list(resume.answered)
+        for i in range(min(resume.next_step + 1, len(plan))):
+            t = plan[i].index
+            for _, name in [a for a in answered if a[0] == t]:
+                if name not in by_name:
+                    raise ValueError(f"resume: the log answers query {name!r}, which this domain does not have")
+                workload.add(by_name[name].vector)
+                engagement.observe(t, by_name[name].impact)
+            if i < resume.next_step:
+                e = resume.steps[i]
+                if (int(e["t"]), e["skill"], e["target"]) != (t, plan[i].skill, plan[i].target):
+                    raise ValueError(f"resume: finished step {e['t']} of the log is {e['skill']} {e['target']!r}, the "
+                                     f"plan's step {t} is {plan[i].skill} {plan[i].target!r}: not the same run")
+                records.append(StepRecord(t=t, skill=e["skill"], target=e["target"], attempts=int(e["attempts"]),
+                                          success=bool(e["success"]), queries=tuple(e["queries"]),
+                                          engagement=float(e["engagement"]), workload=float(e["workload"]),
+                                          g_des=float(e["g_des"]), tau_w=float(e["tau_w"])))
+                workload.advance()
+        return records
 
     def _next_g_des(self, g_des: float, t: int, r: int, user_chose: bool, emit: bool) -> tuple[float, bool]:
         """``g_des`` for the decision before attempt ``r`` of step ``t``, and whether the user

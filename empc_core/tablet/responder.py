@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..errors import RunStopped
 from .access import exposure_warning, new_token, shown_host
+from .form import FormQuestion
 from .question import Question, check_value, summarize
 from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words
 
@@ -92,6 +93,9 @@ class TabletResponder:
         self._closed = False
         self._listeners: list[Callable[[], None]] = []
         self._bound_host: str | None = None
+        self.form: FormQuestion | None = None
+        self._ended: str | None = None
+        self._controls: set[int] = set()
 
     # -- serving ---------------------------------------------------------------------------
 
@@ -137,12 +141,31 @@ class TabletResponder:
             if self._session is session:
                 return
             self._session = session
-            self._control = session.control
             self.g_des = session.user.g_des
             self._words = StatusWords(getattr(session.domain, "status_words", None))
-        session.control.add_listener(lambda kind, source: self._changed())
+            self._finished = False
+        self.use_control(session.control)
         if self not in session.observers:
             session.observers.append(self)
+        self._changed()
+
+    def unbind(self) -> None:
+        """Stop following the bound session (a study moves on to its next part)."""
+        with self._lock:
+            self._session = None
+            self._finished = False
+            self._status = ("starting", "Please wait")
+        self._changed()
+
+    def use_control(self, control: "RunControl") -> None:
+        """Let the Stop bar and Continue act on ``control`` (a session's, or a study's between
+        its runs)."""
+        with self._lock:
+            self._control = control
+            known = id(control) in self._controls
+            self._controls.add(id(control))
+        if not known:
+            control.add_listener(lambda kind, source: self._changed())
         self._changed()
 
     def reset(self, seed: int) -> None:
@@ -159,10 +182,10 @@ class TabletResponder:
         """Cancel the open question (``ask`` raises :class:`RunStopped`) and stop serving."""
         with self._lock:
             self._closed = True
-            question = self.current
-            if question is not None and not question.outcome:
-                question.outcome = "cancelled"
-                question.closed.set()
+            for question in (self.current, self.form):
+                if question is not None and not question.outcome:
+                    question.outcome = "cancelled"
+                    question.closed.set()
             server, self.server = self.server, None
         if server is not None:
             server.stop()
@@ -231,6 +254,23 @@ class TabletResponder:
         first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
         lapsed, replaced); ``"stopped"`` while the run is stopped; ``"invalid: why"``."""
         with self._lock:
+            form = self.form
+            if form is not None and form.number == number and not form.outcome:
+                if self._control is not None and self._control.stopped:
+                    return "stopped"
+                problem = form.check(value)
+                if problem:
+                    return f"invalid: {problem}"
+                form.value, form.outcome, form.answered_by = value, "answered", connection
+                form.answered_at = time.time()
+                form.response_time_s = round(time.monotonic() - form.asked_at, 4)
+                form.closed.set()
+            else:
+                form = None
+        if form is not None:
+            self._changed()
+            return "accepted"
+        with self._lock:
             question = self.current
             if question is None or question.number != number or question.outcome:
                 return "stale"
@@ -254,7 +294,46 @@ class TabletResponder:
         """The PNG of question ``number``'s ``"image"`` or ``"context"`` (the current or the last)."""
         with self._lock:
             question = next((q for q in (self.current, self.last) if q is not None and q.number == number), None)
+            form = self.form
+            if question is None and form is not None and form.number == number and form.demo is not None:
+                question = form.demo
         return None if question is None else question.png(which)
+
+    # -- forms (a study's protocol) --------------------------------------------------------
+
+    def ask_form(self, spec: dict[str, Any], check: Callable[[Any], str | None],
+                 demo: QueryRequest | None = None) -> FormQuestion:
+        """Show form item ``spec`` (see :mod:`.form`) and wait for its first answer that
+        ``check`` accepts; the closed item (its ``value``, times). Raises :class:`RunStopped`
+        when the tablet is closed meanwhile. Answers are refused while stopped."""
+        if self.server is None:
+            self.reset(0)
+        with self._lock:
+            if self._closed:
+                raise RunStopped("the tablet was closed")
+            self._number += 1
+            form = FormQuestion(self._number, dict(spec), check)
+            if demo is not None:
+                form.demo = Question(self._number, demo, time.monotonic())
+            self.form = form
+            self._ended = None
+        self._changed()
+        form.closed.wait()
+        with self._lock:
+            if self.form is form:
+                self.form = None
+        self._changed()
+        if form.outcome == "cancelled":
+            raise RunStopped("the tablet was closed")
+        return form
+
+    def say(self, text: str, ended: bool = False) -> None:
+        """Show ``text`` as the tablet's status between a study's parts (``ended``: the end
+        screen, Stop no longer offered)."""
+        with self._lock:
+            self._status = ("done" if ended else "starting", text)
+            self._ended = text if ended else None
+        self._changed()
 
     # -- Stop, Continue, desired engagement ------------------------------------------------
 
@@ -320,9 +399,13 @@ class TabletResponder:
             control = self._control
             stopped_by = control.stopped_by if control is not None else None
             question = self.current
+            form = self.form
             last = self.last
-            finished = self._finished
-            phase = "done" if finished else "stopped" if stopped_by else "question" if question else "status"
+            finished = self._finished or self._ended is not None
+            if form is not None:
+                phase = "stopped" if stopped_by else "form"
+            else:
+                phase = "done" if finished else "stopped" if stopped_by else "question" if question else "status"
             last_view = None
             if last is not None and last.outcome:
                 last_view = {"number": last.number, "outcome": last.outcome, "by": last.answered_by,
@@ -336,16 +419,17 @@ class TabletResponder:
                 "stopped_by": stopped_by,
                 "stop_text": self._stop_text(stopped_by) if stopped_by else "",
                 "question": None if question is None else question.view(self.token, self.options.lock_ms),
+                "form": None if form is None else form.view(self.token, self.options.lock_ms),
                 "last": last_view,
                 "step": {"t": self._step[0], "T": self._step[1]},
                 "engagement": {
-                    "enabled": self._session is not None and not finished,
+                    "enabled": self._session is not None and not finished and form is None,
                     "value": g_des,
                     "words": None if g_des is None else engagement_words(g_des),
                     "requested": self.g_des_requested,
                     "levels": [{"value": v, "words": w} for v, w in ENGAGEMENT_LEVELS],
                 },
-                "can_stop": control is not None and not finished,
+                "can_stop": control is not None and not (finished and form is None),
                 "connections": self.connections,
             }
 

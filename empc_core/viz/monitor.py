@@ -337,11 +337,17 @@ class MonitorObserver:
         else:
             self._build_answers(gui)
 
+    def set_protocol(self, text: str) -> None:
+        """Where a study's protocol is (shown above the run's status), e.g. "P07: part 3 of 9"."""
+        self.protocol = text
+        self._wake()
+
     def _status_text(self) -> str:
         control = self.control
+        where = f"**Protocol:** {self.protocol}\n\n" if getattr(self, "protocol", "") else ""
         if control is not None and control.stopped_by and not self.state.finished:
-            return status_markdown(self.state, f"**stopped** by the {control.stopped_by} (Continue resumes)")
-        return status_markdown(self.state, "paused" if self.pacer.paused else "running")
+            return where + status_markdown(self.state, f"**stopped** by the {control.stopped_by} (Continue resumes)")
+        return where + status_markdown(self.state, "paused" if self.pacer.paused else "running")
 
     def _draw_controls(self) -> None:
         button, control = self._stop_button, self.control

@@ -29,6 +29,7 @@
   let retryMs = 500;
   let stoppedShownAt = 0;
   let told = null;           // number of the question whose outcome the notice tells
+  let formValue = null;      // the form item's selected answer, sent by "Save and go on"
 
   // -- the connection ----------------------------------------------------------------------
   function connect() {
@@ -75,6 +76,7 @@
     setStatus(view.status.text);
     show("waiting", view.phase === "status");
     show("question", view.phase === "question");
+    show("form", view.phase === "form");
     show("stopped", view.phase === "stopped");
     show("done", view.phase === "done");
     $("waiting-title").textContent = view.status.text;
@@ -83,7 +85,8 @@
     renderStop();
     renderInvolve();
     tellLast(before);
-    if (view.phase === "question") renderQuestion(view.question);
+    if (view.phase === "form") { if (view.form.number !== shown) buildForm(view.form); }
+    else if (view.phase === "question") renderQuestion(view.question);
     else if (view.phase !== "stopped") stopCountdown();
   }
 
@@ -186,6 +189,12 @@
   function updateLock() {
     const isLocked = locked();
     $("question").classList.toggle("locked", isLocked);
+    $("form").classList.toggle("locked", isLocked);
+    for (const b of $("f-controls").querySelectorAll("button")) {
+      b.disabled = isLocked || (b.dataset.role === "submit" && formValue === null);
+    }
+    const area = $("f-controls").querySelector("textarea");
+    if (area) area.disabled = sent === shown;
     for (const b of $("q-controls").querySelectorAll("button")) {
       if (b.dataset.role === "submit") b.disabled = isLocked || !ready();
       else if (b.dataset.role === "undo") b.disabled = isLocked || !marks.length;
@@ -202,6 +211,120 @@
       list.appendChild(b);
     }
     parent.appendChild(list);
+  }
+
+  // -- a study's form items: select, then "Save and go on" ------------------------------------
+  function buildForm(f) {
+    shown = f.number;
+    sent = null;
+    formValue = null;
+    $("f-progress").textContent = [f.title, f.progress].filter(Boolean).join(" · ");
+    $("f-prompt").textContent = f.prompt;
+    $("f-note").textContent = f.note || "";
+    show("f-note", !!f.note);
+    buildDemo(f.demo);
+    const controls = $("f-controls");
+    controls.replaceChildren();
+    const anchors = f.anchors || [];
+    if (f.kind === "rating") {
+      buildSelect(controls, [1, 2, 3, 4, 5].map((n) => [`${n} · ${anchors[n - 1] || ""}`.replace(/ · $/, ""), n]), "ratings");
+    } else if (f.kind === "yes_no") {
+      buildSelect(controls, [["Yes", true], ["No", false]], "choices");
+    } else if (f.kind === "choice") {
+      buildSelect(controls, f.options.map((o) => [o, o]), f.options.length >= 4 ? "choices many" : "choices");
+    } else if (f.kind === "level" || f.kind === "scale21") {
+      buildLevel(controls, f, anchors);
+    } else if (f.kind === "text") {
+      const area = el("textarea", { id: "f-text", rows: 5, maxLength: 2000 });
+      area.setAttribute("aria-label", f.prompt);
+      controls.appendChild(area);
+      formValue = "";
+    }
+    if (f.kind === "ready") {
+      const go = el("button", { type: "button", className: "big go" }, f.button || "I'm ready. Start");
+      go.addEventListener("click", () => sendForm(true));
+      controls.appendChild(go);
+    } else {
+      const row = el("div", { className: "row" });
+      if (f.kind === "text") {
+        const skip = el("button", { type: "button", className: "quiet" }, "Skip");
+        skip.addEventListener("click", () => sendForm(null));
+        row.appendChild(skip);
+      }
+      const save = el("button", { type: "button", className: "go" }, "Save and go on");
+      save.dataset.role = "submit";
+      save.addEventListener("click", () => {
+        if (f.kind === "text") { const text = $("f-text").value.trim(); sendForm(text ? text : null); }
+        else sendForm(formValue);
+      });
+      row.appendChild(save);
+      controls.appendChild(row);
+    }
+    announce(`New question. ${f.progress || ""} ${f.prompt}`);
+    lock(f.kind === "ready" ? Math.max(f.lock_ms, CONTINUE_LOCK_MS) : f.lock_ms);
+    window.scrollTo(0, 0);
+  }
+
+  function buildDemo(demo) {
+    show("f-demo", !!demo);
+    if (!demo) return;
+    $("f-demo-prompt").textContent = demo.prompt;
+    const img = $("f-demo-img");
+    img.hidden = !demo.image;
+    if (demo.image) { img.src = demo.image; img.alt = `Example picture for: ${demo.prompt}`; }
+    const list = $("f-demo-options");
+    list.replaceChildren(...(demo.options || []).map((o) => el("li", {}, capital(plain(o)))));
+    list.hidden = !(demo.options || []).length;
+  }
+
+  function buildSelect(parent, choices, className) {
+    const list = el("div", { className: className });
+    list.setAttribute("role", "group");
+    list.setAttribute("aria-label", "Answers");
+    for (const [label, value] of choices) {
+      const b = el("button", { type: "button", className: "quiet" }, label);
+      b.setAttribute("aria-pressed", "false");
+      b.addEventListener("click", () => {
+        if (locked()) return;
+        formValue = value;
+        for (const other of list.children) other.setAttribute("aria-pressed", String(other === b));
+        setNotice(`Selected: ${label}. Press "Save and go on" when you are sure.`);
+        updateLock();
+      });
+      list.appendChild(b);
+    }
+    parent.appendChild(list);
+  }
+
+  function buildLevel(parent, f, anchors) {
+    const step = f.kind === "scale21" ? 5 : f.step;
+    formValue = f.start;
+    const row = el("div", { className: "level" });
+    const less = el("button", { type: "button", className: "quiet" }, "− Less");
+    const more = el("button", { type: "button", className: "quiet" }, "More +");
+    less.setAttribute("aria-label", `Less, by ${step} percent`);
+    more.setAttribute("aria-label", `More, by ${step} percent`);
+    const value = el("p", { className: "level-value", id: "f-level" });
+    value.setAttribute("aria-live", "polite");
+    const set = (v) => { formValue = Math.min(100, Math.max(0, v)); value.textContent = `${formValue} %`; };
+    less.addEventListener("click", () => { if (!locked()) set(formValue - step); });
+    more.addEventListener("click", () => { if (!locked()) set(formValue + step); });
+    row.append(less, value, more);
+    parent.appendChild(row);
+    if (anchors.length === 2) {
+      const ends = el("p", { className: "anchors" });
+      ends.append(el("span", {}, `0 % = ${anchors[0]}`), el("span", {}, `100 % = ${anchors[1]}`));
+      parent.appendChild(ends);
+    }
+    set(f.start);
+  }
+
+  function sendForm(value) {
+    if (locked() || !view || !view.form) return;
+    sent = view.form.number;
+    updateLock();
+    setNotice("Saving your answer…");
+    send({ type: "answer", number: view.form.number, value: value });
   }
 
   function wantedPoints() { return view && view.question ? view.question.points : null; }
@@ -360,7 +483,8 @@
       return;
     }
     if (message.result === "accepted") {
-      if (told !== message.number) setNotice("✓ Answer received. Thank you!");
+      if (view && view.form && view.form.number === message.number) setNotice("✓ Saved. Thank you!");
+      else if (told !== message.number) setNotice("✓ Answer received. Thank you!");
     } else if (message.result === "stale") {
       setNotice("That question had already closed. Nothing was changed.", true);
     } else if (message.result === "stopped") {

@@ -1,0 +1,365 @@
+"""``empc study analyze``: the paper's table and what the paired design calls for.
+
+From a study folder (one sub-folder per participant, :mod:`.store`):
+
+* ``responses.csv`` — tidy: one row per participant × part × item (value, response time);
+* ``table.csv`` — per item and condition: n, mean, sd (ddof = 1), missing;
+* ``tests.csv`` — per item and pair of conditions: the Mann-Whitney U test (two-sided, as the
+  paper reported), the Wilcoxon signed-rank test (two-sided, on the participants who answered
+  both: the paired design), the rank-biserial effect size of each with a 95 % bootstrap
+  interval, and Holm-corrected p-values across the items of each test;
+* ``preference.csv``, ``queries.csv`` (asked queries and the share of engagement-only ones per
+  condition, from the run logs), ``objective.csv`` (the four metrics per condition from the
+  logs), ``missing.csv``;
+* ``fig_ratings.png`` (like the paper's Fig. 5b), ``report.md``, ``MANIFEST.json`` last.
+
+Statistics are scipy's and statsmodels'. A missing answer is counted in ``missing.csv`` and
+the report, never dropped silently.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from itertools import combinations
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
+from ..errors import ConfigError
+from .store import read_events
+
+__all__ = ["load_responses", "analyze", "item_tests", "PAPER_TABLE"]
+
+# The paper's Table (appendix, "Statistics of User Study"): mean ± sd, Mann-Whitney U p.
+PAPER_TABLE = {
+    "engagement_tracking": ((2.40, 1.07), (4.00, 0.67), 0.003),
+    "task_success": ((4.70, 0.48), (4.50, 0.97), 0.925),
+    "interaction_satisfaction": ((2.80, 1.14), (4.00, 1.05), 0.032),
+    "agency_satisfaction": ((2.60, 1.26), (4.30, 0.95), 0.007),
+}
+
+
+@dataclass
+class Participant:
+    pid: str
+    info: dict[str, Any]
+    answers: list[dict[str, Any]]   # answer events
+    done: set[str]
+    runs: dict[str, list[dict[str, Any]]]  # condition -> events of its log
+
+
+def _numeric(value: Any) -> float | None:
+    if isinstance(value, bool):
+        return 1.0 if value else 0.0
+    if isinstance(value, (int, float)):
+        return float(value)
+    return None
+
+
+def load_responses(folder: str | Path) -> list[Participant]:
+    root = Path(folder)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: not a folder; give the --out folder of `empc study run`")
+    people = []
+    for sub in sorted(p for p in root.iterdir() if p.is_dir() and (p / "participant.json").exists()):
+        try:
+            info = json.loads((sub / "participant.json").read_text(encoding="utf-8"))
+        except ValueError as exc:
+            raise ConfigError(f"{sub / 'participant.json'}: not JSON ({exc})") from None
+        events = read_events(sub / "protocol.jsonl")
+        runs = {}
+        for k, name in enumerate(info["order"], 1):
+            runs[name] = read_events(sub / f"run-{k}-{name}.jsonl")
+        people.append(Participant(sub.name, info, [e for e in events if e.get("event") == "answer"],
+                                  {e["part"] for e in events if e.get("event") == "part_done"}, runs))
+    if not people:
+        raise ConfigError(f"{root}: holds no participant (no */participant.json)")
+    return people
+
+
+def _rank_biserial_u(a: np.ndarray, b: np.ndarray) -> float:
+    from scipy.stats import mannwhitneyu
+
+    u = mannwhitneyu(b, a, alternative="two-sided").statistic  # U of the second condition
+    return float(2.0 * u / (len(a) * len(b)) - 1.0)
+
+
+def _rank_biserial_paired(a: np.ndarray, b: np.ndarray) -> float:
+    from scipy.stats import rankdata
+
+    d = b - a
+    d = d[d != 0]
+    if not len(d):
+        return 0.0
+    ranks = rankdata(np.abs(d))
+    return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
+
+
+def _ci(statistic, data, paired: bool, seed: int) -> tuple[float | None, float | None]:
+    from scipy.stats import bootstrap
+
+    try:
+        res = bootstrap(data, statistic, paired=paired, vectorized=False, n_resamples=2000,
+                        confidence_level=0.95, method="percentile", random_state=np.random.default_rng(seed))
+    except ValueError:
+        return None, None
+    low, high = float(res.confidence_interval.low), float(res.confidence_interval.high)
+    return (None, None) if not (np.isfinite(low) and np.isfinite(high)) else (low, high)
+
+
+def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, seed: int = 0) -> dict[str, Any]:
+    """Both tests of one item: ``a``, ``b`` every answer of each condition (unpaired); ``pa``,
+    ``pb`` the answers of the participants who answered both, in the same order (paired)."""
+    from scipy.stats import mannwhitneyu, wilcoxon
+
+    out: dict[str, Any] = {"n_a": len(a), "n_b": len(b), "n_pairs": len(pa)}
+    if len(a) and len(b):
+        res = mannwhitneyu(a, b, alternative="two-sided")
+        out.update(mwu_u=float(res.statistic), mwu_p=float(res.pvalue), mwu_r=_rank_biserial_u(a, b))
+        low, high = _ci(lambda x, y: _rank_biserial_u(x, y), (a, b), False, seed)
+        out.update(mwu_r_low=low, mwu_r_high=high)
+    if len(pa) and np.any(pa != pb):
+        res = wilcoxon(pa, pb, alternative="two-sided")
+        out.update(wilcoxon_w=float(res.statistic), wilcoxon_p=float(res.pvalue),
+                   wilcoxon_r=_rank_biserial_paired(pa, pb))
+        low, high = _ci(lambda x, y: _rank_biserial_paired(x, y), (pa, pb), True, seed)
+        out.update(wilcoxon_r_low=low, wilcoxon_r_high=high)
+    elif len(pa):
+        out.update(wilcoxon_w=0.0, wilcoxon_p=1.0, wilcoxon_r=0.0)  # every pair equal: no difference at all
+    return out
+
+
+def _holm(pvalues: list[float | None]) -> list[float | None]:
+    from statsmodels.stats.multitest import multipletests
+
+    given = [(i, p) for i, p in enumerate(pvalues) if p is not None and np.isfinite(p)]
+    out: list[float | None] = [None] * len(pvalues)
+    if given:
+        adjusted = multipletests([p for _, p in given], method="holm")[1]
+        for (i, _), p in zip(given, adjusted):
+            out[i] = float(p)
+    return out
+
+
+def _fmt(x: float | None, digits: int = 3) -> str:
+    return "" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None = None) -> dict[str, Any]:
+    """Write the report of the study in ``folder`` to ``out``; the summary as a dict."""
+    from .schema import load_study
+
+    people = load_responses(folder)
+    study_file = study_path or people[0].info.get("study_file")
+    try:
+        study = load_study(study_file)
+    except ConfigError as exc:
+        raise ConfigError(f"the study file the participants ran ({study_file}) is needed: {exc}; "
+                          "give it with --study") from None
+    conditions = study.condition_names
+    items = {q.name: q.resolved(conditions) for q in study.questionnaires.after_condition}
+    out_dir = begin_outputs(out)
+
+    # -- tidy responses ----------------------------------------------------------------------
+    rows = []
+    for p in people:
+        for e in p.answers:
+            part = str(e["part"])
+            bits = part.split(":")
+            condition = bits[2] if bits[0] == "after" else ""
+            position = int(bits[1]) if bits[0] == "after" else ""
+            rows.append([p.pid, p.info["index"], p.info.get("simulated", False), (p.info.get("between") or {}).get("level"),
+                         part, condition, position, e["item"], json.dumps(e["value"]) if not isinstance(e["value"], (int, float, str)) or isinstance(e["value"], bool) else e["value"],
+                         e.get("response_time_s"), e.get("at")])
+    write_csv_atomic(out_dir / "responses.csv", ["participant", "index", "simulated", "between", "part", "condition",
+                                                 "position", "item", "value", "response_time_s", "at"], rows)
+
+    # -- per item and condition ------------------------------------------------------------------
+    values: dict[tuple[str, str, str], dict[str, float]] = {}
+    for p in people:
+        for e in p.answers:
+            bits = str(e["part"]).split(":")
+            if bits[0] != "after":
+                continue
+            v = _numeric(e["value"])
+            if v is not None:
+                values.setdefault((bits[3], e["item"], bits[2]), {})[p.pid] = v
+    table, missing = [], []
+    numeric_items = [(q, it) for q, its in items.items() for it in its if it.kind in ("rating", "yes_no", "level", "scale21")]
+    for q, item in numeric_items:
+        for c in conditions:
+            got = values.get((q, item.id, c), {})
+            absent = sorted(p.pid for p in people if p.pid not in got)
+            arr = np.array(list(got.values()))
+            table.append([q, item.id, item.kind, c, len(arr), float(arr.mean()) if len(arr) else None,
+                          float(arr.std(ddof=1)) if len(arr) > 1 else None, len(absent)])
+            for pid in absent:
+                person = next(x for x in people if x.pid == pid)
+                k = person.info["order"].index(c) + 1
+                why = ("the questionnaire is not finished" if f"after:{k}:{c}:{q}" not in person.done
+                       else "skipped")
+                missing.append([pid, q, item.id, c, why])
+    write_csv_atomic(out_dir / "table.csv", ["instrument", "item", "kind", "condition", "n", "mean", "sd", "missing"], table)
+    write_csv_atomic(out_dir / "missing.csv", ["participant", "instrument", "item", "condition", "why"], missing)
+
+    # -- tests -------------------------------------------------------------------------------------
+    tests = []
+    for ca, cb in combinations(conditions, 2):
+        found = []
+        for q, item in numeric_items:
+            ga, gb = values.get((q, item.id, ca), {}), values.get((q, item.id, cb), {})
+            both = sorted(set(ga) & set(gb))
+            res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
+                             np.array([ga[x] for x in both]), np.array([gb[x] for x in both]))
+            found.append((q, item, res))
+        holm_m = _holm([r.get("mwu_p") for _, _, r in found])
+        holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found])
+        for (q, item, r), hm, hw in zip(found, holm_m, holm_w):
+            tests.append([q, item.id, ca, cb, r["n_a"], r["n_b"], r["n_pairs"], r.get("mwu_u"), r.get("mwu_p"), hm,
+                          r.get("mwu_r"), r.get("mwu_r_low"), r.get("mwu_r_high"), r.get("wilcoxon_w"),
+                          r.get("wilcoxon_p"), hw, r.get("wilcoxon_r"), r.get("wilcoxon_r_low"), r.get("wilcoxon_r_high")])
+    test_header = ["instrument", "item", "condition_a", "condition_b", "n_a", "n_b", "n_pairs", "mwu_u", "mwu_p",
+                   "mwu_p_holm", "mwu_rank_biserial", "mwu_r_ci_low", "mwu_r_ci_high", "wilcoxon_w", "wilcoxon_p",
+                   "wilcoxon_p_holm", "wilcoxon_rank_biserial", "wilcoxon_r_ci_low", "wilcoxon_r_ci_high"]
+    write_csv_atomic(out_dir / "tests.csv", test_header, tests)
+
+    # -- preference, queries, objective metrics ----------------------------------------------------------
+    prefs = {c: 0 for c in conditions}
+    pref_missing = 0
+    for p in people:
+        chosen = [e["value"] for e in p.answers if e["item"] == "preferred"]
+        if chosen and chosen[-1] in prefs:
+            prefs[chosen[-1]] += 1
+        else:
+            pref_missing += 1
+    answered_pref = sum(prefs.values())
+    binom_p = None
+    if len(conditions) == 2 and answered_pref:
+        from scipy.stats import binomtest
+
+        binom_p = float(binomtest(prefs[conditions[1]], answered_pref, 0.5).pvalue)
+    write_csv_atomic(out_dir / "preference.csv", ["condition", "preferred_by"],
+                     [[c, n] for c, n in prefs.items()] + [["(no answer)", pref_missing]])
+
+    queries, objective = [], []
+    metric_names = ["skill_success", "engagement_acc", "workload_compliance", "satisfaction"]
+    for c in conditions:
+        asked = eo = runs = finished = 0
+        metrics = []
+        for p in people:
+            events = p.runs.get(c, [])
+            if not events:
+                continue
+            runs += 1
+            only = set()
+            for e in events:
+                if e.get("event") == "session_start":
+                    only = set(e.get("engagement_only", []))
+                elif e.get("event") == "query":
+                    asked += 1
+                    eo += e["query"] in only
+                elif e.get("event") == "session_end":
+                    metrics.append([float(e["metrics"][m]) for m in metric_names])
+            finished += any(e.get("event") == "session_end" for e in events)
+        queries.append([c, runs, asked, eo, eo / asked if asked else None])
+        arr = np.array(metrics) if metrics else np.zeros((0, 4))
+        objective.append([c, finished] + [v for j in range(4) for v in
+                                          ((float(arr[:, j].mean()), float(arr[:, j].std(ddof=1)) if len(arr) > 1 else None)
+                                           if len(arr) else (None, None))])
+    write_csv_atomic(out_dir / "queries.csv", ["condition", "runs", "asked", "engagement_only", "engagement_only_share"], queries)
+    write_csv_atomic(out_dir / "objective.csv", ["condition", "finished_runs"] +
+                     [f"{m}_{s}" for m in metric_names for s in ("mean", "sd")], objective)
+
+    _figure(out_dir / "fig_ratings.png", table, tests, conditions)
+    summary = {"participants": len(people), "finished": sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
+               if study.questionnaires.after_study else len(people), "preference": prefs, "preference_binom_p": binom_p,
+               "missing_answers": len(missing)}
+    write_text_atomic(out_dir / "report.md", _report(study, people, table, tests, prefs, pref_missing, binom_p, queries,
+                                                     objective, missing, conditions))
+    files = ["responses.csv", "table.csv", "missing.csv", "tests.csv", "preference.csv", "queries.csv", "objective.csv",
+             "fig_ratings.png", "report.md"]
+    finish_outputs(out_dir, f"empc study analyze {folder} --out {out}", files)
+    return summary
+
+
+def _figure(path: Path, table: list, tests: list, conditions: list[str]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rated = [r for r in table if r[2] == "rating" and r[0] == "paper_post_method"] or [r for r in table if r[2] == "rating"]
+    item_ids = list(dict.fromkeys(r[1] for r in rated))
+    fig, ax = plt.subplots(figsize=(1.9 * max(2, len(item_ids)) + 1, 3.6), dpi=120)
+    width = 0.8 / max(1, len(conditions))
+    for j, c in enumerate(conditions):
+        rows = [next((r for r in rated if r[1] == i and r[3] == c), None) for i in item_ids]
+        means = [r[5] if r and r[5] is not None else 0 for r in rows]
+        sds = [r[6] if r and r[6] is not None else 0 for r in rows]
+        ax.bar(np.arange(len(item_ids)) + (j - (len(conditions) - 1) / 2) * width, means, width, yerr=sds, capsize=3,
+               label=c)
+    for i, item in enumerate(item_ids):
+        t = next((r for r in tests if r[1] == item and r[2] == conditions[0]), None) if len(conditions) > 1 else None
+        if t is not None and t[8] is not None and t[8] < 0.05:
+            ax.text(i, 5.35, "*", ha="center", fontsize=16)
+    ax.set_xticks(np.arange(len(item_ids)), [i.replace("_", "\n") for i in item_ids])
+    ax.set_ylim(0, 5.8)
+    ax.set_ylabel("rating (1-5), mean ± sd")
+    ax.set_title("* p < 0.05, Mann-Whitney U (as the paper)", fontsize=9)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    from ..atomic import write_bytes_atomic
+
+    write_bytes_atomic(path, buf.getvalue())
+
+
+def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions) -> str:
+    simulated = sum(bool(p.info.get("simulated")) for p in people)
+    lines = [f"# Study report: {study.name}", "",
+             f"{len(people)} participants ({simulated} simulated). Conditions: {', '.join(conditions)}.", ""]
+    if len(conditions) == 2:
+        a, b = conditions
+        lines += [f"## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
+                  "Holm-corrected across items)", "",
+                  f"| item | {a} | {b} | MWU p | MWU p (Holm) | Wilcoxon p | Wilcoxon p (Holm) | rank-biserial r (95 % CI, paired) | paper: {a} / {b} / p |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for t in tests:
+            ra = next(r for r in table if r[1] == t[1] and r[3] == a)
+            rb = next(r for r in table if r[1] == t[1] and r[3] == b)
+            cell = lambda r: "n/a" if r[5] is None else f"{r[5]:.2f} ± {_fmt(r[6], 2) or '-'} (n={r[4]})"
+            paper = PAPER_TABLE.get(t[1])
+            paper_text = f"{paper[0][0]:.2f} ± {paper[0][1]:.2f} / {paper[1][0]:.2f} ± {paper[1][1]:.2f} / {paper[2]}" if paper else ""
+            ci = f"{_fmt(t[16], 2)} [{_fmt(t[17], 2)}, {_fmt(t[18], 2)}]" if t[16] is not None else ""
+            lines.append(f"| {t[1]} | {cell(ra)} | {cell(rb)} | {_fmt(t[8])} | {_fmt(t[9])} | {_fmt(t[14])} | {_fmt(t[15])} | {ci} | {paper_text} |")
+        lines.append("")
+        lines.append("Yes/no items are scored 1 = yes, 0 = no. The rank-biserial r is positive when the second "
+                     "condition is rated higher.")
+        lines.append("")
+    lines += ["## Preferred method", ""]
+    lines += [f"- {c}: {n}" for c, n in prefs.items()]
+    if pref_missing:
+        lines.append(f"- no answer: {pref_missing}")
+    if binom_p is not None:
+        lines.append(f"- two-sided binomial test against an even split: p = {binom_p:.3f} (paper: 9 of 10 preferred E-MPC)")
+    lines += ["", "## Queries asked (from the run logs)", "", "| condition | runs | asked | engagement-only | share |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {q[0]} | {q[1]} | {q[2]} | {q[3]} | {_fmt(q[4])} |" for q in queries]
+    lines += ["", "The paper: 51.65 % of the queries E-MPC asked were engagement-only.", "",
+              "## Objective metrics per condition (mean ± sd over finished runs)", "",
+              "| condition | runs | skill success | engagement accuracy | workload compliance | satisfaction |",
+              "|---|---|---|---|---|---|"]
+    for o in objective:
+        lines.append(f"| {o[0]} | {o[1]} | " + " | ".join(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}" for j in range(4)) + " |")
+    lines += ["", "## Missing answers", ""]
+    lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
+    lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "
+              "missing.csv, fig_ratings.png.", ""]
+    return "\n".join(lines)

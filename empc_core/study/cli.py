@@ -1,0 +1,92 @@
+"""``empc study run | analyze | power`` (docs/study.md)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+__all__ = ["add_study_parser"]
+
+
+def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
+    p = sub.add_parser("study", help="a user study: run participants, analyze, power (docs/study.md)")
+    study_sub = p.add_subparsers(dest="study_command", required=True)
+
+    r = study_sub.add_parser("run", help="one participant's whole session on the tablet, or N simulated ones")
+    r.add_argument("study", type=Path, help="study file, e.g. configs/study_paper.yaml")
+    r.add_argument("--out", type=Path, required=True, help="study folder (one sub-folder per participant)")
+    who = r.add_mutually_exclusive_group(required=True)
+    who.add_argument("--participant", help="pseudonymous ID, e.g. P07 (run again to resume)")
+    who.add_argument("--simulated", type=positive, help="run N simulated participants headless")
+    r.add_argument("--ui", action="store_true", help="serve the operator's monitor too (the tablet is always served)")
+    r.add_argument("--host", default=None, help="address the tablet binds (default 127.0.0.1; docs/ui.md)")
+    r.add_argument("--monitor-host", default=None, help="address the monitor binds with --ui (default 127.0.0.1)")
+    r.add_argument("--port", type=port, default=None,
+                   help="tablet port (default 8081; 0: any free port); with --ui the monitor on the one before")
+    r.set_defaults(func=_cmd_run)
+
+    a = study_sub.add_parser("analyze", help="the paper's table, paired tests, effect sizes, preference, figure")
+    a.add_argument("folder", type=Path, help="the --out folder of `empc study run`")
+    a.add_argument("--out", type=Path, required=True, help="report folder")
+    a.add_argument("--study", type=Path, default=None, help="the study file (default: the one the participants ran)")
+    a.set_defaults(func=_cmd_analyze)
+
+    w = study_sub.add_parser("power", help="how often the differences come out significant with N simulated participants")
+    w.add_argument("study", type=Path)
+    w.add_argument("--simulated", type=positive, required=True, help="participants per simulated study")
+    w.add_argument("--repeat", type=positive, default=20, help="simulated studies (default 20)")
+    w.add_argument("--out", type=Path, default=None, help="write power.csv and power.md here")
+    w.add_argument("--alpha", type=float, default=0.05)
+    w.set_defaults(func=_cmd_power)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .schema import load_study
+
+    study = load_study(args.study)
+    if args.simulated:
+        if args.ui or args.host or args.port is not None or args.monitor_host:
+            raise ConfigError("--simulated runs headless; --ui, --host, --port and --monitor-host are for a participant")
+        from .runs import run_simulated
+
+        started = time.monotonic()
+        run_simulated(study, args.study, args.out, args.simulated, progress=True)
+        print(f"wrote {args.out}/: {args.simulated} simulated participants in {time.monotonic() - started:.1f} s; "
+              f"next: empc study analyze {args.out} --out REPORT_DIR")
+        return 0
+    if args.monitor_host and not args.ui:
+        raise ConfigError("--monitor-host needs --ui")
+    from .runs import run_person
+
+    run_person(study, args.study, args.out, args.participant, host=args.host, port=args.port, ui=args.ui,
+               monitor_host=args.monitor_host)
+    return 0
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import analyze
+
+    summary = analyze(args.folder, args.out, args.study)
+    print(f"wrote {args.out}/: report.md, table.csv, tests.csv, responses.csv, preference.csv, queries.csv, "
+          f"objective.csv, missing.csv, fig_ratings.png, MANIFEST.json")
+    print(f"{summary['participants']} participants, {summary['finished']} finished; preferred: "
+          + ", ".join(f"{c} {n}" for c, n in summary["preference"].items())
+          + (f"; {summary['missing_answers']} answers missing (missing.csv)" if summary["missing_answers"] else ""))
+    return 0
+
+
+def _cmd_power(args: argparse.Namespace) -> int:
+    from .power import power
+
+    if not 0.0 < args.alpha < 1.0:
+        raise ConfigError(f"--alpha {args.alpha}: give a number between 0 and 1")
+    table = power(args.study, args.simulated, args.repeat, alpha=args.alpha, out=args.out, progress=True)
+    for line in table:
+        print(line)
+    return 0
+
+

@@ -1,0 +1,123 @@
+"""Running a study's participants: a person on the tablet (and the monitor), or simulated ones."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from .protocol import SimulatedAgent, TabletAgent, run_participant
+from .schema import StudyConfig
+
+__all__ = ["run_simulated", "run_person", "simulated_id"]
+
+
+def simulated_id(index: int) -> str:
+    """The folder of simulated participant ``index``: ``sim-001``, ``sim-002``, …"""
+    return f"sim-{index + 1:03d}"
+
+
+def _query_names(study: StudyConfig, source: str) -> list[str]:
+    from ..runner import build_session
+    from .protocol import condition_config
+
+    levels = study.between.levels if study.between else [None]
+    names: list[str] = []
+    for level in levels:  # every level builds: a wrong plate is found before anybody starts
+        cfg = condition_config(study, source, study.conditions[0].name, {}, 0, level,
+                               responder={"name": "simulated_user", "options": {}})
+        session = build_session(cfg, source)
+        names = [q.name for q in session.queries]
+        for item in study.calibration:
+            if item.demo and item.demo not in names:
+                raise ConfigError(f"{source}: calibration item {item.id!r}: demo {item.demo!r} is not a query type "
+                                  f"of the domain; it has {names}")
+            if item.maps_to.startswith("impacts.") and item.maps_to[8:] not in names:
+                raise ConfigError(f"{source}: calibration item {item.id!r}: maps_to {item.maps_to!r} names no query "
+                                  f"type of the domain; it has {names}")
+    return names
+
+
+def run_simulated(study: StudyConfig, study_path: str | Path, out: str | Path, n: int, progress: bool = False) -> list[str]:
+    """Run ``n`` simulated participants (``sim-001`` …) through the whole protocol into ``out``;
+    participants already complete are skipped, an unfinished one resumes."""
+    names = _query_names(study, str(study_path))
+    ids = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="simulated participants", unit="participant", file=sys.stderr)
+    for i in range(n):
+        pid = simulated_id(i)
+        run_participant(study, study_path, out, pid, SimulatedAgent(study, i, names))
+        ids.append(pid)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return ids
+
+
+def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, host: str | None = None,
+               port: int | None = None, ui: bool = False, monitor_host: str | None = None,
+               out_stream: Any = None, qr: bool = True) -> dict[str, Any]:
+    """Participant ``pid``'s session on the participant's tablet (served here, its address and
+    QR code printed), the operator's monitor too with ``ui``; resumes after the last completed
+    part when run again."""
+    from ..plugins import get_registry
+    from ..run_control import RunControl
+    from ..runner import build_component
+    from ..tablet import TabletResponder
+    from ..tablet.access import qr_text
+    from .store import check_participant_id
+
+    check_participant_id(pid)
+    out_stream = out_stream or sys.stdout
+    source = str(study_path)
+    _query_names(study, source)
+    base = study.base_run(source)
+    tablet = build_component(get_registry(), "responder", "run.responder", base.responder.name, base.responder.options,
+                             source)
+    if not isinstance(tablet, TabletResponder):
+        raise ConfigError(f"{source}: run.responder.name: a participant answers on the tablet; give 'tablet' "
+                          f"(got {base.responder.name!r}), or run --simulated N")
+    tablet.start(host, None if port is None else (port if port == 0 or not ui else port))
+    print(f"tablet:  {tablet.url}", file=out_stream, flush=True)
+    if tablet.warning:
+        print(tablet.warning, file=sys.stderr, flush=True)
+    if qr:
+        print("scan with the tablet to open it:\n" + qr_text(tablet.url), file=out_stream, flush=True)
+    control = RunControl()
+    tablet.use_control(control)
+    monitor = None
+    if ui:
+        from ..plugins import load_robot
+        from ..viz.monitor import MonitorObserver, MonitorOptions
+
+        monitor = MonitorObserver(MonitorOptions(speed=0.0))
+        monitor.robot_loader = load_robot
+        monitor.start(monitor_host, None if port is None else (max(port - 1, 0) if port else 0))
+        monitor.bind(None, control=control, tablet=tablet)
+        print(f"monitor: {monitor.url}", file=out_stream, flush=True)
+
+    def on_part(name: str, text: str) -> None:
+        print(f"{pid}: {text}", file=out_stream, flush=True)
+        if monitor is not None:
+            monitor.set_protocol(f"{pid}, {text}")
+
+    def session_hook(session: Any) -> None:
+        if monitor is not None:
+            session.observers.append(monitor)
+            monitor.bind(session.domain, control=session.control, tablet=tablet)
+
+    try:
+        info = run_participant(study, study_path, out, pid, TabletAgent(tablet), control=control, on_part=on_part,
+                               session_hook=session_hook)
+    finally:
+        tablet.close()
+        if monitor is not None:
+            monitor.close()
+    print(f"{pid}: done; everything is in {Path(out) / pid}/", file=out_stream, flush=True)
+    return info

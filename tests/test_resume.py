@@ -1,0 +1,85 @@
+"""A session cut short resumes from its log: finished steps kept, the rest run as they would have."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from empc_core.config import load_run_config
+from empc_core.errors import ConfigError
+from empc_core.observers import JsonlLog, JsonlLogOptions
+from empc_core.resume import ResumePoint
+from empc_core.runner import build_session
+from empc_core.viz.replay import read_sessions
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cfg():
+    cfg = load_run_config(ROOT / "configs" / "feeding.yaml")
+    # a responder without noise: its answers do not depend on how many it gave before
+    return cfg.model_copy(update={"responder": cfg.responder.model_copy(update={"options": {}})})
+
+
+def _ends(path):
+    out = []
+    for line in Path(path).read_text().splitlines():
+        try:
+            event = json.loads(line)
+        except ValueError:  # the line cut by the "crash"
+            continue
+        if event["event"] == "step_end":
+            out.append({k: v for k, v in event.items() if k not in ("run_id", "logged_at")})
+    return out
+
+
+def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_path):
+    cfg = _cfg()
+    full = tmp_path / "full.jsonl"
+    whole = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=full))]).run()
+    lines = full.read_text().splitlines()
+    tried = 0
+    for cut in range(2, len(lines) - 1, 5):
+        part = tmp_path / f"cut{cut}.jsonl"
+        part.write_text("\n".join(lines[:cut]) + "\n" + lines[cut][: len(lines[cut]) // 2])  # last line cut mid-way
+        before = part.read_bytes()
+        events = [e for s in read_sessions(part, warn=lambda text: None) for e in s]
+        point = ResumePoint.from_events(events, str(part))
+        if point.next_step >= cfg.task.steps:
+            continue
+        resumed = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=part))]).run(resume=point)
+        tried += 1
+        assert part.read_bytes().startswith(before)  # appended only: nothing before the cut changed
+        assert _ends(part) == _ends(full)  # no step lost, none run twice, the rest as uninterrupted
+        assert resumed.metrics.as_dict() == whole.metrics.as_dict()
+        starts = [json.loads(x) for x in part.read_text().splitlines()[cut:] if '"session_start"' in x]
+        assert starts and starts[-1]["resumed_at_step"] == point.next_step
+    assert tried >= 5
+
+
+def test_resume_refuses_a_finished_run_and_a_log_of_another_run(tmp_path):
+    cfg = _cfg()
+    log = tmp_path / "run.jsonl"
+    build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=log))]).run()
+    events = read_sessions(log)[0]
+    with pytest.raises(ConfigError, match="the run finished; there is nothing to resume"):
+        ResumePoint.from_events(events, "run.jsonl")
+    cut = [e for e in events if e["event"] != "session_end"]
+    point = ResumePoint.from_events(cut[: len(cut) // 2], "run.jsonl")
+    other = cfg.model_copy(update={"domain": cfg.domain.model_copy(
+        update={"options": {**cfg.domain.options, "plate": "fruit_salad"}})})
+    with pytest.raises(ValueError, match="not the same run"):
+        build_session(other).run(seed=point.seed, resume=point)
+    with pytest.raises(ConfigError, match="no session_start"):
+        ResumePoint.from_events([e for e in cut if e["event"] != "session_start"], "x.jsonl")
+
+
+def test_the_cut_steps_answers_count_in_engagement_and_in_its_record(tmp_path):
+    cfg = _cfg()
+    full = tmp_path / "full.jsonl"
+    build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=full))]).run()
+    events = read_sessions(full)[0]
+    first_answer = next(i for i, e in enumerate(events) if e["event"] == "answer")
+    point = ResumePoint.from_events(events[: first_answer + 1])
+    assert point.next_step == 0 and point.answered == ((events[first_answer]["t"], events[first_answer]["query"]),)
+    assert point.query_id == events[first_answer]["query_id"]
