@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from .domain import Attempt, AttemptResult, QueryRequest, QueryType, TaskPlan
-from .errors import PluginContractError
+from .domain import Attempt, AttemptResult, Domain, QueryRequest, QueryType, TaskPlan
+from .errors import ConfigError, PluginContractError
 
 __all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
-           "check_result", "check_truth"]
+           "check_result", "check_truth", "check_floor", "forceable_unassisted", "check_assistance"]
 
 
 def _number(value: Any) -> bool:
@@ -101,3 +101,55 @@ def check_truth(request: QueryRequest, who: str) -> None:
         raise PluginContractError(
             f"{who}: query_request gave no truth for query {request.query.name!r}; the simulated user answers "
             "from QueryRequest.truth (the correct option, a bool, or {'points': [[x, y], ...]})")
+
+
+def check_floor(value: Any, who: str, skill: str) -> float | None:
+    """A declared confidence floor: None (no promise) or a finite number in [0, 1]."""
+    if value is not None and not _fraction(value):
+        raise PluginContractError(f"{who}: confidence_model.floor returned {value!r} for skill {skill!r}; "
+                                  "it must be None (no promise) or a finite number in [0, 1]")
+    return None if value is None else float(value)
+
+
+def forceable_unassisted(domain: Domain, tau_c: float, who: str) -> dict[str, float | None]:
+    """The skills of ``domain``'s library that the task-success constraint (eq. 6) can force (no
+    floor, or a floor ``≤ τ_c``) and that no query of its query set is task-assistive for, each
+    with its floor, in the library's order."""
+    found: dict[str, float | None] = {}
+    floor = getattr(domain.confidence_model, "floor", None)
+    for skill in domain.skills.names:
+        if domain.queries.task_assistive(skill):
+            continue
+        value = check_floor(floor(skill), who, skill) if floor is not None else None
+        if value is None or value <= tau_c:
+            found[skill] = value
+    return found
+
+
+def _query_set(domain: Domain) -> str:
+    """The query set in words: what each query assists, for a message."""
+    parts = [f"{q.name} assists {sorted(q.assists)}" for q in domain.queries if q.assists]
+    fake = [q.name for q in domain.queries if not q.assists]
+    if fake:
+        parts.append(f"{', '.join(fake)} engagement-only")
+    return "; ".join(parts)
+
+
+def check_assistance(domain: Domain, tau_c: float, source: str, who: str) -> None:
+    """Refuse, at config load, a domain with a skill that can be forced and has no task-assistive
+    query (:class:`ConfigError` naming ``source``, the domain and plugin ``who``, the skills, ``τ_c``
+    and the two ways out)."""
+    found = forceable_unassisted(domain, tau_c, who)
+    if not found:
+        return
+    names = ", ".join(repr(s) for s in found)
+    floors = ", ".join(f"floor({s!r}) = {f}" for s, f in found.items())
+    many = len(found) > 1
+    raise ConfigError(
+        f"{source}: {who}: no query is task-assistive for skill{'s' if many else ''} {names}, yet the "
+        f"task-success constraint can force one: an attempt whose confidence is <= task.tau_c = {tau_c} "
+        f"with the retries used up must ask a query that assists its skill, and the confidence model "
+        f"promises no floor above {tau_c} ({floors}). Add a query whose assists include {names} "
+        f"(the query set: {_query_set(domain)}), or, if the "
+        f"confidence of {names} never falls to {tau_c} or below, declare that floor with "
+        f"ConfidenceModel.floor (docs/plugin-api.md)")

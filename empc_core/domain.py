@@ -290,6 +290,18 @@ class ConfidenceModel(ABC):
         force assistance there (``paper-notes`` §4)."""
         return None
 
+    def floor(self, skill: str) -> float | None:
+        """The lowest confidence :meth:`confidence` (and :meth:`predict`) can give an attempt at
+        ``skill``, or ``None`` when the model cannot promise one (the default).
+
+        The task-success constraint (eq. 6) forces a task-assistive query when ``C(φ, o) ≤ τ_c``
+        and the retries are used up, so a skill *can be forced* unless its floor lies above
+        ``τ_c``. Every skill that can be forced needs a query task-assistive for it; the run is
+        refused at config load otherwise. Declare a floor only for a skill whose confidence
+        truly never falls that low (e.g. ``1.0`` for a skill the model is always sure of):
+        a confidence below the declared floor is a contract error of the plugin."""
+        return None
+
 
 @dataclass(frozen=True)
 class DomainContext:

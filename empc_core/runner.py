@@ -6,6 +6,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from . import contract
 from .config import RunConfig, format_validation_error
 from .defaults import deep_merge, load_defaults
 from .domain import DomainContext
@@ -53,13 +54,19 @@ def _given(options: Any, loc: tuple) -> bool:
 
 
 def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry | None = None,
-                  extra_observers: list | None = None) -> Session:
-    """The session ``cfg`` describes; ``extra_observers`` are appended (the CLI's table, a log)."""
+                  extra_observers: list | None = None, responder: Any = None) -> Session:
+    """The session ``cfg`` describes; ``extra_observers`` are appended (the CLI's table, a log).
+    ``responder``, when given, answers instead of the one ``cfg.responder`` names (e.g. a
+    study's one tablet across its runs)."""
     reg = registry or get_registry()
     domain = build_component(reg, "domain", "domain", cfg.domain.name, cfg.domain.options, source,
                              DomainContext(steps=cfg.task.steps))
+    label = f"domain {cfg.domain.name!r} (plugin {reg.get('domain', cfg.domain.name).plugin!r})"
+    # eq. 6 at load: every skill that can be forced has a task-assistive query, for every seed
+    contract.check_assistance(domain, cfg.task.tau_c, source, label)
     policy = build_component(reg, "policy", "policy", cfg.policy.name, cfg.policy.options, source)
-    responder = build_component(reg, "responder", "responder", cfg.responder.name, cfg.responder.options, source)
+    if responder is None:
+        responder = build_component(reg, "responder", "responder", cfg.responder.name, cfg.responder.options, source)
     observers = [build_component(reg, "observer", f"observers[{i}]", o.name, o.options, source)
                  for i, o in enumerate(cfg.observers)]
     unknown = sorted(set(cfg.user.impacts) - set(domain.queries.names))
@@ -82,8 +89,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
     for observer in session.observers:  # a monitor draws the domain's robot: it is built by name here
         if hasattr(observer, "robot_loader") and observer.robot_loader is None:
             observer.robot_loader = lambda name, _reg=reg: _reg.get("robot", name).factory()
-    plugin = reg.get("domain", cfg.domain.name).plugin
-    session.domain_label = f"domain {cfg.domain.name!r} (plugin {plugin!r})"
+    session.domain_label = label
     bind = getattr(responder, "bind", None)
     if bind is not None:  # a responder that follows its session (the tablet: Stop, events)
         bind(session)

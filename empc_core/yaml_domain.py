@@ -11,11 +11,15 @@ Built-in confidence models (``confidence.model``):
   when it would fail (the paper's simulation study);
 * ``oracle``: ``C`` is the attempt's true outcome;
 * ``constant``: ``C = value`` whatever happens (a robot that cannot tell).
+
+Each declares its floor (``ConfidenceModel.floor``): the lowest confidence it can give a skill,
+from the skill's ``p_success`` (e.g. ``oracle`` is always 1 for a skill with ``p_success: 1``), so
+that only a skill whose confidence can fall to ``τ_c`` or below needs a task-assistive query.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Callable, Literal, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -108,31 +112,56 @@ class YamlDomainOptions(_Strict):
 
 
 class NoisyBinary(ConfidenceModel):
-    def __init__(self, tpr: float, fpr: float):
+    """``C = 1`` with probability ``tpr`` when the attempt would succeed, ``fpr`` when it would
+    fail; ``p_success`` (skill -> P(success)), when given, sharpens :meth:`floor`."""
+
+    def __init__(self, tpr: float, fpr: float, p_success: Callable[[str], float] | None = None):
         self.tpr, self.fpr = tpr, fpr
+        self.p_success = p_success
 
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         return float(rng.random() < (self.tpr if attempt.latent["would_succeed"] else self.fpr))
 
+    def floor(self, skill: str) -> float | None:
+        """0 when ``C = 0`` can happen (an attempt that would succeed with ``tpr < 1``, or one that
+        would fail with ``fpr < 1``), else 1."""
+        p = self.p_success(skill) if self.p_success is not None else 0.5
+        can_be_zero = (p > 0.0 and self.tpr < 1.0) or (p < 1.0 and self.fpr < 1.0)
+        return 0.0 if can_be_zero else 1.0
+
 
 class Oracle(ConfidenceModel):
+    """``C`` is the attempt's true outcome; ``p_success`` as for :class:`NoisyBinary`."""
+
+    def __init__(self, p_success: Callable[[str], float] | None = None):
+        self.p_success = p_success
+
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         return float(attempt.latent["would_succeed"])
 
+    def floor(self, skill: str) -> float | None:
+        """1 for a skill that always succeeds (``p_success`` 1), else 0."""
+        return 1.0 if self.p_success is not None and self.p_success(skill) >= 1.0 else 0.0
+
 
 class Constant(ConfidenceModel):
+    """``C = value`` whatever happens."""
+
     def __init__(self, value: float):
         self.value = value
 
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         return self.value
 
+    def floor(self, skill: str) -> float | None:
+        return float(self.value)
 
-def _confidence_model(spec) -> ConfidenceModel:
+
+def _confidence_model(spec, p_success: Callable[[str], float]) -> ConfidenceModel:
     if spec.model == "noisy_binary":
-        return NoisyBinary(spec.tpr, spec.fpr)
+        return NoisyBinary(spec.tpr, spec.fpr, p_success)
     if spec.model == "oracle":
-        return Oracle()
+        return Oracle(p_success)
     return Constant(spec.value)
 
 
@@ -148,7 +177,7 @@ class YamlDomain(Domain):
             (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
             self.skills,
         )
-        self.confidence_model = _confidence_model(options.confidence)
+        self.confidence_model = _confidence_model(options.confidence, options.success_probability)
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         plan = self.options.plan

@@ -57,6 +57,7 @@ class EMPC(Policy):
             skill = state.skills[state.t - 1 + l]
             if l == 0:
                 forced = state.forced
+                c = state.confidence
             else:
                 c = state.predicted_confidence[l - 1] if l - 1 < len(state.predicted_confidence) else None
                 forced = c is not None and c <= state.tau_c and state.tau_r == 0
@@ -64,9 +65,13 @@ class EMPC(Policy):
             for a, q in enumerate(actions[1:], start=1):
                 allowed[l, a] = q.is_task_assistive(skill) or (not forced and q.engagement_only)
             if not allowed[l].any():
+                # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)
                 raise InfeasibleProblemError(
                     f"step {state.t + l}: skill {skill!r} needs a task-assistive query but the query set "
-                    f"has none for it ({[q.name for q in state.queries]})"
+                    f"has none for it ({[q.name for q in state.queries]}): its "
+                    f"{'confidence' if l == 0 else 'predicted confidence'} {c} is <= tau_c = {state.tau_c} "
+                    f"with the retries used up; a domain whose confidence model declares a floor above "
+                    f"tau_c for {skill!r} (ConfidenceModel.floor) must never give it less"
                 )
         loads = np.array([[0.0, 0.0]] + [q.vector for q in actions[1:]])
         impacts = np.array([0.0] + [q.impact for q in actions[1:]])

@@ -64,6 +64,10 @@ class ByName(ConfidenceModel):
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         return 1.0 if attempt.step.skill == "look" else 0.0
 
+    def floor(self, skill: str) -> float | None:
+        """``look`` never needs help: no query assists it."""
+        return 1.0 if skill == "look" else 0.0
+
 
 class PictureDomain(Domain):
     """Two skills and two queries: ``color_mcq`` (choice, engagement-only) and ``draw_point``

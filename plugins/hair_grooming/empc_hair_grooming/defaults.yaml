@@ -66,7 +66,6 @@ perception:
   tangle_gain: 1.5
   max_stroke_variance_m2: 6.0e-5
   max_comb_tangle: 0.6
-  max_smooth_tangle: 0.4
 execution:
   approach_clearance_m: 0.04
   contact_clearance_m: 0.005

@@ -9,8 +9,11 @@ the growth direction); the robot's stroke is the ensemble's mean projected on th
 uncertainty the mean squared distance of a pass's ends from the mean [m²].
 
 Confidence (binary): ``comb`` needs the stroke variance at most ``max_stroke_variance_m2`` and
-``τ̂`` at most ``max_comb_tangle``; ``smooth`` needs ``τ̂`` at most ``max_smooth_tangle``;
-``detangle_spray`` has no learned part and is confident (its only risk is a clogged nozzle).
+``τ̂`` at most ``max_comb_tangle``. ``detangle_spray`` and ``smooth`` are confident (1): neither
+has a learned part a person's answer could correct (the spray's only risk is a clogged nozzle, the
+smoothing pass's a snag on the tangle left, ``tangle.py``), so no query is task-assistive for them
+and a low confidence could only make the task-success constraint ask for help nobody can give.
+:meth:`GroomingConfidence.floor` declares it: 1 for every skill but ``comb``.
 """
 
 from __future__ import annotations
@@ -41,7 +44,8 @@ class PerceptionOptions(BaseModel):
     tangle_gain: float = Field(ge=0, description="growth of the stroke noise per unit tangle")
     max_stroke_variance_m2: float = Field(gt=0, description="largest stroke variance with confidence 1 [m²]")
     max_comb_tangle: float = Field(ge=0, le=1, description="largest estimated tangle with confidence 1 for comb")
-    max_smooth_tangle: float = Field(ge=0, le=1, description="largest estimated tangle with confidence 1 for smooth")
+    max_smooth_tangle: float | None = Field(None, ge=0, le=1, description="deprecated and ignored: smooth is "
+                                             "always confident, as no answer can prevent its snag")
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,9 +103,11 @@ class GroomingConfidence(ConfidenceModel):
         if perception.skill == "comb":
             return perception.stroke_variance_m2 <= o.max_stroke_variance_m2 and \
                 perception.tangle_estimate <= o.max_comb_tangle
-        if perception.skill == "smooth":
-            return perception.tangle_estimate <= o.max_smooth_tangle
         return True
 
     def confidence(self, attempt: Attempt, rng: np.random.Generator) -> float:
         return float(self.confident(attempt.observation))
+
+    def floor(self, skill: str) -> float | None:
+        """``comb`` may be unsure (0); every other skill is always confident (1)."""
+        return 0.0 if skill == "comb" else 1.0

@@ -20,12 +20,20 @@ def test_confidence_is_binary_and_predicts_comb_success(hair_domain):
     assert np.mean(outcomes[1.0]) > np.mean(outcomes[0.0]) + 0.2
 
 
-def test_spray_and_smooth_confidence(hair_domain):
+def test_spray_and_smooth_are_always_confident_as_their_floor_says(hair_domain):
+    # no answer can prevent a clogged nozzle or a snag on the tangle left, and no query assists
+    # either skill: their confidence is 1 even on a matted section, and the floor promises it
     d = hair_domain
     rng = np.random.default_rng(0)
     d.task_plan(rng)
-    step = TaskStep(1, "detangle_spray", "crown", {"section": "crown"})
-    assert d.confidence_model.confidence(d.prepare_attempt(step, 0, rng), rng) == 1.0
     d.tangle.level["crown"] = 1.0
-    step = TaskStep(1, "smooth", "crown", {"section": "crown"})
-    assert d.confidence_model.confidence(d.prepare_attempt(step, 0, rng), rng) == 0.0
+    for skill in ("detangle_spray", "smooth"):
+        step = TaskStep(1, skill, "crown", {"section": "crown"})
+        for _ in range(20):
+            attempt = d.prepare_attempt(step, 0, rng)
+            assert attempt.observation.tangle_estimate > 0.6  # the detector sees the tangle
+            assert d.confidence_model.confidence(attempt, rng) == 1.0
+        assert d.confidence_model.floor(skill) == 1.0
+        assert not d.queries.task_assistive(skill)
+    assert d.confidence_model.floor("comb") == 0.0
+    assert [q.name for q in d.queries.task_assistive("comb")] == ["draw_stroke"]
