@@ -286,6 +286,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plugins", help="installed plugins and what each registers")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_plugins)
+
+    from .study.cli import add_study_parser
+
+    add_study_parser(sub, _POSITIVE, _port)
     return parser
 
 

@@ -110,23 +110,27 @@ def _ci(statistic, data, paired: bool, seed: int) -> tuple[float | None, float |
     return (None, None) if not (np.isfinite(low) and np.isfinite(high)) else (low, high)
 
 
-def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, seed: int = 0) -> dict[str, Any]:
+def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, seed: int = 0,
+               intervals: bool = True) -> dict[str, Any]:
     """Both tests of one item: ``a``, ``b`` every answer of each condition (unpaired); ``pa``,
-    ``pb`` the answers of the participants who answered both, in the same order (paired)."""
+    ``pb`` the answers of the participants who answered both, in the same order (paired);
+    ``intervals``: the effect sizes' bootstrap intervals too."""
     from scipy.stats import mannwhitneyu, wilcoxon
 
     out: dict[str, Any] = {"n_a": len(a), "n_b": len(b), "n_pairs": len(pa)}
     if len(a) and len(b):
         res = mannwhitneyu(a, b, alternative="two-sided")
         out.update(mwu_u=float(res.statistic), mwu_p=float(res.pvalue), mwu_r=_rank_biserial_u(a, b))
-        low, high = _ci(lambda x, y: _rank_biserial_u(x, y), (a, b), False, seed)
-        out.update(mwu_r_low=low, mwu_r_high=high)
+        if intervals:
+            low, high = _ci(lambda x, y: _rank_biserial_u(x, y), (a, b), False, seed)
+            out.update(mwu_r_low=low, mwu_r_high=high)
     if len(pa) and np.any(pa != pb):
         res = wilcoxon(pa, pb, alternative="two-sided")
         out.update(wilcoxon_w=float(res.statistic), wilcoxon_p=float(res.pvalue),
                    wilcoxon_r=_rank_biserial_paired(pa, pb))
-        low, high = _ci(lambda x, y: _rank_biserial_paired(x, y), (pa, pb), True, seed)
-        out.update(wilcoxon_r_low=low, wilcoxon_r_high=high)
+        if intervals:
+            low, high = _ci(lambda x, y: _rank_biserial_paired(x, y), (pa, pb), True, seed)
+            out.update(wilcoxon_r_low=low, wilcoxon_r_high=high)
     elif len(pa):
         out.update(wilcoxon_w=0.0, wilcoxon_p=1.0, wilcoxon_r=0.0)  # every pair equal: no difference at all
     return out
@@ -148,8 +152,10 @@ def _fmt(x: float | None, digits: int = 3) -> str:
     return "" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
 
 
-def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None = None) -> dict[str, Any]:
-    """Write the report of the study in ``folder`` to ``out``; the summary as a dict."""
+def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None = None,
+            intervals: bool = True) -> dict[str, Any]:
+    """Write the report of the study in ``folder`` to ``out``; the summary as a dict
+    (``intervals=False``: no bootstrap intervals, for the many analyses of a power study)."""
     from .schema import load_study
 
     people = load_responses(folder)
@@ -213,7 +219,7 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
             ga, gb = values.get((q, item.id, ca), {}), values.get((q, item.id, cb), {})
             both = sorted(set(ga) & set(gb))
             res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
-                             np.array([ga[x] for x in both]), np.array([gb[x] for x in both]))
+                             np.array([ga[x] for x in both]), np.array([gb[x] for x in both]), intervals=intervals)
             found.append((q, item, res))
         holm_m = _holm([r.get("mwu_p") for _, _, r in found])
         holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found])

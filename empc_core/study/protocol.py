@@ -222,6 +222,7 @@ class _Runner:
                    shown_options: Callable[[Item], tuple[str, ...] | None] = lambda item: None,
                    value_of: Callable[[Item, Any], Any] = lambda item, v: v) -> dict[str, Any]:
         given = {k: e["value"] for k, e in self.store.answers(part.name).items()}
+        self.agent.say(f"{title}: a few questions")
         for n, item in enumerate(items, 1):
             if item.id in given:
                 continue
