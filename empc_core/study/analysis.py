@@ -312,10 +312,10 @@ def _figure(path: Path, table: list, tests: list, conditions: list[str]) -> None
         if t is not None and t[8] is not None and t[8] < 0.05:
             ax.text(i, 5.35, "*", ha="center", fontsize=16)
     ax.set_xticks(np.arange(len(item_ids)), [i.replace("_", "\n") for i in item_ids])
-    ax.set_ylim(0, 5.8)
+    ax.set_ylim(0, 6.6)
     ax.set_ylabel("rating (1-5), mean ± sd")
     ax.set_title("* p < 0.05, Mann-Whitney U (as the paper)", fontsize=9)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper right", ncol=len(conditions), fontsize=8)
     fig.tight_layout()
     import io
 
