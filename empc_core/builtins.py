@@ -1,5 +1,5 @@
-"""The core's own plugin: built-in policies, responders and observers, registered through the
-same hooks a third-party plugin uses."""
+"""The core's own plugin: built-in policies, responders, observers and executors, registered
+through the same hooks a third-party plugin uses."""
 
 from __future__ import annotations
 
@@ -13,6 +13,9 @@ from .control.baselines import (
     WorkloadAwareOptions,
 )
 from .control.empc import EMPC, EMPCOptions
+from .executors.dask_cluster import DaskExecutor
+from .executors.process import ProcessExecutor
+from .executors.serial import SerialExecutor
 from .hookspecs import hookimpl
 from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
@@ -20,7 +23,8 @@ from .viz.monitor import MonitorObserver, MonitorOptions
 from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
-__all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers"]
+__all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers",
+           "empc_register_executors"]
 
 
 def _with_options(factory, options_model):
@@ -72,3 +76,10 @@ def empc_register_observers(register):
     register("jsonl", _with_options(lambda options: JsonlLog(options), JsonlLogOptions))
     register("table", lambda options: StepTable(options))
     register("monitor", _with_options(lambda options: MonitorObserver(options), MonitorOptions))
+
+
+@hookimpl
+def empc_register_executors(register):
+    register("serial", SerialExecutor)
+    register("process", ProcessExecutor)
+    register("dask", DaskExecutor)

@@ -1,4 +1,4 @@
-"""The ``empc`` command: run, replay, reproduce, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, compare, sweep, plan, bench, plugins."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import EmpcError, PluginContractError
+from .errors import EmpcError, PluginContractError, WorkFailed
 
 __all__ = ["main"]
 
@@ -201,13 +201,38 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0 if all(r["mismatches"] == 0 for r in rows) else 1
 
 
+def _add_execution_options(p: argparse.ArgumentParser) -> None:
+    """``--executor``, ``--workers``, ``--scheduler``, ``--shard-size``, ``--fresh``: how a command
+    runs many rollouts (docs/sweeps.md); none of them changes a result."""
+    p.add_argument("--executor", default="process",
+                   help="where the rollouts run: serial (this process), process (local processes, the default), "
+                        "dask, or a plugin's (`empc plugins` lists them)")
+    p.add_argument("--workers", type=_POSITIVE, default=1,
+                   help="processes (process), or the workers of the local Dask cluster started (dask); default 1")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --executor dask: join the running Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786)")
+    p.add_argument("--shard-size", type=_POSITIVE, default=None, metavar="N",
+                   help="rollouts per shard at most (default 256); shards are kept in OUT/.shards to resume")
+    p.add_argument("--fresh", action="store_true", help="remove the shards OUT/.shards holds and start afresh")
+
+
+def _settings(args: argparse.Namespace):
+    from .shards import DEFAULT_SHARD_SIZE, ExecutionSettings
+
+    if args.scheduler is not None and args.executor != "dask":
+        raise EmpcError(f"--scheduler {args.scheduler}: only --executor dask joins a scheduler "
+                        f"(got --executor {args.executor})")
+    return ExecutionSettings(args.executor, args.workers, args.scheduler,
+                             args.shard_size or DEFAULT_SHARD_SIZE, args.fresh)
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.study import run_study
 
     from .experiments.report import claims_summary
 
     out = Path(args.out)
-    run_study(config=args.config, out=out, rollouts=args.rollouts, workers=args.workers,
+    run_study(config=args.config, out=out, rollouts=args.rollouts, settings=_settings(args),
               progress=not args.no_progress)
     print(f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json")
     print(claims_summary(out / "report.md"))
@@ -219,8 +244,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     run_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
-                workers=args.workers, progress=not args.no_progress)
+                settings=_settings(args), progress=not args.no_progress)
     print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep
+
+    out = Path(args.out)
+    done = run_sweep(args.sweep, out, rollouts=args.rollouts, settings=_settings(args), progress=not args.no_progress)
+    print(f"wrote {out}/sweep.csv ({done['rollouts']} rollouts), {out}/sweep_summary.csv ({done['points']} points), "
+          f"{out}/MANIFEST.json")
     return 0
 
 
@@ -256,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--config", type=Path, default=None, help="study config (default: the packaged paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per condition (default: the config's)")
-    p.add_argument("--workers", type=_POSITIVE, default=1, help="processes")
+    _add_execution_options(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_reproduce)
 
@@ -267,9 +302,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="methods and personas (default: the packaged study, empc_core/defaults/paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=10)
     p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
-    p.add_argument("--workers", type=_POSITIVE, default=1)
+    _add_execution_options(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("sweep", help="a grid or random sample over any run-config keys (docs/sweeps.md)")
+    p.add_argument("sweep", type=Path, help="sweep file (base run config, swept key paths, rollouts)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per point (default: the file's)")
+    _add_execution_options(p)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("plan", help="one E-MPC decision from a JSON state (docs/cli.md)")
     p.add_argument("state", nargs="?", default="-", help="JSON file, or - for stdin")
@@ -301,6 +344,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--host, --monitor-host and --port need --ui")
     try:
         return args.func(args)
+    except WorkFailed as exc:  # a task failed in a worker: not the user's input
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except EmpcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

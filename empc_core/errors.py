@@ -9,6 +9,7 @@ __all__ = [
     "RunStopped",
     "UiUnavailableError",
     "PluginContractError",
+    "WorkFailed",
 ]
 
 
@@ -49,3 +50,8 @@ class UiUnavailableError(EmpcError):
 class PluginContractError(EmpcError):
     """A plugin's code returned what the documented contract does not allow; the message names
     the domain, the plugin, the method and what was wrong."""
+
+
+class WorkFailed(EmpcError):
+    """Work sent to an executor failed (a task raised, or its worker died); the message names
+    the shard and the error, and what was finished is kept for the same command to resume."""

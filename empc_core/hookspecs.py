@@ -1,4 +1,4 @@
-"""The plugin contract of empc: five registration hooks.
+"""The plugin contract of empc: six registration hooks.
 
 A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
 below. It is found through the ``empc`` entry-point group; the built-ins register through the
@@ -43,3 +43,9 @@ class EmpcSpec:
     @hookspec
     def empc_register_robots(self, register):
         """Register robot models. ``factory(**options) -> KinematicChain`` (``empc_core.plugins.load_robot``)."""
+
+    @hookspec
+    def empc_register_executors(self, register):
+        """Register executors, which run many rollouts at once. ``factory(options: ExecutorOptions)
+        -> Executor`` (``empc_core.executors``; ``--executor NAME`` of the commands that run many
+        rollouts)."""

@@ -26,10 +26,11 @@ KINDS = {
     "responder": "empc_register_responders",
     "observer": "empc_register_observers",
     "robot": "empc_register_robots",
+    "executor": "empc_register_executors",
 }
 
 PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
-          "robot": "robots"}
+          "robot": "robots", "executor": "executors"}
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,7 @@ class PluginInfo:
 
 
 class Registry:
-    """Every registered domain, policy, responder, observer and robot."""
+    """Every registered domain, policy, responder, observer, robot and executor."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}

@@ -17,6 +17,7 @@ from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
 from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
+from ..shards import ExecutionSettings
 from .study import PAPER_STUDY, Job, load_study_config, run_jobs
 
 __all__ = ["compare_jobs", "run_compare"]
@@ -39,9 +40,11 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
 
 
 def run_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
-                rollouts: int = 10, tau_w: list[float] | None = None, workers: int = 1,
+                rollouts: int = 10, tau_w: list[float] | None = None, settings: ExecutionSettings | None = None,
                 progress: bool = True) -> list[list]:
-    """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows."""
+    """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows. The
+    rollouts run as shards on ``settings``' executor, resuming what ``out/.shards`` holds of the
+    same command."""
     run = read_yaml(config)
     parse_run_config(run, str(config))  # fail early, naming the file
     study = load_study_config(PAPER_STUDY if study_path is None else study_path)
@@ -49,8 +52,12 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts)
+    settings = settings or ExecutionSettings()
+    command = (f"empc compare {config} --study {study_path or PAPER_STUDY} --rollouts {rollouts}"
+               + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else ""))
     t0 = time.perf_counter()
-    raw = dict(run_jobs(jobs, workers=workers, progress=progress, desc=f"compare: conditions × {rollouts} rollouts"))
+    raw = run_jobs(jobs, out, "compare", command, settings,
+                   progress=f"compare: {len(jobs)} conditions × {rollouts}" if progress else None)
     elapsed = time.perf_counter() - t0
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)
@@ -67,7 +74,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     domain = run.get("domain", {}).get("name", "?")
     lines = [f"# E-MPC against the baselines on `{domain}`", "",
              f"`empc compare {config} --out {out} --rollouts {rollouts}"
-             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + f" --workers {workers}`: "
+             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + f" {settings.describe()}`: "
              f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
              f"for every method; {elapsed:.1f} s. Satisfaction p-values: two-sided Mann-Whitney U against EMPC.", "",
              "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | p vs EMPC |",

@@ -54,9 +54,10 @@ def tables(cfg, res: StudyResults) -> dict[str, tuple[list[str], list[list]]]:
 
 
 def write_outputs(cfg, raw: dict[tuple, np.ndarray], out: Path, rollouts: int, elapsed_s: float,
-                  workers: int, config_path: str) -> dict[str, Any]:
+                  settings, config_path: str) -> dict[str, Any]:
     """Resolve tuning, then write ``<name>.csv`` and ``<name>.png`` for every table and figure,
-    and ``report.md``. Returns the tables."""
+    and ``report.md`` (which says how it ran: ``settings``, an
+    :class:`~empc_core.shards.ExecutionSettings`). Returns the tables."""
     from .figures import draw_all
     from .report import write_report
 
@@ -68,7 +69,7 @@ def write_outputs(cfg, raw: dict[tuple, np.ndarray], out: Path, rollouts: int, e
     for name, (header, rows) in tabs.items():
         write_csv_atomic(out / f"{name}.csv", header, rows)
     draw_all(cfg, tabs, out)
-    write_report(cfg, res, tabs, out, rollouts=rollouts, elapsed_s=elapsed_s, workers=workers,
+    write_report(cfg, res, tabs, out, rollouts=rollouts, elapsed_s=elapsed_s, settings=settings,
                  config_path=config_path)
     written = [p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")
                and p.suffix in (".csv", ".png", ".md") and p.stat().st_mtime >= started]

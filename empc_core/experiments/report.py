@@ -70,16 +70,17 @@ def claims(cfg, res: StudyResults, tabs) -> list[tuple[str, bool, str]]:
     return out
 
 
-def write_report(cfg, res: StudyResults, tabs, out: Path, rollouts: int, elapsed_s: float, workers: int,
+def write_report(cfg, res: StudyResults, tabs, out: Path, rollouts: int, elapsed_s: float, settings,
                  config_path: str) -> None:
     parts = [
         "# E-MPC simulation study",
         "",
-        f"Produced by `empc reproduce --out {out} --rollouts {rollouts} --workers {workers}` from "
+        f"Produced by `empc reproduce --out {out} --rollouts {rollouts} {settings.describe()}` from "
         f"`{config_path}`: {rollouts} seeded rollouts per condition, the same seeds for every method; "
         f"{len(cfg.grid.g_des) * len(cfg.grid.p_success) * len(cfg.grid.tau_w)} conditions "
         f"(g_des × p_success × tau_w), {len(cfg.methods)} methods, the tuning grid and the appendix sweeps "
-        f"ran in {elapsed_s:.1f} s (Python {platform.python_version()}, {workers} worker(s)). "
+        f"ran in {elapsed_s:.1f} s (Python {platform.python_version()}, {settings.summary()}; shards resumed from "
+        "an earlier run are not in this time). "
         "Means ± population std over rollouts; compliance is a fraction.",
         "",
         "## The paper's claims",

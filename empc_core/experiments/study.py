@@ -11,9 +11,8 @@ from __future__ import annotations
 import copy
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -21,10 +20,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..config import format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
-from ..runner import build_session
+from ..shards import Condition, ExecutionSettings, run_conditions
 from .metrics import METRIC_NAMES
 
-__all__ = ["StudyConfig", "Job", "study_jobs", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
+__all__ = ["StudyConfig", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
 
 PAPER_STUDY = Path(__file__).resolve().parent.parent / "defaults" / "paper_sim.yaml"
 """The paper's simulation study, shipped in the package (``empc reproduce`` and ``empc compare``
@@ -173,45 +172,30 @@ def study_jobs(cfg: StudyConfig, rollouts: int) -> list[Job]:
     return jobs
 
 
-def _run_job(job: Job) -> tuple[tuple, np.ndarray]:
-    """Metrics of every rollout of ``job``, shape (rollouts, 4) in ``METRIC_NAMES`` order."""
-    session = build_session(parse_run_config(job.run, "study"))
-    out = np.empty((job.rollouts, len(METRIC_NAMES)))
-    for seed in range(job.rollouts):
-        m = session.run(seed).metrics
-        out[seed] = [getattr(m, n) for n in METRIC_NAMES]
-    return job.key, out
+def job_label(key: tuple) -> str:
+    """How messages name a job: ``EMPC, g_des=0.5, p_success=0.8, tau_w=0.5`` (a tuned or
+    swept value after the method)."""
+    label, g, p, w = key
+    name = label[0] if len(label) == 1 else f"{label[0]} {label[1]}"
+    return f"{name}, g_des={g}" + (f", p_success={p}" if p is not None else "") + f", tau_w={w}"
 
 
-def run_jobs(jobs: list[Job], workers: int = 1, progress: bool = False,
-             desc: str = "conditions run") -> Iterator[tuple[tuple, np.ndarray]]:
-    """Run ``jobs`` in this process or in ``workers`` processes, yielding results as they come;
-    ``progress`` shows a bar (on stderr) labelled ``desc``."""
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(jobs), unit="cond", desc=desc, smoothing=0.05)
-    try:
-        if workers <= 1:
-            for job in jobs:
-                yield _run_job(job)
-                if bar:
-                    bar.update()
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for result in pool.map(_run_job, jobs, chunksize=8):
-                    yield result
-                    if bar:
-                        bar.update()
-    finally:
-        if bar:
-            bar.close()
+def run_jobs(jobs: list[Job], out: str | Path, kind: str, command: str, settings: ExecutionSettings | None = None,
+             progress: str | None = None) -> dict[tuple, np.ndarray]:
+    """Metrics of every rollout of every job, ``key -> array (rollouts, 4)`` in ``METRIC_NAMES``
+    order, run as shards on ``settings``' executor (resuming what ``out/.shards`` holds of the
+    same command); ``progress`` labels a bar (on stderr) counting rollouts."""
+    conditions = [Condition(parse_run_config(job.run, "study").model_dump(mode="json"), job.rollouts, job_label(job.key))
+                  for job in jobs]
+    rows = run_conditions(conditions, out, kind, command, settings, progress=progress)
+    return {job.key: r[:, :len(METRIC_NAMES)] for job, r in zip(jobs, rows)}
 
 
-def run_study(config: str | Path | None, out: Path, rollouts: int | None = None, workers: int = 1,
-              progress: bool = True) -> dict[str, Any]:
-    """Run the study and write every table, figure and ``report.md`` into ``out``."""
+def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
+              settings: ExecutionSettings | None = None, progress: bool = True) -> dict[str, Any]:
+    """Run the study and write every table, figure and ``report.md`` into ``out``; the rollouts
+    run as shards on ``settings``' executor (default: one local worker process), resuming what
+    ``out/.shards`` holds of the same command."""
     from .outputs import write_outputs
 
     from ..atomic import begin_outputs
@@ -232,12 +216,15 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
             unique.append(job)
         keys.append(job.key)
     aliases = {keys[0]: keys for keys in same.values()}
+    settings = settings or ExecutionSettings()
     t0 = time.perf_counter()
     results = {}
-    for key, values in run_jobs(unique, workers=workers, progress=progress,
-                                desc=f"reproduce: conditions × {n} rollouts"):
+    command = f"empc reproduce --config {path} --rollouts {n}"
+    computed = run_jobs(unique, out, "reproduce", command, settings,
+                        progress=f"reproduce: {len(unique)} conditions × {n}" if progress else None)
+    for key, values in computed.items():
         for alias in aliases[key]:
             results[alias] = values
     elapsed = time.perf_counter() - t0
-    return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, workers=workers,
+    return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, settings=settings,
                          config_path=str(path))
