@@ -27,6 +27,7 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
     r.add_argument("--monitor-host", default=None, help="address the monitor binds with --ui (default 127.0.0.1)")
     r.add_argument("--port", type=port, default=None,
                    help="tablet port (default 8081; 0: any free port); with --ui the monitor on the one before")
+    _execution(r, positive)
     r.set_defaults(func=_cmd_run)
 
     a = study_sub.add_parser("analyze", help="the paper's table, paired tests, effect sizes, preference, figure")
@@ -41,7 +42,22 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
     w.add_argument("--repeat", type=positive, default=20, help="simulated studies (default 20)")
     w.add_argument("--out", type=Path, default=None, help="write power.csv and power.md here")
     w.add_argument("--alpha", type=float, default=0.05)
+    _execution(w, positive)
     w.set_defaults(func=_cmd_power)
+
+
+def _execution(p: Any, positive: Any) -> None:
+    """Where simulated participants run (docs/sweeps.md); none of it changes a result."""
+    p.add_argument("--executor", default="process",
+                   help="with --simulated: serial, process (the default), dask, or a plugin's")
+    p.add_argument("--workers", type=positive, default=1, help="processes, or Dask workers (default 1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="with --executor dask: a running scheduler")
+
+
+def _check_execution(args: argparse.Namespace) -> None:
+    if args.scheduler is not None and args.executor != "dask":
+        raise ConfigError(f"--scheduler {args.scheduler}: only --executor dask joins a scheduler "
+                          f"(got --executor {args.executor})")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -53,11 +69,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise ConfigError("--simulated runs headless; --ui, --host, --port and --monitor-host are for a participant")
         from .runs import run_simulated
 
+        _check_execution(args)
         started = time.monotonic()
-        run_simulated(study, args.study, args.out, args.simulated, progress=True)
+        run_simulated(study, args.study, args.out, args.simulated, progress=True, executor=args.executor,
+                      workers=args.workers, scheduler=args.scheduler)
         print(f"wrote {args.out}/: {args.simulated} simulated participants in {time.monotonic() - started:.1f} s; "
               f"next: empc study analyze {args.out} --out REPORT_DIR")
         return 0
+    if args.executor != "process" or args.workers != 1 or args.scheduler:
+        raise ConfigError("--executor, --workers and --scheduler are for --simulated participants")
     if args.monitor_host and not args.ui:
         raise ConfigError("--monitor-host needs --ui")
     from .runs import run_person
@@ -84,7 +104,9 @@ def _cmd_power(args: argparse.Namespace) -> int:
 
     if not 0.0 < args.alpha < 1.0:
         raise ConfigError(f"--alpha {args.alpha}: give a number between 0 and 1")
-    table = power(args.study, args.simulated, args.repeat, alpha=args.alpha, out=args.out, progress=True)
+    _check_execution(args)
+    table = power(args.study, args.simulated, args.repeat, alpha=args.alpha, out=args.out, progress=True,
+                  executor=args.executor, workers=args.workers, scheduler=args.scheduler)
     for line in table:
         print(line)
     return 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 import tempfile
 from pathlib import Path
 
@@ -22,33 +21,39 @@ def _with_seed(study: StudyConfig, seed: int) -> StudyConfig:
     return study.model_copy(update={"simulated": study.simulated.model_copy(update={"seed": seed})})
 
 
-def power(study_path: str | Path, n: int, repeat: int, alpha: float = 0.05, out: str | Path | None = None,
-          progress: bool = False) -> list[str]:
-    """Run ``repeat`` simulated studies of ``n`` participants (population seeds
-    ``simulated.seed + r``); per item, the share of studies where each test's p < ``alpha``.
-    Returns the table as lines of text (and writes ``power.csv``, ``power.md`` to ``out``)."""
-    study = load_study(study_path)
-    hits: dict[tuple[str, str], list[int]] = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
+def _one_study(item: tuple[StudyConfig, str, int, int, float]) -> dict[tuple[str, str], list[bool]]:
+    """One simulated study of ``n`` participants with population seed ``seed``: per (item,
+    comparison), whether each test's p < alpha (a module-level function: executors pickle it)."""
+    study, study_path, seed, n, alpha = item
+    seeded = _with_seed(study, seed)
+    with tempfile.TemporaryDirectory(prefix="empc-power-") as tmp:
+        run_simulated(seeded, study_path, Path(tmp) / "data", n)
+        analyze(Path(tmp) / "data", Path(tmp) / "report", study_path, intervals=False)
+        rows = list(csv.DictReader(io.StringIO((Path(tmp) / "report" / "tests.csv").read_text())))
+    return {(row["item"], f"{row['condition_a']} vs {row['condition_b']}"):
+            [bool(row[c]) and float(row[c]) < alpha for c in ("mwu_p", "mwu_p_holm", "wilcoxon_p", "wilcoxon_p_holm")]
+            for row in rows}
 
-        bar = tqdm(total=repeat, desc=f"simulated studies of {n}", unit="study", file=sys.stderr)
-    for r in range(repeat):
-        seeded = _with_seed(study, study.simulated.seed + r)
-        with tempfile.TemporaryDirectory(prefix="empc-power-") as tmp:
-            run_simulated(seeded, study_path, Path(tmp) / "data", n)
-            analyze(Path(tmp) / "data", Path(tmp) / "report", study_path, intervals=False)
-            rows = list(csv.DictReader(io.StringIO((Path(tmp) / "report" / "tests.csv").read_text())))
-        for row in rows:
-            key = (row["item"], f"{row['condition_a']} vs {row['condition_b']}")
+
+def power(study_path: str | Path, n: int, repeat: int, alpha: float = 0.05, out: str | Path | None = None,
+          progress: bool = False, executor: str = "serial", workers: int = 1,
+          scheduler: str | None = None) -> list[str]:
+    """Run ``repeat`` simulated studies of ``n`` participants (population seeds
+    ``simulated.seed + r``) on ``executor``; per item, the share of studies where each test's
+    p < ``alpha``. Returns the table as lines of text (and writes ``power.csv``, ``power.md``
+    to ``out``)."""
+    from ..executors import map_ordered
+
+    study = load_study(study_path)
+    items = [(study, str(study_path), study.simulated.seed + r, n, alpha) for r in range(repeat)]
+    found = map_ordered(_one_study, items, executor, workers=workers, scheduler=scheduler,
+                        progress=f"simulated studies of {n}" if progress else None)
+    hits: dict[tuple[str, str], list[int]] = {}
+    for result in found:
+        for key, flags in result.items():
             h = hits.setdefault(key, [0, 0, 0, 0])
-            for j, column in enumerate(("mwu_p", "mwu_p_holm", "wilcoxon_p", "wilcoxon_p_holm")):
-                h[j] += bool(row[column]) and float(row[column]) < alpha
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
+            for j, flag in enumerate(flags):
+                h[j] += flag
     header = ["item", "comparison", "mwu", "mwu_holm", "wilcoxon", "wilcoxon_holm"]
     table = [[item, comp] + [h / repeat for h in counts] for (item, comp), counts in hits.items()]
     lines = [f"power with {n} simulated participants, {repeat} simulated studies, alpha = {alpha}: "
@@ -63,5 +68,3 @@ def power(study_path: str | Path, n: int, repeat: int, alpha: float = 0.05, out:
         write_text_atomic(folder / "power.md", "\n".join(["```", *lines, "```", ""]))
         finish_outputs(folder, f"empc study power {study_path} --simulated {n} --repeat {repeat}", ["power.csv", "power.md"])
     return lines
-
-

@@ -187,7 +187,7 @@ class _Runner:
                                   f"started (in {self.store.root}); finish them with the file they started with, "
                                   "or give a new --out")
             return info
-        index = enrol(self.out, self.store.pid)
+        index = enrol(self.out, self.store.pid, getattr(self.agent, "index", None))
         a = assign(index, self.study.condition_names, self.study.between.levels if self.study.between else ())
         info = {"participant": self.store.pid, "index": index, "study": self.study.name,
                 "study_file": self.source, "study_sha256": digest, "order": list(a.order), "williams_row": a.row,
@@ -297,6 +297,7 @@ class _Runner:
         cfg = condition_config(self.study, self.source, part.condition, self._calibrated(), info["index"],
                                (info.get("between") or {}).get("level"),
                                responder=responder if isinstance(responder, dict) else None)
+        simulated_responder = isinstance(responder, dict)
         resume = None
         events = [e for s in read_sessions(log_path, warn=lambda text: None) for e in s] if log_path.exists() \
             and log_path.stat().st_size else []
@@ -306,9 +307,15 @@ class _Runner:
         if any(e.get("event") == "step_end" for e in events) or any(e.get("event") == "answer" for e in events):
             resume = ResumePoint.from_events(events, str(log_path))
             self._emit({"event": "run_resumed", "part": part.name, "at_step": resume.next_step})
+        if isinstance(responder, dict):  # a simulated participant: answers keyed, so a resumed run goes on as it was
+            from ..plugins import get_registry
+            from ..runner import build_component
+            from .simulated import KeyedAnswers
+
+            responder = KeyedAnswers(build_component(get_registry(), "responder", "simulated.responder",
+                                                     cfg.responder.name, cfg.responder.options, self.source))
         log = JsonlLog(JsonlLogOptions(path=log_path))
-        session = build_session(cfg, self.source, extra_observers=[log],
-                                responder=None if isinstance(responder, dict) else responder)
+        session = build_session(cfg, self.source, extra_observers=[log], responder=responder)
         self.agent.say(f"{labels[part.condition]}: starting")
         if self.session_hook is not None:
             self.session_hook(session)
@@ -318,7 +325,7 @@ class _Runner:
             for obs in session.observers:
                 if obs is log:
                     obs.close()
-            if hasattr(responder, "unbind"):
+            if not simulated_responder and hasattr(responder, "unbind"):
                 responder.unbind()
         self.agent.say("Thank you. A few questions about it next.")
         return {"log": log_name, "metrics": result.metrics.as_dict()}

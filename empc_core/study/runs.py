@@ -39,25 +39,26 @@ def _query_names(study: StudyConfig, source: str) -> list[str]:
     return names
 
 
-def run_simulated(study: StudyConfig, study_path: str | Path, out: str | Path, n: int, progress: bool = False) -> list[str]:
-    """Run ``n`` simulated participants (``sim-001`` …) through the whole protocol into ``out``;
-    participants already complete are skipped, an unfinished one resumes."""
-    names = _query_names(study, str(study_path))
-    ids = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
+def _simulate_one(item: tuple[StudyConfig, str, str, int, list[str]]) -> str:
+    """One simulated participant (a module-level function: executors pickle it)."""
+    study, study_path, out, index, names = item
+    pid = simulated_id(index)
+    run_participant(study, study_path, out, pid, SimulatedAgent(study, index, names))
+    return pid
 
-        bar = tqdm(total=n, desc="simulated participants", unit="participant", file=sys.stderr)
-    for i in range(n):
-        pid = simulated_id(i)
-        run_participant(study, study_path, out, pid, SimulatedAgent(study, i, names))
-        ids.append(pid)
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    return ids
+
+def run_simulated(study: StudyConfig, study_path: str | Path, out: str | Path, n: int, progress: bool = False,
+                  executor: str = "serial", workers: int = 1, scheduler: str | None = None) -> list[str]:
+    """Run ``n`` simulated participants (``sim-001`` …, numbers 0 … n − 1) through the whole
+    protocol into ``out`` on ``executor`` (:func:`empc_core.executors.map_ordered`);
+    participants already complete are skipped, an unfinished one resumes. Each participant's
+    answers depend on their number alone, so the folder is the same on every executor."""
+    from ..executors import map_ordered
+
+    names = _query_names(study, str(study_path))
+    items = [(study, str(study_path), str(out), i, names) for i in range(n)]
+    return map_ordered(_simulate_one, items, executor, workers=workers, scheduler=scheduler,
+                       progress="simulated participants" if progress else None)
 
 
 def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, host: str | None = None,

@@ -39,7 +39,7 @@ from ..models import EngagementParams, OpenLoopEngagement
 from .instruments import Item
 from .schema import Population
 
-__all__ = ["SimulatedParticipant", "Experience", "experience_from_events"]
+__all__ = ["SimulatedParticipant", "Experience", "experience_from_events", "KeyedAnswers"]
 
 
 @dataclass(frozen=True)
@@ -159,3 +159,32 @@ class SimulatedParticipant:
         best = max(means.values())
         tied = sorted(name for name, m in means.items() if m == best)
         return tied[int(self.rng.integers(len(tied)))]
+
+
+class KeyedAnswers:
+    """A simulated responder whose every answer draws its noise from a stream keyed by (the
+    run's seed, the step, the attempt, the query type), so that a run resumed after a crash
+    answers its remaining queries exactly as the uninterrupted run would have. Every other
+    attribute is the wrapped responder's."""
+
+    def __init__(self, inner: Any):
+        self.inner = inner
+        self._seed = 0
+
+    def reset(self, seed: int) -> None:
+        self._seed = int(seed)
+        reset = getattr(self.inner, "reset", None)
+        if reset is not None:
+            reset(seed)
+
+    def ask(self, request: Any) -> Any:
+        import zlib
+
+        key = [self._seed, int(request.step.index), int(request.attempt), zlib.crc32(request.query.name.encode())]
+        for name in ("rng", "signal_rng"):
+            if hasattr(self.inner, name):
+                setattr(self.inner, name, np.random.default_rng(key + [len(name)]))
+        return self.inner.ask(request)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)

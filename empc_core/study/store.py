@@ -64,8 +64,9 @@ def read_events(path: Path) -> list[dict[str, Any]]:
     return events
 
 
-def enrol(out: Path, pid: str) -> int:
-    """``pid``'s enrolment number (0, 1, …): the one given before, or the next free one."""
+def enrol(out: Path, pid: str, index: int | None = None) -> int:
+    """``pid``'s enrolment number (0, 1, …): the one given before, or the next free one
+    (``index``: this one, for simulated participants, whose number is their name's)."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "enrolment.jsonl"
     with open(out / ".enrolment.lock", "a+b") as lock:
@@ -74,7 +75,12 @@ def enrol(out: Path, pid: str) -> int:
         for event in events:
             if event.get("participant") == pid:
                 return int(event["index"])
-        index = len(events)
+        taken = {int(e["index"]): e.get("participant") for e in events}
+        if index is None:
+            index = max(taken, default=-1) + 1
+        elif index in taken:
+            raise ConfigError(f"{path}: number {index} is {taken[index]!r}'s; simulated participants need a folder "
+                              "of their own (give another --out)")
         log = JsonlLog(JsonlLogOptions(path=path))
         try:
             log.on_event({"event": "enrolled", "participant": pid, "index": index})

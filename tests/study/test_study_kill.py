@@ -1,0 +1,67 @@
+"""Simulated participants killed with SIGKILL at random moments, resumed by running the same
+command again: nothing lost, nothing repeated; and the same folder on every executor."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from empc_core.study.schema import load_study
+from empc_core.study.store import read_events
+
+from .test_protocol import SHORT, _check_complete
+
+CLI = [sys.executable, "-m", "empc_core.cli", "study", "run", str(SHORT), "--simulated", "2", "--executor", "serial"]
+
+
+def _answers_and_steps(folder: Path):
+    strip = {"at", "logged_at", "run_id", "response_time_s"}
+    answers = [{k: v for k, v in e.items() if k not in strip} for e in read_events(folder / "protocol.jsonl")
+               if e["event"] == "answer"]
+    runs = {}
+    for log in sorted(folder.glob("run-*.jsonl")):
+        runs[log.name] = [{k: v for k, v in e.items() if k not in strip} for e in read_events(log)
+                          if e["event"] == "step_end"]
+    return answers, runs
+
+
+def test_sigkill_at_random_moments_then_resume(tmp_path):
+    whole = tmp_path / "whole"
+    subprocess.run(CLI + ["--out", str(whole)], check=True, capture_output=True)
+    study = load_study(SHORT)
+    rng = random.Random(7)
+    kills = 0
+    for trial in range(8):
+        out = tmp_path / f"killed{trial}"
+        proc = subprocess.Popen(CLI + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.8, 3.0))  # the interpreter starts in about a second; a participant takes one more
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+            kills += 1
+        proc.wait()
+        before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} if out.exists() else {}
+        subprocess.run(CLI + ["--out", str(out)], check=True, capture_output=True)
+        for path, data in before.items():  # what was written before the kill is still there, unchanged
+            assert path.read_bytes().startswith(data), path
+        for pid in ("sim-001", "sim-002"):
+            _check_complete(out / pid, study, whole / pid)
+            assert _answers_and_steps(out / pid) == _answers_and_steps(whole / pid)
+    assert kills >= 3  # most trials were killed mid-way
+
+
+def test_the_same_folder_on_every_executor(tmp_path):
+    base = [sys.executable, "-m", "empc_core.cli", "study", "run", str(SHORT), "--simulated", "3"]
+    subprocess.run(base + ["--out", str(tmp_path / "serial"), "--executor", "serial"], check=True, capture_output=True)
+    subprocess.run(base + ["--out", str(tmp_path / "pool"), "--executor", "process", "--workers", "2"], check=True,
+                   capture_output=True)
+    for pid in ("sim-001", "sim-002", "sim-003"):
+        assert _answers_and_steps(tmp_path / "serial" / pid) == _answers_and_steps(tmp_path / "pool" / pid)
+        a = json.loads((tmp_path / "serial" / pid / "participant.json").read_text())
+        b = json.loads((tmp_path / "pool" / pid / "participant.json").read_text())
+        assert a == b
