@@ -1,4 +1,4 @@
-"""The core's own plugin: built-in policies, responders, observers and executors, registered
+"""The core's own plugin: built-in policies, responders, observers, executors and estimators, registered
 through the same hooks a third-party plugin uses."""
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from .control.baselines import (
     WorkloadAwareOptions,
 )
 from .control.empc import EMPC, EMPCOptions
+from .estimators import open_loop_estimator, oracle_estimator, particle_estimator
 from .executors.dask_cluster import DaskExecutor
 from .executors.process import ProcessExecutor
 from .executors.serial import SerialExecutor
@@ -24,7 +25,7 @@ from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
 __all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers",
-           "empc_register_executors"]
+           "empc_register_executors", "empc_register_estimators"]
 
 
 def _with_options(factory, options_model):
@@ -83,3 +84,10 @@ def empc_register_executors(register):
     register("serial", SerialExecutor)
     register("process", ProcessExecutor)
     register("dask", DaskExecutor)
+
+
+@hookimpl
+def empc_register_estimators(register):
+    register("open_loop", open_loop_estimator)
+    register("particle", particle_estimator)
+    register("oracle", oracle_estimator)

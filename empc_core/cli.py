@@ -62,6 +62,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.log:
         extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
     session = build_session(cfg, str(args.config), extra_observers=extra)
+    if args.user_profile is not None:
+        from .estimators import read_profile
+
+        session.user_profile = read_profile(args.user_profile)
     try:
         if args.ui:
             from .viz.app import run_with_ui
@@ -86,6 +90,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for obs in session.observers:
             obs.close()
     _print_metrics(result.metrics.as_dict())
+    if args.user_profile is not None and result.profile is not None:
+        from .estimators import write_profile
+
+        write_profile(args.user_profile, result.profile)
+        print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
     if args.ui:
         # Everything is written and closed. viser's callback pool is joined at interpreter exit,
         # and a straggling browser callback must not keep a finished run alive after Ctrl-C.
@@ -268,6 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_NATURAL, default=None, help="override the config's seed (≥ 0)")
     p.add_argument("--log", type=Path, default=None, help="append the session as JSON Lines to this file")
     p.add_argument("--quiet", action="store_true", help="print only the metrics")
+    p.add_argument("--user-profile", type=Path, default=None, metavar="FILE",
+                   help="the engagement estimator starts from this user's saved state (if the file exists) and "
+                        "saves what it learned there after the run (written atomically; docs/model.md)")
     p.add_argument("--ui", action="store_true",
                    help="serve the monitor (PORT) and the tablet (PORT + 1) in the browser (docs/ui.md)")
     p.add_argument("--host", default=None,

@@ -124,6 +124,8 @@ class RunConfig(_Strict):
     policy: Component
     responder: Component
     observers: list[Component] = Field(default_factory=list)
+    estimator: Component = Field(default_factory=lambda: Component(name="open_loop"),
+                                 description="the engagement estimator (default open_loop, the paper's)")
     task: TaskConfig
     engagement: EngagementConfig
     workload: WorkloadConfig

@@ -1,4 +1,4 @@
-"""The plugin contract of empc: six registration hooks.
+"""The plugin contract of empc: seven registration hooks.
 
 A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
 below. It is found through the ``empc`` entry-point group; the built-ins register through the
@@ -49,3 +49,10 @@ class EmpcSpec:
         """Register executors, which run many rollouts at once. ``factory(options: ExecutorOptions)
         -> Executor`` (``empc_core.executors``; ``--executor NAME`` of the commands that run many
         rollouts)."""
+
+    @hookspec
+    def empc_register_estimators(self, register):
+        """Register engagement estimators. ``factory(options, context: EstimatorContext) ->
+        estimator`` (``empc_core.estimators``; the run config's ``estimator:`` section), called at
+        the start of every run. ``Options`` as above; a factory with ``needs_true_state = True``
+        is refused with a responder that has no true engagement (a real person)."""

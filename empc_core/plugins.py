@@ -27,10 +27,11 @@ KINDS = {
     "observer": "empc_register_observers",
     "robot": "empc_register_robots",
     "executor": "empc_register_executors",
+    "estimator": "empc_register_estimators",
 }
 
 PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
-          "robot": "robots", "executor": "executors"}
+          "robot": "robots", "executor": "executors", "estimator": "estimators"}
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ class PluginInfo:
 
 
 class Registry:
-    """Every registered domain, policy, responder, observer, robot and executor."""
+    """Every registered domain, policy, responder, observer, robot, executor and estimator."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}

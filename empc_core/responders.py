@@ -8,9 +8,26 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .domain import Answer, QueryRequest
+from .domain import Answer, NoAnswer, QueryRequest, QuerySet
+from .models import EngagementParams
+from .models.observation import ObservationOptions, median_response_time, p_correct, p_lapse
+from .models.true_user import TrueEngagement
 
-__all__ = ["SimulatedUserOptions", "SimulatedUser", "TerminalResponder"]
+__all__ = ["TrueUserOptions", "SimulatedUserOptions", "SimulatedUser", "TerminalResponder"]
+
+
+class TrueUserOptions(BaseModel):
+    """The simulated person's true engagement parameters, relative to the run's calibration:
+    ``λ_g = lambda_g_factor·λ_g^cal``, ``K(q) = clip(impact_factor·K^cal(q), 0, 1)``, and ``g_0``
+    (the run's ``engagement.g0`` unless given, or drawn per run from U(g0_range))."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    lambda_g_factor: float = Field(1.0, gt=0, description="true λ_g over the calibrated λ_g")
+    impact_factor: float = Field(1.0, ge=0, description="true K(q) over the calibrated K(q), clipped to [0, 1]")
+    g0: float | None = Field(None, ge=0, le=1, description="true g_0 (default: the run's engagement.g0)")
+    g0_range: tuple[float, float] | None = Field(
+        None, description="[lo, hi]: the true g_0 drawn per run from U(lo, hi) on a stream of its own")
 
 
 class SimulatedUserOptions(BaseModel):
@@ -25,13 +42,23 @@ class SimulatedUserOptions(BaseModel):
     response_time_s: float = Field(5.0, ge=0, description="mean response time [s] (log-normal)")
     response_time_sigma: float = Field(0.3, ge=0, description="log-normal sigma of the response time")
     seed: int = Field(0, description="seed of the persona's own randomness")
+    true_user: TrueUserOptions = Field(default_factory=TrueUserOptions,
+                                       description="the person's true λ_g, K(q), g_0 against the calibration")
+    signals: ObservationOptions | None = Field(
+        None, description="engagement-dependent response times, correctness, lapses and self-reports "
+                          "(docs/model.md); null: the answers of choice_error and response_time_s alone")
 
 
 class SimulatedUser:
     """Answers from the request's ground truth (``QueryRequest.truth``) with configurable noise.
 
     Truth formats: a string for ``choice`` (the correct option), a bool for ``yes_no``, and for
-    ``points`` a dict with ``points`` (list of [x, y] px) and optionally ``angle`` [rad]."""
+    ``points`` a dict with ``points`` (list of [x, y] px) and optionally ``angle`` [rad].
+
+    The person's true engagement (:class:`~empc_core.models.true_user.TrueEngagement`) starts
+    with every run (:meth:`true_engagement`, called by the session). With ``signals`` the answers
+    depend on it by the observation model (``empc_core/models/observation.py``); those draws come
+    from a stream of their own, so the persona's other draws are those of a run without."""
 
     source = "simulated_user"
     needs_truth = True  # the session refuses a query without QueryRequest.truth, naming the domain
@@ -39,13 +66,42 @@ class SimulatedUser:
     def __init__(self, options: SimulatedUserOptions):
         self.options = options
         self.rng = np.random.default_rng(options.seed)
+        self.signal_rng = np.random.default_rng([options.seed, 0, 1])
+        self.truth: TrueEngagement | None = None
+        self._run_seed = 0
 
     def reset(self, seed: int) -> None:
         """Start a run: the persona's draws depend on its own seed and the run's."""
         self.rng = np.random.default_rng([self.options.seed, seed])
+        self.signal_rng = np.random.default_rng([self.options.seed, seed, 1])
+        self._run_seed = seed
 
-    def ask(self, request: QueryRequest) -> Answer:
+    def true_engagement(self, calibrated: EngagementParams, queries: QuerySet) -> TrueEngagement:
+        """The person's true engagement for this run, from the calibration (``calibrated`` and the
+        queries' calibrated ``K(q)``) and :class:`TrueUserOptions`; kept for the answers."""
+        tu = self.options.true_user
+        g0 = calibrated.g0 if tu.g0 is None else tu.g0
+        if tu.g0_range is not None:
+            lo, hi = tu.g0_range
+            g0 = float(np.random.default_rng([self.options.seed, self._run_seed, 2]).uniform(lo, hi))
+        lam = calibrated.lambda_g if tu.lambda_g_factor == 1.0 else calibrated.lambda_g * tu.lambda_g_factor
+        params = EngagementParams(lam, calibrated.seconds_per_step, g0)
+        impacts = {q.name: (q.impact if tu.impact_factor == 1.0 else min(1.0, max(0.0, q.impact * tu.impact_factor)))
+                   for q in queries}
+        self.truth = TrueEngagement(params, impacts)
+        return self.truth
+
+    def self_report(self, t: int) -> float | None:
+        """At the end of step ``t``: every ``signals.report_every`` steps, ``clip(g_t + N(0, sd²), 0, 1)``."""
+        o = self.options.signals
+        if o is None or not o.report_every or self.truth is None or t % o.report_every:
+            return None
+        return float(np.clip(self.truth.value(t) + self.signal_rng.normal(0.0, o.report_sd), 0.0, 1.0))
+
+    def ask(self, request: QueryRequest) -> Answer | NoAnswer:
         o = self.options
+        if o.signals is not None and self.truth is not None:
+            return self._ask_with_signals(request, o.signals)
         truth = request.truth
         kind = request.query.answer_kind
         value: Any = truth
@@ -65,6 +121,35 @@ class SimulatedUser:
             correct = None if (o.point_noise_px or o.angle_noise_rad) else True
         rt = float(o.response_time_s * np.exp(self.rng.normal(0.0, o.response_time_sigma)))
         return Answer(request.query.name, value, self.source, response_time_s=rt, correct=correct)
+
+    def _ask_with_signals(self, request: QueryRequest, s: ObservationOptions) -> Answer | NoAnswer:
+        """The observation model's answer at the engagement ``g`` the query meets (before its impulse)."""
+        rng = self.signal_rng
+        query = request.query
+        g = self.truth.value(request.step.index)
+        if s.on_timeout == "proceed" and not query.is_task_assistive(request.step.skill):
+            if rng.random() < float(p_lapse(g, s)):
+                return NoAnswer("lapse: the simulated user did not answer (signals.on_timeout: proceed)")
+        truth = request.truth
+        kind = query.answer_kind
+        n = len(request.options) if request.options else None
+        correct = bool(rng.random() < float(p_correct(kind, n, g, s)))
+        value: Any = truth
+        if kind == "choice" and truth is not None and request.options and not correct:
+            others = [x for x in request.options if x != truth]
+            value = str(others[int(rng.integers(len(others)))]) if others else truth
+            correct = not others
+        elif kind == "yes_no" and truth is not None and not correct:
+            value = not bool(truth)
+        elif kind == "points" and isinstance(truth, dict):
+            pts = np.asarray(truth.get("points", []), dtype=float)
+            value = {"points": (pts + self.rng.normal(0.0, self.options.point_noise_px, pts.shape)).tolist()}
+            if "angle" in truth:
+                value["angle"] = float(truth["angle"] + self.rng.normal(0.0, self.options.angle_noise_rad))
+        median = float(median_response_time(s.t0(query.q_rd), g))
+        rt = float(median * np.exp(rng.normal(0.0, s.response_time_log_sd)))
+        return Answer(query.name, value, self.source, response_time_s=rt,
+                      correct=None if truth is None else correct)
 
 
 class TerminalResponder:

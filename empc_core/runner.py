@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 from pydantic import ValidationError
@@ -40,6 +41,33 @@ def build_component(registry: Registry, kind: str, section: str, name: str, opti
         raise ConfigError(format_validation_error(exc, source, f"{section}.options.", entry.options_model)) from None
 
 
+def _estimator_factory(reg: Registry, cfg: RunConfig, responder: Any, source: str):
+    """The factory of ``cfg.estimator`` with its options validated now (it runs at every run's
+    start); an estimator that needs the true state is refused with a real responder."""
+    name = cfg.estimator.name
+    try:
+        entry = reg.get("estimator", name)
+    except RegistryError as exc:
+        raise ConfigError(f"{source}: estimator.name: {exc}") from None
+    model = entry.options_model
+    options: Any = cfg.estimator.options
+    if model is not None:
+        try:
+            options = model.model_validate(options)
+        except ValidationError as exc:
+            raise ConfigError(format_validation_error(exc, source, "estimator.options.", model)) from None
+    elif options:
+        raise ConfigError(f"{source}: estimator.options: estimator {name!r} takes no options (got {options!r})")
+    if getattr(entry.factory, "needs_true_state", False) and not hasattr(responder, "true_engagement"):
+        allowed = [n for n in reg.names("estimator") if not getattr(reg.get("estimator", n).factory,
+                                                                     "needs_true_state", False)]
+        raise ConfigError(
+            f"{source}: estimator.name: {name!r} reads the simulated user's true engagement, and responder "
+            f"{cfg.responder.name!r} has none (a real person's engagement is unknown); with this responder use "
+            f"one of: {', '.join(allowed)}")
+    return functools.partial(entry.factory, options)
+
+
 def _given(options: Any, loc: tuple) -> bool:
     """Whether the key path ``loc`` of a validation error is in the user's ``options``."""
     node = options
@@ -69,6 +97,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         responder = build_component(reg, "responder", "responder", cfg.responder.name, cfg.responder.options, source)
     observers = [build_component(reg, "observer", f"observers[{i}]", o.name, o.options, source)
                  for i, o in enumerate(cfg.observers)]
+    estimator = _estimator_factory(reg, cfg, responder, source)
     unknown = sorted(set(cfg.user.impacts) - set(domain.queries.names))
     if unknown:
         raise ConfigError(f"{source}: user.impacts: unknown query types {unknown}; "
@@ -85,6 +114,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         workload=WorkloadModel(cfg.workload.kernel(), cfg.workload.bias),
         observers=observers + list(extra_observers or []),
         seed=cfg.seed,
+        estimator=estimator,
     )
     for observer in session.observers:  # a monitor draws the domain's robot: it is built by name here
         if hasattr(observer, "robot_loader") and observer.robot_loader is None:

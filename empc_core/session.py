@@ -15,6 +15,7 @@ import numpy as np
 from . import contract
 from .control.policy import DecisionState, Policy
 from .domain import Answer, Domain, NoAnswer, QueryRequest
+from .estimators.base import AnswerSignal, EstimatorContext
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .resume import ResumePoint
@@ -28,7 +29,11 @@ class Responder(Protocol):
     """Who answers queries: a simulated persona, a browser tablet, a terminal.
 
     A responder with randomness of its own may also define ``reset(seed: int)``; the session
-    calls it at the start of every run so that a run depends on its seed alone."""
+    calls it at the start of every run so that a run depends on its seed alone. A simulated
+    responder may define ``true_engagement(params, queries)`` (the person's true engagement,
+    :class:`~empc_core.models.true_user.TrueEngagement`: the session records it as ``g_t`` and
+    updates it with every answer) and ``self_report(t)`` (a self-reported ``g_t`` or ``None``,
+    asked at the end of every step)."""
 
     def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
         """The answer to ``request``; ``NoAnswer(reason)`` or ``None`` when none came (the
@@ -86,8 +91,14 @@ class StepRecord:
 
 @dataclass
 class SessionResult:
+    """The steps, the metrics, the estimator's ``g_t`` at the end of every step (``estimates``,
+    :class:`~empc_core.estimators.Estimate`; empty when the estimator gives none) and what it
+    learned of the user (``profile``, for the next session; ``None`` when it keeps none)."""
+
     steps: list[StepRecord]
     metrics: Metrics
+    profile: dict[str, Any] | None = None
+    estimates: list[Any] = field(default_factory=list)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Per-step arrays, each shape (T,)."""
@@ -122,6 +133,8 @@ class Session:
         observers: Sequence[Observer] = (),
         seed: int = 0,
         engagement_estimator: Callable[[EngagementParams], Any] = OpenLoopEngagement,
+        estimator: Callable[[EstimatorContext], Any] | None = None,
+        user_profile: dict[str, Any] | None = None,
     ):
         self.domain = domain
         self.policy = policy
@@ -134,6 +147,8 @@ class Session:
         self.seed = seed
         self.queries = domain.queries.with_impacts(user.impacts)
         self._estimator_factory = engagement_estimator
+        self._estimator = estimator
+        self.user_profile = user_profile
         self._g_des_request: float | None = None
         self._world = KeyedStream("world")
         self._plan_stream = KeyedStream("plan")
@@ -179,7 +194,19 @@ class Session:
         skills = [s.skill for s in plan]
         predicted = [contract.check_prediction(self.domain.confidence_model.predict(s), who, s.index) for s in plan]
         needs_truth = bool(getattr(self.responder, "needs_truth", False))
-        engagement = self._estimator_factory(self.engagement_params)
+        make_truth = getattr(self.responder, "true_engagement", None)
+        truth = make_truth(self.engagement_params, self.queries) if make_truth is not None else None
+        if self._estimator is not None:
+            engagement = self._estimator(EstimatorContext(self.engagement_params, self.queries, truth,
+                                                          self.user_profile, self.seed))
+        else:
+            engagement = self._estimator_factory(self.engagement_params)
+        observe_answer = getattr(engagement, "observe_answer", None)
+        observe_report = getattr(engagement, "observe_report", None)
+        planning = getattr(engagement, "planning", None)
+        estimate = getattr(engagement, "estimate", None)
+        self_report = getattr(self.responder, "self_report", None)
+        planned_queries: dict[tuple, Any] = {}
         workload = WorkloadTracker(self.workload_model)
         step_decay = self.engagement_params.step_decay
         g_des, tau_w = self.user.g_des, self.user.tau_w
@@ -188,10 +215,11 @@ class Session:
         query_id = 0
         emit = bool(self.observers)
         records: list[StepRecord] = []
+        estimates: list[Any] = []
         if resume is not None:
             if resume.next_step >= len(plan):
                 raise ValueError(f"resume: all {len(plan)} steps have finished; nothing to resume")
-            records = self._restore(resume, plan, engagement, workload)
+            records = self._restore(resume, plan, engagement, workload, truth)
             g_des, user_chose, query_id = resume.g_des, resume.user_chose, resume.query_id
         # the cut step's answered queries count in its record: the person did answer them
         carried = {} if resume is None else {
@@ -220,10 +248,19 @@ class Session:
                 world = self._world.stream(self.seed, t, r)
                 attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
                 confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
+                queries, eng_state, decay = self.queries, engagement.state, step_decay
+                if planning is not None:  # the estimator's model: E-MPC plans with its mean
+                    model = planning()
+                    eng_state, decay = model.state, model.step_decay
+                    if model.impacts is not None:
+                        key = tuple(sorted(model.impacts.items()))
+                        queries = planned_queries.get(key)
+                        if queries is None:
+                            queries = planned_queries[key] = self.queries.with_impacts(model.impacts)
                 state = DecisionState(
                     t=t, T=len(plan), attempt=r, skills=skills, confidence=confidence,
                     predicted_confidence=predicted[t:],
-                    queries=self.queries, engagement=engagement.state, step_decay=step_decay,
+                    queries=queries, engagement=eng_state, step_decay=decay,
                     workload=self.workload_model, history=workload.history(), g_des=g_des,
                     tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng, explain=emit,
                 )
@@ -263,10 +300,20 @@ class Session:
                                         "response_time_s": reply.response_time_s, "correct": reply.correct}
                                        if reply is not None else {}),
                                     **({"details": details} if details else {})})
+                    if truth is not None and reply is not None:
+                        truth.observe(t, query.name)
+                    if observe_answer is not None:
+                        observe_answer(AnswerSignal(
+                            t=t, query=self.queries.get(query.name), answered=reply is not None,
+                            response_time_s=reply.response_time_s if reply is not None else None,
+                            correct=reply.correct if reply is not None else None,
+                            n_options=len(request.options) if request.options else None,
+                            could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
                     if reply is not None:
                         asked.append(query.name)
                         workload.add(query.vector)
-                        engagement.observe(t, query.impact)
+                        if observe_answer is None:
+                            engagement.observe(t, query.impact)
                         if query.is_task_assistive(step.skill):
                             answer = reply
                 control.checkpoint("motion", t, r, self._emit if emit else None)
@@ -282,30 +329,46 @@ class Session:
                 if result.success:
                     success = True
                     break
+            report = self_report(t) if self_report is not None else None
+            if report is not None:
+                if emit:
+                    self._emit({"event": "self_report", "t": t, "value": report})
+                if observe_report is not None:
+                    observe_report(t, report)
+            est = estimate(t) if estimate is not None else None
             record = StepRecord(
                 t=t, skill=step.skill, target=step.target, attempts=attempts, success=success,
-                queries=tuple(asked), engagement=float(engagement.value(t)),
+                queries=tuple(asked),
+                engagement=float(truth.value(t) if truth is not None else engagement.value(t)),
                 workload=min(1.0, max(0.0, workload.current())), g_des=g_des, tau_w=tau_w,
             )
             records.append(record)
+            if est is not None:
+                estimates.append(est)
             if emit:
-                self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries)})
+                self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries),
+                            **({} if est is None else {"estimate": est.mean, "estimate_sd": est.sd,
+                                                       "estimate_lo": est.lo, "estimate_hi": est.hi})})
             workload.advance()
+        profile = getattr(engagement, "profile", None)
         result = SessionResult(records, compute_metrics(
             engagement=np.array([s.engagement for s in records]),
             workload=np.array([s.workload for s in records]),
             g_des=np.array([s.g_des for s in records]),
             tau_w=np.array([s.tau_w for s in records]),
             success=np.array([s.success for s in records]),
-        ))
+        ), profile() if profile is not None else None, estimates)
         if emit:
             control.checkpoint("end", len(plan), 0, self._emit, hold=False)
             self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
         return result
 
-    def _restore(self, resume: "ResumePoint", plan: list, engagement: Any, workload: WorkloadTracker) -> list[StepRecord]:
-        """Replay a cut-short run's answered queries into ``engagement`` and ``workload`` (in
+    def _restore(self, resume: "ResumePoint", plan: list, engagement: Any, workload: WorkloadTracker,
+                 truth: Any = None) -> list[StepRecord]:
+        """Replay a cut-short run's answered queries into ``engagement`` (as answers without
+        signals: an estimator's process model only), the true engagement and ``workload`` (in
         the log's order, each step advancing the workload window) and return its finished steps."""
+        observe_answer = getattr(engagement, "observe_answer", None)
         by_name = {q.name: q for q in self.queries}
         records = []
         answered = list(resume.answered)
@@ -315,7 +378,12 @@ class Session:
                 if name not in by_name:
                     raise ValueError(f"resume: the log answers query {name!r}, which this domain does not have")
                 workload.add(by_name[name].vector)
-                engagement.observe(t, by_name[name].impact)
+                if truth is not None:
+                    truth.observe(t, name)
+                if observe_answer is not None:
+                    observe_answer(AnswerSignal(t=t, query=by_name[name], answered=True))
+                else:
+                    engagement.observe(t, by_name[name].impact)
             if i < resume.next_step:
                 e = resume.steps[i]
                 if (int(e["t"]), e["skill"], e["target"]) != (t, plan[i].skill, plan[i].target):
