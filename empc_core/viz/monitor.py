@@ -129,11 +129,22 @@ class MonitorObserver:
         the options name one; with ``control`` (the session's), the Stop / Continue button
         acts on the run and a Stop freezes the arm's playback at once; with ``tablet``, the
         monitor shows its connections, its address as a QR code and the user's last answer.
-        Call before :meth:`start`."""
-        if self._robot_name is None:
-            self._robot_name = getattr(domain, "robot", None)
-        self._robot_home = getattr(domain, "robot_home", None)
-        self._scene_objects = list(getattr(domain, "scene_objects", None) or [])
+        Bound again after :meth:`start` (a study's next run), it redraws the scene if the
+        domain's robot or objects differ."""
+        scene = (self._robot_name, self._robot_home, self._scene_objects)
+        if self._robot_name is None or (domain is not None and self.options.robot is None):
+            self._robot_name = getattr(domain, "robot", None) if domain is not None else self._robot_name
+        self._robot_home = getattr(domain, "robot_home", None) if domain is not None else self._robot_home
+        self._scene_objects = (list(getattr(domain, "scene_objects", None) or []) if domain is not None
+                               else self._scene_objects)
+        server = self.server
+        if server is not None and domain is not None and scene != (self._robot_name, self._robot_home,
+                                                                   self._scene_objects):
+            # bound again once serving (a study's next run, another plate): draw the new scene
+            with self._cond:
+                self._arm = None
+            server.scene.reset()
+            self._build_scene(server)
         if control is not None:
             self.control = control
             control.add_listener(self._on_control)
