@@ -59,9 +59,14 @@ class DaskExecutor:
             threads = self._client.nthreads()
             self.workers = max(1, sum(threads.values()))
         else:
-            self._cluster = distributed.LocalCluster(
-                n_workers=options.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+            import dask
+
+            # The workers' statistical profiler samples every thread's stack every 10 ms, for a
+            # dashboard nobody watches here: off, it costs the rollouts nothing.
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=options.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
             self._client = distributed.Client(self._cluster)
             self.workers = options.workers
         self.scheduler = self._client.scheduler.address
