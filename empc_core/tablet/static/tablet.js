@@ -298,22 +298,23 @@
 
   function buildLevel(parent, f, anchors) {
     const step = f.kind === "scale21" ? 5 : f.step;
+    const unit = f.kind === "scale21" ? "" : " %";  // NASA-TLX's scale is 0 to 100 points, not a share
     formValue = f.start;
     const row = el("div", { className: "level" });
     const less = el("button", { type: "button", className: "quiet" }, "− Less");
     const more = el("button", { type: "button", className: "quiet" }, "More +");
-    less.setAttribute("aria-label", `Less, by ${step} percent`);
-    more.setAttribute("aria-label", `More, by ${step} percent`);
+    less.setAttribute("aria-label", `Less, by ${step}${unit ? " percent" : ""}`);
+    more.setAttribute("aria-label", `More, by ${step}${unit ? " percent" : ""}`);
     const value = el("p", { className: "level-value", id: "f-level" });
     value.setAttribute("aria-live", "polite");
-    const set = (v) => { formValue = Math.min(100, Math.max(0, v)); value.textContent = `${formValue} %`; };
+    const set = (v) => { formValue = Math.min(100, Math.max(0, v)); value.textContent = `${formValue}${unit}`; };
     less.addEventListener("click", () => { if (!locked()) set(formValue - step); });
     more.addEventListener("click", () => { if (!locked()) set(formValue + step); });
     row.append(less, value, more);
     parent.appendChild(row);
     if (anchors.length === 2) {
       const ends = el("p", { className: "anchors" });
-      ends.append(el("span", {}, `0 % = ${anchors[0]}`), el("span", {}, `100 % = ${anchors[1]}`));
+      ends.append(el("span", {}, `0${unit} = ${anchors[0]}`), el("span", {}, `100${unit} = ${anchors[1]}`));
       parent.appendChild(ends);
     }
     set(f.start);
