@@ -553,3 +553,124 @@ def test_the_users_slider_and_the_schedule_by_the_rule_of_user_profile(overrides
                            {"event": "g_des_change", "t": 2, "g_des": 0.9, "source": "user"},
                            {"event": "g_des_schedule_skipped", "t": 3, "g_des": 0.1, "kept": 0.9, "reason": reason}]
         assert [s.g_des for s in steps] == [0.4, 0.9, 0.9]
+
+
+# ---------------------------------------------------------------- an engagement estimator and a true user
+
+
+class Spy:
+    """An estimator that keeps what it is told and gives fixed answers (``EstimatorContext`` in)."""
+
+    def __init__(self, ctx):
+        from empc_core.models import EngagementState
+
+        self.ctx = ctx
+        self.state = EngagementState(0.25, 0)
+        self.signals, self.reports, self.observed = [], [], []
+
+    def observe_answer(self, signal):
+        self.signals.append(signal)
+
+    def observe_report(self, t, value):
+        self.reports.append((t, value))
+
+    def observe(self, t, impact):  # must not be used when observe_answer exists
+        self.observed.append((t, impact))
+
+    def planning(self):
+        from empc_core.estimators.base import PlanningModel
+        from empc_core.models import EngagementState
+
+        return PlanningModel(EngagementState(0.33, 0), 0.8, {"chat": 0.9})
+
+    def estimate(self, t):
+        from empc_core.estimators.base import Estimate
+
+        return Estimate(0.1 * t, 0.01, 0.05, 0.5)
+
+    def value(self, t):
+        return 0.42
+
+    def profile(self):
+        return {"seen": len(self.signals)}
+
+
+class Truth:
+    def __init__(self):
+        self.observed = []
+
+    def observe(self, t, name):
+        self.observed.append((t, name))
+
+    def value(self, t):
+        return 0.7 + 0.01 * t
+
+
+class TrueUser(Responder):
+    """The scripted answers, from a simulated person with a true engagement and a self-report at step 2."""
+
+    def true_engagement(self, params, queries):
+        self.made = (params, queries)
+        self.truth = Truth()
+        return self.truth
+
+    def self_report(self, t):
+        return 0.5 if t == 2 else None
+
+
+def _estimated(resume=None):
+    domain, policy, responder = Toy(), Scripted(), TrueUser()
+    spies = []
+    session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5),
+                      UserProfile(0.4, 0.5, {"chat": 0.6}, {3: 0.7}),
+                      EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS),
+                      observers=[EventRecorder()], seed=5,
+                      estimator=lambda ctx: spies.append(Spy(ctx)) or spies[-1], user_profile={"old": 1})
+    responder.session = session
+    result = session.run(resume=resume)
+    return session, result, spies[0], responder, policy
+
+
+def test_the_estimator_is_told_every_answer_and_report_and_plans_and_records_what_it_says():
+    from empc_core.estimators.base import AnswerSignal, Estimate
+
+    session, result, spy, responder, policy = _estimated()
+    ctx = spy.ctx
+    assert ctx.params is session.engagement_params and ctx.queries is session.queries
+    assert ctx.truth is responder.truth and ctx.profile == {"old": 1} and ctx.seed == 5
+    assert responder.made == (session.engagement_params, session.queries)
+    q = session.queries
+    assert spy.signals == [
+        AnswerSignal(1, q.get("point"), True, 2.0, True, None, False),
+        AnswerSignal(1, q.get("chat"), False, None, None, 2, False),  # forced: it could not lapse
+        AnswerSignal(2, q.get("chat"), True, 1.0, True, 2, True),
+        AnswerSignal(3, q.get("point"), False, None, None, None, False),
+    ]
+    assert spy.observed == []  # the estimator's own update only
+    assert responder.truth.observed == [(1, "point"), (2, "chat")]  # the answered ones
+    assert spy.reports == [(2, 0.5)]
+    events = session.observers[0].events
+    report = events.index({"event": "self_report", "t": 2, "value": 0.5})
+    assert events[report + 1]["event"] == "step_end" and events[report + 1]["t"] == 2
+    assert [s.engagement for s in result.steps] == [0.7 + 0.01 * t for t in (1, 2, 3)]  # the true g_t
+    ends = [e for e in events if e["event"] == "step_end"]
+    for t, e in enumerate(ends, start=1):
+        assert (e["estimate"], e["estimate_sd"], e["estimate_lo"], e["estimate_hi"]) == (0.1 * t, 0.01, 0.05, 0.5)
+    assert result.estimates == [Estimate(0.1 * t, 0.01, 0.05, 0.5) for t in (1, 2, 3)]
+    assert result.profile == {"seen": 4}
+    for s in policy.states:  # E-MPC plans with the estimator's model, its K(q) included
+        assert (s.engagement.g_tk, s.engagement.t_k, s.step_decay) == (0.33, 0, 0.8)
+        assert s.queries.get("chat").impact == 0.9 and s.queries.get("point").impact == 1.0
+        assert s.queries is policy.states[0].queries  # built once per set of impacts
+    assert session.queries.get("chat").impact == 0.6  # the session's own set is untouched
+
+
+def test_a_resumed_run_tells_the_estimator_and_the_true_user_the_logged_answers():
+    from empc_core.estimators.base import AnswerSignal
+
+    point, _ = _cut_after_the_chat_of_step_2()
+    session, result, spy, responder, _ = _estimated(resume=point)
+    q = session.queries
+    assert spy.signals[:2] == [AnswerSignal(1, q.get("point"), True), AnswerSignal(2, q.get("chat"), True)]
+    assert responder.truth.observed[:2] == [(1, "point"), (2, "chat")]
+    assert spy.observed == []
