@@ -9,7 +9,6 @@ confidence draws (common random numbers).
 from __future__ import annotations
 
 import copy
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -20,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..config import format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
-from ..shards import Condition, ExecutionSettings, run_conditions
+from ..shards import Condition, ExecutionSettings, canonical_json, run_conditions
 from .metrics import METRIC_NAMES
 
 __all__ = ["StudyConfig", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
@@ -184,11 +183,23 @@ def run_jobs(jobs: list[Job], out: str | Path, kind: str, command: str, settings
              progress: str | None = None) -> dict[tuple, np.ndarray]:
     """Metrics of every rollout of every job, ``key -> array (rollouts, 4)`` in ``METRIC_NAMES``
     order, run as shards on ``settings``' executor (resuming what ``out/.shards`` holds of the
-    same command); ``progress`` labels a bar (on stderr) counting rollouts."""
-    conditions = [Condition(parse_run_config(job.run, "study").model_dump(mode="json"), job.rollouts, job_label(job.key))
-                  for job in jobs]
-    rows = run_conditions(conditions, out, kind, command, settings, progress=progress)
-    return {job.key: r[:, :len(METRIC_NAMES)] for job, r in zip(jobs, rows)}
+    same command); ``progress`` labels a bar (on stderr) counting rollouts.
+
+    Jobs whose run configs are the same once merged over the defaults (a sweep value equal to
+    the base, e.g. λ_g = 1/60) run once and share their rows."""
+    conditions: list[Condition] = []
+    index: dict[str, int] = {}
+    which = []
+    for job in jobs:
+        resolved = parse_run_config(job.run, "study").model_dump(mode="json")
+        key = canonical_json([resolved, job.rollouts])
+        if key not in index:
+            index[key] = len(conditions)
+            conditions.append(Condition(resolved, job.rollouts, job_label(job.key)))
+        which.append(index[key])
+    rows = run_conditions(conditions, out, kind, command, settings,
+                          progress=None if progress is None else f"{progress} ({len(conditions)} distinct)")
+    return {job.key: rows[i][:, :len(METRIC_NAMES)] for job, i in zip(jobs, which)}
 
 
 def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
@@ -207,24 +218,11 @@ def run_study(config: str | Path | None, out: Path, rollouts: int | None = None,
     if n < 1:
         raise ConfigError(f"--rollouts must be ≥ 1, got {n}")
     jobs = study_jobs(cfg, n)
-    # A sweep value equal to the base (e.g. λ_g = 1/60) repeats a main-grid job: run it once.
-    same: dict[str, list[tuple]] = {}
-    unique: list[Job] = []
-    for job in jobs:
-        keys = same.setdefault(json.dumps(job.run, sort_keys=True), [])
-        if not keys:
-            unique.append(job)
-        keys.append(job.key)
-    aliases = {keys[0]: keys for keys in same.values()}
     settings = settings or ExecutionSettings()
     t0 = time.perf_counter()
-    results = {}
     command = f"empc reproduce --config {path} --rollouts {n}"
-    computed = run_jobs(unique, out, "reproduce", command, settings,
-                        progress=f"reproduce: {len(unique)} conditions × {n}" if progress else None)
-    for key, values in computed.items():
-        for alias in aliases[key]:
-            results[alias] = values
+    results = run_jobs(jobs, out, "reproduce", command, settings,
+                       progress=f"reproduce: {len(jobs)} conditions × {n}" if progress else None)
     elapsed = time.perf_counter() - t0
     return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, settings=settings,
                          config_path=str(path))
