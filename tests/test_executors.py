@@ -142,3 +142,41 @@ def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
     for name, found in outputs.items():
         assert found == outputs["serial"], name
     assert "--executor dask --scheduler" in (tmp_path / "dask2" / "report.md").read_text(encoding="utf-8")
+
+
+def worker_pid(_: int) -> int:
+    return os.getpid()
+
+
+def test_a_process_worker_exits_when_its_command_is_killed(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    script = tmp_path / "command.py"
+    script.write_text(
+        "import sys, time\n"
+        "from empc_core.executors import open_executor\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "from test_executors import worker_pid\n"
+        "if __name__ == '__main__':\n"
+        "    with open_executor('process', 1) as ex:\n"
+        "        print(next(ex.run(worker_pid, [0]))[1], flush=True)\n"
+        "        time.sleep(60)\n", encoding="utf-8")
+    proc = subprocess.Popen([sys.executable, str(script), str(Path(__file__).parent)], stdout=subprocess.PIPE,
+                            text=True, cwd=ROOT)
+    worker = int(proc.stdout.readline())
+    proc.send_signal(signal.SIGKILL)  # the pool is never shut down; the worker waits for work
+    proc.wait(10)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{worker}/stat", encoding="utf-8") as fh:
+                if fh.read().split(") ")[1].startswith("Z"):
+                    break  # exited, waiting to be reaped
+        except FileNotFoundError:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        pytest.fail("the orphaned worker was still running 10 s after its command was killed")
