@@ -131,6 +131,9 @@ def test_calibration_a_run_and_its_questionnaire_on_a_phone_and_a_tablet(protoco
         page.screenshot(path=str(shots / "phone-question.png"))
         save = page.get_by_role("button", name="Save and go on")
         assert save.is_disabled()  # nothing chosen yet: nothing can be sent
+        stop_top = page.locator(".stopbar").bounding_box()["y"]
+        box = save.bounding_box()
+        assert box["y"] + box["height"] <= stop_top  # the five answers and the save button in one screen
         page.get_by_role("button", name="4 · Very successful").click()
         assert page.get_by_role("button", name="4 · Very successful").get_attribute("aria-pressed") == "true"
         assert not any(e["event"] == "answer" and e["item"] == "engagement_tracking" for e in protocol.events())
