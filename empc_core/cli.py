@@ -1,4 +1,4 @@
-"""The ``empc`` command: run, replay, reproduce, compare, sweep, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins."""
 
 from __future__ import annotations
 
@@ -253,8 +253,26 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     run_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
-                settings=_settings(args), progress=not args.no_progress)
+                settings=_settings(args), progress=not args.no_progress, retries=args.retries)
     print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
+    return 0
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from .experiments.robustness_report import run_robustness
+    from .shards import ExecutionSettings
+
+    if args.scheduler is not None and args.executor != "dask":
+        raise EmpcError(f"--scheduler {args.scheduler}: only --executor dask joins a scheduler "
+                        f"(got --executor {args.executor})")
+    out = Path(args.out)
+    checks = run_robustness(out, rollouts=args.rollouts, config=args.config,
+                            settings=ExecutionSettings(args.executor, args.workers, args.scheduler),
+                            progress=not args.no_progress)
+    print(f"wrote {out}/: robustness CSVs, robustness.png, report.md, MANIFEST.json")
+    met = [c["met"] for c in checks.get("cells", []) if "met" in c] + (
+        [checks["coverage"]["met"]] if "coverage" in checks else [])
+    print(f"issue 11's targets: {sum(met)} of {len(met)} met (report.md says which and by how much)")
     return 0
 
 
@@ -314,9 +332,26 @@ def build_parser() -> argparse.ArgumentParser:
                    help="methods and personas (default: the packaged study, empc_core/defaults/paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=10)
     p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
+    retry = p.add_mutually_exclusive_group()
+    retry.add_argument("--retries-in-prediction", dest="retries", action="store_const", const=True, default=None,
+                       help="E-MPC and its ablations expect the forced queries of retries (docs/model.md)")
+    retry.add_argument("--one-attempt-prediction", dest="retries", action="store_const", const=False,
+                       help="E-MPC and its ablations with the paper's one-attempt prediction")
     _add_execution_options(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("robustness", help="E-MPC when the calibration is wrong: estimators, CSVs, figure, report")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per cell (default: the config's, 30)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="robustness config (default: the packaged empc_core/defaults/robustness.yaml)")
+    p.add_argument("--executor", default="process",
+                   help="where the rollouts run: serial, process (the default), dask, or a plugin's")
+    p.add_argument("--workers", type=_POSITIVE, default=1, help="processes, or the local Dask cluster's workers")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="with --executor dask: join this scheduler")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_robustness)
 
     p = sub.add_parser("sweep", help="a grid or random sample over any run-config keys (docs/sweeps.md)")
     p.add_argument("sweep", type=Path, help="sweep file (base run config, swept key paths, rollouts)")

@@ -207,6 +207,7 @@ class Session:
         estimate = getattr(engagement, "estimate", None)
         self_report = getattr(self.responder, "self_report", None)
         planned_queries: dict[tuple, Any] = {}
+        retry_counts: dict[str, tuple[int, int, int, int]] = {}
         workload = WorkloadTracker(self.workload_model)
         step_decay = self.engagement_params.step_decay
         g_des, tau_w = self.user.g_des, self.user.tau_w
@@ -240,6 +241,7 @@ class Session:
             asked: list[str] = carried.pop(t, [])
             success = False
             attempts = 0
+            low_first = forced_step = False
             for r in range(self.task.max_retries + 1):
                 control.checkpoint("decision", t, r, self._emit if emit else None)
                 g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
@@ -263,8 +265,11 @@ class Session:
                     queries=queries, engagement=eng_state, step_decay=decay,
                     workload=self.workload_model, history=workload.history(), g_des=g_des,
                     tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng, explain=emit,
+                    retry_counts=retry_counts,
                 )
                 decision = self.policy.decide(state)
+                low_first = low_first or (r == 0 and confidence <= self.task.tau_c)
+                forced_step = forced_step or (decision.forced and decision.query is not None)
                 if emit:
                     self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
                                 "confidence": confidence, "query": decision.query.name if decision.query else None,
@@ -329,6 +334,8 @@ class Session:
                 if result.success:
                     success = True
                     break
+            n, k, n_low, k_low = retry_counts.get(step.skill, (0, 0, 0, 0))
+            retry_counts[step.skill] = (n + 1, k + forced_step, n_low + low_first, k_low + (forced_step and low_first))
             report = self_report(t) if self_report is not None else None
             if report is not None:
                 if emit:

@@ -26,6 +26,13 @@ class EMPCOptions(BaseModel):
     engagement_cost: bool = Field(True, description="false: the NoEngagementTrack ablation")
     workload_cost: bool = Field(True, description="false: the NoWorkloadCst ablation")
     fake_queries: bool = Field(True, description="false: the NoFakeQueries ablation (no engagement-only queries)")
+    retries_in_prediction: bool = Field(
+        False, description="true: the prediction expects the forced queries of retries (docs/model.md); "
+                           "false: the paper's one-attempt prediction")
+    retry_prior_mean: float = Field(0.1, ge=0, le=1, description="prior P(a step of a skill needs a forced query)")
+    retry_prior_low_mean: float = Field(
+        0.5, ge=0, le=1, description="prior P(a forced query | the step's first attempt had confidence <= tau_c)")
+    retry_prior_weight: float = Field(2.0, gt=0, description="weight of either prior, in steps of the skill")
     cache_size: int = Field(200_000, ge=0, description="optimal sequences remembered per process (exact: keyed by the whole problem); 0 disables")
 
 
@@ -42,11 +49,48 @@ class EMPC(Policy):
     def __init__(self, options: EMPCOptions):
         self.options = options
         o = options
-        self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries)
+        self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries,
+                           o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean, o.retry_prior_weight)
 
     def actions(self, state: DecisionState) -> list[QueryType | None]:
         """The action set: the no-query action, then the query types this variant may ask."""
         return [None] + [q for q in state.queries if self.options.fake_queries or not q.engagement_only]
+
+    def expected_retry_loads(self, state: DecisionState, allowed: np.ndarray) -> np.ndarray | None:
+        """``E[q]`` of the forced queries the retries will ask, per prediction step, shape (L, 2)
+        (``None`` with the paper's one-attempt prediction).
+
+        At step ``t + l`` of skill ``φ`` the task-success constraint asks ``φ``'s cheapest
+        task-assistive query ``q_φ`` when the retries run out on a low confidence; its
+        probability is this run's frequency for ``φ`` with a prior (``p̂ = (k + m·p_0)/(n + m)``,
+        :attr:`DecisionState.retry_counts`): at ``l = 0``, before a retry remains and with
+        confidence ``≤ τ_c``, the frequency among steps whose first attempt was low
+        (``retry_prior_low_mean``); at ``l ≥ 1`` among all steps of ``φ`` (``retry_prior_mean``).
+        Nothing is expected where the step is forced already, where no query assists ``φ``, or
+        at ``l = 0`` with a confident attempt or no retry left; and nothing where the plan asks
+        a task-assistive query for ``φ`` itself (``MPCProblem.retry_exempt``)."""
+        o = self.options
+        if not o.retries_in_prediction:
+            return None
+        length = allowed.shape[0]
+        out = np.zeros((length, 2))
+        w0 = state.workload.kernel[0]
+        m = o.retry_prior_weight
+        for l in range(length):
+            skill = state.skills[state.t - 1 + l]
+            assist = state.queries.task_assistive(skill)
+            if not assist or not allowed[l, 0]:
+                continue
+            n, k, n_low, k_low = state.retry_counts.get(skill, (0, 0, 0, 0))
+            if l == 0:
+                if state.attempt >= state.tau_r or state.confidence > state.tau_c:
+                    continue
+                p = (k_low + m * o.retry_prior_low_mean) / (n_low + m)
+            else:
+                p = (k + m * o.retry_prior_mean) / (n + m)
+            q = min(assist, key=lambda x: float(w0 @ x.vector))
+            out[l] = p * q.vector
+        return out
 
     def problem(self, state: DecisionState) -> tuple[MPCProblem, list[QueryType | None]]:
         """The optimisation of eq. 7 at this decision, with the constraint of eq. 6 per step."""
@@ -89,6 +133,9 @@ class EMPC(Policy):
             tau_w=state.tau_w,
             w_engagement=1.0 if self.options.engagement_cost else 0.0,
             lambda_w=self.options.lambda_w if self.options.workload_cost else 0.0,
+            expected_loads=self.expected_retry_loads(state, allowed),
+            retry_exempt=np.array([[q is not None and q.is_task_assistive(state.skills[state.t - 1 + l]) for q in actions]
+                                   for l in range(length)]) if self.options.retries_in_prediction else None,
         )
         return problem, actions
 
@@ -103,6 +150,10 @@ class EMPC(Policy):
             state.forced, state.tau_c, state.tau_r, state.engagement.g_tk, state.t - state.engagement.t_k,
             state.step_decay, state.history.tobytes(), state.workload.kernel.tobytes(), state.workload.bias,
             state.g_des, state.tau_w,
+            *(() if not self.options.retries_in_prediction else (
+                state.attempt, state.confidence,
+                tuple(sorted((s, c) for s, c in state.retry_counts.items()
+                             if s in state.skills[state.t - 1: state.t - 1 + length])))),
         )
 
     def decide(self, state: DecisionState) -> Decision:

@@ -94,7 +94,7 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     total = problem.n_actions**problem.horizon
     if compile_small and total <= _SMALL:
         seqs, p, q, s = _compiled(problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
-        costs = _compiled_cost(problem, p, q, s)
+        costs = _compiled_cost(problem, p, q, s, seqs)
         i = select_best(problem, seqs, costs)
         return Solution(tuple(int(x) for x in seqs[i]), float(costs[i]), int(total))
     best_seq, best_cost = None, np.inf
@@ -115,7 +115,8 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     return Solution(tuple(int(x) for x in best_seq), float(best_cost), int(total))
 
 
-def _compiled_cost(problem: MPCProblem, p: np.ndarray, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _compiled_cost(problem: MPCProblem, p: np.ndarray, q: np.ndarray, s: np.ndarray,
+                   seqs: np.ndarray | None = None) -> np.ndarray:
     """Costs of every compiled sequence, shape (N,); equal to ``evaluate(problem, seqs).cost``."""
     horizon = problem.horizon
     a = problem.step_decay
@@ -123,5 +124,9 @@ def _compiled_cost(problem: MPCProblem, p: np.ndarray, q: np.ndarray, s: np.ndar
     decay = a_tau * a ** np.arange(horizon)
     g = decay[None, :] * problem.g_tk + p @ problem.impacts - a_tau * (q @ problem.impacts)
     w = problem.history_workload()[None, :] + s @ problem.lag_contributions().ravel()
+    if problem.expected_loads is not None:  # the retry-aware prediction's expected forced queries
+        retry = problem.retry_contributions()
+        for m in range(horizon):
+            w[:, m:] += retry[m][: horizon - m, seqs[:, m]].T
     return (problem.w_engagement * (problem.g_des - g) ** 2).sum(axis=1) + (
         problem.lambda_w * np.maximum(0.0, w - problem.tau_w) ** 2).sum(axis=1)

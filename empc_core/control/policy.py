@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -33,6 +33,10 @@ class DecisionState:
         g_des, tau_w, tau_c, tau_r: the user's targets and the task thresholds.
         rng: the policy's own random stream (seeded per run).
         explain: whether the decision should carry an explanation (someone is watching).
+        retry_counts: per skill, what this run's finished steps of it showed:
+            ``(steps, forced, low_first, forced_after_low)`` — steps finished, steps that needed
+            a forced query (eq. 6), steps whose first attempt had confidence ``≤ τ_c``, and of
+            those the ones that needed a forced query (the retry-aware prediction reads them).
     """
 
     t: int
@@ -52,6 +56,7 @@ class DecisionState:
     tau_r: int
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
     explain: bool = True
+    retry_counts: Mapping[str, tuple[int, int, int, int]] = field(default_factory=dict)
 
     @property
     def skill(self) -> str:

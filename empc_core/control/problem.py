@@ -38,6 +38,13 @@ class MPCProblem:
         g_des, tau_w: the user's desired engagement and workload threshold.
         w_engagement: weight of the engagement term (1, or 0 for NoEngagementTrack).
         lambda_w: weight of the workload term (``λ_w``, or 0 for NoWorkloadCst).
+        expected_loads: ``E[q]`` the plan does not choose but expects at each prediction step,
+            shape (L, 2) (the retry-aware prediction: the expected forced query of retries), or
+            ``None`` (the paper's one-attempt prediction). Step ``m``'s load is expected unless
+            its action is in ``retry_exempt[m]`` (a task-assistive query makes the retry
+            unneeded), and adds ``w_{l−m}ᵀ expected_loads[m]`` to the workload at step ``l ≥ m``.
+        retry_exempt: bool shape (L, A), the actions that prevent step ``m``'s expected load
+            (``None``: none does).
     """
 
     loads: np.ndarray
@@ -53,6 +60,8 @@ class MPCProblem:
     tau_w: float
     w_engagement: float = 1.0
     lambda_w: float = 100.0
+    expected_loads: np.ndarray | None = None
+    retry_exempt: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         loads = np.asarray(self.loads, dtype=float)
@@ -82,6 +91,19 @@ class MPCProblem:
         if not allowed.any(axis=1).all():
             bad = int(np.flatnonzero(~allowed.any(axis=1))[0])
             raise InfeasibleProblemError(f"no feasible action at prediction step {bad}")
+        extra = None
+        if self.expected_loads is not None:
+            extra = np.asarray(self.expected_loads, dtype=float)
+            if extra.shape != (allowed.shape[0], 2) or np.any(extra < 0) or not np.all(np.isfinite(extra)):
+                raise ConfigError(f"expected_loads must have shape ({allowed.shape[0]}, 2) with values ≥ 0")
+            extra.setflags(write=False)
+            object.__setattr__(self, "expected_loads", extra)
+            exempt = (np.zeros(allowed.shape, dtype=bool) if self.retry_exempt is None
+                      else np.asarray(self.retry_exempt, dtype=bool))
+            if exempt.shape != allowed.shape:
+                raise ConfigError(f"retry_exempt must have the shape of allowed {allowed.shape}, got {exempt.shape}")
+            exempt.setflags(write=False)
+            object.__setattr__(self, "retry_exempt", exempt)
         for name, value in (("loads", loads), ("impacts", impacts), ("allowed", allowed),
                             ("kernel", kernel), ("history", history)):
             value.setflags(write=False)
@@ -106,6 +128,21 @@ class MPCProblem:
             c.setflags(write=False)
             self.__dict__["_lag"] = c
         return c
+
+    def retry_contributions(self) -> np.ndarray:
+        """``R[m, d, a]``: the expected retry workload that action ``a`` at step ``m`` leaves
+        ``d`` steps later, ``w_dᵀ expected_loads[m]`` unless ``a`` is exempt, shape (L, L, A);
+        zeros without ``expected_loads``; read-only, computed once."""
+        r = self.__dict__.get("_retry")
+        if r is None:
+            r = np.zeros((self.horizon, self.horizon, self.n_actions))
+            if self.expected_loads is not None:
+                n = min(self.horizon, self.kernel.shape[0])
+                per_lag = self.expected_loads @ self.kernel[:n].T  # [m, d]
+                r[:, :n, :] = per_lag[:, :, None] * (~self.retry_exempt)[:, None, :]
+            r.setflags(write=False)
+            self.__dict__["_retry"] = r
+        return r
 
     def history_workload(self) -> np.ndarray:
         """Workload at each prediction step from the past alone (plus the bias), shape (L,):
@@ -138,6 +175,7 @@ def evaluate(problem: MPCProblem, sequences: np.ndarray) -> Evaluation:
     seq = np.asarray(sequences, dtype=np.intp)
     n, length = seq.shape
     contrib = problem.lag_contributions()
+    retry = problem.retry_contributions()
     hist_w = problem.history_workload()
     g_tk = np.full(n, problem.g_tk)
     age = np.full(n, problem.age)
@@ -151,7 +189,7 @@ def evaluate(problem: MPCProblem, sequences: np.ndarray) -> Evaluation:
         g_l = decay * g_tk + np.where(queried, (1.0 - decay) * problem.impacts[a_l], 0.0)
         g_tk = np.where(queried, g_l, g_tk)
         age = np.where(queried, 1, age + 1)
-        future_w[:, l:] += contrib[: length - l, a_l].T
+        future_w[:, l:] += contrib[: length - l, a_l].T + retry[l][: length - l, a_l].T
         g[:, l] = g_l
         w[:, l] = hist_w[l] + future_w[:, l]
     eng = problem.w_engagement * (problem.g_des - g) ** 2

@@ -64,7 +64,7 @@ def select_best(problem: MPCProblem, sequences: np.ndarray, costs: np.ndarray) -
     return int(tied[order[0]])
 
 
-def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w, contrib) -> np.ndarray:
+def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w, contrib, retry) -> np.ndarray:
     """Complete partial sequences (state after step ``l``) greedily, each step taking the
     feasible action of least stage cost; returns the completed tails, shape (K, L − l − 1).
     Any feasible completion gives an upper bound; a greedy one gives a tight one cheaply."""
@@ -78,7 +78,7 @@ def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w
         decay = problem.step_decay ** (m - last)
         queried = acts != 0
         g = decay[:, None] * g_tk[:, None] + np.where(queried, (1.0 - decay[:, None]) * problem.impacts[acts], 0.0)
-        w = hist_w[m] + future_w[:, m, None] + contrib[0, acts][None, :]
+        w = hist_w[m] + future_w[:, m, None] + contrib[0, acts][None, :] + retry[m, 0, acts][None, :]
         stage = problem.w_engagement * (problem.g_des - g) ** 2 + problem.lambda_w * np.maximum(0.0, w - problem.tau_w) ** 2
         pick = np.argmin(stage, axis=1)
         a = acts[pick]
@@ -86,7 +86,7 @@ def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w
         q = a != 0
         g_tk = np.where(q, g[rows, pick], g_tk)
         last = np.where(q, m, last)
-        future_w[:, m:] += contrib[: n_l - m, a].T
+        future_w[:, m:] += contrib[: n_l - m, a].T + retry[m][: n_l - m, a].T
     return tails
 
 
@@ -97,6 +97,7 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
     impacts = problem.impacts
     gd, wg, lw, tw = problem.g_des, problem.w_engagement, problem.lambda_w, problem.tau_w
     contrib = problem.lag_contributions()
+    retry = problem.retry_contributions()
     hist_w = problem.history_workload()
     query_allowed = problem.allowed.copy()
     query_allowed[:, 0] = False
@@ -120,12 +121,12 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
         queried = a != 0
         decay = dec ** (l - last[parent])
         g = decay * g_tk[parent] + np.where(queried, (1.0 - decay) * impacts[a], 0.0)
-        w_l = hist_w[l] + future_w[parent, l] + contrib[0, a]
+        w_l = hist_w[l] + future_w[parent, l] + contrib[0, a] + retry[l, 0, a]
         cost = cost[parent] + wg * (gd - g) ** 2 + lw * np.maximum(0.0, w_l - tw) ** 2
         g_tk = np.where(queried, g, g_tk[parent])
         last = np.where(queried, l, last[parent])
         future_w = future_w[parent]
-        future_w[:, l:] += contrib[: n_l - l, a].T
+        future_w[:, l:] += contrib[: n_l - l, a].T + retry[l][: n_l - l, a].T
         seqs = np.concatenate([seqs[parent], a[:, None]], axis=1)
         if l == n_l - 1:
             break
@@ -139,7 +140,7 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
         bound = cost + wg * (gap**2).sum(axis=1) + lw * (w_rest**2).sum(axis=1)
 
         probe = np.argsort(bound)[:_UB_PROBES]
-        tails = _greedy_completion(problem, l, g_tk[probe], last[probe], future_w[probe], hist_w, contrib)
+        tails = _greedy_completion(problem, l, g_tk[probe], last[probe], future_w[probe], hist_w, contrib, retry)
         full = np.concatenate([seqs[probe], tails], axis=1)
         upper = min(upper, float(evaluate(problem, full).cost.min()))
         keep = bound <= upper + _REL_TOL * max(1.0, upper)

@@ -72,6 +72,8 @@ class ParticleEstimator:
             self.impacts = np.clip(k_cal[None, :] + o.impact_sd * self.rng.standard_normal((n, len(k_cal))), 0.0, 1.0)
             self.log_w = np.full(n, -np.log(n))
         self._column = {name: j for j, name in enumerate(self.names)}
+        # λ_g stays within a factor e^5 ≈ 150 of the calibration: the jitter's random walk cannot run away
+        self._log_lambda_range = (float(np.log(p.lambda_g)) - 5.0, float(np.log(p.lambda_g)) + 5.0)
 
     # -- the state -----------------------------------------------------------------------
     @property
@@ -150,8 +152,13 @@ class ParticleEstimator:
         self.t_k = t
 
     def _weigh(self, log_lik: np.ndarray) -> None:
-        log_w = self.log_w + log_lik
-        log_w -= log_w.max()
+        """Multiply the weights by the likelihood; an observation no particle can explain
+        (every likelihood 0 or not finite) is ignored rather than emptying the filter."""
+        log_w = self.log_w + np.where(np.isnan(log_lik), -np.inf, log_lik)
+        top = log_w.max()
+        if not np.isfinite(top):
+            return
+        log_w -= top
         log_w -= np.log(np.exp(log_w).sum())
         self.log_w = log_w
         w = np.exp(log_w)
@@ -164,7 +171,8 @@ class ParticleEstimator:
         idx = np.minimum(np.searchsorted(np.cumsum(w), positions), n - 1)
         o = self.options
         self.g_tk = self.g_tk[idx]
-        self.log_lambda = self.log_lambda[idx] + o.jitter_lambda_log_sd * self.rng.standard_normal(n)
+        self.log_lambda = np.clip(self.log_lambda[idx] + o.jitter_lambda_log_sd * self.rng.standard_normal(n),
+                                  self._log_lambda_range[0], self._log_lambda_range[1])
         self.impacts = np.clip(self.impacts[idx] + o.jitter_impact_sd * self.rng.standard_normal(self.impacts.shape),
                                0.0, 1.0)
         self.log_w = np.full(n, -np.log(n))

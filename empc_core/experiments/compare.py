@@ -23,8 +23,21 @@ from .study import PAPER_STUDY, Job, load_study_config, run_jobs
 __all__ = ["compare_jobs", "run_compare"]
 
 
-def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int) -> list[Job]:
-    """One job per method variant (each tuned value), persona and workload limit."""
+def _retry_options(policy: str, retries: bool | None) -> dict[str, Any]:
+    """``{"retries_in_prediction": retries}`` for a policy whose options have it (E-MPC and its
+    ablations), else nothing; ``retries=None`` leaves every policy as the study gives it."""
+    if retries is None:
+        return {}
+    from ..plugins import get_registry
+
+    model = get_registry().get("policy", policy).options_model
+    return {"retries_in_prediction": retries} if model is not None and "retries_in_prediction" in model.model_fields else {}
+
+
+def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int,
+                 retries: bool | None = None) -> list[Job]:
+    """One job per method variant (each tuned value), persona and workload limit; ``retries``
+    sets E-MPC's ``retries_in_prediction`` (``None``: as the study gives it)."""
     jobs = []
     for name, method in study.methods.items():
         variants = [((name,), {})] if method.tune is None else [
@@ -33,7 +46,8 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
             for g in g_values:
                 for w in tau_values:
                     cfg = deep_merge(copy.deepcopy(run), {
-                        "policy": {"name": method.policy, "options": {**method.options, **options}},
+                        "policy": {"name": method.policy, "options": {**method.options, **options,
+                                                                      **_retry_options(method.policy, retries)}},
                         "user": {"g_des": g, "tau_w": w}})
                     jobs.append(Job(key=(label, g, None, w), run=cfg, rollouts=rollouts))
     return jobs
@@ -41,7 +55,7 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
 
 def run_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
                 rollouts: int = 10, tau_w: list[float] | None = None, settings: ExecutionSettings | None = None,
-                progress: bool = True) -> list[list]:
+                progress: bool = True, retries: bool | None = None) -> list[list]:
     """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows. The
     rollouts run as shards on ``settings``' executor, resuming what ``out/.shards`` holds of the
     same command."""
@@ -51,10 +65,11 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     begin_outputs(out)  # before any work: an unwritable --out is said at once
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
-    jobs = compare_jobs(run, study, g_values, tau_values, rollouts)
+    jobs = compare_jobs(run, study, g_values, tau_values, rollouts, retries)
+    flag = "" if retries is None else (" --retries-in-prediction" if retries else " --one-attempt-prediction")
     settings = settings or ExecutionSettings()
     command = (f"empc compare {config} --study {study_path or PAPER_STUDY} --rollouts {rollouts}"
-               + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else ""))
+               + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag)
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare", command, settings,
                    progress=f"compare: {len(jobs)} conditions × {rollouts}" if progress else None)
@@ -74,7 +89,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     domain = run.get("domain", {}).get("name", "?")
     lines = [f"# E-MPC against the baselines on `{domain}`", "",
              f"`empc compare {config} --out {out} --rollouts {rollouts}"
-             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + f" {settings.describe()}`: "
+             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag + f" {settings.describe()}`: "
              f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
              f"for every method; {elapsed:.1f} s. Satisfaction p-values: two-sided Mann-Whitney U against EMPC.", "",
              "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | p vs EMPC |",
@@ -95,5 +110,5 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
             verdict = "E-MPC's advantage " + ("holds" if sat["EMPC"] > sat[best] else "does not hold")
         lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
-    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}", ["compare.csv", "compare.md"])
+    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}", ["compare.csv", "compare.md"])
     return rows

@@ -1,0 +1,76 @@
+"""``empc robustness`` on a tiny grid: its files, MANIFEST.json last, the same CSVs on any executor."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import yaml
+
+from empc_core.cli import main
+from empc_core.errors import ConfigError
+from empc_core.experiments.robustness import load_robustness_config
+
+TINY = {
+    "base": {"domain": {"name": "feeding", "options": {"p_success": 0.8}}, "task": {"steps": 4},
+             "user": {"tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
+             "responder": {"name": "simulated_user", "options": {"signals": {"report_every": 2},
+                                                                 "true_user": {"g0_range": [0.0, 0.4]}}},
+             "estimator": {"name": "kalman"}},  # replaced in every cell by the cell's estimator
+    "estimator_options": {"particle": {"particles": 50}},
+    "factors": [0.5, 1.0, 2.0], "g_des": [0.5], "rollouts": 2, "sessions": 2,
+    "estimators": ["open_loop", "particle", "oracle"], "baselines": {"Periodic": "periodic"}, "interval": 0.9,
+    "targets": {"oracle_share": 0.9, "alpha": 0.05, "no_harm": 0.02, "coverage": [0.85, 0.95]},
+}
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    return path
+
+
+def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, capsys):
+    out = tmp_path / "serial"
+    assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress"]) == 0
+    manifest = json.loads((out / "MANIFEST.json").read_text())
+    assert sorted(manifest["files"]) == sorted(["robustness.csv", "robustness_rollouts.csv", "robustness_error.csv",
+                                                "robustness_sessions.csv", "robustness.png", "report.md"])
+    assert all((out / name).stat().st_mtime <= (out / "MANIFEST.json").stat().st_mtime for name in manifest["files"])
+    cells = _rows(out / "robustness.csv")
+    assert len(cells) == 3 * 4  # factors × (three estimators + one baseline)
+    oracle = [r for r in cells if r["method"] == "EMPC[oracle]"]
+    assert all(float(r["g_rmse"]) == 0.0 and float(r["interval_coverage"]) == 1.0 for r in oracle)
+    rollouts = _rows(out / "robustness_rollouts.csv")
+    assert len(rollouts) == 3 * (3 * 2 * 2 + 1 * 2)  # estimators: 2 rollouts × 2 sessions; baseline: 2 × 1
+    sessions = _rows(out / "robustness_sessions.csv")
+    assert {r["session"] for r in sessions} == {"1", "2"}
+    errors = _rows(out / "robustness_error.csv")
+    assert len(errors) == 3 * 3 * 4  # factors × estimators × steps
+    report = (out / "report.md").read_text()
+    assert "## What issue 11 asks" in report and "f = 0.5, g_des = 0.5" in report and "cover the true g" in report
+    assert "issue 11's targets:" in capsys.readouterr().out
+
+
+def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):
+    for name, extra in (("serial", ["--executor", "serial"]), ("process", ["--executor", "process", "--workers", "2"])):
+        assert main(["robustness", "--out", str(tmp_path / name), "--config", str(tiny), "--no-progress", *extra]) == 0
+    for csv_name in ("robustness.csv", "robustness_rollouts.csv", "robustness_error.csv", "robustness_sessions.csv"):
+        assert (tmp_path / "serial" / csv_name).read_bytes() == (tmp_path / "process" / csv_name).read_bytes()
+
+
+def test_a_bad_robustness_config_names_the_file_and_key(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump({**TINY, "sessions": 0}))
+    with pytest.raises(ConfigError, match=r"bad.yaml: sessions: .*\(got 0\)"):
+        load_robustness_config(path)
+    path.write_text(yaml.safe_dump({**TINY, "factors": [1.0, -2.0]}))
+    with pytest.raises(ConfigError, match=r"bad.yaml: factors: every factor must be > 0 \(got -2.0\)"):
+        load_robustness_config(path)
