@@ -68,7 +68,9 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
                 p_ol = None if ref_ol is None or m == "EMPC[open_loop]" else mann_whitney(sat, ref_ol)
                 p_or = None if ref_or is None or m == "EMPC[oracle]" else mann_whitney(sat, ref_or)
                 rows.append([f, g, m, *metrics, rmse, cov, p_ol, p_or])
-    write_csv_atomic(out / "robustness.csv", header, rows)
+    # p-values keep three significant digits (the CSV writer's six decimals would round 1e-10 to 0)
+    write_csv_atomic(out / "robustness.csv", header,
+                     [r[:-2] + [None if p is None else f"{p:.3g}" for p in r[-2:]] for r in rows])
 
     write_csv_atomic(out / "robustness_rollouts.csv",
                      ["factor", "g_des", "method", "rollout", "session", *METRIC_NAMES, "g_rmse", "interval_coverage"],
