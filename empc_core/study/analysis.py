@@ -8,6 +8,8 @@ From a study folder (one sub-folder per participant, :mod:`.store`):
   paper reported), the Wilcoxon signed-rank test (two-sided, on the participants who answered
   both: the paired design), the rank-biserial effect size of each with a 95 % bootstrap
   interval, and Holm-corrected p-values across the items of each test;
+* ``omnibus.csv`` — with three or more conditions, per item: Friedman's test (complete cases)
+  with Holm across items, and Kruskal-Wallis;
 * ``preference.csv``, ``queries.csv`` (asked queries and the share of engagement-only ones per
   condition, from the run logs), ``objective.csv`` (the four metrics per condition from the
   logs), ``missing.csv``;
@@ -120,13 +122,13 @@ def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, see
     out: dict[str, Any] = {"n_a": len(a), "n_b": len(b), "n_pairs": len(pa)}
     if len(a) and len(b):
         res = mannwhitneyu(a, b, alternative="two-sided")
-        out.update(mwu_u=float(res.statistic), mwu_p=float(res.pvalue), mwu_r=_rank_biserial_u(a, b))
+        out.update(mwu_u=_finite(res.statistic), mwu_p=_finite(res.pvalue), mwu_r=_rank_biserial_u(a, b))
         if intervals:
             low, high = _ci(lambda x, y: _rank_biserial_u(x, y), (a, b), False, seed)
             out.update(mwu_r_low=low, mwu_r_high=high)
     if len(pa) and np.any(pa != pb):
         res = wilcoxon(pa, pb, alternative="two-sided")
-        out.update(wilcoxon_w=float(res.statistic), wilcoxon_p=float(res.pvalue),
+        out.update(wilcoxon_w=_finite(res.statistic), wilcoxon_p=_finite(res.pvalue),
                    wilcoxon_r=_rank_biserial_paired(pa, pb))
         if intervals:
             low, high = _ci(lambda x, y: _rank_biserial_paired(x, y), (pa, pb), True, seed)
@@ -146,6 +148,44 @@ def _holm(pvalues: list[float | None]) -> list[float | None]:
         for (i, _), p in zip(given, adjusted):
             out[i] = float(p)
     return out
+
+
+def _omnibus(people: list, numeric_items: list, values: dict, conditions: list[str]) -> list[list[Any]]:
+    """With three or more conditions, per item: Friedman's test on the participants who answered
+    every condition (the repeated-measures design), Holm across items, and Kruskal-Wallis on
+    every answer; empty with two conditions (the pairwise tests say it all)."""
+    from scipy.stats import friedmanchisquare, kruskal
+
+    if len(conditions) < 3:
+        return []
+    rows = []
+    for q, item in numeric_items:
+        groups = [values.get((q, item.id, c), {}) for c in conditions]
+        complete = sorted(set.intersection(*(set(g) for g in groups)))
+        chi2 = p = h = pk = None
+        same = len({v for g in groups for v in g.values()}) <= 1  # every answer equal: no difference at all
+        if len(complete) >= 2:
+            if same:
+                chi2, p = 0.0, 1.0
+            else:
+                res = friedmanchisquare(*[[g[x] for x in complete] for g in groups])
+                chi2, p = _finite(res.statistic), _finite(res.pvalue)
+        if all(len(g) for g in groups):
+            if same:
+                h, pk = 0.0, 1.0
+            else:
+                res = kruskal(*[list(g.values()) for g in groups])
+                h, pk = _finite(res.statistic), _finite(res.pvalue)
+        rows.append([q, item.id, len(complete), chi2, p, None, h, pk])
+    for row, adjusted in zip(rows, _holm([r[4] for r in rows])):
+        row[5] = adjusted
+    return rows
+
+
+def _finite(x: Any) -> float | None:
+    """``x`` as a float, or None (an empty cell) when a test could not give a number."""
+    x = float(x)
+    return x if np.isfinite(x) else None
 
 
 def _fmt(x: float | None, digits: int = 3) -> str:
@@ -231,6 +271,10 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                    "mwu_p_holm", "mwu_rank_biserial", "mwu_r_ci_low", "mwu_r_ci_high", "wilcoxon_w", "wilcoxon_p",
                    "wilcoxon_p_holm", "wilcoxon_rank_biserial", "wilcoxon_r_ci_low", "wilcoxon_r_ci_high"]
     write_csv_atomic(out_dir / "tests.csv", test_header, tests)
+    omnibus = _omnibus(people, numeric_items, values, conditions)
+    if omnibus:
+        write_csv_atomic(out_dir / "omnibus.csv", ["instrument", "item", "n_complete", "friedman_chi2", "friedman_p",
+                                                   "friedman_p_holm", "kruskal_h", "kruskal_p"], omnibus)
 
     # -- preference, queries, objective metrics ----------------------------------------------------------
     prefs = {c: 0 for c in conditions}
@@ -286,7 +330,7 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
     write_text_atomic(out_dir / "report.md", _report(study, people, table, tests, prefs, pref_missing, binom_p, queries,
                                                      objective, missing, conditions))
     files = ["responses.csv", "table.csv", "missing.csv", "tests.csv", "preference.csv", "queries.csv", "objective.csv",
-             "fig_ratings.png", "report.md"]
+             "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else [])
     finish_outputs(out_dir, f"empc study analyze {folder} --out {out}", files)
     return summary
 

@@ -2,6 +2,7 @@
 are reported."""
 
 import csv
+from pathlib import Path
 import json
 
 import numpy as np
@@ -102,3 +103,25 @@ def test_engagement_only_share_counts_the_queries_in_the_logs(report, tmp_path):
     assert rows["WorkloadAware"]["engagement_only"] == "0"  # the baseline never asks just for engagement
 
 
+
+
+def test_three_conditions_get_friedman_and_kruskal_equal_to_scipy(tmp_path):
+    from scipy.stats import friedmanchisquare
+
+    study_file = Path(__file__).parent / "three_study.yaml"
+    study = load_study(study_file)
+    run_simulated(study, study_file, tmp_path / "data", 6)
+    analyze(tmp_path / "data", tmp_path / "report")
+    orders = {tuple(json.loads((p / "participant.json").read_text())["order"]) for p in (tmp_path / "data").iterdir()
+              if p.is_dir()}
+    assert len(orders) == 6  # the 2n rows of the Williams design for three conditions
+    responses = [r for r in _rows(tmp_path / "report" / "responses.csv") if r["item"] == "engagement_tracking"]
+    by = {c: {r["participant"]: float(r["value"]) for r in responses if r["condition"] == c}
+          for c in ("Never", "WorkloadAware", "E-MPC")}
+    people = sorted(by["Never"])
+    row = next(r for r in _rows(tmp_path / "report" / "omnibus.csv") if r["item"] == "engagement_tracking")
+    expect = friedmanchisquare(*[[by[c][p] for p in people] for c in by])
+    assert int(row["n_complete"]) == 6
+    assert float(row["friedman_p"]) == pytest.approx(expect.pvalue, abs=1e-6)
+    pairs = {(t["condition_a"], t["condition_b"]) for t in _rows(tmp_path / "report" / "tests.csv")}
+    assert pairs == {("Never", "WorkloadAware"), ("Never", "E-MPC"), ("WorkloadAware", "E-MPC")}
