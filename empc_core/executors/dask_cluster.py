@@ -16,7 +16,15 @@ from .base import ExecutorOptions, call_guarded
 from .blas import pin_blas_threads
 from .futures import drain
 
-__all__ = ["DaskExecutor", "in_worker"]
+__all__ = ["DaskExecutor", "in_worker", "QUIET_WORKERS"]
+
+#: Dask settings of the local cluster's workers. A worker's own threads take the GIL from the
+#: rollouts each time they wake: the statistical profiler samples every stack every 10 ms and the
+#: event-loop tick runs every 20 ms, for a dashboard nobody watches here; the system monitor
+#: every 0.5 s. With these, Dask's worker spends about as much CPU per rollout as a process
+#: worker (benchmarks/bench_executors.py); docs/sweeps.md gives them for a cluster of your own.
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s"}
 
 
 def _distributed():
@@ -61,9 +69,7 @@ class DaskExecutor:
         else:
             import dask
 
-            # The workers' statistical profiler samples every thread's stack every 10 ms, for a
-            # dashboard nobody watches here: off, it costs the rollouts nothing.
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            with dask.config.set(QUIET_WORKERS):
                 self._cluster = distributed.LocalCluster(
                     n_workers=options.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
