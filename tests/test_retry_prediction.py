@@ -85,3 +85,10 @@ def test_a_likely_forced_retry_is_asked_for_now_instead_of_an_engagement_only_qu
                    predicted_confidence=[None] * 4, retry_counts={"skewer": (4, 4, 4, 4)})
     assert _empc(False).decide(state).query.name == "mcq"
     assert _empc(True).decide(state).query.name == "draw"
+
+
+def test_the_explanation_shows_the_expected_retry_loads():
+    state = _state()
+    assert "expected_retry_loads" not in _empc(False).decide(state).explanation
+    loads = _empc(True).decide(state).explanation["expected_retry_loads"]
+    assert loads[0] == pytest.approx([4 / 3, 4 / 3]) and loads[1] == pytest.approx([0.48, 0.48])

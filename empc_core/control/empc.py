@@ -186,4 +186,6 @@ class EMPC(Policy):
             "workload_cost": ev.workload_cost[0].tolist(),
             "predicted_engagement": ev.engagement[0].tolist(),
             "predicted_workload": ev.workload[0].tolist(),
+            **({} if problem.expected_loads is None else
+               {"expected_retry_loads": problem.expected_loads.tolist()}),
         }
