@@ -324,3 +324,9 @@ def test_a_worker_raising_names_the_shard_and_the_error_and_keeps_the_finished_s
     kept = shard_files(out)
     assert len(kept) >= (8 if executor == "serial" else 1) and not (out / "MANIFEST.json").exists()
     assert not (out / "sweep.csv").exists()
+
+
+def test_the_shipped_example_is_a_valid_sweep():
+    sweep = load_sweep(ROOT / "configs" / "sweep_feeding.yaml")
+    assert len(sweep.points) == 30 and sweep.keys == ("user.g_des", "policy.name", "engagement.lambda_g")
+    assert all(run["domain"]["name"] == "feeding" for run in sweep.runs)
