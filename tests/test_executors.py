@@ -148,6 +148,7 @@ def worker_pid(_: int) -> int:
     return os.getpid()
 
 
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the worker's state from /proc")
 def test_a_process_worker_exits_when_its_command_is_killed(tmp_path):
     import signal
     import subprocess
