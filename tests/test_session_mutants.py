@@ -69,6 +69,9 @@ class Toy(Domain):
         self.plan_draw = None
         self.world = {}
         self.answers = {}
+        self.executed = {}
+        self.press = {}
+        self.control = None
         self.hooks = []
 
     def task_plan(self, rng):
@@ -88,6 +91,10 @@ class Toy(Domain):
     def execute(self, attempt, answer, rng):
         key = (attempt.step.index, attempt.index)
         self.answers[key] = answer
+        self.executed[key] = float(rng.random())
+        if key in self.press:  # someone presses while the arm moves
+            for kind, source in self.press[key]:
+                getattr(self.control, kind)(source)
         info = {"n": key[1]} if key == (1, 1) else {}
         return AttemptResult(SUCCESS[key], used_answer=answer is not None,
                              reason="" if SUCCESS[key] else f"miss {key[0]}", info=info)
@@ -581,7 +588,8 @@ class Spy:
         from empc_core.estimators.base import PlanningModel
         from empc_core.models import EngagementState
 
-        return PlanningModel(EngagementState(0.33, 0), 0.8, {"chat": 0.9})
+        # its K(q) of chat changes once it has heard three answers or lapses
+        return PlanningModel(EngagementState(0.33, 0), 0.8, {"chat": 0.9 if len(self.signals) < 3 else 0.8})
 
     def estimate(self, t):
         from empc_core.estimators.base import Estimate
@@ -658,10 +666,10 @@ def test_the_estimator_is_told_every_answer_and_report_and_plans_and_records_wha
         assert (e["estimate"], e["estimate_sd"], e["estimate_lo"], e["estimate_hi"]) == (0.1 * t, 0.01, 0.05, 0.5)
     assert result.estimates == [Estimate(0.1 * t, 0.01, 0.05, 0.5) for t in (1, 2, 3)]
     assert result.profile == {"seen": 4}
-    for s in policy.states:  # E-MPC plans with the estimator's model, its K(q) included
+    for i, s in enumerate(policy.states):  # E-MPC plans with the estimator's model, its K(q) included
         assert (s.engagement.g_tk, s.engagement.t_k, s.step_decay) == (0.33, 0, 0.8)
-        assert s.queries.get("chat").impact == 0.9 and s.queries.get("point").impact == 1.0
-        assert s.queries is policy.states[0].queries  # built once per set of impacts
+        assert s.queries.get("chat").impact == (0.9 if i < 3 else 0.8) and s.queries.get("point").impact == 1.0
+        assert s.queries is policy.states[0 if i < 3 else 3].queries  # built once per set of impacts
     assert session.queries.get("chat").impact == 0.6  # the session's own set is untouched
 
 
@@ -674,3 +682,148 @@ def test_a_resumed_run_tells_the_estimator_and_the_true_user_the_logged_answers(
     assert spy.signals[:2] == [AnswerSignal(1, q.get("point"), True), AnswerSignal(2, q.get("chat"), True)]
     assert responder.truth.observed[:2] == [(1, "point"), (2, "chat")]
     assert spy.observed == []
+
+
+def test_the_world_stream_reaches_the_confidence_model_and_execute():
+    class Drawing(Script):
+        def confidence(self, attempt, rng):
+            self.drawn = float(rng.random())
+            return super().confidence(attempt, rng)
+
+    session, domain, *_ = scripted(observe=False)
+    domain.confidence_model = Drawing()
+    session.run()
+    world = KeyedStream("world")
+    for key in CONFIDENCE:  # prepare_attempt draws first, the confidence second, execute third
+        draws = world.stream(5, *key).random(3)
+        assert domain.world[key] == draws[0] and domain.executed[key] == draws[2]
+    assert domain.confidence_model.drawn == float(world.stream(5, 3, 1).random(2)[1])
+
+
+def _pressed(press, timeout=10.0):
+    """The scripted run with ``press`` {(t, attempt): [(kind, source)]} made during execute, in a
+    thread; its events (wall-clock stamps set aside), or None when it was still held at ``timeout``."""
+    import threading
+
+    from empc_core.errors import RunStopped
+
+    session, domain, *_ = scripted()
+    domain.control, domain.press = session.control, press
+
+    def run():
+        try:
+            session.run()
+        except RunStopped:
+            pass
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(timeout)
+    if thread.is_alive():
+        session.control.close()  # let it end (RunStopped in the thread)
+        thread.join(timeout)
+        return None
+    return [{k: v for k, v in e.items() if k not in ("at", "held_s")} for e in session.observers[0].events
+            if e["event"] in ("stop", "continue")]
+
+
+def test_a_press_during_a_motion_is_logged_at_the_next_decision_and_the_last_at_the_end():
+    presses = _pressed({(1, 0): [("stop", "tablet"), ("resume", "monitor")], (3, 1): [("stop", "operator")]})
+    assert presses == [
+        {"event": "stop", "source": "tablet", "t": 1, "attempt": 1, "before": "decision"},
+        {"event": "continue", "source": "monitor", "t": 1, "attempt": 1, "before": "decision"},
+        {"event": "stop", "source": "tablet", "t": 2, "attempt": 0, "before": "motion"},  # the script's own
+        {"event": "continue", "source": "monitor", "t": 2, "attempt": 0, "before": "motion"},
+        # a Stop during the last motion is logged before session_end, at step T, and does not hold the end
+        {"event": "stop", "source": "operator", "t": 3, "attempt": 0, "before": "end"},
+    ]
+
+
+def test_a_stop_holds_the_next_decision_until_continue():
+    import threading
+    import time
+
+    session, domain, *_ = scripted()
+    domain.control, domain.press = session.control, {(1, 0): [("stop", "tablet")]}
+    thread = threading.Thread(target=session.run, daemon=True)
+    thread.start()
+    events = session.observers[0].events
+    deadline = time.monotonic() + 30.0
+    while not any(e["event"] == "stop" for e in events):  # logged at the checkpoint, then it holds
+        assert time.monotonic() < deadline and thread.is_alive()
+        time.sleep(0.01)
+    assert thread.is_alive()
+    assert [(e["t"], e["attempt"]) for e in events if e["event"] == "decision"] == [(1, 0)]  # none while held
+    assert session.control.resume("tablet")
+    thread.join(30.0)
+    assert not thread.is_alive()
+    kinds = [e["event"] for e in events]
+    assert kinds[kinds.index("stop") + 1: kinds.index("stop") + 3] == ["continue", "decision"]
+
+
+def test_a_domain_without_a_robot_a_responder_without_reset_or_needs_truth():
+    class NoTruth(Toy):
+        def query_request(self, query, attempt):
+            return QueryRequest(query, attempt.step, attempt.index, "Which?", options=["x", "y"])
+
+    class Plain:  # answers nothing; has no reset, no needs_truth
+        def ask(self, request):
+            return None
+
+    saved = Toy.robot, Toy.robot_home
+    del Toy.robot, Toy.robot_home
+    try:
+        session, _ = _one_step_session(Plain(), domain=NoTruth())
+        session.run()  # no truth needed, nothing to reset
+        start = session.observers[0].events[0]
+        assert "robot" not in start and "robot_home" not in start
+        Toy.robot, Toy.robot_home = "", (0.0, 1.5)  # no robot: its home is not logged either
+        session, _ = _one_step_session(Plain())
+        session.run()
+        start = session.observers[0].events[0]
+        assert "robot" not in start and "robot_home" not in start
+    finally:
+        Toy.robot, Toy.robot_home = saved
+
+
+def test_each_contract_error_names_the_domain():
+    from empc_core.errors import PluginContractError
+
+    class Broken(Toy):
+        def __init__(self, method):
+            super().__init__()
+            self.method = method
+
+        def task_plan(self, rng):
+            return [] if self.method == "task_plan" else super().task_plan(rng)
+
+        def prepare_attempt(self, step, index, rng):
+            return None if self.method == "prepare_attempt" else super().prepare_attempt(step, index, rng)
+
+        def query_request(self, query, attempt):
+            return None if self.method == "query_request" else super().query_request(query, attempt)
+
+        def execute(self, attempt, answer, rng):
+            return None if self.method == "execute" else super().execute(attempt, answer, rng)
+
+    class Nan(Script):
+        def confidence(self, attempt, rng):
+            return math.nan
+
+    for method in ("task_plan", "prepare_attempt", "query_request", "execute", "confidence"):
+        domain = Broken(method)
+        if method == "confidence":
+            domain.confidence_model = Nan()
+        session, _ = _one_step_session(Replies(POINTS), domain=domain)
+        with pytest.raises(PluginContractError) as info:
+            session.run()
+        assert str(info.value).startswith(f"domain 'toy': {'confidence_model.' if method == 'confidence' else ''}"
+                                          f"{method} returned "), str(info.value)
+
+
+def test_a_session_is_seeded_0_unless_told_and_g_des_0_may_be_requested():
+    session = Session(Toy(), Scripted(), Replies(None), TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5),
+                      EngagementParams(1.0, 1.0, 0.1), WorkloadModel(np.array(KERNEL)))
+    assert session.seed == 0
+    session.request_g_des(0.0)
+    assert [s.g_des for s in session.run().steps] == [0.0, 0.0, 0.0]
