@@ -1,12 +1,14 @@
 """Resuming a session that was cut short (a crash, a kill, a power cut) from its own log.
 
-The unit of resumption is the task step: a resumed run keeps every step the log records as
-finished (its ``step_end``), restores the user's engagement ``g_t`` and workload history
-``w_t`` from every answered query in the log (the ones of the unfinished step too: the person
-did answer them), the desired engagement ``g_des`` in force, and the query numbering, and runs
-again from the first unfinished step. Nothing already finished is redone, and the log itself is
-only appended to. The world's random draws are keyed by (seed, step, attempt), so a simulated
-world picks up where it was.
+A resumed run keeps every step the log records as finished (its ``step_end``) and, of the
+step the cut interrupted, every attempt the log records as done (its ``attempt`` event); it
+restores the user's engagement ``g_t`` and workload history ``w_t`` from every answered query
+in the log, the desired engagement ``g_des`` in force and the query numbering. It goes on with
+the first attempt not done; when that attempt's question had been answered before the cut, the
+answer is taken from the log and the motion runs with it: a person is never asked again what
+they already answered. Only a question left unanswered at the cut is asked again. The log
+itself is only appended to. The world's random draws are keyed by (seed, step, attempt), so a
+simulated world picks up where it was.
 """
 
 from __future__ import annotations
@@ -16,7 +18,21 @@ from typing import Any, Iterable
 
 from .errors import ConfigError
 
-__all__ = ["ResumePoint"]
+__all__ = ["ResumePoint", "AnsweredAttempt"]
+
+
+@dataclass(frozen=True)
+class AnsweredAttempt:
+    """The cut attempt whose question was answered before the cut: its decision and answer as
+    logged (``value``, ``source``, ``response_time_s``, ``correct``)."""
+
+    attempt: int
+    query: str
+    forced: bool
+    value: Any
+    source: str
+    response_time_s: float | None
+    correct: bool | None
 
 
 @dataclass(frozen=True)
@@ -30,6 +46,10 @@ class ResumePoint:
         user_chose: whether the user had chosen ``g_des`` themselves.
         query_id: the last query number used.
         seed: the session's seed.
+        cut_attempts: the ``attempt`` events of the step the cut interrupted (empty when it
+            fell between steps).
+        cut_answer: the next attempt's logged decision and answer, when its question was
+            answered before the cut.
     """
 
     steps: tuple[dict[str, Any], ...]
@@ -41,6 +61,8 @@ class ResumePoint:
     policy: str = ""
     domain: str = ""
     events: int = field(default=0, compare=False)
+    cut_attempts: tuple[dict[str, Any], ...] = ()
+    cut_answer: AnsweredAttempt | None = None
 
     @property
     def next_step(self) -> int:
@@ -51,6 +73,8 @@ class ResumePoint:
     def from_events(cls, events: Iterable[dict[str, Any]], source: str = "<log>") -> "ResumePoint":
         """From the events of a log, all its segments in order (the first run and every resumed
         one)."""
+        events_list = list(events)
+        events = iter(events_list)
         steps: list[dict[str, Any]] = []
         answered: list[tuple[int, str]] = []
         g_des = None
@@ -84,5 +108,27 @@ class ResumePoint:
                 query_id = max(query_id, int(event["query_id"]))
         if seed is None:
             raise ConfigError(f"{source}: no session_start; there is no run to resume")
+        cut_attempts, cut_answer = _cut_step(events_list, steps)
         return cls(tuple(steps), tuple(answered), float(g_des), user_chose, query_id, int(seed),
-                   str(policy), str(domain), count)
+                   str(policy), str(domain), count, cut_attempts, cut_answer)
+
+
+def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):
+    """The attempts done of the step after the last finished one, and its next attempt's logged
+    answer (when its question was answered)."""
+    last = int(steps[-1]["t"]) if steps else None
+    after = [e for e in events if e.get("event") in ("decision", "answer", "attempt")
+             and (last is None or int(e.get("t", -1)) > last)]
+    if not after:
+        return (), None
+    t = int(after[0]["t"])
+    done = tuple(e for e in after if e["event"] == "attempt" and int(e["t"]) == t)
+    r = len(done)
+    decisions = [e for e in after if e["event"] == "decision" and int(e["t"]) == t and int(e["attempt"]) == r]
+    answers = [e for e in after if e["event"] == "answer" and int(e["t"]) == t and int(e["attempt"]) == r
+               and e.get("answered")]
+    if not decisions or not answers or decisions[-1].get("query") != answers[-1]["query"]:
+        return done, None
+    d, a = decisions[-1], answers[-1]
+    return done, AnsweredAttempt(r, str(a["query"]), bool(d.get("forced")), a.get("value"), str(a.get("source", "")),
+                                 a.get("response_time_s"), a.get("correct"))

@@ -13,7 +13,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from . import contract
-from .control.policy import DecisionState, Policy
+from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .estimators.base import AnswerSignal, EstimatorContext
 from .experiments.metrics import Metrics, compute_metrics
@@ -217,14 +217,15 @@ class Session:
         emit = bool(self.observers)
         records: list[StepRecord] = []
         estimates: list[Any] = []
+        carried: dict[int, list[str]] = {}
+        cut_t = None
         if resume is not None:
-            if resume.next_step >= len(plan):
-                raise ValueError(f"resume: all {len(plan)} steps have finished; nothing to resume")
             records = self._restore(resume, plan, engagement, workload, truth)
             g_des, user_chose, query_id = resume.g_des, resume.user_chose, resume.query_id
-        # the cut step's answered queries count in its record: the person did answer them
-        carried = {} if resume is None else {
-            plan[resume.next_step].index: [n for t, n in resume.answered if t == plan[resume.next_step].index]}
+            if resume.next_step < len(plan):  # (all finished: only the session's end was lost)
+                cut_t = plan[resume.next_step].index
+                # the cut step's answered queries count in its record: the person did answer them
+                carried[cut_t] = [n for t, n in resume.answered if t == cut_t]
         if emit:
             robot = getattr(self.domain, "robot", None)
             home = getattr(self.domain, "robot_home", None)
@@ -242,9 +243,16 @@ class Session:
             success = False
             attempts = 0
             low_first = forced_step = False
-            for r in range(self.task.max_retries + 1):
+            first_r, replay = 0, None
+            if t == cut_t:  # the step the cut interrupted: its attempts done are not run again
+                first_r, replay = len(resume.cut_attempts), resume.cut_answer
+                success = bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"])
+                attempts = first_r
+            for r in range(first_r, first_r if success else self.task.max_retries + 1):
+                replayed = replay if replay is not None and replay.attempt == r else None
                 control.checkpoint("decision", t, r, self._emit if emit else None)
-                g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
+                if replayed is None:  # (a replayed decision had its g_des already)
+                    g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
                 # Common random numbers: the world draws the same per (seed, step, attempt)
                 # whatever the policy does, so methods are compared on equal footing.
                 world = self._world.stream(self.seed, t, r)
@@ -267,60 +275,68 @@ class Session:
                     tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng, explain=emit,
                     retry_counts=retry_counts,
                 )
-                decision = self.policy.decide(state)
-                low_first = low_first or (r == 0 and confidence <= self.task.tau_c)
-                forced_step = forced_step or (decision.forced and decision.query is not None)
-                if emit:
-                    self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
-                                "confidence": confidence, "query": decision.query.name if decision.query else None,
-                                "forced": decision.forced, "g_des": g_des, "tau_w": tau_w,
-                                "engagement_before": state.g_now, "workload_before": state.workload_now,
-                                **({"explanation": decision.explanation} if decision.explanation else {})})
-                answer = None
-                if decision.query is not None:
-                    query = decision.query
-                    query_id += 1
-                    request = contract.check_request(self.domain.query_request(query, attempt), query, who)
-                    if needs_truth:
-                        contract.check_truth(request, who)
+                if replayed is not None:  # answered before the cut: taken from the log, never asked again
+                    query = self.queries.get(replayed.query)
+                    decision = Decision(query, forced=replayed.forced)
+                    answer = None
+                    if query.is_task_assistive(step.skill):
+                        answer = Answer(query.name, replayed.value, replayed.source,
+                                        response_time_s=replayed.response_time_s, correct=replayed.correct)
+                else:
+                    decision = self.policy.decide(state)
+                    low_first = low_first or (r == 0 and confidence <= self.task.tau_c)
+                    forced_step = forced_step or (decision.forced and decision.query is not None)
                     if emit:
-                        self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
-                                    "query_id": query_id, "prompt": request.prompt,
-                                    "answer_kind": query.answer_kind, "options": request.options,
-                                    "task_assistive": query.is_task_assistive(step.skill),
-                                    **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
-                                       if getattr(request.image, "shape", None) is not None
-                                       and len(request.image.shape) >= 2 else {}),
-                                    **({"subject": request.subject} if request.subject else {})})
-                    reply = self.responder.ask(request)
-                    details = getattr(reply, "details", None) or {}
-                    missed = reply.reason if isinstance(reply, NoAnswer) else None
-                    if missed is not None:
-                        reply = None
-                    if emit:
-                        self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
-                                    "query_id": query_id, "answered": reply is not None,
-                                    **({"reason": missed} if missed else {}),
-                                    **({"source": reply.source, "value": reply.value,
-                                        "response_time_s": reply.response_time_s, "correct": reply.correct}
-                                       if reply is not None else {}),
-                                    **({"details": details} if details else {})})
-                    if truth is not None and reply is not None:
-                        truth.observe(t, query.name)
-                    if observe_answer is not None:
-                        observe_answer(AnswerSignal(
-                            t=t, query=self.queries.get(query.name), answered=reply is not None,
-                            response_time_s=reply.response_time_s if reply is not None else None,
-                            correct=reply.correct if reply is not None else None,
-                            n_options=len(request.options) if request.options else None,
-                            could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
-                    if reply is not None:
-                        asked.append(query.name)
-                        workload.add(query.vector)
-                        if observe_answer is None:
-                            engagement.observe(t, query.impact)
-                        if query.is_task_assistive(step.skill):
-                            answer = reply
+                        self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
+                                    "confidence": confidence, "query": decision.query.name if decision.query else None,
+                                    "forced": decision.forced, "g_des": g_des, "tau_w": tau_w,
+                                    "engagement_before": state.g_now, "workload_before": state.workload_now,
+                                    **({"explanation": decision.explanation} if decision.explanation else {})})
+                    answer = None
+                    if decision.query is not None:
+                        query = decision.query
+                        query_id += 1
+                        request = contract.check_request(self.domain.query_request(query, attempt), query, who)
+                        if needs_truth:
+                            contract.check_truth(request, who)
+                        if emit:
+                            self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
+                                        "query_id": query_id, "prompt": request.prompt,
+                                        "answer_kind": query.answer_kind, "options": request.options,
+                                        "task_assistive": query.is_task_assistive(step.skill),
+                                        **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
+                                           if getattr(request.image, "shape", None) is not None
+                                           and len(request.image.shape) >= 2 else {}),
+                                        **({"subject": request.subject} if request.subject else {})})
+                        reply = self.responder.ask(request)
+                        details = getattr(reply, "details", None) or {}
+                        missed = reply.reason if isinstance(reply, NoAnswer) else None
+                        if missed is not None:
+                            reply = None
+                        if emit:
+                            self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
+                                        "query_id": query_id, "answered": reply is not None,
+                                        **({"reason": missed} if missed else {}),
+                                        **({"source": reply.source, "value": reply.value,
+                                            "response_time_s": reply.response_time_s, "correct": reply.correct}
+                                           if reply is not None else {}),
+                                        **({"details": details} if details else {})})
+                        if truth is not None and reply is not None:
+                            truth.observe(t, query.name)
+                        if observe_answer is not None:
+                            observe_answer(AnswerSignal(
+                                t=t, query=self.queries.get(query.name), answered=reply is not None,
+                                response_time_s=reply.response_time_s if reply is not None else None,
+                                correct=reply.correct if reply is not None else None,
+                                n_options=len(request.options) if request.options else None,
+                                could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
+                        if reply is not None:
+                            asked.append(query.name)
+                            workload.add(query.vector)
+                            if observe_answer is None:
+                                engagement.observe(t, query.impact)
+                            if query.is_task_assistive(step.skill):
+                                answer = reply
                 control.checkpoint("motion", t, r, self._emit if emit else None)
                 if emit:
                     self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,

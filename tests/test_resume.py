@@ -39,22 +39,36 @@ def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_p
     whole = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=full))]).run()
     lines = full.read_text().splitlines()
     tried = 0
-    for cut in range(2, len(lines) - 1, 5):
+    answered_whole = _answered(full)
+    for cut in range(2, len(lines) - 1):  # a cut after every line: between steps, mid-step, before the end
         part = tmp_path / f"cut{cut}.jsonl"
         part.write_text("\n".join(lines[:cut]) + "\n" + lines[cut][: len(lines[cut]) // 2])  # last line cut mid-way
         before = part.read_bytes()
         events = [e for s in read_sessions(part, warn=lambda text: None) for e in s]
         point = ResumePoint.from_events(events, str(part))
-        if point.next_step >= cfg.task.steps:
-            continue
         resumed = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=part))]).run(resume=point)
         tried += 1
         assert part.read_bytes().startswith(before)  # appended only: nothing before the cut changed
         assert _ends(part) == _ends(full)  # no step lost, none run twice, the rest as uninterrupted
         assert resumed.metrics.as_dict() == whole.metrics.as_dict()
+        got = _answered(part)  # every question answered once: none asked again
+        assert [a[1:] for a in got] == [a[1:] for a in answered_whole]
+        assert len({a[0] for a in got}) == len(got)  # (one left unanswered at the cut is asked anew, numbered anew)
         starts = [json.loads(x) for x in part.read_text().splitlines()[cut:] if '"session_start"' in x]
         assert starts and starts[-1]["resumed_at_step"] == point.next_step
-    assert tried >= 5
+    assert tried >= 40
+
+
+def _answered(path):
+    out = []
+    for line in Path(path).read_text().splitlines():
+        try:
+            event = json.loads(line)
+        except ValueError:
+            continue
+        if event["event"] == "answer" and event["answered"]:
+            out.append((event["query_id"], event["t"], event["attempt"], event["query"]))
+    return out
 
 
 def test_resume_refuses_a_finished_run_and_a_log_of_another_run(tmp_path):

@@ -395,24 +395,26 @@ def test_a_resumed_run_keeps_the_finished_steps_and_restores_engagement_workload
     assert session.seed == 5 and policy.seeds == [5]
     assert result.steps[0] == whole.steps[0]  # kept as logged, every field
     # restored: point at t = 1 and chat at t = 2 (K 0.6): g_2 = a·0.6 + (1 − a)·0.6 = 0.6 at age 0;
-    # w = 0.01 + (0.03 + 0.02) + (0.02·2 + 0.01) = 0.11; the chat asked again adds no boost (δ = 0) and
-    # w = 0.01 + (0.03·2 + 0.02·2) + 0.05 = 0.16; step 3: g 0.3, w = 0.01 + 0.02·2 + 0.01·2 = 0.07
+    # w_2 = 0.01 + (0.03 + 0.02) + (0.02·2 + 0.01) = 0.11. The chat of (2, 0) was answered before the
+    # cut: it is not asked again and its decision is not made again; the motion of (2, 0) runs.
+    # Step 3: g = 0.5·0.6 = 0.3; w = 0.01 + (0.02 + 0.01) = 0.04 (one chat a lag back).
     events = session.observers[0].events
     assert events[0]["resumed_at_step"] == 1 and events[0]["g_des"] == 0.4
     decisions = [e for e in events if e["event"] == "decision"]
-    assert [(e["t"], e["attempt"]) for e in decisions] == [(2, 0), (3, 0), (3, 1)]
-    assert decisions[0]["engagement_before"] == pytest.approx(0.6)
-    assert decisions[0]["workload_before"] == pytest.approx(0.11)
-    assert [e["query_id"] for e in events if e["event"] == "query"] == [4, 5]
+    assert [(e["t"], e["attempt"]) for e in decisions] == [(3, 0), (3, 1)]
+    assert decisions[0]["workload_before"] == pytest.approx(0.04)
+    assert [e["query_id"] for e in events if e["event"] == "query"] == [4]
+    assert [e["t"] for e in events if e["event"] == "answer"] == [3]
+    assert [e["t"] for e in events if e["event"] == "motion"] == [2, 3, 3]
     two, three = result.steps[1], result.steps[2]
-    assert (two.t, two.queries, two.attempts, two.success) == (2, ("chat", "chat"), 1, True)
-    assert two.engagement == pytest.approx(0.6) and two.workload == pytest.approx(0.16)
+    assert (two.t, two.queries, two.attempts, two.success) == (2, ("chat",), 1, True)
+    assert two.engagement == pytest.approx(0.6) and two.workload == pytest.approx(0.11)
     assert (three.t, three.g_des, three.success) == (3, 0.7, False)
-    assert three.engagement == pytest.approx(0.3) and three.workload == pytest.approx(0.07)
+    assert three.engagement == pytest.approx(0.3) and three.workload == pytest.approx(0.04)
     assert domain.answers.keys() == {(2, 0), (3, 0), (3, 1)}  # step 1 is not run again
 
 
-def test_resume_refuses_another_seed_a_finished_run_an_unknown_query_and_another_plan():
+def test_resume_refuses_another_seed_an_unknown_query_and_another_plan_and_ends_a_finished_run():
     from dataclasses import replace
 
     point, _ = _cut_after_the_chat_of_step_2()
@@ -421,10 +423,12 @@ def test_resume_refuses_another_seed_a_finished_run_an_unknown_query_and_another
         session.run(seed=6, resume=point)
     assert str(info.value) == "resume: the log's run has seed 5, not 6"
     session.run(seed=5, resume=point)  # the same seed given twice is fine
-    done = replace(point, steps=point.steps + ({**point.steps[0], "t": 2}, {**point.steps[0], "t": 3}))
-    with pytest.raises(ValueError) as info:
-        scripted()[0].run(resume=done)
-    assert str(info.value) == "resume: all 3 steps have finished; nothing to resume"
+    done = replace(point, steps=point.steps + ({**point.steps[0], "t": 2, "skill": "b", "target": "t2"},
+                                               {**point.steps[0], "t": 3, "target": "t3"}))
+    finished, domain, *_ = scripted()
+    result = finished.run(resume=done)  # every step finished, only the session's end was lost
+    assert [s.t for s in result.steps] == [1, 2, 3] and domain.answers == {}
+    assert [e["event"] for e in finished.observers[0].events] == ["session_start", "session_end"]
     with pytest.raises(ValueError) as info:
         scripted()[0].run(resume=replace(point, answered=((1, "wave"),)))
     assert str(info.value) == "resume: the log answers query 'wave', which this domain does not have"
