@@ -6,7 +6,7 @@ The protocol is a list of *parts*, each named in the participant's ``protocol.js
 ``calibration``, ``ready:K``, ``run:K:CONDITION``, ``after:K:CONDITION:INSTRUMENT``,
 ``post:INSTRUMENT``. A part is done when the log says ``part_done``; a rerun skips it. Inside a
 part, every answer is logged as it is given and never asked again; a run cut short resumes
-from its first unfinished task step (:mod:`empc_core.resume`).
+from its first attempt not done (:mod:`empc_core.resume`).
 
 Who answers is an *agent*: :class:`TabletAgent` (a person, on the participant's tablet) or
 :class:`SimulatedAgent` (:mod:`.simulated`).
