@@ -272,7 +272,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     print(f"wrote {out}/: robustness CSVs, robustness.png, report.md, MANIFEST.json")
     met = [c["met"] for c in checks.get("cells", []) if "met" in c] + (
         [checks["coverage"]["met"]] if "coverage" in checks else [])
-    print(f"issue 11's targets: {sum(met)} of {len(met)} met (report.md says which and by how much)")
+    print(f"the robustness targets: {sum(met)} of {len(met)} met (report.md says which and by how much)")
     return 0
 
 

@@ -55,8 +55,8 @@ def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, c
     errors = _rows(out / "robustness_error.csv")
     assert len(errors) == 3 * 3 * 4  # factors × estimators × steps
     report = (out / "report.md").read_text()
-    assert "## What issue 11 asks" in report and "f = 0.5, g_des = 0.5" in report and "cover the true g" in report
-    assert "issue 11's targets:" in capsys.readouterr().out
+    assert "## The targets" in report and "f = 0.5, g_des = 0.5" in report and "cover the true g" in report
+    assert "the robustness targets:" in capsys.readouterr().out
 
 
 def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):

@@ -1,4 +1,4 @@
-# `empc robustness`: E-MPC when the calibration is wrong (issue 11; docs/model.md).
+# `empc robustness`: E-MPC when the calibration is wrong (docs/model.md).
 # Users whose true lambda_g and K(q) are the calibrated values times f (K clipped to [0, 1]),
 # whose true g_0 is drawn per run from U(0, 0.4), on tasks of T = 30 steps; the controller
 # knows only the calibration (the base's engagement and user.impacts).
@@ -26,7 +26,7 @@ baselines:                              # display name -> registered policy (ope
   Periodic: periodic
   TaskConfidenceAware: task_confidence_aware
 interval: 0.9                           # the estimator's interval whose coverage of the true g is reported
-targets:                                # what issue 11 asks; the report says met or by how much not
+targets:                                # what the study asks of E-MPC; the report says met or by how much not
   oracle_share: 0.90                    # particle keeps >= this share of oracle Satisfaction at f = 0.5 and 2
   alpha: 0.05                           # particle beats open_loop at f = 0.5 and 2 with p < alpha
   no_harm: 0.02                         # at f = 1 particle within this relative distance of open_loop

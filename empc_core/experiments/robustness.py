@@ -1,4 +1,4 @@
-"""``empc robustness``: E-MPC when the user's calibration is wrong (issue 11, ``docs/model.md``).
+"""``empc robustness``: E-MPC when the user's calibration is wrong (``docs/model.md``).
 
 For each calibration factor ``f`` (the true ``λ_g`` and ``K(q)`` are the calibrated ones times
 ``f``, ``K`` clipped to [0, 1]) and persona ``g_des``, E-MPC runs with each estimator

@@ -115,7 +115,7 @@ def _sat(rows: list[dict] | None) -> np.ndarray | None:
 
 
 def _checks(cfg: RobustnessConfig, first: dict) -> dict[str, Any]:
-    """Issue 11's targets, each met or not with its margin."""
+    """The robustness targets, each met or not with its margin."""
     tg = cfg.targets
     out: dict[str, Any] = {"cells": []}
     have = {"EMPC[particle]", "EMPC[open_loop]", "EMPC[oracle]"} <= {k[0] for k in first}
@@ -157,7 +157,7 @@ def _report(cfg, n, command, elapsed, header, rows, sess_rows, checks, methods) 
              f"{', '.join(cfg.estimators)}; {cfg.sessions} consecutive sessions per user with the estimator's profile "
              f"carried; {elapsed:.1f} s of rollouts. Means ± population std; p-values: two-sided Mann-Whitney U on "
              "per-rollout Satisfaction (scipy). The tables are of each user's first session.", "",
-             "## What issue 11 asks", ""]
+             "## The targets", ""]
     for c in checks.get("cells", []):
         if "check" in c:
             lines.append(f"- f = {c['factor']:g}, g_des = {c['g_des']:g}: particle {c['particle']:.3f}, open_loop "

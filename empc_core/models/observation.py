@@ -31,7 +31,7 @@ _LN2 = math.log(2.0)
 
 
 class ObservationOptions(BaseModel):
-    """Parameters of the observation model; the defaults are issue 11's assumptions."""
+    """Parameters of the observation model; the defaults are the robustness study's assumptions (docs/model.md)."""
 
     model_config = ConfigDict(extra="forbid")
 
