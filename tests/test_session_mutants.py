@@ -831,3 +831,70 @@ def test_a_session_is_seeded_0_unless_told_and_g_des_0_may_be_requested():
     assert session.seed == 0
     session.request_g_des(0.0)
     assert [s.g_des for s in session.run().steps] == [0.0, 0.0, 0.0]
+
+
+# ---------------------------------------------------------------- resuming at an attempt; retry counts
+
+
+def test_a_question_answered_before_the_cut_is_replayed_into_its_attempt_not_asked_again():
+    from empc_core.resume import ResumePoint
+
+    session, *_ = scripted()
+    session.run()
+    events = session.observers[0].events
+    cut = next(i for i, e in enumerate(events) if e["event"] == "answer" and e["t"] == 1)  # (1, 0)'s point
+    point = ResumePoint.from_events(events[: cut + 1])
+    resumed, domain, policy, responder = scripted()
+    resumed.run(resume=point)
+    # the logged answer reaches execute as the answer of (1, 0), with the logged fields
+    replayed = domain.answers[(1, 0)]
+    assert (replayed.query, replayed.value, replayed.source, replayed.response_time_s, replayed.correct) == \
+        ("point", {"points": [[1.0, 2.0]]}, "sim", 2.0, True)
+    again = resumed.observers[0].events
+    assert [(e["t"], e["attempt"]) for e in again if e["event"] == "decision"] == [(1, 1), (2, 0), (3, 0), (3, 1)]
+    assert [e["query_id"] for e in again if e["event"] == "query"] == [2, 3, 4]  # numbering goes on
+    assert [(e["t"], e["attempt"], e["assisted"]) for e in again if e["event"] == "motion"][0] == (1, 0, True)
+    assert (1, 0) not in [(s.t, s.attempt) for s in policy.states]
+    assert [(r.step.index, r.attempt) for r in responder.requests] == [(1, 1), (2, 0), (3, 1)]
+    assert resumed.run(resume=point).steps[0].queries == ("point",)
+
+
+def test_the_retry_counts_each_decision_is_shown():
+    # per skill: (steps, forced steps that asked, steps whose first attempt had C <= tau_c, both);
+    # step 1 (a): (1, 0) 0.9, (1, 1) 0.3 forced and asked; step 2 (b): (2, 0) 0.5 low, not forced;
+    # step 3 (a): (3, 0) 0.2 low, (3, 1) 0.5 forced and asked
+    class Counting(Scripted):
+        def decide(self, state):
+            self.counts = getattr(self, "counts", []) + [dict(state.retry_counts)]
+            return super().decide(state)
+
+    domain, policy, responder = Toy(), Counting(), Responder()
+    session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5, {"chat": 0.6}),
+                      EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS), seed=5)
+    responder.session = session
+    session.run()
+    after_1 = {"a": (1, 1, 0, 0)}
+    after_2 = {"a": (1, 1, 0, 0), "b": (1, 0, 1, 0)}
+    assert policy.counts == [{}, {}, after_1, after_2, after_2]
+    assert dict(policy.states[-1].retry_counts) == {"a": (2, 2, 1, 1), "b": (1, 0, 1, 0)}
+
+
+def test_a_step_cut_after_its_successful_attempt_is_not_run_again():
+    from empc_core.resume import ResumePoint
+
+    session, *_ = scripted()
+    session.run()
+    events = session.observers[0].events
+    cut = next(i for i, e in enumerate(events) if e["event"] == "attempt" and e["t"] == 2)  # (2, 0) succeeded
+    point = ResumePoint.from_events(events[: cut + 1])
+    resumed, domain, *_ = scripted()
+    steps = resumed.run(resume=point).steps
+    assert (1, 0) not in domain.answers and (2, 0) not in domain.answers  # neither step runs again
+    two = steps[1]
+    assert (two.t, two.attempts, two.success, two.queries) == (2, 1, True, ("chat",))
+    assert [(e["t"], e["attempt"]) for e in resumed.observers[0].events if e["event"] == "attempt"] == [(3, 0), (3, 1)]
+    # cut after the chat of (2, 0) was answered: its motion runs with no assistance (chat only engages)
+    point, _ = _cut_after_the_chat_of_step_2()
+    resumed, domain, *_ = scripted()
+    resumed.run(resume=point)
+    assert domain.answers[(2, 0)] is None
