@@ -26,6 +26,8 @@ def _number(value: Any) -> bool:
 
 
 def _fraction(value: Any) -> bool:
+    if type(value) is float:  # the common case, without the abstract-class test (NaN fails both comparisons)
+        return 0.0 <= value <= 1.0
     return _number(value) and math.isfinite(float(value)) and 0.0 <= float(value) <= 1.0
 
 

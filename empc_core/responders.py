@@ -49,6 +49,26 @@ class SimulatedUserOptions(BaseModel):
                           "(docs/model.md); null: the answers of choice_error and response_time_s alone")
 
 
+#: The PCG64 state ``np.random.default_rng(list(entropy))`` starts from, by entropy (seeding
+#: through ``SeedSequence`` costs about 10 µs, twice per run); emptied when it reaches 4096.
+_SEEDED: dict[tuple[int, ...], dict] = {}
+
+
+def _seeded(gen: Any, entropy: tuple[int, ...]) -> np.random.Generator:
+    """A generator in the state of ``np.random.default_rng(list(entropy))``: ``gen`` itself
+    re-positioned when it is a PCG64 generator and the state is known, else a new one."""
+    state = _SEEDED.get(entropy) if all(type(e) is int for e in entropy) else None
+    if state is not None and type(gen) is np.random.Generator and type(gen.bit_generator) is np.random.PCG64:
+        gen.bit_generator.state = state
+        return gen
+    fresh = np.random.default_rng(list(entropy))
+    if state is None and all(type(e) is int for e in entropy):
+        if len(_SEEDED) >= 4096:
+            _SEEDED.clear()
+        _SEEDED[entropy] = fresh.bit_generator.state
+    return fresh
+
+
 class SimulatedUser:
     """Answers from the request's ground truth (``QueryRequest.truth``) with configurable noise.
 
@@ -72,8 +92,8 @@ class SimulatedUser:
 
     def reset(self, seed: int) -> None:
         """Start a run: the persona's draws depend on its own seed and the run's."""
-        self.rng = np.random.default_rng([self.options.seed, seed])
-        self.signal_rng = np.random.default_rng([self.options.seed, seed, 1])
+        self.rng = _seeded(self.rng, (self.options.seed, seed))
+        self.signal_rng = _seeded(self.signal_rng, (self.options.seed, seed, 1))
         self._run_seed = seed
 
     def true_engagement(self, calibrated: EngagementParams, queries: QuerySet) -> TrueEngagement:

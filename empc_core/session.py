@@ -215,6 +215,14 @@ class Session:
         control = self.control
         query_id = 0
         emit = bool(self.observers)
+        # the loop's invariants, looked up once per run
+        prepare_attempt, execute = self.domain.prepare_attempt, self.domain.execute
+        confidence_of = self.domain.confidence_model.confidence
+        decide, world_stream, checkpoint = self.policy.decide, self._world.stream, control.checkpoint
+        check_attempt, check_confidence, check_result = contract.check_attempt, contract.check_confidence, \
+            contract.check_result
+        tries, tau_c, tau_r = self.task.max_retries + 1, self.task.tau_c, self.task.max_retries
+        n_steps = len(plan)
         records: list[StepRecord] = []
         estimates: list[Any] = []
         carried: dict[int, list[str]] = {}
@@ -248,16 +256,18 @@ class Session:
                 first_r, replay = len(resume.cut_attempts), resume.cut_answer
                 success = bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"])
                 attempts = first_r
-            for r in range(first_r, first_r if success else self.task.max_retries + 1):
+            for r in range(first_r, first_r if success else tries):
                 replayed = replay if replay is not None and replay.attempt == r else None
-                control.checkpoint("decision", t, r, self._emit if emit else None)
-                if replayed is None:  # (a replayed decision had its g_des already)
+                checkpoint("decision", t, r, self._emit if emit else None)
+                # (a replayed decision had its g_des already; nothing to change without a
+                # request or a scripted change at the step's first attempt)
+                if replayed is None and (self._g_des_request is not None or (r == 0 and t in self.user.g_des_schedule)):
                     g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
                 # Common random numbers: the world draws the same per (seed, step, attempt)
                 # whatever the policy does, so methods are compared on equal footing.
-                world = self._world.stream(self.seed, t, r)
-                attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
-                confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
+                world = world_stream(self.seed, t, r)
+                attempt = check_attempt(prepare_attempt(step, r, world), who)
+                confidence = check_confidence(confidence_of(attempt, world), who)
                 queries, eng_state, decay = self.queries, engagement.state, step_decay
                 if planning is not None:  # the estimator's model: E-MPC plans with its mean
                     model = planning()
@@ -268,11 +278,11 @@ class Session:
                         if queries is None:
                             queries = planned_queries[key] = self.queries.with_impacts(model.impacts)
                 state = DecisionState(
-                    t=t, T=len(plan), attempt=r, skills=skills, confidence=confidence,
+                    t=t, T=n_steps, attempt=r, skills=skills, confidence=confidence,
                     predicted_confidence=predicted[t:],
                     queries=queries, engagement=eng_state, step_decay=decay,
                     workload=self.workload_model, history=workload.history(), g_des=g_des,
-                    tau_w=tau_w, tau_c=self.task.tau_c, tau_r=self.task.max_retries, rng=policy_rng, explain=emit,
+                    tau_w=tau_w, tau_c=tau_c, tau_r=tau_r, rng=policy_rng, explain=emit,
                     retry_counts=retry_counts,
                 )
                 if replayed is not None:  # answered before the cut: taken from the log, never asked again
@@ -283,8 +293,8 @@ class Session:
                         answer = Answer(query.name, replayed.value, replayed.source,
                                         response_time_s=replayed.response_time_s, correct=replayed.correct)
                 else:
-                    decision = self.policy.decide(state)
-                    low_first = low_first or (r == 0 and confidence <= self.task.tau_c)
+                    decision = decide(state)
+                    low_first = low_first or (r == 0 and confidence <= tau_c)
                     forced_step = forced_step or (decision.forced and decision.query is not None)
                     if emit:
                         self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
@@ -332,16 +342,16 @@ class Session:
                                 could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
                         if reply is not None:
                             asked.append(query.name)
-                            workload.add(query.vector)
+                            workload.add((query.q_d, query.q_rd))
                             if observe_answer is None:
                                 engagement.observe(t, query.impact)
                             if query.is_task_assistive(step.skill):
                                 answer = reply
-                control.checkpoint("motion", t, r, self._emit if emit else None)
+                checkpoint("motion", t, r, self._emit if emit else None)
                 if emit:
                     self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
                                 "assisted": answer is not None})
-                result = contract.check_result(self.domain.execute(attempt, answer, world), who)
+                result = check_result(execute(attempt, answer, world), who)
                 attempts = r + 1
                 if emit:
                     self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,

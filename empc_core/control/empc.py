@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import OrderedDict
 
 import numpy as np
@@ -39,6 +40,21 @@ class EMPCOptions(BaseModel):
 #: Solutions shared by every E-MPC instance of the process, keyed by the options that shape the
 #: problem and by everything the problem is built from (so a hit is exactly the same problem).
 _SOLUTIONS: OrderedDict[tuple, tuple[int, ...]] = OrderedDict()
+#: (the options' signature, the query set's contents) -> a number that stands for them in the
+#: keys of ``_SOLUTIONS``. Numbers are never reused: when the table is emptied (at 4096 pairs,
+#: e.g. an estimator's impacts changing at every decision), a pair met again gets a new one and
+#: its old entries are merely never hit.
+_PREFIXES: dict[tuple, int] = {}
+_PREFIX_NUMBERS = itertools.count()
+
+
+def _prefix(content: tuple) -> int:
+    number = _PREFIXES.get(content)
+    if number is None:
+        if len(_PREFIXES) >= 4096:
+            _PREFIXES.clear()
+        number = _PREFIXES[content] = next(_PREFIX_NUMBERS)
+    return number
 
 
 class EMPC(Policy):
@@ -51,10 +67,30 @@ class EMPC(Policy):
         o = options
         self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries,
                            o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean, o.retry_prior_weight)
+        # what depends on the query set alone, for the last query set seen (a run's is fixed)
+        self._for_queries: object = None
+        self._actions: list[QueryType | None] = []
+        self._queries_key = -1
+        self._arrays: tuple[np.ndarray, np.ndarray] | None = None
+        self._rows: dict[tuple[str, bool], tuple[bool, ...]] = {}
 
     def actions(self, state: DecisionState) -> list[QueryType | None]:
         """The action set: the no-query action, then the query types this variant may ask."""
         return [None] + [q for q in state.queries if self.options.fake_queries or not q.engagement_only]
+
+    def _of_queries(self, state: DecisionState) -> None:
+        """Remember what :meth:`actions`, the key and :meth:`problem` read of ``state.queries``
+        (a query set, like its query types, does not change; a list is read anew every time)."""
+        queries = state.queries
+        if queries is self._for_queries and not isinstance(queries, list):
+            return
+        self._actions = self.actions(state)
+        # the options and the query set as one small number: equal contents, equal numbers
+        content = (self._signature, tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists) for q in queries))
+        self._queries_key = _prefix(content)
+        self._arrays = None
+        self._rows = {}
+        self._for_queries = queries
 
     def expected_retry_loads(self, state: DecisionState, allowed: np.ndarray) -> np.ndarray | None:
         """``E[q]`` of the forced queries the retries will ask, per prediction step, shape (L, 2)
@@ -94,9 +130,10 @@ class EMPC(Policy):
 
     def problem(self, state: DecisionState) -> tuple[MPCProblem, list[QueryType | None]]:
         """The optimisation of eq. 7 at this decision, with the constraint of eq. 6 per step."""
-        actions = self.actions(state)
+        self._of_queries(state)
+        actions = self._actions
         length = min(self.options.horizon, state.T - state.t + 1)
-        allowed = np.zeros((length, len(actions)), dtype=bool)
+        rows = []
         for l in range(length):
             skill = state.skills[state.t - 1 + l]
             if l == 0:
@@ -105,10 +142,14 @@ class EMPC(Policy):
             else:
                 c = state.predicted_confidence[l - 1] if l - 1 < len(state.predicted_confidence) else None
                 forced = c is not None and c <= state.tau_c and state.tau_r == 0
-            allowed[l, 0] = not forced
-            for a, q in enumerate(actions[1:], start=1):
-                allowed[l, a] = q.is_task_assistive(skill) or (not forced and q.engagement_only)
-            if not allowed[l].any():
+            row = self._rows.get((skill, forced))
+            if row is None:
+                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.engagement_only)
+                                            for q in actions[1:])
+                if any(row):
+                    self._rows[(skill, forced)] = row
+            rows.append(row)
+            if not any(row):
                 # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)
                 raise InfeasibleProblemError(
                     f"step {state.t + l}: skill {skill!r} needs a task-assistive query but the query set "
@@ -117,8 +158,11 @@ class EMPC(Policy):
                     f"with the retries used up; a domain whose confidence model declares a floor above "
                     f"tau_c for {skill!r} (ConfidenceModel.floor) must never give it less"
                 )
-        loads = np.array([[0.0, 0.0]] + [q.vector for q in actions[1:]])
-        impacts = np.array([0.0] + [q.impact for q in actions[1:]])
+        allowed = np.array(rows, dtype=bool)
+        if self._arrays is None:  # (read-only once a problem holds them)
+            self._arrays = (np.array([[0.0, 0.0]] + [q.vector for q in actions[1:]]),
+                            np.array([0.0] + [q.impact for q in actions[1:]]))
+        loads, impacts = self._arrays
         problem = MPCProblem(
             loads=loads,
             impacts=impacts,
@@ -137,19 +181,21 @@ class EMPC(Policy):
             retry_exempt=np.array([[q is not None and q.is_task_assistive(state.skills[state.t - 1 + l]) for q in actions]
                                    for l in range(length)]) if self.options.retries_in_prediction else None,
         )
-        return problem, actions
+        return problem, list(actions)
 
     def _key(self, state: DecisionState) -> tuple:
         """Everything :meth:`problem` reads, so equal keys mean equal problems."""
         length = min(self.options.horizon, state.T - state.t + 1)
+        self._of_queries(state)
+        workload = state.workload
+        kernel = getattr(workload, "_kernel_bytes", None)
         return (
-            self._signature,
-            tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists) for q in state.queries),
+            self._queries_key,
             tuple(state.skills[state.t - 1 : state.t - 1 + length]),
             tuple(state.predicted_confidence[: length - 1]),
             state.forced, state.tau_c, state.tau_r, state.engagement.g_tk, state.t - state.engagement.t_k,
-            state.step_decay, state.history.tobytes(), state.workload.kernel.tobytes(), state.workload.bias,
-            state.g_des, state.tau_w,
+            state.step_decay, state.history.tobytes(), workload.kernel.tobytes() if kernel is None else kernel,
+            workload.bias, state.g_des, state.tau_w,
             *(() if not self.options.retries_in_prediction else (
                 state.attempt, state.confidence,
                 tuple(sorted((s, c) for s, c in state.retry_counts.items()
@@ -170,7 +216,8 @@ class EMPC(Policy):
                 if len(_SOLUTIONS) > self.options.cache_size:
                     _SOLUTIONS.popitem(last=False)
         if not state.explain:
-            return Decision(self.actions(state)[sequence[0]], forced=state.forced)
+            self._of_queries(state)
+            return Decision(self._actions[sequence[0]], forced=state.forced)
         if problem is None:
             problem, actions = self.problem(state)
         return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))

@@ -3,6 +3,7 @@ against (tests and ``empc bench``). Cost grows as ``A^L``; keep it for small pro
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from functools import lru_cache
 
 import numpy as np
@@ -14,6 +15,13 @@ __all__ = ["enumerate_solve", "all_sequences"]
 
 _CHUNK = 1 << 18
 _SMALL = 4096
+
+#: Products of compiled tensors with the impacts and with the lag contributions
+#: (:func:`_products`): at most 128 of each, the oldest dropped first (up to 0.4 MB each for
+#: the largest compiled problems, 10 kB for the paper's).
+_PRODUCTS_SIZE = 128
+_IMPACT_PRODUCTS: OrderedDict = OrderedDict()
+_LAG_PRODUCTS: OrderedDict = OrderedDict()
 
 
 def all_sequences(problem: MPCProblem, start: int = 0, stop: int | None = None) -> np.ndarray:
@@ -93,10 +101,11 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     thousand); otherwise every call enumerates afresh."""
     total = problem.n_actions**problem.horizon
     if compile_small and total <= _SMALL:
-        seqs, p, q, s = _compiled(problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
-        costs = _compiled_cost(problem, p, q, s, seqs)
+        compiled = (problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
+        seqs, p, q, s = _compiled(*compiled)
+        costs = _compiled_cost(problem, p, q, s, seqs, compiled)
         i = select_best(problem, seqs, costs)
-        return Solution(tuple(int(x) for x in seqs[i]), float(costs[i]), int(total))
+        return Solution(tuple(seqs[i].tolist()), float(costs[i]), int(total))
     best_seq, best_cost = None, np.inf
     steps = np.arange(problem.horizon)
     for start in range(0, total, _CHUNK):
@@ -115,15 +124,47 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     return Solution(tuple(int(x) for x in best_seq), float(best_cost), int(total))
 
 
+def _products(compiled: tuple | None, p: np.ndarray, q: np.ndarray, s: np.ndarray, impacts: np.ndarray,
+              lag: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``P·K``, ``Q·K`` and ``S·C`` of :func:`_compiled_cost`: they depend on the compiled
+    tensors (named by ``compiled``, the arguments of :func:`_compiled`) and on the impacts and
+    the lag contributions alone, not on the decision's state, so they are computed once (by the
+    same operations, hence the same numbers) for every state that shares them."""
+    if compiled is None:
+        return p @ impacts, q @ impacts, s @ lag.ravel()
+    key_k = (compiled, impacts.tobytes())
+    pk_qk = _IMPACT_PRODUCTS.get(key_k)
+    if pk_qk is None:
+        pk_qk = (p @ impacts, q @ impacts)
+        _remember(_IMPACT_PRODUCTS, key_k, pk_qk)
+    key_c = (compiled, lag.tobytes(), lag.shape)
+    sc = _LAG_PRODUCTS.get(key_c)
+    if sc is None:
+        sc = s @ lag.ravel()
+        _remember(_LAG_PRODUCTS, key_c, sc)
+    return pk_qk[0], pk_qk[1], sc
+
+
+def _remember(memo: OrderedDict, key: tuple, value) -> None:
+    for arr in (value if isinstance(value, tuple) else (value,)):
+        arr.setflags(write=False)
+    memo[key] = value
+    if len(memo) > _PRODUCTS_SIZE:
+        memo.popitem(last=False)
+
+
 def _compiled_cost(problem: MPCProblem, p: np.ndarray, q: np.ndarray, s: np.ndarray,
-                   seqs: np.ndarray | None = None) -> np.ndarray:
-    """Costs of every compiled sequence, shape (N,); equal to ``evaluate(problem, seqs).cost``."""
+                   seqs: np.ndarray | None = None, compiled: tuple | None = None) -> np.ndarray:
+    """Costs of every compiled sequence, shape (N,); equal to ``evaluate(problem, seqs).cost``.
+    ``compiled`` (the arguments ``p``, ``q``, ``s`` came from) lets the state-free products be
+    reused (:func:`_products`)."""
     horizon = problem.horizon
     a = problem.step_decay
     a_tau = a**problem.age
     decay = a_tau * a ** np.arange(horizon)
-    g = decay[None, :] * problem.g_tk + p @ problem.impacts - a_tau * (q @ problem.impacts)
-    w = problem.history_workload()[None, :] + s @ problem.lag_contributions().ravel()
+    pk, qk, sc = _products(compiled, p, q, s, problem.impacts, problem.lag_contributions())
+    g = decay[None, :] * problem.g_tk + pk - a_tau * qk
+    w = problem.history_workload()[None, :] + sc
     if problem.expected_loads is not None:  # the retry-aware prediction's expected forced queries
         retry = problem.retry_contributions()
         for m in range(horizon):

@@ -19,6 +19,13 @@ from ..errors import ConfigError, InfeasibleProblemError
 
 __all__ = ["MPCProblem", "Evaluation", "evaluate"]
 
+#: What problems with the same kernel and loads, or the same kernel and history, share: the
+#: arrays of :meth:`MPCProblem.lag_contributions` and :meth:`MPCProblem.history_workload`
+#: (read-only), computed once per process by the same operations; each emptied at this size.
+_MEMO_SIZE = 1 << 14
+_LAG_CONTRIBUTIONS: dict[tuple, np.ndarray] = {}
+_HISTORY_WORKLOADS: dict[tuple, np.ndarray] = {}
+
 
 @dataclass(frozen=True, eq=False)
 class MPCProblem:
@@ -70,15 +77,17 @@ class MPCProblem:
         kernel = np.asarray(self.kernel, dtype=float)
         history = np.asarray(self.history, dtype=float)
         a = loads.shape[0]
-        if loads.shape != (a, 2) or a < 1 or np.any(loads[0] != 0):
+        # (the arrays' own .any(): the same tests as np.any at a third of the cost, which counts
+        # over the study's tens of thousands of problems)
+        if loads.shape != (a, 2) or a < 1 or (loads[0] != 0).any():
             raise ConfigError(f"loads must have shape (A, 2) with row 0 = [0, 0], got {loads.shape}")
-        if np.any(loads < 0):
+        if (loads < 0).any():
             raise ConfigError("loads q_d, q_rd must be ≥ 0")
-        if impacts.shape != (a,) or np.any((impacts < 0) | (impacts > 1)):
+        if impacts.shape != (a,) or ((impacts < 0) | (impacts > 1)).any():
             raise ConfigError(f"impacts must have shape ({a},) with values in [0, 1]")
         if allowed.ndim != 2 or allowed.shape[1] != a or allowed.shape[0] < 1:
             raise ConfigError(f"allowed must have shape (L, {a}), got {allowed.shape}")
-        if kernel.ndim != 2 or kernel.shape[1] != 2 or np.any(kernel < 0):
+        if kernel.ndim != 2 or kernel.shape[1] != 2 or (kernel < 0).any():
             raise ConfigError("kernel must have shape (H, 2) with weights ≥ 0")
         if history.shape != kernel.shape:
             raise ConfigError(f"history must have the kernel's shape {kernel.shape}, got {history.shape}")
@@ -122,10 +131,16 @@ class MPCProblem:
         shape (L, A) (zero beyond the kernel's length); read-only, computed once."""
         c = self.__dict__.get("_lag")
         if c is None:
-            c = np.zeros((self.horizon, self.n_actions))
-            n = min(self.horizon, self.kernel.shape[0])
-            c[:n] = self.kernel[:n] @ self.loads.T
-            c.setflags(write=False)
+            key = (self.kernel.tobytes(), self.kernel.shape, self.loads.tobytes(), self.horizon)
+            c = _LAG_CONTRIBUTIONS.get(key)
+            if c is None:
+                c = np.zeros((self.horizon, self.n_actions))
+                n = min(self.horizon, self.kernel.shape[0])
+                c[:n] = self.kernel[:n] @ self.loads.T
+                c.setflags(write=False)
+                if len(_LAG_CONTRIBUTIONS) >= _MEMO_SIZE:
+                    _LAG_CONTRIBUTIONS.clear()
+                _LAG_CONTRIBUTIONS[key] = c
             self.__dict__["_lag"] = c
         return c
 
@@ -149,11 +164,17 @@ class MPCProblem:
         ``bias + Σ_m w_{l+m}ᵀ history[m]``; read-only, computed once."""
         out = self.__dict__.get("_hist_w")
         if out is None:
-            products = self.kernel @ self.history.T  # [j, m] = w_jᵀ history[m]
-            n = min(self.horizon, self.kernel.shape[0])
-            out = np.full(self.horizon, self.bias)
-            out[:n] += [products.diagonal(-l).sum() for l in range(n)]
-            out.setflags(write=False)
+            key = (self.kernel.tobytes(), self.kernel.shape, self.history.tobytes(), self.bias, self.horizon)
+            out = _HISTORY_WORKLOADS.get(key)
+            if out is None:
+                products = self.kernel @ self.history.T  # [j, m] = w_jᵀ history[m]
+                n = min(self.horizon, self.kernel.shape[0])
+                out = np.full(self.horizon, self.bias)
+                out[:n] += [products.diagonal(-l).sum() for l in range(n)]
+                out.setflags(write=False)
+                if len(_HISTORY_WORKLOADS) >= _MEMO_SIZE:
+                    _HISTORY_WORKLOADS.clear()
+                _HISTORY_WORKLOADS[key] = out
             self.__dict__["_hist_w"] = out
         return out
 

@@ -20,9 +20,22 @@ def _parsed(name: str) -> dict[str, Any]:
     return yaml.safe_load(files(__package__).joinpath(name).read_text(encoding="utf-8")) or {}
 
 
+def _fresh(value: Any) -> Any:
+    """A deep copy of parsed YAML: its dicts and lists anew, its strings, numbers, booleans and
+    nulls shared (immutable); anything else through ``copy.deepcopy``. Five times cheaper than
+    ``copy.deepcopy`` on the packaged files, which every run config and component copies."""
+    if type(value) is dict:
+        return {k: _fresh(v) for k, v in value.items()}
+    if type(value) is list:
+        return [_fresh(v) for v in value]
+    if value is None or type(value) in (str, int, float, bool):
+        return value
+    return copy.deepcopy(value)
+
+
 def load_defaults(name: str) -> dict[str, Any]:
     """A fresh copy of the packaged defaults file ``name`` (e.g. ``"run.yaml"``)."""
-    return copy.deepcopy(_parsed(name))
+    return _fresh(_parsed(name))
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -52,7 +65,7 @@ def _parsed_package(package: str, name: str) -> dict[str, Any]:
 
 def package_yaml(package: str, name: str = "defaults.yaml") -> dict[str, Any]:
     """A fresh copy of the YAML file ``name`` shipped inside ``package`` (parsed once)."""
-    return copy.deepcopy(_parsed_package(package, name))
+    return _fresh(_parsed_package(package, name))
 
 
 class DefaultedOptions(BaseModel):

@@ -68,7 +68,23 @@ class Metrics:
 
 
 def compute_metrics(engagement, workload, g_des, tau_w, success) -> Metrics:
-    """All four metrics of one rollout from its per-step arrays (shape (T,))."""
+    """All four metrics of one rollout from its per-step arrays (shape (T,)).
+
+    The same numbers as the four functions above (``np.mean`` is the sum over ``T``, divided by
+    ``T``), with what they share computed once: the session calls this after every run."""
+    e = np.asarray(engagement)
+    if e.ndim == 1 and e.size:
+        n = e.shape[0]
+        add = np.add.reduce
+        diff = e - g_des
+        within = complies(workload, tau_w)
+        ok = within & np.asarray(success, dtype=bool)
+        return Metrics(
+            skill_success=float(add(np.asarray(success, dtype=float)) / n),
+            engagement_acc=float(1.0 - np.sqrt(add(diff**2) / n)),
+            workload_compliance=float(add(within, dtype=float) / n),
+            satisfaction=float(add(np.where(ok, 1.0 - np.abs(diff), 0.0)) / n),
+        )
     return Metrics(
         skill_success=float(skill_success(success)),
         engagement_acc=float(engagement_accuracy(engagement, g_des)),

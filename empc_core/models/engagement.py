@@ -73,6 +73,22 @@ class EngagementState:
         return float(self.g_tk * step_decay ** (t - self.t_k))
 
 
+#: ``np.power(step_decay, age)`` by (step_decay, age): the scalar update of eq. 1 takes its
+#: decay from here, so it is the very number :func:`engagement_step` computes (numpy's power,
+#: which may differ from Python's ``**`` in the last bit), at a dictionary look-up's cost.
+_POWERS: dict[tuple[float, int], float] = {}
+
+
+def _decay_power(step_decay: float, age: int) -> float:
+    key = (step_decay, age)
+    a = _POWERS.get(key)
+    if a is None:
+        if len(_POWERS) >= 4096:
+            _POWERS.clear()
+        a = _POWERS[key] = float(np.power(step_decay, age))
+    return a
+
+
 class OpenLoopEngagement:
     """The default engagement estimator: eq. 1 run open loop from ``g_0``.
 
@@ -82,16 +98,30 @@ class OpenLoopEngagement:
     def __init__(self, params: EngagementParams):
         self.params = params
         self.state = EngagementState(params.g0, 0)
+        self._decay_of: EngagementParams | None = None
+        self._decay = 0.0
+
+    def _step_decay(self) -> float:
+        """``self.params.step_decay``, computed once per ``params``."""
+        if self._decay_of is not self.params:
+            self._decay_of, self._decay = self.params, self.params.step_decay
+        return self._decay
 
     def observe(self, t: int, impact: float | None) -> float:
         """Record that at step ``t`` a query of impact ``impact`` was asked (``None``: none);
         return ``g_t``."""
         if impact is None:
             return self.value(t)
-        g = float(engagement_step(self.state.g_tk, t - self.state.t_k, impact, True, self.params.step_decay))
+        age = t - self.state.t_k
+        if type(age) is int and type(impact) in (float, int):
+            # engagement_step for one scalar query, the same floating-point operations
+            a = _decay_power(self._step_decay(), age)
+            g = a * self.state.g_tk + (1.0 - a) * impact
+        else:
+            g = float(engagement_step(self.state.g_tk, age, impact, True, self._step_decay()))
         self.state = EngagementState(g, t)
         return g
 
     def value(self, t: int) -> float:
         """``g_t`` as estimated now."""
-        return self.state.at(t, self.params.step_decay)
+        return self.state.at(t, self._step_decay())

@@ -35,6 +35,9 @@ class WorkloadModel:
             raise ConfigError("workload.weights must be ≥ 0 (a query never lowers workload)")
         k.setflags(write=False)
         object.__setattr__(self, "kernel", k)
+        # what a run's tracker and E-MPC's solution cache read of the (read-only) kernel
+        object.__setattr__(self, "_weights", tuple(tuple(map(float, row)) for row in k))
+        object.__setattr__(self, "_kernel_bytes", k.tobytes())
 
     @property
     def horizon(self) -> int:
@@ -60,7 +63,8 @@ class WorkloadTracker:
     def __init__(self, model: WorkloadModel):
         self.model = model
         self._steps: deque[tuple[float, float]] = deque([(0.0, 0.0)], maxlen=model.horizon)
-        self._weights = [tuple(map(float, row)) for row in model.kernel]
+        weights = getattr(model, "_weights", None)
+        self._weights = weights if weights is not None else [tuple(map(float, row)) for row in model.kernel]
         self._history: np.ndarray | None = None
 
     def add(self, q) -> None:

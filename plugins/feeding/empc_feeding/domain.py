@@ -40,7 +40,8 @@ from .acquisition import AcquisitionOptions
 from .execution import ExecutionOptions, placement_problems
 from .geometry import GeometryOptions
 from .perception import PerceptionOptions
-from .plates import FoodType, Plate, plates_file, resolve_plate
+from .plates import FoodType, Plate, resolve_plate
+from .plates import food_types as _food_types
 from .render import RenderOptions
 
 __all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_defaults", "feeding_library",
@@ -49,7 +50,7 @@ __all__ = ["FeedingOptions", "NoisyBinaryConfidence", "FeedingDomain", "feeding_
 
 def feeding_defaults() -> dict[str, Any]:
     """A fresh copy of ``defaults.yaml`` with the food types of ``plates.yaml``."""
-    return {**package_yaml(__package__), "food_types": plates_file()["food_types"]}
+    return {**package_yaml(__package__), "food_types": _food_types()}
 
 
 class _Strict(BaseModel):
@@ -192,7 +193,7 @@ class FeedingDomain(Domain):
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         foods = self.options.foods
-        picks = rng.integers(len(foods), size=self.steps)
+        picks = rng.integers(len(foods), size=self.steps).tolist()
         steps = [
             TaskStep(t + 1, foods[i].skill, f"{foods[i].name}_{t + 1}", {"food": foods[i].name, "shape": foods[i].shape})
             for t, i in enumerate(picks)

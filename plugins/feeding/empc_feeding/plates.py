@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["RGB", "FoodType", "FoodItem", "Plate", "plates_file", "resolve_plate"]
+__all__ = ["RGB", "FoodType", "FoodItem", "Plate", "plates_file", "food_types", "resolve_plate"]
 
 _Channel = Annotated[int, Field(ge=0, le=255)]
 RGB = tuple[_Channel, _Channel, _Channel]
@@ -109,6 +109,24 @@ def _parsed() -> dict[str, Any]:
 def plates_file() -> dict[str, Any]:
     """A fresh copy of ``plates.yaml``: ``food_types`` and the preset ``plates`` by name."""
     return copy.deepcopy(_parsed())
+
+
+def food_types() -> dict[str, Any]:
+    """A fresh copy of ``plates.yaml``'s ``food_types`` alone (what every feeding config reads;
+    the presets are read by name, :func:`resolve_plate`)."""
+    return _fresh(_parsed()["food_types"])
+
+
+def _fresh(value: Any) -> Any:
+    """A deep copy of parsed YAML (new dicts and lists, the immutable scalars shared), several
+    times cheaper than ``copy.deepcopy``: every feeding config copies the food types."""
+    if type(value) is dict:
+        return {k: _fresh(v) for k, v in value.items()}
+    if type(value) is list:
+        return [_fresh(v) for v in value]
+    if value is None or type(value) in (str, int, float, bool):
+        return value
+    return copy.deepcopy(value)
 
 
 def resolve_plate(value: "str | Plate") -> Plate:
