@@ -82,11 +82,11 @@ class WorkloadTracker:
         """Shape (H, 2), newest (current step) first, zero-padded; read-only."""
         if self._history is None:
             out = np.zeros((self.model.horizon, 2))
-            out[: len(self._steps)] = self._steps
+            out[: len(self._steps)] = list(self._steps)
             out.setflags(write=False)
             self._history = out
         return self._history
 
     def current(self) -> float:
         """``w_t`` of the current step so far (unclipped)."""
-        return self.model.bias + sum(w[0] * q[0] + w[1] * q[1] for w, q in zip(self._weights, self._steps))
+        return self.model.bias + sum([w[0] * q[0] + w[1] * q[1] for w, q in zip(self._weights, self._steps)])

@@ -180,6 +180,10 @@ def feeding_prompt(options: FeedingOptions, query: QueryType, skill: str) -> str
     return prompt
 
 
+#: The abstract model's plans by (foods, skills, picks), per process (emptied at 4096).
+_PLANS: dict[tuple, TaskPlan] = {}
+
+
 class FeedingDomain(Domain):
     """Bite acquisition with the abstract confidence model."""
 
@@ -193,12 +197,21 @@ class FeedingDomain(Domain):
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         foods = self.options.foods
-        picks = rng.integers(len(foods), size=self.steps).tolist()
-        steps = [
-            TaskStep(t + 1, foods[i].skill, f"{foods[i].name}_{t + 1}", {"food": foods[i].name, "shape": foods[i].shape})
-            for t, i in enumerate(picks)
-        ]
-        return TaskPlan(steps, self.skills)
+        picks = tuple(rng.integers(len(foods), size=self.steps).tolist())
+        # a plan is a function of the foods, the skills and the picks: the study's conditions,
+        # which draw the same picks for the same seed, share one (read-only, like every plan)
+        key = (tuple((f.name, f.skill, f.shape) for f in foods), self.skills.names, picks)
+        plan = _PLANS.get(key)
+        if plan is None:
+            steps = [
+                TaskStep(t + 1, foods[i].skill, f"{foods[i].name}_{t + 1}", {"food": foods[i].name, "shape": foods[i].shape})
+                for t, i in enumerate(picks)
+            ]
+            plan = TaskPlan(steps, self.skills)
+            if len(_PLANS) >= 4096:
+                _PLANS.clear()
+            _PLANS[key] = plan
+        return plan
 
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
         return Attempt(step, index, observation=None, latent={"would_succeed": bool(rng.random() < self.options.p_success)})
