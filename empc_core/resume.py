@@ -50,6 +50,8 @@ class ResumePoint:
             fell between steps).
         cut_answer: the next attempt's logged decision and answer, when its question was
             answered before the cut.
+        decisions: ``(t, attempt, confidence, forced, query)`` of every logged decision (the
+            session's per-skill retry counts are rebuilt from them).
     """
 
     steps: tuple[dict[str, Any], ...]
@@ -63,6 +65,7 @@ class ResumePoint:
     events: int = field(default=0, compare=False)
     cut_attempts: tuple[dict[str, Any], ...] = ()
     cut_answer: AnsweredAttempt | None = None
+    decisions: tuple[tuple[int, int, float, bool, str | None], ...] = ()
 
     @property
     def next_step(self) -> int:
@@ -109,8 +112,10 @@ class ResumePoint:
         if seed is None:
             raise ConfigError(f"{source}: no session_start; there is no run to resume")
         cut_attempts, cut_answer = _cut_step(events_list, steps)
+        decisions = tuple((int(e["t"]), int(e["attempt"]), float(e.get("confidence", 1.0)), bool(e.get("forced")),
+                           e.get("query")) for e in events_list if e.get("event") == "decision")
         return cls(tuple(steps), tuple(answered), float(g_des), user_chose, query_id, int(seed),
-                   str(policy), str(domain), count, cut_attempts, cut_answer)
+                   str(policy), str(domain), count, cut_attempts, cut_answer, decisions)
 
 
 def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):

@@ -230,6 +230,7 @@ class Session:
         if resume is not None:
             records = self._restore(resume, plan, engagement, workload, truth)
             g_des, user_chose, query_id = resume.g_des, resume.user_chose, resume.query_id
+            retry_counts.update(self._logged_retry_counts(resume, plan, tau_c))
             if resume.next_step < len(plan):  # (all finished: only the session's end was lost)
                 cut_t = plan[resume.next_step].index
                 # the cut step's answered queries count in its record: the person did answer them
@@ -256,6 +257,9 @@ class Session:
                 first_r, replay = len(resume.cut_attempts), resume.cut_answer
                 success = bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"])
                 attempts = first_r
+                done = [d for d in resume.decisions if d[0] == t and d[1] < first_r]
+                low_first = any(d[1] == 0 and d[2] <= tau_c for d in done)
+                forced_step = any(d[3] and d[4] is not None for d in done)
             for r in range(first_r, first_r if success else tries):
                 replayed = replay if replay is not None and replay.attempt == r else None
                 checkpoint("decision", t, r, self._emit if emit else None)
@@ -288,6 +292,8 @@ class Session:
                 if replayed is not None:  # answered before the cut: taken from the log, never asked again
                     query = self.queries.get(replayed.query)
                     decision = Decision(query, forced=replayed.forced)
+                    low_first = low_first or (r == 0 and confidence <= tau_c)
+                    forced_step = forced_step or replayed.forced
                     answer = None
                     if query.is_task_assistive(step.skill):
                         answer = Answer(query.name, replayed.value, replayed.source,
@@ -428,6 +434,20 @@ class Session:
                                           g_des=float(e["g_des"]), tau_w=float(e["tau_w"])))
                 workload.advance()
         return records
+
+    @staticmethod
+    def _logged_retry_counts(resume: "ResumePoint", plan: list, tau_c: float) -> dict[str, tuple[int, int, int, int]]:
+        """The per-skill retry counts ``(steps, forced steps, steps whose first attempt was at
+        or under τ_c, both)`` of a cut-short run's finished steps, from its logged decisions."""
+        counts: dict[str, tuple[int, int, int, int]] = {}
+        for i in range(min(resume.next_step, len(plan))):
+            t, skill = plan[i].index, plan[i].skill
+            logged = [d for d in resume.decisions if d[0] == t]
+            low = any(d[1] == 0 and d[2] <= tau_c for d in logged)
+            forced = any(d[3] and d[4] is not None for d in logged)
+            n, k, n_low, k_low = counts.get(skill, (0, 0, 0, 0))
+            counts[skill] = (n + 1, k + forced, n_low + low, k_low + (forced and low))
+        return counts
 
     def _next_g_des(self, g_des: float, t: int, r: int, user_chose: bool, emit: bool) -> tuple[float, bool]:
         """``g_des`` for the decision before attempt ``r`` of step ``t``, and whether the user

@@ -33,8 +33,17 @@ def _ends(path):
     return out
 
 
-def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_path):
+ABSTRACT = {"model": "abstract", "p_success": 0.5}  # many failures and forced retries
+
+
+@pytest.mark.parametrize("domain_options,policy_options", [
+    (None, {}), (ABSTRACT, {}), (ABSTRACT, {"retries_in_prediction": True})])  # (the per-skill retry counts)
+def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_path, domain_options, policy_options):
     cfg = _cfg()
+    cfg = cfg.model_copy(update={"policy": cfg.policy.model_copy(update={"options": policy_options})})
+    if domain_options is not None:
+        cfg = cfg.model_copy(update={"domain": cfg.domain.model_copy(update={"options": domain_options}),
+                                     "task": cfg.task.model_copy(update={"steps": 20})})
     full = tmp_path / "full.jsonl"
     whole = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=full))]).run()
     lines = full.read_text().splitlines()

@@ -31,16 +31,29 @@ def _answers_and_steps(folder: Path):
     return answers, runs
 
 
+def _lines(folder: Path) -> int:
+    """Complete lines written so far in the folder's append-only logs."""
+    if not folder.exists():
+        return 0
+    return sum(p.read_bytes().count(b"\n") for p in folder.rglob("*.jsonl"))
+
+
 def test_sigkill_at_random_moments_then_resume(tmp_path):
     whole = tmp_path / "whole"
     subprocess.run(CLI + ["--out", str(whole)], check=True, capture_output=True)
     study = load_study(SHORT)
+    total = _lines(whole)
     rng = random.Random(7)
     kills = 0
     for trial in range(8):
         out = tmp_path / f"killed{trial}"
+        # kill when the folder holds a random share of the lines the whole command writes: a moment
+        # of the protocol, not of the clock, so a slow machine kills at the same places
+        target = rng.randint(1, total - 1)
         proc = subprocess.Popen(CLI + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.8, 3.0))  # the interpreter starts in about a second; a participant takes one more
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and _lines(out) < target and time.monotonic() < deadline:
+            time.sleep(0.002)
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             kills += 1
@@ -52,7 +65,7 @@ def test_sigkill_at_random_moments_then_resume(tmp_path):
         for pid in ("sim-001", "sim-002"):
             _check_complete(out / pid, study, whole / pid)
             assert _answers_and_steps(out / pid) == _answers_and_steps(whole / pid)
-    assert kills >= 3  # most trials were killed mid-way
+    assert kills >= 6  # (a trial whose process finished between two looks is not killed)
 
 
 def test_the_same_folder_on_every_executor(tmp_path):
