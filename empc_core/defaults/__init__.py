@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, model_validator
 
 from ..errors import ConfigError
 
-__all__ = ["load_defaults", "deep_merge", "package_yaml", "DefaultedOptions"]
+__all__ = ["load_defaults", "deep_merge", "package_yaml", "fresh_copy", "DefaultedOptions"]
 
 
 @lru_cache(maxsize=None)
@@ -20,14 +20,14 @@ def _parsed(name: str) -> dict[str, Any]:
     return yaml.safe_load(files(__package__).joinpath(name).read_text(encoding="utf-8")) or {}
 
 
-def _fresh(value: Any) -> Any:
+def fresh_copy(value: Any) -> Any:
     """A deep copy of parsed YAML: its dicts and lists anew, its strings, numbers, booleans and
     nulls shared (immutable); anything else through ``copy.deepcopy``. Five times cheaper than
     ``copy.deepcopy`` on the packaged files, which every run config and component copies."""
     if type(value) is dict:
-        return {k: _fresh(v) for k, v in value.items()}
+        return {k: fresh_copy(v) for k, v in value.items()}
     if type(value) is list:
-        return [_fresh(v) for v in value]
+        return [fresh_copy(v) for v in value]
     if value is None or type(value) in (str, int, float, bool):
         return value
     return copy.deepcopy(value)
@@ -35,7 +35,7 @@ def _fresh(value: Any) -> Any:
 
 def load_defaults(name: str) -> dict[str, Any]:
     """A fresh copy of the packaged defaults file ``name`` (e.g. ``"run.yaml"``)."""
-    return _fresh(_parsed(name))
+    return fresh_copy(_parsed(name))
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -65,7 +65,7 @@ def _parsed_package(package: str, name: str) -> dict[str, Any]:
 
 def package_yaml(package: str, name: str = "defaults.yaml") -> dict[str, Any]:
     """A fresh copy of the YAML file ``name`` shipped inside ``package`` (parsed once)."""
-    return _fresh(_parsed_package(package, name))
+    return fresh_copy(_parsed_package(package, name))
 
 
 class DefaultedOptions(BaseModel):

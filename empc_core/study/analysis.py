@@ -53,6 +53,14 @@ class Participant:
     runs: dict[str, list[dict[str, Any]]]  # condition -> events of its log
 
 
+def _cell(value: Any) -> Any:
+    """An answer as a CSV cell: numbers and text as they are; booleans, lists, mappings and
+    None as JSON (``true``, ``null``), so R and JASP read them back unambiguously."""
+    if isinstance(value, (int, float, str)) and not isinstance(value, bool):
+        return value
+    return json.dumps(value)
+
+
 def _numeric(value: Any) -> float | None:
     if isinstance(value, bool):
         return 1.0 if value else 0.0
@@ -218,8 +226,7 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
             condition = bits[2] if bits[0] == "after" else ""
             position = int(bits[1]) if bits[0] == "after" else ""
             rows.append([p.pid, p.info["index"], p.info.get("simulated", False), (p.info.get("between") or {}).get("level"),
-                         part, condition, position, e["item"], json.dumps(e["value"]) if not isinstance(e["value"], (int, float, str)) or isinstance(e["value"], bool) else e["value"],
-                         e.get("response_time_s"), e.get("at")])
+                         part, condition, position, e["item"], _cell(e["value"]), e.get("response_time_s"), e.get("at")])
     write_csv_atomic(out_dir / "responses.csv", ["participant", "index", "simulated", "between", "part", "condition",
                                                  "position", "item", "value", "response_time_s", "at"], rows)
 
@@ -377,7 +384,7 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
              f"{len(people)} participants ({simulated} simulated). Conditions: {', '.join(conditions)}.", ""]
     if len(conditions) == 2:
         a, b = conditions
-        lines += [f"## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
+        lines += ["## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
                   "Holm-corrected across items)", "",
                   f"| item | {a} | {b} | MWU p | MWU p (Holm) | Wilcoxon p | Wilcoxon p (Holm) | rank-biserial r (95 % CI, paired) | paper: {a} / {b} / p |",
                   "|---|---|---|---|---|---|---|---|---|"]

@@ -33,8 +33,8 @@ from typing import Any, Literal, Mapping
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["Item", "INSTRUMENTS", "instrument_items", "TLX_SCALES", "tlx_pairs", "score_tlx_raw",
-           "score_tlx_weighted", "score_sus", "score_instrument", "LIKERT_ANCHORS"]
+__all__ = ["Item", "INSTRUMENTS", "instrument_items", "expand_conditions", "TLX_TITLES", "TLX_SCALES", "tlx_pairs",
+           "tlx_weights", "score_tlx_raw", "score_tlx_weighted", "score_sus", "score_instrument", "LIKERT_ANCHORS"]
 
 ItemKind = Literal["rating", "yes_no", "level", "scale21", "choice", "text"]
 
@@ -132,7 +132,8 @@ TLX_SCALES = (
      "How insecure, discouraged, irritated, stressed, and annoyed were you?", ("Very low", "Very high")),
 )
 _TLX_IDS = tuple(s[0] for s in TLX_SCALES)
-_TLX_TITLES = {s[0]: s[1] for s in TLX_SCALES}
+TLX_TITLES = {s[0]: s[1] for s in TLX_SCALES}
+"""Each NASA-TLX subscale's title by its id (``mental_demand`` → ``Mental Demand``)."""
 
 
 def tlx_pairs() -> list[tuple[str, str]]:
@@ -146,7 +147,7 @@ def _tlx_ratings() -> tuple[Item, ...]:
 
 
 def _tlx_comparisons() -> tuple[Item, ...]:
-    return tuple(Item(id=f"tlx_pair_{a}__{b}", kind="choice", options=(_TLX_TITLES[a], _TLX_TITLES[b]),
+    return tuple(Item(id=f"tlx_pair_{a}__{b}", kind="choice", options=(TLX_TITLES[a], TLX_TITLES[b]),
                       prompt="Which of the two contributed more to your workload in this task?")
                  for a, b in tlx_pairs())
 
@@ -218,13 +219,15 @@ def instrument_items(name: str, conditions: list[str] | None = None) -> tuple[It
     given condition names."""
     if name not in INSTRUMENTS:
         raise KeyError(name)
-    items = INSTRUMENTS[name]
-    if conditions is None:
-        return items
+    return INSTRUMENTS[name] if conditions is None else expand_conditions(INSTRUMENTS[name], conditions)
+
+
+def expand_conditions(items: tuple[Item, ...] | list[Item], conditions: list[str]) -> tuple[Item, ...]:
+    """``items`` with the option ``{conditions}`` of a choice replaced by the condition names."""
     out = []
     for item in items:
         if "{conditions}" in item.options:
-            expanded = []
+            expanded: list[str] = []
             for option in item.options:
                 expanded.extend(conditions if option == "{conditions}" else [option])
             item = item.model_copy(update={"options": tuple(expanded)})
@@ -240,7 +243,7 @@ def score_instrument(name: str, answers: Mapping[str, Any]) -> dict[str, float]:
             return {"tlx_raw": score_tlx_raw({s: answers[f"tlx_{s}"] for s in _TLX_IDS})}
         if name == "nasa_tlx_weighted":
             ratings = {s: answers[f"tlx_{s}"] for s in _TLX_IDS}
-            by_title = {v: k for k, v in _TLX_TITLES.items()}
+            by_title = {v: k for k, v in TLX_TITLES.items()}
             choices = {(a, b): by_title.get(answers[f"tlx_pair_{a}__{b}"]) for a, b in tlx_pairs()}
             return {"tlx_raw": score_tlx_raw(ratings), "tlx_weighted": score_tlx_weighted(ratings, choices)}
         if name == "sus":

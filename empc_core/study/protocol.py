@@ -330,16 +330,13 @@ class _Runner:
         self.agent.say("Thank you. A few questions about it next.")
         return {"log": log_name, "metrics": result.metrics.as_dict()}
 
-    def _condition_events(self, k: int, condition: str) -> list[dict[str, Any]]:
-        path = self.store.file(f"run-{k}-{condition}.jsonl")
-        return [e for e in read_events(path)]
-
     def _experience(self, k: int, condition: str):
         from ..models import EngagementParams
 
         base = parse_run_config(self.study.run, self.source)
         params = EngagementParams(base.engagement.lambda_g, base.engagement.seconds_per_step, base.engagement.g0)
-        return experience_from_events(self._condition_events(k, condition), self.agent.person.impacts, params)
+        events = read_events(self.store.file(f"run-{k}-{condition}.jsonl"))
+        return experience_from_events(events, self.agent.person.impacts, params)
 
     def _questionnaire(self, part: Part, order: list[str], title: str, k: int = 0, condition: str = "") -> dict:
         q = next(x for x in (self.study.questionnaires.after_condition if part.kind == "after"

@@ -84,7 +84,7 @@ def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid:
     if not isinstance(tablet, TabletResponder):
         raise ConfigError(f"{source}: run.responder.name: a participant answers on the tablet; give 'tablet' "
                           f"(got {base.responder.name!r}), or run --simulated N")
-    tablet.start(host, None if port is None else (port if port == 0 or not ui else port))
+    tablet.start(host, port)
     print(f"tablet:  {tablet.url}", file=out_stream, flush=True)
     if tablet.warning:
         print(tablet.warning, file=sys.stderr, flush=True)

@@ -64,19 +64,12 @@ class Questionnaire(_Strict):
     items: list[Item] | None = None
 
     def resolved(self, conditions: list[str]) -> tuple[Item, ...]:
-        from .instruments import instrument_items
+        """The items, ``{conditions}`` replaced by the condition names."""
+        from .instruments import expand_conditions, instrument_items
 
         if self.items is None:
             return instrument_items(self.name, conditions)
-        out = []
-        for item in self.items:
-            if "{conditions}" in item.options:
-                options: list[str] = []
-                for option in item.options:
-                    options.extend(conditions if option == "{conditions}" else [option])
-                item = item.model_copy(update={"options": tuple(options)})
-            out.append(item)
-        return tuple(out)
+        return expand_conditions(self.items, conditions)
 
 
 def _questionnaires(value: Any) -> Any:

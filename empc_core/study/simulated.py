@@ -36,7 +36,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..models import EngagementParams, OpenLoopEngagement
-from .instruments import Item
+from .instruments import TLX_TITLES, Item
 from .schema import Population
 
 __all__ = ["SimulatedParticipant", "Experience", "experience_from_events", "KeyedAnswers"]
@@ -149,9 +149,7 @@ class SimulatedParticipant:
     def tlx_choice(self, item: Item, ratings: dict[str, int]) -> str:
         """A pairwise TLX comparison: the subscale rated higher (the first on a tie)."""
         a, b = item.options
-        by_title = {"Mental Demand": "tlx_mental_demand", "Physical Demand": "tlx_physical_demand",
-                    "Temporal Demand": "tlx_temporal_demand", "Performance": "tlx_performance",
-                    "Effort": "tlx_effort", "Frustration": "tlx_frustration"}
+        by_title = {title: f"tlx_{sid}" for sid, title in TLX_TITLES.items()}
         return b if ratings.get(by_title[b], 0) > ratings.get(by_title[a], 0) else a
 
     def prefer(self, means: dict[str, float]) -> str:

@@ -16,6 +16,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
+from empc_core.defaults import fresh_copy
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["RGB", "FoodType", "FoodItem", "Plate", "plates_file", "food_types", "resolve_plate"]
@@ -114,19 +115,7 @@ def plates_file() -> dict[str, Any]:
 def food_types() -> dict[str, Any]:
     """A fresh copy of ``plates.yaml``'s ``food_types`` alone (what every feeding config reads;
     the presets are read by name, :func:`resolve_plate`)."""
-    return _fresh(_parsed()["food_types"])
-
-
-def _fresh(value: Any) -> Any:
-    """A deep copy of parsed YAML (new dicts and lists, the immutable scalars shared), several
-    times cheaper than ``copy.deepcopy``: every feeding config copies the food types."""
-    if type(value) is dict:
-        return {k: _fresh(v) for k, v in value.items()}
-    if type(value) is list:
-        return [_fresh(v) for v in value]
-    if value is None or type(value) in (str, int, float, bool):
-        return value
-    return copy.deepcopy(value)
+    return fresh_copy(_parsed()["food_types"])
 
 
 def resolve_plate(value: "str | Plate") -> Plate:
