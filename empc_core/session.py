@@ -14,6 +14,7 @@ import numpy as np
 
 from . import contract
 from .control.policy import Decision, DecisionState, Policy
+from .control.targets import UnreadTarget, targets_read
 from .domain import Answer, Domain, NoAnswer, QueryRequest
 from .estimators.base import AnswerSignal, EstimatorContext
 from .experiments.metrics import Metrics, compute_metrics
@@ -223,6 +224,10 @@ class Session:
             contract.check_result
         tries, tau_c, tau_r = self.task.max_retries + 1, self.task.tau_c, self.task.max_retries
         n_steps = len(plan)
+        # a target the policy says it does not read reaches it as a value that refuses every use
+        reads = targets_read(self.policy)
+        unread_g = None if "g_des" in reads else UnreadTarget("g_des", self.policy.name, reads)
+        unread_w = None if "tau_w" in reads else UnreadTarget("tau_w", self.policy.name, reads)
         records: list[StepRecord] = []
         estimates: list[Any] = []
         carried: dict[int, list[str]] = {}
@@ -285,8 +290,9 @@ class Session:
                     t=t, T=n_steps, attempt=r, skills=skills, confidence=confidence,
                     predicted_confidence=predicted[t:],
                     queries=queries, engagement=eng_state, step_decay=decay,
-                    workload=self.workload_model, history=workload.history(), g_des=g_des,
-                    tau_w=tau_w, tau_c=tau_c, tau_r=tau_r, rng=policy_rng, explain=emit,
+                    workload=self.workload_model, history=workload.history(),
+                    g_des=g_des if unread_g is None else unread_g,
+                    tau_w=tau_w if unread_w is None else unread_w, tau_c=tau_c, tau_r=tau_r, rng=policy_rng, explain=emit,
                     retry_counts=retry_counts,
                 )
                 if replayed is not None:  # answered before the cut: taken from the log, never asked again

@@ -27,6 +27,7 @@ class AlwaysQuery(Policy):
     """Asks the task-assistive query before every attempt."""
 
     name = "AlwaysQuery"
+    targets_read = frozenset()
 
     def decide(self, state: DecisionState) -> Decision:
         return _assist(state)
@@ -36,6 +37,7 @@ class NeverQuery(Policy):
     """Never asks, not even when the task-success constraint would force it."""
 
     name = "NeverQuery"
+    targets_read = frozenset()
 
     def decide(self, state: DecisionState) -> Decision:
         return Decision(None, forced=state.forced)
@@ -45,6 +47,7 @@ class TaskConfidenceAware(Policy):
     """Asks the task-assistive query when ``C(φ, o) ≤ τ_c``."""
 
     name = "TaskConfidenceAware"
+    targets_read = frozenset()
 
     def decide(self, state: DecisionState) -> Decision:
         return _assist(state) if state.confidence <= state.tau_c else Decision(None)
@@ -59,6 +62,7 @@ class WorkloadAware(Policy):
     """Banerjee et al. 2025: asks the task-assistive query when ``1 − C > γ_scale·w_t``."""
 
     name = "WorkloadAware"
+    targets_read = frozenset()
 
     def __init__(self, options: WorkloadAwareOptions):
         self.gamma_scale = options.gamma_scale
@@ -81,6 +85,7 @@ class RandomQuery(Policy):
     the feasible ones; later attempts ask only when the task-success constraint forces it."""
 
     name = "Random"
+    targets_read = frozenset({"g_des"})
 
     def decide(self, state: DecisionState) -> Decision:
         if state.attempt == 0 and state.rng.random() < state.g_des:
@@ -93,6 +98,7 @@ class Periodic(Policy):
     step's first attempt; otherwise only when the task-success constraint forces it."""
 
     name = "Periodic"
+    targets_read = frozenset({"g_des"})
 
     def decide(self, state: DecisionState) -> Decision:
         period = max(1, math.floor(1.0 / state.g_des + 0.5)) if state.g_des > 0 else 0

@@ -74,6 +74,19 @@ class EMPC(Policy):
         self._arrays: tuple[np.ndarray, np.ndarray] | None = None
         self._rows: dict[tuple[str, bool], tuple[bool, ...]] = {}
 
+    @property
+    def targets_read(self) -> frozenset[str]:
+        """``g_des`` with the engagement cost, ``τ_w`` with the workload cost: an ablation that
+        drops a cost term decides the same for every value of its target."""
+        return frozenset(({"g_des"} if self.options.engagement_cost else set())
+                         | ({"tau_w"} if self.options.workload_cost else set()))
+
+    def _targets(self, state: DecisionState) -> tuple[float, float]:
+        """``(g_des, τ_w)`` of the problem: a target whose cost term is off (weight 0) enters as
+        0.0, so that its value is never read and the cost is the same (0 · anything finite)."""
+        o = self.options
+        return (state.g_des if o.engagement_cost else 0.0), (state.tau_w if o.workload_cost else 0.0)
+
     def actions(self, state: DecisionState) -> list[QueryType | None]:
         """The action set: the no-query action, then the query types this variant may ask."""
         return [None] + [q for q in state.queries if self.options.fake_queries or not q.engagement_only]
@@ -128,41 +141,58 @@ class EMPC(Policy):
             out[l] = p * q.vector
         return out
 
+    def _allowed_rows(self, state: DecisionState, length: int) -> list[tuple[bool, ...]]:
+        """The feasible actions of each of the ``length`` prediction steps (eq. 6 per step: a
+        forced step allows only its skill's task-assistive queries), one row of
+        :meth:`actions` each; remembered per (skill, forced). ``_of_queries`` must have run."""
+        t, tau_c = state.t, state.tau_c
+        if state.tau_r != 0:  # retries left at every later step: none of them is forced (fast path)
+            rows_get, skills = self._rows.get, state.skills
+            rows = [rows_get((skills[t - 1], state.confidence <= tau_c and state.attempt >= state.tau_r)),
+                    *[rows_get((skill, False)) for skill in skills[t: t - 1 + length]]]
+            if None not in rows:
+                return rows
+        actions = self._actions
+        predicted = state.predicted_confidence
+        retries_left = state.tau_r != 0
+        rows = []
+        for l in range(length):
+            skill = state.skills[t - 1 + l]
+            if l == 0:
+                c = state.confidence
+                forced = c <= tau_c and state.attempt >= state.tau_r
+            else:
+                c = predicted[l - 1] if l - 1 < len(predicted) else None
+                forced = c is not None and c <= tau_c and not retries_left
+            row = self._rows.get((skill, forced))
+            if row is None:
+                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.engagement_only)
+                                            for q in actions[1:])
+                if not any(row):
+                    # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)
+                    raise InfeasibleProblemError(
+                        f"step {t + l}: skill {skill!r} needs a task-assistive query but the query set "
+                        f"has none for it ({[q.name for q in state.queries]}): its "
+                        f"{'confidence' if l == 0 else 'predicted confidence'} {c} is <= tau_c = {tau_c} "
+                        f"with the retries used up; a domain whose confidence model declares a floor above "
+                        f"tau_c for {skill!r} (ConfidenceModel.floor) must never give it less"
+                    )
+                self._rows[(skill, forced)] = row
+            rows.append(row)
+        return rows
+
     def problem(self, state: DecisionState) -> tuple[MPCProblem, list[QueryType | None]]:
         """The optimisation of eq. 7 at this decision, with the constraint of eq. 6 per step."""
         self._of_queries(state)
         actions = self._actions
         length = min(self.options.horizon, state.T - state.t + 1)
-        rows = []
-        for l in range(length):
-            skill = state.skills[state.t - 1 + l]
-            if l == 0:
-                forced = state.forced
-                c = state.confidence
-            else:
-                c = state.predicted_confidence[l - 1] if l - 1 < len(state.predicted_confidence) else None
-                forced = c is not None and c <= state.tau_c and state.tau_r == 0
-            row = self._rows.get((skill, forced))
-            if row is None:
-                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.engagement_only)
-                                            for q in actions[1:])
-                if any(row):
-                    self._rows[(skill, forced)] = row
-            rows.append(row)
-            if not any(row):
-                # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)
-                raise InfeasibleProblemError(
-                    f"step {state.t + l}: skill {skill!r} needs a task-assistive query but the query set "
-                    f"has none for it ({[q.name for q in state.queries]}): its "
-                    f"{'confidence' if l == 0 else 'predicted confidence'} {c} is <= tau_c = {state.tau_c} "
-                    f"with the retries used up; a domain whose confidence model declares a floor above "
-                    f"tau_c for {skill!r} (ConfidenceModel.floor) must never give it less"
-                )
+        rows = self._allowed_rows(state, length)
         allowed = np.array(rows, dtype=bool)
         if self._arrays is None:  # (read-only once a problem holds them)
             self._arrays = (np.array([[0.0, 0.0]] + [q.vector for q in actions[1:]]),
                             np.array([0.0] + [q.impact for q in actions[1:]]))
         loads, impacts = self._arrays
+        g_des, tau_w = self._targets(state)
         problem = MPCProblem(
             loads=loads,
             impacts=impacts,
@@ -173,8 +203,8 @@ class EMPC(Policy):
             kernel=state.workload.kernel,
             bias=state.workload.bias,
             history=state.history,
-            g_des=state.g_des,
-            tau_w=state.tau_w,
+            g_des=g_des,
+            tau_w=tau_w,
             w_engagement=1.0 if self.options.engagement_cost else 0.0,
             lambda_w=self.options.lambda_w if self.options.workload_cost else 0.0,
             expected_loads=self.expected_retry_loads(state, allowed),
@@ -184,22 +214,37 @@ class EMPC(Policy):
         return problem, list(actions)
 
     def _key(self, state: DecisionState) -> tuple:
-        """Everything :meth:`problem` reads, so equal keys mean equal problems."""
-        length = min(self.options.horizon, state.T - state.t + 1)
+        """Everything :meth:`problem` reads, so equal keys mean equal problems.
+
+        (Read from the state's fields directly, ``forced`` included, and with the options looked
+        up once: the key is computed at every decision, ~10⁵ times in the paper study.)"""
+        o = self.options
+        t = state.t
+        length = min(o.horizon, state.T - t + 1)
         self._of_queries(state)
         workload = state.workload
         kernel = getattr(workload, "_kernel_bytes", None)
+        engagement = state.engagement
+        confidence, tau_c, tau_r = state.confidence, state.tau_c, state.tau_r
+        if not o.retries_in_prediction:
+            # the skills and predicted confidences enter the problem only through the feasible
+            # actions of each step (their rows): steps of different skills with the same rows
+            # make the same problem
+            return (
+                self._queries_key, tuple(self._allowed_rows(state, length)), engagement.g_tk, t - engagement.t_k,
+                state.step_decay, state.history.tobytes(), workload.kernel.tobytes() if kernel is None else kernel,
+                workload.bias, state.g_des if o.engagement_cost else 0.0, state.tau_w if o.workload_cost else 0.0,
+            )
+        confidence, tau_c, tau_r = state.confidence, state.tau_c, state.tau_r
         return (
             self._queries_key,
-            tuple(state.skills[state.t - 1 : state.t - 1 + length]),
+            tuple(state.skills[t - 1 : t - 1 + length]),
             tuple(state.predicted_confidence[: length - 1]),
-            state.forced, state.tau_c, state.tau_r, state.engagement.g_tk, state.t - state.engagement.t_k,
+            confidence <= tau_c and state.attempt >= tau_r, tau_c, tau_r, engagement.g_tk, t - engagement.t_k,
             state.step_decay, state.history.tobytes(), workload.kernel.tobytes() if kernel is None else kernel,
-            workload.bias, state.g_des, state.tau_w,
-            *(() if not self.options.retries_in_prediction else (
-                state.attempt, state.confidence,
-                tuple(sorted((s, c) for s, c in state.retry_counts.items()
-                             if s in state.skills[state.t - 1: state.t - 1 + length])))),
+            workload.bias, state.g_des if o.engagement_cost else 0.0, state.tau_w if o.workload_cost else 0.0,
+            state.attempt, confidence,
+            tuple(sorted((s, c) for s, c in state.retry_counts.items() if s in state.skills[t - 1: t - 1 + length])),
         )
 
     def decide(self, state: DecisionState) -> Decision:
@@ -215,9 +260,9 @@ class EMPC(Policy):
                 _SOLUTIONS[key] = sequence
                 if len(_SOLUTIONS) > self.options.cache_size:
                     _SOLUTIONS.popitem(last=False)
-        if not state.explain:
-            self._of_queries(state)
-            return Decision(self._actions[sequence[0]], forced=state.forced)
+        if not state.explain:  # (the key or the problem has read this state's query set)
+            return Decision(self._actions[sequence[0]], forced=state.confidence <= state.tau_c
+                            and state.attempt >= state.tau_r)
         if problem is None:
             problem, actions = self.problem(state)
         return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))

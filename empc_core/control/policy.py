@@ -10,6 +10,7 @@ import numpy as np
 
 from ..domain import QuerySet, QueryType
 from ..models import EngagementState, WorkloadModel
+from .targets import TARGETS
 
 __all__ = ["DecisionState", "Decision", "Policy"]
 
@@ -110,6 +111,13 @@ class Policy(ABC):
 
     #: Name used in logs and tables; set by the registry factory.
     name: str = "policy"
+
+    #: The user's targets (``"g_des"``, ``"tau_w"``) this policy's decisions depend on; every
+    #: target unless a policy says otherwise. A policy that leaves one out promises to decide
+    #: the same whatever its value: the session hands it an
+    #: :class:`~empc_core.control.targets.UnreadTarget` there (any use raises), and a study
+    #: simulates its runs once for all values of that target (docs/plugin-api.md).
+    targets_read: frozenset[str] = TARGETS
 
     def reset(self, seed: int | None = None) -> None:
         """Called at the start of each run."""

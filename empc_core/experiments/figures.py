@@ -32,7 +32,7 @@ def _col(header, name):
 def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title=""):
     facets = sorted({r[_col(header, facet)] for r in rows}) if facet else [None]
     fig, axes = plt.subplots(len(metrics), len(facets), figsize=(3.6 * len(facets), 2.6 * len(metrics)),
-                             squeeze=False, sharex=True)
+                             squeeze=False, sharex=True, sharey=True)
     names = list(dict.fromkeys(r[_col(header, series)] for r in rows))
     for j, f in enumerate(facets):
         sub = [r for r in rows if facet is None or r[_col(header, facet)] == f]
