@@ -112,3 +112,41 @@ def test_states_that_differ_in_what_the_problem_reads_are_not_confused(solves, w
     # the explanation replays the remembered sequence: a confused key would show here
     assert [cached.decide(s).explanation["planned"] for s in (one, two)] == fresh
     assert len(solves) == 4
+
+
+def test_steps_of_different_skills_that_allow_the_same_queries_share_a_solution(solves):
+    """The skills enter the problem only through each step's feasible actions (docs/model.md):
+    when the same query assists both skills, "a" and "b" allow the same actions and the two
+    states make one problem (as in the paper's study, where the drawing assists every skill)."""
+    both = QuerySet([QueryType("chat", 1.0, 1.0, 0.5), QueryType("show", 2.0, 2.0, 1.0, frozenset({"a", "b"}), "points")])
+    p = policy()
+    one = state(tau_r=2, skills=["a"] * 6, queries=both)
+    two = state(tau_r=2, skills=["a", "b", "a", "b", "b", "a"], queries=both)
+    assert p.problem(one)[0].allowed.tolist() == p.problem(two)[0].allowed.tolist()
+    assert names([p.decide(one), p.decide(two)]) == names([policy(cache_size=0).decide(s) for s in (one, two)])
+    assert len(solves) == 3  # the two uncached decisions, and one solve for both cached ones
+
+
+@pytest.mark.parametrize("retries", [0, 2])
+def test_a_forced_first_step_of_another_skill_is_another_problem(solves, retries):
+    """At the first step the skill matters when the step is forced (only its assistive query is
+    allowed), with or without retries left at the later steps."""
+    one = state(tau_r=retries, attempt=retries, confidence=0.0, skills=["a"] * 6, explain=True)
+    two = state(tau_r=retries, attempt=retries, confidence=0.0, skills=["b"] + ["a"] * 5, explain=True)
+    cached = policy()
+    planned = [cached.decide(s).explanation["planned"] for s in (one, two)]
+    assert planned[0][0] == "show" and planned[1][0] == "tell"
+    assert len(solves) == 2
+    # and the later steps' rows remembered for one window of skills are not those of another
+    three = state(tau_r=retries, skills=["a", "b", "b", "b", "b", "b"], explain=True)
+    assert cached.decide(three).explanation["planned"] == policy(cache_size=0).decide(three).explanation["planned"]
+
+
+def test_the_remembered_rows_are_the_rows_of_the_window_of_skills():
+    p = policy()
+    for skills in (["a"] * 6, ["a", "b", "b", "a", "b", "a"], ["b", "a", "b", "a", "a", "b"], ["a"] * 6):
+        for t in (1, 2):
+            s = state(tau_r=2, skills=skills, t=t)
+            p._of_queries(s)
+            length = min(5, 6 - t + 1)
+            assert list(p._allowed_rows(s, length)) == p._rows_by_step(s, length), (skills, t)

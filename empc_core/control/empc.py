@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from collections import OrderedDict
+from collections.abc import Sequence
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -48,6 +49,21 @@ _PREFIXES: dict[tuple, int] = {}
 _PREFIX_NUMBERS = itertools.count()
 
 
+#: The feasible-action rows of a query set under the options (``_prefix`` number -> ({(skill,
+#: forced): row}, {later skills: rows})): the same for every instance with that number, so the
+#: study's conditions share them.
+_ROW_TABLES: dict[int, tuple[dict, dict]] = {}
+
+
+def _row_tables(number: int) -> tuple[dict, dict]:
+    tables = _ROW_TABLES.get(number)
+    if tables is None:
+        if len(_ROW_TABLES) >= 4096:
+            _ROW_TABLES.clear()
+        tables = _ROW_TABLES[number] = ({}, {})
+    return tables
+
+
 def _prefix(content: tuple) -> int:
     number = _PREFIXES.get(content)
     if number is None:
@@ -73,6 +89,7 @@ class EMPC(Policy):
         self._queries_key = -1
         self._arrays: tuple[np.ndarray, np.ndarray] | None = None
         self._rows: dict[tuple[str, bool], tuple[bool, ...]] = {}
+        self._later_rows: dict[tuple[str, ...], tuple[tuple[bool, ...], ...]] = {}
 
     @property
     def targets_read(self) -> frozenset[str]:
@@ -102,7 +119,7 @@ class EMPC(Policy):
         content = (self._signature, tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists) for q in queries))
         self._queries_key = _prefix(content)
         self._arrays = None
-        self._rows = {}
+        self._rows, self._later_rows = _row_tables(self._queries_key)
         self._for_queries = queries
 
     def expected_retry_loads(self, state: DecisionState, allowed: np.ndarray) -> np.ndarray | None:
@@ -141,17 +158,31 @@ class EMPC(Policy):
             out[l] = p * q.vector
         return out
 
-    def _allowed_rows(self, state: DecisionState, length: int) -> list[tuple[bool, ...]]:
+    def _allowed_rows(self, state: DecisionState, length: int) -> Sequence[tuple[bool, ...]]:
         """The feasible actions of each of the ``length`` prediction steps (eq. 6 per step: a
         forced step allows only its skill's task-assistive queries), one row of
         :meth:`actions` each; remembered per (skill, forced). ``_of_queries`` must have run."""
         t, tau_c = state.t, state.tau_c
-        if state.tau_r != 0:  # retries left at every later step: none of them is forced (fast path)
-            rows_get, skills = self._rows.get, state.skills
-            rows = [rows_get((skills[t - 1], state.confidence <= tau_c and state.attempt >= state.tau_r)),
-                    *[rows_get((skill, False)) for skill in skills[t: t - 1 + length]]]
-            if None not in rows:
-                return rows
+        window = None
+        if state.tau_r != 0:
+            # retries left at every later step: none of them is forced, so the rows after the
+            # first are a function of the skills that follow (remembered by them)
+            skills = state.skills
+            window = tuple(skills[t: t - 1 + length])
+            first = self._rows.get((skills[t - 1], state.confidence <= tau_c and state.attempt >= state.tau_r))
+            rest = self._later_rows.get(window)
+            if first is not None and rest is not None:
+                return (first, *rest)
+        rows = self._rows_by_step(state, length)
+        if window is not None:
+            if len(self._later_rows) >= 4096:
+                self._later_rows.clear()
+            self._later_rows[window] = tuple(rows[1:])
+        return rows
+
+    def _rows_by_step(self, state: DecisionState, length: int) -> list[tuple[bool, ...]]:
+        """:meth:`_allowed_rows` step by step."""
+        t, tau_c = state.t, state.tau_c
         actions = self._actions
         predicted = state.predicted_confidence
         retries_left = state.tau_r != 0
@@ -225,7 +256,6 @@ class EMPC(Policy):
         workload = state.workload
         kernel = getattr(workload, "_kernel_bytes", None)
         engagement = state.engagement
-        confidence, tau_c, tau_r = state.confidence, state.tau_c, state.tau_r
         if not o.retries_in_prediction:
             # the skills and predicted confidences enter the problem only through the feasible
             # actions of each step (their rows): steps of different skills with the same rows

@@ -31,6 +31,8 @@ def targets_read(policy: Any) -> frozenset[str]:
         PluginContractError: ``targets_read`` is not a set of names from :data:`TARGETS`.
     """
     reads = getattr(policy, "targets_read", TARGETS)
+    if type(reads) is frozenset and reads <= TARGETS:  # the common case, checked at every run's start
+        return reads
     name = getattr(policy, "name", type(policy).__name__)
     if isinstance(reads, str) or not isinstance(reads, Iterable):
         raise PluginContractError(f"policy {name!r}: targets_read must be a set of target names from "

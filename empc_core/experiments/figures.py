@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from ..atomic import write_bytes_atomic  # noqa: E402
 
@@ -19,21 +20,40 @@ _LABEL = {"engagement_acc": "Engagement Acc.", "workload_compliance": "Workload 
 
 
 def _save(fig, path: Path) -> None:
+    # (every figure lays itself out, its legend inside it: no "tight" bounding box, which costs a
+    # third draw of every figure)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
     write_bytes_atomic(path, buf.getvalue())
+
+
+def _reciprocal(value: float) -> str:
+    """``1/240`` for 0.0041666…, else the value with three significant digits."""
+    n = 1.0 / value if value else 0.0
+    return f"1/{round(n)}" if n >= 2 and abs(n - round(n)) < 1e-6 * n else f"{value:.3g}"
 
 
 def _col(header, name):
     return header.index(name)
 
 
+def _legend_below(fig, handles, labels, ncol: int, title: str | None = None, rect_top: float = 1.0) -> None:
+    """The legend in a band at the foot of ``fig``, and the axes laid out above it."""
+    rows = -(-len(labels) // ncol) + (1 if title else 0)
+    band = (0.15 + 0.22 * rows) / fig.get_figheight()  # inches of legend, as a fraction of the height
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=title, bbox_to_anchor=(0.5, 0.0),
+               frameon=True)
+    fig.tight_layout(rect=(0.0, band, 1.0, rect_top))
+
+
 def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title=""):
     facets = sorted({r[_col(header, facet)] for r in rows}) if facet else [None]
-    fig, axes = plt.subplots(len(metrics), len(facets), figsize=(3.6 * len(facets), 2.6 * len(metrics)),
-                             squeeze=False, sharex=True, sharey=True)
     names = list(dict.fromkeys(r[_col(header, series)] for r in rows))
+    ncol = min(5, len(names))
+    width = max(3.6 * len(facets), 1.45 * ncol + 0.3)  # wide enough for the legend's columns
+    fig, axes = plt.subplots(len(metrics), len(facets), figsize=(width, 2.6 * len(metrics)),
+                             squeeze=False, sharex=True, sharey=True)
     for j, f in enumerate(facets):
         sub = [r for r in rows if facet is None or r[_col(header, facet)] == f]
         for i, m in enumerate(metrics):
@@ -41,8 +61,11 @@ def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title="
             for s in names:
                 pts = sorted((r[_col(header, x)], r[_col(header, m + "_mean")]) for r in sub if r[_col(header, series)] == s)
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=3, label=str(s))
-            if xlog:
+            if xlog:  # ticks at the swept values, as 1/n when they are (λ_g = 1/240 .. 1/15)
                 ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
+                values = sorted({r[_col(header, x)] for r in sub})
+                ax.set_xticks(values, [_reciprocal(v) for v in values], fontsize=8)
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
             if j == 0:
@@ -52,11 +75,9 @@ def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title="
             if i == len(metrics) - 1:
                 ax.set_xlabel(x)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(5, len(names)), fontsize=8,
-               bbox_to_anchor=(0.5, -0.06 if len(names) > 5 else -0.03), title=None if series == "method" else series)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    _legend_below(fig, handles, labels, ncol, None if series == "method" else series)
     return fig
 
 
@@ -77,6 +98,7 @@ def _bars(header, rows, ref, alpha, title):
     ax.set_ylabel("Satisfaction")
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title + f"  (* p < {alpha} vs {ref}, Mann-Whitney U)", fontsize=9)
+    fig.tight_layout()
     return fig
 
 
@@ -99,8 +121,7 @@ def _table1(cfg, header, rows):
         ax.set_title(_LABEL[m] + " (black: the paper)")
         ax.set_ylim(0, 1.05)
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, -0.08))
-    fig.tight_layout()
+    _legend_below(fig, handles, labels, 5)
     return fig
 
 

@@ -57,6 +57,10 @@ class WorkloadModel:
         return self.bias + np.einsum("...jk,jk->...", h[..., :n, :], self.kernel[:n])
 
 
+#: Read-only history arrays by (horizon, per-step sums): runs meet the same histories again.
+_HISTORIES: dict[tuple, np.ndarray] = {}
+
+
 class WorkloadTracker:
     """The interaction history of one run: per-step summed actions, newest first."""
 
@@ -79,11 +83,19 @@ class WorkloadTracker:
         self._history = None
 
     def history(self) -> np.ndarray:
-        """Shape (H, 2), newest (current step) first, zero-padded; read-only."""
+        """Shape (H, 2), newest (current step) first, zero-padded; read-only (and so shared by
+        trackers of the process with the same history and horizon)."""
         if self._history is None:
-            out = np.zeros((self.model.horizon, 2))
-            out[: len(self._steps)] = list(self._steps)
-            out.setflags(write=False)
+            steps = tuple(self._steps)
+            key = (self.model.horizon, steps)
+            out = _HISTORIES.get(key)
+            if out is None:
+                out = np.zeros((self.model.horizon, 2))
+                out[: len(steps)] = steps
+                out.setflags(write=False)
+                if len(_HISTORIES) >= 1 << 15:
+                    _HISTORIES.clear()
+                _HISTORIES[key] = out
             self._history = out
         return self._history
 

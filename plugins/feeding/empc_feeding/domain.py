@@ -194,13 +194,17 @@ class FeedingDomain(Domain):
         self.steps = context.steps
         self.skills, self.queries = feeding_library(options)
         self.confidence_model = NoisyBinaryConfidence(options.confidence.tpr, options.confidence.fpr)
+        self._menu_of: object = None
+        self._menu: tuple = ()
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         foods = self.options.foods
         picks = tuple(rng.integers(len(foods), size=self.steps).tolist())
         # a plan is a function of the foods, the skills and the picks: the study's conditions,
         # which draw the same picks for the same seed, share one (read-only, like every plan)
-        key = (tuple((f.name, f.skill, f.shape) for f in foods), self.skills.names, picks)
+        if self._menu_of is not foods:  # (the foods' part of the key, once per list of foods)
+            self._menu_of, self._menu = foods, (tuple((f.name, f.skill, f.shape) for f in foods), self.skills.names)
+        key = (*self._menu, picks)
         plan = _PLANS.get(key)
         if plan is None:
             steps = [
