@@ -21,10 +21,13 @@ __all__ = ["DaskExecutor", "in_worker", "QUIET_WORKERS"]
 #: Dask settings of the local cluster's workers. A worker's own threads take the GIL from the
 #: rollouts each time they wake: the statistical profiler samples every stack every 10 ms and the
 #: event-loop tick runs every 20 ms, for a dashboard nobody watches here; the system monitor
-#: every 0.5 s. With these, Dask's worker spends about as much CPU per rollout as a process
-#: worker (benchmarks/bench_executors.py); docs/sweeps.md gives them for a cluster of your own.
+#: every 0.5 s; the memory monitor every 0.1 s (at 1 s it still enforces the spill and pause
+#: limits, once a second). With these, a Dask worker is within a few per cent of a process
+#: worker per rollout (benchmarks/bench_executors.py, docs/results.md); docs/sweeps.md gives
+#: them for a cluster of your own.
 QUIET_WORKERS = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
-                 "distributed.admin.system-monitor.interval": "5s"}
+                 "distributed.admin.system-monitor.interval": "5s",
+                 "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def _distributed():
