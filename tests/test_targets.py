@@ -163,6 +163,10 @@ USES = {
     "np.maximum": lambda u: np.maximum(0.0, u),
     "np.asarray": lambda u: np.asarray(u, dtype=float),
     "max()": lambda u: max(0.2, u),
+    "divmod": lambda u: divmod(u, 1),
+    "bitwise or": lambda u: u | 1,
+    "iteration": list,
+    "an attribute": lambda u: u.real,
 }
 
 

@@ -57,6 +57,11 @@ class UnreadTarget:
     def __init__(self, target: str, policy: str, reads: frozenset[str]):
         self.target, self.policy, self.reads = target, policy, reads
 
+    def __getattr__(self, name: str) -> NoReturn:  # (only for names the object does not have)
+        if name.startswith("__"):  # protocols probed by copy, pickle, inspect: not a use
+            raise AttributeError(name)
+        self._refuse()
+
     def __repr__(self) -> str:
         return f"<{self.target}: not read by policy {self.policy!r}>"
 
@@ -70,7 +75,10 @@ class UnreadTarget:
     __floor__ = __ceil__ = __round__ = __trunc__ = _refuse
     __add__ = __radd__ = __sub__ = __rsub__ = __mul__ = __rmul__ = _refuse
     __truediv__ = __rtruediv__ = __floordiv__ = __rfloordiv__ = __mod__ = __rmod__ = _refuse
-    __pow__ = __rpow__ = __neg__ = __pos__ = __abs__ = _refuse
+    __pow__ = __rpow__ = __neg__ = __pos__ = __abs__ = __divmod__ = __rdivmod__ = _refuse
+    __and__ = __rand__ = __or__ = __ror__ = __xor__ = __rxor__ = __invert__ = _refuse
+    __lshift__ = __rlshift__ = __rshift__ = __rrshift__ = _refuse
+    __iter__ = __len__ = __getitem__ = __contains__ = _refuse
     __lt__ = __le__ = __gt__ = __ge__ = __eq__ = __ne__ = __hash__ = _refuse
     __str__ = __format__ = _refuse
     __array__ = __array_ufunc__ = __array_function__ = _refuse

@@ -8,7 +8,7 @@ session only records them. Runs whose configs differ in such a target alone ther
 same steps, attempts, answers, engagement and workload; only their metrics, which compare the
 run with the targets, differ. This module keeps a run's per-step arrays, keyed by its config
 without those targets and its seed, so that a worker simulates it once and computes the metrics
-for each condition that shares it (the paper study: 1,440 conditions, 780 distinct runs).
+for each condition that shares it (the paper study: 1,440 distinct conditions, 660 distinct runs).
 
 The memory is per process and bounded; sharing changes no number (the metrics are computed by
 the same function from the same arrays as the session computes them), only how often a run is
