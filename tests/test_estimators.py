@@ -164,9 +164,8 @@ def test_the_default_estimator_and_the_registered_open_loop_give_the_same_run():
     one = build_session(parse_run_config(base)).run(seed=4)
     two = build_session(parse_run_config({**base, "estimator": {"name": "open_loop"}})).run(seed=4)
     assert [s.__dict__ for s in one.steps] == [s.__dict__ for s in two.steps]
-    from empc_core.session import Session, TaskSettings, UserProfile  # the legacy estimator argument
     s = build_session(parse_run_config(base))
-    s._estimator = None
+    s._estimator = None  # the legacy engagement_estimator argument
     assert [r.__dict__ for r in s.run(seed=4).steps] == [r.__dict__ for r in one.steps]
 
 

@@ -36,17 +36,6 @@ def blas_environment(_: int) -> dict[str, str | None]:
     return {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    """A Dask LocalCluster of 2 single-threaded worker processes on 127.0.0.1."""
-    distributed = pytest.importorskip("distributed")
-    import logging
-
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as local:
-        yield local.scheduler_address
-
-
 def test_the_built_in_executors_are_a_registered_kind():
     reg = get_registry()
     assert {"serial", "process", "dask"} <= set(reg.names("executor"))

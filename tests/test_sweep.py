@@ -55,14 +55,6 @@ def shard_files(out: Path) -> dict[str, tuple[int, int]]:
             if p.name != RUN_FILE}
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as local:
-        yield local.scheduler_address
-
-
 # ---------------------------------------------------------------- points and validation
 
 

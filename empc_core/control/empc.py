@@ -162,14 +162,14 @@ class EMPC(Policy):
         """The feasible actions of each of the ``length`` prediction steps (eq. 6 per step: a
         forced step allows only its skill's task-assistive queries), one row of
         :meth:`actions` each; remembered per (skill, forced). ``_of_queries`` must have run."""
-        t, tau_c = state.t, state.tau_c
+        t = state.t
         window = None
         if state.tau_r != 0:
             # retries left at every later step: none of them is forced, so the rows after the
             # first are a function of the skills that follow (remembered by them)
             skills = state.skills
             window = tuple(skills[t: t - 1 + length])
-            first = self._rows.get((skills[t - 1], state.confidence <= tau_c and state.attempt >= state.tau_r))
+            first = self._rows.get((skills[t - 1], state.forced))
             rest = self._later_rows.get(window)
             if first is not None and rest is not None:
                 return (first, *rest)
@@ -190,8 +190,7 @@ class EMPC(Policy):
         for l in range(length):
             skill = state.skills[t - 1 + l]
             if l == 0:
-                c = state.confidence
-                forced = c <= tau_c and state.attempt >= state.tau_r
+                c, forced = state.confidence, state.forced
             else:
                 c = predicted[l - 1] if l - 1 < len(predicted) else None
                 forced = c is not None and c <= tau_c and not retries_left
@@ -245,10 +244,7 @@ class EMPC(Policy):
         return problem, list(actions)
 
     def _key(self, state: DecisionState) -> tuple:
-        """Everything :meth:`problem` reads, so equal keys mean equal problems.
-
-        (Read from the state's fields directly, ``forced`` included, and with the options looked
-        up once: the key is computed at every decision, ~10⁵ times in the paper study.)"""
+        """Everything :meth:`problem` reads, so equal keys mean equal problems."""
         o = self.options
         t = state.t
         length = min(o.horizon, state.T - t + 1)
@@ -256,25 +252,18 @@ class EMPC(Policy):
         workload = state.workload
         kernel = getattr(workload, "_kernel_bytes", None)
         engagement = state.engagement
+        problem = (engagement.g_tk, t - engagement.t_k, state.step_decay, state.history.tobytes(),
+                   workload.kernel.tobytes() if kernel is None else kernel, workload.bias, *self._targets(state))
         if not o.retries_in_prediction:
             # the skills and predicted confidences enter the problem only through the feasible
             # actions of each step (their rows): steps of different skills with the same rows
             # make the same problem
-            return (
-                self._queries_key, tuple(self._allowed_rows(state, length)), engagement.g_tk, t - engagement.t_k,
-                state.step_decay, state.history.tobytes(), workload.kernel.tobytes() if kernel is None else kernel,
-                workload.bias, state.g_des if o.engagement_cost else 0.0, state.tau_w if o.workload_cost else 0.0,
-            )
-        confidence, tau_c, tau_r = state.confidence, state.tau_c, state.tau_r
+            return self._queries_key, tuple(self._allowed_rows(state, length)), *problem
+        window = state.skills[t - 1: t - 1 + length]
         return (
-            self._queries_key,
-            tuple(state.skills[t - 1 : t - 1 + length]),
-            tuple(state.predicted_confidence[: length - 1]),
-            confidence <= tau_c and state.attempt >= tau_r, tau_c, tau_r, engagement.g_tk, t - engagement.t_k,
-            state.step_decay, state.history.tobytes(), workload.kernel.tobytes() if kernel is None else kernel,
-            workload.bias, state.g_des if o.engagement_cost else 0.0, state.tau_w if o.workload_cost else 0.0,
-            state.attempt, confidence,
-            tuple(sorted((s, c) for s, c in state.retry_counts.items() if s in state.skills[t - 1: t - 1 + length])),
+            self._queries_key, tuple(window), tuple(state.predicted_confidence[: length - 1]),
+            state.forced, state.tau_c, state.tau_r, *problem, state.attempt, state.confidence,
+            tuple(sorted((s, c) for s, c in state.retry_counts.items() if s in window)),
         )
 
     def decide(self, state: DecisionState) -> Decision:
@@ -291,8 +280,7 @@ class EMPC(Policy):
                 if len(_SOLUTIONS) > self.options.cache_size:
                     _SOLUTIONS.popitem(last=False)
         if not state.explain:  # (the key or the problem has read this state's query set)
-            return Decision(self._actions[sequence[0]], forced=state.confidence <= state.tau_c
-                            and state.attempt >= state.tau_r)
+            return Decision(self._actions[sequence[0]], forced=state.forced)
         if problem is None:
             problem, actions = self.problem(state)
         return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))

@@ -38,13 +38,13 @@ def _col(header, name):
     return header.index(name)
 
 
-def _legend_below(fig, handles, labels, ncol: int, title: str | None = None, rect_top: float = 1.0) -> None:
+def _legend_below(fig, handles, labels, ncol: int, title: str | None = None) -> None:
     """The legend in a band at the foot of ``fig``, and the axes laid out above it."""
     rows = -(-len(labels) // ncol) + (1 if title else 0)
     band = (0.15 + 0.22 * rows) / fig.get_figheight()  # inches of legend, as a fraction of the height
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=title, bbox_to_anchor=(0.5, 0.0),
                frameon=True)
-    fig.tight_layout(rect=(0.0, band, 1.0, rect_top))
+    fig.tight_layout(rect=(0.0, band, 1.0, 1.0))
 
 
 def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title=""):

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..experiments.metrics import METRIC_NAMES
-from .trajectories import metrics_row, shared_key, trajectory_of
+from .trajectories import metrics_row, shared_key, step_counts, trajectory_of
 from .units import Shard
 
 __all__ = ["ROLLOUT_COLUMNS", "run_shard"]
@@ -50,10 +50,7 @@ def run_shard(shard: Shard) -> list[np.ndarray]:
         for i, seed in enumerate(range(unit.start, unit.stop)):
             if shared is None:
                 result = lazy.get().run(seed)
-                m, steps = result.metrics, result.steps
-                rows[i] = (*(getattr(m, name) for name in METRIC_NAMES), len(steps),
-                           sum(s.attempts for s in steps), sum(len(s.queries) for s in steps),
-                           sum(s.success for s in steps))
+                rows[i] = (*(getattr(result.metrics, name) for name in METRIC_NAMES), *step_counts(result.steps))
                 continue
             key, unread = shared
             traj = trajectory_of(key, seed, lazy.steps)

@@ -22,18 +22,24 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..control.targets import TARGETS, targets_read
 from ..experiments.metrics import compute_metrics
 from .units import canonical_json
 
-__all__ = ["Trajectory", "shared_key", "trajectory_of", "metrics_row", "forget"]
+__all__ = ["Trajectory", "step_counts", "shared_key", "trajectory_of", "metrics_row", "forget"]
 
 #: Runs remembered per process (about 1 kB each with T = 10); emptied when it reaches this size.
 _SIZE = 1 << 16
 _RUNS: dict[tuple[str, int], "Trajectory"] = {}
 #: What each policy section reads, and whether each responder section follows its session, by
-#: their canonical JSON.
-_READS: dict[str, frozenset[str]] = {}
-_BINDS: dict[str, bool] = {}
+#: (kind, canonical JSON of the section).
+_PROBED: dict[tuple[str, str], Any] = {}
+
+
+def step_counts(steps: list) -> tuple[int, int, int, int]:
+    """``(steps, attempts, queries answered, steps succeeded)`` of a run's step records."""
+    return (len(steps), sum(s.attempts for s in steps), sum(len(s.queries) for s in steps),
+            sum(s.success for s in steps))
 
 
 @dataclass(frozen=True)
@@ -59,42 +65,29 @@ class Trajectory:
             success=np.array([s.success for s in steps]),
             g_des=np.array([s.g_des for s in steps]),
             tau_w=np.array([s.tau_w for s in steps]),
-            counts=(len(steps), sum(s.attempts for s in steps), sum(len(s.queries) for s in steps),
-                    sum(s.success for s in steps)),
+            counts=step_counts(steps),
         )
 
 
-def _reads(policy: dict[str, Any]) -> frozenset[str]:
-    """The targets the policy section ``{"name", "options"}`` reads (its policy built once)."""
-    key = canonical_json(policy)
-    reads = _READS.get(key)
-    if reads is None:
-        from ..control.targets import targets_read
+def _probe(kind: str, section: dict[str, Any], read: Callable[[Any], Any]) -> Any:
+    """``read`` of the component the run-config section ``{"name", "options"}`` of ``kind``
+    builds (``"policy"``, ``"responder"``), built once per process and section."""
+    key = (kind, canonical_json(section))
+    if key not in _PROBED:
         from ..plugins import get_registry
         from ..runner import build_component
 
-        built = build_component(get_registry(), "policy", "policy", policy["name"], policy.get("options") or {},
-                                "shard")
-        reads = _READS[key] = targets_read(built)
-    return reads
-
-
-def _follows_session(responder: dict[str, Any]) -> bool:
-    """Whether the responder section ``{"name", "options"}`` builds a responder that binds to its
-    session (``bind``: the tablet), which could read the targets there."""
-    key = canonical_json(responder)
-    binds = _BINDS.get(key)
-    if binds is None:
-        from ..plugins import get_registry
-        from ..runner import build_component
-
-        built = build_component(get_registry(), "responder", "responder", responder["name"],
-                                responder.get("options") or {}, "shard")
-        binds = _BINDS[key] = getattr(built, "bind", None) is not None
-        close = getattr(built, "close", None)
+        built = build_component(get_registry(), kind, kind, section["name"], section.get("options") or {}, "shard")
+        _PROBED[key] = read(built)
+        close = getattr(built, "close", None)  # (a probe: nothing of it is used again)
         if close is not None:
             close()
-    return binds
+    return _PROBED[key]
+
+
+def _follows_session(responder: Any) -> bool:
+    """A responder that binds to its session (``bind``: the tablet) could read the targets there."""
+    return getattr(responder, "bind", None) is not None
 
 
 def shared_key(run: dict[str, Any]) -> tuple[str, frozenset[str]] | None:
@@ -105,9 +98,9 @@ def shared_key(run: dict[str, Any]) -> tuple[str, frozenset[str]] | None:
     then varies by step).
 
     ``run`` is a resolved run config (merged over the defaults and validated, as JSON)."""
-    if run.get("observers") or _follows_session(run["responder"]):
+    if run.get("observers") or _probe("responder", run["responder"], _follows_session):
         return None
-    unread = {"g_des", "tau_w"} - _reads(run["policy"])
+    unread = set(TARGETS - _probe("policy", run["policy"], targets_read))
     if run["user"].get("g_des_schedule"):
         unread.discard("g_des")
     if not unread:
@@ -142,5 +135,4 @@ def metrics_row(traj: Trajectory, names: tuple[str, ...], g_des: float | None = 
 def forget() -> None:
     """Empty this process's memory of runs (tests)."""
     _RUNS.clear()
-    _READS.clear()
-    _BINDS.clear()
+    _PROBED.clear()
