@@ -9,8 +9,13 @@ motion (:meth:`~empc_core.domain.Domain.execute`) — and waits there until some
 deliberately calls :meth:`~RunControl.resume`. Every press is logged by the session, in its
 own thread and in order, at the checkpoint that follows it: a ``stop`` and a ``continue`` event
 with who pressed (``source``), the wall-clock time of the press (``at``, seconds since the
-epoch) and where the run was held (``before``), so a Stop pressed and withdrawn while a
+epoch), why when the stopper said so (``reason``, e.g. a watchdog's "the tablet's link was
+lost") and where the run was held (``before``), so a Stop pressed and withdrawn while a
 question was open is logged too.
+
+Sources used by the framework: ``"tablet"`` (the participant), ``"monitor"`` (the operator),
+``"watchdog"`` (nobody could press Stop: no tablet connected, or its link was lost; see
+:mod:`empc_core.safety`) and ``"robot"`` (a driver's fault or e-stop).
 
 A run nobody stops pays one attribute read per checkpoint.
 """
@@ -38,11 +43,13 @@ class RunControl:
 
     Attributes:
         stopped_by: who stopped the run while it is stopped, else None.
+        reason: why, in words, while it is stopped (``""`` when the stopper gave none).
     """
 
     def __init__(self) -> None:
         self._cond = threading.Condition()
         self.stopped_by: str | None = None
+        self.reason = ""
         self._stopped_at = 0.0
         self._presses: list[dict[str, Any]] = []
         self._closed = False
@@ -57,13 +64,15 @@ class RunControl:
         with self._cond:
             self._listeners.append(listener)
 
-    def stop(self, source: str) -> bool:
-        """Hold the run before its next decision or motion; False when it was already stopped."""
+    def stop(self, source: str, reason: str = "") -> bool:
+        """Hold the run before its next decision or motion; False when it was already stopped.
+        ``reason`` (words) is logged with the stop and shown to the person and the operator."""
         with self._cond:
             if self.stopped_by is not None or self._closed:
                 return False
-            self.stopped_by, self._stopped_at = source, time.monotonic()
-            self._presses.append({"event": "stop", "source": source, "at": round(time.time(), 3)})
+            self.stopped_by, self.reason, self._stopped_at = source, reason, time.monotonic()
+            self._presses.append({"event": "stop", "source": source, "at": round(time.time(), 3),
+                                  **({"reason": reason} if reason else {})})
             listeners = list(self._listeners)
         self._tell(listeners, "stop", source)
         return True
@@ -73,7 +82,7 @@ class RunControl:
         with self._cond:
             if self.stopped_by is None:
                 return False
-            self.stopped_by = None
+            self.stopped_by, self.reason = None, ""
             self._presses.append({"event": "continue", "source": source, "at": round(time.time(), 3),
                                   "held_s": round(time.monotonic() - self._stopped_at, 3)})
             self._cond.notify_all()
