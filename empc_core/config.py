@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .defaults import deep_merge, load_defaults
 from .errors import ConfigError
+from .safety import SafetyConfig
 from .safe_yaml import load_yaml_file
 
 __all__ = [
@@ -131,6 +132,8 @@ class RunConfig(_Strict):
     workload: WorkloadConfig
     user: UserConfig
     seed: int = Field(ge=0)
+    safety: SafetyConfig = Field(default_factory=SafetyConfig,
+                                 description="the safety watchdog: docs/ui.md, Safety")
 
     @model_validator(mode="after")
     def _schedule_within_the_task(self) -> "RunConfig":

@@ -29,13 +29,17 @@ from typing import Any, Callable
 
 from .errors import RunStopped
 
-__all__ = ["RunControl", "StopListener"]
+__all__ = ["RunControl", "StopListener", "ResumeGuard"]
 
 log = logging.getLogger(__name__)
 
 StopListener = Callable[[str, str], None]
 """``listener(kind, source)`` with ``kind`` ``"stop"`` or ``"continue"`` and ``source`` who
 pressed it (``"tablet"``, ``"monitor"``, ...)."""
+
+ResumeGuard = Callable[[str], "str | None"]
+"""``guard(source)``: why a Continue from ``source`` must be refused now (words), or None to
+allow it; e.g. the safety watchdog refuses while no stop device is connected."""
 
 
 class RunControl:
@@ -44,6 +48,7 @@ class RunControl:
     Attributes:
         stopped_by: who stopped the run while it is stopped, else None.
         reason: why, in words, while it is stopped (``""`` when the stopper gave none).
+        refused: why the last Continue was refused by a guard (``""`` when it was not).
     """
 
     def __init__(self) -> None:
@@ -54,6 +59,8 @@ class RunControl:
         self._presses: list[dict[str, Any]] = []
         self._closed = False
         self._listeners: list[StopListener] = []
+        self._guards: list[ResumeGuard] = []
+        self.refused = ""
 
     @property
     def stopped(self) -> bool:
@@ -63,6 +70,11 @@ class RunControl:
         """Call ``listener(kind, source)`` at every stop and continue, from the caller's thread."""
         with self._cond:
             self._listeners.append(listener)
+
+    def add_guard(self, guard: ResumeGuard) -> None:
+        """Consult ``guard`` at every Continue (see :data:`ResumeGuard`)."""
+        with self._cond:
+            self._guards.append(guard)
 
     def stop(self, source: str, reason: str = "") -> bool:
         """Hold the run before its next decision or motion; False when it was already stopped.
@@ -78,10 +90,18 @@ class RunControl:
         return True
 
     def resume(self, source: str) -> bool:
-        """Let a stopped run go on; False when it was not stopped."""
+        """Let a stopped run go on; False when it was not stopped or a guard refused (then
+        :attr:`refused` says why, in words)."""
         with self._cond:
             if self.stopped_by is None:
+                self.refused = ""
                 return False
+            for guard in self._guards:
+                why = guard(source)
+                if why:
+                    self.refused = why
+                    return False
+            self.refused = ""
             self.stopped_by, self.reason = None, ""
             self._presses.append({"event": "continue", "source": source, "at": round(time.time(), 3),
                                   "held_s": round(time.monotonic() - self._stopped_at, 3)})

@@ -120,6 +120,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         if hasattr(observer, "robot_loader") and observer.robot_loader is None:
             observer.robot_loader = lambda name, _reg=reg: _reg.get("robot", name).factory()
     session.domain_label = label
+    session.require_stop_device = cfg.safety.require_stop_device
     bind = getattr(responder, "bind", None)
     if bind is not None:  # a responder that follows its session (the tablet: Stop, events)
         bind(session)

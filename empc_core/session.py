@@ -120,6 +120,9 @@ class Session:
         control: Stop / Continue of the run (:class:`~.run_control.RunControl`); the session
             holds at its checkpoints, before each decision and each motion, while stopped,
             and tells the domain at once (``Domain.on_stop`` / ``on_continue``).
+        require_stop_device: whether the run may move only while a stop device (the
+            participant's tablet) is connected, after the person pressed Start
+            (:mod:`empc_core.safety`; ``None``: when the responder is the tablet).
     """
 
     def __init__(
@@ -156,6 +159,9 @@ class Session:
         self._policy_stream = KeyedStream("policy")
         self.control = RunControl()
         self.control.add_listener(self._tell_domain)
+        # whether the run holds while nobody can press Stop (empc_core.safety); None: when the
+        # responder is the participant's tablet. Whoever serves the stop device watches it.
+        self.require_stop_device: bool | None = None
         self.domain_label = f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
 
     def _tell_domain(self, kind: str, source: str) -> None:

@@ -479,4 +479,4 @@ def test_the_tablet_is_registered_as_the_responder_named_tablet():
 
     entry = get_registry().get("responder", "tablet")
     assert entry.options_model is TabletOptions
-    assert TabletOptions().lock_ms == 600 and TabletOptions().host == "127.0.0.1"
+    assert TabletOptions().lock_ms == 1000 and TabletOptions().host == "127.0.0.1"

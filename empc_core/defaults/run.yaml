@@ -24,3 +24,5 @@ responder:
   name: simulated_user
 observers: []
 seed: 0
+safety:
+  require_stop_device: null   # null: hold the run while no tablet can press Stop when the tablet is the responder

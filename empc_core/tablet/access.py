@@ -9,15 +9,57 @@ QR code, or typed in), so only a device that was given it can answer or press St
 from __future__ import annotations
 
 import ipaddress
+import os
+import re
 import secrets
 import socket
-__all__ = ["new_token", "token_ok", "origin_ok", "is_loopback", "exposure_warning", "shown_host",
+from pathlib import Path
+__all__ = ["new_token", "load_or_make_token", "token_ok", "origin_ok", "is_loopback", "exposure_warning", "shown_host",
            "qr_matrix", "qr_text"]
 
 
 def new_token() -> str:
     """A fresh random token (22 URL-safe characters, 128 bits)."""
     return secrets.token_urlsafe(16)
+
+
+_TOKEN = re.compile(r"[A-Za-z0-9_-]{16,128}")
+
+
+def load_or_make_token(path: str | Path) -> str:
+    """The token kept in ``path``, or a new one written there (owner-only, ``0600``) when the
+    file is missing, so a page opened before a restart of the server still gets in.
+
+    Raises :class:`~empc_core.errors.ConfigError` naming the file when it cannot be read or
+    holds no token, or when others than its owner may read it."""
+    from ..errors import ConfigError
+
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        pass
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot make the tablet's token file: {exc.strerror}") from None
+    else:
+        token = new_token()
+        with os.fdopen(fd, "w", encoding="ascii") as f:
+            f.write(token + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        return token
+    try:
+        mode = path.stat().st_mode
+        text = path.read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read the tablet's token file: {exc}") from None
+    if mode & 0o077:
+        raise ConfigError(f"{path}: the tablet's token file may be read by others (mode {mode & 0o777:o}); "
+                          f"it must be owner-only: chmod 600 {path}")
+    if not _TOKEN.fullmatch(text):
+        raise ConfigError(f"{path}: not a tablet token (16 to 128 URL-safe characters); delete the file to make "
+                          "a new one (open pages then need the new address)")
+    return text
 
 
 def token_ok(given: str | None, token: str) -> bool:

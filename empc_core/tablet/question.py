@@ -86,7 +86,10 @@ class Question:
         number: 1, 2, … per tablet; the page sends it back with the answer, and an answer
             naming any other number is refused as stale.
         asked_at: ``time.monotonic()`` when it was opened [s].
-        deadline: ``time.monotonic()`` when it lapses, or None when it waits.
+        deadline: ``time.monotonic()`` when it lapses, or None when it waits (or while its
+            time limit is paused).
+        left_s: the time that was left when the run was stopped, while its limit is paused
+            (:meth:`pause`), else None [s].
         labelled: shown as engagement-only ("just for you").
         outcome: ``""`` while open, then ``"answered"``, ``"lapsed"`` or ``"cancelled"``.
         answered_by: the connection whose answer counted.
@@ -96,12 +99,23 @@ class Question:
     request: QueryRequest
     asked_at: float
     deadline: float | None = None
+    left_s: float | None = None
     labelled: bool = False
     answer: Answer | None = None
     outcome: str = ""
     answered_by: int | None = None
     closed: threading.Event = field(default_factory=threading.Event)
     _png: dict[str, bytes] = field(default_factory=dict)
+
+    def pause(self, now: float) -> None:
+        """The run stopped at ``now`` (``time.monotonic()``): the time limit stops counting."""
+        if self.deadline is not None:
+            self.left_s, self.deadline = max(0.0, self.deadline - now), None
+
+    def resume(self, now: float) -> None:
+        """The run goes on at ``now``: the limit counts again from the time that was left."""
+        if self.left_s is not None:
+            self.deadline, self.left_s = now + self.left_s, None
 
     @property
     def task_assistive(self) -> bool:
@@ -136,7 +150,7 @@ class Question:
             if isinstance(angle, dict):
                 low, high = float(angle.get("min", low)), float(angle.get("max", high))
             angle = {"min": low, "max": high}
-        remaining = None if self.deadline is None else max(0.0, self.deadline - time.monotonic())
+        remaining = self.left_s if self.deadline is None else max(0.0, self.deadline - time.monotonic())
         return {
             "number": self.number,
             "kind": request.query.answer_kind,
@@ -150,5 +164,6 @@ class Question:
             "angle": angle or None,
             "just_for_you": self.labelled,
             "remaining_s": None if remaining is None else round(remaining, 2),
+            "paused": self.left_s is not None,
             "lock_ms": lock_ms,
         }

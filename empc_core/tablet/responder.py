@@ -26,7 +26,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..errors import RunStopped
-from .access import exposure_warning, new_token, shown_host
+from ..safety import LINK_LOST_REASON, START_REASON, StopWatchdog
+from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
 from .question import Question, check_value, summarize
 from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words
@@ -51,8 +52,17 @@ class TabletOptions(BaseModel):
     on_timeout: Literal["wait", "proceed"] = Field(
         "wait", description="proceed: an engagement-only question lapses after timeout_s (task-assistive ones wait)")
     timeout_s: float = Field(60.0, gt=0, description="how long an engagement-only question waits with proceed [s]")
-    lock_ms: int = Field(600, ge=0, le=5000,
-                         description="a new question's answers stay locked this long after it appears [ms]")
+    lock_ms: int = Field(1000, ge=0, le=5000,
+                         description="a new question's answers stay locked this long after it appears and the finger "
+                                     "has lifted [ms]")
+    heartbeat_s: float = Field(0.5, ge=0.1, le=5.0,
+                               description="how often the page and the server tell each other they are there [s]")
+    link_timeout_s: float = Field(2.0, ge=0.5, le=30.0,
+                                  description="a link with no heartbeat for this long is lost: the page says so and "
+                                              "the safety watchdog holds the robot [s]")
+    token_file: str | None = Field(
+        None, description="keep the tablet's token in this file (owner-only; made when missing) so an open page "
+                          "reconnects after a restart")
     label_engagement_only: bool = Field(
         False, description="mark engagement-only questions: 'this one is just for you; it does not change what "
                            "the robot does'")
@@ -73,7 +83,14 @@ class TabletResponder:
 
     def __init__(self, options: TabletOptions | None = None):
         self.options = options or TabletOptions()
-        self.token = new_token()
+        if self.options.link_timeout_s <= self.options.heartbeat_s:
+            raise ValueError(f"tablet: link_timeout_s ({self.options.link_timeout_s} s) must be longer than "
+                             f"heartbeat_s ({self.options.heartbeat_s} s)")
+        self.token = load_or_make_token(self.options.token_file) if self.options.token_file else new_token()
+        self.watchdog = StopWatchdog()
+        self.lost_links = 0
+        self.instance = new_token()[:8]  # tells a reconnecting page that this is another server
+        self._hold_for_start = False
         self.server: "TabletServer | None" = None
         self.current: Question | None = None
         self.last: Question | None = None
@@ -136,7 +153,10 @@ class TabletResponder:
         self._listeners.append(listener)
 
     def bind(self, session: "Session") -> None:
-        """Follow ``session``: its events, its Stop / Continue, its ``g_des``. Idempotent."""
+        """Follow ``session``: its events, its Stop / Continue, its ``g_des``; and, when the
+        run relies on this tablet's Stop (``session.require_stop_device``, by default when the
+        tablet is its responder), hold it while nobody can press Stop (:mod:`empc_core.safety`).
+        Idempotent."""
         with self._lock:
             if self._session is session:
                 return
@@ -145,6 +165,14 @@ class TabletResponder:
             self._words = StatusWords(getattr(session.domain, "status_words", None))
             self._finished = False
         self.use_control(session.control)
+        required = getattr(session, "require_stop_device", None)
+        if required is None:
+            required = session.responder is self
+        if required:
+            self.watchdog.devices = self.connections
+            self.watchdog.watch(session.control)
+        else:
+            self.watchdog.unwatch()
         if self not in session.observers:
             session.observers.append(self)
         self._changed()
@@ -155,6 +183,7 @@ class TabletResponder:
             self._session = None
             self._finished = False
             self._status = ("starting", "Please wait")
+        self.watchdog.unwatch()
         self._changed()
 
     def use_control(self, control: "RunControl") -> None:
@@ -165,7 +194,19 @@ class TabletResponder:
             known = id(control) in self._controls
             self._controls.add(id(control))
         if not known:
-            control.add_listener(lambda kind, source: self._changed())
+            control.add_listener(lambda kind, source, _control=control: self._control_changed(_control, kind))
+        self._changed()
+
+    def _control_changed(self, control: "RunControl", kind: str) -> None:
+        """Stop or Continue on ``control``: an open question's time limit pauses while the run
+        is stopped and goes on with the time that was left."""
+        with self._lock:
+            question = self.current if control is self._control else None
+            if question is not None and not question.outcome:
+                if kind == "stop":
+                    question.pause(time.monotonic())
+                else:
+                    question.resume(time.monotonic())
         self._changed()
 
     def reset(self, seed: int) -> None:
@@ -190,9 +231,15 @@ class TabletResponder:
         if server is not None:
             server.stop()
 
-    def connections_changed(self, count: int) -> None:
+    def connections_changed(self, count: int, lost: bool = False) -> None:
+        """The server's live connections are now ``count``; ``lost``: one of them stopped
+        sending heartbeats (its link died without closing)."""
         with self._lock:
             self.connections = count
+            if lost:
+                self.lost_links += 1
+            where = f" (step {self._step[0]} of {self._step[1]})" if self._session is not None and self._step[1] else ""
+        self.watchdog.devices_changed(count, lost=lost, where=where)
         self._changed()
 
     def _changed(self) -> None:
@@ -219,16 +266,18 @@ class TabletResponder:
             question.labelled = self.options.label_engagement_only and not question.task_assistive
             if self.options.on_timeout == "proceed" and not question.task_assistive:
                 question.deadline = question.asked_at + self.options.timeout_s
+            if question.deadline is not None and self._control is not None and self._control.stopped:
+                question.pause(question.asked_at)  # asked while stopped: its time starts at Continue
             self.current = self.last = question
             self._status = ("waiting", self._words.say("waiting", request.step.target))
         self._changed()
-        while not question.closed.wait(None if question.deadline is None else
-                                       max(0.0, question.deadline - time.monotonic())):
+        timed = question.deadline is not None
+        # a timed question looks at its clock at least every 0.25 s: Stop pauses it, Continue
+        # gives it a new deadline (the time that was left), from another thread
+        while not question.closed.wait(None if not timed else 0.25 if question.deadline is None else
+                                       min(0.25, max(0.0, question.deadline - time.monotonic()))):
             with self._lock:
                 if question.outcome or question.deadline is None or time.monotonic() < question.deadline:
-                    continue
-                if self._control is not None and self._control.stopped:  # no lapse while stopped
-                    question.deadline = time.monotonic() + self.options.timeout_s
                     continue
                 question.outcome = "lapsed"
                 question.closed.set()
@@ -322,6 +371,8 @@ class TabletResponder:
         with self._lock:
             if self.form is form:
                 self.form = None
+        if form.outcome == "answered" and spec.get("kind") == "ready":
+            self.watchdog.grant_start()  # the person's "I'm ready. Start" starts the run that follows
         self._changed()
         if form.outcome == "cancelled":
             raise RunStopped("the tablet was closed")
@@ -347,7 +398,9 @@ class TabletResponder:
         control = self._control
         if control is None:
             return "no session"
-        return "continued" if control.resume(source) else "not stopped"
+        if control.resume(source):
+            return "continued"
+        return f"refused: {control.refused}" if control.refused else "not stopped"
 
     def choose_g_des(self, value: Any) -> str:
         """The person chose how involved they want to be: ``g_des = value`` from the next
@@ -374,6 +427,8 @@ class TabletResponder:
             if kind == "session_start":
                 self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
                 self._step = (0, int(event.get("T", 0)))
+                if self._session is not None:
+                    self._hold_for_start = True
             elif kind == "g_des_change":
                 self.g_des = float(event["g_des"])
                 if event.get("source") == "user":
@@ -388,6 +443,9 @@ class TabletResponder:
             said = self._words.for_event(event, self._retries_left)
             if said is not None:
                 self._status = said
+        if kind == "session_start" and getattr(self, "_hold_for_start", False):
+            self._hold_for_start = False
+            self.watchdog.run_starting()  # nothing moves before the person pressed Start
         if said is not None or kind in ("session_start", "g_des_change"):
             self._changed()
 
@@ -412,12 +470,19 @@ class TabletResponder:
                              "summary": summarize(last.answer.value) if last.answer is not None else "",
                              "subject": last.request.subject}
             g_des = self.g_des
+            reason = control.reason if control is not None and stopped_by else ""
             return {
+                "instance": self.instance,
                 "phase": phase,
                 "status": {"kind": "stopped" if stopped_by else self._status[0],
                            "text": "Stopped" if stopped_by else self._status[1]},
                 "stopped_by": stopped_by,
-                "stop_text": self._stop_text(stopped_by) if stopped_by else "",
+                "stop_reason": reason,
+                "stop_text": self._stop_text(stopped_by, reason) if stopped_by else "",
+                "start": stopped_by == StopWatchdog.source and reason == START_REASON,
+                "watchdog": self.watchdog.watching,
+                "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
+                "lock_ms": self.options.lock_ms,
                 "question": None if question is None else question.view(self.token, self.options.lock_ms),
                 "form": None if form is None else form.view(self.token, self.options.lock_ms),
                 "last": last_view,
@@ -434,6 +499,15 @@ class TabletResponder:
             }
 
     @staticmethod
-    def _stop_text(source: str) -> str:
+    def _stop_text(source: str, reason: str = "") -> str:
+        if source == StopWatchdog.source:
+            if reason == START_REASON:
+                return "The robot will not move until you press Start. You can press Stop at any time."
+            if reason == LINK_LOST_REASON:
+                return ("The robot was held because this tablet lost its connection. "
+                        "It will not move until you press Continue.")
+            return "The robot was held because no tablet was connected. It will not move until you press Continue."
+        if source == "robot":
+            return f"The robot stopped itself{': ' + reason if reason else ''}. Ask the experimenter before you press Continue."
         who = "you" if source == "tablet" else "the operator" if source == "monitor" else source
         return f"Stopped by {who}. The robot will not move until you press Continue."

@@ -12,11 +12,20 @@ Routes (every one needs the run's token, ``?t=TOKEN``; anything else is 403):
 
 The server never blocks the session: the session thread only marks the view as changed, and
 each connection's sender sends the latest view (bursts of changes are sent once).
+
+Liveness, both ways: the page sends a ``ping`` every ``heartbeat_s`` and the server answers
+``pong`` at once, in its event loop. A connection that has sent nothing for
+``link_timeout_s`` is *lost* (the link died without closing, e.g. the Wi-Fi went away): it no
+longer counts as a stop device, the tablet's safety watchdog holds the run
+(:mod:`empc_core.safety`), and the socket is closed; the page, which hears nothing for as long,
+says so and reconnects. WebSocket pings at the protocol level (``link_timeout_s``) close a
+dead transport too.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import logging
 import socket
@@ -42,6 +51,10 @@ _HEADERS = {
     "X-Content-Type-Options": "nosniff",
     "Content-Security-Policy": "default-src 'self'; img-src 'self'; connect-src 'self'; frame-ancestors 'none'",
 }
+
+_PING = '{"type":"ping"}'
+_PONG = '{"type":"pong"}'
+
 
 def require_web():
     """Starlette and uvicorn (the optional ``ui`` extra), or :class:`UiUnavailableError`."""
@@ -105,6 +118,7 @@ class TabletServer:
         self.tablet = tablet
         self.host = host
         self.connections = 0
+        self._live: set[int] = set()
         self._next_id = 0
         self._wakers: dict[int, asyncio.Event] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -122,8 +136,10 @@ class TabletServer:
         sock.listen(64)
         self._sock = sock
         self.port = sock.getsockname()[1]
+        timeout = tablet.options.link_timeout_s
         config = uvicorn.Config(self._app(), log_level="warning", ws="websockets-sansio" if _has_sansio() else "auto",
-                                lifespan="off", access_log=False, ws_ping_interval=10.0, ws_ping_timeout=10.0)
+                                lifespan="off", access_log=False, ws_ping_interval=max(0.5, timeout / 2),
+                                ws_ping_timeout=timeout)
         self._server = uvicorn.Server(config)  # it installs no signal handlers off the main thread
         self._thread = threading.Thread(target=self._serve, name="empc-tablet", daemon=True)
         self._ready = threading.Event()
@@ -195,15 +211,22 @@ class TabletServer:
                 return Response("not found", status_code=404, headers=_HEADERS)
             return Response(data, media_type="image/png", headers={**_HEADERS, "Cache-Control": "private, max-age=3600"})
 
+        options = tablet.options
+
         async def ws(websocket: WebSocket):
             await websocket.accept()
             self._next_id += 1
             conn = self._next_id
             waker = asyncio.Event()
             self._wakers[conn] = waker
-            self.connections += 1
+            loop = asyncio.get_running_loop()
+            heard = [loop.time()]
+            self._live.add(conn)
+            self.connections = len(self._live)
             tablet.connections_changed(self.connections)
-            await websocket.send_text(json.dumps({"type": "hello", "connection": conn}))
+            await websocket.send_text(json.dumps({"type": "hello", "connection": conn, "instance": tablet.instance,
+                                                  "heartbeat_s": options.heartbeat_s,
+                                                  "link_timeout_s": options.link_timeout_s}))
             waker.set()
 
             async def sender():
@@ -212,26 +235,53 @@ class TabletServer:
                     waker.clear()
                     await websocket.send_text(json.dumps({"type": "view", **tablet.view()}))
 
+            async def watch():
+                # a link that stopped carrying anything (no heartbeat) is lost, not just quiet
+                while True:
+                    await asyncio.sleep(min(0.1, options.heartbeat_s / 2))
+                    silent = loop.time() - heard[0]
+                    if silent > options.link_timeout_s:
+                        log.warning("tablet: connection %d lost: nothing heard for %.1f s", conn, silent)
+                        self._drop(conn, lost=True)
+                        with contextlib.suppress(Exception):
+                            await asyncio.wait_for(websocket.close(code=4000, reason="link lost"), 1.0)
+                        receiving.cancel()
+                        return
+
             task = asyncio.create_task(sender())
+            receiving = asyncio.current_task()
+            watcher = asyncio.create_task(watch())
             try:
                 while True:
                     text = await websocket.receive_text()
+                    heard[0] = loop.time()
+                    if text == _PING:
+                        await websocket.send_text(_PONG)
+                        continue
                     reply = await asyncio.to_thread(self._handle, conn, text)
                     if reply is not None:
                         await websocket.send_text(json.dumps(reply))
-            except WebSocketDisconnect:
+            except (WebSocketDisconnect, asyncio.CancelledError):
                 pass
             except Exception:  # a broken page must not take the server down
                 log.exception("tablet: connection %d failed", conn)
             finally:
                 task.cancel()
+                watcher.cancel()
                 self._wakers.pop(conn, None)
-                self.connections -= 1
-                tablet.connections_changed(self.connections)
+                self._drop(conn)
 
         routes = [Route("/", page), Route("/static/{name}", static),
                   Route("/image/{number}/{which}.png", image), WebSocketRoute("/ws", ws)]
         return _Guard(Starlette(routes=routes), tablet.token)
+
+    def _drop(self, conn: int, lost: bool = False) -> None:
+        """Connection ``conn`` no longer counts as a stop device (closed, or ``lost``)."""
+        if conn not in self._live:
+            return
+        self._live.discard(conn)
+        self.connections = len(self._live)
+        self.tablet.connections_changed(self.connections, lost=lost)
 
     def _handle(self, conn: int, text: str) -> dict[str, Any] | None:
         """One message from a page; the reply to send back, if any."""

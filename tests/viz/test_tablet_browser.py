@@ -91,6 +91,15 @@ def chromium():
         yield chromium
 
 
+def choose_involvement(page, words: str) -> None:
+    """Choose the involvement ``words`` on the tablet as a person does: open its screen from
+    the header, pick the level, confirm with "Use …"; back where the page was."""
+    page.locator("#involve-open").tap()
+    page.get_by_role("button", name=words, exact=True).tap()
+    page.get_by_role("button", name=f"Use “{words}”").tap()
+    page.get_by_text(f"You chose: {words}. The robot uses it from its next step.").first.wait_for()
+
+
 def wait_for_question(s: Served, number: int):
     wait_for(lambda: s.tablet.current is not None and s.tablet.current.number == number,
              what=f"question {number} to open")
@@ -114,14 +123,14 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     check("before the run, between questions")
     s.start()
     page.get_by_text("What colour is the item?").first.wait_for()
-    page.wait_for_timeout(700)  # the input lock
+    page.wait_for_timeout(1100)  # the input lock
     check("choice, labelled, countdown")
     assert page.locator("#q-just").is_visible() and page.locator("#q-countdown").is_visible()
     assert page.get_by_role("img", name="Picture for: What colour is the item?").is_visible()
     page.get_by_role("button", name="Green").tap()
     page.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
     page.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
-    page.wait_for_timeout(700)
+    page.wait_for_timeout(1100)
     picture = page.locator("#q-picture").bounding_box()
     page.touchscreen.tap(picture["x"] + picture["width"] * 0.5, picture["y"] + picture["height"] * 0.5)
     page.get_by_text("Point placed. Tap again to move it.").first.wait_for()
@@ -156,7 +165,7 @@ def test_the_status_screen_between_questions_is_plain_words(served, chromium):
     s.start()
     page.get_by_text("Where should I poke it").first.wait_for()  # step 2 is poke: forced
     assert "g_des" not in page.locator("body").inner_text()
-    assert page.get_by_role("group", name="How involved do you want to be?").is_visible()
+    assert page.get_by_role("button", name="Change how involved you are. Now: Not at all").is_visible()
 
 
 # ---------------------------------------------------------------- answers that cannot land on the wrong question
@@ -165,7 +174,7 @@ def test_the_status_screen_between_questions_is_plain_words(served, chromium):
 def test_a_double_tap_answers_only_one_question(served, chromium):
     s = served({}).start()
     page = tablet_page(chromium, s.url, "phone", shows="What colour is the item?")
-    page.wait_for_timeout(700)
+    page.wait_for_timeout(1100)
     green = page.get_by_role("button", name="Green").bounding_box()
     x, y = green["x"] + green["width"] / 2, green["y"] + green["height"] / 2
     page.touchscreen.tap(x, y)
@@ -285,7 +294,7 @@ def test_stop_on_the_tablet_shows_on_the_monitor_and_continue_there_resumes(tmp_
         session = picture_session(log, responder={"name": "simulated_user"}, task={"steps": 300})
     app = UiApp(session, host="127.0.0.1", port=0, speed=5.0).start()
     try:
-        tablet = tablet_page(chromium, app.tablet_local_url, "tablet", shows="How involved do you want to be?")
+        tablet = tablet_page(chromium, app.tablet_local_url, "tablet", shows="How involved?")
         monitor = open_view(chromium, app.monitor_url, "Last decision")
         tablet.get_by_role("button", name="Stop the robot").tap()
         monitor.get_by_text("stopped by the tablet").first.wait_for()
@@ -327,17 +336,15 @@ def test_reload_and_a_second_tablet_see_the_open_question_and_one_answer_counts(
 def test_the_engagement_choice_on_the_tablet_wins_over_the_schedule(served, chromium):
     s = served({"lock_ms": 0}, user={"g_des_schedule": [{"step": 3, "g_des": 0.9}]}, task={"steps": 4}).start()
     page = tablet_page(chromium, s.url, "tablet", shows="What colour is the item?")
-    page.get_by_role("button", name="Not at all").tap()
-    page.get_by_text("Your new choice applies from the robot's next step.").first.wait_for()
-    assert page.get_by_role("button", name="Not at all").get_attribute("aria-pressed") == "true"
+    choose_involvement(page, "Not at all")
+    assert page.get_by_role("button", name="Change how involved you are. Now: As much as I can").is_visible()
     page.get_by_role("button", name="Green").tap()
     page.get_by_text("Where should I poke it").first.wait_for()  # forced: asked even at g_des 0
     box = page.locator("#q-picture").bounding_box()
-    page.wait_for_timeout(700)
     page.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     page.get_by_role("button", name="Send my drawing").tap()
     page.get_by_role("heading", name="All done. Thank you!").wait_for(timeout=20_000)
     skipped = s.events("g_des_schedule_skipped")
     assert [(e["t"], e["g_des"], e["kept"]) for e in skipped] == [(3, 0.9, 0.0)]
     assert [e["g_des"] for e in s.events("step_end")] == [0.9, 0.0, 0.0, 0.0]
-    assert not page.locator("#involve").is_visible()  # the control is gone at the end
+    assert not page.locator("#involve").is_visible() and not page.locator("#involve-open").is_visible()

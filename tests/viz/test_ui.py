@@ -71,7 +71,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
 
         # The monitor follows the run: the step counter and the chart's data grow.
         samples = len(app.monitor.state.curves)
-        tablet.wait_for_timeout(700)
+        tablet.wait_for_timeout(1100)
         tablet.get_by_role("button", name="Green").tap()  # step 1 shows a green item
         tablet.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
         tablet.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
@@ -83,7 +83,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         # Drawing: a tap at the centre of the picture lands at the image centre; two turns left
         # make the angle 30°; "Not at all" sets g_des 0 from the next decision.
         send = tablet.get_by_role("button", name="Send my drawing")
-        tablet.wait_for_timeout(700)
+        tablet.wait_for_timeout(1100)
         assert send.is_disabled()
         box = tablet.locator("#q-picture").bounding_box()
         tablet.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
@@ -91,7 +91,12 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         for _ in range(2):
             tablet.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
         tablet.get_by_text("the angle: 30°").first.wait_for()
-        tablet.get_by_role("button", name="Not at all").tap()
+        # the involvement screen opens over the drawing and goes back to it, marks kept
+        tablet.locator("#involve-open").tap()
+        tablet.get_by_role("button", name="Not at all", exact=True).tap()
+        tablet.get_by_role("button", name="Use “Not at all”").tap()
+        tablet.get_by_text("You chose: Not at all.").first.wait_for()
+        tablet.wait_for_timeout(1100)  # the drawing's inputs lock again when it comes back
         send.tap()
         tablet.get_by_text("✓ Answer received: 1 point, angle 30°. Thank you!").first.wait_for()
         monitor.get_by_text("finished").first.wait_for(timeout=20_000)
@@ -126,10 +131,10 @@ def test_taps_off_centre_map_to_image_pixels_and_undo_removes_the_last(ui):
         tablet = context.new_page()
         tablet.goto(app.tablet_local_url)
         tablet.get_by_text("What colour is the item?").first.wait_for()
-        tablet.wait_for_timeout(700)
+        tablet.wait_for_timeout(1100)
         tablet.get_by_role("button", name="Green").tap()
         tablet.get_by_text("Where should I poke it").first.wait_for()
-        tablet.wait_for_timeout(700)
+        tablet.wait_for_timeout(1100)
         box = tablet.locator("#q-picture").bounding_box()
         tablet.touchscreen.tap(box["x"] + 0.75 * box["width"], box["y"] + 0.75 * box["height"])
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()

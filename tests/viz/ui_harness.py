@@ -130,9 +130,14 @@ def free_port() -> int:
 
 def picture_session(log: Path | None, responder: dict | None = None, **sections: Any):
     """A session of the picture domain logging to ``log`` (None: no log); the tablet answers
-    unless ``responder`` says otherwise. Four steps, look / poke / look / look, no retries."""
+    unless ``responder`` says otherwise. Four steps, look / poke / look / look, no retries.
+
+    The safety watchdog is off unless ``safety`` says otherwise: these sessions test other
+    things, often with no page open; ``tests/viz/test_safety_browser.py`` and
+    ``tests/test_safety.py`` run with it on, as a participant's run does by default."""
     base = {"domain": {"name": "picture"}, "responder": responder or {"name": "tablet", "options": {"port": 0}},
-            "task": {"steps": 4, "max_retries": 0}, "user": {"g_des": 0.9}, "seed": 0}
+            "task": {"steps": 4, "max_retries": 0}, "user": {"g_des": 0.9}, "seed": 0,
+            "safety": {"require_stop_device": False}}
     cfg = parse_run_config(deep_merge(base, sections))
     return build_session(cfg, extra_observers=[] if log is None else [JsonlLog(JsonlLogOptions(path=log))])
 

@@ -1,8 +1,13 @@
 // The participant's tablet. The server pushes the whole view over a WebSocket whenever it
 // changes; this page draws it and sends back answers (naming the question's number), Stop,
 // Continue and the chosen engagement. Every answer input locks for `lock_ms` after a new
-// question appears and after it has been sent once, so a tap meant for something else never
-// answers this question.
+// question appears (counted from the moment the finger lifts, when one was down) and after it
+// has been sent once, so a tap meant for something else never answers this question.
+//
+// Liveness: the page pings every `heartbeat_s`; when it hears nothing for `link_timeout_s`
+// the link is lost: the page says so, shows no Stop that looks active, and reconnects with
+// backoff (the server, hearing nothing, holds the robot). A reconnection re-syncs the whole
+// view; a server that restarted (another `instance`) starts the page afresh.
 (function () {
   "use strict";
   const token = new URLSearchParams(location.search).get("t") || "";
@@ -18,6 +23,19 @@
 
   let socket = null;
   let connection = null;
+  let instance = null;       // the server's instance: another one after a restart
+  let heartbeatMs = 500;
+  let linkTimeoutMs = 2000;
+  let lastHeard = 0;         // Date.now() of the last message from the server
+  let linkUp = false;        // a live, answered connection
+  let everConnected = false;
+  let pingTimer = null;
+  let openTimer = null;
+  let involveOpen = false;   // the involvement screen
+  let pendingLevel = null;   // the level chosen there, not yet confirmed
+  let involveOver = null;    // the question it was opened over, if any
+  const pointers = new Set(); // pointers down now
+  let liftWait = false;      // a new question appeared under a finger: lock again from its lift
   let view = null;
   let shown = null;          // number of the question on screen
   let lockedUntil = 0;
@@ -26,34 +44,90 @@
   let angle = null;
   let countdownTimer = null;
   let lockTimer = null;
-  let retryMs = 500;
-  let stoppedShownAt = 0;
+  let retryMs = 250;
+  const RETRY_MAX_MS = 2000;
+  let stoppedShownAt = "";   // the stop (who | why) whose screen is shown
   let told = null;           // number of the question whose outcome the notice tells
   let formValue = null;      // the form item's selected answer, sent by "Save and go on"
 
   // -- the connection ----------------------------------------------------------------------
   function connect() {
     const scheme = location.protocol === "https:" ? "wss" : "ws";
-    socket = new WebSocket(`${scheme}://${location.host}/ws?t=${encodeURIComponent(token)}`);
-    socket.onopen = () => { retryMs = 500; };
-    socket.onmessage = (event) => handle(JSON.parse(event.data));
-    socket.onclose = () => {
-      socket = null;
-      setStatus("Connection lost. Trying again…");
-      setNotice("", false);
-      setTimeout(connect, retryMs);
-      retryMs = Math.min(retryMs * 2, 5000);
-    };
+    const ws = new WebSocket(`${scheme}://${location.host}/ws?t=${encodeURIComponent(token)}`);
+    socket = ws;
+    clearTimeout(openTimer);
+    // a connection that does not open in time (the link is dead) is given up and tried again
+    openTimer = setTimeout(() => { if (socket === ws && ws.readyState !== WebSocket.OPEN) drop(ws); }, linkTimeoutMs);
+    ws.onopen = () => { clearTimeout(openTimer); lastHeard = Date.now(); };
+    ws.onmessage = (event) => { if (socket === ws) { lastHeard = Date.now(); handle(JSON.parse(event.data)); } };
+    ws.onclose = () => { if (socket === ws) drop(ws); };
+  }
+  function drop(ws) {
+    // the link is gone (closed, or silent for too long): forget this socket and try again
+    ws.onopen = ws.onmessage = ws.onclose = null;
+    try { ws.close(); } catch (e) { /* already closing */ }
+    if (socket === ws) socket = null;
+    linkDown();
+    setTimeout(connect, retryMs);
+    retryMs = Math.min(retryMs * 2, RETRY_MAX_MS);
+  }
+  function heartbeat() {
+    if (!socket || socket.readyState !== WebSocket.OPEN) return;
+    if (linkUp && Date.now() - lastHeard > linkTimeoutMs) { drop(socket); return; }
+    socket.send('{"type":"ping"}');
   }
   function send(message) {
-    if (socket && socket.readyState === WebSocket.OPEN) { socket.send(JSON.stringify(message)); return true; }
-    setNotice("Not connected. Ask your helper to stop the robot.", true);
+    if (linkUp && socket && socket.readyState === WebSocket.OPEN) { socket.send(JSON.stringify(message)); return true; }
+    setNotice("Not connected: this tablet cannot reach the robot. Call the experimenter.", true);
     return false;
   }
   function handle(message) {
-    if (message.type === "hello") { connection = message.connection; return; }
+    if (message.type === "hello") {
+      connection = message.connection;
+      heartbeatMs = Math.round((message.heartbeat_s || 0.5) * 1000);
+      linkTimeoutMs = Math.round((message.link_timeout_s || 2) * 1000);
+      if (instance !== null && message.instance !== instance) restart();
+      instance = message.instance;
+      clearInterval(pingTimer);
+      pingTimer = setInterval(heartbeat, heartbeatMs);
+      retryMs = 250;
+      linkUp = true;
+      everConnected = true;
+      return;
+    }
     if (message.type === "view") { render(message); return; }
     if (message.type === "ack") { acknowledged(message); }
+  }
+  function restart() {
+    // another server (the study command restarted): nothing on screen belongs to it
+    shown = null; sent = null; told = null; view = null; formValue = null; pendingLevel = null;
+    $("q-controls").replaceChildren();
+    $("f-controls").replaceChildren();
+  }
+  function linkDown() {
+    const wasUp = linkUp;
+    linkUp = false;
+    clearInterval(pingTimer);
+    if (view && view.phase === "done") {  // finished: nothing to stop, nothing to worry about
+      setStatus(view.status.text);
+      return;
+    }
+    if (!everConnected) { setStatus("Connecting to the robot…"); return; }
+    setStatus("Not connected");
+    for (const id of ["waiting", "question", "form", "stopped", "done", "involve"]) show(id, false);
+    show("involve-open", false);
+    show("lost", true);
+    $("lost-more").textContent = view && view.watchdog
+      ? "The robot has been held: it stops by itself when this tablet loses its connection. This tablet is trying to reconnect."
+      : "Stop cannot reach the robot from this tablet. If the robot must stop, call the experimenter now. This tablet is trying to reconnect.";
+    const stop = $("stop");
+    stop.disabled = true;
+    stop.classList.add("offline");
+    stop.textContent = "Not connected: call the experimenter";
+    stop.setAttribute("aria-label", "Stop cannot reach the robot: not connected. Call the experimenter.");
+    setNotice("", false);
+    stopCountdown();
+    if (wasUp) announce("Connection lost. " + $("lost-more").textContent);
   }
 
   // -- small helpers -----------------------------------------------------------------------
@@ -67,18 +141,27 @@
   function show(id, visible) { $(id).hidden = !visible; }
   function capital(text) { return text ? text.charAt(0).toUpperCase() + text.slice(1) : text; }
   function plain(text) { return String(text).replace(/[_-]+/g, " "); }
-  function locked() { return Date.now() < lockedUntil || sent === shown; }
+  let lockMs = 0;
+  function locked() { return liftWait || Date.now() < lockedUntil || sent === shown; }
 
   // -- drawing the view --------------------------------------------------------------------
   function render(next) {
     const before = view;
     view = next;
+    $("stop").classList.remove("offline");
+    show("lost", false);
     setStatus(view.status.text);
-    show("waiting", view.phase === "status");
-    show("question", view.phase === "question");
+    // the involvement screen gives way to anything the robot needs now: a new question, a
+    // Stop, a form, the end (it may be opened over the open question, and goes back to it)
+    const open = view.phase === "question" ? view.question.number : null;
+    if (involveOpen && (!(view.phase === "status" || view.phase === "question") || !view.engagement.enabled
+                        || (open !== null && open !== involveOver))) closeInvolve();
+    show("waiting", view.phase === "status" && !involveOpen);
+    show("question", view.phase === "question" && !involveOpen);
     show("form", view.phase === "form");
     show("stopped", view.phase === "stopped");
     show("done", view.phase === "done");
+    show("involve", involveOpen);
     $("waiting-title").textContent = view.status.text;
     if (view.phase === "done") $("done-title").textContent = view.status.text;
     $("waiting-more").textContent = view.phase === "status" ? "The robot will ask you when it needs you." : "";
@@ -93,40 +176,95 @@
   function renderStop() {
     const stop = $("stop");
     const stopped = view.phase === "stopped";
-    stop.textContent = view.phase === "done" ? "Finished" : stopped ? "Stopped" : "Stop";
+    stop.textContent = view.phase === "done" ? "Finished" : stopped ? (view.start ? "Not started" : "Stopped") : "Stop";
     stop.disabled = stopped || !view.can_stop;
-    stop.setAttribute("aria-label", stopped ? "The robot is stopped" : view.phase === "done" ? "The robot has finished" : "Stop the robot");
-    if (stopped && !stoppedShownAt) {
-      stoppedShownAt = Date.now();
+    stop.setAttribute("aria-label", stopped ? (view.start ? "The robot has not started" : "The robot is stopped")
+      : view.phase === "done" ? "The robot has finished" : "Stop the robot");
+    const key = stopped ? `${view.stopped_by}|${view.stop_reason}` : "";
+    if (stopped && stoppedShownAt !== key) {
+      stoppedShownAt = key;
       const go = $("continue");
       go.disabled = true;
       setTimeout(() => { go.disabled = false; }, CONTINUE_LOCK_MS);
+      $("stopped-title").textContent = view.start ? "Ready when you are" : "Stopped";
+      go.textContent = view.start ? "Start" : "Continue";
       $("stopped-more").textContent = view.stop_text;
       setNotice("", false);
-      announce("Stopped. " + view.stop_text);
+      announce((view.start ? "Ready. " : "Stopped. ") + view.stop_text);
     }
-    if (!stopped) stoppedShownAt = 0;
+    if (!stopped) stoppedShownAt = "";
   }
 
+  // -- how involved: a screen of its own, opened from the header's corner (where no screen
+  // change moves it); a level is chosen, then confirmed with "Use this", so no stray or
+  // double tap changes the person's setting
+  function wantedLevel() {
+    const e = view.engagement;
+    return e.requested !== null && e.requested !== undefined ? e.requested : e.value;
+  }
   function renderInvolve() {
     const e = view.engagement;
-    show("involve", e.enabled && view.phase !== "done" && view.phase !== "stopped");
+    const opener = $("involve-open");
+    show("involve-open", e.enabled && (view.phase === "status" || view.phase === "question") && !involveOpen);
+    opener.textContent = "How involved?";
+    opener.setAttribute("aria-label", `Change how involved you are. Now: ${e.words || "not set"}`);
     const levels = $("levels");
     if (!levels.childElementCount) {
       for (const level of e.levels) {
         const b = el("button", { type: "button", className: "quiet" }, level.words);
         b.dataset.value = level.value;
-        b.addEventListener("click", () => {
-          if (send({ type: "g_des", value: level.value })) setNotice(`You chose: ${level.words}. The robot uses it from its next step.`);
-        });
+        b.dataset.words = level.words;
+        b.addEventListener("click", () => chooseLevel(level));
         levels.appendChild(b);
       }
     }
-    const wanted = e.requested !== null && e.requested !== undefined ? e.requested : e.value;
+    const wanted = pendingLevel !== null ? pendingLevel.value : wantedLevel();
     for (const b of levels.children) b.setAttribute("aria-pressed", String(Math.abs(Number(b.dataset.value) - wanted) < 0.125));
     const now = e.words ? `In effect now: ${e.words}.` : "";
     const asked = e.requested !== null && e.requested !== undefined ? " Your new choice applies from the robot's next step." : "";
     $("involve-now").textContent = now + asked;
+    const use = $("involve-use");
+    const changes = pendingLevel !== null && Math.abs(pendingLevel.value - wantedLevel()) >= 0.125;
+    use.textContent = changes ? `Use “${pendingLevel.words}”` : "Use this";
+    if (!changes) use.disabled = true;
+  }
+  function openInvolve() {
+    if (!view || !view.engagement.enabled || !(view.phase === "status" || view.phase === "question")) return;
+    involveOpen = true;
+    involveOver = view.phase === "question" ? view.question.number : null;
+    pendingLevel = null;
+    render(view);
+    announce("How involved do you want to be? Choose one, then press Use this.");
+    window.scrollTo(0, 0);
+  }
+  function closeInvolve() {
+    if (!involveOpen) return;
+    involveOpen = false;
+    pendingLevel = null;
+    show("involve", false);
+    // back over the open question: its answers lock again, as for a new screen
+    if (view && view.phase === "question" && view.question.number === involveOver) lock(lockMs);
+  }
+  let useTimer = null;
+  function chooseLevel(level) {
+    if (!involveOpen) return;
+    pendingLevel = level;
+    const use = $("involve-use");
+    use.disabled = true;  // the confirming tap is a deliberate second one
+    clearTimeout(useTimer);
+    useTimer = setTimeout(() => { if (pendingLevel === level && Math.abs(level.value - wantedLevel()) >= 0.125) use.disabled = false; },
+                          view.lock_ms === undefined ? CONTINUE_LOCK_MS : view.lock_ms);
+    renderInvolve();
+    setNotice(`Selected: ${level.words}. Press “Use ${level.words}” to change it.`);
+  }
+  function useLevel() {
+    const level = pendingLevel;
+    if (!level || $("involve-use").disabled) return;
+    if (send({ type: "g_des", value: level.value })) {
+      setNotice(`You chose: ${level.words}. The robot uses it from its next step.`);
+      closeInvolve();
+      render(view);
+    }
   }
 
   function tellLast(before) {
@@ -175,12 +313,14 @@
     if (q.kind === "choice") buildChoices(controls, q.options.map((o) => [capital(plain(o)), o]));
     else if (q.kind === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
     else buildDrawing(controls, q);
+    liftWait = pointers.size > 0;  // a finger still down from the last screen: count from its lift
     lock(q.lock_ms);
     window.scrollTo(0, 0);  // a new question is read from its top (its inputs are locked meanwhile)
     layout();
   }
 
   function lock(ms) {
+    lockMs = ms;
     lockedUntil = Date.now() + ms;
     updateLock();
     clearTimeout(lockTimer);
@@ -189,6 +329,7 @@
   function updateLock() {
     const isLocked = locked();
     $("question").classList.toggle("locked", isLocked);
+    $("question").classList.toggle("fresh", isLocked && sent !== shown);
     $("form").classList.toggle("locked", isLocked);
     for (const b of $("f-controls").querySelectorAll("button")) {
       b.disabled = isLocked || (b.dataset.role === "submit" && formValue === null);
@@ -481,6 +622,7 @@
   function acknowledged(message) {
     if (message.for === "stop" || message.for === "continue" || message.for === "g_des") {
       if (typeof message.result === "string" && message.result.startsWith("invalid")) setNotice("That choice was not understood.", true);
+      if (typeof message.result === "string" && message.result.startsWith("refused: ")) setNotice(capital(message.result.slice(9)) + ".", true);
       return;
     }
     if (message.result === "accepted") {
@@ -503,8 +645,9 @@
     if (q.remaining_s === null || q.remaining_s === undefined) { box.hidden = true; return; }
     const end = Date.now() + q.remaining_s * 1000;
     const tick = () => {
-      const left = Math.max(0, Math.ceil((end - Date.now()) / 1000));
-      box.textContent = `Time left to answer: ${left} s. The robot goes on without an answer after that.`;
+      const left = q.paused ? Math.ceil(q.remaining_s) : Math.max(0, Math.ceil((end - Date.now()) / 1000));
+      box.textContent = q.paused ? `Time left to answer: ${left} s (paused while the robot is stopped).`
+        : `Time left to answer: ${left} s. The robot goes on without an answer after that.`;
     };
     box.hidden = false;
     tick();
@@ -526,5 +669,16 @@
   $("continue").addEventListener("click", () => {
     if (!$("continue").disabled) send({ type: "continue" });
   });
+  $("involve-open").addEventListener("click", openInvolve);
+  $("involve-back").addEventListener("click", () => { closeInvolve(); setNotice("", false); if (view) render(view); });
+  $("involve-use").addEventListener("click", useLevel);
+  // which fingers are down: a question that appears under one stays locked until it lifts
+  document.addEventListener("pointerdown", (e) => { pointers.add(e.pointerId); }, true);
+  const lifted = (e) => {
+    pointers.delete(e.pointerId);
+    if (liftWait && pointers.size === 0) { liftWait = false; lock(lockMs); }
+  };
+  document.addEventListener("pointerup", lifted, true);
+  document.addEventListener("pointercancel", lifted, true);
   connect();
 })();
