@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import EmpcError, PluginContractError, WorkFailed
+from .errors import ConfigError, EmpcError, PluginContractError, WorkFailed
 
 __all__ = ["main"]
 
@@ -58,6 +58,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cfg = load_run_config(args.config)
     if args.seed is not None:
         cfg = cfg.model_copy(update={"seed": args.seed})
+    if args.token_file is not None:
+        if cfg.responder.name != "tablet" and not args.ui:
+            raise ConfigError(f"--token-file: the run serves no tablet (responder {cfg.responder.name!r}); "
+                              "give responder: tablet, or --ui")
+        if cfg.responder.name == "tablet":
+            responder = cfg.responder.model_copy(update={"options": {**cfg.responder.options,
+                                                                      "token_file": str(args.token_file)}})
+            cfg = cfg.model_copy(update={"responder": responder})
+    if cfg.safety.require_stop_device and cfg.responder.name != "tablet" and not args.ui:
+        raise ConfigError(f"{args.config}: safety.require_stop_device: true needs the participant's tablet to press "
+                          "Stop, and this run serves none: give responder: tablet, or run with --ui")
     extra = [] if args.quiet else [StepTable()]
     if args.log:
         extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
@@ -70,7 +81,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.ui:
             from .viz.app import run_with_ui
 
-            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host)
+            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
+                                 token_file=args.token_file)
             if result is None:
                 print("interrupted before the run finished", file=sys.stderr)
                 return 130
@@ -307,6 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address the operator's monitor binds with --ui (default 127.0.0.1)")
     p.add_argument("--port", type=_port, default=None,
                    help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
+    p.add_argument("--token-file", type=Path, default=None, metavar="FILE",
+                   help="keep the tablet's token in FILE (owner-only; made when missing), so a page left open "
+                        "reconnects when the run is started again (docs/ui.md, Safety)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")

@@ -71,6 +71,11 @@ class RunControl:
         with self._cond:
             self._listeners.append(listener)
 
+    @property
+    def guarded(self) -> bool:
+        """Whether a guard (a safety watchdog) watches the run's Continue."""
+        return bool(self._guards)
+
     def add_guard(self, guard: ResumeGuard) -> None:
         """Consult ``guard`` at every Continue (see :data:`ResumeGuard`)."""
         with self._cond:
@@ -85,6 +90,17 @@ class RunControl:
             self.stopped_by, self.reason, self._stopped_at = source, reason, time.monotonic()
             self._presses.append({"event": "stop", "source": source, "at": round(time.time(), 3),
                                   **({"reason": reason} if reason else {})})
+            listeners = list(self._listeners)
+        self._tell(listeners, "stop", source)
+        return True
+
+    def restate(self, source: str, reason: str) -> bool:
+        """Say anew why the run is held, while ``source`` holds it (e.g. the watchdog's "no
+        tablet" becomes "waiting for Start" once one connects); False otherwise."""
+        with self._cond:
+            if self.stopped_by != source:
+                return False
+            self.reason = reason
             listeners = list(self._listeners)
         self._tell(listeners, "stop", source)
         return True

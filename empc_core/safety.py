@@ -73,6 +73,7 @@ class StopWatchdog:
         self.devices = 0
         self.holds = 0
         self._start_granted = False
+        self._awaiting_start = False
 
     # -- what the watchdog watches --------------------------------------------------------
 
@@ -84,6 +85,11 @@ class StopWatchdog:
             self._guarded.add(id(control))
         if fresh:
             control.add_guard(self._guard)
+            control.add_listener(self._heard)
+
+    def _heard(self, kind: str, source: str) -> None:
+        if kind == "continue":
+            self._awaiting_start = False
 
     def unwatch(self) -> None:
         """Watch no run (a study between its runs)."""
@@ -113,6 +119,7 @@ class StopWatchdog:
         device connected, until one connects and Start is pressed)."""
         with self._lock:
             granted, self._start_granted = self._start_granted, False
+            self._awaiting_start = not granted
         if self.devices <= 0:
             self._hold(NO_DEVICE_REASON, where)
         elif not granted:
@@ -128,7 +135,9 @@ class StopWatchdog:
             self._hold(NO_DEVICE_REASON, where)
         elif self.devices > before:
             control = self._control
-            if control is not None and control.stopped_by == self.source:
+            if control is not None and self._awaiting_start and control.restate(self.source, START_REASON):
+                self._say(f"safety: a tablet connected; the robot waits: {START_REASON}")
+            elif control is not None and control.stopped_by == self.source:
                 self._say(f"safety: a tablet connected ({self.devices} now); the robot stays held until the person "
                           "presses Continue on it")
 

@@ -185,6 +185,11 @@ class Session:
         ``resume`` (:class:`~empc_core.resume.ResumePoint`, read from the log of a run that was
         cut short) keeps that run's finished steps and goes on from its first unfinished one,
         with its seed, engagement, workload history and ``g_des``."""
+        if self.require_stop_device and not self.control.guarded:
+            from .errors import ConfigError
+
+            raise ConfigError(f"{self.domain_label}: safety.require_stop_device is true, and no stop device watches "
+                              "this run: serve the participant's tablet (responder: tablet, or --ui)")
         if resume is not None:
             if seed is not None and seed != resume.seed:
                 raise ValueError(f"resume: the log's run has seed {resume.seed}, not {seed}")

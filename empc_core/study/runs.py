@@ -61,6 +61,10 @@ def run_simulated(study: StudyConfig, study_path: str | Path, out: str | Path, n
                        progress="simulated participants" if progress else None)
 
 
+TOKEN_FILE = "tablet.token"
+"""A participant's tablet token, in their folder (owner-only), reused when the study resumes."""
+
+
 def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, host: str | None = None,
                port: int | None = None, ui: bool = False, monitor_host: str | None = None,
                out_stream: Any = None, qr: bool = True) -> dict[str, Any]:
@@ -79,8 +83,13 @@ def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid:
     source = str(study_path)
     _query_names(study, source)
     base = study.base_run(source)
-    tablet = build_component(get_registry(), "responder", "run.responder", base.responder.name, base.responder.options,
-                             source)
+    # the participant's token is kept in their folder (owner-only) and reused when the study
+    # command is started again, so the page already open on their tablet reconnects by itself
+    options = dict(base.responder.options)
+    if base.responder.name == "tablet" and not options.get("token_file"):
+        (Path(out) / pid).mkdir(parents=True, exist_ok=True)
+        options["token_file"] = str(Path(out) / pid / TOKEN_FILE)
+    tablet = build_component(get_registry(), "responder", "run.responder", base.responder.name, options, source)
     if not isinstance(tablet, TabletResponder):
         raise ConfigError(f"{source}: run.responder.name: a participant answers on the tablet; give 'tablet' "
                           f"(got {base.responder.name!r}), or run --simulated N")

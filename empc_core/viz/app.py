@@ -34,6 +34,7 @@ class UiApp:
         speed: the run speed limit [steps/s] (0: none) of the monitor added when the session
             has none of its own.
         monitor_host: the monitor's address (None: its options', loopback by default).
+        token_file: where a tablet of its own keeps its token (None: a new token per run).
 
     Attributes:
         monitor: the monitor observer (added to the session's observers).
@@ -43,7 +44,7 @@ class UiApp:
     """
 
     def __init__(self, session: Session, host: str | None = None, port: int | None = None, speed: float = 0.0,
-                 monitor_host: str | None = None):
+                 monitor_host: str | None = None, token_file: str | None = None):
         self.session = session
         self.host = host
         self.port = port
@@ -53,7 +54,8 @@ class UiApp:
             self.monitor = MonitorObserver(MonitorOptions(speed=speed))
             session.observers.append(self.monitor)
         responder = session.responder
-        self.tablet = responder if isinstance(responder, TabletResponder) else TabletResponder(TabletOptions())
+        self.tablet = responder if isinstance(responder, TabletResponder) else TabletResponder(
+            TabletOptions(token_file=None if token_file is None else str(token_file)))
         self.tablet.bind(session)
         self.monitor.bind(session.domain, control=session.control, tablet=self.tablet)
         if self.monitor.robot_loader is None:
@@ -120,13 +122,14 @@ class UiApp:
 
 
 def run_with_ui(session: Session, host: str | None = None, port: int | None = None, speed: float = 1.0,
-                out: Any = None, monitor_host: str | None = None, qr: bool = True) -> SessionResult | None:
+                out: Any = None, monitor_host: str | None = None, qr: bool = True,
+                token_file: Any = None) -> SessionResult | None:
     """Run ``session`` with both views, print their addresses (the tablet's also as a QR code)
     and any exposure warning, and keep serving after the run until Ctrl-C; the result, or None
     when interrupted before the run finished. ``speed`` is the initial run speed limit
     [steps/s] (0: none) unless the run configures a monitor of its own."""
     out = out or sys.stdout
-    app = UiApp(session, host, port, speed, monitor_host=monitor_host).start()
+    app = UiApp(session, host, port, speed, monitor_host=monitor_host, token_file=token_file).start()
     print(f"monitor: {app.monitor_url}\ntablet:  {app.tablet_url}", file=out, flush=True)
     for warning in app.warnings():
         print(warning, file=sys.stderr, flush=True)

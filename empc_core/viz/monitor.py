@@ -357,7 +357,10 @@ class MonitorObserver:
         control = self.control
         where = f"**Protocol:** {self.protocol}\n\n" if getattr(self, "protocol", "") else ""
         if control is not None and control.stopped_by and not self.state.finished:
-            return where + status_markdown(self.state, f"**stopped** by the {control.stopped_by} (Continue resumes)")
+            why = f": {control.reason}" if control.reason else ""
+            refused = f"\n\nContinue refused: {control.refused}" if control.refused else ""
+            return where + status_markdown(self.state, f"**stopped** by the {control.stopped_by}{why} "
+                                                       f"(Continue resumes){refused}")
         return where + status_markdown(self.state, "paused" if self.pacer.paused else "running")
 
     def _draw_controls(self) -> None:
@@ -415,7 +418,8 @@ class MonitorObserver:
         if self._tablet_text is None:
             return
         n = tablet.connections
-        text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + f"\n\n`{tablet.url}`"
+        lost = f" ({tablet.lost_links} link{'s' if tablet.lost_links != 1 else ''} lost so far)" if tablet.lost_links else ""
+        text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + lost + f"\n\n`{tablet.url}`"
         if self._tablet_text.content != text:
             self._tablet_text.content = text
         if tablet.last is not None and tablet.last.outcome and tablet.last.number != self._answer_shown:
@@ -464,9 +468,10 @@ class MonitorObserver:
             @self._stop_button.on_click
             def _(_event) -> None:
                 if control.stopped:
-                    control.resume("monitor")
+                    control.resume("monitor")  # a guard may refuse: the status says why
                 else:
                     control.stop("monitor")
+                self._wake()
         pause = gui.add_button("Pause", icon="player-pause", visible=self.control is None)
         unlimited = gui.add_checkbox("Unlimited speed", self.pacer.speed == 0)
         speed = gui.add_slider("Speed [steps/s]", 0.1, 50.0, 0.1, min(50.0, self.pacer.speed or 1.0),
