@@ -17,12 +17,12 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "viz"))  # ui_harness
 
-from ui_harness import picture_domain, picture_session, read_log, wait_for  # noqa: E402
+from ui_harness import SafetyRun, wait_for  # noqa: E402
 
 pytest.importorskip("starlette")
 websockets = pytest.importorskip("websockets")
 
-from empc_core.errors import ConfigError, RunStopped  # noqa: E402
+from empc_core.errors import ConfigError  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.safety import LINK_LOST_REASON, NO_DEVICE_REASON, START_REASON  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
@@ -78,71 +78,12 @@ class Page:
         self._thread.join(5)
 
 
-class Run:
-    """A picture-domain session of ``look`` steps answered by the tablet (watchdog on by
-    default, g_des 0: nothing asked unless ``user`` says otherwise), in a thread;
-    every motion takes ``motion_s`` (an observer sleeps on it), so a run lasts long enough to
-    be watched."""
-
-    def __init__(self, log: Path, steps: int = 40, motion_s: float = 0.05, tablet: dict | None = None,
-                 start: bool = True, **sections):
-        with picture_domain():
-            self.session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 0,
-                                                                                        **(tablet or {})}},
-                                           **{"task": {"steps": steps, "max_retries": 0}, "user": {"g_des": 0.0},
-                                              "safety": {"require_stop_device": None},
-                                              "domain": {"name": "picture", "options": {"plan": ["look"]}},
-                                              **sections})
-        self.tablet: TabletResponder = self.session.responder
-        self.said: list[str] = []
-        self.tablet.watchdog._say = self.said.append
-        self.session.observers.append(_SlowMotion(motion_s))
-        self.tablet.start()
-        self.log = log
-        self.error: BaseException | None = None
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        if start:
-            self.thread.start()
-
-    def _run(self):
-        try:
-            self.session.run()
-        except RunStopped:
-            pass
-        except BaseException as exc:  # noqa: BLE001 (reported by the test)
-            self.error = exc
-
-    def events(self, kind: str) -> list[dict]:
-        return [e for e in read_log(self.log) if e["event"] == kind] if self.log.exists() else []
-
-    def close(self):
-        self.session.control.close()
-        self.tablet.close()
-        self.thread.join(10)
-        for observer in self.session.observers:
-            close = getattr(observer, "close", None)
-            if close is not None:
-                close()
-
-
-class _SlowMotion:
-    def __init__(self, seconds: float):
-        self.seconds = seconds
-
-    def on_event(self, event):
-        if event["event"] == "motion":
-            time.sleep(self.seconds)
-
-    def close(self):
-        pass
-
-
 @pytest.fixture
 def runs(tmp_path):
     made = []
 
-    def make(**kwargs) -> Run:
-        run = Run(tmp_path / f"run{len(made)}.jsonl", **kwargs)
+    def make(**kwargs) -> SafetyRun:
+        run = SafetyRun(tmp_path / f"run{len(made)}.jsonl", **kwargs)
         made.append(run)
         return run
 
@@ -198,7 +139,7 @@ def test_a_silent_link_holds_the_run_within_the_timeout_and_only_continue_resume
     went = time.monotonic()
     wait_for(lambda: run.session.control.stopped_by == "watchdog", timeout=3, what="the watchdog's hold")
     held_after = time.monotonic() - went
-    assert 1.0 <= held_after <= 1.5, held_after  # link_timeout_s, plus the watch's 0.1 s tick
+    assert 0.9 <= held_after <= 1.5, held_after  # link_timeout_s from the last ping (sent every 0.05 s), + a 0.1 s tick
     assert run.session.control.reason == LINK_LOST_REASON
     assert run.tablet.connections == 0 and run.tablet.lost_links == 1
     assert any("the robot is held" in line and LINK_LOST_REASON in line for line in run.said)  # the operator
@@ -232,12 +173,16 @@ def test_the_page_closed_mid_run_holds_it(runs):
 
 
 def test_the_watchdog_is_off_for_a_run_that_does_not_rely_on_the_tablet(tmp_path):
+    from ui_harness import picture_domain, picture_session
+
     with picture_domain():
         session = picture_session(tmp_path / "r.jsonl", responder={"name": "simulated_user"})
     assert session.run().metrics is not None  # nobody needed: the simulated user answers
 
 
 def test_require_stop_device_without_a_device_is_refused_at_the_start(tmp_path):
+    from ui_harness import picture_domain, picture_session
+
     with picture_domain():
         session = picture_session(None, responder={"name": "simulated_user"}, safety={"require_stop_device": True})
     with pytest.raises(ConfigError, match="require_stop_device is true, and no stop device watches this run"):

@@ -11,6 +11,7 @@ import contextlib
 import json
 import shutil
 import socket
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -18,6 +19,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from empc_core.config import parse_run_config
+from empc_core.errors import RunStopped
 from empc_core.defaults import deep_merge
 from empc_core.domain import (
     Answer,
@@ -206,6 +208,138 @@ def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
     notices = page.locator(".mantine-Notification-root", has_text=text)
     for i in range(notices.count()):
         notices.nth(i).locator("button").first.click()
+
+
+# ---------------------------------------------------------------- the safety watchdog
+
+
+class SafetyRun:
+    """A picture-domain session of ``look`` steps answered by the tablet (watchdog on by
+    default, g_des 0: nothing asked unless ``user`` says otherwise), in a thread;
+    every motion takes ``motion_s`` (an observer sleeps on it), so a run lasts long enough to
+    be watched."""
+
+    def __init__(self, log: Path, steps: int = 40, motion_s: float = 0.05, tablet: dict | None = None,
+                 start: bool = True, **sections):
+        with picture_domain():
+            self.session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 0,
+                                                                                        **(tablet or {})}},
+                                           **{"task": {"steps": steps, "max_retries": 0}, "user": {"g_des": 0.0},
+                                              "safety": {"require_stop_device": None},
+                                              "domain": {"name": "picture", "options": {"plan": ["look"]}},
+                                              **sections})
+        self.tablet = self.session.responder
+        self.said: list[str] = []
+        self.tablet.watchdog._say = self.said.append
+        self.session.observers.append(SlowMotion(motion_s))
+        self.tablet.start()
+        self.log = log
+        self.error: BaseException | None = None
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        if start:
+            self.thread.start()
+
+    def _run(self):
+        try:
+            self.session.run()
+        except RunStopped:
+            pass
+        except BaseException as exc:  # noqa: BLE001 (reported by the test)
+            self.error = exc
+
+    def events(self, kind: str) -> list[dict]:
+        return [e for e in read_log(self.log) if e["event"] == kind] if self.log.exists() else []
+
+    def close(self):
+        self.session.control.close()
+        self.tablet.close()
+        self.thread.join(10)
+        for observer in self.session.observers:
+            close = getattr(observer, "close", None)
+            if close is not None:
+                close()
+
+
+class SlowMotion:
+    """An observer that makes every motion take ``seconds`` of wall time."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+
+    def on_event(self, event):
+        if event["event"] == "motion":
+            time.sleep(self.seconds)
+
+    def close(self):
+        pass
+
+
+
+class StallingProxy:
+    """A TCP proxy on 127.0.0.1 standing in for the Wi-Fi between the tablet and the server.
+    :meth:`stall` makes every connection, open or new, stop forwarding without closing (the
+    link is gone, nobody said so); :meth:`restore` lets new connections through again (those
+    open during the stall stay dead, as on a real network)."""
+
+    def __init__(self, target_port: int):
+        import asyncio
+
+        self.target_port = target_port
+        self._stalled = False
+        self._epoch = 0
+        self._loop = asyncio.new_event_loop()
+        ready = threading.Event()
+
+        async def pump(reader, writer, epoch):
+            try:
+                while True:
+                    data = await reader.read(65536)
+                    if not data:
+                        break
+                    if self._stalled or epoch != self._epoch:
+                        continue  # swallowed: the link is dead
+                    writer.write(data)
+                    await writer.drain()
+            except (ConnectionError, OSError):
+                pass
+            finally:
+                if not self._stalled and epoch == self._epoch:
+                    with contextlib.suppress(Exception):
+                        writer.close()
+
+        async def handle(client_reader, client_writer):
+            epoch = self._epoch
+            try:
+                server_reader, server_writer = await asyncio.open_connection("127.0.0.1", self.target_port)
+            except OSError:
+                client_writer.close()
+                return
+            await asyncio.gather(pump(client_reader, server_writer, epoch), pump(server_reader, client_writer, epoch))
+
+        async def main():
+            self._server = await asyncio.start_server(handle, "127.0.0.1", 0)
+            self.port = self._server.sockets[0].getsockname()[1]
+            ready.set()
+            async with self._server:
+                await self._server.serve_forever()
+
+        self._thread = threading.Thread(target=lambda: self._loop.run_until_complete(main()), daemon=True)
+        self._thread.start()
+        ready.wait(5)
+
+    def url(self, tablet_url: str) -> str:
+        """``tablet_url`` (a loopback address with the token) through the proxy."""
+        return tablet_url.replace(f":{self.target_port}/", f":{self.port}/")
+
+    def stall(self) -> None:
+        self._stalled = True
+
+    def restore(self) -> None:
+        self._epoch += 1
+        self._stalled = False
+
+    def close(self) -> None:
+        self._loop.call_soon_threadsafe(self._server.close)
 
 
 # ---------------------------------------------------------------- the participant's tablet
