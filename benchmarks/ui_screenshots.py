@@ -23,13 +23,13 @@ for _path in (_ROOT, _ROOT / "tests" / "viz"):
     if str(_path) not in sys.path:  # runnable from a checkout without installing
         sys.path.insert(0, str(_path))
 
-from ui_harness import DEVICES, browser, dismiss_notices, open_view, wait_for  # noqa: E402
+from ui_harness import DEVICES, StallingProxy, browser, dismiss_notices, open_view, wait_for  # noqa: E402
 
 from empc_core.config import parse_run_config, read_yaml  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
 from empc_core.viz.app import UiApp  # noqa: E402
 
-STATES = ("status", "choice", "drawing", "scoop", "answered", "stopped", "done")
+STATES = ("start", "status", "choice", "drawing", "scoop", "answered", "involve", "stopped", "lost", "done")
 
 
 def feeding_session(log: Path | None = None, **tablet_options):
@@ -67,13 +67,15 @@ def shoot_tablet(out: Path) -> list[Path]:
         asking.append(thread)
         wait_for(lambda: tablet.current is not None and tablet.current.number >= number, what="the question")
 
+    proxy = StallingProxy(tablet.server.port)  # the Wi-Fi, to show a lost link
     try:
         with browser() as chromium:
             pages = {}
             for device, spec in DEVICES.items():
                 context = chromium.new_context(**{**spec, "device_scale_factor": 1})
                 pages[device] = context.new_page()
-                pages[device].goto(tablet.local_url)
+                pages[device].goto(proxy.url(tablet.local_url))
+            wait_for(lambda: tablet.connections == len(pages), what="both pages")
 
             def snap(state: str):
                 for device, page in pages.items():
@@ -82,7 +84,12 @@ def shoot_tablet(out: Path) -> list[Path]:
                     page.screenshot(path=str(path))
                     written.append(path)
 
-            tablet.on_event({"event": "session_start", "g_des": 0.5, "T": 10})
+            tablet.on_event({"event": "session_start", "g_des": 0.5, "T": 10})  # the watchdog waits for Start
+            for page in pages.values():
+                page.get_by_role("heading", name="Ready when you are").wait_for()
+            snap("start")
+            pages["tablet"].wait_for_timeout(1100)
+            pages["tablet"].get_by_role("button", name="Start", exact=True).tap()
             tablet.on_event({"event": "motion", "t": 1, "attempt": 0, "skill": "skewer", "target": "turkey_1"})
             snap("status")
             ask(question(session, "noodles", "shape_mcq"))
@@ -92,7 +99,7 @@ def shoot_tablet(out: Path) -> list[Path]:
                 """On every page: tap the picture at ``taps`` (fractions of its size), turn the angle."""
                 for page in pages.values():
                     page.get_by_text(prompt).first.wait_for()
-                    page.wait_for_timeout(700)  # the input lock
+                    page.wait_for_timeout(1100)  # the input lock
                     box = page.locator("#q-picture").bounding_box()
                     for fx, fy in taps:
                         page.touchscreen.tap(box["x"] + fx * box["width"], box["y"] + fy * box["height"])
@@ -115,13 +122,28 @@ def shoot_tablet(out: Path) -> list[Path]:
             tablet.on_event({"event": "decision", "t": 3, "attempt": 0, "target": "mashed_potato_3"})
             tablet.on_event({"event": "motion", "t": 3, "attempt": 0, "skill": "scoop", "target": "mashed_potato_3"})
             snap("answered")
+            for page in pages.values():
+                page.locator("#involve-open").tap()
+                page.get_by_role("button", name="A lot", exact=True).tap()
+            snap("involve")
+            for page in pages.values():
+                page.get_by_role("button", name="Back, no change").tap()
             session.control.stop("tablet")
             pages["phone"].wait_for_timeout(1200)
             snap("stopped")
             session.control.resume("tablet")
+            proxy.stall()  # the Wi-Fi goes: both sides give the link up after link_timeout_s
+            for page in pages.values():
+                page.get_by_role("heading", name="Connection lost").wait_for(timeout=6000)
+            snap("lost")
+            proxy.restore()
+            for page in pages.values():
+                page.get_by_role("heading", name="Stopped").wait_for(timeout=6000)
+            session.control.resume("tablet")
             tablet.on_event({"event": "session_end", "metrics": {}})
             snap("done")
     finally:
+        proxy.close()
         session.control.close()
         tablet.close()
     return written
@@ -137,6 +159,9 @@ def shoot_monitor(out: Path) -> Path:
                 monitor = open_view(chromium, app.monitor_url, "Last decision", width=1400, height=1000)
                 page = chromium.new_context(**DEVICES["tablet"]).new_page()
                 page.goto(app.tablet_local_url)
+                page.get_by_role("heading", name="Ready when you are").wait_for()
+                page.wait_for_timeout(1100)
+                page.get_by_role("button", name="Start", exact=True).tap()
                 answered = 0
                 while app.running and answered < 3:
                     q = tablet.current

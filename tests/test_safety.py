@@ -4,12 +4,9 @@ pressed, a closed or silent link holds the run, only a deliberate Continue resum
 
 from __future__ import annotations
 
-import asyncio
-import json
 import os
 import stat
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -17,65 +14,17 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "viz"))  # ui_harness
 
+from ui_harness import HeartbeatClient as Page  # noqa: E402
 from ui_harness import SafetyRun, wait_for  # noqa: E402
 
 pytest.importorskip("starlette")
-websockets = pytest.importorskip("websockets")
+pytest.importorskip("websockets")
 
 from empc_core.errors import ConfigError  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.safety import LINK_LOST_REASON, NO_DEVICE_REASON, START_REASON  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
 from empc_core.tablet.access import load_or_make_token  # noqa: E402
-
-
-class Page:
-    """A stand-in for the tablet's page: a WebSocket client in a thread of its own that pings
-    every ``heartbeat_s`` while ``alive`` (clear it and the link falls silent, as when the
-    Wi-Fi goes), keeps the latest view and sends what it is told to."""
-
-    def __init__(self, tablet: TabletResponder):
-        self.url = f"ws://127.0.0.1:{tablet.server.port}/ws?t={tablet.token}"
-        self.origin = f"http://127.0.0.1:{tablet.server.port}"
-        self.heartbeat = tablet.options.heartbeat_s
-        self.alive = threading.Event()
-        self.alive.set()
-        self.view: dict | None = None
-        self.acks: list[dict] = []
-        self.closed = threading.Event()
-        self._outbox: list[dict] = []
-        self._quit = False
-        self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), daemon=True)
-        self._thread.start()
-
-    async def _main(self):
-        async with websockets.connect(self.url, origin=self.origin) as ws:
-            async def receive():
-                async for text in ws:
-                    message = json.loads(text)
-                    if message["type"] == "view":
-                        self.view = message
-                    elif message["type"] == "ack":
-                        self.acks.append(message)
-
-            reader = asyncio.create_task(receive())
-            try:
-                while not self._quit and not reader.done():
-                    while self._outbox:
-                        await ws.send(json.dumps(self._outbox.pop(0)))
-                    if self.alive.is_set():
-                        await ws.send('{"type":"ping"}')
-                    await asyncio.sleep(min(0.05, self.heartbeat))
-            finally:
-                reader.cancel()
-        self.closed.set()
-
-    def send(self, message: dict) -> None:
-        self._outbox.append(message)
-
-    def close(self) -> None:
-        self._quit = True
-        self._thread.join(5)
 
 
 @pytest.fixture

@@ -238,7 +238,7 @@ class TabletServer:
             async def watch():
                 # a link that stopped carrying anything (no heartbeat) is lost, not just quiet
                 while True:
-                    await asyncio.sleep(min(0.1, options.heartbeat_s / 2))
+                    await asyncio.sleep(0.05)
                     silent = loop.time() - heard[0]
                     if silent > options.link_timeout_s:
                         log.warning("tablet: connection %d lost: nothing heard for %.1f s", conn, silent)

@@ -7,6 +7,7 @@ Used by ``tests/viz/test_ui.py`` and by ``benchmarks/bench_ui.py`` and
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import json
 import shutil
@@ -275,6 +276,57 @@ class SlowMotion:
 
 
 
+class HeartbeatClient:
+    """A stand-in for the tablet's page (``websockets``): a WebSocket client in a thread of its own that pings
+    every ``heartbeat_s`` while ``alive`` (clear it and the link falls silent, as when the
+    Wi-Fi goes), keeps the latest view and sends what it is told to."""
+
+    def __init__(self, tablet: Any):
+        self.url = f"ws://127.0.0.1:{tablet.server.port}/ws?t={tablet.token}"
+        self.origin = f"http://127.0.0.1:{tablet.server.port}"
+        self.heartbeat = tablet.options.heartbeat_s
+        self.alive = threading.Event()
+        self.alive.set()
+        self.view: dict | None = None
+        self.acks: list[dict] = []
+        self.closed = threading.Event()
+        self._outbox: list[dict] = []
+        self._quit = False
+        self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), daemon=True)
+        self._thread.start()
+
+    async def _main(self):
+        import websockets
+
+        async with websockets.connect(self.url, origin=self.origin) as ws:
+            async def receive():
+                async for text in ws:
+                    message = json.loads(text)
+                    if message["type"] == "view":
+                        self.view = message
+                    elif message["type"] == "ack":
+                        self.acks.append(message)
+
+            reader = asyncio.create_task(receive())
+            try:
+                while not self._quit and not reader.done():
+                    while self._outbox:
+                        await ws.send(json.dumps(self._outbox.pop(0)))
+                    if self.alive.is_set():
+                        await ws.send('{"type":"ping"}')
+                    await asyncio.sleep(min(0.05, self.heartbeat))
+            finally:
+                reader.cancel()
+        self.closed.set()
+
+    def send(self, message: dict) -> None:
+        self._outbox.append(message)
+
+    def close(self) -> None:
+        self._quit = True
+        self._thread.join(5)
+
+
 class StallingProxy:
     """A TCP proxy on 127.0.0.1 standing in for the Wi-Fi between the tablet and the server.
     :meth:`stall` makes every connection, open or new, stop forwarding without closing (the
@@ -282,8 +334,6 @@ class StallingProxy:
     open during the stall stay dead, as on a real network)."""
 
     def __init__(self, target_port: int):
-        import asyncio
-
         self.target_port = target_port
         self._stalled = False
         self._epoch = 0

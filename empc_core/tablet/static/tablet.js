@@ -72,9 +72,11 @@
     retryMs = Math.min(retryMs * 2, RETRY_MAX_MS);
   }
   function heartbeat() {
-    if (!socket || socket.readyState !== WebSocket.OPEN) return;
-    if (linkUp && Date.now() - lastHeard > linkTimeoutMs) { drop(socket); return; }
-    socket.send('{"type":"ping"}');
+    if (socket && socket.readyState === WebSocket.OPEN) socket.send('{"type":"ping"}');
+  }
+  function checkLink() {
+    // every 100 ms: a link silent for link_timeout_s is lost, though it never closed
+    if (linkUp && socket && Date.now() - lastHeard > linkTimeoutMs) drop(socket);
   }
   function send(message) {
     if (linkUp && socket && socket.readyState === WebSocket.OPEN) { socket.send(JSON.stringify(message)); return true; }
@@ -670,6 +672,7 @@
     if (!$("continue").disabled) send({ type: "continue" });
   });
   $("involve-open").addEventListener("click", openInvolve);
+  setInterval(checkLink, 100);
   $("involve-back").addEventListener("click", () => { closeInvolve(); setNotice("", false); if (view) render(view); });
   $("involve-use").addEventListener("click", useLevel);
   // which fingers are down: a question that appears under one stays locked until it lifts
