@@ -371,7 +371,8 @@ class StallingProxy:
             self.port = self._server.sockets[0].getsockname()[1]
             ready.set()
             async with self._server:
-                await self._server.serve_forever()
+                with contextlib.suppress(asyncio.CancelledError):  # close() ends it
+                    await self._server.serve_forever()
 
         self._thread = threading.Thread(target=lambda: self._loop.run_until_complete(main()), daemon=True)
         self._thread.start()
