@@ -1,4 +1,4 @@
-"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins, export."""
 
 from __future__ import annotations
 
@@ -52,16 +52,20 @@ def _fraction(text: str) -> float:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import load_run_config
+    from .export.cli import attach_recording, check_recording_options
     from .observers import JsonlLog, JsonlLogOptions, StepTable
     from .runner import build_session
 
+    check_recording_options(args)
     cfg = load_run_config(args.config)
     if args.seed is not None:
         cfg = cfg.model_copy(update={"seed": args.seed})
     extra = [] if args.quiet else [StepTable()]
-    if args.log:
-        extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
+    log = JsonlLog(JsonlLogOptions(path=args.log)) if args.log else None
+    if log is not None:
+        extra.append(log)
     session = build_session(cfg, str(args.config), extra_observers=extra)
+    attach_recording(args, session, log)  # --pictures, --mcap (docs/cli.md)
     if args.user_profile is not None:
         from .estimators import read_profile
 
@@ -307,6 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address the operator's monitor binds with --ui (default 127.0.0.1)")
     p.add_argument("--port", type=_port, default=None,
                    help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
+    from .export.cli import add_export_parser, add_recording_options
+
+    add_recording_options(p)
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")
@@ -380,6 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .study.cli import add_study_parser
 
     add_study_parser(sub, _POSITIVE, _port)
+    add_export_parser(sub, _POSITIVE)
     return parser
 
 

@@ -8,7 +8,7 @@ import sys
 import time
 import uuid
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Callable, TextIO
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -40,7 +40,11 @@ class JsonlLog:
     """Appends each event as one line and flushes and syncs it at once, so a crash loses nothing
     that happened before it and a reader can follow the file live. Each line carries the run's
     ``run_id`` and its ``logged_at`` time; appending to a log whose last line was cut starts on a
-    new line."""
+    new line.
+
+    ``listeners`` are called with each line (without its newline) once it is synced: a live
+    recorder built from the log's own lines holds exactly what the log holds (``empc run
+    --mcap``, :mod:`empc_core.export`)."""
 
     def __init__(self, options: JsonlLogOptions):
         path = Path(options.path)
@@ -66,6 +70,7 @@ class JsonlLog:
         self.run_id = ""
         self.path = path
         self._failed = False
+        self.listeners: list[Callable[[str], None]] = []
 
     def on_event(self, event: dict[str, Any]) -> None:
         """Append ``event`` with the run's id (new at every ``session_start``) and the time it
@@ -83,6 +88,8 @@ class JsonlLog:
             self._failed = True
             raise EmpcError(f"{self.path}: cannot write the log: {exc.strerror}; the run stopped here, and every "
                             "line before this one is complete") from None
+        for listener in self.listeners:
+            listener(line)
 
     def close(self) -> None:
         try:
