@@ -179,15 +179,15 @@ class SessionConverter:
             names, chain = tuple(f"joint_{k + 1}" for k in range(n)), None
         out = []
         frames = self._frames(chain, positions) if chain is not None else None
-        for k in range(len(times)):
-            when = int(times[k])
-            out.append(Message("/arm/joint_states", "joint_state", when,
-                               JointSample(names, tuple(float(x) for x in positions[k]))))
+        if frames is not None:  # (K,) tuples of Transform, one per knot
+            columns = [[Transform(parent, child, tuple(a), tuple(b))
+                        for a, b in zip(np.round(xyz, 7).tolist(), np.round(quat, 8).tolist())]
+                       for parent, child, xyz, quat in frames]
+            knots = list(zip(*columns))
+        for k, (when, q) in enumerate(zip(times.tolist(), positions.tolist())):
+            out.append(Message("/arm/joint_states", "joint_state", when, JointSample(names, tuple(q))))
             if frames is not None:
-                out.append(Message("/tf", "transforms", when, tuple(
-                    Transform(parent, child, tuple(round(float(x), 7) for x in xyz[k]),
-                              tuple(round(float(x), 8) for x in quat[k]))
-                    for parent, child, xyz, quat in frames)))
+                out.append(Message("/tf", "transforms", when, knots[k]))
         return out
 
     @staticmethod
