@@ -30,7 +30,7 @@ def message_json(message: Message) -> dict[str, Any]:
         return {"header": {"stamp": _stamp(message.time_ns, "nanosec"), "frame_id": ""},
                 "name": list(data.names), "position": list(data.positions), "velocity": [], "effort": []}
     if message.kind == "transforms":
-        stamp = _stamp(message.time_ns, "nsec")
+        stamp = _stamp(message.time_ns, "nsec")  # (written by _transforms_text; this is its meaning)
         return {"transforms": [{"timestamp": stamp, "parent_frame_id": t.parent, "child_frame_id": t.child,
                                 "translation": dict(zip("xyz", t.translation)),
                                 "rotation": dict(zip("xyzw", t.rotation))} for t in data]}
@@ -39,6 +39,27 @@ def message_json(message: Message) -> dict[str, Any]:
         return {"timestamp": _stamp(message.time_ns, "nsec"), "frame_id": data.frame_id,
                 "data": base64.b64encode(data.data).decode("ascii"), "format": data.format}
     raise ValueError(f"unknown message kind {message.kind!r}")
+
+
+def _name(text: str, _cache: dict[str, str] = {}) -> str:
+    quoted = _cache.get(text)
+    if quoted is None:
+        quoted = _cache[text] = json.dumps(text, ensure_ascii=False)
+    return quoted
+
+
+def _transforms_text(message: Message) -> str:
+    """:func:`message_json` of a transforms message as compact JSON, written directly (the bulk
+    of a session's messages; ``float.__repr__`` is what the json module writes for a float, and
+    the frames come from finite joint positions only)."""
+    sec, nsec = divmod(message.time_ns, 1_000_000_000)
+    stamp = f'{{"sec":{sec},"nsec":{nsec}}}'
+    parts = []
+    for parent, child, (x, y, z), (qx, qy, qz, qw) in message.data:
+        parts.append(f'{{"timestamp":{stamp},"parent_frame_id":{_name(parent)},"child_frame_id":{_name(child)},'
+                     f'"translation":{{"x":{x!r},"y":{y!r},"z":{z!r}}},'
+                     f'"rotation":{{"x":{qx!r},"y":{qy!r},"z":{qz!r},"w":{qw!r}}}}}')
+    return '{"transforms":[' + ",".join(parts) + "]}"
 
 
 def _finite(value: Any) -> Any:
@@ -101,7 +122,7 @@ class McapSink:
                 topic=message.topic, message_encoding="json", schema_id=schema_id)
         sequence = self._sequence.get(channel, 0)
         self._sequence[channel] = sequence + 1
-        payload = dumps(message_json(message))
+        payload = _transforms_text(message) if message.kind == "transforms" else dumps(message_json(message))
         self._writer.add_message(channel_id=channel, log_time=message.time_ns, publish_time=message.time_ns,
                                  data=payload.encode("utf-8"), sequence=sequence)
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 import base64
 import io
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
@@ -67,8 +67,7 @@ class JointSample:
     positions: tuple[float, ...]
 
 
-@dataclass(frozen=True)
-class Transform:
+class Transform(NamedTuple):
     """``child`` in ``parent``'s frame: ``translation`` (3,) [m] and ``rotation`` (x, y, z, w)."""
 
     parent: str
@@ -155,6 +154,8 @@ class SessionConverter:
         try:
             q = np.asarray(home, dtype=float).reshape(1, -1)
         except (TypeError, ValueError):
+            return []
+        if not np.all(np.isfinite(q)):
             return []
         return self._joints(q, np.array([stamp], dtype=np.int64))
 
