@@ -14,8 +14,8 @@ import pytest
 
 from empc_core.cli import main
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers, beside this file
-from helpers import HOME, REACH, mcap_metadata, read_mcap, read_rosbag2, small_session, write_log  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # export_helpers, beside this file
+from export_helpers import HOME, REACH, mcap_metadata, read_mcap, read_rosbag2, small_session, write_log  # noqa: E402
 
 pytest.importorskip("mcap")
 ROOT = Path(__file__).resolve().parents[2]

@@ -15,8 +15,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "viz"))  # ui_harness: the picture domain
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers, beside this file
-from helpers import read_mcap  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # export_helpers, beside this file
+from export_helpers import read_mcap  # noqa: E402
 from ui_harness import picture, picture_domain, picture_session  # noqa: E402
 
 from empc_core.export.cli import attach_recording  # noqa: E402
