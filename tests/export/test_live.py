@@ -18,7 +18,7 @@ import yaml
 from empc_core.cli import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # export_helpers, beside this file
-from export_helpers import mcap_metadata, read_mcap  # noqa: E402
+from export_helpers import mcap_metadata, read_mcap, small_session  # noqa: E402
 
 pytest.importorskip("mcap")
 ROOT = Path(__file__).resolve().parents[2]
@@ -87,6 +87,29 @@ def test_the_live_recording_is_the_export_of_its_log(tmp_path, capsys):
     capsys.readouterr()
     assert read_mcap(live2) == read_mcap(tmp_path / "second.mcap")
     assert {m["data"]["session"] for m in read_mcap(live2) if "session" in m["data"]} == {2}
+
+
+def test_every_step_is_on_disk_once_the_step_ends(tmp_path):
+    """The recorder, fed by the log, finishes a chunk at each step_end: before it is closed, the
+    file holds every message up to that step (a hand-made session, far below a chunk's 1 MB)."""
+    from empc_core.export import LiveRecorder
+    from empc_core.observers import JsonlLog, JsonlLogOptions
+
+    log = JsonlLog(JsonlLogOptions(path=tmp_path / "run.jsonl"))
+    recorder = LiveRecorder(tmp_path / "live.mcap", log, stream=sys.stderr)
+    written = 0
+    for event in small_session():
+        log.on_event({k: v for k, v in event.items() if k != "logged_at"})
+        if event["event"] == "step_end":
+            on_disk = stream_messages(tmp_path / "live.mcap")
+            written = recorder.recording.messages
+            assert len(on_disk) == written and on_disk[-1][0] == "/workload"
+            assert sum(topic == "/events/step_end" for topic, _, _ in on_disk) == event["t"]
+    recorder.close()
+    log.close()
+    assert written == recorder.recording.messages - 1  # the session_end after the last step
+    assert main(["export", str(tmp_path / "run.jsonl"), "--to", str(tmp_path / "export.mcap")]) == 0
+    assert read_mcap(tmp_path / "live.mcap") == read_mcap(tmp_path / "export.mcap")
 
 
 def test_mcap_and_pictures_need_the_log_and_a_new_file(tmp_path, capsys):
