@@ -56,16 +56,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .observers import JsonlLog, JsonlLogOptions, StepTable
     from .runner import build_session
 
-    check_recording_options(args)
+    check_recording_options(args)  # --mcap, --pictures (docs/cli.md)
+
     cfg = load_run_config(args.config)
     if args.seed is not None:
         cfg = cfg.model_copy(update={"seed": args.seed})
     extra = [] if args.quiet else [StepTable()]
-    log = JsonlLog(JsonlLogOptions(path=args.log)) if args.log else None
-    if log is not None:
-        extra.append(log)
+    if args.log:
+        extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
     session = build_session(cfg, str(args.config), extra_observers=extra)
-    attach_recording(args, session, log)  # --pictures, --mcap (docs/cli.md)
+    attach_recording(args, session)
     if args.user_profile is not None:
         from .estimators import read_profile
 
@@ -302,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--user-profile", type=Path, default=None, metavar="FILE",
                    help="the engagement estimator starts from this user's saved state (if the file exists) and "
                         "saves what it learned there after the run (written atomically; docs/model.md)")
+    from .export.cli import add_export_parser, add_recording_options
+
+    add_recording_options(p)
     p.add_argument("--ui", action="store_true",
                    help="serve the monitor (PORT) and the tablet (PORT + 1) in the browser (docs/ui.md)")
     p.add_argument("--host", default=None,
@@ -311,9 +314,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address the operator's monitor binds with --ui (default 127.0.0.1)")
     p.add_argument("--port", type=_port, default=None,
                    help="monitor port with --ui, the tablet on the next (default 8080 and 8081; 0: any free ports)")
-    from .export.cli import add_export_parser, add_recording_options
-
-    add_recording_options(p)
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")

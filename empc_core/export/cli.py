@@ -64,8 +64,14 @@ def check_recording_options(args: argparse.Namespace) -> None:
             raise ConfigError("--mcap needs the mcap library: pip install 'empc[export]'") from None
 
 
-def attach_recording(args: argparse.Namespace, session: Any, log: Any) -> None:
-    """Add the observers ``--pictures`` and ``--mcap`` ask for to ``session`` (after ``log``)."""
+def attach_recording(args: argparse.Namespace, session: Any) -> None:
+    """Add the observers ``--pictures`` and ``--mcap`` ask for to ``session``, after its log of
+    ``--log`` (a :class:`~empc_core.observers.JsonlLog` among its observers)."""
+    if not (args.pictures or args.mcap is not None):
+        return
+    from ..observers import JsonlLog
+
+    log = next(o for o in session.observers if isinstance(o, JsonlLog) and Path(o.path) == Path(args.log))
     if args.pictures:
         from .pictures import PictureLog
 
