@@ -20,7 +20,6 @@ from export_helpers import read_mcap  # noqa: E402
 from ui_harness import picture, picture_domain, picture_session  # noqa: E402
 
 from empc_core.export.cli import attach_recording  # noqa: E402
-from empc_core.observers import JsonlLog  # noqa: E402
 
 pytest.importorskip("mcap")
 
@@ -36,8 +35,8 @@ def test_each_question_is_followed_by_its_picture_and_the_export_shows_it(tmp_pa
     with picture_domain():
         session = picture_session(log_path, responder={"name": "simulated_user"}, policy={"name": "periodic"},
                                   user={"g_des": 1.0})
-        (log,) = [o for o in session.observers if isinstance(o, JsonlLog)]
-        attach_recording(argparse.Namespace(pictures=True, mcap=tmp_path / "live.mcap"), session, log)
+        attach_recording(argparse.Namespace(pictures=True, mcap=tmp_path / "live.mcap", log=log_path), session)
+        assert [type(o).__name__ for o in session.observers][-3:] == ["JsonlLog", "PictureLog", "LiveRecorder"]
         try:
             session.run()
         finally:
