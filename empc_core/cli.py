@@ -1,4 +1,4 @@
-"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins, export."""
 
 from __future__ import annotations
 
@@ -52,8 +52,11 @@ def _fraction(text: str) -> float:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import load_run_config
+    from .export.cli import attach_recording, check_recording_options
     from .observers import JsonlLog, JsonlLogOptions, StepTable
     from .runner import build_session
+
+    check_recording_options(args)  # --mcap, --pictures (docs/cli.md)
 
     cfg = load_run_config(args.config)
     if args.seed is not None:
@@ -73,6 +76,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.log:
         extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
     session = build_session(cfg, str(args.config), extra_observers=extra)
+    attach_recording(args, session)
     if args.user_profile is not None:
         from .estimators import read_profile
 
@@ -310,6 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--user-profile", type=Path, default=None, metavar="FILE",
                    help="the engagement estimator starts from this user's saved state (if the file exists) and "
                         "saves what it learned there after the run (written atomically; docs/model.md)")
+    from .export.cli import add_export_parser, add_recording_options
+
+    add_recording_options(p)
     p.add_argument("--ui", action="store_true",
                    help="serve the monitor (PORT) and the tablet (PORT + 1) in the browser (docs/ui.md)")
     p.add_argument("--host", default=None,
@@ -395,6 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .study.cli import add_study_parser
 
     add_study_parser(sub, _POSITIVE, _port)
+    add_export_parser(sub, _POSITIVE)
     return parser
 
 
