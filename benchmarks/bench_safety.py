@@ -10,7 +10,7 @@ server on 127.0.0.1, the watchdog on, every motion 50 ms long):
 
 With ``--browser``, the link case is also measured in Debian's chromium through a loopback
 proxy that stops forwarding: from the stall to the hold, and to the page saying "Connection
-lost". Prints one line per case: median and max [s], and the motions begun after the hold.
+lost" (a MutationObserver in the page, on the same clock). Prints one line per case: median and max [s], and the motions begun after the hold.
 
     python benchmarks/bench_safety.py --trials 20 [--browser]
 """
@@ -100,10 +100,14 @@ def browser_link_lost(folder: Path, trials: int) -> tuple[list[float], list[floa
                 page.wait_for_timeout(1100)
                 page.get_by_role("button", name="Start", exact=True).tap()
                 wait_for(lambda: len(run.events("motion")) >= 3, what="the run to move")
+                # the page's own clock (the machine's wall clock) marks when "Connection lost" shows
+                page.evaluate("""() => { const lost = document.getElementById('lost');
+                  new MutationObserver(() => { if (!lost.hidden && !window.__lostAt) window.__lostAt = Date.now(); })
+                    .observe(lost, {attributes: true}); }""")
                 proxy.stall()
                 went = time.time()
                 page.get_by_role("heading", name="Connection lost").wait_for(timeout=6000)
-                said.append(time.time() - went)
+                said.append(page.evaluate("() => window.__lostAt") / 1e3 - went)
                 holds.append(stop_time(run) - went)
                 page.context.close()
             finally:
@@ -126,7 +130,10 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        print("link_timeout_s 2.0, heartbeat_s 0.5 (the defaults)")
+        from empc_core.tablet import TabletOptions
+
+        defaults = TabletOptions()
+        print(f"link_timeout_s {defaults.link_timeout_s}, heartbeat_s {defaults.heartbeat_s} (the defaults)")
         delays, late = link_lost(folder, args.trials)
         print(line("link lost (client silent) -> run held", delays, late))
         delays, late = page_closed(folder, args.trials)

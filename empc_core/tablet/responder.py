@@ -57,7 +57,7 @@ class TabletOptions(BaseModel):
                                      "has lifted [ms]")
     heartbeat_s: float = Field(0.5, ge=0.1, le=5.0,
                                description="how often the page and the server tell each other they are there [s]")
-    link_timeout_s: float = Field(2.0, ge=0.5, le=30.0,
+    link_timeout_s: float = Field(1.5, ge=0.5, le=30.0,
                                   description="a link with no heartbeat for this long is lost: the page says so and "
                                               "the safety watchdog holds the robot [s]")
     token_file: str | None = Field(
@@ -471,15 +471,16 @@ class TabletResponder:
                              "subject": last.request.subject}
             g_des = self.g_des
             reason = control.reason if control is not None and stopped_by else ""
+            start = stopped_by == StopWatchdog.source and reason == START_REASON
             return {
                 "instance": self.instance,
                 "phase": phase,
                 "status": {"kind": "stopped" if stopped_by else self._status[0],
-                           "text": "Stopped" if stopped_by else self._status[1]},
+                           "text": ("Ready to start" if start else "Stopped") if stopped_by else self._status[1]},
                 "stopped_by": stopped_by,
                 "stop_reason": reason,
                 "stop_text": self._stop_text(stopped_by, reason) if stopped_by else "",
-                "start": stopped_by == StopWatchdog.source and reason == START_REASON,
+                "start": start,
                 "watchdog": self.watchdog.watching,
                 "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
                 "lock_ms": self.options.lock_ms,

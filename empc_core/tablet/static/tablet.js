@@ -25,7 +25,7 @@
   let connection = null;
   let instance = null;       // the server's instance: another one after a restart
   let heartbeatMs = 500;
-  let linkTimeoutMs = 2000;
+  let linkTimeoutMs = 1500;
   let lastHeard = 0;         // Date.now() of the last message from the server
   let linkUp = false;        // a live, answered connection
   let everConnected = false;
