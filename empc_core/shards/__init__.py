@@ -6,10 +6,10 @@ docs/sweeps.md.
 """
 
 from .rollouts import ROLLOUT_COLUMNS, run_shard
-from .run import ExecutionSettings, package_versions, run_conditions
+from .run import ExecutionSettings, package_versions, run_conditions, shard_versions
 from .store import RUN_FILE, SHARDS_DIR, ShardStore
 from .units import DEFAULT_SHARD_SIZE, FORMAT, Condition, Shard, Unit, canonical_json, cut_shards
 
-__all__ = ["ROLLOUT_COLUMNS", "run_shard", "ExecutionSettings", "package_versions", "run_conditions", "RUN_FILE",
+__all__ = ["ROLLOUT_COLUMNS", "run_shard", "ExecutionSettings", "package_versions", "shard_versions", "run_conditions", "RUN_FILE",
            "SHARDS_DIR", "ShardStore", "DEFAULT_SHARD_SIZE", "FORMAT", "Condition", "Shard", "Unit", "canonical_json",
            "cut_shards"]

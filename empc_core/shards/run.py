@@ -16,7 +16,7 @@ from .rollouts import ROLLOUT_COLUMNS, run_shard
 from .store import ShardStore
 from .units import DEFAULT_SHARD_SIZE, Condition, cut_shards
 
-__all__ = ["ExecutionSettings", "run_conditions", "package_versions"]
+__all__ = ["ExecutionSettings", "run_conditions", "package_versions", "shard_versions"]
 
 
 class ExecutionSettings:
@@ -55,6 +55,15 @@ def package_versions() -> dict[str, str]:
     return {name: info.version for name, info in get_registry().plugins.items()}
 
 
+def shard_versions() -> dict[str, str]:
+    """What enters every shard's name besides its conditions: :func:`package_versions` and
+    the digest of the code a rollout runs (``"code"``, :mod:`.code`), so a shard computed by
+    other code, edited or not, is never resumed."""
+    from .code import rollout_code_digest
+
+    return {**package_versions(), "code": rollout_code_digest()}
+
+
 def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, command: str,
                    settings: ExecutionSettings | None = None, progress: str | None = None,
                    say: Callable[[str], None] | None = None) -> list[np.ndarray]:
@@ -71,7 +80,7 @@ def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, 
     """
     settings = settings or ExecutionSettings()
     say = say or (lambda text: print(text, file=sys.stderr))
-    shards = cut_shards(conditions, settings.shard_size, package_versions())
+    shards = cut_shards(conditions, settings.shard_size, shard_versions())
     store = ShardStore(out, kind, shards, command)
     note = store.open(fresh=settings.fresh)
     if note:
