@@ -45,18 +45,19 @@ def moved_after(run: SafetyRun, at: float) -> int:
     return sum(1 for m in run.events("motion") if m["logged_at"] > at)
 
 
-def link_lost(folder: Path, trials: int) -> tuple[list[float], list[int]]:
+def held_after(folder: Path, trials: int, name: str, cut) -> tuple[list[float], list[int]]:
+    """Over ``trials`` runs: the time from ``cut(page)`` (which ends the link and returns when
+    it did, ``time.time()``) to the watchdog's stop, and the motions begun after the stop."""
     delays, late = [], []
     for i in range(trials):
-        run = SafetyRun(folder / f"lost{i}.jsonl", steps=5000)
+        run = SafetyRun(folder / f"{name}{i}.jsonl", steps=5000)
         page = HeartbeatClient(run.tablet)
         try:
             started(run, page)
-            page.alive.clear()
-            went = time.time()  # the client pings every 0.05 s: its last ping was at most that before
+            cut_at = cut(page)
             wait_for(lambda: run.session.control.stopped_by == "watchdog", timeout=5, what="the hold")
             at = stop_time(run)
-            delays.append(at - went)
+            delays.append(at - cut_at)
             time.sleep(0.3)
             late.append(moved_after(run, at))
         finally:
@@ -65,23 +66,17 @@ def link_lost(folder: Path, trials: int) -> tuple[list[float], list[int]]:
     return delays, late
 
 
-def page_closed(folder: Path, trials: int) -> tuple[list[float], list[int]]:
-    delays, late = [], []
-    for i in range(trials):
-        run = SafetyRun(folder / f"closed{i}.jsonl", steps=5000)
-        page = HeartbeatClient(run.tablet)
-        try:
-            started(run, page)
-            closed = time.time()
-            page.close()
-            wait_for(lambda: run.session.control.stopped_by == "watchdog", timeout=5, what="the hold")
-            at = stop_time(run)
-            delays.append(at - closed)
-            time.sleep(0.3)
-            late.append(moved_after(run, at))
-        finally:
-            run.close()
-    return delays, late
+def falls_silent(page: HeartbeatClient) -> float:
+    """The link dies without closing. The client pings every 0.05 s, so its last ping was at
+    most that long before the time returned."""
+    page.alive.clear()
+    return time.time()
+
+
+def closes(page: HeartbeatClient) -> float:
+    at = time.time()
+    page.close()
+    return at
 
 
 def browser_link_lost(folder: Path, trials: int) -> tuple[list[float], list[float]]:
@@ -134,9 +129,9 @@ def main() -> None:
 
         defaults = TabletOptions()
         print(f"link_timeout_s {defaults.link_timeout_s}, heartbeat_s {defaults.heartbeat_s} (the defaults)")
-        delays, late = link_lost(folder, args.trials)
+        delays, late = held_after(folder, args.trials, "lost", falls_silent)
         print(line("link lost (client silent) -> run held", delays, late))
-        delays, late = page_closed(folder, args.trials)
+        delays, late = held_after(folder, args.trials, "closed", closes)
         print(line("page closed -> run held", delays, late))
         if args.browser:
             holds, said = browser_link_lost(folder, args.trials)

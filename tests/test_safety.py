@@ -15,7 +15,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent / "viz"))  # ui_harness
 
 from ui_harness import HeartbeatClient as Page  # noqa: E402
-from ui_harness import SafetyRun, wait_for  # noqa: E402
+from ui_harness import safety_runs, wait_for  # noqa: E402
 
 pytest.importorskip("starlette")
 pytest.importorskip("websockets")
@@ -29,16 +29,7 @@ from empc_core.tablet.access import load_or_make_token  # noqa: E402
 
 @pytest.fixture
 def runs(tmp_path):
-    made = []
-
-    def make(**kwargs) -> SafetyRun:
-        run = SafetyRun(tmp_path / f"run{len(made)}.jsonl", **kwargs)
-        made.append(run)
-        return run
-
-    yield make
-    for run in made:
-        run.close()
+    yield from safety_runs(tmp_path)
 
 
 def test_nothing_moves_before_a_tablet_connects_and_start_is_pressed(runs):

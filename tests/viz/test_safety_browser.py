@@ -19,18 +19,13 @@ from ui_harness import (  # noqa: E402
     StallingProxy,
     axe_violations,
     browser,
-    chromium_available,
+    browser_mark,
+    safety_runs,
     tablet_page,
     wait_for,
 )
 
-pytest.importorskip("starlette")
-pytest.importorskip("playwright")
-pytest.importorskip("axe_playwright_python")
-pytestmark = pytest.mark.skipif(
-    not chromium_available(),
-    reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)",
-)
+pytestmark = browser_mark()
 
 from empc_core.safety import LINK_LOST_REASON, NO_DEVICE_REASON  # noqa: E402
 
@@ -43,16 +38,7 @@ def chromium():
 
 @pytest.fixture
 def runs(tmp_path):
-    made = []
-
-    def make(**kwargs) -> SafetyRun:
-        run = SafetyRun(tmp_path / f"run{len(made)}.jsonl", **kwargs)
-        made.append(run)
-        return run
-
-    yield make
-    for run in made:
-        run.close()
+    yield from safety_runs(tmp_path)
 
 
 def press_start(page) -> None:

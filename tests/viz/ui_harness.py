@@ -261,6 +261,35 @@ class SafetyRun:
                 close()
 
 
+def safety_runs(folder: Path):
+    """Make :class:`SafetyRun` s logging into ``folder`` (``make(**kwargs)``); closes them all
+    when the generator is closed. The body of the ``runs`` fixtures of the safety tests."""
+    made: list[SafetyRun] = []
+
+    def make(**kwargs: Any) -> SafetyRun:
+        run = SafetyRun(folder / f"run{len(made)}.jsonl", **kwargs)
+        made.append(run)
+        return run
+
+    yield make
+    for run in made:
+        run.close()
+
+
+BROWSER_NEEDS = ("starlette", "playwright", "axe_playwright_python")
+"""The packages a browser test needs (``pytest.importorskip`` each)."""
+
+
+def browser_mark() -> Any:
+    """The ``pytestmark`` of a browser test module: skipped without Debian's chromium."""
+    import pytest
+
+    for name in BROWSER_NEEDS:
+        pytest.importorskip(name)
+    return pytest.mark.skipif(not chromium_available(),
+                              reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)")
+
+
 class SlowMotion:
     """An observer that makes every motion take ``seconds`` of wall time."""
 
