@@ -12,8 +12,14 @@ From a study folder (one sub-folder per participant, :mod:`.store`):
   with Holm across items, and Kruskal-Wallis;
 * ``preference.csv``, ``queries.csv`` (asked queries and the share of engagement-only ones per
   condition, from the run logs), ``objective.csv`` (the four metrics per condition from the
-  logs), ``missing.csv``;
+  logs), ``missing.csv``, ``left_out.csv`` (with ``--allow-incomplete``: every participant or
+  folder left out, and why);
 * ``fig_ratings.png`` (like the paper's Fig. 5b), ``report.md``, ``MANIFEST.json`` last.
+
+The participants are the enrolment register's (:mod:`.register`): the folder is checked against
+it first, and any disagreement stops the analysis unless ``allow_incomplete`` leaves the
+participants concerned out (then listed). An instrument's scores (NASA-TLX, SUS) are analysed
+like its items, computed from the answers as recorded.
 
 Statistics are scipy's and statsmodels'. A missing answer is counted in ``missing.csv`` and
 the report, never dropped silently.
@@ -22,6 +28,7 @@ the report, never dropped silently.
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
@@ -31,7 +38,9 @@ import numpy as np
 
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..errors import ConfigError
-from .store import read_events
+from .instruments import SCORES, score_instrument
+from .register import Audit, audit
+from .store import read_events, study_digest
 
 __all__ = ["load_responses", "analyze", "item_tests", "PAPER_TABLE"]
 
@@ -69,50 +78,96 @@ def _numeric(value: Any) -> float | None:
     return None
 
 
-def load_responses(folder: str | Path) -> list[Participant]:
-    root = Path(folder)
-    if not root.is_dir():
-        raise ConfigError(f"{root}: not a folder; give the --out folder of `empc study run`")
+def load_responses(root: Path, found: Audit) -> list[Participant]:
+    """The participants the audit ``found`` clears, by enrolment number: their
+    ``participant.json``, answers, finished parts and run logs."""
     people = []
-    for sub in sorted(p for p in root.iterdir() if p.is_dir() and (p / "participant.json").exists()):
-        try:
-            info = json.loads((sub / "participant.json").read_text(encoding="utf-8"))
-        except ValueError as exc:
-            raise ConfigError(f"{sub / 'participant.json'}: not JSON ({exc})") from None
+    for pid in found.participants():
+        sub = root / pid
+        info = found.infos[pid]
         events = read_events(sub / "protocol.jsonl")
-        runs = {}
-        for k, name in enumerate(info["order"], 1):
-            runs[name] = read_events(sub / f"run-{k}-{name}.jsonl")
-        people.append(Participant(sub.name, info, [e for e in events if e.get("event") == "answer"],
+        runs = {name: read_events(sub / f"run-{k}-{name}.jsonl") for k, name in enumerate(info["order"], 1)}
+        people.append(Participant(pid, info, [e for e in events if e.get("event") == "answer"],
                                   {e["part"] for e in events if e.get("event") == "part_done"}, runs))
-    if not people:
-        raise ConfigError(f"{root}: holds no participant (no */participant.json)")
     return people
 
 
-def _rank_biserial_u(a: np.ndarray, b: np.ndarray) -> float:
-    from scipy.stats import mannwhitneyu
+def _study_for(root: Path, study_path: str | Path | None) -> tuple[str, Any, str]:
+    """The study file to analyse ``root`` with (``study_path``, or the one the participants
+    recorded), the study and the file's SHA-256; refused when no participant ran that file."""
+    from .register import read_register
+    from .schema import load_study
 
-    u = mannwhitneyu(b, a, alternative="two-sided").statistic  # U of the second condition
-    return float(2.0 * u / (len(a) * len(b)) - 1.0)
+    enrolled, _ = read_register(root)
+    recorded: dict[str, str] = {}
+    for pid in enrolled:
+        try:
+            info = json.loads((root / pid / "participant.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(info, dict) and info.get("study_file"):
+            recorded.setdefault(str(info["study_file"]), info.get("study_sha256", ""))
+    if study_path is None:
+        if not recorded:
+            raise ConfigError(f"{root}: no participant.json names the study file; give it with --study")
+        if len(recorded) > 1:
+            raise ConfigError(f"{root}: the participants recorded {len(recorded)} study files "
+                              f"({', '.join(sorted(recorded))}); give the one to analyse with --study")
+        study_path = next(iter(recorded))
+    try:
+        study = load_study(study_path)
+    except ConfigError as exc:
+        raise ConfigError(f"the study file the participants ran ({study_path}) is needed: {exc}; "
+                          "give it with --study") from None
+    digest = study_digest(study_path)
+    ran = set(recorded.values())
+    if ran and digest not in ran:
+        raise ConfigError(f"{study_path}: SHA-256 {digest[:12]}…, but the participants ran a study file with "
+                          f"{', '.join(sorted(d[:12] + '…' for d in ran))}; give the file they ran with --study")
+    return str(study_path), study, digest
 
 
-def _rank_biserial_paired(a: np.ndarray, b: np.ndarray) -> float:
+def _problems_text(found: Audit) -> str:
+    lines = [f"{found.root}: {len(found.problems)} problem{'s' if len(found.problems) != 1 else ''} with the "
+             f"participants of the enrolment register ({len(found.enrolled)} enrolled); nothing was analysed:"]
+    lines += [f"  {p}" for p in found.problems]
+    lines.append("Fix them, or give --allow-incomplete to analyse the others; the report then lists what was left "
+                 "out and why.")
+    return "\n".join(lines)
+
+
+def _rank_biserial_u(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray | float:
+    """``2 U / (n_a n_b) − 1``, ``U`` the Mann-Whitney statistic of ``b`` (pairs with ``b > a``,
+    ties counted ½): positive when ``b`` is higher. ``a`` of shape (..., n_a), ``b`` (..., n_b):
+    one value per leading index (the bootstrap's resamples at once)."""
+    a, b = np.moveaxis(np.asarray(a, float), axis, -1), np.moveaxis(np.asarray(b, float), axis, -1)
+    diff = b[..., None, :] - a[..., :, None]
+    u = (diff > 0).sum(axis=(-2, -1)) + 0.5 * (diff == 0).sum(axis=(-2, -1))
+    r = 2.0 * u / (a.shape[-1] * b.shape[-1]) - 1.0
+    return float(r) if np.ndim(r) == 0 else r
+
+
+def _rank_biserial_paired(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray | float:
+    """The matched-pairs rank-biserial correlation of ``d = b − a``: (Σ ranks of ``d > 0`` −
+    Σ ranks of ``d < 0``) / Σ ranks, ranks of ``|d|`` among the non-zero differences (0 when
+    every ``d`` is 0). Shapes as :func:`_rank_biserial_u`."""
     from scipy.stats import rankdata
 
-    d = b - a
-    d = d[d != 0]
-    if not len(d):
-        return 0.0
-    ranks = rankdata(np.abs(d))
-    return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
+    d = np.moveaxis(np.asarray(b, float) - np.asarray(a, float), axis, -1)
+    zeros = (d == 0).sum(axis=-1, keepdims=True)
+    ranks = rankdata(np.abs(d), axis=-1) - zeros  # a zero |d| ranks below every other: shift them out
+    positive = np.where(d > 0, ranks, 0.0).sum(axis=-1)
+    negative = np.where(d < 0, ranks, 0.0).sum(axis=-1)
+    total = positive + negative
+    r = np.divide(positive - negative, total, out=np.zeros_like(total), where=total > 0)
+    return float(r) if np.ndim(r) == 0 else r
 
 
 def _ci(statistic, data, paired: bool, seed: int) -> tuple[float | None, float | None]:
     from scipy.stats import bootstrap
 
     try:
-        res = bootstrap(data, statistic, paired=paired, vectorized=False, n_resamples=2000,
+        res = bootstrap(data, statistic, paired=paired, vectorized=True, n_resamples=2000,
                         confidence_level=0.95, method="percentile", random_state=np.random.default_rng(seed))
     except ValueError:
         return None, None
@@ -132,14 +187,14 @@ def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, see
         res = mannwhitneyu(a, b, alternative="two-sided")
         out.update(mwu_u=_finite(res.statistic), mwu_p=_finite(res.pvalue), mwu_r=_rank_biserial_u(a, b))
         if intervals:
-            low, high = _ci(lambda x, y: _rank_biserial_u(x, y), (a, b), False, seed)
+            low, high = _ci(_rank_biserial_u, (a, b), False, seed)
             out.update(mwu_r_low=low, mwu_r_high=high)
     if len(pa) and np.any(pa != pb):
         res = wilcoxon(pa, pb, alternative="two-sided")
         out.update(wilcoxon_w=_finite(res.statistic), wilcoxon_p=_finite(res.pvalue),
                    wilcoxon_r=_rank_biserial_paired(pa, pb))
         if intervals:
-            low, high = _ci(lambda x, y: _rank_biserial_paired(x, y), (pa, pb), True, seed)
+            low, high = _ci(_rank_biserial_paired, (pa, pb), True, seed)
             out.update(wilcoxon_r_low=low, wilcoxon_r_high=high)
     elif len(pa):
         out.update(wilcoxon_w=0.0, wilcoxon_p=1.0, wilcoxon_r=0.0)  # every pair equal: no difference at all
@@ -158,7 +213,7 @@ def _holm(pvalues: list[float | None]) -> list[float | None]:
     return out
 
 
-def _omnibus(people: list, numeric_items: list, values: dict, conditions: list[str]) -> list[list[Any]]:
+def _omnibus(measures: list, values: dict, conditions: list[str]) -> list[list[Any]]:
     """With three or more conditions, per item: Friedman's test on the participants who answered
     every condition (the repeated-measures design), Holm across items, and Kruskal-Wallis on
     every answer; empty with two conditions (the pairwise tests say it all)."""
@@ -167,8 +222,8 @@ def _omnibus(people: list, numeric_items: list, values: dict, conditions: list[s
     if len(conditions) < 3:
         return []
     rows = []
-    for q, item in numeric_items:
-        groups = [values.get((q, item.id, c), {}) for c in conditions]
+    for q, item_id, _ in measures:
+        groups = [values.get((q, item_id, c), {}) for c in conditions]
         complete = sorted(set.intersection(*(set(g) for g in groups)))
         chi2 = p = h = pk = None
         same = len({v for g in groups for v in g.values()}) <= 1  # every answer equal: no difference at all
@@ -184,7 +239,7 @@ def _omnibus(people: list, numeric_items: list, values: dict, conditions: list[s
             else:
                 res = kruskal(*[list(g.values()) for g in groups])
                 h, pk = _finite(res.statistic), _finite(res.pvalue)
-        rows.append([q, item.id, len(complete), chi2, p, None, h, pk])
+        rows.append([q, item_id, len(complete), chi2, p, None, h, pk])
     for row, adjusted in zip(rows, _holm([r[4] for r in rows])):
         row[5] = adjusted
     return rows
@@ -201,20 +256,29 @@ def _fmt(x: float | None, digits: int = 3) -> str:
 
 
 def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None = None,
-            intervals: bool = True) -> dict[str, Any]:
+            intervals: bool = True, allow_incomplete: bool = False, progress: bool = False) -> dict[str, Any]:
     """Write the report of the study in ``folder`` to ``out``; the summary as a dict
-    (``intervals=False``: no bootstrap intervals, for the many analyses of a power study)."""
-    from .schema import load_study
+    (``intervals=False``: no bootstrap intervals, for the many analyses of a power study).
 
-    people = load_responses(folder)
-    study_file = study_path or people[0].info.get("study_file")
-    try:
-        study = load_study(study_file)
-    except ConfigError as exc:
-        raise ConfigError(f"the study file the participants ran ({study_file}) is needed: {exc}; "
-                          "give it with --study") from None
+    The folder is checked against its enrolment register first (:func:`.register.audit`): any
+    problem raises :class:`ConfigError` naming each one, unless ``allow_incomplete``, which
+    leaves out the participants and folders concerned and lists them (``left_out.csv``, the
+    report). ``progress``: a bar on stderr over the tests."""
+    root = Path(folder)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: not a folder; give the --out folder of `empc study run`")
+    study_file, study, digest = _study_for(root, study_path)
+    found = audit(root, study, digest)
+    if found.problems and not allow_incomplete:
+        raise ConfigError(_problems_text(found))
+    people = load_responses(root, found)
+    if not people:
+        raise ConfigError(f"{root}: no participant left to analyse: "
+                          + ("; ".join(str(p) for p in found.problems) if found.problems else
+                             f"the register {root / 'enrolment.jsonl'} lists nobody"))
     conditions = study.condition_names
     items = {q.name: q.resolved(conditions) for q in study.questionnaires.after_condition}
+    scored = {q.name: SCORES[q.name] for q in study.questionnaires.after_condition if q.items is None and q.name in SCORES}
     out_dir = begin_outputs(out)
 
     # -- tidy responses ----------------------------------------------------------------------
@@ -229,59 +293,88 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                          part, condition, position, e["item"], _cell(e["value"]), e.get("response_time_s"), e.get("at")])
     write_csv_atomic(out_dir / "responses.csv", ["participant", "index", "simulated", "between", "part", "condition",
                                                  "position", "item", "value", "response_time_s", "at"], rows)
+    left_out = [[subject, problem.kind, str(problem.path), problem.text]
+                for subject, problems in found.left_out.items() for problem in problems]
+    write_csv_atomic(out_dir / "left_out.csv", ["participant_or_folder", "problem", "path", "what"], left_out)
 
-    # -- per item and condition ------------------------------------------------------------------
+    # -- per item (and instrument score) and condition ---------------------------------------------
     values: dict[tuple[str, str, str], dict[str, float]] = {}
     for p in people:
+        by_part: dict[str, dict[str, Any]] = {}
         for e in p.answers:
             bits = str(e["part"]).split(":")
             if bits[0] != "after":
                 continue
+            by_part.setdefault(e["part"], {})[e["item"]] = e["value"]
             v = _numeric(e["value"])
             if v is not None:
                 values.setdefault((bits[3], e["item"], bits[2]), {})[p.pid] = v
+        for part, answers in by_part.items():  # the scores from the answers as recorded
+            _, _, condition, instrument = part.split(":")
+            if instrument not in scored:
+                continue
+            for name, score in score_instrument(instrument, answers).items():
+                values.setdefault((instrument, name, condition), {})[p.pid] = float(score)
+    measures = []  # (instrument, item or score, kind)
+    for q, its in items.items():
+        measures += [(q, it.id, it.kind) for it in its if it.kind in ("rating", "yes_no", "level", "scale21")]
+        measures += [(q, name, "score") for name in scored.get(q, ())]
     table, missing = [], []
-    numeric_items = [(q, it) for q, its in items.items() for it in its if it.kind in ("rating", "yes_no", "level", "scale21")]
-    for q, item in numeric_items:
+    for q, item_id, kind in measures:
         for c in conditions:
-            got = values.get((q, item.id, c), {})
-            absent = sorted(p.pid for p in people if p.pid not in got)
+            got = values.get((q, item_id, c), {})
+            absent = [p for p in people if p.pid not in got]
             arr = np.array(list(got.values()))
-            table.append([q, item.id, item.kind, c, len(arr), float(arr.mean()) if len(arr) else None,
+            table.append([q, item_id, kind, c, len(arr), float(arr.mean()) if len(arr) else None,
                           float(arr.std(ddof=1)) if len(arr) > 1 else None, len(absent)])
-            for pid in absent:
-                person = next(x for x in people if x.pid == pid)
+            for person in absent:
                 k = person.info["order"].index(c) + 1
-                why = ("the questionnaire is not finished" if f"after:{k}:{c}:{q}" not in person.done
-                       else "skipped")
-                missing.append([pid, q, item.id, c, why])
+                if f"after:{k}:{c}:{q}" not in person.done:
+                    why = "the questionnaire is not finished"
+                else:
+                    why = "an item was skipped, so no score" if kind == "score" else "skipped"
+                missing.append([person.pid, q, item_id, c, why])
     write_csv_atomic(out_dir / "table.csv", ["instrument", "item", "kind", "condition", "n", "mean", "sd", "missing"], table)
     write_csv_atomic(out_dir / "missing.csv", ["participant", "instrument", "item", "condition", "why"], missing)
 
     # -- tests -------------------------------------------------------------------------------------
     tests = []
-    for ca, cb in combinations(conditions, 2):
-        found = []
-        for q, item in numeric_items:
-            ga, gb = values.get((q, item.id, ca), {}), values.get((q, item.id, cb), {})
-            both = sorted(set(ga) & set(gb))
-            res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
-                             np.array([ga[x] for x in both]), np.array([gb[x] for x in both]), intervals=intervals)
-            found.append((q, item, res))
-        holm_m = _holm([r.get("mwu_p") for _, _, r in found])
-        holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found])
-        for (q, item, r), hm, hw in zip(found, holm_m, holm_w):
-            tests.append([q, item.id, ca, cb, r["n_a"], r["n_b"], r["n_pairs"], r.get("mwu_u"), r.get("mwu_p"), hm,
-                          r.get("mwu_r"), r.get("mwu_r_low"), r.get("mwu_r_high"), r.get("wilcoxon_w"),
-                          r.get("wilcoxon_p"), hw, r.get("wilcoxon_r"), r.get("wilcoxon_r_low"), r.get("wilcoxon_r_high")])
+    pairs = list(combinations(conditions, 2))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(pairs) * len(measures), desc="study analyze: tests", unit="test", file=sys.stderr)
+    try:
+        for ca, cb in pairs:
+            found_tests = []
+            for q, item_id, kind in measures:
+                ga, gb = values.get((q, item_id, ca), {}), values.get((q, item_id, cb), {})
+                both = sorted(set(ga) & set(gb))
+                res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
+                                 np.array([ga[x] for x in both]), np.array([gb[x] for x in both]), intervals=intervals)
+                found_tests.append((q, item_id, res))
+                if bar is not None:
+                    bar.update()
+            holm_m = _holm([r.get("mwu_p") for _, _, r in found_tests])
+            holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found_tests])
+            for (q, item_id, r), hm, hw in zip(found_tests, holm_m, holm_w):
+                tests.append([q, item_id, ca, cb, r["n_a"], r["n_b"], r["n_pairs"], r.get("mwu_u"), r.get("mwu_p"), hm,
+                              r.get("mwu_r"), r.get("mwu_r_low"), r.get("mwu_r_high"), r.get("wilcoxon_w"),
+                              r.get("wilcoxon_p"), hw, r.get("wilcoxon_r"), r.get("wilcoxon_r_low"),
+                              r.get("wilcoxon_r_high")])
+    finally:
+        if bar is not None:
+            bar.close()
     test_header = ["instrument", "item", "condition_a", "condition_b", "n_a", "n_b", "n_pairs", "mwu_u", "mwu_p",
                    "mwu_p_holm", "mwu_rank_biserial", "mwu_r_ci_low", "mwu_r_ci_high", "wilcoxon_w", "wilcoxon_p",
                    "wilcoxon_p_holm", "wilcoxon_rank_biserial", "wilcoxon_r_ci_low", "wilcoxon_r_ci_high"]
     write_csv_atomic(out_dir / "tests.csv", test_header, tests)
-    omnibus = _omnibus(people, numeric_items, values, conditions)
+    omnibus = _omnibus(measures, values, conditions)
     if omnibus:
         write_csv_atomic(out_dir / "omnibus.csv", ["instrument", "item", "n_complete", "friedman_chi2", "friedman_p",
                                                    "friedman_p_holm", "kruskal_h", "kruskal_p"], omnibus)
+    balance = _balance(study, people)
 
     # -- preference, queries, objective metrics ----------------------------------------------------------
     prefs = {c: 0 for c in conditions}
@@ -331,15 +424,33 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                      [f"{m}_{s}" for m in metric_names for s in ("mean", "sd")], objective)
 
     _figure(out_dir / "fig_ratings.png", table, tests, conditions)
-    summary = {"participants": len(people), "finished": sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
-               if study.questionnaires.after_study else len(people), "preference": prefs, "preference_binom_p": binom_p,
-               "missing_answers": len(missing)}
+    finished = (sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
+                if study.questionnaires.after_study else len(people))
+    summary = {"participants": len(people), "enrolled": len(found.enrolled), "finished": finished,
+               "preference": prefs, "preference_binom_p": binom_p, "missing_answers": len(missing),
+               "left_out": {subject: [str(x) for x in problems] for subject, problems in found.left_out.items()},
+               "balance": balance}
     write_text_atomic(out_dir / "report.md", _report(study, people, table, tests, prefs, pref_missing, binom_p, queries,
-                                                     objective, missing, conditions))
-    files = ["responses.csv", "table.csv", "missing.csv", "tests.csv", "preference.csv", "queries.csv", "objective.csv",
-             "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else [])
-    finish_outputs(out_dir, f"empc study analyze {folder} --out {out}", files)
+                                                     objective, missing, conditions, found, balance, study_file, digest))
+    files = ["responses.csv", "table.csv", "missing.csv", "left_out.csv", "tests.csv", "preference.csv", "queries.csv",
+             "objective.csv", "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else [])
+    command = f"empc study analyze {folder} --out {out}" + (" --allow-incomplete" if allow_incomplete else "")
+    finish_outputs(out_dir, command, files)
     return summary
+
+
+def _balance(study: Any, people: list[Participant]) -> dict[str, Any]:
+    """The counterbalancing of the analysed participants: the design in words, the count of
+    each (order, level) cell as their ``participant.json`` records it, and the imbalance."""
+    from .design import balance_note, block_size, cell_counts, describe_design
+
+    levels = study.between.levels if study.between else ()
+    cells = cell_counts([(p.info["order"], (p.info.get("between") or {}).get("level")) for p in people],
+                        study.condition_names, levels)
+    return {"design": describe_design(study.condition_names, levels, study.between.key if study.between else None),
+            "block_size": block_size(len(study.condition_names), len(levels)),
+            "cells": [["→".join(order), level, n] for (order, level), n in cells.items()],
+            "warning": balance_note(cells, block_size(len(study.condition_names), len(levels)))}
 
 
 def _figure(path: Path, table: list, tests: list, conditions: list[str]) -> None:
@@ -378,10 +489,25 @@ def _figure(path: Path, table: list, tests: list, conditions: list[str]) -> None
     write_bytes_atomic(path, buf.getvalue())
 
 
-def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions) -> str:
+def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions,
+            found: Audit, balance: dict[str, Any], study_file: str, digest: str) -> str:
     simulated = sum(bool(p.info.get("simulated")) for p in people)
+    left = found.left_out
     lines = [f"# Study report: {study.name}", "",
-             f"{len(people)} participants ({simulated} simulated). Conditions: {', '.join(conditions)}.", ""]
+             f"{len(people)} participants ({simulated} simulated) of the {len(found.enrolled)} in the enrolment register"
+             + (f"; left out: {', '.join(left)} (below)" if left else "") + f". Conditions: {', '.join(conditions)}.",
+             f"Study file: {study_file} (SHA-256 {digest}).", ""]
+    if left:
+        lines += ["## Left out", "", "Analysed with --allow-incomplete; each of these is left out entirely "
+                  "(left_out.csv):", ""]
+        for subject, problems in left.items():
+            lines.append(f"- **{subject}**: " + "; ".join(f"{x.kind}: {x.path}: {x.text}" for x in problems))
+        lines.append("")
+    lines += ["## Counterbalancing", "", f"{balance['design']}.", "", "| order | level | participants |", "|---|---|---|"]
+    lines += [f"| {order} | {level if level is not None else '-'} | {n} |" for order, level, n in balance["cells"]]
+    lines += ["", f"Warning: {balance['warning']}." if balance["warning"] else "Every cell has as many participants.", ""]
+    ids = [t[1] for t in tests if t[2] == conditions[0] and t[3] == conditions[1]] if len(conditions) > 1 else []
+    label = lambda q, item: item if ids.count(item) <= 1 else f"{q}: {item}"  # noqa: E731
     if len(conditions) == 2:
         a, b = conditions
         lines += ["## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
@@ -389,16 +515,19 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
                   f"| item | {a} | {b} | MWU p | MWU p (Holm) | Wilcoxon p | Wilcoxon p (Holm) | rank-biserial r (95 % CI, paired) | paper: {a} / {b} / p |",
                   "|---|---|---|---|---|---|---|---|---|"]
         for t in tests:
-            ra = next(r for r in table if r[1] == t[1] and r[3] == a)
-            rb = next(r for r in table if r[1] == t[1] and r[3] == b)
+            ra = next(r for r in table if r[:2] == t[:2] and r[3] == a)
+            rb = next(r for r in table if r[:2] == t[:2] and r[3] == b)
             cell = lambda r: "n/a" if r[5] is None else f"{r[5]:.2f} ± {_fmt(r[6], 2) or '-'} (n={r[4]})"
-            paper = PAPER_TABLE.get(t[1])
+            paper = PAPER_TABLE.get(t[1]) if t[0] == "paper_post_method" else None
             paper_text = f"{paper[0][0]:.2f} ± {paper[0][1]:.2f} / {paper[1][0]:.2f} ± {paper[1][1]:.2f} / {paper[2]}" if paper else ""
             ci = f"{_fmt(t[16], 2)} [{_fmt(t[17], 2)}, {_fmt(t[18], 2)}]" if t[16] is not None else ""
-            lines.append(f"| {t[1]} | {cell(ra)} | {cell(rb)} | {_fmt(t[8])} | {_fmt(t[9])} | {_fmt(t[14])} | {_fmt(t[15])} | {ci} | {paper_text} |")
+            lines.append(f"| {label(t[0], t[1])} | {cell(ra)} | {cell(rb)} | {_fmt(t[8])} | {_fmt(t[9])} | {_fmt(t[14])} | {_fmt(t[15])} | {ci} | {paper_text} |")
         lines.append("")
         lines.append("Yes/no items are scored 1 = yes, 0 = no. The rank-biserial r is positive when the second "
-                     "condition is rated higher.")
+                     "condition is rated higher." + (" Instrument scores (NASA-TLX 0-100, higher: more workload; SUS "
+                                                     "0-100, higher: more usable) are tested like the items and in "
+                                                     "Holm's family with them." if any(r[2] == "score" for r in table)
+                                                     else ""))
         lines.append("")
     lines += ["## Preferred method", ""]
     lines += [f"- {c}: {n}" for c, n in prefs.items()]
@@ -418,5 +547,5 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
     lines += ["", "## Missing answers", ""]
     lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
     lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "
-              "missing.csv, fig_ratings.png.", ""]
+              "missing.csv, left_out.csv, fig_ratings.png.", ""]
     return "\n".join(lines)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,11 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
     a.add_argument("folder", type=Path, help="the --out folder of `empc study run`")
     a.add_argument("--out", type=Path, required=True, help="report folder")
     a.add_argument("--study", type=Path, default=None, help="the study file (default: the one the participants ran)")
+    a.add_argument("--allow-incomplete", action="store_true",
+                   help="leave out every participant or folder that disagrees with the enrolment register (a stray "
+                        "or copied folder, a missing file, answers that differ from protocol.jsonl) instead of "
+                        "stopping; the report lists them and why")
+    a.add_argument("--no-progress", action="store_true")
     a.set_defaults(func=_cmd_analyze)
 
     w = study_sub.add_parser("power", help="how often the differences come out significant with N simulated participants")
@@ -70,6 +76,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .runs import run_simulated
 
         _check_execution(args)
+        _say_design(study, args.simulated)
         started = time.monotonic()
         run_simulated(study, args.study, args.out, args.simulated, progress=True, executor=args.executor,
                       workers=args.workers, scheduler=args.scheduler)
@@ -87,15 +94,36 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _say_design(study: Any, n: int | None = None) -> None:
+    """The counterbalancing and its block size on stderr; a warning naming the imbalance when
+    ``n`` participants cannot fill complete blocks."""
+    from .design import describe_design, planned_balance
+
+    levels = study.between.levels if study.between else ()
+    key = study.between.key if study.between else None
+    print(f"counterbalancing: {describe_design(study.condition_names, levels, key)}", file=sys.stderr, flush=True)
+    note = None if n is None else planned_balance(n, study.condition_names, levels)
+    if note:
+        print(f"warning: {note}", file=sys.stderr, flush=True)
+
+
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis import analyze
 
-    summary = analyze(args.folder, args.out, args.study)
+    summary = analyze(args.folder, args.out, args.study, allow_incomplete=args.allow_incomplete,
+                      progress=not args.no_progress)
+    for subject, problems in summary["left_out"].items():
+        print(f"left out {subject}: " + "; ".join(problems), file=sys.stderr)
+    if summary["balance"]["warning"]:
+        print(f"warning: {summary['balance']['warning']}", file=sys.stderr)
     print(f"wrote {args.out}/: report.md, table.csv, tests.csv, responses.csv, preference.csv, queries.csv, "
-          f"objective.csv, missing.csv, fig_ratings.png, MANIFEST.json")
-    print(f"{summary['participants']} participants, {summary['finished']} finished; preferred: "
+          f"objective.csv, missing.csv, left_out.csv, fig_ratings.png, MANIFEST.json")
+    left = ", ".join(summary["left_out"])
+    print(f"{summary['participants']} participants of {summary['enrolled']} enrolled"
+          + (f" (left out: {left}; left_out.csv says why)" if left else "") + f", {summary['finished']} finished; preferred: "
           + ", ".join(f"{c} {n}" for c, n in summary["preference"].items())
           + (f"; {summary['missing_answers']} answers missing (missing.csv)" if summary["missing_answers"] else ""))
+    print(f"counterbalancing: {summary['balance']['design']}")
     return 0
 
 
@@ -105,6 +133,9 @@ def _cmd_power(args: argparse.Namespace) -> int:
     if not 0.0 < args.alpha < 1.0:
         raise ConfigError(f"--alpha {args.alpha}: give a number between 0 and 1")
     _check_execution(args)
+    from .schema import load_study
+
+    _say_design(load_study(args.study), args.simulated)
     table = power(args.study, args.simulated, args.repeat, alpha=args.alpha, out=args.out, progress=True,
                   executor=args.executor, workers=args.workers, scheduler=args.scheduler)
     for line in table:

@@ -34,7 +34,8 @@ from typing import Any, Literal, Mapping
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["Item", "INSTRUMENTS", "instrument_items", "expand_conditions", "TLX_TITLES", "TLX_SCALES", "tlx_pairs",
-           "tlx_weights", "score_tlx_raw", "score_tlx_weighted", "score_sus", "score_instrument", "LIKERT_ANCHORS"]
+           "tlx_weights", "score_tlx_raw", "score_tlx_weighted", "score_sus", "score_instrument", "LIKERT_ANCHORS",
+           "SCORES"]
 
 ItemKind = Literal["rating", "yes_no", "level", "scale21", "choice", "text"]
 
@@ -233,6 +234,15 @@ def expand_conditions(items: tuple[Item, ...] | list[Item], conditions: list[str
             item = item.model_copy(update={"options": tuple(expanded)})
         out.append(item)
     return tuple(out)
+
+
+SCORES: dict[str, tuple[str, ...]] = {
+    "nasa_tlx_raw": ("tlx_raw",),
+    "nasa_tlx_weighted": ("tlx_raw", "tlx_weighted"),
+    "sus": ("sus",),
+}
+"""The scores each scored instrument gives (:func:`score_instrument`'s keys): NASA-TLX 0–100
+(higher: more workload), SUS 0–100 (higher: more usable)."""
 
 
 def score_instrument(name: str, answers: Mapping[str, Any]) -> dict[str, float]:

@@ -190,7 +190,8 @@ class _Runner:
         index = enrol(self.out, self.store.pid, getattr(self.agent, "index", None))
         a = assign(index, self.study.condition_names, self.study.between.levels if self.study.between else ())
         info = {"participant": self.store.pid, "index": index, "study": self.study.name,
-                "study_file": self.source, "study_sha256": digest, "order": list(a.order), "williams_row": a.row,
+                "study_file": str(Path(self.source).resolve()), "study_sha256": digest, "order": list(a.order),
+                "williams_row": a.row, "block": a.block, "block_size": a.block_size,
                 "between": None if self.study.between is None else {"key": self.study.between.key, "level": a.between},
                 "simulated": bool(self.agent.simulated)}
         self.store.write_json("participant.json", info)
@@ -202,6 +203,7 @@ class _Runner:
     def run(self) -> dict[str, Any]:
         info = self.enrol()
         order = list(info["order"])
+        self.on_part("enrolled", _enrolment_text(info))
         parts = parts_of(self.study, order)
         done = self.store.done_parts()
         if done:
@@ -384,6 +386,18 @@ class _Runner:
             self.store.write_json(name, data)
         elif existing != data:
             raise ConfigError(f"{self.store.file(name)}: already written with other answers; it is never overwritten")
+
+
+def _enrolment_text(info: dict[str, Any]) -> str:
+    """The participant's number, order, level and place in their complete block, in words."""
+    between = info.get("between") or {}
+    text = f"enrolment number {info['index']}: {' then '.join(info['order'])}"
+    if between:
+        text += f", {between['key']} = {between['level']}"
+    if "block_size" in info:
+        text += (f"; place {info['index'] % info['block_size'] + 1} of {info['block_size']} in complete block "
+                 f"{info['block'] + 1}")
+    return text
 
 
 def run_participant(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, agent: Any,

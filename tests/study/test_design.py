@@ -5,7 +5,7 @@ from itertools import permutations
 
 import pytest
 
-from empc_core.study.design import assign, williams_rows
+from empc_core.study.design import assign, balance_note, block_size, cell_counts, level_step, williams_rows
 
 
 @pytest.mark.parametrize("n", range(2, 9))
@@ -45,3 +45,50 @@ def test_order_and_plate_are_counterbalanced_and_crossed(participants):
 def test_three_conditions_cycle_through_six_orders():
     got = [assign(i, ["A", "B", "C"]) for i in range(6)]
     assert len({a.order for a in got}) == 6 and all(a.between is None for a in got)
+
+
+@pytest.mark.parametrize("n_conditions,n_levels", [(2, 2), (2, 3), (3, 2), (2, 6), (4, 5), (3, 4), (5, 3), (1, 4)])
+def test_every_order_row_and_level_cell_occurs_once_per_complete_block(n_conditions, n_levels):
+    conditions = [f"C{c}" for c in range(n_conditions)]
+    levels = [f"L{k}" for k in range(n_levels)]
+    size = block_size(n_conditions, n_levels)
+    rows = len(williams_rows(n_conditions))
+    assert size == rows * n_levels
+    for blocks in (1, 2, 3):
+        got = [assign(i, conditions, levels) for i in range(blocks * size)]
+        cells = Counter((a.row, a.between) for a in got)
+        assert set(cells) == {(r, lv) for r in range(rows) for lv in levels}  # no level left out of any row
+        assert set(cells.values()) == {blocks}
+        assert [a.block for a in got] == [i // size for i in range(blocks * size)]
+        assert all(a.block_size == size for a in got)
+        assert balance_note(cell_counts([(a.order, a.between) for a in got], conditions, levels), size) is None
+
+
+def test_two_conditions_and_three_plates_by_hand():
+    # R = 2 rows, L = 3: the step is 1 (3 is not coprime to 3); participants 1-6 fill the block
+    got = [assign(i, ["A", "B"], ["p", "q", "r"]) for i in range(6)]
+    assert [(a.order[0], a.between) for a in got] == [("A", "p"), ("B", "q"), ("A", "q"), ("B", "r"), ("A", "r"),
+                                                      ("B", "p")]
+
+
+def test_the_shipped_two_by_two_assignment_is_the_earlier_rule():
+    # earlier versions: level = levels[(i + i // rows) mod L]; kept wherever it balanced (step rows + 1)
+    for conditions, levels in ((["WorkloadAware", "E-MPC"], ["thanksgiving", "fruit_salad"]),
+                               (["A", "B", "C"], ["x", "y", "z", "w"]), (["A", "B", "C", "D"], ["x", "y", "z"])):
+        rows = len(williams_rows(len(conditions)))
+        assert level_step(rows, len(levels)) == rows + 1
+        for i in range(200):
+            assert assign(i, conditions, levels).between == levels[(i + i // rows) % len(levels)]
+
+
+def test_an_n_that_cannot_balance_is_named():
+    conditions, levels = ["WorkloadAware", "E-MPC"], ["thanksgiving", "fruit_salad"]
+    got = [assign(i, conditions, levels) for i in range(10)]
+    note = balance_note(cell_counts([(a.order, a.between) for a in got], conditions, levels), 4)
+    assert note == ("10 participants are not balanced over the 4 (order, level) cells: 2 cells have 3 "
+                    "(E-MPC→WorkloadAware on fruit_salad; WorkloadAware→E-MPC on thanksgiving), 2 have fewer, down to 2 "
+                    "(E-MPC→WorkloadAware on thanksgiving; WorkloadAware→E-MPC on fruit_salad); a complete block is 4 "
+                    "participants: 2 more fill these cells up to 3 each")
+    # a multiple of the block size that is still unbalanced: the assignments are not the design's
+    skewed = [(("WorkloadAware", "E-MPC"), "thanksgiving")] * 2 + [(("E-MPC", "WorkloadAware"), "fruit_salad")] * 2
+    assert "not the design's" in balance_note(cell_counts(skewed, conditions, levels), 4)

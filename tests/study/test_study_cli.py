@@ -12,11 +12,16 @@ SHORT = HERE / "short_study.yaml"
 
 def test_simulated_run_then_analyze(tmp_path, capsys):
     assert main(["study", "run", str(SHORT), "--out", str(tmp_path / "s"), "--simulated", "2"]) == 0
-    assert "2 simulated participants" in capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert "2 simulated participants" in out
+    assert "counterbalancing: 2 orders (Williams) × 2 levels of domain.options.plate: a complete block is 4 " \
+        "participants" in err
+    assert "warning: 2 participants are not balanced over the 4 (order, level) cells" in err
     assert sorted(p.name for p in (tmp_path / "s").iterdir() if p.is_dir()) == ["sim-001", "sim-002"]
     assert main(["study", "analyze", str(tmp_path / "s"), "--out", str(tmp_path / "r")]) == 0
-    out = capsys.readouterr().out
-    assert "2 participants, 2 finished" in out
+    out, err = capsys.readouterr()
+    assert "2 participants of 2 enrolled, 2 finished" in out
+    assert "study analyze: tests" in err  # the progress bar, on stderr
     assert (tmp_path / "r" / "MANIFEST.json").exists()
 
 
