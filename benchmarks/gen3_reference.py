@@ -8,10 +8,16 @@ checkout as ``../shared/data/kinova_gen3/gen3_7dof.urdf``. This script is indepe
 ``empc_core.robots`` and of ``empc_feeding``: it parses the URDF with ``xml.etree`` and composes
 ``Trans(xyz)·Rz(yaw)·Ry(pitch)·Rx(roll)·Rot(axis, q)`` joint by joint in plain numpy (Rodrigues'
 formula for the axis, whatever it is). It writes the pose of every link of the file in
-``base_link`` at a set of joint configurations, and the joint table (type, axis, limits), so that
-the tests run without the URDF; the URDF itself is not copied.
+``base_link`` at a set of joint configurations, and the joint table (type, origin ``xyz`` and
+``rpy``, axis, limits: the numbers of the file, not the file), so that the tests run from the
+project's own data; the URDF itself is not copied.
 
     .venv/bin/python benchmarks/gen3_reference.py [--urdf PATH] [--out PATH]
+    .venv/bin/python benchmarks/gen3_reference.py --check [--urdf PATH]   # the stored file is still this URDF's
+
+``--check`` recomputes the reference from the URDF and compares it with the stored file (its
+SHA-256 of the URDF, every joint field and every pose to 1e-11), printing what differs; exit 1
+when anything does.
 
 The configurations: zero, the named poses home and retract of ros_kortex's MoveIt config, each
 joint alone at +0.7 rad (a flipped or swapped axis shows there joint by joint), and 12 seeded
@@ -138,10 +144,32 @@ def _dumps(reference: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> None:
+JOINT_FIELDS = ("name", "type", "parent", "child", "xyz", "rpy", "axis", "lower", "upper", "velocity")
+
+
+def differences(stored: dict, fresh: dict, atol: float = 1e-11) -> list[str]:
+    """What differs between a stored reference and one computed afresh from the URDF."""
+    found = []
+    if stored["provenance"]["source_sha256"] != fresh["provenance"]["source_sha256"]:
+        found.append(f"source_sha256 {stored['provenance']['source_sha256']} != {fresh['provenance']['source_sha256']}")
+    if stored["joints"] != fresh["joints"]:
+        for a, b in zip(stored["joints"], fresh["joints"]):
+            if a != b:
+                found.append(f"joint {b['name']}: stored {a}, the URDF gives {b}")
+        if len(stored["joints"]) != len(fresh["joints"]):
+            found.append(f"{len(stored['joints'])} joints stored, the URDF has {len(fresh['joints'])}")
+    for a, b in zip(stored["configurations"], fresh["configurations"]):
+        for link, pose in b["poses"].items():
+            if link not in a["poses"] or not np.allclose(a["poses"][link], pose, rtol=0, atol=atol):
+                found.append(f"{b['name']}: pose of {link}")
+    return found
+
+
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--urdf", type=Path, default=DEFAULT_URDF)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    ap.add_argument("--check", action="store_true", help="compare the stored --out file with the URDF; write nothing")
     args = ap.parse_args(argv)
     data = args.urdf.read_bytes()
     joints = parse(args.urdf)
@@ -160,8 +188,7 @@ def main(argv=None) -> None:
             "convention": "pose[link] = 4x4 homogeneous transform of the link frame in base_link, row-major; "
                           "q in radians, movable joints in file order",
         },
-        "joints": [{k: j[k] for k in ("name", "type", "parent", "child", "axis", "lower", "upper", "velocity")}
-                   for j in joints],
+        "joints": [{k: j[k] for k in JOINT_FIELDS} for j in joints],
         "configurations": [],
     }
     for name, q in configs.items():
@@ -170,11 +197,20 @@ def main(argv=None) -> None:
             "name": name, "q": [float(x) for x in q],
             "poses": {link: [[round(float(v), 12) for v in row] for row in t] for link, t in poses.items()},
         })
+    if args.check:
+        found = differences(json.loads(args.out.read_text()), reference)
+        for line in found:
+            print(line)
+        print(f"{args.out}: " + (f"{len(found)} differences from {args.urdf}" if found else
+                                 f"the same as {args.urdf} (sha256 {reference['provenance']['source_sha256'][:12]}…): "
+                                 f"{len(reference['joints'])} joints, {len(configs)} configurations"))
+        return 1 if found else 0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(_dumps(reference))
     print(f"{args.out}: {len(configs)} configurations × {len(reference['configurations'][0]['poses'])} links "
           f"from {args.urdf} (sha256 {reference['provenance']['source_sha256'][:12]}…)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,5 +1,5 @@
-"""The Gen3 model against Kinova's URDF (parsed here independently), the reference poses, IK and
-trajectory limits."""
+"""The Gen3 model against the numbers of Kinova's URDF (its joint table and reference poses,
+stored in tests/data/gen3_fk_reference.json with their provenance), IK and trajectory limits."""
 
 import math
 import xml.etree.ElementTree as ET
@@ -13,8 +13,6 @@ from empc_core.robots.trajectory import plan_cartesian_path, plan_joint_motion
 from empc_feeding.robot import DEFAULT_UTENSIL_OFFSET, HOME, RETRACT, UTENSIL_FRAME, kinova_gen3
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
-URDF = REPO_ROOT.parent / "shared" / "data" / "kinova_gen3" / "gen3_7dof.urdf"
-needs_urdf = pytest.mark.skipif(not URDF.is_file(), reason=f"Kinova Gen3 reference URDF not found at {URDF}")
 
 LINKS = (
     "base_link",
@@ -35,22 +33,18 @@ def gen3():
 
 
 @pytest.fixture(scope="module")
-def urdf_joints():
-    """URDF joints keyed by child link: (parent, type, xyz, rpy, axis, lower, upper, velocity)."""
+def urdf_joints(reference):
+    """The URDF's joints keyed by child link: (parent, type, xyz, rpy, axis, lower, upper,
+    velocity), from the stored joint table (benchmarks/gen3_reference.py read them from the file;
+    ``--check`` says whether the stored table is still the file's)."""
     joints = {}
-    for joint in ET.parse(URDF).getroot().iter("joint"):
-        origin = joint.find("origin")
-        axis = joint.find("axis")
-        limit = joint.find("limit")
-        joints[joint.find("child").get("link")] = (
-            joint.find("parent").get("link"),
-            joint.get("type"),
-            [float(v) for v in origin.get("xyz").split()],
-            [float(v) for v in origin.get("rpy").split()],
-            [float(v) for v in axis.get("xyz").split()] if axis is not None else [1.0, 0.0, 0.0],
-            float(limit.get("lower", "-inf")) if limit is not None else None,
-            float(limit.get("upper", "inf")) if limit is not None else None,
-            float(limit.get("velocity")) if limit is not None else None,
+    for j in reference["joints"]:
+        movable = j["type"] != "fixed"
+        joints[j["child"]] = (
+            j["parent"], j["type"], j["xyz"], j["rpy"], j["axis"],
+            (-math.inf if j["lower"] is None else j["lower"]) if movable else None,
+            (math.inf if j["upper"] is None else j["upper"]) if movable else None,
+            j["velocity"],
         )
     return joints
 
@@ -115,10 +109,11 @@ def test_readme_sanity_values(gen3):
 
 
 # ---------------------------------------------------------------- against the stored reference
-# tests/data/gen3_fk_reference.json: poses of every link of Kinova's URDF at 22 configurations,
-# computed from the URDF by benchmarks/gen3_reference.py (independent of empc_core.robots; its
-# header says which file). These tests always run; the URDF comparisons below run when the
-# file is beside the checkout, and also check that the stored reference is still that file's.
+# tests/data/gen3_fk_reference.json: the URDF's joint table (origins, axes, limits) and the poses
+# of every link at 22 configurations, computed from Kinova's URDF by benchmarks/gen3_reference.py
+# (independent of empc_core.robots; its provenance names the file and its SHA-256). The file
+# itself is not in the project; `benchmarks/gen3_reference.py --check --urdf PATH` says whether
+# the stored numbers are still that file's.
 
 REFERENCE_FILE = Path(__file__).parent / "data" / "gen3_fk_reference.json"
 
@@ -174,23 +169,19 @@ def test_joint_table_matches_the_reference(gen3, reference):
         assert joint.velocity == ref["velocity"]
 
 
-@needs_urdf
-def test_the_stored_reference_is_the_urdf_beside_the_checkout(reference):
-    import hashlib
+def test_the_stored_poses_are_the_stored_joint_tables(reference):
     import importlib.util
 
-    assert hashlib.sha256(URDF.read_bytes()).hexdigest() == reference["provenance"]["source_sha256"]
+    assert all(len(j["xyz"]) == 3 and len(j["rpy"]) == 3 for j in reference["joints"])
     spec = importlib.util.spec_from_file_location("gen3_reference", REPO_ROOT / "benchmarks" / "gen3_reference.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    joints = script.parse(URDF)
     for config in reference["configurations"]:
-        poses = script.link_poses(joints, config["q"])
+        poses = script.link_poses(reference["joints"], config["q"])
         for link, expected in config["poses"].items():
             np.testing.assert_allclose(poses[link], expected, atol=1e-11)
 
 
-@needs_urdf
 def test_fk_matches_urdf(gen3, urdf_joints):
     rng = np.random.default_rng(0)
     low, high = joint_box(gen3, 1.0)
@@ -207,7 +198,6 @@ def test_fk_matches_urdf(gen3, urdf_joints):
         assert angle_between(from_batch, expected) < 1e-4
 
 
-@needs_urdf
 def test_camera_frames_match_urdf(gen3, urdf_joints):
     for frame in ("camera_link", "camera_depth_frame", "camera_color_frame"):
         for q in (np.zeros(7), HOME):
@@ -216,7 +206,6 @@ def test_camera_frames_match_urdf(gen3, urdf_joints):
             np.testing.assert_allclose(actual, expected, atol=1e-9)
 
 
-@needs_urdf
 def test_limits_match_urdf(gen3, urdf_joints):
     for i, link in enumerate(LINKS[1:8]):
         _, kind, _, _, _, lower, upper, velocity = urdf_joints[link]
