@@ -140,7 +140,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from .observers import StepTable
     from .viz.replay import read_sessions
 
-    sessions = read_sessions(args.log)
+    sessions = read_sessions(args.log, check=True)
     index = len(sessions) if args.session is None else args.session
     if not 1 <= index <= len(sessions):
         raise EmpcError(f"{args.log}: --session {index}: the log holds sessions 1 to {len(sessions)}")

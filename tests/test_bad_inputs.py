@@ -208,10 +208,41 @@ def test_run_refuses_a_file_it_cannot_use(tmp_path, make, fragment):
 ])
 def test_every_command_refuses_what_it_cannot_use(tmp_path, args, fragment):
     (tmp_path / "junk.jsonl").write_text("not json\n[\n", encoding="utf-8")
-    (tmp_path / "one.jsonl").write_text('{"event": "session_start"}\n{"event": "session_end", "metrics": {}}\n',
-                                        encoding="utf-8")
+    (tmp_path / "one.jsonl").write_text('{"event": "session_start", "domain": "d", "policy": "p", "T": 0, "g_des": 0.5, '
+                                        '"tau_w": 0.5}\n{"event": "session_end", "metrics": {}}\n', encoding="utf-8")
     (tmp_path / "study.yaml").write_text("wrong: 1\n", encoding="utf-8")
     (tmp_path / "bad_run.yaml").write_text("domain: {name: feeding}\nuser: {g_des: 3}\n", encoding="utf-8")
     code, _, err = run_cli([a.format(d=tmp_path, ROOT=ROOT) for a in args])
     refused(code, err, fragment)
     assert not (tmp_path / "o" / "MANIFEST.json").exists()
+
+
+@pytest.fixture(scope="module")
+def logged_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("log") / "run.jsonl"
+    code, _, err = run_cli(["run", ROOT / "configs" / "feeding.yaml", "--quiet", "--seed", "3", "--log", path])
+    assert code == 0, err
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.mark.parametrize("kind, field, value, fragment", [
+    ("attempt", "success", None, "this 'attempt' event has no 'success' (true or false), which a replay reads"),
+    ("step_end", "engagement", None, "this 'step_end' event has no 'engagement' (a number), which a replay reads"),
+    ("decision", "t", "three", "this 'decision' event's 't' must be a whole number, got \"three\""),
+    ("session_start", "T", None, "this 'session_start' event has no 'T' (a whole number)"),
+    ("session_end", "metrics", {"satisfaction": "high"},
+     "this 'session_end' event's 'metrics' must be a mapping of metric names to numbers, got {\"satisfaction\": \"high\"}"),
+])
+def test_replay_of_an_event_without_its_fields_names_the_file_and_line(tmp_path, logged_run, kind, field, value,
+                                                                          fragment):
+    events = [dict(e) for e in logged_run]
+    line = next(i for i, e in enumerate(events) if e["event"] == kind)
+    if value is None:
+        del events[line][field]
+    else:
+        events[line][field] = value
+    path = tmp_path / "changed.jsonl"
+    path.write_text("".join(json.dumps(e) + "\n" for e in events), encoding="utf-8")
+    code, out, err = run_cli(["replay", path])
+    refused(code, err, f"{path}:{line + 1}: {fragment}", "docs/cli.md lists every event's fields")
+    assert "metrics" not in out  # nothing half-replayed

@@ -20,15 +20,56 @@ from .monitor import MonitorObserver, MonitorOptions
 if TYPE_CHECKING:
     import viser
 
-__all__ = ["read_sessions", "step_cuts", "ReplayMonitor", "serve_replay"]
+__all__ = ["read_sessions", "step_cuts", "ReplayMonitor", "serve_replay", "REPLAYED_FIELDS", "event_problem"]
+
+_NUMBER, _WHOLE, _TEXT, _FLAG = "a number", "a whole number", "text", "true or false"
+
+REPLAYED_FIELDS: dict[str, dict[str, str]] = {
+    "session_start": {"domain": _TEXT, "policy": _TEXT, "T": _WHOLE, "g_des": _NUMBER, "tau_w": _NUMBER},
+    "g_des_change": {"t": _WHOLE, "g_des": _NUMBER},
+    "decision": {"t": _WHOLE, "attempt": _WHOLE, "g_des": _NUMBER, "tau_w": _NUMBER, "engagement_before": _NUMBER,
+                 "workload_before": _NUMBER},
+    "query": {"query": _TEXT},
+    "attempt": {"t": _WHOLE, "attempt": _WHOLE, "skill": _TEXT, "success": _FLAG},
+    "step_end": {"t": _WHOLE, "engagement": _NUMBER, "g_des": _NUMBER, "workload": _NUMBER, "tau_w": _NUMBER},
+    "session_end": {"metrics": "a mapping of metric names to numbers"},
+}
+"""The fields a replay reads from each kind of event (docs/cli.md lists every field), and what
+each must be."""
 
 
-def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None) -> list[list[dict[str, Any]]]:
+def _is(value: Any, kind: str) -> bool:
+    if kind == _NUMBER:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind == _WHOLE:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if kind == _TEXT:
+        return isinstance(value, str)
+    if kind == _FLAG:
+        return isinstance(value, bool)
+    return isinstance(value, dict) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                           for v in value.values())
+
+
+def event_problem(event: dict[str, Any]) -> str | None:
+    """Why ``event`` cannot be replayed (a field missing or of the wrong type), or None."""
+    for name, kind in REPLAYED_FIELDS.get(event["event"], {}).items():
+        if name not in event:
+            return f"this {event['event']!r} event has no {name!r} ({kind}), which a replay reads"
+        if not _is(event[name], kind):
+            return f"this {event['event']!r} event's {name!r} must be {kind}, got {json.dumps(event[name])}"
+    return None
+
+
+def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None,
+                  check: bool = False) -> list[list[dict[str, Any]]]:
     """The sessions in the log at ``path``, each its list of events, in file order.
 
     A line that is not a JSON event (a line cut by a crash or a full disk) is skipped and
     ``warn`` (default: print to stderr) names it; so is a session without its
-    ``session_end`` (the run did not finish)."""
+    ``session_end`` (the run did not finish). ``check``: every event must have the fields a
+    replay reads (:data:`REPLAYED_FIELDS`); the first that does not raises
+    :class:`ConfigError` naming the file, the line and the field."""
     warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr))
     p = Path(path)
     try:
@@ -46,9 +87,13 @@ def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None) -
         except (UnicodeDecodeError, json.JSONDecodeError):
             warn(f"{p}:{number}: not a complete JSON event (cut by a crash?); skipped")
             continue
-        if not isinstance(event, dict) or "event" not in event:
+        if not isinstance(event, dict) or "event" not in event or not isinstance(event["event"], str):
             warn(f"{p}:{number}: not an event (a JSON object with an \"event\" key); skipped")
             continue
+        problem = event_problem(event) if check else None
+        if problem:
+            raise ConfigError(f"{p}:{number}: {problem}; the line was changed, or not written by `empc run --log` "
+                              "(docs/cli.md lists every event's fields)")
         if event["event"] == "session_start" or not sessions:
             sessions.append([])
         sessions[-1].append(event)
@@ -56,7 +101,7 @@ def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None) -
         raise ConfigError(f"{p}: the log holds no session")
     for index, events in enumerate(sessions, 1):
         if events[-1]["event"] != "session_end":
-            steps = [e["t"] for e in events if e["event"] == "step_end"]
+            steps = [e.get("t") for e in events if e["event"] == "step_end"]
             warn(f"{p}: session {index} is incomplete: it stops after step {steps[-1] if steps else 0} "
                  "(no session_end; the run did not finish)")
     return sessions
