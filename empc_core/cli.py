@@ -66,11 +66,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .estimators import read_profile
 
         session.user_profile = read_profile(args.user_profile)
+    reported: list[bool] = []
+
+    def report(result) -> None:
+        """The metrics, and the user profile saved: as soon as the run ends (with --ui, before
+        the views are kept up until Ctrl-C)."""
+        sys.stdout.flush()
+        _print_metrics(result.metrics.as_dict())
+        if args.user_profile is not None and result.profile is not None:
+            from .estimators import write_profile
+
+            write_profile(args.user_profile, result.profile)
+            print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
+        sys.stdout.flush()
+        reported.append(True)
+
     try:
         if args.ui:
             from .viz.app import run_with_ui
 
-            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host)
+            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
+                                 on_finished=report)
             if result is None:
                 print("interrupted before the run finished", file=sys.stderr)
                 return 130
@@ -89,12 +105,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         for obs in session.observers:
             obs.close()
-    _print_metrics(result.metrics.as_dict())
-    if args.user_profile is not None and result.profile is not None:
-        from .estimators import write_profile
-
-        write_profile(args.user_profile, result.profile)
-        print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
+    if not reported:
+        report(result)
     if args.ui:
         # Everything is written and closed. viser's callback pool is joined at interpreter exit,
         # and a straggling browser callback must not keep a finished run alive after Ctrl-C.

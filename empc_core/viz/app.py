@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from typing import Any
+from typing import Any, Callable
 
 from ..errors import RunStopped
 from ..session import Session, SessionResult
@@ -62,6 +62,7 @@ class UiApp:
             self.monitor.robot_loader = load_robot
         self.result: SessionResult | None = None
         self.error: BaseException | None = None
+        self._served = False
         self._thread = threading.Thread(target=self._run, name="empc-session", daemon=True)
 
     @property
@@ -83,10 +84,17 @@ class UiApp:
         found = [self.tablet.warning, exposure_warning("monitor", self.monitor.bound_host or "127.0.0.1")]
         return [w for w in found if w]
 
+    def serve(self) -> "UiApp":
+        """Start both servers (once), not yet the run: their addresses are known from here on."""
+        if not self._served:
+            self.tablet.start(self.host, None if self.port is None else (self.port + 1 if self.port else 0))
+            self.monitor.start(self.monitor_host, self.port)
+            self._served = True
+        return self
+
     def start(self) -> "UiApp":
-        """Start both servers, then the run."""
-        self.tablet.start(self.host, None if self.port is None else (self.port + 1 if self.port else 0))
-        self.monitor.start(self.monitor_host, self.port)
+        """Start both servers (unless :meth:`serve` did), then the run."""
+        self.serve()
         self._thread.start()
         return self
 
@@ -120,22 +128,28 @@ class UiApp:
 
 
 def run_with_ui(session: Session, host: str | None = None, port: int | None = None, speed: float = 1.0,
-                out: Any = None, monitor_host: str | None = None, qr: bool = True) -> SessionResult | None:
+                out: Any = None, monitor_host: str | None = None, qr: bool = True,
+                on_finished: Callable[[SessionResult], None] | None = None) -> SessionResult | None:
     """Run ``session`` with both views, print their addresses (the tablet's also as a QR code)
-    and any exposure warning, and keep serving after the run until Ctrl-C; the result, or None
-    when interrupted before the run finished. ``speed`` is the initial run speed limit
-    [steps/s] (0: none) unless the run configures a monitor of its own."""
+    and any exposure warning before the run starts, and keep serving after the run until
+    Ctrl-C; the result, or None when interrupted before the run finished. ``on_finished(result)``
+    is called as soon as the run ends, before the wait for Ctrl-C (``empc run --ui`` prints the
+    metrics there). ``speed`` is the initial run speed limit [steps/s] (0: none) unless the run
+    configures a monitor of its own."""
     out = out or sys.stdout
-    app = UiApp(session, host, port, speed, monitor_host=monitor_host).start()
+    app = UiApp(session, host, port, speed, monitor_host=monitor_host).serve()
     print(f"monitor: {app.monitor_url}\ntablet:  {app.tablet_url}", file=out, flush=True)
     for warning in app.warnings():
         print(warning, file=sys.stderr, flush=True)
     if qr:
         print("scan with the tablet to open it:\n" + qr_text(app.tablet_url), file=out, flush=True)
+    app.start()  # the run's own output (the step table) starts only now, below the addresses
     try:
         while app.running:
             time.sleep(0.2)
-        app.join()
+        result = app.join()
+        if on_finished is not None and result is not None:
+            on_finished(result)
         print("run finished; the views stay up until Ctrl-C", file=out, flush=True)
         while True:
             time.sleep(0.5)
