@@ -54,7 +54,7 @@ def test_run_ui_serves_both_views_until_interrupted(tmp_path):
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, out
-    assert "Satisfaction" in out
+    assert "Satisfaction" in text and "Satisfaction" not in out  # the metrics when the run ended, not after Ctrl-C
     assert log.read_text(encoding="utf-8").count('"event": "step_end"') == 3
 
 
