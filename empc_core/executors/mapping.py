@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import threading
 from typing import Any, Callable, Iterator, Sequence
 
 from pydantic import ValidationError
@@ -37,7 +38,8 @@ def open_executor(name: str = DEFAULT_EXECUTOR, workers: int = 1, scheduler: str
 def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], executor: Executor | str = DEFAULT_EXECUTOR, *,
                 workers: int = 1, scheduler: str | None = None, progress: str | None = None,
                 weights: Sequence[int] | None = None, initial: int = 0,
-                on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+                on_result: Callable[[int, Any], None] | None = None,
+                partial: Callable[[], int] | None = None) -> list[Any]:
     """``[fn(item) for item in items]``, computed on ``executor`` (an :class:`Executor`, or a
     registered name opened with ``workers`` and ``scheduler`` for this call and closed after).
 
@@ -53,6 +55,8 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], executor: Execut
             is ``initial`` plus the weights.
         on_result: called in this process as ``on_result(index, result)`` when each item is done,
             in completion order (e.g. to store it at once).
+        partial: with ``progress``, how much of the items still running is done (in the units
+            of ``weights``), asked twice a second so that the bar moves inside long items.
 
     Raises:
         TaskFailed: an item's ``fn`` raised; the results finished before were given to
@@ -61,22 +65,41 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], executor: Execut
     if isinstance(executor, str):
         with open_executor(executor, workers, scheduler) as opened:
             return map_ordered(fn, items, opened, progress=progress, weights=weights, initial=initial,
-                               on_result=on_result)
+                               on_result=on_result, partial=partial)
     results: list[Any] = [None] * len(items)
     bar = None
+    done = initial
+    lock = threading.Lock()
+    stop = threading.Event()
+
+    def show() -> None:  # under the lock
+        bar.n = min(bar.total, done + (partial() if partial is not None else 0))
+        bar.refresh()
+
+    def tick() -> None:
+        while not stop.wait(0.5):
+            with lock:
+                show()
+
     if progress is not None:
         from tqdm import tqdm
 
         bar = tqdm(total=initial + (sum(weights) if weights is not None else len(items)), initial=initial,
                    desc=progress, file=sys.stderr, smoothing=0.05, unit="rollout" if weights is not None else "item")
+        if partial is not None:
+            threading.Thread(target=tick, name="empc-progress", daemon=True).start()
     try:
         for index, result in executor.run(fn, items):
             results[index] = result
             if on_result is not None:
                 on_result(index, result)
             if bar is not None:
-                bar.update(weights[index] if weights is not None else 1)
+                with lock:
+                    done += weights[index] if weights is not None else 1
+                    show()
     finally:
+        stop.set()
         if bar is not None:
-            bar.close()
+            with lock:
+                bar.close()
     return results

@@ -36,9 +36,10 @@ class _LazySession:
         return self.get().run(seed).steps
 
 
-def run_shard(shard: Shard) -> list[np.ndarray]:
+def run_shard(shard: Shard, notes: Any = None) -> list[np.ndarray]:
     """Per unit of ``shard``, an array of shape (rollouts, len(ROLLOUT_COLUMNS)): row ``i`` is
-    the rollout with seed ``unit.start + i``.
+    the rollout with seed ``unit.start + i``. ``notes``: a :class:`.progress.RolloutNotes`
+    told of every finished rollout (for a progress bar; it changes nothing else).
 
     A run whose policy does not read ``g_des`` or ``τ_w`` is simulated once per process for
     every value of them (:mod:`.trajectories`); its rows are the same numbers either way."""
@@ -51,10 +52,14 @@ def run_shard(shard: Shard) -> list[np.ndarray]:
             if shared is None:
                 result = lazy.get().run(seed)
                 rows[i] = (*(getattr(result.metrics, name) for name in METRIC_NAMES), *step_counts(result.steps))
+                if notes is not None:
+                    notes.done()
                 continue
             key, unread = shared
             traj = trajectory_of(key, seed, lazy.steps)
             rows[i] = metrics_row(traj, METRIC_NAMES, run["user"]["g_des"] if "g_des" in unread else None,
                                   run["user"]["tau_w"] if "tau_w" in unread else None)
+            if notes is not None:
+                notes.done()
         out.append(rows)
     return out

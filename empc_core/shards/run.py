@@ -4,7 +4,9 @@ an executor, store each shard as it finishes, and hand back every condition's ro
 from __future__ import annotations
 
 import re
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -12,6 +14,7 @@ import numpy as np
 
 from ..errors import WorkFailed
 from ..executors import DEFAULT_EXECUTOR, TaskFailed, map_ordered, open_executor
+from .progress import RolloutNotes, rollouts_noted
 from .rollouts import ROLLOUT_COLUMNS, run_shard
 from .store import ShardStore
 from .units import DEFAULT_SHARD_SIZE, Condition, cut_shards
@@ -90,23 +93,50 @@ def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, 
             rows[todo[index].index] = result
 
         weights = [s.rollouts for s in todo]
+        notes_dir = None if progress is None else Path(tempfile.mkdtemp(prefix="empc-progress-"))
+        finished: set[int] = set()
+
+        def kept(index: int, result: list[np.ndarray]) -> None:
+            finished.add(index)
+            keep(index, result)
+
+        def running() -> int:  # rollouts finished inside the shards still running
+            return sum(rollouts_noted(path) for path in notes_dir.iterdir() if int(path.stem) not in finished)
+
         try:
             with open_executor(settings.executor, settings.workers, settings.scheduler) as executor:
-                bar = None if progress is None else f"{progress} ({executor.name} × {executor.workers})"
-                map_ordered(run_shard, todo, executor, progress=bar, weights=weights, initial=done_rollouts,
-                            on_result=keep)
+                if notes_dir is None:
+                    map_ordered(run_shard, todo, executor, on_result=keep)
+                else:
+                    map_ordered(_run_noted, [(s, str(notes_dir / f"{i}.txt")) for i, s in enumerate(todo)], executor,
+                                progress=f"{progress} ({executor.name} × {executor.workers})", weights=weights,
+                                initial=done_rollouts, on_result=kept, partial=running)
         except TaskFailed as exc:
             shard = todo[exc.index]
-            kept = store.finished()
-            raise WorkFailed(f"{shard.describe()} failed: {exc.error}{_where(exc.where)}; the {kept} finished "
-                             f"shard{'s are' if kept != 1 else ' is'} kept in {store.folder}: run the same command "
+            kept_count = store.finished()
+            raise WorkFailed(f"{shard.describe()} failed: {exc.error}{_where(exc.where)}; the {kept_count} finished "
+                             f"shard{'s are' if kept_count != 1 else ' is'} kept in {store.folder}: run the same command "
                              "again to finish the rest") from None
+        finally:
+            if notes_dir is not None:
+                shutil.rmtree(notes_dir, ignore_errors=True)
     per_condition: list[list[np.ndarray]] = [[] for _ in conditions]
     for shard, result in zip(shards, rows):
         for unit, part in zip(shard.units, result):
             per_condition[unit.condition].append(part)
     width = len(ROLLOUT_COLUMNS)
     return [np.concatenate(parts) if parts else np.empty((0, width)) for parts in per_condition]
+
+
+def _run_noted(item: tuple) -> list[np.ndarray]:
+    """:func:`run_shard` of ``item = (shard, note file)``, noting its finished rollouts there
+    for the progress bar (a module-level function: executors pickle it)."""
+    shard, path = item
+    notes = RolloutNotes(path)
+    try:
+        return run_shard(shard, notes)
+    finally:
+        notes.flush()
 
 
 def _where(trace: str) -> str:
