@@ -49,7 +49,8 @@ def random_problem(rng: np.random.Generator, actions: int, horizon: int, kernel:
     )
 
 
-def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random.Generator) -> dict[str, Any]:
+def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random.Generator,
+         tick: Any = None) -> dict[str, Any]:
     solver_ms, enum_ms, mismatches = [], [], 0
     for _ in range(instances):
         problem = random_problem(rng, actions, horizon, kernel)
@@ -62,6 +63,8 @@ def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random
         enum_ms.append((t2 - t1) * 1e3)
         if abs(s.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)):
             mismatches += 1
+        if tick is not None:
+            tick()
     sm, em = float(np.median(solver_ms)), float(np.median(enum_ms))
     return {"actions": actions, "horizon": horizon, "kernel": kernel, "instances": instances,
             "mismatches": mismatches, "solver_ms_median": round(sm, 4), "enumeration_ms_median": round(em, 4),
@@ -76,8 +79,17 @@ def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, p
     plan = [(a, l, "default", instances if (a, l) in _SMALL_SIZES else large_instances) for a, l in SIZES]
     plan += [(a, l, "general", instances) for a, l in _SMALL_SIZES]
     rows = []
-    for a, l, kernel, n in plan:
-        if progress:  # on stderr, so that --json output stays clean
-            print(f"bench: |A|={a} L={l} kernel={kernel}: {n} instances ...", file=sys.stderr, flush=True)
-        rows.append(_row(a, l, kernel, n, rng))
+    bar = None
+    if progress:  # on stderr, so that --json output stays clean; outside the timed calls
+        from tqdm import tqdm
+
+        bar = tqdm(total=sum(n for *_, n in plan), desc="bench", unit="instance", file=sys.stderr)
+    try:
+        for a, l, kernel, n in plan:
+            if bar is not None:
+                bar.set_description(f"bench: |A|={a} L={l} kernel={kernel}")
+            rows.append(_row(a, l, kernel, n, rng, None if bar is None else bar.update))
+    finally:
+        if bar is not None:
+            bar.close()
     return rows
