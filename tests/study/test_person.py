@@ -86,6 +86,8 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
     text = out.getvalue()
     assert f"tablet:  http://127.0.0.1:{port}/?t=" in text
     assert "P01: part 1 of 8: calibration" in text and "P01: done" in text
+    assert ("P01: enrolment number 0: WorkloadAware then E-MPC, domain.options.plate = thanksgiving; place 1 of 4 "
+            "in complete block 1") in text  # the operator sees the assignment and the block
     folder = tmp_path / "P01"
     post = json.loads((folder / "post-paper_post_study.json").read_text())
     order = json.loads((folder / "participant.json").read_text())["order"]
