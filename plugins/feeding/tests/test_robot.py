@@ -2,7 +2,6 @@
 stored in tests/data/gen3_fk_reference.json with their provenance), IK and trajectory limits."""
 
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
