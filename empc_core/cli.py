@@ -81,12 +81,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .estimators import read_profile
 
         session.user_profile = read_profile(args.user_profile)
+    reported: list[bool] = []
+
+    def report(result) -> None:
+        """The metrics, and the user profile saved: as soon as the run ends (with --ui, before
+        the views are kept up until Ctrl-C)."""
+        sys.stdout.flush()
+        _print_metrics(result.metrics.as_dict())
+        if args.user_profile is not None and result.profile is not None:
+            from .estimators import write_profile
+
+            write_profile(args.user_profile, result.profile)
+            print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
+        sys.stdout.flush()
+        reported.append(True)
+
     try:
         if args.ui:
             from .viz.app import run_with_ui
 
             result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
-                                 token_file=args.token_file)
+                                 token_file=args.token_file, on_finished=report)
             if result is None:
                 print("interrupted before the run finished", file=sys.stderr)
                 return 130
@@ -105,12 +120,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         for obs in session.observers:
             obs.close()
-    _print_metrics(result.metrics.as_dict())
-    if args.user_profile is not None and result.profile is not None:
-        from .estimators import write_profile
-
-        write_profile(args.user_profile, result.profile)
-        print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
+    if not reported:
+        report(result)
     if args.ui:
         # Everything is written and closed. viser's callback pool is joined at interpreter exit,
         # and a straggling browser callback must not keep a finished run alive after Ctrl-C.
@@ -156,7 +167,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from .observers import StepTable
     from .viz.replay import read_sessions
 
-    sessions = read_sessions(args.log)
+    sessions = read_sessions(args.log, check=True)
     index = len(sessions) if args.session is None else args.session
     if not 1 <= index <= len(sessions):
         raise EmpcError(f"{args.log}: --session {index}: the log holds sessions 1 to {len(sessions)}")
