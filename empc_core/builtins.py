@@ -1,5 +1,5 @@
-"""The core's own plugin: built-in policies, responders, observers, executors and estimators, registered
-through the same hooks a third-party plugin uses."""
+"""The core's own plugin: built-in policies, responders, observers, executors, estimators and drivers,
+registered through the same hooks a third-party plugin uses."""
 
 from __future__ import annotations
 
@@ -13,6 +13,8 @@ from .control.baselines import (
     WorkloadAwareOptions,
 )
 from .control.empc import EMPC, EMPCOptions
+from .drivers.ros2 import Ros2Driver, Ros2DriverOptions
+from .drivers.simulated import SimulatedDriver, SimulatedDriverOptions
 from .estimators import open_loop_estimator, oracle_estimator, particle_estimator
 from .executors.dask_cluster import DaskExecutor
 from .executors.process import ProcessExecutor
@@ -25,7 +27,7 @@ from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
 __all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers",
-           "empc_register_executors", "empc_register_estimators"]
+           "empc_register_executors", "empc_register_estimators", "empc_register_drivers"]
 
 
 def _with_options(factory, options_model):
@@ -91,3 +93,9 @@ def empc_register_estimators(register):
     register("open_loop", open_loop_estimator)
     register("particle", particle_estimator)
     register("oracle", oracle_estimator)
+
+
+@hookimpl
+def empc_register_drivers(register):
+    register("simulated", _with_options(lambda options: SimulatedDriver(options), SimulatedDriverOptions))
+    register("ros2", _with_options(lambda options: Ros2Driver(options), Ros2DriverOptions))  # roslibpy: on connecting

@@ -118,7 +118,7 @@ class UserConfig(_Strict):
 
 
 class RunConfig(_Strict):
-    """One run: which domain, policy, responder and observers, and the model parameters."""
+    """One run: which domain, policy, responder, observers and robot driver, and the model parameters."""
 
     domain: Component
     policy: Component
@@ -126,6 +126,8 @@ class RunConfig(_Strict):
     observers: list[Component] = Field(default_factory=list)
     estimator: Component = Field(default_factory=lambda: Component(name="open_loop"),
                                  description="the engagement estimator (default open_loop, the paper's)")
+    driver: Component | None = Field(None, description="the robot driver carrying out the motions (default: the "
+                                                       "simulated arm; docs/robots.md)")
     task: TaskConfig
     engagement: EngagementConfig
     workload: WorkloadConfig

@@ -90,8 +90,11 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
 
 
 def check_result(result: Any, who: str) -> AttemptResult:
-    return _returns(result, AttemptResult, who, "execute",
-                    "(success, used_answer, reason, info), also when the attempt failed")
+    _returns(result, AttemptResult, who, "execute", "(success, used_answer, reason, info), also when the attempt failed")
+    if result.stopped and result.success:
+        raise PluginContractError(f"{who}: execute returned a result both stopped and successful; a stopped "
+                                  "attempt is neither (AttemptResult.stopped_motion(outcome))")
+    return result
 
 
 def check_truth(request: QueryRequest, who: str) -> None:

@@ -9,11 +9,15 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Literal, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Literal, Sequence
 
 import numpy as np
 
+from .drivers.motion import Motion, MotionOutcome
 from .errors import ConfigError
+
+if TYPE_CHECKING:
+    from .drivers.base import Driver
 
 __all__ = [
     "ANSWER_KINDS",
@@ -29,6 +33,8 @@ __all__ = [
     "Answer",
     "NoAnswer",
     "AttemptResult",
+    "Motion",
+    "MotionOutcome",
     "ConfidenceModel",
     "Domain",
     "DomainContext",
@@ -269,12 +275,24 @@ class NoAnswer:
 
 @dataclass
 class AttemptResult:
-    """The outcome of one attempt; ``reason`` says why it failed (or ``""``)."""
+    """The outcome of one attempt; ``reason`` says why it failed (or ``""``).
+
+    ``stopped``: the attempt's motion was stopped (Stop, a fault, a lost link) before it
+    finished; such an attempt is neither a success nor a failure: it uses no retry, the session
+    logs it as ``motion_stopped``, holds until Continue and does it again. ``motion`` is the
+    driver's outcome of that motion (where the arm stopped)."""
 
     success: bool
     used_answer: bool = False
     reason: str = ""
     info: dict[str, Any] = field(default_factory=dict)
+    stopped: bool = False
+    motion: MotionOutcome | None = None
+
+    @classmethod
+    def stopped_motion(cls, outcome: MotionOutcome, info: dict[str, Any] | None = None) -> "AttemptResult":
+        """The result of an attempt whose motion ``outcome`` was stopped (``Domain.move``)."""
+        return cls(False, reason=outcome.reason or "stopped", info=dict(info or {}), stopped=True, motion=outcome)
 
 
 class ConfidenceModel(ABC):
@@ -311,12 +329,16 @@ class DomainContext:
 
 
 class Domain(ABC):
-    """A task domain: skill library, query set, confidence model, task plan and execution."""
+    """A task domain: skill library, query set, confidence model, task plan and execution.
+
+    ``driver`` is the run's robot driver (:mod:`empc_core.drivers`), given by the session at
+    the start of every run (:meth:`use_driver`); :meth:`move` carries a motion out through it."""
 
     name: str
     skills: SkillLibrary
     queries: QuerySet
     confidence_model: ConfidenceModel
+    driver: "Driver | None" = None
 
     @abstractmethod
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
@@ -348,3 +370,27 @@ class Domain(ABC):
     def on_continue(self, source: str) -> None:
         """Continue was pressed after a Stop; the session goes on from where it held. The
         default does nothing."""
+
+    def use_driver(self, driver: "Driver") -> None:
+        """The session hands the run's driver over before every run (the default keeps it in
+        :attr:`driver`)."""
+        self.driver = driver
+
+    def move(self, motion: Motion) -> MotionOutcome:
+        """Carry ``motion`` out through the run's driver (the instant simulation when the domain
+        runs without a session) and return how it ended. Call it from :meth:`execute` before
+        changing any state of the world: on a ``stopped`` outcome return
+        ``AttemptResult.stopped_motion(outcome)`` at once."""
+        driver = self.driver
+        if driver is None:
+            from .drivers.simulated import SimulatedDriver
+
+            driver = self.driver = SimulatedDriver()
+        return driver.run(motion)
+
+    def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
+        """The motion from where ``attempt``'s motion was stopped (``stopped.positions``, [rad],
+        None when unknown) to a safe state the attempt can be done again from, after Continue;
+        None when there is none to make (the default). The feeding domain lifts the utensil
+        and goes back above the plate."""
+        return None

@@ -1,4 +1,4 @@
-"""The plugin contract of empc: seven registration hooks.
+"""The plugin contract of empc: eight registration hooks.
 
 A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
 below. It is found through the ``empc`` entry-point group; the built-ins register through the
@@ -56,3 +56,9 @@ class EmpcSpec:
         estimator`` (``empc_core.estimators``; the run config's ``estimator:`` section), called at
         the start of every run. ``Options`` as above; a factory with ``needs_true_state = True``
         is refused with a responder that has no true engagement (a real person)."""
+
+    @hookspec
+    def empc_register_drivers(self, register):
+        """Register robot drivers, which carry out a domain's motions on a robot or a simulator.
+        ``factory(options) -> Driver`` (``empc_core.drivers``; the run config's ``driver:``
+        section, default the built-in ``simulated``). ``Options`` as above."""

@@ -121,6 +121,10 @@ class StepTable:
                   f"{_fit(d.get('query') or '-', 14)} {'yes' if d.get('forced') else 'no':<6} "
                   f"{'yes' if event['success'] else 'no':<3}"
                   + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
+        elif kind == "motion_stopped":
+            print(f"{event['t']:>3} {event['attempt']:>3} {_fit(event['skill'], 10)} motion stopped by the "
+                  f"{event.get('source', '?')} after {float(event.get('played_s', 0.0)):.1f} s; held, done again after "
+                  "Continue" + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
         elif kind == "step_end":
             print(f"{'':>3} {'':>3} {'step end':<10} {'':>5} {'':<14} {'':<6} {'':<3} {event['engagement']:>6.3f} "
                   f"{event['g_des']:>5.2f} {event['workload']:>6.3f} {event['tau_w']:>5.2f}", file=self.stream)

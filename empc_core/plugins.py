@@ -28,10 +28,12 @@ KINDS = {
     "robot": "empc_register_robots",
     "executor": "empc_register_executors",
     "estimator": "empc_register_estimators",
+    "driver": "empc_register_drivers",
 }
 
 PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
-          "robot": "robots", "executor": "executors", "estimator": "estimators"}
+          "robot": "robots", "executor": "executors", "estimator": "estimators",
+          "driver": "drivers"}
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,7 @@ class PluginInfo:
 
 
 class Registry:
-    """Every registered domain, policy, responder, observer, robot, executor and estimator."""
+    """Every registered domain, policy, responder, observer, robot, executor, estimator and driver."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}

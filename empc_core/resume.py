@@ -6,8 +6,10 @@ restores the user's engagement ``g_t`` and workload history ``w_t`` from every a
 in the log, the desired engagement ``g_des`` in force and the query numbering. It goes on with
 the first attempt not done; when that attempt's question had been answered before the cut, the
 answer is taken from the log and the motion runs with it: a person is never asked again what
-they already answered. Only a question left unanswered at the cut is asked again. The log
-itself is only appended to. The world's random draws are keyed by (seed, step, attempt), so a
+they already answered. Only a question left unanswered at the cut is asked again. An attempt
+whose motion was stopped (a ``motion_stopped`` event, no ``attempt`` event) is not done: it is
+done again, and when the log was cut while it was held, the arm first goes from where that
+event says it stopped to the domain's safe state. The log itself is only appended to. The world's random draws are keyed by (seed, step, attempt), so a
 simulated world picks up where it was.
 """
 
@@ -52,6 +54,8 @@ class ResumePoint:
             answered before the cut.
         decisions: ``(t, attempt, confidence, forced, query)`` of every logged decision (the
             session's per-skill retry counts are rebuilt from them).
+        cut_stopped: the ``motion_stopped`` event of the next attempt when the log was cut while
+            it was held (no motion of that attempt after it), else None.
     """
 
     steps: tuple[dict[str, Any], ...]
@@ -66,6 +70,7 @@ class ResumePoint:
     cut_attempts: tuple[dict[str, Any], ...] = ()
     cut_answer: AnsweredAttempt | None = None
     decisions: tuple[tuple[int, int, float, bool, str | None], ...] = ()
+    cut_stopped: dict[str, Any] | None = None
 
     @property
     def next_step(self) -> int:
@@ -115,7 +120,8 @@ class ResumePoint:
         decisions = tuple((int(e["t"]), int(e["attempt"]), float(e.get("confidence", 1.0)), bool(e.get("forced")),
                            e.get("query")) for e in events_list if e.get("event") == "decision")
         return cls(tuple(steps), tuple(answered), float(g_des), user_chose, query_id, int(seed),
-                   str(policy), str(domain), count, cut_attempts, cut_answer, decisions)
+                   str(policy), str(domain), count, cut_attempts, cut_answer, decisions,
+                   _held_motion(events_list, steps, len(cut_attempts)))
 
 
 def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):
@@ -137,3 +143,17 @@ def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):
     d, a = decisions[-1], answers[-1]
     return done, AnsweredAttempt(r, str(a["query"]), bool(d.get("forced")), a.get("value"), str(a.get("source", "")),
                                  a.get("response_time_s"), a.get("correct"))
+
+
+def _held_motion(events: list[dict[str, Any]], steps: list[dict[str, Any]], done: int) -> dict[str, Any] | None:
+    """The ``motion_stopped`` event of attempt ``done`` of the step after the last finished one,
+    when no motion of that attempt followed it (the log was cut while the run was held)."""
+    last = int(steps[-1]["t"]) if steps else None
+    held = None
+    for e in events:
+        kind = e.get("event")
+        if kind not in ("motion", "motion_stopped") or (last is not None and int(e.get("t", -1)) <= last):
+            continue
+        if int(e.get("attempt", -1)) == done:  # (only the cut step has events after the last finished one)
+            held = e if kind == "motion_stopped" else None
+    return held

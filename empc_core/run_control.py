@@ -59,6 +59,11 @@ class RunControl:
     def stopped(self) -> bool:
         return self.stopped_by is not None
 
+    @property
+    def closed(self) -> bool:
+        """Whether the run was ended from outside (:meth:`close`)."""
+        return self._closed
+
     def add_listener(self, listener: StopListener) -> None:
         """Call ``listener(kind, source)`` at every stop and continue, from the caller's thread."""
         with self._cond:

@@ -98,6 +98,8 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
     observers = [build_component(reg, "observer", f"observers[{i}]", o.name, o.options, source)
                  for i, o in enumerate(cfg.observers)]
     estimator = _estimator_factory(reg, cfg, responder, source)
+    driver = (build_component(reg, "driver", "driver", cfg.driver.name, cfg.driver.options, source)
+              if cfg.driver is not None else None)
     unknown = sorted(set(cfg.user.impacts) - set(domain.queries.names))
     if unknown:
         raise ConfigError(f"{source}: user.impacts: unknown query types {unknown}; "
@@ -115,6 +117,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         observers=observers + list(extra_observers or []),
         seed=cfg.seed,
         estimator=estimator,
+        driver=driver,
     )
     for observer in session.observers:  # a monitor draws the domain's robot: it is built by name here
         if hasattr(observer, "robot_loader") and observer.robot_loader is None:

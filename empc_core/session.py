@@ -7,6 +7,8 @@ before each. ``g_t`` and ``w_t`` are recorded at the end of each step.
 
 from __future__ import annotations
 
+import logging
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
@@ -15,7 +17,10 @@ import numpy as np
 from . import contract
 from .control.policy import Decision, DecisionState, Policy
 from .control.targets import UnreadTarget, targets_read
-from .domain import Answer, Domain, NoAnswer, QueryRequest
+from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, TaskStep
+from .drivers.base import Driver, DriverRun
+from .drivers.motion import MotionOutcome
+from .drivers.simulated import SimulatedDriver
 from .estimators.base import AnswerSignal, EstimatorContext
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
@@ -24,6 +29,8 @@ from .run_control import RunControl
 from .streams import KeyedStream
 
 __all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord", "SessionResult", "Session"]
+
+log = logging.getLogger(__name__)
 
 
 class Responder(Protocol):
@@ -119,7 +126,14 @@ class Session:
         domain_label: how errors name the domain (``build_session`` adds its plugin).
         control: Stop / Continue of the run (:class:`~.run_control.RunControl`); the session
             holds at its checkpoints, before each decision and each motion, while stopped,
-            and tells the domain at once (``Domain.on_stop`` / ``on_continue``).
+            and tells the driver and the domain at once (``Driver.on_stop`` / ``on_continue``,
+            then ``Domain.on_stop`` / ``on_continue``).
+        driver: who carries out the domain's motions (:mod:`empc_core.drivers`; default the
+            ``simulated`` driver, instant unless the run is live). A motion it stops makes the
+            attempt *stopped*: logged as ``motion_stopped``, neither a success nor a failure, held
+            until Continue, then done again from the domain's safe state (``Domain.safe_motion``).
+        live: whether a person follows the run as it happens (a simulated arm then moves in
+            real time); None (the default): when the responder or an observer says ``live``.
     """
 
     def __init__(
@@ -136,6 +150,7 @@ class Session:
         engagement_estimator: Callable[[EngagementParams], Any] = OpenLoopEngagement,
         estimator: Callable[[EstimatorContext], Any] | None = None,
         user_profile: dict[str, Any] | None = None,
+        driver: Driver | None = None,
     ):
         self.domain = domain
         self.policy = policy
@@ -154,9 +169,15 @@ class Session:
         self._world = KeyedStream("world")
         self._plan_stream = KeyedStream("plan")
         self._policy_stream = KeyedStream("policy")
+        self.driver: Driver = driver if driver is not None else SimulatedDriver()
+        self.live: bool | None = None
         self.control = RunControl()
+        self.control.add_listener(self._tell_driver)  # the arm first: it stops before anyone else hears
         self.control.add_listener(self._tell_domain)
         self.domain_label = f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
+
+    def _tell_driver(self, kind: str, source: str) -> None:
+        (self.driver.on_stop if kind == "stop" else self.driver.on_continue)(source)
 
     def _tell_domain(self, kind: str, source: str) -> None:
         hook = getattr(self.domain, "on_stop" if kind == "stop" else "on_continue", None)
@@ -178,7 +199,20 @@ class Session:
 
         ``resume`` (:class:`~empc_core.resume.ResumePoint`, read from the log of a run that was
         cut short) keeps that run's finished steps and goes on from its first unfinished one,
-        with its seed, engagement, workload history and ``g_des``."""
+        with its seed, engagement, workload history and ``g_des``. The driver is told of the
+        run's start and of its end, however it ends."""
+        live = self.live if self.live is not None else any(
+            getattr(x, "live", False) for x in (self.responder, *self.observers))
+        self.driver.begin_run(DriverRun(self.control, bool(live)))
+        try:
+            use_driver = getattr(self.domain, "use_driver", None)
+            if use_driver is not None:
+                use_driver(self.driver)
+            return self._run(seed, resume)
+        finally:
+            self.driver.end_run()
+
+    def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
         if resume is not None:
             if seed is not None and seed != resume.seed:
                 raise ValueError(f"resume: the log's run has seed {resume.seed}, not {seed}")
@@ -222,6 +256,8 @@ class Session:
         decide, world_stream, checkpoint = self.policy.decide, self._world.stream, control.checkpoint
         check_attempt, check_confidence, check_result = contract.check_attempt, contract.check_confidence, \
             contract.check_result
+        driver = self.driver
+        keep_world = emit or driver.interruptible  # a stopped attempt is done again with the same draws
         tries, tau_c, tau_r = self.task.max_retries + 1, self.task.tau_c, self.task.max_retries
         n_steps = len(plan)
         # a target the policy says it does not read reaches it as a value that refuses every use
@@ -360,10 +396,18 @@ class Session:
                             if query.is_task_assistive(step.skill):
                                 answer = reply
                 checkpoint("motion", t, r, self._emit if emit else None)
+                if t == cut_t and r == first_r and resume.cut_stopped is not None:
+                    # the log's run was cut while this attempt's motion was stopped: the arm goes
+                    # to the domain's safe state before the attempt is done again
+                    self._to_safe_state(attempt, step, t, r, MotionOutcome.from_event(resume.cut_stopped), emit)
                 if emit:
                     self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
                                 "assisted": answer is not None})
+                world_state = world.bit_generator.state if keep_world else None
+                stops = driver.stops
                 result = check_result(execute(attempt, answer, world), who)
+                if result.stopped or driver.stops != stops:
+                    result = self._again_after_stop(result, attempt, answer, world, world_state, step, t, r, emit)
                 attempts = r + 1
                 if emit:
                     self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
@@ -407,6 +451,63 @@ class Session:
             control.checkpoint("end", len(plan), 0, self._emit, hold=False)
             self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
         return result
+
+    def _again_after_stop(self, result: AttemptResult, attempt: Attempt, answer: Answer | None, world: Any,
+                          world_state: Any, step: TaskStep, t: int, r: int, emit: bool) -> AttemptResult:
+        """The attempt after its motion was stopped: log it (``motion_stopped``), hold until
+        Continue, bring the arm to the domain's safe state and do the attempt again (with the
+        world's draws as they were before it) until it is not stopped. A stopped attempt is
+        neither a success nor a failure and uses no retry."""
+        driver, control, who = self.driver, self.control, self.domain_label
+        while True:
+            outcome = result.motion if result.stopped else driver.last_outcome
+            if not result.stopped:
+                log.warning("%s: the driver stopped the motion of step %d, attempt %d, but execute returned a result "
+                            "that is not stopped; it is taken as stopped (return AttemptResult.stopped_motion)", who, t, r)
+            if outcome is None:
+                outcome = MotionOutcome("stopped", result.reason or "stopped", ended_at=time.time())
+            if not control.stopped:  # stopped on the robot's side, or Continue came first: hold all the same
+                control.stop("robot", outcome.reason or "the motion was stopped")
+            if emit:
+                control.checkpoint("motion", t, r, self._emit, hold=False)  # the press, then what it stopped
+                self._emit({"event": "motion_stopped", "t": t, "attempt": r, "skill": step.skill,
+                            "target": step.target, "source": control.stopped_by, "reason": outcome.reason,
+                            **outcome.as_event()})
+            control.checkpoint("motion", t, r, self._emit if emit else None)  # held until Continue
+            again = self._to_safe_state(attempt, step, t, r, outcome, emit)
+            if again is not None:  # stopped on the way to the safe state: hold again, from where it is now
+                result = AttemptResult.stopped_motion(again)
+                continue
+            if world_state is not None:
+                world.bit_generator.state = world_state
+            if emit:
+                self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
+                            "assisted": answer is not None, "again": True})
+            stops = driver.stops
+            result = contract.check_result(self.domain.execute(attempt, answer, world), who)
+            if not (result.stopped or driver.stops != stops):
+                return result
+
+    def _to_safe_state(self, attempt: Attempt, step: TaskStep, t: int, r: int, stopped: MotionOutcome,
+                       emit: bool) -> MotionOutcome | None:
+        """Move to the domain's safe state (``Domain.safe_motion``) from where ``stopped`` left
+        the arm; the outcome when that motion was stopped in turn, else None. A safe motion the
+        arm could not make holds the run until Continue."""
+        safe = getattr(self.domain, "safe_motion", None)
+        motion = safe(attempt, stopped) if safe is not None else None
+        if motion is None:
+            return None
+        if emit:
+            self._emit({"event": "safe_motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
+                        "duration_s": round(motion.duration, 3)})
+        back = self.driver.run(motion)
+        if back.stopped:
+            return back
+        if back.failed:
+            self.control.stop("robot", f"the arm did not reach the safe state ({back.reason}); bring it to its "
+                                       "home pose, then press Continue")
+            self.control.checkpoint("motion", t, r, self._emit if emit else None)
+        return None
 
     def _restore(self, resume: "ResumePoint", plan: list, engagement: Any, workload: WorkloadTracker,
                  truth: Any = None) -> list[StepRecord]:

@@ -12,6 +12,7 @@ from typing import Any
 from .chain import Joint, KinematicChain
 from .ik import IKResult, solve_ik
 from .motion import MotionPlan
+from .retreat import plan_retreat
 from .trajectory import JointTrajectory, TrajectoryError, display_payload, plan_cartesian_path, plan_joint_motion
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "plan_cartesian_path",
     "display_payload",
     "MotionPlan",
+    "plan_retreat",
     "load_robot",
 ]
 

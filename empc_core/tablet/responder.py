@@ -70,6 +70,7 @@ class TabletResponder:
     """
 
     source = "tablet"
+    live = True  # a person follows the run as it happens: a simulated arm moves in real time
 
     def __init__(self, options: TabletOptions | None = None):
         self.options = options or TabletOptions()

@@ -55,7 +55,8 @@ class UiApp:
         responder = session.responder
         self.tablet = responder if isinstance(responder, TabletResponder) else TabletResponder(TabletOptions())
         self.tablet.bind(session)
-        self.monitor.bind(session.domain, control=session.control, tablet=self.tablet)
+        self.monitor.bind(session.domain, control=session.control, tablet=self.tablet,
+                          driver=getattr(session, "driver", None))
         if self.monitor.robot_loader is None:
             from ..plugins import load_robot  # the app is the top floor: it may ask the registry
 

@@ -11,7 +11,9 @@ query type; the last decision
 explained (chosen query, planned sequence, predicted ``g`` and ``w``, each cost term, whether
 the task-success constraint forced it); pause / resume and the run speed; and, when the domain
 names a robot (its ``robot`` attribute, a registered robot name, with ``robot_home`` joint
-positions [rad]), the arm, animated along any ``info["trajectory"]`` an attempt reports.
+positions [rad]), the arm, animated along any ``info["trajectory"]`` an attempt reports, or,
+once the run's driver streams joint states (a real arm, or the simulated one moving in real
+time), posed from those as they come.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .state import MonitorState
 if TYPE_CHECKING:
     import viser
 
+    from ..drivers.base import Driver
     from ..run_control import RunControl
     from ..tablet import TabletResponder
     from .arm import ArmView
@@ -84,7 +87,11 @@ class MonitorObserver:
         pacer: pause / resume and the speed limit the session thread obeys.
         state: what is drawn (read it only from the drawing thread, or after :meth:`close`).
         frames: redraws so far.
+        live: True: a person follows the run as it happens (the session's simulated arm then
+            moves in real time).
     """
+
+    live = True
 
     def __init__(self, options: MonitorOptions | None = None):
         self.options = options or MonitorOptions()
@@ -123,12 +130,16 @@ class MonitorObserver:
         self.robot_loader: Callable[[str], Any] | None = None
         self._arm_drawn = 0.0
         self._detail_drawn = 0.0
+        self._joint_state: tuple[tuple[str, ...], np.ndarray] | None = None  # the driver's latest
+        self._joint_map: tuple[tuple[str, ...], np.ndarray | None] | None = None
 
-    def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None) -> None:
+    def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None,
+             driver: "Driver | None" = None) -> None:
         """Take the robot to draw from ``domain`` (its ``robot`` and ``robot_home``), unless
         the options name one; with ``control`` (the session's), the Stop / Continue button
         acts on the run and a Stop freezes the arm's playback at once; with ``tablet``, the
-        monitor shows its connections, its address as a QR code and the user's last answer.
+        monitor shows its connections, its address as a QR code and the user's last answer;
+        with ``driver``, the arm is posed from the joint states it streams, once it streams any.
         Bound again after :meth:`start` (a study's next run), it redraws the scene if the
         domain's robot or objects differ."""
         scene = (self._robot_name, self._robot_home, self._scene_objects)
@@ -151,6 +162,33 @@ class MonitorObserver:
         if tablet is not None:
             self.tablet = tablet
             tablet.add_listener(self._wake)
+        if driver is not None and getattr(self, "_driver", None) is not driver:
+            self._driver = driver
+            driver.add_state_listener(self._on_joint_state)
+
+    def _on_joint_state(self, names: Sequence[str], positions: np.ndarray) -> None:
+        """The driver's latest joint positions (its thread): drawn at the next frame."""
+        with self._cond:
+            self._joint_state = (tuple(names), np.asarray(positions, dtype=float))
+            self._dirty = True
+            self._cond.notify_all()
+
+    def _live_q(self) -> np.ndarray | None:
+        """The arm's joint positions (n,) [rad] from the driver's last state, in the chain's
+        order; None without one, or when it does not name the chain's joints."""
+        state, arm = self._joint_state, self._arm
+        if state is None or arm is None:
+            return None
+        names, positions = state
+        if self._joint_map is None or self._joint_map[0] != names:
+            index = {n: i for i, n in enumerate(names)}
+            order = [index.get(n) for n in arm.chain.joint_names]
+            self._joint_map = (names, None if None in order else np.array(order))
+            if self._joint_map[1] is None:
+                log.warning("monitor: the driver's joint states name %s, not the arm's %s; the arm follows the "
+                            "logged trajectories instead", list(names), list(arm.chain.joint_names))
+        order = self._joint_map[1]
+        return None if order is None else positions[order]
 
     def _wake(self) -> None:
         with self._cond:
@@ -292,7 +330,16 @@ class MonitorObserver:
         self._set(self._metrics, "content", metrics_markdown(state.metrics))
         self._set(self._metrics, "visible", state.metrics is not None)
         self._draw_chart(state.curves)
-        if self._arm is not None and state.trajectory is not None and state.trajectory.dof == self._arm.chain.dof:
+        live = self._live_q()
+        if live is not None:  # the driver streams where the arm is: draw that, never a replay after it
+            self._trajectory_seen = state.trajectory_serial
+            now = time.monotonic()
+            if now - self._arm_drawn >= 1.0 / self.options.arm_hz:
+                self._arm_drawn = now
+                self._arm.show(live)
+            else:
+                self._dirty = True  # (drawn at a later frame)
+        elif self._arm is not None and state.trajectory is not None and state.trajectory.dof == self._arm.chain.dof:
             if self._trajectory_seen != state.trajectory_serial:
                 self._trajectory_seen = state.trajectory_serial
                 self._trajectory_start = time.monotonic()

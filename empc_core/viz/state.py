@@ -140,6 +140,10 @@ class MonitorState:
                 self.trajectory_serial += 1
         elif kind == "step_end":
             self.engagement, self.workload = event.get("engagement"), event.get("workload")
+        elif kind == "motion_stopped":
+            self.outcome = (f"motion stopped by the {event.get('source', '?')} after {float(event.get('played_s', 0)):.1f} s"
+                            " (done again after Continue)")
+            self.outcome_at = (int(event["t"]), int(event["attempt"]))
         elif kind == "stop":
             self.stopped_by = str(event.get("source", "?"))
         elif kind == "continue":

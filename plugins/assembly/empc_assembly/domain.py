@@ -24,6 +24,11 @@ verify; ``choose_part`` only engages.
 
 A missing precondition (the part is not held, not inserted) and an unreachable target are
 failed attempts with the reason, never errors.
+
+Every planned motion is carried out by the run's driver (``Domain.move``) before the cell
+changes; a motion the driver stops leaves the parts as they were, and after Continue the tool
+rises ``approach_height_m`` and the arm goes home before the attempt is done again
+(:meth:`AssemblyDomain.safe_motion`).
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from empc_core.domain import (
     AttemptResult,
     Domain,
     DomainContext,
+    Motion,
+    MotionOutcome,
     QueryRequest,
     QuerySet,
     QueryType,
@@ -46,6 +53,7 @@ from empc_core.domain import (
     SkillLibrary,
     TaskPlan,
 )
+from empc_core.robots import plan_retreat
 
 from .execution import HOME, ROBOT, MotionPlan, arm_planner
 from .motions import align_motion, fasten_motion, insert_motion, pick_motion, verify_motion
@@ -57,6 +65,14 @@ from .scene import Part, Scene
 from .state import AssemblyState, PartState
 
 __all__ = ["AssemblyObservation", "AssemblyDomain"]
+
+
+class _MotionEnded(Exception):
+    """The driver did not finish the attempt's motion (``outcome``: stopped or failed)."""
+
+    def __init__(self, outcome: MotionOutcome):
+        super().__init__(outcome.reason)
+        self.outcome = outcome
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,7 +181,13 @@ class AssemblyDomain(Domain):
         obs: AssemblyObservation = attempt.observation
         info: dict[str, Any] = {"part": part.name, "skill": step.skill, "source": "estimate", **obs.estimate.summary()}
         handler = getattr(self, f"_{step.skill}")
-        success, reason, motion, used = handler(attempt, part, ps, answer, settle, info)
+        try:
+            success, reason, motion, used = handler(attempt, part, ps, answer, settle, info)
+        except _MotionEnded as ended:  # the cell is as it was: no handler changes it before its motion
+            if ended.outcome.stopped:
+                return AttemptResult.stopped_motion(ended.outcome)
+            return AttemptResult(False, reason=f"{part.name}: the arm's {step.skill} failed ({ended.outcome.reason})",
+                                 info={"part": part.name, "skill": step.skill, "motion_failed": ended.outcome.reason})
         info["reach_ok"] = motion.ok if motion is not None else None
         info["trajectory_s"] = motion.duration if motion is not None else 0.0
         info["trajectory"] = motion.display() if motion is not None else {"times": [], "positions": []}
@@ -173,8 +195,32 @@ class AssemblyDomain(Domain):
         return AttemptResult(bool(success), used_answer=used, reason=f"{part.name}: {reason}", info=info)
 
     def _plan(self, motion_fn, part: Part, xy, yaw: float, what: str, **kw) -> MotionPlan:
+        """Plan the motion and, when it was planned, carry it out through the driver."""
         approach, waypoints = motion_fn(self.scene, self.options.execution, part, xy, yaw, **kw)
-        return self.planner.plan(approach, waypoints, what)
+        plan = self.planner.plan(approach, waypoints, what)
+        if plan.ok:
+            outcome = self.move(Motion.from_plan(plan, motion_fn.__name__.removesuffix("_motion"),
+                                                 self.planner.chain.joint_names,
+                                                 {"part": part.name, "xy_m": [float(v) for v in xy], "yaw_rad": float(yaw),
+                                                  "what": what}, part.name))
+            if not outcome.done:
+                raise _MotionEnded(outcome)
+        return plan
+
+    def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
+        """From where a stopped motion left the arm: the tool straight up ``approach_height_m``,
+        then home. None when the arm is home already or where it is is unknown."""
+        if stopped.positions is None:
+            return None
+        chain, o = self.planner.chain, self.options.execution
+        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
+        if np.max(np.abs(q - self.planner.home)) < 1e-6:
+            return None
+        plan = plan_retreat(chain, q, self.planner.home, (0.0, 0.0, o.approach_height_m), frame=o.tool_frame,
+                            cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
+                            max_rot_step=o.max_rot_step_rad)
+        return Motion.from_plan(plan, "safe", chain.joint_names, {"part": attempt.step.info["part"]},
+                                attempt.step.target)
 
     def _errors(self, part: Part, xy, yaw: float, true_xy, true_yaw: float, info: dict) -> tuple[float, float, bool]:
         """Lateral error [m], yaw error [rad] and whether the yaw is within tolerance."""

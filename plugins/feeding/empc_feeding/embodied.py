@@ -4,8 +4,12 @@ A plan visits the plate's items in rounds (every item once per round, in an orde
 run). Before each attempt the skill-parameter estimator looks at the item (drawing from the
 attempt's world stream) and the confidence model reads its output. A task-assistive answer's
 drawn points, given on the item's crop, are mapped back to the plate and replace the estimate;
-then the arm's motion is planned and the attempt succeeds when the arm can reach the action and
-the action acquires the item by its geometry (and the bite does not slip off).
+then the arm's motion is planned and carried out by the run's driver (``Domain.move``: the
+simulated arm, or a real one), and the attempt succeeds when the arm can reach the action and
+the action acquires the item by its geometry (and the bite does not slip off). A motion the
+driver stops makes the attempt stopped; after Continue the arm lifts the utensil out of the food
+and goes back to its home pose above the plate (:meth:`EmbodiedFeedingDomain.safe_motion`)
+before the attempt is done again.
 """
 
 from __future__ import annotations
@@ -20,16 +24,19 @@ from empc_core.domain import (
     AttemptResult,
     Domain,
     DomainContext,
+    Motion,
+    MotionOutcome,
     QueryRequest,
     QueryType,
     TaskPlan,
     TaskStep,
 )
+from empc_core.robots import plan_retreat
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .domain import FeedingOptions, feeding_library, feeding_prompt
 from .execution import ROBOT, arm_planner
-from .robot import HOME
+from .robot import HOME, UTENSIL_FRAME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
 from .render import render_crop, render_plate
@@ -160,8 +167,15 @@ class EmbodiedFeedingDomain(Domain):
         verdict = judge(action, item, step.skill, o.acquisition, o.geometry)
         contact = self.plate.to_base(action.points) + [0.0, 0.0, o.execution.contact_height_m]
         motion = self.planner.plan(step.skill, contact, action.angle)
+        moved = None
+        if motion.ok:  # the arm moves (a plan that failed is never sent)
+            moved = self.move(Motion.from_plan(motion, step.skill, self.planner.chain.joint_names, {
+                "item": item.name, "food": item.food, "source": source, "points_m": contact.tolist(),
+                "angle_rad": float(action.angle)}, step.target))
+            if moved.stopped:
+                return AttemptResult.stopped_motion(moved)
         assessment = self.confidence_model.assess(perception)
-        acquired = motion.ok and verdict.acquired
+        acquired = motion.ok and verdict.acquired and not (moved is not None and moved.failed)
         info: dict[str, Any] = {
             "item": item.name, "food": item.food, "source": source,
             "points_m": contact.tolist(), "angle_rad": float(action.angle),
@@ -177,7 +191,28 @@ class EmbodiedFeedingDomain(Domain):
             info["answer_note"] = note
         success = acquired and not slipped
         reason = self._reason(item, step.skill, source, motion.reason, verdict, motion.duration, success)
+        if moved is not None and moved.failed:
+            info["motion_failed"] = moved.reason
+            reason = f"{item.name}: the arm's {step.skill} failed ({moved.reason})"
         return AttemptResult(success, used_answer=source == "drawn", reason=reason, info=info)
+
+    def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
+        """From where a stopped motion left the arm back above the plate: the utensil straight
+        up to the approach height over the plate (when it is lower), then a joint move to the
+        home pose. None when the arm is home already or where it is is unknown."""
+        if stopped.positions is None:
+            return None
+        chain, o = self.planner.chain, self.options.execution
+        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
+        if np.max(np.abs(q - self.planner.home)) < 1e-6:
+            return None
+        clear = self.plate.centre[2] + o.contact_height_m + o.approach_height_m
+        rise = max(0.0, clear - float(chain.fk(q, UTENSIL_FRAME)[2, 3]))
+        plan = plan_retreat(chain, q, self.planner.home, (0.0, 0.0, rise), frame=UTENSIL_FRAME,
+                            cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
+                            max_rot_step=o.max_rot_step_rad)
+        return Motion.from_plan(plan, "safe", chain.joint_names, {"item": attempt.step.info.get("item")},
+                                attempt.step.target)
 
     def _reason(self, item: FoodItem, skill: str, source: str, motion_reason: str, verdict: Judgement,
                 duration: float, success: bool) -> str:

@@ -14,6 +14,11 @@ task-assistive would let the controller count on an answer that cannot rescue a 
 Success: ``detangle_spray`` when the nozzle pose is reachable and the nozzle does not clog;
 ``comb`` when the motion is planned, the stroke is usable (``stroke.py``) and it does not snag
 (``tangle.py``); ``smooth`` when planned and it does not snag.
+
+Every planned motion is carried out by the run's driver (``Domain.move``) before the hair
+changes; a motion the driver stops leaves the hair as it was, and after Continue the comb backs
+away from the head along the surface normal and the arm goes home before the attempt is done
+again (:meth:`HairGroomingDomain.safe_motion`).
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ from empc_core.domain import (
     AttemptResult,
     Domain,
     DomainContext,
+    Motion,
+    MotionOutcome,
     QueryRequest,
     QuerySet,
     QueryType,
@@ -37,7 +44,9 @@ from empc_core.domain import (
     TaskStep,
 )
 
-from .execution import HOME, ROBOT, MotionPlan, grooming_planner
+from empc_core.robots import plan_retreat
+
+from .execution import HOME, ROBOT, TOOL_FRAME, MotionPlan, grooming_planner
 from .options import HairGroomingOptions
 from .perception import GroomingConfidence, Perception, TangleDetector
 from .render import render_section
@@ -45,6 +54,14 @@ from .stroke import StrokeJudgement, ideal_stroke, judge_stroke
 from .tangle import TangleState
 
 __all__ = ["HairGroomingDomain"]
+
+
+class _MotionEnded(Exception):
+    """The driver did not finish the attempt's motion (``outcome``: stopped or failed)."""
+
+    def __init__(self, outcome: MotionOutcome):
+        super().__init__(outcome.reason)
+        self.outcome = outcome
 
 
 class HairGroomingDomain(Domain):
@@ -132,14 +149,51 @@ class HairGroomingDomain(Domain):
         ``p_snag``, ``snagged``, and ``answer_note`` when a drawn answer was not used."""
         step = attempt.step
         section = step.info["section"]
-        perception: Perception = attempt.observation
         u = float(rng.random())  # drawn first on every path: the same world for every policy
+        try:
+            return self._execute(attempt, answer, u)
+        except _MotionEnded as ended:  # the hair is as it was: nothing below changed it
+            if ended.outcome.stopped:
+                return AttemptResult.stopped_motion(ended.outcome)
+            return AttemptResult(False, reason=f"{section}: the arm's {step.skill} failed ({ended.outcome.reason})",
+                                 info={"section": section, "motion_failed": ended.outcome.reason})
+
+    def _move(self, motion: MotionPlan, step: TaskStep, **parameters: Any) -> None:
+        """Carry a planned motion out through the driver (a failed plan moves nothing)."""
+        if not motion.ok:
+            return
+        outcome = self.move(Motion.from_plan(motion, step.skill, self.planner.chain.joint_names,
+                                             {"section": step.info["section"], **parameters}, step.target))
+        if not outcome.done:
+            raise _MotionEnded(outcome)
+
+    def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
+        """From where a stopped motion left the arm: the comb backs ``approach_clearance_m`` away
+        from the head along its own axis (out of the hair), then the arm goes home. None when
+        the arm is home already or where it is is unknown."""
+        if stopped.positions is None:
+            return None
+        chain, o = self.planner.chain, self.options.execution
+        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
+        if np.max(np.abs(q - self.planner.home)) < 1e-6:
+            return None
+        away = -chain.fk(q, TOOL_FRAME)[:3, 2] * o.approach_clearance_m  # the comb's z axis points into the head
+        plan = plan_retreat(chain, q, self.planner.home, away, frame=TOOL_FRAME, cart_speed_cap=o.cart_speed_cap_m_s,
+                            dt=o.dt_s, max_step=o.max_step_m, max_rot_step=o.max_rot_step_rad)
+        return Motion.from_plan(plan, "safe", chain.joint_names, {"section": attempt.step.info["section"]},
+                                attempt.step.target)
+
+    def _execute(self, attempt: Attempt, answer: Answer | None, u: float) -> AttemptResult:
+        step = attempt.step
+        section = step.info["section"]
+        perception: Perception = attempt.observation
         before = self.tangle.level[section]
         info: dict[str, Any] = {"section": section, "tangle_before": before,
                                 "tangle_estimate": perception.tangle_estimate}
         if step.skill == "detangle_spray":
             s = self.head.section(section)
             motion = self.planner.spray(self.head.point(s.theta, s.phi), self.head.growth_direction(s))
+            self._move(motion, step)
             clogged = u < self.options.tangle.clog_probability
             success = motion.ok and not clogged
             if success:
@@ -148,6 +202,7 @@ class HairGroomingDomain(Domain):
             used = False
         elif step.skill == "smooth":
             motion = self.planner.stroke(self.ideal[section], self.options.execution.smooth_clearance_m, "smooth")
+            self._move(motion, step)
             p = self.tangle.smooth_snag_probability(section)
             snagged = motion.ok and u < p
             success = motion.ok and not snagged
@@ -157,14 +212,15 @@ class HairGroomingDomain(Domain):
             reason = motion.reason or ("the pass snagged on tangles" if snagged else f"smoothed in {motion.duration:.1f} s")
             used = False
         else:
-            success, motion, reason, used = self._comb(section, perception, answer, u, info)
+            success, motion, reason, used = self._comb(step, perception, answer, u, info)
         info.update(tangle_after=self.tangle.level[section], reach_ok=motion.ok,
                     approach_ik_error_m=float(motion.approach_ik_error_m), trajectory_s=float(motion.duration),
                     trajectory=motion.display())
         return AttemptResult(bool(success), used_answer=used, reason=f"{section}: {reason}", info=info)
 
-    def _comb(self, section: str, perception: Perception, answer: Answer | None, u: float,
+    def _comb(self, step: TaskStep, perception: Perception, answer: Answer | None, u: float,
               info: dict[str, Any]) -> tuple[bool, MotionPlan, str, bool]:
+        section = step.info["section"]
         stroke, source = perception.stroke, "planned"
         if answer is not None and answer.correct is not False:
             drawn, note = self._drawn_stroke(section, answer)
@@ -174,6 +230,7 @@ class HairGroomingDomain(Domain):
                 info["answer_note"] = note
         verdict: StrokeJudgement = judge_stroke(self.head, self.head.section(section), stroke, self.options.stroke)
         motion = self.planner.stroke(stroke)
+        self._move(motion, step, source=source, stroke_m=np.asarray(stroke).tolist())
         info.update(source=source, stroke_m=np.asarray(stroke).tolist(),
                     stroke_variance_m2=perception.stroke_variance_m2, inside=verdict.inside,
                     length_m=verdict.length_m, direction_error_rad=verdict.direction_error_rad,

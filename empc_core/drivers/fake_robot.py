@@ -1,0 +1,573 @@
+"""A fake robot to rehearse on: the rosbridge v2 protocol on loopback, an arm played by its
+kinematic model. It is a rehearsal tool, not ROS.
+
+It speaks what the ``ros2`` driver (through roslibpy) and a lab's rosbridge_server exchange,
+over WebSocket, JSON: ``advertise`` / ``publish`` (the run's heartbeat), ``subscribe`` (the arm's
+``sensor_msgs/msg/JointState``, the fault and e-stop ``std_msgs/msg/Bool``), ``send_action_goal``
+/ ``cancel_action_goal`` answered with ``action_feedback`` and ``action_result`` (a
+``control_msgs/action/FollowJointTrajectory`` controller, and named skill actions that take a
+set time). A goal is checked against the robot model as a controller would refuse it (joint
+names, position limits, the speed between points and from where the arm is) and played in real
+time (or ``speed`` times faster), publishing joint states and feedback; a cancel stops the arm
+where it is. A watchdog aborts the goal in progress, and refuses new ones, when the heartbeat has
+been silent for ``watchdog_s`` (as ADA's action servers do). :meth:`FakeRobot.inject_fault`,
+:meth:`FakeRobot.press_estop` and :meth:`FakeRobot.drop` (close the link, or stop answering
+without closing it) rehearse what goes wrong. There is no ROS underneath: no DDS, no
+controller manager, no physics, no tolerances but the ones above; a run that works here has
+been rehearsed, not validated on a robot.
+
+Everything the robot heard is recorded (goals with their times, cancels, heartbeats) for tests
+and benchmarks. It binds loopback only: it has no access control.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ipaddress
+import json
+import logging
+import math
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from http import HTTPStatus
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..errors import EmpcError
+
+__all__ = ["FakeRobotOptions", "FakeSkill", "GoalRecord", "FakeRobot", "GOAL_STATUS"]
+
+log = logging.getLogger(__name__)
+
+#: ``action_msgs/msg/GoalStatus`` values.
+GOAL_STATUS = {"unknown": 0, "accepted": 1, "executing": 2, "canceling": 3, "succeeded": 4, "canceled": 5,
+               "aborted": 6}
+
+
+class FakeSkill(BaseModel):
+    """A named skill action the fake robot accepts: it takes ``duration_s`` and moves nothing."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    type: str = Field(description="the action's type, e.g. ada_feeding_msgs/action/AcquireFood")
+    duration_s: float = Field(2.0, gt=0, le=600, description="how long the skill takes [s]")
+    result: dict[str, Any] = Field(default_factory=dict, description="the result's values")
+
+
+class FakeRobotOptions(BaseModel):
+    """Where the fake robot serves and what it offers (the ``ros2`` driver's defaults)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    host: str = Field("127.0.0.1", description="loopback address to bind (127.0.0.0/8 or ::1)")
+    port: int = Field(9090, ge=0, le=65535, description="port (0: any free port)")
+    speed: float = Field(1.0, gt=0, le=100, description="trajectories play this many times faster than real time")
+    state_hz: float = Field(50.0, gt=0, le=500, description="joint states published per second while serving [Hz]")
+    feedback_hz: float = Field(10.0, gt=0, le=100, description="action feedback per second [Hz]")
+    watchdog_s: float = Field(0.5, ge=0, description="abort the goal and refuse new ones after this long "
+                                                     "without a heartbeat [s] (0: no watchdog)")
+    max_speed_factor: float = Field(1.1, ge=1, description="refuse a goal moving a joint faster than this "
+                                                           "times its velocity limit")
+    trajectory_action: str = "/joint_trajectory_controller/follow_joint_trajectory"
+    trajectory_action_type: str = "control_msgs/action/FollowJointTrajectory"
+    joint_states_topic: str = "/joint_states"
+    fault_topic: str | None = "/fault_controller/internal_fault"
+    estop_topic: str | None = None
+    heartbeat_topic: str = "/empc/heartbeat"
+    skills: dict[str, FakeSkill] = Field(default_factory=dict, description="named skill actions by action name")
+
+
+@dataclass
+class GoalRecord:
+    """One goal the fake robot received (monotonic times [s] of this process).
+
+    Attributes:
+        id: the goal's rosbridge id; action: its action name.
+        received_at: when it arrived; cancel_received_at: when its cancel arrived (or None).
+        joint_names: its joints (a trajectory goal); times: (K,) its points' times [s];
+        positions: (K, n) [rad].
+        status: ``"rejected"``, ``"executing"``, ``"succeeded"``, ``"canceled"``, ``"aborted"``.
+        reason: why it was rejected or aborted; ended_at: when it ended (or None).
+    """
+
+    id: str
+    action: str
+    received_at: float
+    joint_names: tuple[str, ...] = ()
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    status: str = "executing"
+    reason: str = ""
+    cancel_received_at: float | None = None
+    ended_at: float | None = None
+
+
+class _Rejected(Exception):
+    """A goal the controller refuses; the message says why."""
+
+
+class _Goal:
+    """A goal being played: its record, the client it answers, the playback task."""
+
+    def __init__(self, record: GoalRecord, conn: Any, duration: float):
+        self.record = record
+        self.conn = conn
+        self.duration = duration
+        self.started = time.monotonic()
+        self.task: asyncio.Task | None = None
+
+
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def _seconds(duration: Any) -> float:
+    """A ``builtin_interfaces/Duration`` (``sec``/``nanosec``, or ROS 1's ``secs``/``nsecs``) [s]."""
+    if not isinstance(duration, dict):
+        raise _Rejected(f"time_from_start must be a Duration {{sec, nanosec}}, got {duration!r}")
+    sec = duration.get("sec", duration.get("secs", 0))
+    nanosec = duration.get("nanosec", duration.get("nsecs", 0))
+    return float(sec) + float(nanosec) * 1e-9
+
+
+def _stamp() -> dict[str, int]:
+    now = time.time()
+    return {"sec": int(now), "nanosec": int((now % 1.0) * 1e9)}
+
+
+class FakeRobot:
+    """The fake robot around ``chain`` (a :class:`~empc_core.robots.KinematicChain`), its arm at
+    ``home`` (n,) [rad]; serve it with :meth:`start` (a thread of its own) or :meth:`serve`.
+
+    Attributes:
+        goals: every goal received, in order (:class:`GoalRecord`).
+        heartbeats: receipt times (monotonic [s]) of the last 100 000 heartbeats.
+        positions: the arm's joint positions now (n,) [rad].
+        fault, estop: whether an internal fault or the e-stop is active.
+        log: ``(monotonic time, what happened)`` lines.
+    """
+
+    def __init__(self, chain: Any, home: Any = None, options: FakeRobotOptions | None = None):
+        self.options = options or FakeRobotOptions()
+        if not _is_loopback(self.options.host):
+            raise EmpcError(f"fake robot: host {self.options.host!r} is not a loopback address; it is a rehearsal "
+                            "tool without access control and binds 127.0.0.1 (or another 127.x.x.x, ::1) only")
+        self.chain = chain
+        self.joint_names = tuple(chain.joint_names)
+        n = len(self.joint_names)
+        q = np.zeros(n) if home is None else np.asarray(home, dtype=float)
+        if q.shape != (n,) or not np.all(np.isfinite(q)) or not chain.within_limits(q):
+            raise EmpcError(f"fake robot: home must be {n} finite joint positions [rad] within the limits of "
+                            f"{', '.join(self.joint_names)}; got {home!r}")
+        self.positions = q.copy()
+        self.goals: list[GoalRecord] = []
+        self.heartbeats: deque[float] = deque(maxlen=100_000)
+        self.fault = False
+        self.estop = False
+        self.log: list[tuple[float, str]] = []
+        self.port: int | None = None
+        self._conns: set[Any] = set()
+        self._silent: set[Any] = set()
+        self._subs: dict[str, set[Any]] = {}
+        self._down_until = 0.0
+        self._goal: _Goal | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._server: Any = None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._stopping: asyncio.Event | None = None
+        self._lock = threading.Lock()
+
+    # -- serving ---------------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        return f"ws://{self.options.host}:{self.port}"
+
+    def start(self) -> str:
+        """Serve in a thread of its own; the address (``ws://127.0.0.1:PORT``)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), name="empc-fake-robot",
+                                            daemon=True)
+            self._thread.start()
+            if not self._ready.wait(10) or self.port is None:
+                raise EmpcError(f"fake robot: could not serve on {self.options.host}:{self.options.port}")
+        return self.url
+
+    def serve(self, on_ready: Any = None) -> None:
+        """Serve in this thread until :meth:`stop` (or Ctrl-C); ``on_ready(url)`` once bound."""
+        self._on_ready = on_ready
+        asyncio.run(self._main())
+
+    def stop(self) -> None:
+        """Stop serving (the goal in progress ends where the arm is)."""
+        loop, stopping = self._loop, self._stopping
+        if loop is not None and stopping is not None and not loop.is_closed():
+            loop.call_soon_threadsafe(stopping.set)
+        if self._thread is not None:
+            self._thread.join(5)
+
+    async def _main(self) -> None:
+        from websockets.asyncio.server import serve
+
+        self._loop = asyncio.get_running_loop()
+        self._stopping = asyncio.Event()
+        try:
+            server = await serve(self._handle, self.options.host, self.options.port,
+                                 process_request=self._admit, max_size=2**24)
+        except OSError as exc:
+            self._ready.set()
+            raise EmpcError(f"fake robot: cannot listen on {self.options.host}:{self.options.port}: "
+                            f"{exc.strerror}") from None
+        self._server = server
+        self.port = server.sockets[0].getsockname()[1]
+        self._note(f"serving the rosbridge protocol on {self.url}")
+        self._ready.set()
+        on_ready = getattr(self, "_on_ready", None)
+        if on_ready is not None:
+            on_ready(self.url)
+        publisher = asyncio.create_task(self._publish_states())
+        try:
+            await self._stopping.wait()
+        finally:
+            publisher.cancel()
+            if self._goal is not None:
+                self._end_goal("aborted", "the fake robot stopped serving")
+            server.close()
+            await server.wait_closed()
+
+    def _admit(self, connection: Any, request: Any) -> Any:
+        if time.monotonic() < self._down_until:
+            return connection.respond(HTTPStatus.SERVICE_UNAVAILABLE, "the link is down (a rehearsed drop)\n")
+        return None
+
+    async def _handle(self, conn: Any) -> None:
+        self._conns.add(conn)
+        self._note("a client connected")
+        try:
+            async for text in conn:
+                if conn in self._silent:
+                    continue
+                try:
+                    message = json.loads(text)
+                except (TypeError, ValueError):
+                    self._note(f"ignored a message that is not JSON: {str(text)[:80]!r}")
+                    continue
+                if isinstance(message, dict):
+                    await self._dispatch(conn, message)
+        except Exception as exc:  # a connection closed mid-message
+            self._note(f"a connection ended: {type(exc).__name__}")
+        finally:
+            self._conns.discard(conn)
+            self._silent.discard(conn)
+            for subscribers in self._subs.values():
+                subscribers.discard(conn)
+            self._note("a client disconnected")
+
+    async def _dispatch(self, conn: Any, m: dict[str, Any]) -> None:
+        op, o = m.get("op"), self.options
+        if op == "cancel_action_goal":
+            received = time.monotonic()
+            goal = self._goal
+            for record in reversed(self.goals):
+                if record.id == m.get("id") and record.cancel_received_at is None:
+                    record.cancel_received_at = received
+                    break
+            if goal is not None and goal.record.id == m.get("id"):
+                self._end_goal("canceled", "canceled by the client")
+        elif op == "publish":
+            if m.get("topic") == o.heartbeat_topic:
+                self.heartbeats.append(time.monotonic())
+        elif op == "subscribe":
+            topic = str(m.get("topic"))
+            self._subs.setdefault(topic, set()).add(conn)
+            if topic == o.fault_topic:
+                await self._send(conn, self._bool(topic, self.fault))
+            elif topic == o.estop_topic:
+                await self._send(conn, self._bool(topic, self.estop))
+        elif op == "unsubscribe":
+            self._subs.get(str(m.get("topic")), set()).discard(conn)
+        elif op == "send_action_goal":
+            await self._new_goal(conn, m)
+        elif op in ("advertise", "unadvertise", "advertise_service", "unadvertise_service"):
+            pass
+        elif op == "call_service":
+            await self._send(conn, {"op": "service_response", "id": m.get("id"), "service": m.get("service"),
+                                    "values": f"the fake robot offers no service {m.get('service')!r}",
+                                    "result": False})
+        else:
+            self._note(f"ignored op {op!r}")
+
+    # -- goals -----------------------------------------------------------------------------
+
+    async def _new_goal(self, conn: Any, m: dict[str, Any]) -> None:
+        o = self.options
+        action, goal_id = str(m.get("action")), str(m.get("id"))
+        record = GoalRecord(goal_id, action, time.monotonic())
+        self.goals.append(record)
+        try:
+            if action == o.trajectory_action:
+                duration = self._check_trajectory(record, m)
+            elif action in o.skills:
+                duration = o.skills[action].duration_s / o.speed
+            else:
+                raise _Rejected(f"no action server {action!r} (the fake robot offers {o.trajectory_action!r}"
+                                + "".join(f", {a!r}" for a in o.skills) + ")")
+            self._check_ready()
+        except _Rejected as exc:
+            record.status, record.reason, record.ended_at = "rejected", str(exc), time.monotonic()
+            self._note(f"refused goal {goal_id}: {exc}")
+            await self._send(conn, {"op": "action_result", "id": goal_id, "action": action,
+                                    "values": f"goal rejected: {exc}", "status": GOAL_STATUS["unknown"],
+                                    "result": False})
+            return
+        if self._goal is not None:
+            self._end_goal("aborted", "preempted by a new goal")
+        goal = self._goal = _Goal(record, conn, duration)
+        self._note(f"goal {goal_id} on {action}: {duration:.2f} s")
+        goal.task = asyncio.create_task(self._play(goal))
+
+    def _check_ready(self) -> None:
+        if self.fault:
+            raise _Rejected("the robot is in fault; clear the fault first")
+        if self.estop:
+            raise _Rejected("the e-stop is pressed")
+        if self._heartbeat_stale():
+            raise _Rejected(f"no heartbeat on {self.options.heartbeat_topic} for {self.options.watchdog_s} s "
+                            "(the watchdog holds the arm)")
+
+    def _heartbeat_stale(self) -> bool:
+        limit = self.options.watchdog_s
+        if limit <= 0:
+            return False
+        return not self.heartbeats or time.monotonic() - self.heartbeats[-1] > limit
+
+    def _check_trajectory(self, record: GoalRecord, m: dict[str, Any]) -> float:
+        """Validate a FollowJointTrajectory goal against the robot model; its duration [s]."""
+        args = m.get("args")
+        trajectory = args.get("trajectory") if isinstance(args, dict) else None
+        if not isinstance(trajectory, dict):
+            raise _Rejected("the goal has no trajectory")
+        names = trajectory.get("joint_names")
+        if not isinstance(names, list) or sorted(map(str, names)) != sorted(self.joint_names):
+            raise _Rejected(f"joint_names {names!r} are not the robot's joints {list(self.joint_names)}")
+        points = trajectory.get("points")
+        if not isinstance(points, list) or not points:
+            raise _Rejected("the trajectory has no points")
+        order = [list(map(str, names)).index(n) for n in self.joint_names]
+        try:
+            times = np.array([_seconds(p.get("time_from_start")) for p in points])
+            positions = np.array([[float(p["positions"][i]) for i in order] for p in points])
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError):
+            raise _Rejected(f"every point needs {len(names)} positions and a time_from_start") from None
+        if not np.all(np.isfinite(positions)) or not np.all(np.isfinite(times)):
+            raise _Rejected("the trajectory holds a value that is not finite")
+        if times[0] < 0 or np.any(np.diff(times) <= 0):
+            raise _Rejected("time_from_start must increase strictly from >= 0")
+        chain = self.chain
+        low, high = np.asarray(chain.lower), np.asarray(chain.upper)
+        outside = np.flatnonzero(np.any((positions < low - 1e-6) | (positions > high + 1e-6), axis=0))
+        if outside.size:
+            raise _Rejected(f"{self.joint_names[outside[0]]} leaves its position limits")
+        all_times = np.concatenate([[0.0], times])
+        all_positions = np.vstack([self.positions, positions])
+        dt = np.diff(all_times)
+        if dt[0] == 0.0:  # the first point at t = 0 must be where the arm is
+            if np.max(np.abs(all_positions[1] - all_positions[0])) > 1e-3:
+                raise _Rejected("the first point is at time 0 but not where the arm is")
+            dt, all_positions = dt[1:], all_positions[1:]
+        speeds = np.abs(np.diff(all_positions, axis=0)) / dt[:, None]
+        limit = np.asarray(chain.velocity_limits) * self.options.max_speed_factor
+        worst = np.unravel_index(int(np.argmax(speeds / limit)), speeds.shape)
+        if speeds[worst] > limit[worst[1]]:
+            where = "from where the arm is to the first point" if worst[0] == 0 and dt.size == len(points) else \
+                f"between points {worst[0]} and {worst[0] + 1}"
+            raise _Rejected(f"{self.joint_names[worst[1]]} would move at {speeds[worst]:.2f} rad/s {where}; its "
+                            f"limit is {limit[worst[1]] / self.options.max_speed_factor:.2f} rad/s")
+        record.joint_names, record.times, record.positions = tuple(map(str, names)), times, positions
+        return float(times[-1]) / self.options.speed
+
+    async def _play(self, goal: _Goal) -> None:
+        o = self.options
+        record = goal.record
+        start_q = self.positions.copy()
+        knots_t = np.concatenate([[0.0], record.times / o.speed]) if record.times.size else None
+        knots_q = np.vstack([start_q, record.positions]) if knots_t is not None else None
+        period = 1.0 / o.feedback_hz
+        next_feedback = 0.0
+        while self._goal is goal:
+            elapsed = time.monotonic() - goal.started
+            if knots_t is not None:
+                self.positions = np.array([np.interp(elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
+            if o.watchdog_s > 0 and self._heartbeat_stale():
+                silent = time.monotonic() - self.heartbeats[-1] if self.heartbeats else math.inf
+                self._end_goal("aborted", f"watchdog: no heartbeat for {silent:.2f} s")
+                return
+            if elapsed >= goal.duration:
+                self._end_goal("succeeded", "")
+                return
+            if elapsed >= next_feedback:
+                next_feedback = elapsed + period
+                await self._feedback(goal, elapsed)
+            await asyncio.sleep(min(1.0 / o.state_hz, max(0.0, goal.duration - elapsed)))
+
+    async def _feedback(self, goal: _Goal, elapsed: float) -> None:
+        record = goal.record
+        if record.action == self.options.trajectory_action:
+            actual = self._point(self.positions, elapsed * self.options.speed)
+            values = {"header": {"stamp": _stamp(), "frame_id": ""}, "joint_names": list(self.joint_names),
+                      "desired": actual, "actual": actual,
+                      "error": self._point(np.zeros(len(self.joint_names)), 0.0)}
+        else:
+            values = {"progress": min(1.0, elapsed / goal.duration)}
+        await self._send(goal.conn, {"op": "action_feedback", "id": record.id, "action": record.action,
+                                     "values": values})
+
+    @staticmethod
+    def _point(q: np.ndarray, t: float) -> dict[str, Any]:
+        return {"positions": [float(x) for x in q], "velocities": [], "accelerations": [], "effort": [],
+                "time_from_start": {"sec": int(t), "nanosec": int((t % 1.0) * 1e9)}}
+
+    def _end_goal(self, status: str, reason: str) -> None:
+        """End the goal in progress (loop thread): the arm stays where it is; answer the client."""
+        goal = self._goal
+        if goal is None:
+            return
+        self._goal = None
+        record = goal.record
+        record.status, record.reason, record.ended_at = status, reason, time.monotonic()
+        if goal.task is not None and goal.task is not asyncio.current_task():
+            goal.task.cancel()
+        self._note(f"goal {record.id} {status}" + (f": {reason}" if reason else ""))
+        if record.action == self.options.trajectory_action:
+            codes = {"succeeded": 0, "canceled": 0, "aborted": -4}
+            values = {"error_code": codes[status], "error_string": reason}
+        else:
+            values = dict(self.options.skills[record.action].result) if status == "succeeded" else {}
+        message = {"op": "action_result", "id": record.id, "action": record.action, "values": values,
+                   "status": GOAL_STATUS[status], "result": True}
+        asyncio.ensure_future(self._send(goal.conn, message))
+
+    # -- topics ----------------------------------------------------------------------------
+
+    async def _publish_states(self) -> None:
+        o = self.options
+        while True:
+            subscribers = self._subs.get(o.joint_states_topic)
+            if subscribers:
+                msg = {"op": "publish", "topic": o.joint_states_topic,
+                       "msg": {"header": {"stamp": _stamp(), "frame_id": ""}, "name": list(self.joint_names),
+                               "position": [float(x) for x in self.positions], "velocity": [], "effort": []}}
+                for conn in list(subscribers):
+                    await self._send(conn, msg)
+            await asyncio.sleep(1.0 / o.state_hz)
+
+    def _bool(self, topic: str, value: bool) -> dict[str, Any]:
+        return {"op": "publish", "topic": topic, "msg": {"data": bool(value)}}
+
+    async def _send(self, conn: Any, message: dict[str, Any]) -> None:
+        if conn in self._silent or conn not in self._conns:
+            return
+        try:
+            await conn.send(json.dumps(message))
+        except Exception:  # the client is gone; its handler cleans up
+            pass
+
+    async def _announce(self, topic: str | None, value: bool) -> None:
+        if topic is None:
+            return
+        for conn in list(self._subs.get(topic, ())):
+            await self._send(conn, self._bool(topic, value))
+
+    def _note(self, text: str) -> None:
+        self.log.append((time.monotonic(), text))
+        log.info("fake robot: %s", text)
+
+    # -- what goes wrong (any thread) -------------------------------------------------------
+
+    def _call(self, fn: Any) -> None:
+        loop = self._loop
+        if loop is None or loop.is_closed():
+            raise EmpcError("fake robot: not serving")
+        done = threading.Event()
+
+        def run() -> None:
+            try:
+                result = fn()
+                if asyncio.iscoroutine(result):
+                    asyncio.ensure_future(result).add_done_callback(lambda _: done.set())
+                    return
+            except Exception:
+                log.exception("fake robot: a rehearsed event failed")
+            done.set()
+
+        loop.call_soon_threadsafe(run)
+        done.wait(5)
+
+    def inject_fault(self) -> None:
+        """An internal fault: the arm stops (the goal in progress aborts), the fault topic says
+        ``true``, and goals are refused until :meth:`clear_fault`."""
+
+        async def fault() -> None:
+            self.fault = True
+            self._note("internal fault")
+            self._end_goal("aborted", "internal fault")
+            await self._announce(self.options.fault_topic, True)
+
+        self._call(fault)
+
+    def clear_fault(self) -> None:
+        async def clear() -> None:
+            self.fault = False
+            self._note("fault cleared")
+            await self._announce(self.options.fault_topic, False)
+
+        self._call(clear)
+
+    def press_estop(self, pressed: bool = True) -> None:
+        """The e-stop pressed (the goal in progress aborts, goals are refused) or released."""
+
+        async def estop() -> None:
+            self.estop = pressed
+            self._note("e-stop " + ("pressed" if pressed else "released"))
+            if pressed:
+                self._end_goal("aborted", "e-stop pressed")
+            await self._announce(self.options.estop_topic, pressed)
+
+        self._call(estop)
+
+    def drop(self, mode: str = "close", down_s: float = 2.0) -> None:
+        """Lose the link to every client: ``"close"`` cuts the connections at once (no closing
+        handshake); ``"silent"`` stops reading and answering them, without closing, until the
+        client gives up (a link that stops forwarding). New connections are refused for
+        ``down_s`` [s]. The goal in progress goes on, as rosbridge does not cancel it: only the
+        watchdog stops the arm."""
+        if mode not in ("close", "silent"):
+            raise ValueError(f"mode must be 'close' or 'silent', got {mode!r}")
+
+        def cut() -> None:
+            self._down_until = time.monotonic() + down_s
+            self._note(f"link dropped ({mode}) for {down_s} s")
+            for conn in list(self._conns):
+                if mode == "close":
+                    conn.transport.abort()
+                else:
+                    self._silent.add(conn)
+                    conn.transport.pause_reading()
+            if mode == "silent":  # a link that never comes back for those connections: let them go
+                asyncio.get_running_loop().call_later(down_s, self._abort_silent)
+
+        self._call(cut)
+
+    def _abort_silent(self) -> None:
+        for conn in list(self._silent):
+            conn.transport.abort()

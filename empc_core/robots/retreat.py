@@ -1,0 +1,46 @@
+"""The way back to a safe state from where a stopped motion left the arm.
+
+A retreat moves the tool frame by a fixed offset in a straight Cartesian line (out of the food,
+away from the head, up from the part), keeping its orientation, then goes home in joint space,
+minimum-jerk timed like every other motion (:mod:`.trajectory`). When the straight line cannot
+be followed (IK fails or jumps), or the offset is zero, the retreat is the joint move alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .chain import KinematicChain
+from .motion import MotionPlan
+from .trajectory import TrajectoryError, plan_cartesian_path, plan_joint_motion
+
+__all__ = ["plan_retreat"]
+
+
+def plan_retreat(chain: KinematicChain, q_from, q_home, offset, *, frame: str | None = None,
+                 cart_speed_cap: float = 0.1, dt: float = 0.02, max_step: float = 0.01,
+                 max_rot_step: float = 0.1) -> MotionPlan:
+    """The retreat from ``q_from`` (n,) [rad]: ``frame`` moved by ``offset`` (3,) [m] in the base
+    frame (phase ``"retreat"``), then a joint move to ``q_home`` (n,) [rad] (phase ``"home"``).
+
+    ``q_from`` is clipped into the joint limits first (a stopped arm may sit a rounding outside).
+    """
+    q = np.clip(np.asarray(q_from, dtype=float), chain.lower, chain.upper)
+    shift = np.asarray(offset, dtype=float)
+    if shift.shape != (3,) or not np.all(np.isfinite(shift)):
+        raise ValueError(f"offset must be 3 finite numbers [m], got {offset!r}")
+    timing = {"cart_speed_cap": cart_speed_cap, "frame": frame, "dt": dt}
+    segments = []
+    reason = ""
+    if np.linalg.norm(shift) > 0.0:
+        pose = chain.fk(q, frame)
+        target = pose.copy()
+        target[:3, 3] += shift
+        try:
+            away = plan_cartesian_path(chain, q, [target], max_step=max_step, max_rot_step=max_rot_step, **timing)
+            segments.append(("retreat", away))
+            q = np.array(away.positions[-1])
+        except TrajectoryError as exc:
+            reason = f"no straight retreat ({exc}); straight home in joint space"
+    segments.append(("home", plan_joint_motion(chain, q, q_home, **timing)))
+    return MotionPlan(True, reason, 0.0, tuple(segments))
