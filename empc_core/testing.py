@@ -1,6 +1,6 @@
 """Helpers for a domain's tests: a policy that always asks one query, a record of what each
-attempt's ``Domain.execute`` received, and a check that a run's records and metrics follow from
-what was asked.
+attempt's ``Domain.execute`` received, a check that a run's records and metrics follow from
+what was asked, and Stop pressed during a motion the way the tablet presses it.
 
 The session passes an answer to ``execute`` only when the query was task-assistive for the
 attempt's skill; an engagement-only answer never assists. ``assistance_seen`` lets a domain's
@@ -12,12 +12,14 @@ tests check that rule on the domain's own sessions::
 
 from __future__ import annotations
 
+import threading
+import time
 from typing import Any
 
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
 
-__all__ = ["AskAlways", "EventRecorder", "assistance_seen", "check_records"]
+__all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "assistance_seen", "check_records"]
 
 
 class EventRecorder:
@@ -31,6 +33,50 @@ class EventRecorder:
 
     def kinds(self) -> list[str]:
         return [e["event"] for e in self.events]
+
+    def close(self) -> None:
+        pass
+
+
+class StopDuringMotion:
+    """An observer that presses Stop during motions, from a thread of its own, as the tablet does
+    (``control.stop(source)``): ``after_s`` [s] after each of the first ``presses`` motions
+    starts (a ``motion`` event, the motions done again after a Stop included), and Continue
+    ``hold_s`` [s] after the stopped motion is logged (``motion_stopped``), or after the Stop is
+    logged before the next decision when the motion had ended first.
+
+    Attributes:
+        pressed_at: the wall-clock time of every Stop press (seconds since the epoch).
+        stopped: the ``motion_stopped`` events, in order.
+    """
+
+    def __init__(self, session: Any, after_s: float = 0.2, presses: int = 1, hold_s: float = 0.05,
+                 source: str = "tablet"):
+        self.control = session.control
+        self.after_s, self.presses, self.hold_s, self.source = after_s, presses, hold_s, source
+        self.pressed_at: list[float] = []
+        self.stopped: list[dict[str, Any]] = []
+        self._left = presses
+
+    def on_event(self, event: dict[str, Any]) -> None:
+        kind = event.get("event")
+        if kind == "motion" and self._left > 0:
+            self._left -= 1
+            threading.Thread(target=self._press, daemon=True).start()
+        elif kind == "motion_stopped":
+            self.stopped.append(event)
+            threading.Thread(target=self._continue, daemon=True).start()
+        elif kind == "stop" and event.get("source") == self.source and event.get("before") == "decision":
+            threading.Thread(target=self._continue, daemon=True).start()  # the motion ended before the press
+
+    def _press(self) -> None:
+        time.sleep(self.after_s)
+        self.pressed_at.append(time.time())
+        self.control.stop(self.source)
+
+    def _continue(self) -> None:
+        time.sleep(self.hold_s)
+        self.control.resume(self.source)
 
     def close(self) -> None:
         pass

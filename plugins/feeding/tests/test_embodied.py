@@ -292,3 +292,41 @@ def test_a_question_names_its_item_and_shows_the_plate_for_the_tablet(thanksgivi
         assert request.subject == "mashed potato"
         assert request.context_image.shape == (320, 320, 3) and request.context_image.dtype == np.uint8
     assert domain.status_words["scoop"].format(target="mashed potato") == "Scooping the mashed potato"
+
+
+def test_after_a_stop_in_the_food_the_utensil_rises_straight_out_then_the_arm_goes_home():
+    from empc_core.domain import Attempt, MotionOutcome, TaskStep
+    from empc_feeding.robot import HOME, UTENSIL_FRAME
+
+    domain = _safe_motion_domain()
+    item = domain.plate.items[0]
+    o = domain.options.execution
+    contact = domain.plate.to_base([item.pose[:2]]) + [0.0, 0.0, o.contact_height_m]
+    plan = domain.planner.plan("skewer", contact, 0.3)
+    act = dict(plan.segments)["act"]
+    chain = domain.planner.chain
+    heights = [chain.fk(q, UTENSIL_FRAME)[2, 3] for q in act.positions]
+    q_low = act.positions[int(np.argmin(heights))]  # stopped with the fork in the food
+    step = TaskStep(1, "skewer", f"{item.name}_1", {"item": item.name})
+    safe = domain.safe_motion(Attempt(step, 0), MotionOutcome("stopped", positions=tuple(q_low)))
+    assert [p for p, _ in safe.segments] == ["retreat", "home"]
+    retreat = dict(safe.segments)["retreat"]
+    start, end = (chain.fk(retreat.positions[i], UTENSIL_FRAME) for i in (0, -1))
+    clear = domain.plate.centre[2] + o.contact_height_m + o.approach_height_m
+    # straight up to the approach height, within the IK tolerance (1 mm)
+    assert np.allclose(end[:2, 3], start[:2, 3], atol=1e-3) and np.isclose(end[2, 3], clear, atol=1e-3)
+    assert start[2, 3] < clear - 0.05
+    assert np.allclose(end[:3, :3], start[:3, :3], atol=1e-3)  # the fork keeps pointing down
+    assert np.allclose(safe.at(safe.duration)[1], HOME, atol=1e-9)
+    # from home there is nothing to do, and where the arm is unknown nothing is guessed
+    assert domain.safe_motion(Attempt(step, 0), MotionOutcome("stopped", positions=tuple(HOME))) is None
+    assert domain.safe_motion(Attempt(step, 0), MotionOutcome("stopped")) is None
+
+
+def _safe_motion_domain():
+    from empc_core.domain import DomainContext
+    from empc_feeding.domain import FeedingOptions
+    from empc_feeding.embodied import EmbodiedFeedingDomain
+
+    return EmbodiedFeedingDomain(FeedingOptions.model_validate({"model": "embodied", "plate": "thanksgiving"}),
+                                 DomainContext(steps=3))
