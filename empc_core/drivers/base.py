@@ -80,6 +80,7 @@ class Driver(ABC):
         self.last_outcome: MotionOutcome | None = None
         self._run: DriverRun | None = None
         self._state_listeners: list[StateListener] = []
+        self._last_names: tuple[str, ...] = ()
 
     # -- the session's calls ---------------------------------------------------------------
 
@@ -115,8 +116,17 @@ class Driver(ABC):
                                 "a MotionOutcome")
         if outcome.stopped:
             self.stops += 1
-        self.last_outcome = outcome
+        self.last_outcome, self._last_names = outcome, motion.joint_names
         return outcome
+
+    def positions(self, joint_names: Sequence[str]) -> tuple[float, ...] | None:
+        """Where the driver's last motion of ``joint_names`` left the arm [rad], in their order;
+        None before the first. (Where the last motion ended, not a live reading: an arm moved
+        by hand since is caught by the driver's own check of where a motion starts.)"""
+        outcome = self.last_outcome
+        if outcome is None or outcome.positions is None or tuple(joint_names) != self._last_names:
+            return None
+        return outcome.positions
 
     @abstractmethod
     def execute(self, motion: Motion) -> MotionOutcome:

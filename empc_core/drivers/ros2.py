@@ -342,10 +342,12 @@ class Ros2Driver(Driver):
         return tuple(names) if names is not None else motion.joint_names
 
     def _positions(self, motion: Motion) -> tuple[float, ...] | None:
+        return self._state_of(self._robot_names(motion))
+
+    def _state_of(self, names: tuple[str, ...]) -> tuple[float, ...] | None:
         state = self._state
         if state is None:
             return None
-        names = self._robot_names(motion)
         values = state[1]
         return tuple(values[n] for n in names) if all(n in values for n in names) else None
 

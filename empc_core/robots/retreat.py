@@ -1,4 +1,5 @@
-"""The way back to a safe state from where a stopped motion left the arm.
+"""The way back to a safe state from where a stopped motion left the arm, and the way to where
+a planned motion starts from where the arm is.
 
 A retreat moves the tool frame by a fixed offset in a straight Cartesian line (out of the food,
 away from the head, up from the part), keeping its orientation, then goes home in joint space,
@@ -14,7 +15,7 @@ from .chain import KinematicChain
 from .motion import MotionPlan
 from .trajectory import TrajectoryError, plan_cartesian_path, plan_joint_motion
 
-__all__ = ["plan_retreat"]
+__all__ = ["plan_retreat", "from_where_the_arm_is"]
 
 
 def plan_retreat(chain: KinematicChain, q_from, q_home, offset, *, frame: str | None = None,
@@ -44,3 +45,20 @@ def plan_retreat(chain: KinematicChain, q_from, q_home, offset, *, frame: str | 
             reason = f"no straight retreat ({exc}); straight home in joint space"
     segments.append(("home", plan_joint_motion(chain, q, q_home, **timing)))
     return MotionPlan(True, reason, 0.0, tuple(segments))
+
+
+def from_where_the_arm_is(chain: KinematicChain, here, segments, *, tolerance: float = 1e-3,
+                          cart_speed_cap: float = 0.1, frame: str | None = None, dt: float = 0.02) -> tuple:
+    """``segments`` (``(phase, JointTrajectory)``, planned from their first sample, e.g. the home
+    pose) preceded by a joint move ``("return", …)`` from ``here`` (n,) [rad] to where they start,
+    when the arm is more than ``tolerance`` [rad] away from it; unchanged when ``here`` is None
+    (unknown) or close enough."""
+    segments = tuple(segments)
+    if here is None or not segments:
+        return segments
+    start = np.asarray(segments[0][1].positions[0], dtype=float)
+    q = np.clip(np.asarray(here, dtype=float), chain.lower, chain.upper)
+    if np.max(np.abs(q - start)) <= tolerance:
+        return segments
+    back = plan_joint_motion(chain, q, start, cart_speed_cap=cart_speed_cap, frame=frame, dt=dt)
+    return (("return", back),) + segments

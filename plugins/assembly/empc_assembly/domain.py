@@ -53,7 +53,7 @@ from empc_core.domain import (
     SkillLibrary,
     TaskPlan,
 )
-from empc_core.robots import plan_retreat
+from empc_core.robots import from_where_the_arm_is, plan_retreat
 
 from .execution import HOME, ROBOT, MotionPlan, arm_planner
 from .motions import align_motion, fasten_motion, insert_motion, pick_motion, verify_motion
@@ -199,10 +199,13 @@ class AssemblyDomain(Domain):
         approach, waypoints = motion_fn(self.scene, self.options.execution, part, xy, yaw, **kw)
         plan = self.planner.plan(approach, waypoints, what)
         if plan.ok:
-            outcome = self.move(Motion.from_plan(plan, motion_fn.__name__.removesuffix("_motion"),
-                                                 self.planner.chain.joint_names,
-                                                 {"part": part.name, "xy_m": [float(v) for v in xy], "yaw_rad": float(yaw),
-                                                  "what": what}, part.name))
+            chain, o = self.planner.chain, self.options.execution
+            here = self.driver.positions(chain.joint_names) if self.driver is not None else None
+            segments = from_where_the_arm_is(chain, here, plan.segments, cart_speed_cap=o.cart_speed_cap_m_s,
+                                             frame=o.tool_frame, dt=o.dt_s)  # from home: back there first
+            outcome = self.move(Motion(motion_fn.__name__.removesuffix("_motion"), chain.joint_names, segments,
+                                       {"part": part.name, "xy_m": [float(v) for v in xy], "yaw_rad": float(yaw),
+                                        "what": what}, part.name))
             if not outcome.done:
                 raise _MotionEnded(outcome)
         return plan

@@ -6,7 +6,9 @@ attempt's world stream) and the confidence model reads its output. A task-assist
 drawn points, given on the item's crop, are mapped back to the plate and replace the estimate;
 then the arm's motion is planned and carried out by the run's driver (``Domain.move``: the
 simulated arm, or a real one), and the attempt succeeds when the arm can reach the action and
-the action acquires the item by its geometry (and the bite does not slip off). A motion the
+the action acquires the item by its geometry (and the bite does not slip off). An attempt's
+motion starts at the home pose; when the last motion left the arm elsewhere (lifted above the
+last bite) a joint move back home comes first. A motion the
 driver stops makes the attempt stopped; after Continue the arm lifts the utensil out of the food
 and goes back to its home pose above the plate (:meth:`EmbodiedFeedingDomain.safe_motion`)
 before the attempt is done again.
@@ -31,7 +33,7 @@ from empc_core.domain import (
     TaskPlan,
     TaskStep,
 )
-from empc_core.robots import plan_retreat
+from empc_core.robots import from_where_the_arm_is, plan_retreat
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .domain import FeedingOptions, feeding_library, feeding_prompt
@@ -168,8 +170,12 @@ class EmbodiedFeedingDomain(Domain):
         contact = self.plate.to_base(action.points) + [0.0, 0.0, o.execution.contact_height_m]
         motion = self.planner.plan(step.skill, contact, action.angle)
         moved = None
-        if motion.ok:  # the arm moves (a plan that failed is never sent)
-            moved = self.move(Motion.from_plan(motion, step.skill, self.planner.chain.joint_names, {
+        if motion.ok:  # the arm moves (a plan that failed is never sent), from where the last motion left it
+            chain, ex = self.planner.chain, o.execution
+            here = self.driver.positions(chain.joint_names) if self.driver is not None else None
+            segments = from_where_the_arm_is(chain, here, motion.segments, cart_speed_cap=ex.cart_speed_cap_m_s,
+                                             frame=UTENSIL_FRAME, dt=ex.dt_s)
+            moved = self.move(Motion(step.skill, chain.joint_names, segments, {
                 "item": item.name, "food": item.food, "source": source, "points_m": contact.tolist(),
                 "angle_rad": float(action.angle)}, step.target))
             if moved.stopped:

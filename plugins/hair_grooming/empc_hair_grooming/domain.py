@@ -44,7 +44,7 @@ from empc_core.domain import (
     TaskStep,
 )
 
-from empc_core.robots import plan_retreat
+from empc_core.robots import from_where_the_arm_is, plan_retreat
 
 from .execution import HOME, ROBOT, TOOL_FRAME, MotionPlan, grooming_planner
 from .options import HairGroomingOptions
@@ -162,8 +162,12 @@ class HairGroomingDomain(Domain):
         """Carry a planned motion out through the driver (a failed plan moves nothing)."""
         if not motion.ok:
             return
-        outcome = self.move(Motion.from_plan(motion, step.skill, self.planner.chain.joint_names,
-                                             {"section": step.info["section"], **parameters}, step.target))
+        chain, o = self.planner.chain, self.options.execution
+        here = self.driver.positions(chain.joint_names) if self.driver is not None else None
+        segments = from_where_the_arm_is(chain, here, motion.segments, cart_speed_cap=o.cart_speed_cap_m_s,
+                                         frame=TOOL_FRAME, dt=o.dt_s)  # from home: back there first
+        outcome = self.move(Motion(step.skill, chain.joint_names, segments,
+                                   {"section": step.info["section"], **parameters}, step.target))
         if not outcome.done:
             raise _MotionEnded(outcome)
 
