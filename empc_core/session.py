@@ -7,6 +7,7 @@ before each. ``g_t`` and ``w_t`` are recorded at the end of each step.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass, field
@@ -494,7 +495,12 @@ class Session:
         the arm; the outcome when that motion was stopped in turn, else None. A safe motion the
         arm could not make holds the run until Continue."""
         safe = getattr(self.domain, "safe_motion", None)
-        motion = safe(attempt, stopped) if safe is not None else None
+        if safe is None:
+            return None
+        here = self.driver.live_positions(stopped.joint_names) if stopped.joint_names else None
+        if here is not None:  # where the arm is now (it may have moved since it stopped: a drop, a hand)
+            stopped = dataclasses.replace(stopped, positions=here)
+        motion = safe(attempt, stopped)
         if motion is None:
             return None
         if emit:

@@ -22,6 +22,7 @@ waits for a person's deliberate Continue and never goes on by itself.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from abc import ABC, abstractmethod
@@ -114,6 +115,8 @@ class Driver(ABC):
             if not isinstance(outcome, MotionOutcome):
                 raise TypeError(f"driver {self.name!r}: execute returned {type(outcome).__name__}; it must return "
                                 "a MotionOutcome")
+        if not outcome.joint_names and outcome.positions is not None:
+            outcome = dataclasses.replace(outcome, joint_names=motion.joint_names)
         if outcome.stopped:
             self.stops += 1
         self.last_outcome, self._last_names = outcome, motion.joint_names
@@ -127,6 +130,11 @@ class Driver(ABC):
         if outcome is None or outcome.positions is None or tuple(joint_names) != self._last_names:
             return None
         return outcome.positions
+
+    def live_positions(self, joint_names: Sequence[str]) -> tuple[float, ...] | None:
+        """Where the arm is now [rad], read from the robot when the driver can (by default:
+        :meth:`positions`); the session plans the way to the safe state from it."""
+        return self.positions(joint_names)
 
     @abstractmethod
     def execute(self, motion: Motion) -> MotionOutcome:

@@ -92,6 +92,7 @@ class GoalRecord:
         positions: (K, n) [rad].
         status: ``"rejected"``, ``"executing"``, ``"succeeded"``, ``"canceled"``, ``"aborted"``.
         reason: why it was rejected or aborted; ended_at: when it ended (or None).
+        args: the goal as sent (JSON).
     """
 
     id: str
@@ -104,6 +105,7 @@ class GoalRecord:
     reason: str = ""
     cancel_received_at: float | None = None
     ended_at: float | None = None
+    args: Any = None
 
 
 class _Rejected(Exception):
@@ -312,7 +314,7 @@ class FakeRobot:
     async def _new_goal(self, conn: Any, m: dict[str, Any]) -> None:
         o = self.options
         action, goal_id = str(m.get("action")), str(m.get("id"))
-        record = GoalRecord(goal_id, action, time.monotonic())
+        record = GoalRecord(goal_id, action, time.monotonic(), args=m.get("args"))
         self.goals.append(record)
         try:
             if action == o.trajectory_action:

@@ -104,6 +104,7 @@ class MotionOutcome:
             ``joint_names`` order, or None when unknown.
         phase: the segment it ended in (``""`` when unknown).
         ended_at: wall-clock time it ended, seconds since the epoch (0 when unknown).
+        joint_names: the joints ``positions`` are of (the motion's; ``Driver.run`` fills them in).
     """
 
     status: MotionStatus
@@ -112,8 +113,10 @@ class MotionOutcome:
     positions: tuple[float, ...] | None = None
     phase: str = ""
     ended_at: float = 0.0
+    joint_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
         if self.status not in MOTION_STATUSES:
             raise ValueError(f"status {self.status!r} is not one of {list(MOTION_STATUSES)}")
         if self.positions is not None:
@@ -135,9 +138,10 @@ class MotionOutcome:
 
     def as_event(self) -> dict[str, Any]:
         """The fields a ``motion_stopped`` event carries: ``played_s``, ``phase``, ``at`` (when
-        it ended) and ``positions`` when known."""
+        it ended) and ``positions`` with their ``joint_names`` when known."""
         return {"played_s": round(self.played_s, 3), "phase": self.phase, "at": round(self.ended_at, 3),
-                **({"positions": list(self.positions)} if self.positions is not None else {})}
+                **({"positions": list(self.positions), "joint_names": list(self.joint_names)}
+                   if self.positions is not None else {})}
 
     @classmethod
     def from_event(cls, event: dict[str, Any]) -> "MotionOutcome":
@@ -145,4 +149,4 @@ class MotionOutcome:
         positions = event.get("positions")
         return cls("stopped", str(event.get("reason", "")), float(event.get("played_s", 0.0)),
                    tuple(positions) if isinstance(positions, list) else None, str(event.get("phase", "")),
-                   float(event.get("at", 0.0)))
+                   float(event.get("at", 0.0)), tuple(event.get("joint_names") or ()))

@@ -139,6 +139,7 @@ class Ros2Driver(Driver):
         self._lock = threading.Lock()
         self._goal: _Goal | None = None
         self._state: tuple[float, dict[str, float]] | None = None
+        self._goal_ended = 0.0  # (monotonic [s]) a joint state older than this is from before it
         self._fault = False
         self._estop = False
         self._closed = threading.Event()
@@ -205,16 +206,16 @@ class Ros2Driver(Driver):
                         self.options.url)
 
     def _on_close(self, _proto: Any) -> None:
-        self.connected = False
-        if self._closing:
+        was, self.connected = self.connected, False
+        if self._closing or not was:  # (a reconnection attempt that failed: said already)
             return
-        with self._lock:
+        self.hold(f"lost the connection to the robot (rosbridge at {self.options.url}); the arm's watchdog stops it "
+                  "when the heartbeat stops. Reconnecting; press Continue once the robot is back")
+        with self._lock:  # (held first: the motion ends with the reason)
             goal = self._goal
         if goal is not None:
             goal.lost = True
             goal.event.set()
-        self.hold(f"lost the connection to the robot (rosbridge at {self.options.url}); the arm's watchdog stops it "
-                  "when the heartbeat stops. Reconnecting; press Continue once the robot is back")
 
     def close(self) -> None:
         self._closing = True
@@ -267,23 +268,28 @@ class Ros2Driver(Driver):
     def _heartbeat_loop(self) -> None:
         period = 1.0 / self.options.heartbeat_hz
         due = time.monotonic()
-        roslibpy = self._roslibpy
         while not self._closed.is_set():
-            ros = self._ros
-            if ros is not None and self.may_move():
-                message = roslibpy.Message({"op": "publish", "topic": self.options.heartbeat_topic,
-                                            "msg": heartbeat_msg(), "latch": False})
-
-                def send(proto: Any, message: Any = message) -> Any:
-                    if self.may_move():  # checked again as it goes out: never a heartbeat queued across a drop
-                        proto.send_ros_message(message)
-                        self.heartbeats += 1
-                    return proto
-
-                ros.factory.on_ready(send)
+            self._beat_now()
             due += period
             self._closed.wait(max(0.0, due - time.monotonic()))
             due = max(due, time.monotonic() - period)
+
+    def _beat_now(self) -> None:
+        """Publish one heartbeat, if the run may move (any thread)."""
+        ros = self._ros
+        if ros is None or not self.may_move():
+            return
+        message = self._roslibpy.Message({"op": "publish", "topic": self.options.heartbeat_topic,
+                                          "msg": heartbeat_msg(), "latch": False})
+
+        def send(proto: Any) -> Any:
+            if self.may_move():  # checked again as it goes out: never a heartbeat queued across a drop
+                proto.send_ros_message(message)
+                with self._lock:
+                    self.heartbeats += 1
+            return proto
+
+        ros.factory.on_ready(send)
 
     # -- motions ---------------------------------------------------------------------------
 
@@ -317,13 +323,19 @@ class Ros2Driver(Driver):
                                           "action_type": action_type, "args": args, "feedback": True})
 
         def finish(kind: str, payload: Any) -> None:
+            self._goal_ended = time.monotonic()
             goal.result = (kind, payload)
             goal.done.set()
             goal.event.set()
 
         def send(proto: Any) -> Any:
+            control = self.control
             with self._lock:
                 wanted = self._goal is goal and not goal.stop_requested and not goal.lost
+            if wanted and control is not None and control.stopped:  # Stop came as it was going out
+                goal.stop_requested = True
+                goal.event.set()
+                wanted = False
             if wanted:  # a goal queued across a drop is never sent after it
                 proto.send_ros_action_goal(message, lambda r: finish("result", r), lambda _f: None,
                                            lambda e: finish("error", e))
@@ -335,31 +347,43 @@ class Ros2Driver(Driver):
         return goal
 
     def _stopped(self, reason: str, played: float, phase: str, motion: Motion) -> MotionOutcome:
-        return MotionOutcome("stopped", reason, played, self._positions(motion), phase, time.time())
+        ended = time.time()
+        return MotionOutcome("stopped", reason, played, self._positions(motion), phase, ended)
 
     def _robot_names(self, motion: Motion) -> tuple[str, ...]:
         names = self.options.joint_names
         return tuple(names) if names is not None else motion.joint_names
 
     def _positions(self, motion: Motion) -> tuple[float, ...] | None:
-        return self._state_of(self._robot_names(motion))
+        """Where the arm stands after the last goal: from a joint state heard after it ended (the
+        next motion starts there, not where the arm was a state earlier), else the last one."""
+        names = self._robot_names(motion)
+        state = self._fresh_state() or (self._state[1] if self._state is not None else None)
+        return None if state is None else (tuple(state[n] for n in names) if all(n in state for n in names) else None)
 
-    def _state_of(self, names: tuple[str, ...]) -> tuple[float, ...] | None:
-        state = self._state
-        if state is None:
+    def live_positions(self, joint_names) -> tuple[float, ...] | None:
+        """The arm's joint state now (heard within ``state_timeout_s``; ``joint_names`` are the
+        domain's, mapped by the ``joint_names`` option), or None."""
+        names = tuple(self.options.joint_names) if self.options.joint_names is not None else tuple(joint_names)
+        if len(names) != len(tuple(joint_names)) or not self.options.joint_states_topic:
             return None
-        values = state[1]
-        return tuple(values[n] for n in names) if all(n in values for n in names) else None
+        state = self._fresh_state()
+        return None if state is None else (tuple(state[n] for n in names) if all(n in state for n in names) else None)
 
     def _fresh_state(self) -> dict[str, float] | None:
-        deadline = time.monotonic() + self.options.state_timeout_s
+        """A joint state heard after the last goal ended and within ``state_timeout_s``, waiting
+        up to that long for one; None without."""
+        if not self.options.joint_states_topic:
+            return None
+        limit = self.options.state_timeout_s
+        deadline = time.monotonic() + limit
         while True:
-            state = self._state
-            if state is not None and time.monotonic() - state[0] <= self.options.state_timeout_s:
+            state, now = self._state, time.monotonic()
+            if state is not None and state[0] > self._goal_ended and now - state[0] <= limit:
                 return state[1]
-            if time.monotonic() >= deadline or self._closed.is_set():
+            if now >= deadline or self._closed.is_set():
                 return None
-            time.sleep(0.01)
+            time.sleep(0.005)
 
     def _unfit(self, motion: Motion) -> str:
         """Why the arm must not move now (``""`` when it may)."""
@@ -389,10 +413,14 @@ class Ros2Driver(Driver):
         for phase, trajectory in motion.segments:
             if trajectory.times.size < 2:
                 continue  # a segment that does not move
+            control = self.control
+            if control is not None and (control.stopped or control.closed):  # stopped between two goals
+                return self._stopped(self.stop_reason(), played, phase, motion)
             problem = self._check_start(trajectory.positions[0], names, phase, motion)
             if problem:
                 self.hold(problem)
                 return self._stopped(problem, played, phase, motion)
+            self._beat_now()  # a heartbeat just before the goal: the robot's watchdog has heard one
             goal = self._send_goal(o.trajectory_action, o.trajectory_action_type,
                                    follow_joint_trajectory_goal(trajectory, names))
             limit = trajectory.duration * o.goal_timeout_factor + o.goal_timeout_margin_s
@@ -428,18 +456,19 @@ class Ros2Driver(Driver):
         elapsed = min(duration, time.monotonic() - goal.sent_at)
         try:
             if goal.result is None:
-                if goal.stop_requested:
-                    if not goal.done.wait(o.cancel_timeout_s):
-                        log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s; "
-                                    "check the arm", what, o.cancel_timeout_s)
-                    return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
                 if goal.lost:
                     return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
-                if not finished:
-                    self._cancel(goal)
+                if not goal.stop_requested:  # past its time limit: cancelled, and the run held
                     reason = f"the {what} motion did not finish within {limit:.1f} s; it was cancelled"
-                    self.hold(reason)
-                    return self._stopped(reason, played + elapsed, phase, motion)
+                    self.hold(reason)  # (on_stop sends the cancel)
+                    if not goal.stop_requested:
+                        goal.stop_requested = True
+                        self._cancel(goal)
+                if not goal.done.wait(o.cancel_timeout_s):
+                    log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s; "
+                                "check the arm", what, o.cancel_timeout_s)
+                    return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
+                return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
             kind, payload = goal.result
             if kind == "error":
                 values = payload.get("values") if isinstance(payload, dict) else payload
@@ -470,6 +499,7 @@ class Ros2Driver(Driver):
             reason = f"skill {motion.skill!r}: {exc}"
             self.hold(reason)
             return self._stopped(reason, 0.0, motion.skill, motion)
+        self._beat_now()
         goal = self._send_goal(spec.action, spec.type, args)
         ended = self._await(goal, spec.timeout_s, f"{motion.skill} ({spec.action})", 0.0, math.inf, motion.skill, motion)
         if ended is not None:

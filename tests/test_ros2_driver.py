@@ -1,0 +1,313 @@
+"""The ros2 driver against the fake robot, on loopback (issue 20): a whole feeding run as
+FollowJointTrajectory goals, Stop cancelling the goal, a fault and a dropped bridge holding the
+run until Continue, the heartbeat stopping when the run is held or its process is killed, and
+the goals the driver must not send."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("roslibpy")
+pytest.importorskip("websockets")
+
+from empc_core.config import parse_run_config  # noqa: E402
+from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
+from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
+from empc_core.plugins import load_robot  # noqa: E402
+from empc_core.robots import plan_joint_motion  # noqa: E402
+from empc_core.run_control import RunControl  # noqa: E402
+from empc_core.runner import build_session  # noqa: E402
+from empc_core.testing import EventRecorder, StopDuringMotion  # noqa: E402
+from empc_feeding.robot import HOME  # noqa: E402
+
+GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def wait_for(predicate, timeout=15.0, what="it"):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+@pytest.fixture
+def fake():
+    # a watchdog of 1 s, not 0.5: a loaded test machine may hold a thread that long (the kill test uses 0.5)
+    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0, watchdog_s=1.0))
+    robot.start()
+    yield robot
+    robot.stop()
+
+
+def feeding(fake, steps=2, **options):
+    cfg = parse_run_config({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        "driver": {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5, **options}},
+        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
+        "task": {"steps": steps}, "seed": 1})
+    return build_session(cfg, "<test>", extra_observers=[EventRecorder()])
+
+
+def simulated(steps=2):
+    cfg = parse_run_config({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
+        "task": {"steps": steps}, "seed": 1})
+    return build_session(cfg, "<test>").run()
+
+
+def events(session):
+    return next(o for o in session.observers if isinstance(o, EventRecorder)).events
+
+
+def run_in_thread(session):
+    out = {}
+
+    def go():
+        try:
+            out["result"] = session.run()
+        except BaseException as exc:  # re-raised by the test
+            out["error"] = exc
+
+    thread = threading.Thread(target=go, daemon=True)
+    thread.start()
+    return thread, out
+
+
+def finish(session, thread, out, timeout=60.0):
+    thread.join(timeout)
+    session.driver.close()
+    assert not thread.is_alive(), "the run did not finish"
+    if "error" in out:
+        raise out["error"]
+    return out["result"]
+
+
+def test_a_whole_feeding_run_goes_through_the_driver_as_joint_trajectory_goals(fake):
+    session = feeding(fake, steps=3)
+    result = session.run()
+    session.driver.close()
+    goals = [g for g in fake.goals if g.action == "/joint_trajectory_controller/follow_joint_trajectory"]
+    assert goals and all(g.status == "succeeded" for g in goals)
+    for g in goals:
+        assert g.joint_names == GEN3
+        assert g.times[0] > 0 and np.all(np.diff(g.times) > 0)  # strictly increasing point times
+        trajectory = g.args["trajectory"]
+        assert trajectory["joint_names"] == list(GEN3) and len(trajectory["points"]) == g.times.size
+    attempts = sum(s.attempts for s in result.steps)
+    assert len(goals) >= 2 * attempts  # approach and act of every attempt (and the way back home between)
+    assert result.steps == simulated(3).steps  # the robot did every motion: the run is the simulated one
+    assert len(fake.heartbeats) > 0 and session.driver.heartbeats == len(fake.heartbeats)
+
+
+def test_stop_cancels_the_goal_and_the_attempt_is_done_again_after_continue(fake):
+    session = feeding(fake)
+    stopper = StopDuringMotion(session, after_s=0.15, hold_s=0.3)
+    session.observers.append(stopper)
+    result = session.run()
+    session.driver.close()
+    cancelled = [g for g in fake.goals if g.status == "canceled"]
+    assert len(cancelled) == 1 and cancelled[0].cancel_received_at is not None
+    assert cancelled[0].cancel_received_at - cancelled[0].received_at < cancelled[0].times[-1] / 20.0
+    log = events(session)
+    kinds = [e["event"] for e in log]
+    i = kinds.index("motion_stopped")
+    assert log[i - 1]["event"] == "stop" and log[i]["source"] == "tablet"
+    assert kinds[i + 1:i + 4] == ["continue", "safe_motion", "motion"]
+    after = [g for g in fake.goals if g.received_at > cancelled[0].ended_at]
+    assert after and after[0].status == "succeeded"  # the safe motion, from where the arm stopped
+    assert np.max(np.abs(after[0].positions[-1] - HOME)) < 1e-6
+    assert result.steps == simulated().steps
+
+
+def test_a_fault_holds_the_run_until_it_is_cleared_and_continue_is_pressed(fake):
+    session = feeding(fake)
+    thread, out = run_in_thread(session)
+    wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="a goal")
+    fake.inject_fault()
+    wait_for(lambda: session.control.stopped_by == "robot", what="the hold")
+    assert "internal fault" in session.control.reason
+    goals = len(fake.goals)
+    time.sleep(0.5)
+    assert len(fake.goals) == goals  # held: nothing sent
+    fake.clear_fault()
+    time.sleep(0.3)
+    assert session.control.stopped and len(fake.goals) == goals  # cleared, still held until Continue
+    session.control.resume("monitor")
+    result = finish(session, thread, out)
+    stop = next(e for e in events(session) if e["event"] == "stop")
+    assert stop["source"] == "robot" and "fault" in stop["reason"]
+    assert next(e for e in events(session) if e["event"] == "motion_stopped")["source"] == "robot"
+    assert result.steps == simulated().steps
+
+
+@pytest.mark.parametrize("mode", ["close", "silent"])
+def test_a_dropped_bridge_holds_the_run_reconnects_and_goes_on_only_after_continue(fake, mode):
+    session = feeding(fake)
+    thread, out = run_in_thread(session)
+    wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="a goal")
+    driver = session.driver
+    fake.drop(mode, down_s=1.0)
+    wait_for(lambda: session.control.stopped_by == "robot", what="the hold")
+    assert "lost the connection" in session.control.reason and fake.url in session.control.reason
+    wait_for(lambda: driver.connected, timeout=20, what="the reconnection")
+    goals = len(fake.goals)
+    time.sleep(1.5)
+    assert session.control.stopped and len(fake.goals) == goals  # back, and still held: nothing moves
+    assert not any(h > time.monotonic() - 1.0 for h in fake.heartbeats)  # nor a heartbeat while held
+    session.control.resume("monitor")
+    result = finish(session, thread, out)
+    assert result.steps == simulated().steps
+
+
+def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
+    session = feeding(fake)
+    thread, out = run_in_thread(session)
+    wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="a goal")
+    time.sleep(0.5)
+    beats = [h for h in fake.heartbeats if h > time.monotonic() - 0.5]
+    assert len(beats) >= 5  # at least 10 Hz while the run may move
+    pressed = time.monotonic()
+    session.control.stop("tablet")
+    time.sleep(1.0)
+    late = [h for h in fake.heartbeats if h > pressed + 0.05]
+    assert late == []  # (0.05 s: one already on the wire as Stop was pressed)
+    session.control.resume("tablet")
+    finish(session, thread, out)
+    assert any(h > pressed + 1.0 for h in fake.heartbeats)  # and again after Continue
+
+
+def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_aborts_the_goal(fake, tmp_path):
+    config = tmp_path / "feeding_ros2.yaml"
+    config.write_text(textwrap.dedent(f"""
+        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
+        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
+        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
+        task: {{steps: 3}}
+        seed: 1
+    """))
+    fake.options.speed = 0.5  # a slow arm: the goal is still running when the run dies
+    fake.options.watchdog_s = 0.5  # ADA's
+    process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
+                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: any(g.status == "executing" for g in fake.goals), timeout=60, what="a goal")
+        time.sleep(0.3)
+        os.kill(process.pid, signal.SIGKILL)
+        killed = time.monotonic()
+        process.wait(10)
+        goal = next(g for g in fake.goals if g.ended_at is None or g.status == "aborted")
+        wait_for(lambda: goal.status == "aborted", timeout=5, what="the watchdog")
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert goal.reason.startswith("watchdog: no heartbeat")
+    assert not any(h > killed + 0.05 for h in fake.heartbeats)
+    assert goal.ended_at - fake.heartbeats[-1] <= fake.options.watchdog_s + 0.1
+
+
+# ---------------------------------------------------------------- what the driver must not send
+
+
+def direct(fake, **options):
+    control = RunControl()
+    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, **options))
+    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
+    driver.begin_run(DriverRun(control))
+    return driver, control
+
+
+def move(start, offset=0.3, joint=0):
+    chain = load_robot("kinova_gen3")
+    goal = np.array(start, dtype=float)
+    goal[joint] += offset
+    return Motion("skewer", GEN3, (("approach", plan_joint_motion(chain, start, goal, dt=0.02)),))
+
+
+def test_a_motion_that_does_not_start_where_the_arm_is_is_not_sent(fake):
+    driver, control = direct(fake)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    elsewhere = np.array(HOME) + [0.3, 0, 0, 0, 0, 0, 0]
+    outcome = driver.run(move(elsewhere))
+    driver.close()
+    assert outcome.stopped and fake.goals == []
+    assert control.stopped_by == "robot"
+    assert "the arm is 0.300 rad from where the skewer approach motion starts (joint_1" in control.reason
+
+
+def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
+    driver, control = direct(fake, goal_timeout_factor=1.0, goal_timeout_margin_s=0.2)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.options.speed = 0.2  # five times slower than planned: past its time limit
+    outcome = driver.run(move(HOME))
+    assert outcome.stopped and "did not finish within" in control.reason
+    assert fake.goals[-1].status == "canceled"  # the driver cancelled it
+    control.resume("monitor")
+    fake.options.speed = 20.0
+    wait_for(lambda: np.max(np.abs(np.array(driver.live_positions(GEN3)) - fake.positions)) < 1e-6,
+             what="the arm's state")
+    chain = load_robot("kinova_gen3")
+    here = fake.positions.copy()
+    fast = plan_joint_motion(chain, here, here + [0.3, 0, 0, 0, 0, 0, 0], dt=0.02)
+    factor = 2.0 / np.max(np.abs(fast.velocities) / chain.velocity_limits)  # twice the fastest joint's limit
+    rushed = type(fast)(fast.times / factor, fast.positions, fast.velocities * factor)
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", rushed),)))
+    driver.close()
+    assert outcome.stopped and control.reason.startswith("the robot refused the skewer approach motion: "
+                                                         "goal rejected: joint_1 would move at")
+
+
+def test_a_skill_mapped_to_an_action_of_its_own_is_one_goal_filled_from_its_template(fake):
+    fake.options.skills = {"/AcquireFood": {"type": "ada_feeding_msgs/action/AcquireFood", "duration_s": 0.4,
+                                            "result": {"success": True}}}
+    from empc_core.drivers.fake_robot import FakeSkill
+
+    fake.options.skills = {k: FakeSkill(**v) for k, v in fake.options.skills.items()}
+    skills = {"skewer": {"action": "/AcquireFood", "type": "ada_feeding_msgs/action/AcquireFood",
+                         "goal": {"food": "${food}", "points": "${points_m}", "plan": "${trajectory}"},
+                         "success_field": "success"}}
+    driver, control = direct(fake, skills=skills)
+    motion = move(HOME)
+    motion = Motion("skewer", GEN3, motion.segments, {"food": "turkey", "points_m": [[0.4, 0.0, 0.03]]}, "turkey_1")
+    outcome = driver.run(motion)
+    assert outcome.done
+    goal = fake.goals[-1]
+    assert goal.action == "/AcquireFood" and goal.args["food"] == "turkey"
+    assert goal.args["points"] == [[0.4, 0.0, 0.03]] and goal.args["plan"]["joint_names"] == list(GEN3)
+    outcome = driver.run(Motion("skewer", GEN3, motion.segments, {"points_m": []}, "turkey_1"))
+    driver.close()
+    assert outcome.stopped and "asks for ${food}; the skewer motion has points_m" in control.reason
+
+
+def test_without_rosbridge_the_driver_says_what_to_check():
+    driver = Ros2Driver(Ros2DriverOptions(url="ws://127.0.0.1:9", connect_timeout_s=1))
+    with pytest.raises(DriverError, match=r"cannot reach rosbridge at ws://127.0.0.1:9 within 1 s: is "
+                                          r"rosbridge_server running there"):
+        driver.begin_run(DriverRun(RunControl()))
+    driver.close()
+
+
+def test_the_driver_options_are_validated():
+    from empc_core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"<test>: driver.options.url: url must be a WebSocket address, "
+                                          r"ws://HOST:PORT or wss://HOST:PORT \(got 'http://127.0.0.1:9090'\)"):
+        build_session(parse_run_config({"domain": {"name": "feeding"}, "driver": {"name": "ros2", "options": {
+            "url": "http://127.0.0.1:9090"}}}), "<test>")
+    with pytest.raises(ConfigError, match=r"driver.options.heartbeat_hz: Input should be greater than or equal "
+                                          r"to 10"):
+        build_session(parse_run_config({"domain": {"name": "feeding"}, "driver": {"name": "ros2", "options": {
+            "heartbeat_hz": 5}}}), "<test>")
