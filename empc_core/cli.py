@@ -1,4 +1,5 @@
-"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins."""
+"""The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins,
+fake-robot, study."""
 
 from __future__ import annotations
 
@@ -49,6 +50,25 @@ def _fraction(text: str) -> float:
     return value
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value <= 100.0:  # also refuses nan
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number in (0, 100]")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 3600.0:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number of seconds in [0, 3600]")
+    return value
+
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .config import load_run_config
@@ -89,6 +109,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         for obs in session.observers:
             obs.close()
+        session.driver.close()  # the robot's link (a real arm's heartbeat stopped with the run)
     _print_metrics(result.metrics.as_dict())
     if args.user_profile is not None and result.profile is not None:
         from .estimators import write_profile
@@ -208,6 +229,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         for r in rows:
             print(r)
     return 0 if all(r["mismatches"] == 0 for r in rows) else 1
+
+
+def _cmd_fake_robot(args: argparse.Namespace) -> int:
+    from .drivers.rehearsal import fake_robot_from, serve_fake_robot
+
+    fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog)
+    serve_fake_robot(fake, what)
+    return 0
 
 
 def _add_execution_options(p: argparse.ArgumentParser) -> None:
@@ -372,6 +401,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--large-instances", type=_POSITIVE, default=20, help="random instances at the two large sizes")
     p.add_argument("--seed", type=_NATURAL, default=0)
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("fake-robot", help="a fake robot on loopback to rehearse the ros2 driver on (not ROS; "
+                                          "docs/robots.md)")
+    p.add_argument("config", type=Path, nargs="?", default=None,
+                   help="a run config with a ros2 driver: its arm, home pose, address and names (optional)")
+    p.add_argument("--robot", default=None, help="registered robot (default: the config's domain's, or kinova_gen3)")
+    p.add_argument("--home", type=float, nargs="+", default=None, metavar="RAD",
+                   help="the arm's joint positions at the start [rad] (default: the domain's home pose)")
+    p.add_argument("--host", default=None, help="loopback address to bind (default: the config's, or 127.0.0.1)")
+    p.add_argument("--port", type=_port, default=None, help="port (default: the config's, or 9090; 0: any free one)")
+    p.add_argument("--speed", type=_positive_float, default=1.0, help="play trajectories this many times faster")
+    p.add_argument("--watchdog", type=_nonnegative_float, default=0.5, metavar="S",
+                   help="abort the goal after S seconds without a heartbeat (0: no watchdog; default 0.5)")
+    p.set_defaults(func=_cmd_fake_robot)
 
     p = sub.add_parser("plugins", help="installed plugins and what each registers")
     p.add_argument("--json", action="store_true")

@@ -311,3 +311,51 @@ def test_the_driver_options_are_validated():
                                           r"to 10"):
         build_session(parse_run_config({"domain": {"name": "feeding"}, "driver": {"name": "ros2", "options": {
             "heartbeat_hz": 5}}}), "<test>")
+
+
+# ---------------------------------------------------------------- the two commands of docs/robots.md
+
+
+def test_configs_feeding_ros2_runs_against_the_fake_robot_command(tmp_path):
+    """``empc fake-robot configs/feeding_ros2.yaml`` and ``empc run configs/feeding_ros2.yaml``,
+    on a free port (the config's own 9090 may be taken) and with 2 steps."""
+    import re
+
+    import yaml
+
+    config = ROOT / "configs" / "feeding_ros2.yaml"
+    fake = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "fake-robot", str(config), "--port", "0",
+                             "--speed", "20"], cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        first = fake.stdout.readline() + fake.stdout.readline()
+        match = re.search(r"rehearsal tool, not ROS\): kinova_gen3 \(7 joints\) at its home pose, rosbridge "
+                          r"protocol on (ws://127\.0\.0\.1:\d+)", first)
+        assert match, first
+        data = yaml.safe_load(config.read_text())
+        data["driver"]["options"]["url"] = match.group(1)
+        data["task"] = {"steps": 2}
+        copy = tmp_path / "feeding_ros2.yaml"
+        copy.write_text(yaml.safe_dump(data))
+        run = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", str(copy)], cwd=ROOT,
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        assert "Skill Success" in run.stdout
+        fake.stdin.write("status\nquit\n")
+        fake.stdin.flush()
+        out = fake.communicate(timeout=20)[0]
+    finally:
+        if fake.poll() is None:
+            fake.kill()
+    assert "succeeded" in out and "no goal executing" in out
+
+
+def test_the_fake_robot_command_refuses_what_it_cannot_stand_in_for(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "empc_core.cli", "fake-robot", str(ROOT / "configs" / "feeding.yaml")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert run.stderr.strip() == (f"error: {ROOT / 'configs' / 'feeding.yaml'}: driver: the fake robot stands in "
+                                  "for the ros2 driver's robot; this run config has driver None")
+    run = subprocess.run([sys.executable, "-m", "empc_core.cli", "fake-robot", "--host", "0.0.0.0"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "host '0.0.0.0' is not a loopback address" in run.stderr

@@ -156,6 +156,7 @@ class FakeRobot:
         positions: the arm's joint positions now (n,) [rad].
         fault, estop: whether an internal fault or the e-stop is active.
         log: ``(monotonic time, what happened)`` lines.
+        on_note: called with every line as it is logged (the command prints them), or None.
     """
 
     def __init__(self, chain: Any, home: Any = None, options: FakeRobotOptions | None = None):
@@ -176,6 +177,7 @@ class FakeRobot:
         self.fault = False
         self.estop = False
         self.log: list[tuple[float, str]] = []
+        self.on_note: Any = None
         self.port: int | None = None
         self._conns: set[Any] = set()
         self._silent: set[Any] = set()
@@ -493,6 +495,8 @@ class FakeRobot:
     def _note(self, text: str) -> None:
         self.log.append((time.monotonic(), text))
         log.info("fake robot: %s", text)
+        if self.on_note is not None:
+            self.on_note(text)
 
     # -- what goes wrong (any thread) -------------------------------------------------------
 
