@@ -303,3 +303,15 @@ def test_a_log_cut_after_the_stopped_attempt_was_done_again_has_nothing_held():
     log = events(session)
     again = [i for i, e in enumerate(log) if e["event"] == "motion" and e.get("again")][0]
     assert ResumePoint.from_events(log[:again + 1]).cut_stopped is None  # the motion went on after it
+
+
+def test_a_motion_asked_for_while_the_run_is_stopped_does_not_start_and_the_arm_stays_where_it_was():
+    control = RunControl()
+    driver = SimulatedDriver(SimulatedDriverOptions(timing="instant"))
+    driver.begin_run(DriverRun(control))
+    first = driver.run(Motion("poke", ("a", "b"), (("act", line(1.0)),)))
+    control.stop("tablet")
+    refused = driver.run(Motion("poke", ("a", "b"), (("act", line(1.0)),)))
+    assert first.done and refused.stopped and refused.played_s == 0.0
+    assert refused.positions == first.positions and refused.joint_names == ("a", "b")
+    assert driver.positions(("a", "b")) == first.positions

@@ -108,8 +108,9 @@ class Driver(ABC):
         """Carry out ``motion`` (:meth:`execute`) and keep count (session thread); a motion
         asked for while the run is stopped does not start."""
         control = self.control
-        if control is not None and control.stopped:
-            outcome = MotionOutcome("stopped", self.stop_reason(), 0.0, None, "", time.time())
+        if control is not None and control.stopped:  # not started: the arm is where the last motion left it
+            outcome = MotionOutcome("stopped", self.stop_reason(), 0.0, self.positions(motion.joint_names), "",
+                                    time.time())
         else:
             outcome = self.execute(motion)
             if not isinstance(outcome, MotionOutcome):

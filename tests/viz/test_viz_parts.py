@@ -238,3 +238,48 @@ def test_scene_objects_are_drawn_as_given_and_a_bad_one_is_refused():
     with pytest.raises(KeyError):
         add_scene_object(scene, "/s/y", {"shape": "box", "position": [0, 0, 0]})  # no dimensions
     assert len(scene.calls) == 3
+
+
+def test_the_monitor_draws_the_arm_from_the_drivers_joint_states_and_replays_nothing_after_them():
+    from empc_core.drivers import DriverRun, Motion, SimulatedDriver, SimulatedDriverOptions
+    from empc_core.plugins import load_robot
+    from empc_core.robots import plan_joint_motion
+    from empc_core.run_control import RunControl
+    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
+    from empc_feeding.robot import HOME
+
+    chain = load_robot("kinova_gen3")
+    monitor = MonitorObserver(MonitorOptions(port=0, robot="kinova_gen3", arm_hz=60.0))
+    monitor.robot_loader = load_robot
+    driver = SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=4.0))
+    monitor.bind(None, driver=driver)
+    monitor.start()
+    try:
+        driver.begin_run(DriverRun(RunControl(), live=True))
+        goal = np.array(HOME) + [0.4, 0, 0, 0, 0, 0, 0]
+        motion = Motion("poke", chain.joint_names, (("act", plan_joint_motion(chain, HOME, goal, dt=0.02)),))
+        poses = []
+        done = threading.Event()
+
+        def watch():
+            while not done.is_set():
+                if monitor._arm is not None:
+                    poses.append(float(monitor._arm.q[0]))
+                time.sleep(0.02)
+
+        threading.Thread(target=watch, daemon=True).start()
+        outcome = driver.run(motion)
+        time.sleep(0.3)
+        done.set()
+        assert outcome.done
+        assert np.allclose(monitor._arm.q, goal, atol=1e-6)  # the last state the driver streamed
+        inside = [q for q in poses if HOME[0] + 0.01 < q < goal[0] - 0.01]
+        assert inside, "the arm was drawn while it moved, not only at its end"
+        # a trajectory logged after the live motion is not replayed over it
+        monitor.on_event({"event": "attempt", "t": 1, "attempt": 0, "success": True,
+                          "info": {"trajectory": {"times": [0.0, 1.0], "positions": [list(HOME), list(HOME)]}}})
+        assert monitor.flush(5.0)
+        time.sleep(0.3)
+        assert np.allclose(monitor._arm.q, goal, atol=1e-6)
+    finally:
+        monitor.close()
