@@ -2,6 +2,7 @@
 name: browser_study
 run:
   domain: {name: feeding, options: {model: embodied}}
+  driver: {name: simulated, options: {speed: 20}}   # a participant's run moves in real time: 20 times faster here
   responder: {name: tablet, options: {on_timeout: wait, lock_ms: 300, port: 0}}
   task: {steps: 2, max_retries: 2}
   seed: 1
