@@ -69,8 +69,15 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
         with connect(f"ws://127.0.0.1:{port}/ws?t={tablet.token}", origin=f"http://127.0.0.1:{port}",
                      open_timeout=10) as ws:
             deadline = time.monotonic() + 120
+            pinged = 0.0
             while time.monotonic() < deadline:
-                message = json.loads(ws.recv(timeout=30))
+                if time.monotonic() - pinged > 0.3:  # the page's heartbeat: a silent link is a lost one
+                    ws.send('{"type":"ping"}')
+                    pinged = time.monotonic()
+                try:
+                    message = json.loads(ws.recv(timeout=0.3))
+                except TimeoutError:
+                    continue
                 if message.get("type") != "view":
                     continue
                 if message["phase"] == "done" and message["status"]["text"].startswith("That's everything"):
