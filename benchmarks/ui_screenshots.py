@@ -16,6 +16,7 @@ import argparse
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parents[1]
@@ -27,9 +28,11 @@ from ui_harness import DEVICES, StallingProxy, browser, dismiss_notices, open_vi
 
 from empc_core.config import parse_run_config, read_yaml  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
+from empc_core.tablet.switches import ScanOptions  # noqa: E402
 from empc_core.viz.app import UiApp  # noqa: E402
 
-STATES = ("start", "status", "choice", "drawing", "scoop", "answered", "involve", "stopped", "lost", "done")
+STATES = ("start", "status", "choice", "warning", "drawing", "keyboard", "scan", "scoop", "answered", "involve",
+          "settings", "large", "contrast", "stopped", "lost", "done")
 
 
 def feeding_session(log: Path | None = None, **tablet_options):
@@ -94,27 +97,45 @@ def shoot_tablet(out: Path) -> list[Path]:
             snap("status")
             ask(question(session, "noodles", "shape_mcq"))
             snap("choice")
+            with tablet._lock:  # the same question 15 s before it lapses: the warning, "More time"
+                tablet.current.deadline = time.monotonic() + 15.0
+            tablet._changed()
+            snap("warning")
             tablet.submit(1, tablet.current.number, "irregular")
-            def draw(prompt: str, taps: list[tuple[float, float]], turns: int = 0):
-                """On every page: tap the picture at ``taps`` (fractions of its size), turn the angle."""
+
+            def draw(prompt: str, spots: list[str], direction: str | None = None):
+                """On every page: choose the numbered ``spots`` and the ``direction``, by touch."""
                 for page in pages.values():
                     page.get_by_text(prompt).first.wait_for()
                     page.wait_for_timeout(1100)  # the input lock
-                    box = page.locator("#q-picture").bounding_box()
-                    for fx, fy in taps:
-                        page.touchscreen.tap(box["x"] + fx * box["width"], box["y"] + fy * box["height"])
-                    for _ in range(turns):
-                        page.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+                    for spot in spots:
+                        page.locator("#q-spots button", has_text=spot).tap()
+                    if direction:
+                        page.get_by_role("button", name=direction, exact=True).tap()
                     page.evaluate("() => window.scrollTo(0, 0)")
 
             ask(question(session, "turkey", "draw_points"))
-            draw("Draw the skewer point and angle", [(0.52, 0.47)], turns=3)
+            draw("Tap where the fork should go in", ["2"], "Up and down")
             snap("drawing")
+            for page in pages.values():  # the arrow keys move a cursor over the picture
+                page.locator("#q-pad").focus()
+                for key in ("ArrowLeft", "ArrowLeft", "ArrowUp"):
+                    page.keyboard.press(key)
+            snap("keyboard")
+            tablet.options.scan = ScanOptions(mode="two_switch")  # switch scanning: "1" moves, "2" chooses
+            tablet._changed()
+            for page in pages.values():
+                page.wait_for_timeout(300)
+                for _ in range(3):
+                    page.keyboard.press("1")
+            snap("scan")
+            tablet.options.scan = ScanOptions()
+            tablet._changed()
             number = tablet.current.number
             pages["tablet"].get_by_role("button", name="Send my drawing").tap()
             wait_for(lambda: tablet.last.number == number and tablet.last.outcome, what="the drawing")
             ask(question(session, "mashed_potato", "draw_points"))
-            draw("Draw the start and end of the scoop", [(0.3, 0.55), (0.68, 0.45)])
+            draw("Tap where the spoon should start", ["1", "5"])
             snap("scoop")
             number = tablet.current.number
             pages["phone"].get_by_role("button", name="Send my drawing").tap()
@@ -128,6 +149,27 @@ def shoot_tablet(out: Path) -> list[Path]:
             snap("involve")
             for page in pages.values():
                 page.get_by_role("button", name="Back, no change").tap()
+                page.get_by_role("button", name="Aa: text size, colours and reading aloud").tap()
+                page.get_by_role("button", name="Largest").tap()
+            snap("settings")
+            for page in pages.values():
+                page.get_by_role("button", name="Done").tap()
+            ask(question(session, "carrots", "shape_mcq"))
+            snap("large")
+            for page in pages.values():
+                page.get_by_role("button", name="Aa: text size, colours and reading aloud").tap()
+                page.get_by_role("button", name="Normal", exact=True).tap()
+                page.get_by_role("button", name="High contrast").tap()
+                page.get_by_role("button", name="Done").tap()
+            tablet.submit(1, tablet.current.number, "long")
+            ask(question(session, "green_beans", "draw_points"))
+            draw("Tap where the fork should go in", ["2"], "Slanting up to the left")
+            snap("contrast")
+            tablet.submit(1, tablet.current.number, {"points": [[80.0, 80.0]], "angle": 2.36})
+            for page in pages.values():
+                page.get_by_role("button", name="Aa: text size, colours and reading aloud").tap()
+                page.get_by_role("button", name="Normal colours").tap()
+                page.get_by_role("button", name="Done").tap()
             session.control.stop("tablet")
             pages["phone"].wait_for_timeout(1200)
             snap("stopped")
@@ -188,9 +230,11 @@ def shoot_monitor(out: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=_ROOT / "docs", help="directory for the pictures")
+    parser.add_argument("--only", choices=("tablet", "monitor"), help="shoot only the tablet or only the monitor")
     args = parser.parse_args(argv)
     (args.out / "tablet").mkdir(parents=True, exist_ok=True)
-    written = shoot_tablet(args.out / "tablet") + [shoot_monitor(args.out)]
+    written = ([] if args.only == "monitor" else shoot_tablet(args.out / "tablet")) + \
+        ([] if args.only == "tablet" else [shoot_monitor(args.out)])
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -86,6 +86,16 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
             isinstance(o, str) for o in request.options):
         raise PluginContractError(f"{who}: query_request's options for {query.name!r} must be strings, "
                                   f"got {request.options!r}")
+    fields = request.fields
+    if query.answer_kind == "points" and fields and ("candidates" in fields or "directions" in fields
+                                                     or "angle_prompt" in fields):
+        from .tablet.aids import aid_problem
+
+        image = request.image
+        size = (640, 480) if image is None else (int(image.shape[1]), int(image.shape[0]))  # the blank canvas
+        problem = aid_problem(fields, size)
+        if problem:
+            raise PluginContractError(f"{who}: query_request for {query.name!r}: {problem}")
     return request
 
 

@@ -451,8 +451,11 @@ def test_the_page_loads_nothing_from_outside():
     from importlib import resources
 
     static = resources.files("empc_core.tablet").joinpath("static")
-    for name in ("tablet.html", "tablet.js", "tablet.css"):
-        text = static.joinpath(name).read_text(encoding="utf-8")
+    names = sorted(f.name for f in static.iterdir())
+    assert names == ["prefs.js", "scan.js", "tablet.css", "tablet.html", "tablet.js"]
+    for name in names:
+        # SVG's namespace is a name, not an address anything is loaded from
+        text = static.joinpath(name).read_text(encoding="utf-8").replace('"http://www.w3.org/2000/svg"', "")
         assert "https://" not in text and "http://" not in text and "//cdn" not in text, name
 
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..domain import Answer, QueryRequest
+from . import aids
 from .marks import blank_canvas
 
 __all__ = ["Question", "summarize", "as_rgb", "png_bytes", "check_value"]
@@ -93,6 +94,7 @@ class Question:
         labelled: shown as engagement-only ("just for you").
         outcome: ``""`` while open, then ``"answered"``, ``"lapsed"`` or ``"cancelled"``.
         answered_by: the connection whose answer counted.
+        more_time: how often the person asked for more time (each adds the time limit again).
     """
 
     number: int
@@ -104,6 +106,7 @@ class Question:
     answer: Answer | None = None
     outcome: str = ""
     answered_by: int | None = None
+    more_time: int = 0
     closed: threading.Event = field(default_factory=threading.Event)
     _png: dict[str, bytes] = field(default_factory=dict)
 
@@ -116,6 +119,23 @@ class Question:
         """The run goes on at ``now``: the limit counts again from the time that was left."""
         if self.left_s is not None:
             self.deadline, self.left_s = now + self.left_s, None
+
+    def extend(self, seconds: float) -> bool:
+        """The person asked for more time: ``seconds`` more [s] (also while paused); False when
+        the question has no time limit."""
+        if self.deadline is not None:
+            self.deadline += seconds
+        elif self.left_s is not None:
+            self.left_s += seconds
+        else:
+            return False
+        self.more_time += 1
+        return True
+
+    @property
+    def timed(self) -> bool:
+        """Whether the question can lapse (it has a deadline, or one paused while stopped)."""
+        return self.deadline is not None or self.left_s is not None
 
     @property
     def task_assistive(self) -> bool:
@@ -149,7 +169,10 @@ class Question:
             low, high = -math.pi, math.pi
             if isinstance(angle, dict):
                 low, high = float(angle.get("min", low)), float(angle.get("max", high))
-            angle = {"min": low, "max": high}
+            angle = {"min": low, "max": high, "directions": aids.directions(fields, low, high),
+                     "prompt": str(fields.get("angle_prompt") or aids.ANGLE_PROMPT)}
+        drawing = request.query.answer_kind == "points" and image is not None
+        spots, spots_from = aids.candidates(fields, (image.shape[1], image.shape[0])) if drawing else (None, None)
         remaining = self.left_s if self.deadline is None else max(0.0, self.deadline - time.monotonic())
         return {
             "number": self.number,
@@ -165,5 +188,8 @@ class Question:
             "just_for_you": self.labelled,
             "remaining_s": None if remaining is None else round(remaining, 2),
             "paused": self.left_s is not None,
+            "more_time": self.more_time,
+            "candidates": spots,
+            "candidates_from": spots_from,
             "lock_ms": lock_ms,
         }

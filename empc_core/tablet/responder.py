@@ -30,6 +30,7 @@ from ..safety import LINK_LOST_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
 from .question import Question, check_value, summarize
+from .switches import STOP_KEY, ScanOptions
 from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words
 
 if TYPE_CHECKING:
@@ -66,6 +67,18 @@ class TabletOptions(BaseModel):
     label_engagement_only: bool = Field(
         False, description="mark engagement-only questions: 'this one is just for you; it does not change what "
                            "the robot does'")
+    more_time: int = Field(10, ge=10, le=1000,
+                           description="how often the person may press 'More time' on a question that can lapse; "
+                                       "each press adds timeout_s (at least ten: WCAG 2.2.1)")
+    warn_s: float = Field(20.0, ge=20.0, le=600.0,
+                          description="the countdown warns this long before a question lapses [s] (at least 20)")
+    scan: ScanOptions = Field(default_factory=ScanOptions,
+                              description="switch scanning: off, one_switch (auto-scan) or two_switch (step scan)")
+    text_size: Literal[100, 150, 200] = Field(
+        100, description="the page's text size [%] until the person chooses another on their device")
+    high_contrast: bool = Field(False, description="high contrast until the person chooses otherwise on their device")
+    read_aloud: bool = Field(False, description="read each new question aloud (the browser's speech synthesis) "
+                                                "until the person chooses otherwise on their device")
 
 
 class TabletResponder:
@@ -284,17 +297,19 @@ class TabletResponder:
                 self.timeouts += 1
                 log.warning("tablet: question %d (%r, step %d, attempt %d) lapsed after %.1f s without an answer",
                             question.number, request.query.name, request.step.index, request.attempt,
-                            self.options.timeout_s)
+                            self.options.timeout_s * (1 + question.more_time))
         with self._lock:
             if self.current is question:
                 self.current = None
         self._changed()
         details = {"tablet_question": question.number,
-                   **({"labelled_engagement_only": True} if question.labelled else {})}
+                   **({"labelled_engagement_only": True} if question.labelled else {}),
+                   **({"more_time": question.more_time} if question.more_time else {})}
         if question.outcome == "cancelled":
             raise RunStopped("the tablet was closed during the run")
         if question.outcome == "lapsed":
-            return NoAnswer(f"timeout: no answer within {self.options.timeout_s:g} s (on_timeout: proceed)", details)
+            waited = self.options.timeout_s * (1 + question.more_time)
+            return NoAnswer(f"timeout: no answer within {waited:g} s (on_timeout: proceed)", details)
         question.answer.details = details
         return question.answer
 
@@ -338,6 +353,24 @@ class TabletResponder:
             question.closed.set()
         self._changed()
         return "accepted"
+
+    def more_time(self, number: Any) -> str:
+        """The person pressed "More time" on question ``number``: its limit is extended by
+        ``timeout_s`` (``"added"``), at most ``more_time`` times (then ``"no more"``); ``"no
+        limit"`` for a question that cannot lapse, ``"stale"`` for one no longer open."""
+        with self._lock:
+            question = self.current
+            if question is None or question.number != number or question.outcome:
+                return "stale"
+            if not question.timed:
+                return "no limit"
+            if question.more_time >= self.options.more_time:
+                return "no more"
+            question.extend(self.options.timeout_s)
+            log.info("tablet: question %d: more time asked (%d of %d)", number, question.more_time,
+                     self.options.more_time)
+        self._changed()
+        return "added"
 
     def picture(self, number: int, which: str) -> bytes | None:
         """The PNG of question ``number``'s ``"image"`` or ``"context"`` (the current or the last)."""
@@ -483,6 +516,7 @@ class TabletResponder:
                 "watchdog": self.watchdog.watching,
                 "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
                 "lock_ms": self.options.lock_ms,
+                "access": self._access_view(),
                 "question": None if question is None else question.view(self.token, self.options.lock_ms),
                 "form": None if form is None else form.view(self.token, self.options.lock_ms),
                 "last": last_view,
@@ -497,6 +531,14 @@ class TabletResponder:
                 "can_stop": control is not None and not (finished and form is None),
                 "connections": self.connections,
             }
+
+    def _access_view(self) -> dict[str, Any]:
+        """How the page is worked (JSON): the Stop key, switch scanning, the time given, and the
+        display the page starts with until the person chooses their own."""
+        o = self.options
+        return {"stop_key": STOP_KEY, "scan": o.scan.view(),
+                "more_time": {"presses": o.more_time, "add_s": o.timeout_s}, "warn_s": o.warn_s,
+                "display": {"text_size": o.text_size, "high_contrast": o.high_contrast, "read_aloud": o.read_aloud}}
 
     @staticmethod
     def _stop_text(source: str, reason: str = "") -> str:

@@ -43,7 +43,8 @@ __all__ = ["TabletServer", "UiUnavailableError", "require_web"]
 
 log = logging.getLogger(__name__)
 
-_STATIC = {"tablet.css": "text/css", "tablet.js": "text/javascript"}
+_STATIC = {"tablet.css": "text/css", "tablet.js": "text/javascript", "prefs.js": "text/javascript",
+           "scan.js": "text/javascript"}
 _HEADERS = {
     "Cache-Control": "no-store",
     "Referrer-Policy": "no-referrer",
@@ -296,6 +297,8 @@ class TabletServer:
             "stop": lambda: {"type": "ack", "for": "stop", "result": self.tablet.press_stop("tablet")},
             "continue": lambda: {"type": "ack", "for": "continue", "result": self.tablet.press_continue("tablet")},
             "g_des": lambda: {"type": "ack", "for": "g_des", "result": self.tablet.choose_g_des(message.get("value"))},
+            "more_time": lambda: {"type": "ack", "for": "more_time", "number": message.get("number"),
+                                  "result": self.tablet.more_time(message.get("number"))},
             "ping": lambda: {"type": "pong"},
         }
         handler = handlers.get(kind)

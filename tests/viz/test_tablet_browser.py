@@ -97,7 +97,7 @@ def choose_involvement(page, words: str) -> None:
     page.locator("#involve-open").tap()
     page.get_by_role("button", name=words, exact=True).tap()
     page.get_by_role("button", name=f"Use “{words}”").tap()
-    page.get_by_text(f"You chose: {words}. The robot uses it from its next step.").first.wait_for()
+    page.get_by_text(f"✓ Changed to “{words}”, from the next step.").first.wait_for()
 
 
 def wait_for_question(s: Served, number: int):
@@ -136,8 +136,8 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     page.get_by_text("Point placed. Tap again to move it.").first.wait_for()
     check("drawing")
     drawing = states["drawing"]["picture"]
-    if device == "phone":  # the picture takes the screen's width
-        assert drawing["width"] >= 0.9 * (states["drawing"]["width"] - 32)
+    if device == "phone":  # as wide as the controls under it leave room for, most of the screen's width
+        assert drawing["width"] >= 0.6 * (states["drawing"]["width"] - 32)
     else:  # beside its controls, and at least half the screen wide
         assert drawing["width"] >= 0.5 * states["drawing"]["width"]
     page.get_by_role("button", name="Stop the robot").tap()
@@ -197,12 +197,16 @@ def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromiu
         new MutationObserver(() => {
             if (window.appeared === undefined && title.textContent.startsWith('Question 1')) {
                 window.appeared = performance.now();
-                window.lockedAtFirst = document.querySelector('#q-controls button').disabled;
+                const first = document.querySelector('#q-controls button');
+                window.lockedAtFirst = first.getAttribute('aria-disabled') === 'true';
+                window.focusedAtFirst = document.activeElement === first;  // locked, yet it has the focus
             }
         }).observe(document.body, {subtree: true, childList: true, characterData: true});
         const tick = () => {
             const b = document.querySelector('#q-controls button');
-            if (window.appeared !== undefined && b && !b.disabled) { window.unlocked = performance.now(); return; }
+            if (window.appeared !== undefined && b && b.getAttribute('aria-disabled') !== 'true') {
+                window.unlocked = performance.now(); return;
+            }
             requestAnimationFrame(tick);
         };
         requestAnimationFrame(tick);
@@ -210,6 +214,7 @@ def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromiu
     s.start()
     page.wait_for_function("() => window.unlocked !== undefined", timeout=15_000)
     assert page.evaluate("() => window.lockedAtFirst") is True
+    assert page.evaluate("() => window.focusedAtFirst") is True
     held = page.evaluate("() => window.unlocked - window.appeared")
     assert held >= 1490  # ms: locked at least the configured 1500 ms (timer slack below 10 ms)
     page.get_by_role("button", name="Green").tap()
@@ -217,7 +222,7 @@ def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromiu
 
 
 def test_an_answer_to_a_question_that_has_closed_is_refused_and_the_page_says_so(served, chromium):
-    s = served({"on_timeout": "proceed", "timeout_s": 2.0, "lock_ms": 0}).start()
+    s = served({"on_timeout": "proceed", "timeout_s": 2.0, "lock_ms": 0})
     page = tablet_page(chromium, s.url, "phone")
     hold = {"on": False, "queued": []}
 
@@ -226,7 +231,7 @@ def test_an_answer_to_a_question_that_has_closed_is_refused_and_the_page_says_so
         ws.on_message(lambda message: server.send(message))
 
         def from_server(message):
-            if hold["on"]:
+            if hold["on"] and '"type": "view"' in message:  # views held back; heartbeats still answered
                 hold["queued"].append(message)
             else:
                 ws.send(message)
@@ -236,9 +241,17 @@ def test_an_answer_to_a_question_that_has_closed_is_refused_and_the_page_says_so
 
     page.route_web_socket("**/ws?*", route)
     page.goto(s.url)
+    page.get_by_text("Waiting for the robot to start").first.wait_for()
+    s.start()  # the page is there before the 2 s of question 1 start counting
     page.get_by_text("What colour is the item?").first.wait_for()
     hold["on"] = True  # the page hears nothing more: it still shows question 1 when it lapses
-    wait_for(lambda: s.tablet.timeouts >= 1, what="question 1 to lapse")  # the next one may be open already
+    # (waiting inside Playwright, whose sync API forwards the routed messages, heartbeats
+    # included, only while it is called: a plain sleep would let the page's link time out)
+    for _ in range(200):
+        if s.tablet.timeouts >= 1:  # the next question may be open already
+            break
+        page.wait_for_timeout(50)
+    assert s.tablet.timeouts >= 1, "question 1 did not lapse"
     page.get_by_role("button", name="Green").tap()
     hold["on"] = False  # the server's reply (and the views held back) reach the page
     for message in hold["queued"]:

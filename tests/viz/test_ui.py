@@ -90,12 +90,12 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
         for _ in range(2):
             tablet.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
-        tablet.get_by_text("the angle: 30°").first.wait_for()
+        tablet.get_by_text("Now: 30°, near up and to the right.").first.wait_for()
         # the involvement screen opens over the drawing and goes back to it, marks kept
         tablet.locator("#involve-open").tap()
         tablet.get_by_role("button", name="Not at all", exact=True).tap()
         tablet.get_by_role("button", name="Use “Not at all”").tap()
-        tablet.get_by_text("You chose: Not at all.").first.wait_for()
+        tablet.get_by_text("✓ Changed to “Not at all”").first.wait_for()
         tablet.wait_for_timeout(1100)  # the drawing's inputs lock again when it comes back
         send.tap()
         tablet.get_by_text("✓ Answer received: 1 point, angle 30°. Thank you!").first.wait_for()

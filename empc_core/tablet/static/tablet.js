@@ -1,13 +1,19 @@
 // The participant's tablet. The server pushes the whole view over a WebSocket whenever it
 // changes; this page draws it and sends back answers (naming the question's number), Stop,
-// Continue and the chosen engagement. Every answer input locks for `lock_ms` after a new
-// question appears (counted from the moment the finger lifts, when one was down) and after it
-// has been sent once, so a tap meant for something else never answers this question.
+// Continue, "More time" and the chosen engagement. Every answer input locks for `lock_ms`
+// after a new question appears (counted from the moment the finger lifts, when one was down)
+// and after it has been sent once, so a tap meant for something else never answers this question.
 //
 // Liveness: the page pings every `heartbeat_s`; when it hears nothing for `link_timeout_s`
 // the link is lost: the page says so, shows no Stop that looks active, and reconnects with
 // backoff (the server, hearing nothing, holds the robot). A reconnection re-syncs the whole
 // view; a server that restarted (another `instance`) starts the page afresh.
+//
+// Access: every screen works with Tab / Shift-Tab / Enter / Space and the arrow keys; the
+// focus goes to each new screen's first control and never drops to the page; Escape stops the
+// robot from anywhere. Switch scanning (scan.js) and the person's display (prefs.js) ride on
+// the same controls. A control that is locked for a moment is aria-disabled, not disabled, so
+// it keeps the focus.
 (function () {
   "use strict";
   const token = new URLSearchParams(location.search).get("t") || "";
@@ -19,7 +25,11 @@
     return node;
   };
   const CONTINUE_LOCK_MS = 1000;
-  const ANGLE_STEP = Math.PI / 12; // 15 degrees per tap
+  const ANGLE_STEP = Math.PI / 12;  // 15 degrees per press of Turn
+  const NOTICE_KEEP_MS = 2000;      // a notice about the last screen stays this long on the next one
+  const CURSOR_STEP = 0.04;         // an arrow key moves the drawing cursor by this share of the picture
+  const CURSOR_FINE = 0.01;         // ... with Shift held
+  const prefs = window.TabletPrefs.create(token);
 
   let socket = null;
   let connection = null;
@@ -34,21 +44,32 @@
   let involveOpen = false;   // the involvement screen
   let pendingLevel = null;   // the level chosen there, not yet confirmed
   let involveOver = null;    // the question it was opened over, if any
+  let settingsOpen = false;  // the display settings screen
+  let settingsOver = "";     // the screen it was opened over (phaseKey): it closes when that changes
   const pointers = new Set(); // pointers down now
   let liftWait = false;      // a new question appeared under a finger: lock again from its lift
   let view = null;
   let shown = null;          // number of the question on screen
   let lockedUntil = 0;
   let sent = null;           // number of the question whose answer was sent
-  let marks = [];
+  let marks = [];            // placed points [x, y] in image pixels
+  let markSpots = [];        // for each mark, the index of the numbered spot it came from, or null
   let angle = null;
+  let cursor = null;         // the keyboard's cursor on the picture [x, y] image px, or null
   let countdownTimer = null;
   let lockTimer = null;
   let retryMs = 250;
   const RETRY_MAX_MS = 2000;
   let stoppedShownAt = "";   // the stop (who | why) whose screen is shown
+  let continueUntil = 0;     // Continue / Start take no press before this (Date.now())
   let told = null;           // number of the question whose outcome the notice tells
   let formValue = null;      // the form item's selected answer, sent by "Save and go on"
+  let noticeTimer = null;
+  let warned = null;         // "number|more_time" of the countdown whose warning was given
+  let lastInput = "pointer"; // "key" once the person uses keys: a new text box then takes the focus
+  let screenKey = "";        // which screen is up (a change restarts the scan)
+  let scan = window.TabletScan.create({ mode: "off" });
+  let scanConfig = "";
 
   // -- the connection ----------------------------------------------------------------------
   function connect() {
@@ -78,9 +99,10 @@
     // every 100 ms: a link silent for link_timeout_s is lost, though it never closed
     if (linkUp && socket && Date.now() - lastHeard > linkTimeoutMs) drop(socket);
   }
+  function finished() { return !!view && view.phase === "done"; }
   function send(message) {
     if (linkUp && socket && socket.readyState === WebSocket.OPEN) { socket.send(JSON.stringify(message)); return true; }
-    setNotice("Not connected: this tablet cannot reach the robot. Call the experimenter.", true);
+    if (!finished()) setNotice("Not connected: call the experimenter.", true);
     return false;
   }
   function handle(message) {
@@ -104,20 +126,23 @@
     // another server (the study command restarted): nothing on screen belongs to it
     shown = null; sent = null; told = null; view = null; formValue = null; pendingLevel = null;
     $("q-controls").replaceChildren();
+    $("q-spots").replaceChildren();
     $("f-controls").replaceChildren();
   }
   function linkDown() {
     const wasUp = linkUp;
     linkUp = false;
     clearInterval(pingTimer);
-    if (view && view.phase === "done") {  // finished: nothing to stop, nothing to worry about
+    if (finished()) {  // finished: nothing to stop, nothing to worry about
       setStatus(view.status.text);
       return;
     }
     if (!everConnected) { setStatus("Connecting to the robot…"); return; }
     setStatus("Not connected");
-    for (const id of ["waiting", "question", "form", "stopped", "done", "involve"]) show(id, false);
+    for (const id of ["waiting", "question", "form", "stopped", "done", "involve", "settings"]) show(id, false);
+    involveOpen = settingsOpen = false;
     show("involve-open", false);
+    show("settings-open", false);
     show("lost", true);
     $("lost-more").textContent = view && view.watchdog
       ? "The robot has been held: it stops by itself when this tablet loses its connection. This tablet is trying to reconnect."
@@ -129,6 +154,7 @@
     stop.setAttribute("aria-label", "Stop cannot reach the robot: not connected. Call the experimenter.");
     setNotice("", false);
     stopCountdown();
+    settle("lost");
     if (wasUp) announce("Connection lost. " + $("lost-more").textContent);
   }
 
@@ -136,13 +162,28 @@
   function setStatus(text) { $("status").textContent = text; }
   function setNotice(text, warn) {
     const notice = $("notice");
+    clearTimeout(noticeTimer);
     notice.textContent = text;
     notice.classList.toggle("warn", !!warn);
+  }
+  function expireNotice() {
+    // a notice about the screen before stays a moment on a new one, then goes: never stale
+    clearTimeout(noticeTimer);
+    const text = $("notice").textContent;
+    if (!text) return;
+    noticeTimer = setTimeout(() => { if ($("notice").textContent === text) setNotice("", false); }, NOTICE_KEEP_MS);
   }
   function announce(text) { $("announce").textContent = text; }
   function show(id, visible) { $(id).hidden = !visible; }
   function capital(text) { return text ? text.charAt(0).toUpperCase() + text.slice(1) : text; }
   function plain(text) { return String(text).replace(/[_-]+/g, " "); }
+  function seen(node) { return !!node && node.isConnected && node.getClientRects().length > 0 && !node.closest("[hidden]"); }
+  function setOff(button, off, why) {
+    // off: not usable now (aria-disabled keeps it focusable); why "wait" (a moment) or "none" (nothing to do yet)
+    if (off) button.setAttribute("aria-disabled", "true"); else button.removeAttribute("aria-disabled");
+    if (off && why === "none") button.dataset.unavailable = "1"; else delete button.dataset.unavailable;
+  }
+  function isOff(button) { return button.getAttribute("aria-disabled") === "true"; }
   let lockMs = 0;
   function locked() { return liftWait || Date.now() < lockedUntil || sent === shown; }
 
@@ -150,29 +191,37 @@
   function render(next) {
     const before = view;
     view = next;
+    setupScan(view.access);
+    prefs.defaults(view.access && view.access.display);
     $("stop").classList.remove("offline");
     show("lost", false);
     setStatus(view.status.text);
-    // the involvement screen gives way to anything the robot needs now: a new question, a
-    // Stop, a form, the end (it may be opened over the open question, and goes back to it)
+    // the involvement and display screens give way to anything the robot needs now: a new
+    // question, a Stop, a form, the end (opened over the open question, they go back to it)
     const open = view.phase === "question" ? view.question.number : null;
-    if (involveOpen && (!(view.phase === "status" || view.phase === "question") || !view.engagement.enabled
-                        || (open !== null && open !== involveOver))) closeInvolve();
-    show("waiting", view.phase === "status" && !involveOpen);
-    show("question", view.phase === "question" && !involveOpen);
-    show("form", view.phase === "form");
-    show("stopped", view.phase === "stopped");
-    show("done", view.phase === "done");
+    if (involveOpen && (!(view.phase === "status" || view.phase === "question") || (open !== null && open !== involveOver)
+                        || !view.engagement.enabled)) closeInvolve();
+    if (settingsOpen && phaseKey() !== settingsOver) closeSettings();
+    const aside = involveOpen || settingsOpen;
+    show("waiting", view.phase === "status" && !aside);
+    show("question", view.phase === "question" && !aside);
+    show("form", view.phase === "form" && !settingsOpen);
+    show("stopped", view.phase === "stopped" && !settingsOpen);
+    show("done", view.phase === "done" && !settingsOpen);
     show("involve", involveOpen);
+    show("settings", settingsOpen);
     $("waiting-title").textContent = view.status.text;
-    if (view.phase === "done") $("done-title").textContent = view.status.text;
+    if (view.phase === "done") { $("done-title").textContent = view.status.text; if (before && before.phase !== "done") setNotice("", false); }
     $("waiting-more").textContent = view.phase === "status" ? "The robot will ask you when it needs you." : "";
     renderStop();
     renderInvolve();
+    renderOpeners();
     tellLast(before);
-    if (view.phase === "form") { if (view.form.number !== shown) buildForm(view.form); }
-    else if (view.phase === "question") renderQuestion(view.question);
+    let fresh = false;
+    if (view.phase === "form") { if (view.form.number !== shown) { buildForm(view.form); fresh = true; } }
+    else if (view.phase === "question") fresh = renderQuestion(view.question);
     else if (view.phase !== "stopped") stopCountdown();
+    settle(currentScreen(), fresh);
   }
 
   function renderStop() {
@@ -186,15 +235,29 @@
     if (stopped && stoppedShownAt !== key) {
       stoppedShownAt = key;
       const go = $("continue");
-      go.disabled = true;
-      setTimeout(() => { go.disabled = false; }, CONTINUE_LOCK_MS);
+      continueUntil = Date.now() + CONTINUE_LOCK_MS;
+      setOff(go, true, "wait");  // a second before it takes a press; it keeps the focus meanwhile
+      setTimeout(() => { if (Date.now() >= continueUntil) setOff(go, false); }, CONTINUE_LOCK_MS + 10);
       $("stopped-title").textContent = view.start ? "Ready when you are" : "Stopped";
       go.textContent = view.start ? "Start" : "Continue";
       $("stopped-more").textContent = view.stop_text;
       setNotice("", false);
       announce((view.start ? "Ready. " : "Stopped. ") + view.stop_text);
+      prefs.speak(`${$("stopped-title").textContent}. ${view.stop_text}`);
     }
     if (!stopped) stoppedShownAt = "";
+  }
+
+  function renderOpeners() {
+    // the display settings are reachable from every screen but a lost link's; pressed again, they close
+    $("settings-open").hidden = view === null;
+    $("settings-open").setAttribute("aria-expanded", String(settingsOpen));
+  }
+  function phaseKey() {
+    // what the robot shows now: the settings screen gives way when it changes
+    if (!view) return "";
+    const number = view.phase === "question" ? view.question.number : view.phase === "form" ? view.form.number : "";
+    return `${view.phase}:${number}:${view.stopped_by || ""}`;
   }
 
   // -- how involved: a screen of its own, opened from the header's corner (where no screen
@@ -207,7 +270,7 @@
   function renderInvolve() {
     const e = view.engagement;
     const opener = $("involve-open");
-    show("involve-open", e.enabled && (view.phase === "status" || view.phase === "question") && !involveOpen);
+    show("involve-open", e.enabled && (view.phase === "status" || view.phase === "question") && !involveOpen && !settingsOpen);
     opener.textContent = "How involved?";
     opener.setAttribute("aria-label", `Change how involved you are. Now: ${e.words || "not set"}`);
     const levels = $("levels");
@@ -228,10 +291,11 @@
     const use = $("involve-use");
     const changes = pendingLevel !== null && Math.abs(pendingLevel.value - wantedLevel()) >= 0.125;
     use.textContent = changes ? `Use “${pendingLevel.words}”` : "Use this";
-    if (!changes) use.disabled = true;
+    if (!changes) setOff(use, true, "none");
   }
   function openInvolve() {
     if (!view || !view.engagement.enabled || !(view.phase === "status" || view.phase === "question")) return;
+    if (settingsOpen) closeSettings();
     involveOpen = true;
     involveOver = view.phase === "question" ? view.question.number : null;
     pendingLevel = null;
@@ -252,21 +316,72 @@
     if (!involveOpen) return;
     pendingLevel = level;
     const use = $("involve-use");
-    use.disabled = true;  // the confirming tap is a deliberate second one
+    setOff(use, true, "wait");  // the confirming press is a deliberate second one
     clearTimeout(useTimer);
-    useTimer = setTimeout(() => { if (pendingLevel === level && Math.abs(level.value - wantedLevel()) >= 0.125) use.disabled = false; },
+    useTimer = setTimeout(() => { if (pendingLevel === level && Math.abs(level.value - wantedLevel()) >= 0.125) setOff(use, false); },
                           view.lock_ms === undefined ? CONTINUE_LOCK_MS : view.lock_ms);
     renderInvolve();
-    setNotice(`Selected: ${level.words}. Press “Use ${level.words}” to change it.`);
+    setNotice(`Selected: ${level.words}. Press “Use” to change it.`);
   }
   function useLevel() {
     const level = pendingLevel;
-    if (!level || $("involve-use").disabled) return;
+    if (!level || isOff($("involve-use"))) return;
     if (send({ type: "g_des", value: level.value })) {
-      setNotice(`You chose: ${level.words}. The robot uses it from its next step.`);
+      setNotice(`✓ Changed to “${level.words}”, from the next step.`);
       closeInvolve();
       render(view);
+      $("involve-open").focus({ preventScroll: true });
     }
+  }
+
+  // -- the person's display: text size, contrast, reading aloud ------------------------------
+  function buildSettings() {
+    const choices = (parent, options, current, apply) => {
+      parent.replaceChildren();
+      for (const [label, value] of options) {
+        const b = el("button", { type: "button", className: "quiet" }, label);
+        b.setAttribute("aria-pressed", String(current() === value));
+        b.addEventListener("click", () => {
+          if (isOff(b)) return;
+          apply(value);
+          for (const other of parent.children) other.setAttribute("aria-pressed", String(other === b));
+          renderSettings();
+          layout();
+        });
+        parent.appendChild(b);
+      }
+    };
+    choices($("size-choices"), [["Normal", 100], ["Large", 150], ["Largest", 200]], () => prefs.prefs.textSize,
+            (v) => prefs.set("textSize", v));
+    choices($("contrast-choices"), [["Normal colours", false], ["High contrast", true]], () => prefs.prefs.highContrast,
+            (v) => prefs.set("highContrast", v));
+    choices($("read-choices"), [["Off", false], ["On", true]], () => prefs.prefs.readAloud,
+            (v) => { prefs.set("readAloud", v); if (v) prefs.speak("Questions will be read aloud."); });
+    renderSettings();
+  }
+  function renderSettings() {
+    const voice = prefs.hasVoice();
+    const on = $("read-choices").children[1];
+    if (on) setOff(on, !voice && !prefs.prefs.readAloud, "none");
+    $("read-note").textContent = voice ? (prefs.prefs.readAloud ? "Each new question is read aloud." : "")
+      : "This tablet has no voice for reading aloud, so questions cannot be read out. The experimenter can read them to you.";
+  }
+  function openSettings() {
+    if (!view) return;
+    if (involveOpen) closeInvolve();
+    settingsOpen = true;
+    settingsOver = phaseKey();
+    buildSettings();
+    render(view);
+    announce("Text, colours and reading aloud. Choose, then press Done.");
+    window.scrollTo(0, 0);
+  }
+  function closeSettings() {
+    if (!settingsOpen) return;
+    settingsOpen = false;
+    show("settings", false);
+    // back over the open question or form item: its answers lock again, as for a new screen
+    if (view && (view.phase === "question" || view.phase === "form") && phaseKey() === settingsOver) lock(lockMs);
   }
 
   function tellLast(before) {
@@ -280,26 +395,34 @@
   }
 
   function renderQuestion(q) {
-    if (q.number !== shown) buildQuestion(q);
+    const fresh = q.number !== shown;
+    if (fresh) buildQuestion(q);
     startCountdown(q);
+    return fresh;
   }
 
   function buildQuestion(q) {
     shown = q.number;
     sent = null;
     marks = [];
+    markSpots = [];
+    cursor = null;
     angle = q.angle ? Math.min(Math.max(0, q.angle.min), q.angle.max) : null;
     const title = `Question ${q.number}` + (q.subject ? ` · ${capital(plain(q.subject))}` : "");
     $("q-title").textContent = title;
     $("q-prompt").textContent = q.prompt;
     show("q-just", q.just_for_you);
+    const options = q.kind === "choice" ? ` The answers: ${q.options.map(plain).join(", ")}.` : q.kind === "yes_no" ? " Yes or no." : "";
     announce(`New question. ${title}. ${q.prompt}` + (q.just_for_you ? " This one is just for you." : ""));
+    prefs.speak(`${title}. ${q.prompt}.${options}`);
+    expireNotice();
     const picture = $("q-picture");
     const img = $("q-img");
     picture.hidden = !q.image;
     picture.classList.toggle("drawable", q.kind === "points");
+    show("q-pad", q.kind === "points");
     if (q.image) {
-      img.alt = q.kind === "points" ? `Picture for: ${q.prompt}. Tap it to mark the points.` : `Picture for: ${q.prompt}`;
+      img.alt = q.kind === "points" ? `Picture for: ${q.prompt}` : `Picture for: ${q.prompt}`;
       img.src = q.image;
       img.width = q.size[0];
       img.height = q.size[1];
@@ -312,6 +435,7 @@
     }
     const controls = $("q-controls");
     controls.replaceChildren();
+    $("q-spots").replaceChildren();
     if (q.kind === "choice") buildChoices(controls, q.options.map((o) => [capital(plain(o)), o]));
     else if (q.kind === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
     else buildDrawing(controls, q);
@@ -334,20 +458,28 @@
     $("question").classList.toggle("fresh", isLocked && sent !== shown);
     $("form").classList.toggle("locked", isLocked);
     for (const b of $("f-controls").querySelectorAll("button")) {
-      b.disabled = isLocked || (b.dataset.role === "submit" && formValue === null);
+      const empty = b.dataset.role === "submit" && formValue === null;
+      setOff(b, isLocked || empty, empty ? "none" : "wait");
     }
     const area = $("f-controls").querySelector("textarea");
-    if (area) area.disabled = sent === shown;
-    for (const b of $("q-controls").querySelectorAll("button")) {
-      if (b.dataset.role === "submit") b.disabled = isLocked || !ready();
-      else if (b.dataset.role === "undo") b.disabled = isLocked || !marks.length;
-      else b.disabled = isLocked;
+    if (area) area.readOnly = sent === shown;
+    const drawing = [...$("q-controls").querySelectorAll("button"), ...$("q-spots").querySelectorAll("button")];
+    for (const b of drawing) {
+      const empty = (b.dataset.role === "submit" && !ready()) || (b.dataset.role === "undo" && !marks.length)
+        || (b.dataset.role === "turn" && !marks.length);
+      setOff(b, isLocked || empty, empty ? "none" : "wait");
     }
+    const more = $("more-time");
+    const q = view && view.question;
+    const left = q && view.access ? view.access.more_time.presses - q.more_time : 0;
+    setOff(more, isLocked && sent === shown || left <= 0, left <= 0 ? "none" : "wait");
   }
 
   function buildChoices(parent, choices) {
     const short = choices.every(([label]) => String(label).length <= 12);
     const list = el("div", { className: choices.length >= 4 && short ? "choices many" : "choices" });
+    list.setAttribute("role", "group");
+    list.setAttribute("aria-label", "Answers");
     for (const [label, value] of choices) {
       const b = el("button", { type: "button" }, label);
       b.addEventListener("click", () => answer(value));
@@ -378,7 +510,7 @@
     } else if (f.kind === "level" || f.kind === "scale21") {
       buildLevel(controls, f, anchors);
     } else if (f.kind === "text") {
-      const area = el("textarea", { id: "f-text", rows: 5, maxLength: 2000 });
+      const area = el("textarea", { id: "f-text", rows: 4, maxLength: 2000 });
       area.setAttribute("aria-label", f.prompt);
       controls.appendChild(area);
       formValue = "";
@@ -398,12 +530,14 @@
       save.dataset.role = "submit";
       save.addEventListener("click", () => {
         if (f.kind === "text") { const text = $("f-text").value.trim(); sendForm(text ? text : null); }
-        else sendForm(formValue);
+        else if (formValue !== null) sendForm(formValue);
       });
       row.appendChild(save);
       controls.appendChild(row);
     }
     announce(`New question. ${f.progress || ""} ${f.prompt}`);
+    prefs.speak(`${f.prompt} ${f.note || ""}`);
+    expireNotice();
     lock(f.kind === "ready" ? Math.max(f.lock_ms, CONTINUE_LOCK_MS) : f.lock_ms);
     window.scrollTo(0, 0);
   }
@@ -431,7 +565,7 @@
         if (locked()) return;
         formValue = value;
         for (const other of list.children) other.setAttribute("aria-pressed", String(other === b));
-        setNotice(`Selected: ${label}. Press "Save and go on" when you are sure.`);
+        setNotice(`Selected: ${label}. Then press “Save and go on”.`);
         updateLock();
       });
       list.appendChild(b);
@@ -471,6 +605,7 @@
     send({ type: "answer", number: view.form.number, value: value });
   }
 
+  // -- a drawing: numbered spots, a tap, or the arrow keys; named directions for an angle -----
   function wantedPoints() { return view && view.question ? view.question.points : null; }
   function ready() {
     const wanted = wantedPoints();
@@ -479,26 +614,48 @@
 
   function buildDrawing(parent, q) {
     parent.appendChild(el("p", { className: "hint", id: "q-hint" }));
+    const pad = $("q-pad");
+    pad.setAttribute("aria-label", "Drawing area: move the cursor with the arrow keys (hold Shift for small steps), "
+      + "then press Enter or Space to place the point here");
+    buildSpots(q);
     if (q.angle) {
       parent.appendChild(el("p", { className: "angle-words", id: "q-angle-words" }));
-      const turn = el("div", { className: "row" });
-      const left = el("button", { type: "button", className: "quiet" }, "⟲ Turn left");
-      const right = el("button", { type: "button", className: "quiet" }, "Turn right ⟳");
-      left.setAttribute("aria-label", "Turn the angle left by 15 degrees");
-      right.setAttribute("aria-label", "Turn the angle right by 15 degrees");
-      left.addEventListener("click", () => turnBy(ANGLE_STEP));
-      right.addEventListener("click", () => turnBy(-ANGLE_STEP));
-      turn.append(left, right);
-      parent.appendChild(turn);
+      const dirs = el("div", { className: "dirs" });
+      dirs.setAttribute("role", "group");
+      dirs.setAttribute("aria-labelledby", "q-angle-words");
+      const turn = (symbol, label, delta) => {
+        const b = el("button", { type: "button", className: "quiet turn" }, symbol);
+        b.setAttribute("aria-label", label);
+        b.dataset.role = "turn";
+        b.addEventListener("click", () => turnBy(delta));
+        return b;
+      };
+      dirs.appendChild(turn("⟲", "Turn the angle left by 15 degrees", ANGLE_STEP));
+      for (const d of q.angle.directions) {
+        const b = el("button", { type: "button", className: "quiet dir" });
+        b.dataset.role = "turn";
+        b.dataset.angle = d.angle;
+        b.setAttribute("aria-label", d.label);
+        b.title = d.label;
+        b.appendChild(arrowIcon(d.angle));
+        b.addEventListener("click", () => setAngle(d.angle));
+        dirs.appendChild(b);
+      }
+      dirs.appendChild(turn("⟳", "Turn the angle right by 15 degrees", -ANGLE_STEP));
+      parent.appendChild(dirs);
     }
-    const edit = el("div", { className: "row" });
+    const many = !q.points || q.points > 2;  // Clear only where Undo would take many presses
+    const edit = el("div", { className: many ? "edit" : "edit two" });
     const undo = el("button", { type: "button", className: "quiet" }, "Undo");
     undo.dataset.role = "undo";
-    const clear = el("button", { type: "button", className: "quiet" }, "Clear");
-    undo.addEventListener("click", () => { if (!locked()) { marks.pop(); redraw(); } });
-    clear.addEventListener("click", () => { if (!locked()) { marks = []; redraw(); } });
-    edit.append(undo, clear);
-    parent.appendChild(edit);
+    undo.addEventListener("click", () => { if (!locked()) { marks.pop(); markSpots.pop(); redraw(); } });
+    edit.appendChild(undo);
+    if (many) {
+      const clear = el("button", { type: "button", className: "quiet" }, "Clear");
+      clear.dataset.role = "undo";
+      clear.addEventListener("click", () => { if (!locked()) { marks = []; markSpots = []; redraw(); } });
+      edit.appendChild(clear);
+    }
     const submit = el("button", { type: "button", className: "go" }, "Send my drawing");
     submit.dataset.role = "submit";
     submit.addEventListener("click", () => {
@@ -507,22 +664,93 @@
       if (angle !== null) value.angle = angle;
       answer(value);
     });
-    parent.appendChild(submit);
+    edit.appendChild(submit);
+    parent.appendChild(edit);
     redraw();
   }
 
+  function arrowIcon(a) {
+    // a line through the middle with an arrowhead towards angle a (counter-clockwise from the right)
+    const ns = "http://www.w3.org/2000/svg";
+    const svg = document.createElementNS(ns, "svg");
+    svg.setAttribute("viewBox", "-16 -16 32 32");
+    svg.setAttribute("aria-hidden", "true");
+    svg.setAttribute("focusable", "false");
+    const dx = Math.cos(a) * 12, dy = -Math.sin(a) * 12;
+    const back = Math.atan2(dy, dx);
+    const head = (s) => `${(dx - 7 * Math.cos(back + s)).toFixed(2)} ${(dy - 7 * Math.sin(back + s)).toFixed(2)}`;
+    const path = document.createElementNS(ns, "path");
+    path.setAttribute("d", `M ${(-dx).toFixed(2)} ${(-dy).toFixed(2)} L ${dx.toFixed(2)} ${dy.toFixed(2)} M ${head(0.5)} L ${dx.toFixed(2)} ${dy.toFixed(2)} L ${head(-0.5)}`);
+    svg.appendChild(path);
+    return svg;
+  }
+
+  function buildSpots(q) {
+    const spots = $("q-spots");
+    spots.replaceChildren();
+    if (!q.candidates) return;
+    spots.setAttribute("aria-label", q.candidates_from === "grid" ? "Numbered spots on a grid over the picture"
+      : "Numbered spots on the picture");
+    q.candidates.forEach(([x, y], i) => {
+      const b = el("button", { type: "button", className: "spot" }, String(i + 1));
+      b.style.left = `${(x / q.size[0]) * 100}%`;
+      b.style.top = `${(y / q.size[1]) * 100}%`;
+      b.dataset.spot = i;
+      b.setAttribute("aria-pressed", "false");
+      b.addEventListener("click", () => chooseSpot(i));
+      spots.appendChild(b);
+    });
+  }
+
+  function chooseSpot(i) {
+    const q = view && view.question;
+    if (!q || locked() || !q.candidates) return;
+    const at = markSpots.indexOf(i);
+    if (at >= 0) { marks.splice(at, 1); markSpots.splice(at, 1); redraw(); return; }  // chosen again: taken back
+    const [x, y] = q.candidates[i];
+    placePoint([x, y], i);
+  }
+
+  function placePoint(point, spot) {
+    const q = view.question;
+    if (q.points && marks.length >= q.points) { marks[marks.length - 1] = point; markSpots[markSpots.length - 1] = spot; }
+    else { marks.push(point); markSpots.push(spot); }
+    redraw();
+  }
+
+  const TWO_PI = 2 * Math.PI;
+  function fullTurn() { const a = view.question.angle; return a.max - a.min >= TWO_PI - 1e-9; }
   function turnBy(delta) {
     if (locked() || angle === null) return;
     const q = view.question;
-    angle = Math.min(Math.max(angle + delta, q.angle.min), q.angle.max);
+    let next = angle + delta;
+    if (fullTurn()) next = Math.atan2(Math.sin(next), Math.cos(next));  // all the way round
+    setAngle(Math.min(Math.max(next, q.angle.min), q.angle.max));
+  }
+  function setAngle(a) {
+    if (locked() || angle === null) return;
+    angle = a;
     redraw();
+  }
+  function sameAngle(a, b) { return Math.abs(Math.atan2(Math.sin(a - b), Math.cos(a - b))) < 1e-6; }
+  function angleWords() {
+    const q = view.question;
+    const near = q.angle.directions.reduce((best, d) => {
+      const off = Math.abs(Math.atan2(Math.sin(angle - d.angle), Math.cos(angle - d.angle)));
+      return !best || off < best.off ? { d, off } : best;
+    }, null);
+    if (!near) return "";
+    const label = near.d.label.toLowerCase();
+    return sameAngle(angle, near.d.angle) ? `Now: ${label}.` : `Now: ${Math.round(angle * 180 / Math.PI)}°, near ${label}.`;
   }
 
   function hintText() {
     const wanted = wantedPoints();
     const n = marks.length;
-    if (wanted === 2) return n === 0 ? "Tap the picture where to start (1)." : n === 1 ? "Now tap where to end (2)." : "Both points are placed. Tap again to move the end.";
-    if (wanted === 1) return n === 0 ? "Tap the picture to place the point." : "Point placed. Tap again to move it.";
+    const spots = view && view.question && view.question.candidates ? " Or choose a numbered spot." : "";
+    const then = angle !== null ? ` ${angleWords()}` : "";
+    if (wanted === 2) return n === 0 ? `Tap the picture where to start (1).${spots}` : n === 1 ? `Now tap where to end (2).${spots}` : "Both points are placed. Tap again to move the end.";
+    if (wanted === 1) return n === 0 ? `Tap the picture to place the point.${spots}` : `Point placed. Tap again to move it.${then}`;
     if (wanted) return `Tap the picture: ${n} of ${wanted} points placed.`;
     return `Tap the picture to place points: ${n} placed.`;
   }
@@ -531,9 +759,19 @@
     const hint = $("q-hint");
     if (hint) hint.textContent = hintText();
     const words = $("q-angle-words");
-    if (words && angle !== null) {
-      const deg = Math.round(angle * 180 / Math.PI);
-      words.textContent = `The arrow on the picture shows the angle: ${deg}°. Turn it with the buttons below.`;
+    const q = view && view.question;
+    if (words && q && q.angle) {
+      // the angle's value is told (in the hint) only once there is an arrow to show it: after the first point
+      words.textContent = q.angle.prompt;
+      for (const b of words.parentElement.querySelectorAll(".dir")) {
+        b.setAttribute("aria-pressed", String(marks.length > 0 && sameAngle(angle, Number(b.dataset.angle))));
+      }
+    }
+    for (const b of $("q-spots").children) {
+      const at = markSpots.indexOf(Number(b.dataset.spot));
+      b.setAttribute("aria-pressed", String(at >= 0));
+      const role = at < 0 ? "" : wantedPoints() === 2 ? (at === 0 ? ", the start" : ", the end") : ", chosen";
+      b.setAttribute("aria-label", `Spot ${Number(b.dataset.spot) + 1}${role}`);
     }
     updateLock();
     drawMarks();
@@ -554,9 +792,10 @@
     const sx = w / q.size[0], sy = h / q.size[1];
     const screen = marks.map((p) => [p[0] * sx, p[1] * sy]);
     if (screen.length > 1) {
-      ctx.strokeStyle = "#ffd54a"; ctx.lineWidth = 4; ctx.beginPath();
+      ctx.strokeStyle = "#1a1a1a"; ctx.lineWidth = 8; ctx.beginPath();
       screen.forEach((p, i) => (i ? ctx.lineTo(p[0], p[1]) : ctx.moveTo(p[0], p[1])));
       ctx.stroke();
+      ctx.strokeStyle = "#ffd54a"; ctx.lineWidth = 4; ctx.stroke();
     }
     if (angle !== null && screen.length) {
       const [x, y] = screen[0];
@@ -571,12 +810,24 @@
       ctx.closePath(); ctx.fillStyle = "#e6007a"; ctx.fill();
     }
     screen.forEach((p, i) => {
+      if (markSpots[i] !== null && markSpots[i] !== undefined) return;  // its spot's button shows it
       ctx.beginPath(); ctx.arc(p[0], p[1], 17, 0, 2 * Math.PI);
       ctx.fillStyle = "#ffd54a"; ctx.fill();
       ctx.lineWidth = 3; ctx.strokeStyle = "#1a1a1a"; ctx.stroke();
       ctx.fillStyle = "#1a1a1a"; ctx.font = "bold 18px system-ui, sans-serif";
       ctx.textAlign = "center"; ctx.textBaseline = "middle"; ctx.fillText(String(i + 1), p[0], p[1] + 1);
     });
+    if (cursor && document.activeElement === $("q-pad")) {
+      // the keyboard's cursor: a ring with a cross, dark inside light, seen on any picture
+      const [cx, cy] = [cursor[0] * sx, cursor[1] * sy];
+      for (const [color, width] of [["#ffffff", 7], ["#1a1a1a", 3]]) {
+        ctx.strokeStyle = color; ctx.lineWidth = width; ctx.beginPath();
+        ctx.arc(cx, cy, 14, 0, 2 * Math.PI);
+        ctx.moveTo(cx - 24, cy); ctx.lineTo(cx - 6, cy); ctx.moveTo(cx + 6, cy); ctx.lineTo(cx + 24, cy);
+        ctx.moveTo(cx, cy - 24); ctx.lineTo(cx, cy - 6); ctx.moveTo(cx, cy + 6); ctx.lineTo(cx, cy + 24);
+        ctx.stroke();
+      }
+    }
   }
 
   function tap(event) {
@@ -587,25 +838,46 @@
     const x = (event.clientX - box.left) / box.width * q.size[0];
     const y = (event.clientY - box.top) / box.height * q.size[1];
     if (x < 0 || y < 0 || x > q.size[0] || y > q.size[1]) return;
-    const point = [Math.round(x * 10) / 10, Math.round(y * 10) / 10];
-    if (q.points && marks.length >= q.points) marks[marks.length - 1] = point;
-    else marks.push(point);
-    redraw();
+    placePoint([Math.round(x * 10) / 10, Math.round(y * 10) / 10], null);
+  }
+
+  function padKey(event) {
+    // the arrow keys move the cursor over the picture; Enter or Space places the point there
+    const q = view && view.question;
+    if (!q || q.kind !== "points") return;
+    const moves = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
+    if (!cursor) cursor = marks.length ? marks[marks.length - 1].slice() : [q.size[0] / 2, q.size[1] / 2];
+    if (moves[event.key]) {
+      event.preventDefault();
+      const share = event.shiftKey ? CURSOR_FINE : CURSOR_STEP;
+      const [mx, my] = moves[event.key];
+      cursor = [Math.min(q.size[0], Math.max(0, cursor[0] + mx * share * q.size[0])),
+                Math.min(q.size[1], Math.max(0, cursor[1] + my * share * q.size[1]))];
+      $("cursor-state").textContent = `Cursor ${Math.round(cursor[0] / q.size[0] * 100)} % across, `
+        + `${Math.round(cursor[1] / q.size[1] * 100)} % down.`;
+      drawMarks();
+    } else if (event.key === "Enter" || event.key === " ") {
+      event.preventDefault();
+      if (locked()) return;
+      placePoint([Math.round(cursor[0] * 10) / 10, Math.round(cursor[1] * 10) / 10], null);
+      $("cursor-state").textContent = `Point placed at ${Math.round(cursor[0] / q.size[0] * 100)} % across, `
+        + `${Math.round(cursor[1] / q.size[1] * 100)} % down.`;
+    }
   }
 
   function layout() {
-    // The picture fills the width it has, and leaves room for the prompt and the Stop bar.
+    // The picture fills the width it has and leaves room, under it (upright) or beside it
+    // (sideways), for every control of the question above the Stop bar.
     const q = view && view.question;
-    if (!q || !q.size) return;
+    if (!q || !q.size || $("question").hidden) return;
     const picture = $("q-picture");
     const landscape = window.innerWidth >= 900 && window.innerWidth > window.innerHeight;
     const main = $("main").clientWidth - 32;
     const maxWidth = landscape ? main * 0.58 : main;
     const top = picture.getBoundingClientRect().top + window.scrollY;
     const stopBar = document.querySelector(".stopbar").offsetHeight;
-    // Upright, a choice's answers stay in view under the picture; a drawing takes the width.
-    const below = landscape || q.kind === "points" ? 0 : $("q-controls").offsetHeight + 14;
-    const maxHeight = Math.max(170, window.innerHeight - top - below - stopBar - 16);
+    const below = landscape ? 0 : $("q-controls").offsetHeight + 12;
+    const maxHeight = Math.max(170, window.innerHeight - top - below - stopBar - 14);
     const scale = Math.min(maxWidth / q.size[0], maxHeight / q.size[1]);
     picture.style.width = `${Math.floor(q.size[0] * scale)}px`;
     picture.style.height = `${Math.floor(q.size[1] * scale)}px`;
@@ -622,6 +894,11 @@
   }
 
   function acknowledged(message) {
+    if (message.for === "more_time") {
+      if (message.result === "added") setNotice(`✓ More time: ${Math.round(view.access.more_time.add_s)} s added.`);
+      else if (message.result === "no more") setNotice("No more time can be added to this question.", true);
+      return;
+    }
     if (message.for === "stop" || message.for === "continue" || message.for === "g_des") {
       if (typeof message.result === "string" && message.result.startsWith("invalid")) setNotice("That choice was not understood.", true);
       if (typeof message.result === "string" && message.result.startsWith("refused: ")) setNotice(capital(message.result.slice(9)) + ".", true);
@@ -641,42 +918,164 @@
     }
   }
 
+  // -- time the person controls: a countdown, a warning before the lapse, "More time" ---------
   function startCountdown(q) {
     stopCountdown();
     const box = $("q-countdown");
-    if (q.remaining_s === null || q.remaining_s === undefined) { box.hidden = true; return; }
+    if (q.remaining_s === null || q.remaining_s === undefined) { show("q-time", false); return; }
     const end = Date.now() + q.remaining_s * 1000;
+    const warnS = view.access ? view.access.warn_s : 20;
     const tick = () => {
       const left = q.paused ? Math.ceil(q.remaining_s) : Math.max(0, Math.ceil((end - Date.now()) / 1000));
+      const warning = !q.paused && left <= warnS;
+      box.classList.toggle("warning", warning);
       box.textContent = q.paused ? `Time left to answer: ${left} s (paused while the robot is stopped).`
-        : `Time left to answer: ${left} s. The robot goes on without an answer after that.`;
+        : warning ? `Time left to answer: ${left} s. Press “More time” if you need it.`
+          : `Time left to answer: ${left} s. Then the robot goes on without it.`;
+      const key = `${q.number}|${q.more_time}`;
+      if (warning && warned !== key) {
+        warned = key;
+        announce(`Only ${left} seconds left to answer. Press More time if you need more.`);
+      }
     };
-    box.hidden = false;
+    show("q-time", true);
+    updateLock();
     tick();
     countdownTimer = setInterval(tick, 1000);
   }
   function stopCountdown() {
     if (countdownTimer) clearInterval(countdownTimer);
     countdownTimer = null;
-    $("q-countdown").hidden = true;
+    show("q-time", false);
+  }
+  function moreTime() {
+    const q = view && view.question;
+    if (!q || isOff($("more-time"))) return;
+    send({ type: "more_time", number: q.number });
+  }
+
+  // -- focus: every screen's first control, never the page's body -----------------------------
+  function currentScreen() {
+    for (const id of ["lost", "settings", "involve", "stopped", "done", "form", "question", "waiting"]) if (!$(id).hidden) return id;
+    return "waiting";
+  }
+  function firstControl(id) {
+    if (id === "question") {
+      const spot = $("q-spots").querySelector("button");
+      if (spot && seen(spot)) return spot;
+      if (seen($("q-pad"))) return $("q-pad");
+      return $("q-controls").querySelector("button") || $("q-title");
+    }
+    if (id === "form") {
+      const first = $("f-controls").querySelector("button, textarea");
+      // a text box takes the focus only from keys: on a touch screen it would open the keyboard
+      if (first && first.tagName === "TEXTAREA" && lastInput !== "key") return $("f-prompt");
+      return first || $("f-prompt");
+    }
+    if (id === "stopped") return $("continue");
+    if (id === "involve") return $("levels").querySelector('[aria-pressed="true"]') || $("levels").firstElementChild;
+    if (id === "settings") return $("size-choices").querySelector('[aria-pressed="true"]') || $("settings-done");
+    return $(`${id}-title`);
+  }
+  function settle(id, fresh) {
+    // after every change: a new screen focuses its first control; a focus that was lost
+    // (its control went away or was hidden) goes there too
+    const key = id === "question" || id === "form" ? `${id}:${shown}` : id;
+    const changed = key !== screenKey;
+    screenKey = key;
+    const active = document.activeElement;
+    if (fresh || changed || !active || active === document.body || !seen(active)) {
+      const target = firstControl(id);
+      if (target) {
+        target.focus({ preventScroll: true });
+        const box = target.getBoundingClientRect();
+        if (box.bottom > window.innerHeight || box.top < 0) target.scrollIntoView({ block: "nearest" });
+      }
+    }
+    if (changed || fresh) scan.restart();
+  }
+
+  // -- switch scanning -----------------------------------------------------------------------
+  function scanItems() {
+    const items = [];
+    const stop = $("stop");
+    if (!stop.disabled && seen(stop)) items.push(stop);
+    const section = $(currentScreen());
+    for (const c of section.querySelectorAll("button, textarea")) {
+      if (seen(c) && !c.dataset.unavailable) items.push(c);
+    }
+    for (const id of ["involve-open", "settings-open"]) if (seen($(id))) items.push($(id));
+    return items;
+  }
+  function setupScan(access) {
+    const config = access ? JSON.stringify(access.scan) : "";
+    if (!access || config === scanConfig) return;
+    scanConfig = config;
+    scan = window.TabletScan.create({ ...access.scan, items: scanItems,
+                                      announce: (text) => { $("scan-state").textContent = text; } });
+    if (scan.on) {
+      document.documentElement.dataset.scan = access.scan.mode;
+      announce(scan.describe());
+      setTimeout(() => scan.restart(), 0);
+    }
+  }
+
+  // -- keys ------------------------------------------------------------------------------------
+  function pressStop() {
+    const stop = $("stop");
+    if (!stop.disabled) stop.click();
+    else if (!linkUp && !finished()) setNotice("Not connected: call the experimenter.", true);
+  }
+  function onKey(event) {
+    lastInput = "key";
+    const stopKey = view && view.access ? view.access.stop_key : "Escape";
+    if (event.key === stopKey) {
+      // Stop from anywhere, whatever has the focus or is being scanned
+      event.preventDefault();
+      if (event.type === "keydown" && !event.repeat) pressStop();
+      return;
+    }
+    if (scan.handleKey(event)) return;
+    if (event.type === "keydown" && document.activeElement === $("q-pad")) padKey(event);
   }
 
   // -- wiring ------------------------------------------------------------------------------
-  $("q-marks").addEventListener("click", tap);
+  // a control that is off (aria-disabled) takes no press, whatever its own handler would do
+  document.addEventListener("click", (e) => {
+    const b = e.target.closest ? e.target.closest("button") : null;
+    if (b && isOff(b)) { e.preventDefault(); e.stopImmediatePropagation(); }
+  }, true);
+  document.addEventListener("keydown", onKey, true);
+  document.addEventListener("keyup", (e) => { if (e.key !== "Escape") scan.handleKey(e); }, true);
+  document.addEventListener("focusin", (e) => { scan.follow(e.target); if (e.target === $("q-pad")) drawMarks(); });
+  document.addEventListener("focusout", (e) => { if (e.target === $("q-pad")) setTimeout(drawMarks, 0); });
+  $("q-pad").addEventListener("click", tap);
   $("q-img").addEventListener("load", layout);
   window.addEventListener("resize", layout);
   $("stop").addEventListener("click", () => {
     if (send({ type: "stop" })) setNotice("Stopping the robot…", true);
   });
   $("continue").addEventListener("click", () => {
-    if (!$("continue").disabled) send({ type: "continue" });
+    if (Date.now() >= continueUntil) send({ type: "continue" });
   });
+  $("more-time").addEventListener("click", moreTime);
   $("involve-open").addEventListener("click", openInvolve);
+  $("settings-open").addEventListener("click", () => { if (settingsOpen) $("settings-done").click(); else openSettings(); });
+  $("settings-done").addEventListener("click", () => {
+    closeSettings();
+    if (view) render(view);
+    layout();
+    $("settings-open").focus({ preventScroll: true });
+  });
+  prefs.onVoices(() => { if (settingsOpen) renderSettings(); });
   setInterval(checkLink, 100);
-  $("involve-back").addEventListener("click", () => { closeInvolve(); setNotice("", false); if (view) render(view); });
+  $("involve-back").addEventListener("click", () => {
+    closeInvolve(); setNotice("", false); if (view) render(view);
+    $("involve-open").focus({ preventScroll: true });
+  });
   $("involve-use").addEventListener("click", useLevel);
   // which fingers are down: a question that appears under one stays locked until it lifts
-  document.addEventListener("pointerdown", (e) => { pointers.add(e.pointerId); }, true);
+  document.addEventListener("pointerdown", (e) => { pointers.add(e.pointerId); lastInput = "pointer"; }, true);
   const lifted = (e) => {
     pointers.delete(e.pointerId);
     if (liftWait && pointers.size === 0) { liftWait = false; lock(lockMs); }

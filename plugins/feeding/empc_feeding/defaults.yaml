@@ -21,9 +21,9 @@ queries:
 prompts:
   shape_mcq: "What shape is this food?"
   draw_points:
-    skewer: "Draw the skewer point and angle"
-    scoop: "Draw the start and end of the scoop"
-    twirl: "Draw the twirl point and angle"
+    skewer: "Tap where the fork should go in"
+    scoop: "Tap where the spoon should start, then where it should end"
+    twirl: "Tap where the fork should go in to twirl"
 shapes: [round, square, long, irregular]
 # --- the abstract model -------------------------------------------------------------------
 confidence:

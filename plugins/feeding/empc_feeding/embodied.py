@@ -27,6 +27,7 @@ from empc_core.domain import (
 )
 
 from .acquisition import Action, Judgement, ideal_action, judge
+from .candidates import ANGLE_PROMPT, LINE_DIRECTIONS, mask_candidates
 from .domain import FeedingOptions, feeding_library, feeding_prompt
 from .execution import ROBOT, arm_planner
 from .robot import HOME
@@ -119,13 +120,24 @@ class EmbodiedFeedingDomain(Domain):
         if query.answer_kind == "points":
             ideal = ideal_action(item, step.skill, self.options.acquisition)
             pixels = crop.to_px(ideal.points).tolist()
+            spots = {"candidates": self._candidates(item)}
             if step.skill == "scoop":
-                return QueryRequest(query, step, attempt.index, prompt, image=crop.image, fields={"points": 2},
-                                    truth={"points": pixels}, **shown)
+                return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
+                                    fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
-                                fields={"points": 1, "angle": True},
+                                fields={"points": 1, "angle": True, **spots, "directions": list(LINE_DIRECTIONS),
+                                        "angle_prompt": ANGLE_PROMPT},
                                 truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
         return QueryRequest(query, step, attempt.index, prompt, image=crop.image, **shown)
+
+    def _candidates(self, item: FoodItem) -> list[list[float]]:
+        """Spots on ``item``'s crop a person can choose instead of pointing precisely (from its
+        mask, a sixth of the crop apart, two at least for a scoop; worked out once per item)."""
+        cache = self.__dict__.setdefault("_spots", {})
+        if item.name not in cache:
+            cache[item.name] = mask_candidates(self.crops[item.name].mask, self.options.render.crop_px / 6,
+                                               at_least=2 if item.skill == "scoop" else 1)
+        return [list(p) for p in cache[item.name]]
 
     def _plate_image(self, item: FoodItem) -> np.ndarray:
         """The whole plate with ``item`` ringed (drawn once per item, then kept)."""

@@ -79,9 +79,12 @@ def test_draw_query_for_a_skewer_shows_the_crop_and_knows_point_and_angle(thanks
     request = thanksgiving.query_request(thanksgiving.queries.get("draw_points"), attempt)
     crop = thanksgiving.crops["green_beans"]
     best = ideal(thanksgiving, "green_beans")
-    assert request.prompt == "Draw the skewer point and angle"
+    assert request.prompt == "Tap where the fork should go in"
     assert request.image is crop.image and request.image.shape == (160, 160, 3)
-    assert request.fields == {"points": 1, "angle": True}
+    assert {k: request.fields[k] for k in ("points", "angle")} == {"points": 1, "angle": True}
+    assert request.fields["candidates"] == [[93.3, 56.9], [80.0, 80.0], [66.7, 103.1]]  # along the bean
+    assert [d["label"] for d in request.fields["directions"]] == ["Up and down", "Slanting up to the right",
+                                                                  "Side to side", "Slanting up to the left"]
     assert np.allclose(request.truth["points"], crop.to_px(best.points))
     assert np.allclose(request.truth["points"], [[80.0, 80.0]])  # the item is at the crop's centre
     assert request.truth["angle"] == pytest.approx(crop.angle_to_image(best.angle))
@@ -90,8 +93,9 @@ def test_draw_query_for_a_skewer_shows_the_crop_and_knows_point_and_angle(thanks
 def test_draw_query_for_a_scoop_asks_for_two_points(thanksgiving):
     attempt = first_attempt(thanksgiving, "mashed_potato")
     request = thanksgiving.query_request(thanksgiving.queries.get("draw_points"), attempt)
-    assert request.prompt == "Draw the start and end of the scoop"
-    assert request.fields == {"points": 2} and len(request.truth["points"]) == 2 and "angle" not in request.truth
+    assert request.prompt == "Tap where the spoon should start, then where it should end"
+    assert request.fields["points"] == 2 and len(request.truth["points"]) == 2 and "angle" not in request.truth
+    assert len(request.fields["candidates"]) >= 2 and "directions" not in request.fields
 
 
 def test_shape_question_offers_the_shapes_and_knows_the_answer(thanksgiving):
