@@ -414,7 +414,7 @@
     show("q-just", q.just_for_you);
     const options = q.kind === "choice" ? ` The answers: ${q.options.map(plain).join(", ")}.` : q.kind === "yes_no" ? " Yes or no." : "";
     announce(`New question. ${title}. ${q.prompt}` + (q.just_for_you ? " This one is just for you." : ""));
-    prefs.speak(`${title}. ${q.prompt}.${options}`);
+    prefs.speak(`${title}. ${q.prompt}${/[.?!]$/.test(q.prompt) ? "" : "."}${options}`);
     expireNotice();
     const picture = $("q-picture");
     const img = $("q-img");
@@ -988,8 +988,10 @@
       const target = firstControl(id);
       if (target) {
         target.focus({ preventScroll: true });
+        // in view, and above the Stop bar (large text may need the page scrolled to it)
         const box = target.getBoundingClientRect();
-        if (box.bottom > window.innerHeight || box.top < 0) target.scrollIntoView({ block: "nearest" });
+        const stopTop = document.querySelector(".stopbar").getBoundingClientRect().top;
+        if (box.bottom > stopTop || box.top < 0) target.scrollIntoView({ block: "nearest" });
       }
     }
     if (changed || fresh) scan.restart();

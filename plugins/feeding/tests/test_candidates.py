@@ -46,9 +46,10 @@ def test_every_item_has_spots_on_it_apart_and_in_its_acquirable_region(plate, re
         assert in_region(domain, item, spots).sum() >= needed, f"{item.name}: the acquirable region is not among them"
 
 
-def test_a_bite_from_the_spots_in_the_region_acquires_the_item(thanksgiving):
+@pytest.mark.parametrize("plate", ["thanksgiving", "fruit_salad"])
+def test_a_bite_from_the_spots_in_the_region_acquires_the_item(plate, request):
     """What a person who chose the right spots (and the nearest named direction) gets."""
-    domain = thanksgiving
+    domain = request.getfixturevalue(plate)
     for item in domain.plate.items:
         attempt = first_attempt(domain, item)
         req = domain.query_request(domain.queries.get("draw_points"), attempt)
@@ -62,7 +63,7 @@ def test_a_bite_from_the_spots_in_the_region_acquires_the_item(thanksgiving):
         perception = attempt.observation
         action, note = domain._drawn_action(Answer("draw_points", value, "tablet"), perception)
         verdict = judge(action, item, item.skill, domain.options.acquisition, domain.options.geometry)
-        assert verdict.inside_region, item.name
+        assert verdict.inside_region and verdict.acquired, item.name  # a scoop's direction too
         if item.skill != "scoop":
             assert abs(verdict.angle_error_rad) <= math.pi / 8 + 1e-9 and note == ""  # four lines: 22.5° at most
         assert crop is perception.crop
