@@ -90,8 +90,8 @@ def shoot_tablet(out: Path) -> list[Path]:
             tablet.on_event({"event": "session_start", "g_des": 0.5, "T": 10})  # the watchdog waits for Start
             for page in pages.values():
                 page.get_by_role("heading", name="Ready when you are").wait_for()
+                page.wait_for_timeout(500)  # Start takes a press after its first second
             snap("start")
-            pages["tablet"].wait_for_timeout(1100)
             pages["tablet"].get_by_role("button", name="Start", exact=True).tap()
             tablet.on_event({"event": "motion", "t": 1, "attempt": 0, "skill": "skewer", "target": "turkey_1"})
             snap("status")
@@ -191,6 +191,48 @@ def shoot_tablet(out: Path) -> list[Path]:
     return written
 
 
+def shoot_study(out: Path) -> Path:
+    """The first calibration item of the browser test's study on a phone (its drawing question
+    shown above it as an example): ``docs/tablet/study-calibration-phone.png``."""
+    from empc_core.run_control import RunControl
+    from empc_core.study.protocol import TabletAgent, run_participant
+    from empc_core.study.schema import load_study
+    from empc_core.tablet import TabletOptions, TabletResponder
+
+    path = _ROOT / "tests" / "study" / "browser_study.yaml"
+    tablet = TabletResponder(TabletOptions(port=0, lock_ms=300))
+    tablet.start()
+    control = RunControl()
+    tablet.use_control(control)
+    with tempfile.TemporaryDirectory() as tmp:
+        thread = threading.Thread(target=lambda: _quietly(run_participant, load_study(path), path, Path(tmp), "P01",
+                                                          TabletAgent(tablet), control=control), daemon=True)
+        thread.start()
+        try:
+            with browser() as chromium:
+                page = chromium.new_context(**{**DEVICES["phone"], "device_scale_factor": 1}).new_page()
+                page.goto(tablet.local_url)
+                page.get_by_text("Example question (nothing to answer here)").wait_for()
+                page.locator("#f-demo-img").wait_for(state="visible")
+                page.wait_for_timeout(700)
+                shot = out / "study-calibration-phone.png"
+                page.screenshot(path=str(shot))
+        finally:
+            control.close()
+            tablet.close()
+            thread.join(10)
+    return shot
+
+
+def _quietly(run, *args, **kwargs):
+    from empc_core.errors import RunStopped
+
+    try:
+        run(*args, **kwargs)
+    except RunStopped:
+        pass
+
+
 def shoot_monitor(out: Path) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         session = feeding_session(Path(tmp) / "run.jsonl")
@@ -233,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", choices=("tablet", "monitor"), help="shoot only the tablet or only the monitor")
     args = parser.parse_args(argv)
     (args.out / "tablet").mkdir(parents=True, exist_ok=True)
-    written = ([] if args.only == "monitor" else shoot_tablet(args.out / "tablet")) + \
+    written = ([] if args.only == "monitor" else shoot_tablet(args.out / "tablet") + [shoot_study(args.out / "tablet")]) + \
         ([] if args.only == "tablet" else [shoot_monitor(args.out)])
     for path in written:
         print(f"wrote {path}")

@@ -8,8 +8,8 @@ Used by ``tests/viz/test_access_browser.py``.
 
 from __future__ import annotations
 
-import math
 import threading
+import time
 from pathlib import Path
 from typing import Any, Callable
 
@@ -318,3 +318,109 @@ def right_answer(domain, request) -> dict:
             if judge(action, item, skill, domain.options.acquisition, domain.options.geometry).acquired:
                 return {"spots": [i + 1 for i in chosen], "direction": None if d is None else d["label"]}
     raise AssertionError(f"no choice of spots acquires {item.name}: {spots}")
+
+
+# ---------------------------------------------------------------- whole runs by keys and by switches
+
+
+def wait_for_screen_change(page, run, number: int, timeout: float = 30.0) -> None:
+    """Until the question ``number`` is no longer open (answered, or the run moved on)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        q = run.tablet.current
+        if q is None or q.number != number:
+            return
+        page.wait_for_timeout(30)
+    raise AssertionError(f"question {number} stayed open")
+
+
+def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeout: float = 240.0) -> dict:
+    """Answer every question of ``run`` with the keyboard as a person who sees the food well,
+    pressing Start / Continue as they come, until the end screen; Escape (Stop) once on question
+    ``stop_on`` before answering it. What was done, for the test to check."""
+    domain = run.session.domain
+    done: dict = {"answers": {}, "stopped": False, "first": {}, "spans": {}}
+    seen_stops = 0
+    deadline = time.monotonic() + timeout
+    while visible_screen(page) != "done":
+        assert time.monotonic() < deadline, "the run did not end"
+        assert run.error is None, run.error
+        screen = visible_screen(page)
+        if screen == "stopped":
+            stops = len(run.events("stop"))
+            f = focused(page)
+            assert f["id"] == "continue", f"the stopped screen's focus is on {f}"
+            kb.screen(f"stopped {page.locator('#stopped-title').inner_text()}")
+            if stops != seen_stops:
+                seen_stops = stops
+            kb.press("Enter")
+            wait_for(lambda: visible_screen(page) != "stopped", what="the run to go on")
+            continue
+        q = run.tablet.current
+        if screen != "question" or q is None or q.outcome or q.number in done["answers"] or \
+                not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+            page.wait_for_timeout(30)
+            continue
+        number = q.number
+        first = focused(page)
+        done["first"][number] = first
+        kb.screen(f"question {number} {q.request.query.answer_kind} {q.request.step.skill}")
+        if stop_on == number and not done["stopped"]:
+            page.keyboard.press("Escape")  # Stop, from wherever the focus is
+            wait_for(lambda: run.session.control.stopped_by == "tablet", what="the Stop")
+            wait_for(lambda: visible_screen(page) == "stopped", what="the page to say it stopped")
+            done["stopped"] = True
+            continue
+        shown_at = time.monotonic()
+        answer = right_answer(domain, q.request)
+        if "option" in answer:
+            assert first["text"] == "Round", first  # the first answer has the focus
+            kb.choose(answer["option"].capitalize())
+        else:
+            assert first["spot"] == "0", first  # the first numbered spot has the focus
+            for n in answer["spots"]:
+                at = focused(page)["spot"]
+                kb.tab_to(lambda f, n=n: f["spot"] == str(n - 1), f"spot {n}", back=at is not None and n - 1 < int(at))
+                kb.press("Enter")
+            if answer["direction"]:
+                kb.choose(answer["direction"])
+            kb.choose("Send my drawing")
+        done["answers"][number] = answer
+        wait_for_screen_change(page, run, number)
+        done["spans"][number] = (shown_at, time.monotonic(), q.request.query.answer_kind, q.request.step.skill)
+        assert not focused(page)["body"], "the focus fell to the page body after an answer"
+    return done
+
+
+def scan_through(page, run, switch: Switch, timeout: float = 300.0) -> dict:
+    """Answer every question of ``run`` with a switch, as :func:`keyboard_through` does with keys."""
+    domain = run.session.domain
+    done: dict = {"answers": {}, "spans": {}}
+    deadline = time.monotonic() + timeout
+    while visible_screen(page) != "done":
+        assert time.monotonic() < deadline, "the run did not end"
+        assert run.error is None, run.error
+        screen = visible_screen(page)
+        if screen == "stopped":
+            switch.choose(lambda f: f["id"] == "continue", "Start / Continue")
+            wait_for(lambda: visible_screen(page) != "stopped", what="the run to go on")
+            continue
+        q = run.tablet.current
+        if screen != "question" or q is None or q.outcome or q.number in done["answers"] or \
+                not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+            page.wait_for_timeout(30)
+            continue
+        shown_at = time.monotonic()
+        answer = right_answer(domain, q.request)
+        if "option" in answer:
+            switch.choose(lambda f, o=answer["option"].capitalize(): f["text"] == o, answer["option"])
+        else:
+            for n in answer["spots"]:
+                switch.choose(lambda f, n=n: f["spot"] == str(n - 1), f"spot {n}")
+            if answer["direction"]:
+                switch.choose(lambda f, d=answer["direction"]: f["label"] == d, answer["direction"])
+            switch.choose(lambda f: f["text"] == "Send my drawing", "Send my drawing")
+        done["answers"][q.number] = answer
+        wait_for_screen_change(page, run, q.number)
+        done["spans"][q.number] = (shown_at, time.monotonic(), q.request.query.answer_kind, q.request.step.skill)
+    return done
