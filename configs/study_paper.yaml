@@ -45,7 +45,7 @@ calibration:                       # the appendix's four questions, verbatim
     kind: level
     maps_to: tau_w                 # the workload threshold tau_w = answer / 100
     prompt: What is the largest workload you can accept in this task?
-    note: 10 % roughly corresponds to asking you one "draw pick up points" question in 5 minutes, 100 % roughly corresponds to asking you "draw pick up points" questions 10 times in 5 minutes.
+    note: 10 % roughly corresponds to asking you once in 5 minutes to show on a picture where to pick up the food, 100 % roughly corresponds to asking you that 10 times in 5 minutes.
 questionnaires:
   after_condition: [paper_post_method]   # also available: nasa_tlx_raw, nasa_tlx_weighted, sus
   after_study: [paper_post_study]

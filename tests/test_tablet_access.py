@@ -45,6 +45,7 @@ def test_scan_defaults_are_the_common_switch_keys_and_the_page_gets_keyboard_eve
     assert view["move"] == [" ", "1"] and view["select"] == ["Enter", "2"]
     assert view["names"] == {"move": ["Space", "1"], "select": ["Enter", "2"]}
     assert TabletOptions(scan={"mode": "one_switch", "interval_s": 0.5}).scan.interval_s == 0.5
+    assert TabletOptions(scan={"mode": False}).scan.mode == "off"  # YAML's `mode: off`
 
 
 @pytest.mark.parametrize("given, message", [

@@ -71,6 +71,11 @@ class ScanOptions(BaseModel):
                                  description="two_switch: the keys that move the highlight (one_switch: they choose)")
     select_keys: list[str] = Field(["Enter", "2"], min_length=1, description="the keys that choose the highlighted control")
 
+    @field_validator("mode", mode="before")
+    @classmethod
+    def _off(cls, mode: object) -> object:
+        return "off" if mode is False else mode  # YAML reads `mode: off` as false
+
     @field_validator("move_keys", "select_keys", mode="before")
     @classmethod
     def _keys(cls, keys: object, info) -> object:
