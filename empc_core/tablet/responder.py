@@ -504,15 +504,16 @@ class TabletResponder:
                              "subject": last.request.subject}
             g_des = self.g_des
             reason = control.reason if control is not None and stopped_by else ""
+            start = stopped_by == StopWatchdog.source and reason == START_REASON
             return {
                 "instance": self.instance,
                 "phase": phase,
                 "status": {"kind": "stopped" if stopped_by else self._status[0],
-                           "text": "Stopped" if stopped_by else self._status[1]},
+                           "text": ("Waiting for your Start" if start else "Stopped") if stopped_by else self._status[1]},
                 "stopped_by": stopped_by,
                 "stop_reason": reason,
                 "stop_text": self._stop_text(stopped_by, reason) if stopped_by else "",
-                "start": stopped_by == StopWatchdog.source and reason == START_REASON,
+                "start": start,
                 "watchdog": self.watchdog.watching,
                 "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
                 "lock_ms": self.options.lock_ms,

@@ -464,8 +464,8 @@ def focus_rings(page) -> list[dict]:
 @pytest.mark.parametrize("contrast", ["normal", "high"])
 def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(runs, chromium, contrast):
     run = runs(feeding_config(seed=3, steps=4, high_contrast=contrast == "high", on_timeout="proceed",
-                              timeout_s=120))
-    page = tablet_page(chromium, run.url, "tablet")
+                              timeout_s=120, label_engagement_only=True))
+    page = tablet_page(chromium, run.url, "phone" if contrast == "high" else "tablet")
     run.start()
     page.get_by_role("button", name="Start", exact=True).wait_for()
     assert page.evaluate("() => document.documentElement.dataset.contrast") == contrast
@@ -478,6 +478,8 @@ def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(r
         q = wait_for(lambda: run.tablet.current, what="a question")
         page.locator("#q-title", has_text=f"Question {q.number}").wait_for()
         page.wait_for_timeout(100)
+        # a timed question: its countdown and "More time" in view above the Stop bar too
+        assert page.evaluate(CONTROLS_IN_VIEW)["problems"] == []
         rings = focus_rings(page)
         measured += rings
         kinds.add(q.request.query.answer_kind)

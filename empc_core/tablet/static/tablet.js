@@ -396,8 +396,8 @@
 
   function renderQuestion(q) {
     const fresh = q.number !== shown;
-    if (fresh) buildQuestion(q);
-    startCountdown(q);
+    if (fresh) buildQuestion(q);  // (its countdown first: the picture leaves room for it)
+    else startCountdown(q);
     return fresh;
   }
 
@@ -441,6 +441,7 @@
     else buildDrawing(controls, q);
     liftWait = pointers.size > 0;  // a finger still down from the last screen: count from its lift
     lock(q.lock_ms);
+    startCountdown(q);
     window.scrollTo(0, 0);  // a new question is read from its top (its inputs are locked meanwhile)
     layout();
   }
