@@ -238,7 +238,9 @@ def feeding_config(seed: int = 3, steps: int = 4, **tablet: Any) -> dict:
     data = read_yaml(ROOT / "configs" / "feeding.yaml")
     data.update({"policy": {"name": "periodic"}, "seed": seed,
                  "responder": {"name": "tablet", "options": {"port": 0, **tablet}},
-                 "user": {"g_des": 1.0, "tau_w": 0.9}, "task": {"steps": steps, "max_retries": 1}})
+                 "user": {"g_des": 1.0, "tau_w": 0.9}, "task": {"steps": steps, "max_retries": 1},
+                 # a participant's run moves the simulated arm in real time: 20 times faster here
+                 "driver": {"name": "simulated", "options": {"speed": 20}}})
     return data
 
 
