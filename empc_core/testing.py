@@ -41,9 +41,10 @@ class EventRecorder:
 class StopDuringMotion:
     """An observer that presses Stop during motions, from a thread of its own, as the tablet does
     (``control.stop(source)``): ``after_s`` [s] after each of the first ``presses`` motions
-    starts (a ``motion`` event, the motions done again after a Stop included), and Continue
-    ``hold_s`` [s] after the stopped motion is logged (``motion_stopped``), or after the Stop is
-    logged before the next decision when the motion had ended first.
+    starts moving (the session's driver streams a joint state after the ``motion`` event; the
+    motions done again after a Stop included), and Continue ``hold_s`` [s] after the stopped
+    motion is logged (``motion_stopped``), or after the Stop is logged before the next decision
+    when the motion had ended first.
 
     Attributes:
         pressed_at: the wall-clock time of every Stop press (seconds since the epoch).
@@ -54,14 +55,25 @@ class StopDuringMotion:
                  source: str = "tablet"):
         self.control = session.control
         self.after_s, self.presses, self.hold_s, self.source = after_s, presses, hold_s, source
+        self.session = session
         self.pressed_at: list[float] = []
         self.stopped: list[dict[str, Any]] = []
         self._left = presses
+        self._moving = threading.Event()
+        self._heard: Any = None
+
+    def _on_state(self, names: Any, positions: Any) -> None:
+        self._moving.set()
 
     def on_event(self, event: dict[str, Any]) -> None:
         kind = event.get("event")
         if kind == "motion" and self._left > 0:
             self._left -= 1
+            driver = self.session.driver
+            if self._heard is not driver:  # (the session's driver, as it is when the motions come)
+                self._heard = driver
+                driver.add_state_listener(self._on_state)
+            self._moving.clear()
             threading.Thread(target=self._press, daemon=True).start()
         elif kind == "motion_stopped":
             self.stopped.append(event)
@@ -70,6 +82,7 @@ class StopDuringMotion:
             threading.Thread(target=self._continue, daemon=True).start()  # the motion ended before the press
 
     def _press(self) -> None:
+        self._moving.wait(10.0)  # (a driver that streams no joint state: pressed 10 s in)
         time.sleep(self.after_s)
         self.pressed_at.append(time.time())
         self.control.stop(self.source)

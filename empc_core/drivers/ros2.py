@@ -115,6 +115,7 @@ class _Goal:
         self.done = threading.Event()
         self.result: tuple[str, Any] | None = None
         self.stop_requested = False
+        self.unsent = False  # Stop came before it went out: there is nothing to cancel
         self.lost = False
         self.sent_at = time.monotonic()
 
@@ -333,7 +334,8 @@ class Ros2Driver(Driver):
             with self._lock:
                 wanted = self._goal is goal and not goal.stop_requested and not goal.lost
             if wanted and control is not None and control.stopped:  # Stop came as it was going out
-                goal.stop_requested = True
+                goal.stop_requested = goal.unsent = True
+                goal.done.set()
                 goal.event.set()
                 wanted = False
             if wanted:  # a goal queued across a drop is never sent after it
