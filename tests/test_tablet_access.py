@@ -192,6 +192,23 @@ def test_more_time_while_stopped_adds_to_the_time_left_and_a_lapse_names_the_who
                                      {"tablet_question": 1, "more_time": 1})
 
 
+def test_a_question_asked_while_stopped_lapses_its_whole_time_after_continue(tablet):
+    from empc_core.run_control import RunControl
+
+    t = tablet(on_timeout="proceed", timeout_s=0.3)
+    control = RunControl()
+    t.use_control(control)
+    control.stop("tablet")
+    thread, box = ask_in_thread(t, engagement_only())
+    time.sleep(0.6)  # twice the limit, stopped: it must still be open
+    assert t.current.outcome == "" and t.current.left_s == pytest.approx(0.3)
+    control.resume("tablet")
+    started = time.monotonic()
+    thread.join(5)
+    assert box["answer"] == NoAnswer("timeout: no answer within 0.3 s (on_timeout: proceed)", {"tablet_question": 1})
+    assert time.monotonic() - started >= 0.25
+
+
 def test_a_question_without_a_limit_takes_no_more_time(tablet):
     t = tablet(on_timeout="wait")  # the switch that turns every limit off (the default)
     thread, box = ask_in_thread(t, engagement_only())

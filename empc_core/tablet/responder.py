@@ -284,7 +284,7 @@ class TabletResponder:
             self.current = self.last = question
             self._status = ("waiting", self._words.say("waiting", request.step.target))
         self._changed()
-        timed = question.deadline is not None
+        timed = question.timed  # also when paused already (asked while stopped, or stopped at once)
         # a timed question looks at its clock at least every 0.25 s: Stop pauses it, Continue
         # gives it a new deadline (the time that was left), from another thread
         while not question.closed.wait(None if not timed else 0.25 if question.deadline is None else

@@ -422,7 +422,7 @@
     picture.classList.toggle("drawable", q.kind === "points");
     show("q-pad", q.kind === "points");
     if (q.image) {
-      img.alt = q.kind === "points" ? `Picture for: ${q.prompt}` : `Picture for: ${q.prompt}`;
+      img.alt = `Picture for: ${q.prompt}`;
       img.src = q.image;
       img.width = q.size[0];
       img.height = q.size[1];
