@@ -13,7 +13,7 @@ from .control.baselines import (
     WorkloadAwareOptions,
 )
 from .control.empc import EMPC, EMPCOptions
-from .estimators import open_loop_estimator, oracle_estimator, particle_estimator
+from .estimators import open_loop_estimator, oracle_estimator, particle_estimator, true_state_estimator
 from .executors.dask_cluster import DaskExecutor
 from .executors.process import ProcessExecutor
 from .executors.serial import SerialExecutor
@@ -90,4 +90,5 @@ def empc_register_executors(register):
 def empc_register_estimators(register):
     register("open_loop", open_loop_estimator)
     register("particle", particle_estimator)
-    register("oracle", oracle_estimator)
+    register("true_state", true_state_estimator)
+    register("oracle", oracle_estimator)  # deprecated: true_state's former name

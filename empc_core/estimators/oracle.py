@@ -1,54 +1,5 @@
-"""The ``oracle`` estimator: the simulated user's true engagement (simulation only).
+"""Deprecated: the ``oracle`` estimator is :mod:`empc_core.estimators.true_state` (``true_state``)."""
 
-It reads :class:`~empc_core.models.true_user.TrueEngagement`, which only a simulated responder
-has; with a real person (the tablet, the terminal) there is none, and the run is refused.
-"""
-
-from __future__ import annotations
-
-import math
-
-from ..errors import ConfigError
-from .base import Estimate, EstimatorContext, PlanningModel
+from .true_state import OracleEstimator, oracle_estimator
 
 __all__ = ["OracleEstimator", "oracle_estimator"]
-
-
-class OracleEstimator:
-    """Reports the true ``g_t`` and plans with the true ``λ_g`` and ``K(q)``; the session
-    updates the truth itself, so :meth:`observe_answer` does nothing."""
-
-    def __init__(self, context: EstimatorContext):
-        if context.truth is None:
-            raise ConfigError("estimator 'oracle' needs the simulated user's true engagement; this run's "
-                              "responder has none (a real person's is unknown): use open_loop or particle")
-        self.truth = context.truth
-
-    @property
-    def state(self):
-        return self.truth.state
-
-    def observe_answer(self, signal) -> None:
-        """The truth has already moved (the session updates it)."""
-
-    def value(self, t: int) -> float:
-        return self.truth.value(t)
-
-    def estimate(self, t: int) -> Estimate:
-        g = self.truth.value(t)
-        return Estimate(g, 0.0, g, g)
-
-    def planning(self) -> PlanningModel:
-        p = self.truth.params
-        return PlanningModel(self.truth.state, math.exp(-p.lambda_g * p.seconds_per_step), dict(self.truth.impacts))
-
-    def profile(self) -> dict:
-        return {"estimator": "oracle"}
-
-
-def oracle_estimator(options, context: EstimatorContext) -> OracleEstimator:
-    """Registry factory of ``oracle`` (no options)."""
-    return OracleEstimator(context)
-
-
-oracle_estimator.needs_true_state = True  # build_session refuses it with a responder without one
