@@ -125,6 +125,103 @@ def test_a_profile_carries_lambda_and_impacts_and_is_checked(tmp_path):
         ParticleEstimator(ParticleOptions(particles=100), EstimatorContext(PARAMS, other, profile=profile))
 
 
+def test_a_share_of_the_particles_is_the_calibration():
+    pf = _filter(particles=1000, calibration_prior=0.3)
+    cal = pf.calibrated
+    assert cal.sum() == 300 and pf.calibration_share == pytest.approx(0.3)
+    assert np.all(np.exp(pf.log_lambda[cal]) == pytest.approx(PARAMS.lambda_g, rel=1e-12))
+    assert np.all(pf.impacts[cal] == np.array([1.0, 0.5]))
+    # the alternative's particles are all off the calibration: its density is 0 there
+    z_lambda = np.abs(pf.log_lambda[~cal] - math.log(PARAMS.lambda_g)) / 0.5
+    z_easy = np.abs(pf.impacts[~cal, 1] - 0.5) / 0.3
+    assert np.min(np.hypot(z_lambda, z_easy)) > 0.0
+    assert _filter(particles=100, calibration_prior=0.0).calibrated.sum() == 0
+
+
+def test_the_nonlocal_alternative_by_its_radius():
+    # z = r·u with r ~ chi_{d+2}: E|z|² = d + 2; near the calibration almost no mass, where a
+    # normal alternative (r ~ chi_d) keeps P(|z| < 0.5) = P(chi²_3 < 0.25) ≈ 0.031
+    pf = _filter(particles=10)
+    z = pf._deviations(20000, 3)
+    r2 = (z**2).sum(axis=1)
+    assert r2.mean() == pytest.approx(5.0, abs=0.1)
+    assert np.mean(r2 < 0.25) < 0.005
+    normal = _filter(particles=10, alternative="normal")._deviations(20000, 3)
+    assert np.mean((normal**2).sum(axis=1) < 0.25) == pytest.approx(0.031, abs=0.005)
+
+
+def test_the_calibrations_particles_keep_it_through_resampling():
+    pf = _filter(particles=400)
+    before = pf.log_lambda.copy(), pf.impacts.copy()
+    ol = OpenLoopEngagement(PARAMS)
+    resampled = []
+    original = pf._resample
+    pf._resample = lambda w: (resampled.append(1), original(w))
+    for t in range(1, 13):  # the calibration's own engagement reported: the wrong parameters lose weight
+        pf.observe_answer(AnswerSignal(t, EASY, True, None, None, 4, False))
+        ol.observe(t, EASY.impact)
+        pf.observe_report(t, ol.value(t))
+    assert resampled
+    cal = pf.calibrated
+    assert cal.any() and (~cal).any()
+    assert np.all(np.exp(pf.log_lambda[cal]) == pytest.approx(PARAMS.lambda_g, rel=1e-12))
+    assert np.all(pf.impacts[cal] == np.array([1.0, 0.5]))
+    assert not np.isin(pf.impacts[~cal, 1], before[1][:, 1]).all()  # the alternative's were jittered
+
+
+def test_the_plan_is_the_calibration_while_it_holds_more_than_half_the_weight():
+    pf = _filter(particles=200)
+    cal = pf.calibrated
+    for share in (0.6, 0.51):
+        pf.log_w = np.log(np.where(cal, share / cal.sum(), (1 - share) / (~cal).sum()))
+        plan = pf.planning()
+        assert plan.step_decay == pytest.approx(PARAMS.step_decay, rel=1e-12)
+        assert plan.impacts == {"draw": 1.0, "mcq": 0.5}
+        mean = ParticleEstimator(ParticleOptions(particles=200, plan_with="mean"), EstimatorContext(PARAMS, QUERIES, seed=3))
+        mean.log_w = pf.log_w
+        assert mean.planning().impacts["mcq"] != 0.5  # the mean moves with the alternative's weight
+    # with less than half, the median leaves the calibration once the alternative's weight lies
+    # more than half on one side of it (here: every alternative with a slower decay than calibrated)
+    slower = ~cal & (pf.log_lambda < math.log(PARAMS.lambda_g))
+    pf.log_w = np.log(np.where(cal, 0.4 / cal.sum(), np.where(slower, 0.6 / slower.sum(), 1e-300)))
+    plan = pf.planning()
+    assert plan.step_decay > PARAMS.step_decay
+
+
+def test_the_evidence_favours_a_right_calibration_and_leaves_a_wrong_one():
+    def share(factor: float) -> float:
+        cfg = parse_run_config(_config(
+            task={"steps": 30}, estimator={"name": "particle", "options": {"particles": 400}},
+            domain={"name": "feeding", "options": {"p_success": 0.8}},
+            responder={"name": "simulated_user", "options": {
+                "signals": {"report_every": 5},
+                "true_user": {"lambda_g_factor": factor, "impact_factor": factor, "g0_range": [0.0, 0.4]}}}))
+        session = build_session(cfg)
+        shares = []
+        for seed in range(4):
+            p = session.run(seed=seed).profile
+            w = np.array(p["weights"])
+            shares.append(float(w[np.array(p["calibrated"])].sum()))
+        return float(np.mean(shares))
+
+    assert share(1.0) > 0.6  # from the prior's 0.5
+    assert share(0.5) < 0.1
+
+
+def test_a_profile_without_the_calibration_flags_loads_as_the_alternatives():
+    pf = _filter(particles=50)
+    profile = pf.profile()
+    assert profile["calibrated"] == pf.calibrated.tolist()
+    again = ParticleEstimator(ParticleOptions(particles=50), EstimatorContext(PARAMS, QUERIES, profile=profile, seed=2))
+    assert again.calibrated.tolist() == profile["calibrated"]
+    older = {k: v for k, v in profile.items() if k != "calibrated"}
+    assert not ParticleEstimator(ParticleOptions(particles=50),
+                                 EstimatorContext(PARAMS, QUERIES, profile=older)).calibrated.any()
+    with pytest.raises(ConfigError, match="calibrated"):
+        ParticleEstimator(ParticleOptions(particles=50),
+                          EstimatorContext(PARAMS, QUERIES, profile={**profile, "calibrated": [True]}))
+
+
 def test_open_loop_estimator_is_the_paper_model():
     est = OpenLoopEstimator(PARAMS)
     est.observe(2, 1.0)
@@ -138,24 +235,38 @@ def _config(**sections) -> dict:
     return cfg
 
 
-def test_the_oracle_is_refused_with_a_real_person():
-    cfg = parse_run_config(_config(estimator={"name": "oracle"}, responder={"name": "tablet"}), "run.yaml")
-    with pytest.raises(ConfigError) as err:
-        build_session(cfg, "run.yaml")
-    msg = str(err.value)
-    assert "run.yaml: estimator.name: 'oracle'" in msg and "'tablet'" in msg and "open_loop, particle" in msg
+def test_the_true_state_is_refused_with_a_real_person():
+    for name in ("true_state", "oracle"):
+        cfg = parse_run_config(_config(estimator={"name": name}, responder={"name": "tablet"}), "run.yaml")
+        with pytest.raises(ConfigError) as err:
+            build_session(cfg, "run.yaml")
+        msg = str(err.value)
+        assert f"run.yaml: estimator.name: '{name}'" in msg and "'tablet'" in msg and msg.endswith("open_loop, particle")
+
+
+def test_oracle_is_the_deprecated_name_of_true_state():
+    base = _config(domain={"name": "feeding", "options": {"p_success": 0.7}},
+                   responder={"name": "simulated_user", "options": {"true_user": {"lambda_g_factor": 2.0}}})
+    new = build_session(parse_run_config({**base, "estimator": {"name": "true_state"}})).run(seed=3)
+    with pytest.warns(FutureWarning, match="'oracle' is deprecated: it is 'true_state'"):
+        old = build_session(parse_run_config({**base, "estimator": {"name": "oracle"}})).run(seed=3)
+    assert [s.__dict__ for s in old.steps] == [s.__dict__ for s in new.steps]
+    assert new.profile == {"estimator": "true_state"}
+    from empc_core.estimators import OracleEstimator, TrueStateEstimator
+
+    assert OracleEstimator is TrueStateEstimator
 
 
 def test_estimator_errors_name_the_file_key_value_and_what_is_allowed():
     cfg = parse_run_config(_config(estimator={"name": "kalman"}), "run.yaml")
     with pytest.raises(ConfigError, match=r"run.yaml: estimator.name: unknown estimator 'kalman'; registered estimators: "
-                                          r"open_loop, oracle, particle"):
+                                          r"open_loop, oracle, particle, true_state"):
         build_session(cfg, "run.yaml")
     cfg = parse_run_config(_config(estimator={"name": "particle", "options": {"particles": 3}}), "run.yaml")
     with pytest.raises(ConfigError, match=r"run.yaml: estimator.options.particles: .*10.*\(got 3\)"):
         build_session(cfg, "run.yaml")
-    with pytest.raises(ConfigError, match=r"run.yaml: estimator.options: estimator 'oracle' takes no options"):
-        build_session(parse_run_config(_config(estimator={"name": "oracle", "options": {"x": 1}}), "run.yaml"),
+    with pytest.raises(ConfigError, match=r"run.yaml: estimator.options: estimator 'true_state' takes no options"):
+        build_session(parse_run_config(_config(estimator={"name": "true_state", "options": {"x": 1}}), "run.yaml"),
                       "run.yaml")
 
 

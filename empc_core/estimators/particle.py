@@ -1,11 +1,22 @@
 """The ``particle`` estimator: a particle filter over ``g_t``, ``λ_g`` and ``K(q)`` per query type.
 
 Each particle ``i`` holds ``g_{t_k}^i`` (the engagement at the last answered query, at the
-shared step ``t_k``), ``λ_g^i`` [1/s] and ``K^i(q)`` for every query type ``q``.
+shared step ``t_k``), ``λ_g^i`` [1/s], ``K^i(q)`` for every query type ``q`` and whether it is
+one of the calibration's (``calibrated^i``).
 
-* **Prior** (the calibration): ``g_0^i ~ N(g_0, σ_g0²)``, ``ln λ_g^i ~ N(ln λ_g, σ_λ²)``,
-  ``K^i(q) ~ N(K(q), σ_K²)``, clipped to [0, 1]; or, with a saved profile, the profile's
-  ``λ_g`` and ``K`` particles and weights (``g_0`` from the prior: a new session).
+* **Prior** (the calibration and its alternative): ``g_0^i ~ N(g_0, σ_g0²)`` clipped to [0, 1]
+  for every particle. A share ``π_0`` (``calibration_prior``) of the particles is the hypothesis
+  *H0, the calibration holds for this person*: their ``λ_g`` and ``K(q)`` are the calibrated
+  ones, never jittered. The others are *H1, it does not*: ``ln λ_g^i = ln λ_g + σ_λ·z_0^i``,
+  ``K^i(q_j) = clip(K(q_j) + σ_K·z_j^i, 0, 1)`` with ``z^i`` (dimension ``d = 1 + Q``) drawn
+  from the alternative's prior: ``nonlocal`` (the default), ``z = r·u`` with ``u`` uniform on
+  the unit sphere and ``r ~ χ_{d+2}``, i.e. the moment prior of density ``∝ |z|²·N(z; 0, I)``,
+  which vanishes at the calibration (Johnson & Rossell 2010: with an alternative that also
+  holds the calibration's neighbourhood the evidence for a right calibration grows only
+  slowly); or ``normal``, ``z ~ N(0, I)``. The posterior share of H0 is the weight of the
+  calibrated particles (:attr:`ParticleEstimator.calibration_share`). With a saved profile,
+  the profile's ``λ_g``, ``K`` and ``calibrated`` particles and weights (``g_0`` from the
+  prior: a new session).
 * **Process model** (eq. 1 with noise): an answered query ``q`` at step ``t`` sets
   ``g_t^i = a^i·g_{t_k}^i + (1 − a^i)·K^i(q) + ε``, ``a^i = exp(−λ_g^i·δ_t)``,
   ``ε ~ N(0, σ_p²)``, clipped to [0, 1]; ``t_k ← t``. Between queries ``g_t^i = a^i·g_{t_k}^i``.
@@ -13,15 +24,26 @@ shared step ``t_k``), ``λ_g^i`` [1/s] and ``K^i(q)`` for every query type ``q``
   of the response time, the correctness and the lapse of every query at the engagement it met
   (before its impulse), and of every self-report at ``g_t``.
 * **Resampling**: systematic, when the effective sample size falls below ``ess_fraction·N``;
-  then ``ln λ_g`` and ``K`` are jittered (σ_λ', σ_K') so that the parameters do not collapse.
+  then ``ln λ_g`` and ``K`` of the H1 particles are jittered (σ_λ', σ_K') so that the
+  parameters do not collapse (an H0 particle stays the calibration's).
 
-The estimate is the weighted mean of ``g_t^i``, its sd and the 5–95 % weighted quantiles;
-E-MPC plans with the weighted means of ``g_{t_k}``, ``exp(−λ_g·seconds_per_step)`` and ``K``.
+The estimate is the weighted mean of ``g_t^i``, its sd and the 5–95 % weighted quantiles.
+E-MPC plans with one point of the posterior: by default the weighted *median* of each of
+``g_{t_k}``, ``exp(−λ_g·seconds_per_step)`` and ``K(q)`` (``plan_with: median``); or their
+weighted means (``mean``). The median is the point estimate under absolute error; with the
+two hypotheses it stays exactly at the calibration at least while H0 holds more than half the
+weight (and longer while the alternative's weight lies on both sides of it) and follows the
+alternative once the data put more than half the weight on one side, where the mean would move
+the plan off a right calibration as soon as the alternative holds any weight (at ``f = 1`` in
+``empc robustness`` it does, by 1 %: ``docs/model.md``). Weighted sums are numpy's pairwise sums,
+not BLAS dot products, so that no number depends on the machine's BLAS threads.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import ConfigError
@@ -33,6 +55,20 @@ from .base import AnswerSignal, Estimate, EstimatorContext, PlanningModel
 __all__ = ["ParticleOptions", "ParticleEstimator", "particle_estimator"]
 
 
+def _wsum(w: np.ndarray, x: np.ndarray) -> float:
+    """``Σ_i w_i·x_i`` by numpy's pairwise summation, not a BLAS dot product: the same number
+    whatever BLAS library or thread count the machine has (a dot product's sum may be split
+    differently), so that a run's decisions do not depend on the machine."""
+    return float(np.sum(w * x))
+
+
+def _weighted_quantiles(x: np.ndarray, w: np.ndarray, qs: tuple[float, ...]) -> list[float]:
+    """The smallest ``x_i`` whose cumulative weight (in the order of ``x``) reaches each ``q``."""
+    order = np.argsort(x, kind="stable")
+    cdf = np.cumsum(w[order])
+    return [float(x[order][min(x.size - 1, int(np.searchsorted(cdf, q)))]) for q in qs]
+
+
 class ParticleOptions(BaseModel):
     """Options of the particle filter (the same for every user and cell)."""
 
@@ -40,12 +76,23 @@ class ParticleOptions(BaseModel):
 
     particles: int = Field(1000, ge=10, le=1_000_000, description="N, the number of particles")
     g0_sd: float = Field(0.15, ge=0, description="σ_g0, prior sd of g_0 around the run's engagement.g0")
-    lambda_log_sd: float = Field(0.5, ge=0, description="σ_λ, prior sd of ln λ_g around the calibrated λ_g")
-    impact_sd: float = Field(0.3, ge=0, description="σ_K, prior sd of K(q) around the calibrated K(q)")
+    lambda_log_sd: float = Field(0.5, ge=0, description="σ_λ, the scale of H1's prior of ln λ_g around the calibrated λ_g")
+    impact_sd: float = Field(0.3, ge=0, description="σ_K, the scale of H1's prior of K(q) around the calibrated K(q)")
     process_sd: float = Field(0.03, ge=0, description="σ_p, process noise of g at a query's impulse")
     jitter_lambda_log_sd: float = Field(0.03, ge=0, description="σ_λ', jitter of ln λ_g after resampling")
     jitter_impact_sd: float = Field(0.02, ge=0, description="σ_K', jitter of K(q) after resampling")
     ess_fraction: float = Field(0.5, gt=0, le=1, description="resample when ESS < ess_fraction·N")
+    calibration_prior: float = Field(
+        0.5, ge=0, le=1, description="π_0, the prior probability that the calibration holds for this person (H0): "
+                                     "that share of the particles keeps the calibrated λ_g and K(q); 0: every "
+                                     "particle draws them from the alternative")
+    plan_with: Literal["median", "mean"] = Field(
+        "median", description="the point of the posterior E-MPC plans with: each quantity's weighted median "
+                              "(at the calibration at least while H0 is the more probable) or mean")
+    alternative: Literal["nonlocal", "normal"] = Field(
+        "nonlocal", description="the prior of the other particles' deviation z from the calibration, in units of "
+                                "(σ_λ, σ_K): nonlocal, density ∝ |z|²·N(z; 0, I) (zero at the calibration); "
+                                "normal, N(0, I)")
     observation: ObservationOptions = Field(default_factory=ObservationOptions,
                                             description="the observation model the signals are weighed by")
     seed: int = Field(0, description="seed of the filter's own randomness (mixed with the run's)")
@@ -67,13 +114,25 @@ class ParticleEstimator:
         if profile is not None and profile.get("estimator") == "particle":
             self._load(profile, n)
         else:
-            self.log_lambda = np.log(p.lambda_g) + o.lambda_log_sd * self.rng.standard_normal(n)
             k_cal = np.array([q.impact for q in context.queries], dtype=float)
-            self.impacts = np.clip(k_cal[None, :] + o.impact_sd * self.rng.standard_normal((n, len(k_cal))), 0.0, 1.0)
+            z = self._deviations(n, 1 + k_cal.size)
+            self.calibrated = np.arange(n) < int(round(o.calibration_prior * n))
+            z[self.calibrated] = 0.0
+            self.log_lambda = np.log(p.lambda_g) + o.lambda_log_sd * z[:, 0]
+            self.impacts = np.clip(k_cal[None, :] + o.impact_sd * z[:, 1:], 0.0, 1.0)
             self.log_w = np.full(n, -np.log(n))
         self._column = {name: j for j, name in enumerate(self.names)}
         # λ_g stays within a factor e^5 ≈ 150 of the calibration: the jitter's random walk cannot run away
         self._log_lambda_range = (float(np.log(p.lambda_g)) - 5.0, float(np.log(p.lambda_g)) + 5.0)
+
+    def _deviations(self, n: int, d: int) -> np.ndarray:
+        """``z^i`` of the alternative's prior, shape (N, d): column 0 for ``ln λ_g``, then one per
+        query type (module docstring)."""
+        if self.options.alternative == "normal":
+            return np.column_stack([self.rng.standard_normal(n), self.rng.standard_normal((n, d - 1))])
+        u = self.rng.standard_normal((n, d))
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+        return u * np.sqrt(self.rng.chisquare(d + 2, n))[:, None]
 
     # -- the state -----------------------------------------------------------------------
     @property
@@ -91,30 +150,40 @@ class ParticleEstimator:
         return self.g_tk * self._decay(t - self.t_k)
 
     @property
+    def calibration_share(self) -> float:
+        """The posterior probability of H0 (the calibration holds): the calibrated particles' weight."""
+        return float(self.weights[self.calibrated].sum())
+
+    @property
     def state(self) -> EngagementState:
         """The weighted mean ``g_{t_k}`` at ``t_k``."""
-        return EngagementState(float(self.weights @ self.g_tk), self.t_k)
+        return EngagementState(_wsum(self.weights, self.g_tk), self.t_k)
 
     def value(self, t: int) -> float:
         """The posterior mean of ``g_t``."""
-        return float(self.weights @ self.particles_at(t))
+        return _wsum(self.weights, self.particles_at(t))
 
     def estimate(self, t: int) -> Estimate:
         w = self.weights
         g = self.particles_at(t)
-        mean = float(w @ g)
-        sd = float(np.sqrt(max(0.0, w @ (g - mean) ** 2)))
-        order = np.argsort(g)
-        cdf = np.cumsum(w[order])
-        lo = float(g[order][min(len(g) - 1, np.searchsorted(cdf, 0.05))])
-        hi = float(g[order][min(len(g) - 1, np.searchsorted(cdf, 0.95))])
+        mean = _wsum(w, g)
+        sd = float(np.sqrt(max(0.0, _wsum(w, (g - mean) ** 2))))
+        lo, hi = _weighted_quantiles(g, w, (0.05, 0.95))
         return Estimate(mean, sd, lo, hi)
 
     def planning(self) -> PlanningModel:
+        """The model E-MPC plans with: each quantity's weighted median (``plan_with: median``,
+        the default) or weighted mean over the particles."""
         w = self.weights
-        decay = float(w @ self._decay(1))
-        impacts = {name: float(np.clip(w @ self.impacts[:, j], 0.0, 1.0)) for j, name in enumerate(self.names)}
-        return PlanningModel(EngagementState(float(np.clip(w @ self.g_tk, 0.0, 1.0)), self.t_k), decay, impacts)
+        if self.options.plan_with == "mean":
+            point = _wsum
+        else:
+            def point(weights, x):
+                return _weighted_quantiles(x, weights, (0.5,))[0]
+        # exp(−λ·δ) is monotone in λ, so the median decay is the median λ's
+        decay = point(w, self._decay(1))
+        impacts = {name: float(np.clip(point(w, self.impacts[:, j]), 0.0, 1.0)) for j, name in enumerate(self.names)}
+        return PlanningModel(EngagementState(float(np.clip(point(w, self.g_tk), 0.0, 1.0)), self.t_k), decay, impacts)
 
     # -- updates ---------------------------------------------------------------------------
     def observe(self, t: int, impact: float | None) -> float:
@@ -162,7 +231,7 @@ class ParticleEstimator:
         log_w -= np.log(np.exp(log_w).sum())
         self.log_w = log_w
         w = np.exp(log_w)
-        if 1.0 / float(w @ w) < self.options.ess_fraction * w.size:
+        if 1.0 / _wsum(w, w) < self.options.ess_fraction * w.size:
             self._resample(w)
 
     def _resample(self, w: np.ndarray) -> None:
@@ -171,19 +240,22 @@ class ParticleEstimator:
         idx = np.minimum(np.searchsorted(np.cumsum(w), positions), n - 1)
         o = self.options
         self.g_tk = self.g_tk[idx]
-        self.log_lambda = np.clip(self.log_lambda[idx] + o.jitter_lambda_log_sd * self.rng.standard_normal(n),
-                                  self._log_lambda_range[0], self._log_lambda_range[1])
-        self.impacts = np.clip(self.impacts[idx] + o.jitter_impact_sd * self.rng.standard_normal(self.impacts.shape),
-                               0.0, 1.0)
+        self.calibrated = self.calibrated[idx]
+        free = ~self.calibrated
+        self.log_lambda = np.where(free, np.clip(
+            self.log_lambda[idx] + o.jitter_lambda_log_sd * self.rng.standard_normal(n),
+            self._log_lambda_range[0], self._log_lambda_range[1]), self.log_lambda[idx])
+        jittered = np.clip(self.impacts[idx] + o.jitter_impact_sd * self.rng.standard_normal(self.impacts.shape), 0.0, 1.0)
+        self.impacts = np.where(free[:, None], jittered, self.impacts[idx])
         self.log_w = np.full(n, -np.log(n))
 
     # -- per-user profile ------------------------------------------------------------------
     def profile(self) -> dict:
-        """What a next session of the same user starts from: the ``λ_g`` and ``K`` particles and
-        their weights (JSON-serialisable)."""
+        """What a next session of the same user starts from: the ``λ_g`` and ``K`` particles, which
+        of them are the calibration's, and their weights (JSON-serialisable)."""
         return {"estimator": "particle", "queries": self.names,
                 "lambda_g": np.exp(self.log_lambda).tolist(), "impacts": self.impacts.tolist(),
-                "weights": self.weights.tolist()}
+                "calibrated": self.calibrated.tolist(), "weights": self.weights.tolist()}
 
     def _load(self, profile: dict, n: int) -> None:
         names = profile.get("queries")
@@ -191,17 +263,20 @@ class ParticleEstimator:
             lam = np.asarray(profile["lambda_g"], dtype=float)
             k = np.asarray(profile["impacts"], dtype=float)
             w = np.asarray(profile["weights"], dtype=float)
+            # (a profile written before the calibration hypothesis: every particle is H1's)
+            cal = np.asarray(profile.get("calibrated", [False] * len(profile["weights"])), dtype=bool)
         except (KeyError, TypeError, ValueError) as exc:
             raise ConfigError(f"user profile: not a particle profile ({exc})") from None
         if names != self.names:
             raise ConfigError(f"user profile: its queries {names} are not this domain's {self.names}")
-        if lam.ndim != 1 or k.shape != (lam.size, len(self.names)) or w.shape != lam.shape or np.any(lam <= 0) \
-                or np.any(w < 0) or not w.sum() > 0:
-            raise ConfigError("user profile: lambda_g, impacts and weights do not fit together")
+        if lam.ndim != 1 or k.shape != (lam.size, len(self.names)) or w.shape != lam.shape or cal.shape != lam.shape \
+                or np.any(lam <= 0) or np.any(w < 0) or not w.sum() > 0:
+            raise ConfigError("user profile: lambda_g, impacts, calibrated and weights do not fit together")
         w = w / w.sum()
         if lam.size != n:  # another particle count: draw n from the saved ones
             idx = self.rng.choice(lam.size, size=n, p=w)
-            lam, k, w = lam[idx], k[idx], np.full(n, 1.0 / n)
+            lam, k, w, cal = lam[idx], k[idx], np.full(n, 1.0 / n), cal[idx]
+        self.calibrated = cal
         self.log_lambda = np.log(lam)
         self.impacts = np.clip(k, 0.0, 1.0)
         self.log_w = np.log(np.maximum(w, 1e-300))
