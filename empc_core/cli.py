@@ -268,10 +268,9 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     out = Path(args.out)
     checks = run_robustness(out, rollouts=args.rollouts, config=args.config,
                             settings=ExecutionSettings(args.executor, args.workers, args.scheduler),
-                            progress=not args.no_progress)
+                            progress=not args.no_progress, seeds=args.seed)
     print(f"wrote {out}/: robustness CSVs, robustness.png, report.md, MANIFEST.json")
-    met = [c["met"] for c in checks.get("cells", []) if "met" in c] + (
-        [checks["coverage"]["met"]] if "coverage" in checks else [])
+    met = [t["met"] for t in checks.get("targets", [])]
     print(f"the robustness targets: {sum(met)} of {len(met)} met (report.md says which and by how much)")
     return 0
 
@@ -346,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per cell (default: the config's, 30)")
     p.add_argument("--config", type=Path, default=None,
                    help="robustness config (default: the packaged empc_core/defaults/robustness.yaml)")
+    p.add_argument("--seed", type=_NATURAL, nargs="+", default=None, metavar="S",
+                   help="first seed of each seed set: the grid runs on the rollouts S .. S + N - 1 of each "
+                        "(default: the config's seeds, 100 200 300)")
     p.add_argument("--executor", default="process",
                    help="where the rollouts run: serial, process (the default), dask, or a plugin's")
     p.add_argument("--workers", type=_POSITIVE, default=1, help="processes, or the local Dask cluster's workers")

@@ -20,8 +20,9 @@ TINY = {
              "estimator": {"name": "kalman"}},  # replaced in every cell by the cell's estimator
     "estimator_options": {"particle": {"particles": 50}},
     "factors": [0.5, 1.0, 2.0], "g_des": [0.5], "rollouts": 2, "sessions": 2,
-    "estimators": ["open_loop", "particle", "oracle"], "baselines": {"Periodic": "periodic"}, "interval": 0.9,
-    "targets": {"oracle_share": 0.9, "alpha": 0.05, "no_harm": 0.02, "coverage": [0.85, 0.95]},
+    "estimators": ["open_loop", "particle", "true_state"], "baselines": {"Periodic": "periodic"}, "interval": 0.9,
+    "targets": {"true_state_share": 0.9, "alpha": 0.05, "no_harm": 0.01, "coverage": [0.85, 0.95]},
+    "seeds": [0, 50],
 }
 
 
@@ -41,21 +42,40 @@ def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, c
     out = tmp_path / "serial"
     assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress"]) == 0
     manifest = json.loads((out / "MANIFEST.json").read_text())
-    assert sorted(manifest["files"]) == sorted(["robustness.csv", "robustness_rollouts.csv", "robustness_error.csv",
+    assert sorted(manifest["files"]) == sorted(["robustness.csv", "robustness_differences.csv",
+                                                "robustness_rollouts.csv", "robustness_error.csv",
                                                 "robustness_sessions.csv", "robustness.png", "report.md"])
     assert all((out / name).stat().st_mtime <= (out / "MANIFEST.json").stat().st_mtime for name in manifest["files"])
     cells = _rows(out / "robustness.csv")
-    assert len(cells) == 3 * 4  # factors × (three estimators + one baseline)
-    oracle = [r for r in cells if r["method"] == "EMPC[oracle]"]
-    assert all(float(r["g_rmse"]) == 0.0 and float(r["interval_coverage"]) == 1.0 for r in oracle)
+    assert len(cells) == 2 * 3 * 4  # seed sets × factors × (three estimators + one baseline)
+    assert {r["seed_set"] for r in cells} == {"0", "50"}
+    truth = [r for r in cells if r["method"] == "EMPC[true_state]"]
+    assert all(float(r["g_rmse"]) == 0.0 and float(r["interval_coverage"]) == 1.0 for r in truth)
     rollouts = _rows(out / "robustness_rollouts.csv")
-    assert len(rollouts) == 3 * (3 * 2 * 2 + 1 * 2)  # estimators: 2 rollouts × 2 sessions; baseline: 2 × 1
+    # per seed set, estimators: 2 rollouts × 2 sessions; baseline: 2 × 1
+    assert len(rollouts) == 2 * 3 * (3 * 2 * 2 + 1 * 2)
+    assert sorted({int(r["rollout"]) for r in rollouts}) == [0, 1, 50, 51]
+    # the paired differences: the same seeds, so rollout i of each method is a pair
+    by = {(r["seed_set"], r["factor"], r["method"], r["rollout"]): float(r["satisfaction"])
+          for r in rollouts if r["session"] == "1"}
+    diffs = _rows(out / "robustness_differences.csv")
+    for d in diffs:
+        if d["reference"] == "EMPC[open_loop]" and d["seed_set"] != "pooled":
+            mine = [by[(d["seed_set"], d["factor"], d["method"], str(i))] for i in (int(d["seed_set"]), int(d["seed_set"]) + 1)]
+            ref = [by[(d["seed_set"], d["factor"], "EMPC[open_loop]", str(i))] for i in (int(d["seed_set"]), int(d["seed_set"]) + 1)]
+            assert float(d["satisfaction_diff_mean"]) == pytest.approx(sum(mine) / 2 - sum(ref) / 2, abs=1e-6)
+            assert int(d["pairs"]) == 2
+    pooled = [d for d in diffs if d["seed_set"] == "pooled"]
+    assert pooled and all(int(d["pairs"]) == 4 for d in pooled)
     sessions = _rows(out / "robustness_sessions.csv")
     assert {r["session"] for r in sessions} == {"1", "2"}
     errors = _rows(out / "robustness_error.csv")
     assert len(errors) == 3 * 3 * 4  # factors × estimators × steps
     report = (out / "report.md").read_text()
-    assert "## The targets" in report and "f = 0.5, g_des = 0.5" in report and "cover the true g" in report
+    assert "## The targets" in report and "seeds 0, f = 0.5, g_des = 0.5" in report and "cover the true g" in report
+    assert "pooled, f = 1, g_des = 0.5" in report and "Wilcoxon signed-rank" in report
+    assert "oracle" not in report.lower() and "upper bound" not in report.lower()
+    assert "--seed 0 50" in report
     assert "the robustness targets:" in capsys.readouterr().out
 
 
@@ -64,6 +84,27 @@ def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):
         assert main(["robustness", "--out", str(tmp_path / name), "--config", str(tiny), "--no-progress", *extra]) == 0
     for csv_name in ("robustness.csv", "robustness_rollouts.csv", "robustness_error.csv", "robustness_sessions.csv"):
         assert (tmp_path / "serial" / csv_name).read_bytes() == (tmp_path / "process" / csv_name).read_bytes()
+
+
+def test_seed_sets_from_the_command_line_and_their_errors(tiny, tmp_path, capsys):
+    out = tmp_path / "one"
+    assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress",
+                 "--seed", "7"]) == 0
+    assert {r["seed_set"] for r in _rows(out / "robustness.csv")} == {"7"}
+    assert not any(d["seed_set"] == "pooled" for d in _rows(out / "robustness_differences.csv"))
+    assert main(["robustness", "--out", str(tmp_path / "x"), "--config", str(tiny), "--no-progress",
+                 "--seed", "0", "1"]) == 2
+    assert "--seed: seeds: the sets from 0 and 1 share seeds with 2 rollouts each" in capsys.readouterr().err
+
+
+def test_the_deprecated_names_still_load(tmp_path):
+    old = {**TINY, "estimators": ["open_loop", "particle", "oracle"],
+           "targets": {"oracle_share": 0.8, "alpha": 0.05, "no_harm": 0.01, "coverage": [0.85, 0.95]}}
+    path = tmp_path / "old.yaml"
+    path.write_text(yaml.safe_dump(old))
+    with pytest.warns(FutureWarning, match="oracle"):
+        cfg = load_robustness_config(path)
+    assert cfg.estimators == ["open_loop", "particle", "true_state"] and cfg.targets.true_state_share == 0.8
 
 
 def test_a_bad_robustness_config_names_the_file_and_key(tmp_path):

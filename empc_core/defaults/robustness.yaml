@@ -17,17 +17,19 @@ base:                                   # one run; merged over empc_core/default
       true_user: {g0_range: [0.0, 0.4]}
 factors: [0.5, 0.75, 1.0, 1.5, 2.0]     # f: true lambda_g = f·calibrated, true K(q) = clip(f·calibrated)
 g_des: [0.5, 0.8]                       # personas
-rollouts: 30                            # seeded rollouts per cell; the same seeds (and true g_0) for every method
+rollouts: 30                            # seeded rollouts per cell and seed set; the same seeds (and true g_0) for every method
+seeds: [100, 200, 300]                  # the first seed of each seed set (--seed S ...): rollouts S .. S + rollouts - 1
 sessions: 5                             # consecutive sessions of one user, the estimator's profile carried
-estimators: [open_loop, particle, oracle]   # E-MPC with each
+estimators: [open_loop, particle, true_state]   # E-MPC with each (true_state: the simulated user's true state)
 estimator_options: {}                   # per estimator name, e.g. {particle: {particles: 1000}} (its defaults)
 baselines:                              # display name -> registered policy (open_loop where it matters)
   NoFakeQueries: no_fake_queries
   Periodic: periodic
   TaskConfidenceAware: task_confidence_aware
 interval: 0.9                           # the estimator's interval whose coverage of the true g is reported
-targets:                                # what the study asks of E-MPC; the report says met or by how much not
-  oracle_share: 0.90                    # particle keeps >= this share of oracle Satisfaction at f = 0.5 and 2
-  alpha: 0.05                           # particle beats open_loop at f = 0.5 and 2 with p < alpha
-  no_harm: 0.02                         # at f = 1 particle within this relative distance of open_loop
+targets:                                # what the study asks of E-MPC, in every seed set; the report says met or by how much not
+  true_state_share: 0.90                # at f = 0.5 and 2 particle's Satisfaction >= this share of E-MPC's with the true state
+  alpha: 0.05                           # the paired tests' level: particle above open_loop at f = 0.5 and 2; at f = 1,
+                                        # pooled over the seed sets, not significantly below it
+  no_harm: 0.01                         # at f = 1 particle not below open_loop by more than this share in any cell
   coverage: [0.85, 0.95]                # the 90 % intervals cover the true g in this share of steps

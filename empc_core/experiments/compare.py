@@ -2,8 +2,12 @@
 against E-MPC, for each persona ``g_des`` and workload limit ``τ_w``, on one run config.
 
 The run config gives the domain (and everything else); the study config (default
-``empc_core/defaults/paper_sim.yaml``) gives the methods, their tuning grids and the personas. Writes
-``compare.csv`` and ``compare.md`` into the output directory.
+``empc_core/defaults/paper_sim.yaml``) gives the methods, their tuning grids and the personas. A
+persona's ``g_des`` holds for the whole task: the run config's ``user.g_des_schedule`` is left
+out (it would change the persona midway). Every method meets the same seeds, so each is
+compared with E-MPC pair by pair (:mod:`.paired`: the Wilcoxon signed-rank test and a bootstrap
+interval of the mean difference). Writes ``compare.csv`` and ``compare.md`` into the output
+directory.
 """
 
 from __future__ import annotations
@@ -13,10 +17,13 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
-from .aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
+from .aggregate import METRIC_COLUMNS, StudyResults, metric_row
+from .paired import paired_difference
 from ..shards import ExecutionSettings
 from .study import PAPER_STUDY, Job, load_study_config, run_jobs
 
@@ -39,6 +46,7 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
     """One job per method variant (each tuned value), persona and workload limit; ``retries``
     sets E-MPC's ``retries_in_prediction`` (``None``: as the study gives it)."""
     jobs = []
+    run = {**run, "user": {k: v for k, v in (run.get("user") or {}).items() if k != "g_des_schedule"}}
     for name, method in study.methods.items():
         variants = [((name,), {})] if method.tune is None else [
             ((name, v), {method.tune.option: v}) for v in method.tune.values]
@@ -77,13 +85,22 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)
     methods = list(study.methods)
-    header = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC"]
+    alpha = study.significance_level
+
+    def paired_sat(m: str, g: float):
+        """Satisfaction of every rollout of ``m`` at ``g``, by ``τ_w`` then seed (pairs align)."""
+        return np.concatenate([res.satisfaction(m, g, tau_w=w) for w in tau_values])
+
+    header = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
+              "diff_hi_95"]
     rows = []
+    diffs: dict[tuple, Any] = {}
     for g in g_values:
-        ref = res.satisfaction("EMPC", g)
+        ref = paired_sat("EMPC", g)
         for m in methods:
-            p = None if m == "EMPC" else mann_whitney(ref, res.satisfaction(m, g))
-            rows.append([g, m, *metric_row(res.pooled(m, g)), p])
+            d = None if m == "EMPC" else diffs.setdefault((m, g), paired_difference(paired_sat(m, g), ref))
+            rows.append([g, m, *metric_row(res.pooled(m, g)), None if d is None else f"{d.p:.3g}",
+                         None if d is None else d.mean, None if d is None else d.lo, None if d is None else d.hi])
     begin_outputs(out)
     write_csv_atomic(out / "compare.csv", header, rows)
     domain = run.get("domain", {}).get("name", "?")
@@ -91,24 +108,32 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
              f"`empc compare {config} --out {out} --rollouts {rollouts}"
              + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag + f" {settings.describe()}`: "
              f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
-             f"for every method; {elapsed:.1f} s. Satisfaction p-values: two-sided Mann-Whitney U against EMPC.", "",
-             "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | p vs EMPC |",
-             "|---|---|---|---|---|---|---|"]
+             f"for every method, each persona's g_des for the whole task; {elapsed:.1f} s. Each method against EMPC "
+             "pair by pair (seed and tau_w): Δ = its mean Satisfaction minus EMPC's with the 95 % bootstrap interval, "
+             "p the two-sided Wilcoxon signed-rank test.", "",
+             "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | Δ vs EMPC | p vs EMPC |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        d = dict(zip(header, r))
-        p = d["p_value_vs_EMPC"]
-        lines.append(f"| {d['g_des']} | {d['method']} | {d['satisfaction_mean']:.3f} ± {d['satisfaction_std']:.3f} | "
-                     f"{d['engagement_acc_mean']:.3f} | {d['workload_compliance_mean']:.3f} | {d['skill_success_mean']:.3f} | "
-                     f"{'' if p is None else f'{p:.2g}'} |")
+        row = dict(zip(header, r))
+        d = diffs.get((row["method"], row["g_des"]))
+        lines.append(f"| {row['g_des']} | {row['method']} | {row['satisfaction_mean']:.3f} ± {row['satisfaction_std']:.3f} | "
+                     f"{row['engagement_acc_mean']:.3f} | {row['workload_compliance_mean']:.3f} | "
+                     f"{row['skill_success_mean']:.3f} | "
+                     + ("" if d is None else f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]") + " | "
+                     + ("" if d is None else f"{d.p:.2g}") + " |")
     lines.append("")
     for g in g_values:
         sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
         best = max((m for m in methods if m != "EMPC"), key=sat.get)
-        if abs(sat["EMPC"] - sat[best]) <= 1e-12:
-            verdict = "E-MPC ties (the same Satisfaction)"
+        d = diffs[(best, g)]
+        if sat["EMPC"] >= sat[best] - 1e-12:
+            verdict = "E-MPC is the best" + (" (tied: the same Satisfaction)" if abs(d.mean) <= 1e-12 else "")
+        elif d.p > alpha:
+            verdict = f"E-MPC is not distinguishable from the best (paired p = {d.p:.2g} > {alpha})"
         else:
-            verdict = "E-MPC's advantage " + ("holds" if sat["EMPC"] > sat[best] else "does not hold")
-        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} — {verdict}.")
+            verdict = f"E-MPC is below the best (paired p = {d.p:.2g} <= {alpha})"
+        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} "
+                     f"(best − E-MPC: {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]) — {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
     finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}", ["compare.csv", "compare.md"])
     return rows

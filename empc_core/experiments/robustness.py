@@ -2,32 +2,40 @@
 
 For each calibration factor ``f`` (the true ``λ_g`` and ``K(q)`` are the calibrated ones times
 ``f``, ``K`` clipped to [0, 1]) and persona ``g_des``, E-MPC runs with each estimator
-(``open_loop``, ``particle``, ``oracle``) for ``sessions`` consecutive sessions of the same user,
-the estimator's profile carried from one to the next, and the baselines run one session. Seeds
-are shared by every method (rollout ``i``, session ``s``: seed ``i + 10000·(s − 1)``), so the
-same true ``g_0`` and the same skill outcomes meet every method. The rollouts run through
+(``open_loop``, ``particle``, ``true_state``) for ``sessions`` consecutive sessions of the same
+user, the estimator's profile carried from one to the next, and the baselines run one session.
+The grid runs once per *seed set*: the set starting at ``S`` has the rollouts ``S .. S + n − 1``
+(``--seed S``; the config's ``seeds``), and its rollout ``i``, session ``s`` has the seed
+``i + 10000·(s − 1)``. Seeds are shared by every method, so the same true ``g_0`` and the same
+skill outcomes meet every method (paired comparisons, :mod:`.paired`). The rollouts run through
 :func:`~empc_core.executors.map_ordered` on any executor.
 """
 
 from __future__ import annotations
 
 import copy
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AliasChoices, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..config import format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
 
-__all__ = ["RobustnessConfig", "ROBUSTNESS", "Cell", "robustness_cells", "run_cell", "run_cells", "load_robustness_config"]
+__all__ = ["RobustnessConfig", "ROBUSTNESS", "Cell", "robustness_cells", "run_cell", "run_cells", "load_robustness_config",
+           "seed_sets", "TRUE_STATE"]
 
 ROBUSTNESS = Path(__file__).resolve().parent.parent / "defaults" / "robustness.yaml"
 
 _SESSION_SEED = 10000
+
+#: The estimator E-MPC plans with when it is given the simulated user's true state.
+TRUE_STATE = "true_state"
+_DEPRECATED_ESTIMATORS = {"oracle": TRUE_STATE}
 
 
 class _Strict(BaseModel):
@@ -35,10 +43,26 @@ class _Strict(BaseModel):
 
 
 class Targets(_Strict):
-    oracle_share: float = Field(gt=0, le=1)
-    alpha: float = Field(gt=0, lt=1)
-    no_harm: float = Field(ge=0)
-    coverage: tuple[float, float]
+    """What the study asks of the particle filter (``docs/model.md``), each checked per seed set."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+    true_state_share: float = Field(
+        gt=0, le=1, validation_alias=AliasChoices("true_state_share", "oracle_share"),
+        description="at the smallest and largest f, particle's Satisfaction >= this share of E-MPC's with the "
+                    "true state (oracle_share: its deprecated name)")
+    alpha: float = Field(gt=0, lt=1, description="significance level of the paired tests")
+    no_harm: float = Field(ge=0, description="at f = 1, particle's Satisfaction not below open_loop's by more than "
+                                             "this share, in any cell of any seed set")
+    coverage: tuple[float, float] = Field(description="the interval's coverage of the true g over the grid")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _deprecated_names(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "oracle_share" in data:
+            warnings.warn("robustness config: targets.oracle_share is deprecated: it is targets.true_state_share "
+                          "(the share of E-MPC's Satisfaction with the true state)", FutureWarning, stacklevel=2)
+        return data
 
 
 class RobustnessConfig(_Strict):
@@ -47,7 +71,9 @@ class RobustnessConfig(_Strict):
     base: dict[str, Any]
     factors: list[float] = Field(min_length=1)
     g_des: list[float] = Field(min_length=1)
-    rollouts: int = Field(ge=1)
+    rollouts: int = Field(ge=1, lt=_SESSION_SEED, description="seeded rollouts per cell and seed set")
+    seeds: list[int] = Field(default_factory=lambda: [0], min_length=1,
+                             description="the first seed of each seed set (rollouts S .. S + rollouts - 1)")
     sessions: int = Field(ge=1, le=100)
     estimators: list[str] = Field(min_length=1)
     estimator_options: dict[str, dict[str, Any]] = Field(
@@ -55,6 +81,23 @@ class RobustnessConfig(_Strict):
     baselines: dict[str, str] = Field(default_factory=dict)
     interval: float = Field(gt=0, lt=1)
     targets: Targets
+
+    @field_validator("estimators")
+    @classmethod
+    def _renamed(cls, names: list[str]) -> list[str]:
+        for old, new in _DEPRECATED_ESTIMATORS.items():
+            if old in names:
+                warnings.warn(f"robustness config: estimators: {old!r} is deprecated: it is {new!r} (E-MPC with the "
+                              "simulated user's true state)", FutureWarning, stacklevel=2)
+        return [_DEPRECATED_ESTIMATORS.get(n, n) for n in names]
+
+    @field_validator("seeds")
+    @classmethod
+    def _natural(cls, seeds: list[int]) -> list[int]:
+        bad = [s for s in seeds if s < 0]
+        if bad:
+            raise ValueError(f"every first seed must be >= 0 (got {bad[0]})")
+        return seeds
 
 
 def load_robustness_config(path: str | Path | None = None) -> RobustnessConfig:
@@ -68,13 +111,39 @@ def load_robustness_config(path: str | Path | None = None) -> RobustnessConfig:
         if not f > 0:
             raise ConfigError(f"{p}: factors: every factor must be > 0 (got {f})")
     parse_run_config(cfg.base, f"{p}: base")  # fail before any work, naming the file
+    seed_sets(cfg.seeds, cfg.rollouts, str(p))
     return cfg
+
+
+def seed_sets(starts: list[int], rollouts: int, source: str = "--seed") -> list[tuple[int, ...]]:
+    """The rollouts of each seed set, ``(S, S + 1, .., S + rollouts − 1)`` per first seed ``S``.
+
+    Raises:
+        ConfigError: a first seed is negative, two sets share a seed, or a set reaches the seeds of
+            the second session (``10000``), naming ``source``.
+    """
+    sets = []
+    for s in starts:
+        if s < 0:
+            raise ConfigError(f"{source}: seeds: every first seed must be >= 0 (got {s})")
+        if s + rollouts > _SESSION_SEED:
+            raise ConfigError(f"{source}: seeds: the set from {s} with {rollouts} rollouts reaches seed "
+                              f"{_SESSION_SEED}, which the second session of rollout 0 uses; start below "
+                              f"{_SESSION_SEED - rollouts}")
+        sets.append(tuple(range(s, s + rollouts)))
+    for i, a in enumerate(sets):
+        for b in sets[i + 1:]:
+            if set(a) & set(b):
+                raise ConfigError(f"{source}: seeds: the sets from {a[0]} and {b[0]} share seeds with {rollouts} "
+                                  f"rollouts each; give first seeds at least {rollouts} apart")
+    return sets
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One cell of the grid: the method's label, its estimator (``None`` for a baseline), the
-    factor ``f``, the persona ``g_des``, the run config and the rollouts' seeds and sessions."""
+    """One cell of the grid in one seed set: the method's label, its estimator (``None`` for a
+    baseline), the factor ``f``, the persona ``g_des``, the run config, the first seed of its set
+    (``seed_set``) and the rollouts' seeds and sessions."""
 
     method: str
     estimator: str | None
@@ -83,23 +152,28 @@ class Cell:
     run: dict[str, Any]
     seeds: tuple[int, ...]
     sessions: int
+    seed_set: int = 0
 
 
-def robustness_cells(cfg: RobustnessConfig, rollouts: int, chunk: int = 10) -> list[Cell]:
-    """Every cell, split into chunks of at most ``chunk`` rollouts (the executor's items)."""
+def robustness_cells(cfg: RobustnessConfig, rollouts: int, chunk: int = 10,
+                     seeds: list[int] | None = None) -> list[Cell]:
+    """Every cell of every seed set (``seeds``: first seeds, default the config's), split into
+    chunks of at most ``chunk`` rollouts (the executor's items)."""
     cells = []
     methods = [(f"EMPC[{e}]", "empc", e) for e in cfg.estimators] + [(n, p, None) for n, p in cfg.baselines.items()]
-    for f in cfg.factors:
-        for g in cfg.g_des:
-            for label, policy, est in methods:
-                run = deep_merge(copy.deepcopy(cfg.base), {
-                    "policy": {"name": policy}, "user": {"g_des": g},
-                    "responder": {"options": {"true_user": {"lambda_g_factor": f, "impact_factor": f}}}})
-                name = est or "open_loop"
-                run["estimator"] = {"name": name, "options": copy.deepcopy(cfg.estimator_options.get(name, {}))}
-                for start in range(0, rollouts, chunk):
-                    seeds = tuple(range(start, min(rollouts, start + chunk)))
-                    cells.append(Cell(label, est, f, g, run, seeds, cfg.sessions if est is not None else 1))
+    starts = cfg.seeds if seeds is None else seeds
+    for first, rollout_seeds in zip(starts, seed_sets(starts, rollouts)):
+        for f in cfg.factors:
+            for g in cfg.g_des:
+                for label, policy, est in methods:
+                    run = deep_merge(copy.deepcopy(cfg.base), {
+                        "policy": {"name": policy}, "user": {"g_des": g},
+                        "responder": {"options": {"true_user": {"lambda_g_factor": f, "impact_factor": f}}}})
+                    name = est or "open_loop"
+                    run["estimator"] = {"name": name, "options": copy.deepcopy(cfg.estimator_options.get(name, {}))}
+                    for start in range(0, rollouts, chunk):
+                        cells.append(Cell(label, est, f, g, run, rollout_seeds[start:start + chunk],
+                                          cfg.sessions if est is not None else 1, first))
     return cells
 
 
@@ -121,7 +195,7 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
                 hi = np.array([e.hi for e in result.estimates])
             else:
                 mean = lo = hi = np.full(truth.shape, np.nan)
-            rows.append({"rollout": i, "session": s, **result.metrics.as_dict(),
+            rows.append({"seed_set": cell.seed_set, "rollout": i, "session": s, **result.metrics.as_dict(),
                          "truth": truth, "estimate": mean, "lo": lo, "hi": hi})
             session.user_profile = result.profile
     return rows

@@ -1,4 +1,10 @@
-"""The tables, the figure and the report of ``empc robustness`` (from its rollouts' rows)."""
+"""The tables, the figure and the report of ``empc robustness`` (from its rollouts' rows).
+
+Every comparison of two methods is paired: within a seed set every method meets the same seeds,
+so rollout ``i`` of one and rollout ``i`` of the other form a pair (:mod:`.paired`: the Wilcoxon
+signed-rank test and a bootstrap interval of the mean difference). Each target is checked in
+every seed set, and the no-harm test at ``f = 1`` also over the sets pooled.
+"""
 
 from __future__ import annotations
 
@@ -10,201 +16,319 @@ import numpy as np
 
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..shards import ExecutionSettings
-from .aggregate import mann_whitney
 from .metrics import METRIC_NAMES
-from .robustness import Cell, RobustnessConfig, load_robustness_config, robustness_cells, run_cells
+from .paired import PairedDifference, paired_difference
+from .robustness import TRUE_STATE, Cell, RobustnessConfig, load_robustness_config, robustness_cells, run_cells, seed_sets
 
-__all__ = ["run_robustness", "FILES"]
+__all__ = ["run_robustness", "FILES", "OPEN_LOOP", "PARTICLE", "WITH_TRUE_STATE"]
 
-FILES = ["robustness.csv", "robustness_rollouts.csv", "robustness_error.csv", "robustness_sessions.csv",
-         "robustness.png", "report.md"]
+FILES = ["robustness.csv", "robustness_differences.csv", "robustness_rollouts.csv", "robustness_error.csv",
+         "robustness_sessions.csv", "robustness.png", "report.md"]
+
+OPEN_LOOP = "EMPC[open_loop]"
+PARTICLE = "EMPC[particle]"
+WITH_TRUE_STATE = f"EMPC[{TRUE_STATE}]"
+POOLED = "pooled"
 
 
 def _gather(cells: list[Cell], results: list[list[dict]]) -> dict[tuple, list[dict]]:
-    """Rows by ``(method, f, g_des)``, rollouts in seed order."""
+    """Rows by ``(method, f, g_des, seed_set)``, rollouts in seed order."""
     out: dict[tuple, list[dict]] = {}
     for cell, rows in zip(cells, results):
-        out.setdefault((cell.method, cell.factor, cell.g_des), []).extend(rows)
+        out.setdefault((cell.method, cell.factor, cell.g_des, cell.seed_set), []).extend(rows)
     return out
 
 
 def _errors(rows: list[dict]) -> tuple[float, float]:
     """RMSE of the estimate of ``g`` and the share of steps whose interval covers the true ``g``."""
     err = np.concatenate([r["estimate"] - r["truth"] for r in rows])
-    cov = np.concatenate([(r["lo"] - 1e-9 <= r["truth"]) & (r["truth"] <= r["hi"] + 1e-9) for r in rows])
+    cov = np.concatenate([_covered(r) for r in rows])
     if np.all(np.isnan(err)):
         return float("nan"), float("nan")
     return float(np.sqrt(np.nanmean(err**2))), float(np.mean(cov))
 
 
+def _covered(row: dict) -> np.ndarray:
+    return (row["lo"] - 1e-9 <= row["truth"]) & (row["truth"] <= row["hi"] + 1e-9)
+
+
+def _sat(rows: list[dict]) -> np.ndarray:
+    return np.array([r["satisfaction"] for r in rows])
+
+
+def _p(p: float | None) -> str | None:
+    """p-values keep three significant digits (the CSV writer's six decimals would round 1e-10 to 0)."""
+    return None if p is None else f"{p:.3g}"
+
+
+class _Rows:
+    """First-session rows by ``(method, f, g_des, seed set)``, with ``seed set = POOLED`` the
+    sets concatenated in order (pairs stay aligned: every method has the same sets and seeds)."""
+
+    def __init__(self, by: dict[tuple, list[dict]], sets: list[int]):
+        self.sets = sets
+        self.first = {k: [r for r in v if r["session"] == 1] for k, v in by.items()}
+        self.all = by
+
+    def get(self, method: str, f: float, g: float, s, session: int | None = 1) -> list[dict] | None:
+        src = self.first if session == 1 else self.all
+        keys = self.sets if s == POOLED else [s]
+        if any((method, f, g, k) not in src for k in keys):
+            return None
+        rows = [r for k in keys for r in src[(method, f, g, k)]]
+        return rows if session in (1, None) else [r for r in rows if r["session"] == session]
+
+    def diff(self, method: str, reference: str, f: float, g: float, s) -> PairedDifference | None:
+        a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
+        if a is None or b is None or method == reference:
+            return None
+        return paired_difference(_sat(a), _sat(b))
+
+
 def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | None = None,
-                   settings: ExecutionSettings | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run the grid and write :data:`FILES`, then ``MANIFEST.json`` last; returns the checks."""
+                   settings: ExecutionSettings | None = None, progress: bool = True,
+                   seeds: list[int] | None = None) -> dict[str, Any]:
+    """Run the grid in every seed set (``seeds``: their first seeds, default the config's) and
+    write :data:`FILES`, then ``MANIFEST.json`` last; returns the checks (``{"targets": [...]}``,
+    each with ``met``)."""
     cfg = load_robustness_config(config)
     n = rollouts or cfg.rollouts
+    sets = list(seeds) if seeds else list(cfg.seeds)
+    seed_sets(sets, n, "--seed")  # before any work
     begin_outputs(out)
     settings = settings or ExecutionSettings()
-    cells = robustness_cells(cfg, n)
+    cells = robustness_cells(cfg, n, seeds=sets)
     t0 = time.perf_counter()
     results = run_cells(cells, settings.executor, settings.workers, settings.scheduler, progress)
     elapsed = time.perf_counter() - t0
-    by = _gather(cells, results)
+    rows = _Rows(_gather(cells, results), sets)
     methods = list(dict.fromkeys(c.method for c in cells))
-    first = {k: [r for r in v if r["session"] == 1] for k, v in by.items()}
+    estimators = [m for m in methods if m.startswith("EMPC[")]
+    groups = sets + ([POOLED] if len(sets) > 1 else [])
 
-    header = ["factor", "g_des", "method"] + [f"{m}_{s}" for m in METRIC_NAMES for s in ("mean", "std")] + [
-        "g_rmse", "interval_coverage", "p_vs_open_loop", "p_vs_oracle"]
-    rows = []
-    for f in cfg.factors:
-        for g in cfg.g_des:
-            ref_ol = _sat(first.get(("EMPC[open_loop]", f, g)))
-            ref_or = _sat(first.get(("EMPC[oracle]", f, g)))
-            for m in methods:
-                rs = first[(m, f, g)]
-                metrics = [v for name in METRIC_NAMES for v in (float(np.mean([r[name] for r in rs])),
-                                                                float(np.std([r[name] for r in rs])))]
-                rmse, cov = _errors(rs) if m.startswith("EMPC[") else (None, None)
-                sat = _sat(rs)
-                p_ol = None if ref_ol is None or m == "EMPC[open_loop]" else mann_whitney(sat, ref_ol)
-                p_or = None if ref_or is None or m == "EMPC[oracle]" else mann_whitney(sat, ref_or)
-                rows.append([f, g, m, *metrics, rmse, cov, p_ol, p_or])
-    # p-values keep three significant digits (the CSV writer's six decimals would round 1e-10 to 0)
-    write_csv_atomic(out / "robustness.csv", header,
-                     [r[:-2] + [None if p is None else f"{p:.3g}" for p in r[-2:]] for r in rows])
+    header = ["seed_set", "factor", "g_des", "method"] + [f"{m}_{s}" for m in METRIC_NAMES for s in ("mean", "std")] + [
+        "g_rmse", "interval_coverage", "satisfaction_diff_vs_open_loop", "p_vs_open_loop",
+        "satisfaction_diff_vs_true_state", "p_vs_true_state"]
+    table = []
+    for s in sets:
+        for f in cfg.factors:
+            for g in cfg.g_des:
+                for m in methods:
+                    rs = rows.get(m, f, g, s)
+                    metrics = [v for name in METRIC_NAMES for v in (float(np.mean([r[name] for r in rs])),
+                                                                    float(np.std([r[name] for r in rs])))]
+                    rmse, cov = _errors(rs) if m in estimators else (None, None)
+                    d_ol, d_ts = rows.diff(m, OPEN_LOOP, f, g, s), rows.diff(m, WITH_TRUE_STATE, f, g, s)
+                    table.append([s, f, g, m, *metrics, rmse, cov, None if d_ol is None else d_ol.mean,
+                                  _p(None if d_ol is None else d_ol.p), None if d_ts is None else d_ts.mean,
+                                  _p(None if d_ts is None else d_ts.p)])
+    write_csv_atomic(out / "robustness.csv", header, table)
+
+    diff_rows = []
+    for s in groups:
+        for f in cfg.factors:
+            for g in cfg.g_des:
+                for ref in (OPEN_LOOP, WITH_TRUE_STATE):
+                    for m in methods:
+                        d = rows.diff(m, ref, f, g, s)
+                        if d is not None:
+                            diff_rows.append([s, f, g, m, ref, d.n, d.mean, d.lo, d.hi, d.relative, _p(d.p)])
+    write_csv_atomic(out / "robustness_differences.csv",
+                     ["seed_set", "factor", "g_des", "method", "reference", "pairs", "satisfaction_diff_mean",
+                      "diff_lo_95", "diff_hi_95", "relative_diff", "p_wilcoxon"], diff_rows)
 
     write_csv_atomic(out / "robustness_rollouts.csv",
-                     ["factor", "g_des", "method", "rollout", "session", *METRIC_NAMES, "g_rmse", "interval_coverage"],
-                     [[f, g, m, r["rollout"], r["session"], *[float(r[k]) for k in METRIC_NAMES], *_errors([r])]
-                      for (m, f, g), rs in by.items() for r in rs])
+                     ["seed_set", "factor", "g_des", "method", "rollout", "session", *METRIC_NAMES, "g_rmse",
+                      "interval_coverage"],
+                     [[s, f, g, m, r["rollout"], r["session"], *[float(r[k]) for k in METRIC_NAMES], *_errors([r])]
+                      for (m, f, g, s), rs in rows.all.items() for r in rs])
 
-    estimators = [m for m in methods if m.startswith("EMPC[")]
     err_rows = []
     for f in cfg.factors:
         for m in estimators:
-            rs = [r for g in cfg.g_des for r in first[(m, f, g)]]
+            rs = [r for g in cfg.g_des for r in rows.get(m, f, g, POOLED if len(sets) > 1 else sets[0])]
             err = np.stack([r["estimate"] - r["truth"] for r in rs])
-            cov = np.stack([(r["lo"] - 1e-9 <= r["truth"]) & (r["truth"] <= r["hi"] + 1e-9) for r in rs])
+            cov = np.stack([_covered(r) for r in rs])
             for t in range(err.shape[1]):
                 err_rows.append([f, m, t + 1, float(np.mean(np.abs(err[:, t]))), float(np.mean(cov[:, t]))])
     write_csv_atomic(out / "robustness_error.csv", ["factor", "method", "t", "g_abs_error_mean", "interval_coverage"],
                      err_rows)
 
     sess_rows = []
+    everything = POOLED if len(sets) > 1 else sets[0]
     for f in cfg.factors:
         for g in cfg.g_des:
             for m in estimators:
-                for s in range(1, cfg.sessions + 1):
-                    rs = [r for r in by[(m, f, g)] if r["session"] == s]
+                for k in range(1, cfg.sessions + 1):
+                    rs = rows.get(m, f, g, everything, session=k)
                     rmse, cov = _errors(rs)
-                    sess_rows.append([f, g, m, s, float(np.mean(_sat(rs))), float(np.std(_sat(rs))), rmse, cov])
+                    sess_rows.append([f, g, m, k, float(np.mean(_sat(rs))), float(np.std(_sat(rs))), rmse, cov])
     write_csv_atomic(out / "robustness_sessions.csv",
                      ["factor", "g_des", "method", "session", "satisfaction_mean", "satisfaction_std", "g_rmse",
                       "interval_coverage"], sess_rows)
 
-    _figure(out / "robustness.png", cfg, header, rows, err_rows, sess_rows, methods, estimators)
-    checks = _checks(cfg, first)
-    command = (f"empc robustness --out {out} --rollouts {n}" + (f" --config {config}" if config else "")
-               + f" --executor {settings.executor} --workers {settings.workers}")
-    write_text_atomic(out / "report.md", _report(cfg, n, command, elapsed, header, rows, sess_rows, checks, methods))
+    _figure(out / "robustness.png", cfg, rows, err_rows, sess_rows, methods, estimators)
+    checks = _checks(cfg, rows)
+    command = (f"empc robustness --out {out} --rollouts {n} --seed {' '.join(map(str, sets))}"
+               + (f" --config {config}" if config else "") + f" --executor {settings.executor} --workers {settings.workers}")
+    write_text_atomic(out / "report.md", _report(cfg, n, command, elapsed, rows, sess_rows, checks, methods))
     finish_outputs(out, command, FILES)
     return checks
 
 
-def _sat(rows: list[dict] | None) -> np.ndarray | None:
-    return None if rows is None else np.array([r["satisfaction"] for r in rows])
+def _set_name(s) -> str:
+    return "pooled" if s == POOLED else f"seeds {s}"
 
 
-def _checks(cfg: RobustnessConfig, first: dict) -> dict[str, Any]:
-    """The robustness targets, each met or not with its margin."""
+def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
+    """The robustness targets, each met or not with its value, in every seed set (and the no-harm
+    test over the sets pooled)."""
     tg = cfg.targets
-    out: dict[str, Any] = {"cells": []}
-    have = {"EMPC[particle]", "EMPC[open_loop]", "EMPC[oracle]"} <= {k[0] for k in first}
+    out: dict[str, Any] = {"targets": []}
+    have = {PARTICLE, OPEN_LOOP, WITH_TRUE_STATE} <= {k[0] for k in rows.first}
     if not have:
         return out
+    sets = rows.sets
+    pooled = POOLED if len(sets) > 1 else sets[0]
+    span = (min(cfg.factors), max(cfg.factors))
     for f in cfg.factors:
         for g in cfg.g_des:
-            pf, ol, orc = (_sat(first[(m, f, g)]) for m in ("EMPC[particle]", "EMPC[open_loop]", "EMPC[oracle]"))
-            p = mann_whitney(pf, ol)
-            cell = {"factor": f, "g_des": g, "particle": float(pf.mean()), "open_loop": float(ol.mean()),
-                    "oracle": float(orc.mean()), "p_vs_open_loop": p}
             if f == 1.0:
-                rel = (pf.mean() - ol.mean()) / ol.mean()
-                cell["check"] = f"within {tg.no_harm:.0%} of open_loop"
-                cell["value"] = f"{rel:+.1%}"
-                cell["met"] = bool(abs(rel) <= tg.no_harm)
-            elif f in (min(cfg.factors), max(cfg.factors)):
-                share = pf.mean() / orc.mean()
-                beats = bool(pf.mean() > ol.mean() and p < tg.alpha)
-                cell["check"] = f">= {tg.oracle_share:.0%} of oracle and beats open_loop (p < {tg.alpha})"
-                cell["value"] = f"{share:.1%} of oracle; {pf.mean() - ol.mean():+.3f} vs open_loop, p = {p:.2g}"
-                cell["met"] = bool(share >= tg.oracle_share and beats)
-            out["cells"].append(cell)
-    cov = np.concatenate([np.concatenate([(r["lo"] - 1e-9 <= r["truth"]) & (r["truth"] <= r["hi"] + 1e-9)
-                                          for r in first[("EMPC[particle]", f, g)]])
-                          for f in cfg.factors for g in cfg.g_des])
+                for s in sets:
+                    d = rows.diff(PARTICLE, OPEN_LOOP, f, g, s)
+                    out["targets"].append({
+                        "target": "no_harm", "seed_set": s, "factor": f, "g_des": g, "met": bool(d.relative >= -tg.no_harm),
+                        "text": f"particle {d.reference + d.mean:.4f}, open_loop {d.reference:.4f}: {d.relative:+.2%} "
+                                f"(not below by more than {tg.no_harm:.0%}); Δ = {d.mean:+.4f} [{d.lo:+.4f}, "
+                                f"{d.hi:+.4f}], p = {d.p:.2g}"})
+                d = rows.diff(PARTICLE, OPEN_LOOP, f, g, pooled)
+                out["targets"].append({
+                    "target": "no_harm_pooled", "seed_set": pooled, "factor": f, "g_des": g, "met": not d.below(tg.alpha),
+                    "text": f"{d.n} pairs: Δ = {d.mean:+.4f} [{d.lo:+.4f}, {d.hi:+.4f}] ({d.relative:+.2%}), paired "
+                            f"p = {d.p:.2g} (not significantly below open_loop at alpha = {tg.alpha})"})
+            elif f in span:
+                for s in sets:
+                    d_ol = rows.diff(PARTICLE, OPEN_LOOP, f, g, s)
+                    d_ts = rows.diff(PARTICLE, WITH_TRUE_STATE, f, g, s)
+                    share = (d_ts.reference + d_ts.mean) / d_ts.reference
+                    met = bool(share >= tg.true_state_share and d_ol.above(tg.alpha))
+                    out["targets"].append({
+                        "target": "learns", "seed_set": s, "factor": f, "g_des": g, "met": met,
+                        "text": f"{share:.1%} of E-MPC with the true state (>= {tg.true_state_share:.0%}); "
+                                f"{d_ol.mean:+.4f} [{d_ol.lo:+.4f}, {d_ol.hi:+.4f}] against open_loop, paired "
+                                f"p = {d_ol.p:.2g} (above it at alpha = {tg.alpha})"})
     lo, hi = tg.coverage
-    out["coverage"] = {"value": float(cov.mean()), "target": [lo, hi], "met": bool(lo <= cov.mean() <= hi)}
+    for s in sets:
+        cov = np.concatenate([_covered(r) for f in cfg.factors for g in cfg.g_des for r in rows.get(PARTICLE, f, g, s)])
+        out["targets"].append({"target": "coverage", "seed_set": s, "met": bool(lo <= cov.mean() <= hi),
+                               "value": float(cov.mean()),
+                               "text": f"the {cfg.interval:.0%} intervals cover the true g in {cov.mean():.1%} of the "
+                                       f"steps over the grid (target {lo:.0%}–{hi:.0%})"})
     return out
 
 
-def _report(cfg, n, command, elapsed, header, rows, sess_rows, checks, methods) -> str:
-    col = {h: i for i, h in enumerate(header)}
+_TARGET_TITLES = {
+    "no_harm": "f = 1, every seed set: particle not below open_loop by more than {no_harm:.0%}",
+    "no_harm_pooled": "f = 1, the seed sets pooled: particle not significantly below open_loop (paired)",
+    "learns": "f = {lo:g} and {hi:g}: particle >= {share:.0%} of E-MPC with the true state and above open_loop (paired)",
+    "coverage": "the particle filter's intervals cover the true g in {clo:.0%}–{chi:.0%} of the steps",
+}
+
+
+def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -> str:
+    tg = cfg.targets
+    sets = rows.sets
+    groups = sets + ([POOLED] if len(sets) > 1 else [])
     lines = ["# E-MPC when the calibration is wrong", "",
-             f"Produced by `{command}`: {n} seeded rollouts per cell (the same seeds, true g_0 and skill outcomes "
-             f"for every method), tasks of T = {cfg.base.get('task', {}).get('steps', '?')} steps; factors f = "
-             f"{', '.join(f'{f:g}' for f in cfg.factors)} (true lambda_g = f·calibrated, true K(q) = clip(f·calibrated, "
-             f"0, 1), true g_0 ~ U{tuple(cfg.base['responder']['options']['true_user']['g0_range'])}); E-MPC with "
-             f"{', '.join(cfg.estimators)}; {cfg.sessions} consecutive sessions per user with the estimator's profile "
-             f"carried; {elapsed:.1f} s of rollouts. Means ± population std; p-values: two-sided Mann-Whitney U on "
-             "per-rollout Satisfaction (scipy). The tables are of each user's first session.", "",
-             "## The targets", ""]
-    for c in checks.get("cells", []):
-        if "check" in c:
-            lines.append(f"- f = {c['factor']:g}, g_des = {c['g_des']:g}: particle {c['particle']:.3f}, open_loop "
-                         f"{c['open_loop']:.3f}, oracle {c['oracle']:.3f} — {c['check']}: {c['value']} — "
-                         f"{'met' if c['met'] else 'NOT met'}.")
-    if "coverage" in checks:
-        cv = checks["coverage"]
-        lines.append(f"- The particle filter's {cfg.interval:.0%} intervals cover the true g in {cv['value']:.1%} of the "
-                     f"steps over the grid (target {cv['target'][0]:.0%}–{cv['target'][1]:.0%}) — "
-                     f"{'met' if cv['met'] else 'NOT met'}.")
-    lines += ["", "## Every cell (first session)", "",
-              "| f | g_des | method | Satisfaction | Eng. acc. | Compliance | Skill success | g RMSE | coverage | "
-              "p vs open_loop | p vs oracle |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"Produced by `{command}`: {len(sets)} seed set{'s' if len(sets) > 1 else ''} of {n} seeded rollouts per "
+             f"cell ({', '.join(f'{s}–{s + n - 1}' for s in sets)}; within a set the same seeds, true g_0 and skill "
+             f"outcomes for every method), tasks of T = {cfg.base.get('task', {}).get('steps', '?')} steps; factors "
+             f"f = {', '.join(f'{f:g}' for f in cfg.factors)} (true lambda_g = f·calibrated, true K(q) = "
+             f"clip(f·calibrated, 0, 1), true g_0 ~ U{tuple(cfg.base['responder']['options']['true_user']['g0_range'])}); "
+             f"E-MPC with {', '.join(cfg.estimators)} ({TRUE_STATE}: the simulated user's true state, a reference, not "
+             f"a bound: a method that plans differently can do better); {cfg.sessions} consecutive sessions per user "
+             f"with the estimator's profile carried; {elapsed:.1f} s of rollouts. Means ± population std. Every "
+             "comparison is paired by seed: Δ is the mean difference of per-rollout Satisfaction with its 95 % BCa "
+             "bootstrap interval, p the two-sided Wilcoxon signed-rank test (scipy; zero differences ranked, Pratt). "
+             "The tables are of each user's first session.", "", "## The targets", ""]
+    met = [t["met"] for t in checks.get("targets", [])]
+    if met:
+        lines += [f"{sum(met)} of {len(met)} met.", ""]
+    for kind in ("no_harm", "no_harm_pooled", "learns", "coverage"):
+        found = [t for t in checks.get("targets", []) if t["target"] == kind]
+        if not found:
+            continue
+        lines += ["### " + _TARGET_TITLES[kind].format(no_harm=tg.no_harm, lo=min(cfg.factors), hi=max(cfg.factors),
+                                                       share=tg.true_state_share, clo=tg.coverage[0],
+                                                       chi=tg.coverage[1]), ""]
+        for t in found:
+            where = _set_name(t["seed_set"]) + ("" if "factor" not in t else f", f = {t['factor']:g}, "
+                                                                           f"g_des = {t['g_des']:g}")
+            lines.append(f"- {where}: {t['text']} — {'met' if t['met'] else 'NOT met'}.")
+        lines.append("")
+
+    lines += ["## Paired differences of Satisfaction (first session)", "",
+              "Δ [95 % interval] (p) of each pair, per seed set" + (" and pooled" if len(sets) > 1 else "") + ".", "",
+              "| f | g_des | method − reference | " + " | ".join(_set_name(s) for s in groups) + " |",
+              "|---|---|---|" + "---|" * len(groups)]
+    pairs = [(PARTICLE, OPEN_LOOP), (WITH_TRUE_STATE, OPEN_LOOP), (PARTICLE, WITH_TRUE_STATE)]
+    for f in cfg.factors:
+        for g in cfg.g_des:
+            for m, ref in pairs:
+                ds = [rows.diff(m, ref, f, g, s) for s in groups]
+                if any(d is None for d in ds):
+                    continue
+                lines.append(f"| {f:g} | {g:g} | {m} − {ref} | " + " | ".join(
+                    f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds) + " |")
+
+    lines += ["", "## Every cell (first session, the seed sets pooled)", "",
+              "| f | g_des | method | Satisfaction | per seed set | Eng. acc. | Compliance | Skill success | g RMSE | "
+              "coverage |", "|---|---|---|---|---|---|---|---|---|---|"]
 
     def fmt(v, spec=".3f"):
         return "" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
 
-    for r in rows:
-        lines.append(f"| {r[0]:g} | {r[1]:g} | {r[2]} | {r[col['satisfaction_mean']]:.3f} ± "
-                     f"{r[col['satisfaction_std']]:.3f} | {r[col['engagement_acc_mean']]:.3f} | "
-                     f"{r[col['workload_compliance_mean']]:.3f} | {r[col['skill_success_mean']]:.3f} | "
-                     f"{fmt(r[col['g_rmse']])} | {fmt(r[col['interval_coverage']], '.2f')} | "
-                     f"{fmt(r[col['p_vs_open_loop']], '.2g')} | {fmt(r[col['p_vs_oracle']], '.2g')} |")
-    lines += ["", "## Consecutive sessions (Satisfaction mean; g RMSE)", "",
+    everything = POOLED if len(sets) > 1 else sets[0]
+    for f in cfg.factors:
+        for g in cfg.g_des:
+            for m in methods:
+                rs = rows.get(m, f, g, everything)
+                sat = _sat(rs)
+                rmse, cov = _errors(rs) if m.startswith("EMPC[") else (None, None)
+                per = ", ".join(f"{_sat(rows.get(m, f, g, s)).mean():.3f}" for s in sets)
+                lines.append(f"| {f:g} | {g:g} | {m} | {sat.mean():.3f} ± {sat.std():.3f} | {per} | "
+                             f"{np.mean([r['engagement_acc'] for r in rs]):.3f} | "
+                             f"{np.mean([r['workload_compliance'] for r in rs]):.3f} | "
+                             f"{np.mean([r['skill_success'] for r in rs]):.3f} | {fmt(rmse)} | {fmt(cov, '.2f')} |")
+    lines += ["", "## Consecutive sessions (Satisfaction mean; g RMSE; the seed sets pooled)", "",
               "| f | g_des | method | " + " | ".join(f"session {s}" for s in range(1, cfg.sessions + 1)) + " |",
               "|---|---|---|" + "---|" * cfg.sessions]
-    table: dict[tuple, list] = {}
+    by_cell: dict[tuple, list] = {}
     for f, g, m, s, mean, _sd, rmse, _cov in sess_rows:
-        table.setdefault((f, g, m), []).append(f"{mean:.3f}; {rmse:.3f}")
-    for (f, g, m), cells in table.items():
+        by_cell.setdefault((f, g, m), []).append(f"{mean:.3f}; {rmse:.3f}")
+    for (f, g, m), cells in by_cell.items():
         lines.append(f"| {f:g} | {g:g} | {m} | " + " | ".join(cells) + " |")
     lines += ["", "Files: " + ", ".join(f"`{name}`" for name in FILES) + "; `MANIFEST.json` is written last.", ""]
     return "\n".join(lines)
 
 
-def _figure(path: Path, cfg, header, rows, err_rows, sess_rows, methods, estimators) -> None:
+def _figure(path: Path, cfg, rows: _Rows, err_rows, sess_rows, methods, estimators) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    col = {h: i for i, h in enumerate(header)}
+    sets = rows.sets
+    everything = POOLED if len(sets) > 1 else sets[0]
     fig, axes = plt.subplots(1, len(cfg.g_des) + 2, figsize=(4.2 * (len(cfg.g_des) + 2), 3.4))
     for ax, g in zip(axes, cfg.g_des):
         for m in methods:
-            pts = [(r[0], r[col["satisfaction_mean"]]) for r in rows if r[1] == g and r[2] == m]
-            ax.plot(*zip(*pts), marker="o", label=m)
+            means = [_sat(rows.get(m, f, g, everything)).mean() for f in cfg.factors]
+            (line,) = ax.plot(cfg.factors, means, marker="o", label=m)
+            if len(sets) > 1:  # each seed set's mean, to show how much a set moves it
+                for s in sets:
+                    ax.plot(cfg.factors, [_sat(rows.get(m, f, g, s)).mean() for f in cfg.factors], linestyle="none",
+                            marker=".", markersize=3, color=line.get_color(), alpha=0.5)
         ax.set_xscale("log", base=2)
         ax.set_xticks(cfg.factors, [f"{f:g}" for f in cfg.factors])
         ax.set_title(f"Satisfaction, g_des = {g:g}")
