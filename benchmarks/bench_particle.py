@@ -4,7 +4,8 @@ One update is what the session does per answered query: weigh every particle by 
 response time and correctness at the engagement it met, resample when the effective sample size
 is low, and apply eq. 1's impulse (``ParticleEstimator.observe_answer``); a self-report's update
 (``observe_report``) and the estimate the session logs at every step's end
-(``estimate``: mean, sd and the 90 % interval) are timed too.
+(``estimate``: mean, sd and the 90 % interval) and the model E-MPC plans with at every decision
+(``planning``: the weighted medians by default) are timed too.
 
 Run from the repository root: ``.venv/bin/python benchmarks/bench_particle.py [--particles 1000]
 [--updates 5000] [--json]``.
@@ -57,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         "observe_answer_median_us": _median_us(lambda i: pf.observe_answer(signals[i]), args.updates),
         "observe_report_median_us": _median_us(lambda i: pf.observe_report(pf.t_k + i % 3, 0.5), args.updates),
         "estimate_median_us": _median_us(lambda i: pf.estimate(pf.t_k + i % 3), args.updates),
+        "planning_median_us": _median_us(lambda i: pf.planning(), args.updates),
         "python": sys.version.split()[0],
     }
     if args.json:

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from empc_core.cli import main
 
@@ -148,35 +149,50 @@ def test_module_entry_point_runs():
 
 
 def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
-    assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "2",
+    assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "3",
                  "--study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0
     header, rows = _rows(tmp_path / "compare.csv")
-    assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC"]
+    assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
+                      "diff_hi_95"]
     assert sorted({r["method"] for r in rows}) == sorted(METHODS) and len(rows) == 3 * len(METHODS)
     for r in rows:
         assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC")
         assert all(0.0 <= float(r[m]) <= 1.0 for m in METRICS)
+        if r["method"] != "EMPC":  # the paired difference of means is the difference of the means
+            empc = next(x for x in rows if x["g_des"] == r["g_des"] and x["method"] == "EMPC")
+            diff = float(r["satisfaction_diff_vs_EMPC"])
+            assert diff == pytest.approx(float(r["satisfaction_mean"]) - float(empc["satisfaction_mean"]), abs=2e-6)
+            assert float(r["diff_lo_95"]) <= diff + 1e-6 and diff - 1e-6 <= float(r["diff_hi_95"])
     report = (tmp_path / "compare.md").read_text()
-    assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report
-    # each verdict agrees with the table: "ties" only for equal means, "holds" only above
+    assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report and "Wilcoxon signed-rank" in report
+    # each verdict agrees with the table: "the best" only at or above, "not distinguishable" only
+    # below with p > 0.05, "below the best" only with p <= 0.05
     sat = {(float(r["g_des"]), r["method"]): float(r["satisfaction_mean"]) for r in rows}
     pval = {(float(r["g_des"]), r["method"]): float(r["p_value_vs_EMPC"] or "nan") for r in rows}
     verdicts = [line for line in report.splitlines() if line.startswith("- g_des = ")]
     assert len(verdicts) == 3
     for line in verdicts:
         g = float(line.split("g_des = ")[1].split(":")[0])
-        best = max((m for m in METHODS if m != "EMPC"), key=lambda m: sat[(g, m)])
-        assert f"best other {best} " in line or sat[(g, best)] == sat[(g, line.split("best other ")[1].split()[0])]
+        best = line.split("best other ")[1].split()[0]
+        assert sat[(g, best)] == max(sat[(g, m)] for m in METHODS if m != "EMPC")
         empc, other = sat[(g, "EMPC")], sat[(g, best)]
-        if "E-MPC ties" in line:
-            assert empc == other
-        elif "advantage holds" in line:
-            # equal means are possible only after rounding to six decimals, never for identical
-            # rollouts (p = 1), which are a tie
-            assert empc > other or (empc == other and pval[(g, best)] < 1.0)
+        if "E-MPC is the best" in line:
+            assert empc >= other - 1e-6
+        elif "not distinguishable" in line:
+            assert empc < other and pval[(g, best)] > 0.05
         else:
-            assert "does not hold" in line
-            assert empc < other or (empc == other and pval[(g, best)] < 1.0)
+            assert "below the best" in line and empc < other and pval[(g, best)] <= 0.05
+
+
+def test_compare_keeps_each_persona_for_the_whole_task(tmp_path):
+    from empc_core.experiments.compare import compare_jobs
+    from empc_core.experiments.study import PAPER_STUDY, load_study_config
+
+    run = yaml.safe_load((ROOT / "configs/feeding.yaml").read_text())
+    assert run["user"]["g_des_schedule"]  # the shipped config changes g_des at step 6
+    jobs = compare_jobs(run, load_study_config(PAPER_STUDY), [0.8], [0.5], 1)
+    assert jobs and all("g_des_schedule" not in job.run["user"] and job.run["user"]["g_des"] == 0.8 for job in jobs)
+    assert run["user"]["g_des_schedule"]  # the caller's config is left as it was
 
 
 def test_a_plugin_failing_mid_run_leaves_a_readable_log(tmp_path, monkeypatch, capsys):

@@ -89,9 +89,14 @@ def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):
 def test_seed_sets_from_the_command_line_and_their_errors(tiny, tmp_path, capsys):
     out = tmp_path / "one"
     assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress",
-                 "--seed", "7"]) == 0
-    assert {r["seed_set"] for r in _rows(out / "robustness.csv")} == {"7"}
+                 "--seed", "50"]) == 0
+    assert {r["seed_set"] for r in _rows(out / "robustness.csv")} == {"50"}
     assert not any(d["seed_set"] == "pooled" for d in _rows(out / "robustness_differences.csv"))
+    # a set run alone is the same set run among others: its rows depend on its seeds only
+    both = tmp_path / "both"
+    assert main(["robustness", "--out", str(both), "--config", str(tiny), "--executor", "serial", "--no-progress"]) == 0
+    alone = _rows(out / "robustness_rollouts.csv")
+    assert alone == [r for r in _rows(both / "robustness_rollouts.csv") if r["seed_set"] == "50"]
     assert main(["robustness", "--out", str(tmp_path / "x"), "--config", str(tiny), "--no-progress",
                  "--seed", "0", "1"]) == 2
     assert "--seed: seeds: the sets from 0 and 1 share seeds with 2 rollouts each" in capsys.readouterr().err

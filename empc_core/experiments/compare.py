@@ -133,7 +133,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
         else:
             verdict = f"E-MPC is below the best (paired p = {d.p:.2g} <= {alpha})"
         lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} "
-                     f"(best − E-MPC: {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]) — {verdict}.")
+                     f"(best other − E-MPC: {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]) — {verdict}.")
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
     finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}", ["compare.csv", "compare.md"])
     return rows

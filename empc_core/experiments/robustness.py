@@ -178,8 +178,9 @@ def robustness_cells(cfg: RobustnessConfig, rollouts: int, chunk: int = 10,
 
 
 def run_cell(cell: Cell) -> list[dict[str, Any]]:
-    """The cell's rollouts: per rollout and session, the four metrics and per step the true
-    ``g_t``, the estimate and its 90 % interval (module-level, for every executor)."""
+    """The cell's rollouts: per rollout and session, the four metrics, per step the true ``g_t``,
+    the estimate and its 90 % interval, and a particle filter's posterior share of the
+    calibration at the end (module-level, for every executor)."""
     from ..runner import build_session
 
     session = build_session(parse_run_config(cell.run, "robustness"), "robustness")
@@ -196,9 +197,19 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
             else:
                 mean = lo = hi = np.full(truth.shape, np.nan)
             rows.append({"seed_set": cell.seed_set, "rollout": i, "session": s, **result.metrics.as_dict(),
-                         "truth": truth, "estimate": mean, "lo": lo, "hi": hi})
+                         "truth": truth, "estimate": mean, "lo": lo, "hi": hi,
+                         "calibration_share": _calibration_share(result.profile)})
             session.user_profile = result.profile
     return rows
+
+
+def _calibration_share(profile: dict[str, Any] | None) -> float | None:
+    """The posterior weight of the hypothesis that the calibration holds, at the session's end
+    (a particle filter's profile: the weights of its calibrated particles), else ``None``."""
+    if not profile or "calibrated" not in profile:
+        return None
+    w = np.asarray(profile["weights"], dtype=float)
+    return float(w[np.asarray(profile["calibrated"], dtype=bool)].sum() / w.sum())
 
 
 def run_cells(cells: list[Cell], executor: str = "process", workers: int = 1, scheduler: str | None = None,

@@ -139,9 +139,9 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
 
     write_csv_atomic(out / "robustness_rollouts.csv",
                      ["seed_set", "factor", "g_des", "method", "rollout", "session", *METRIC_NAMES, "g_rmse",
-                      "interval_coverage"],
-                     [[s, f, g, m, r["rollout"], r["session"], *[float(r[k]) for k in METRIC_NAMES], *_errors([r])]
-                      for (m, f, g, s), rs in rows.all.items() for r in rs])
+                      "interval_coverage", "calibration_share"],
+                     [[s, f, g, m, r["rollout"], r["session"], *[float(r[k]) for k in METRIC_NAMES], *_errors([r]),
+                       r.get("calibration_share")] for (m, f, g, s), rs in rows.all.items() for r in rs])
 
     err_rows = []
     for f in cfg.factors:
@@ -250,7 +250,8 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
              f"with the estimator's profile carried; {elapsed:.1f} s of rollouts. Means ± population std. Every "
              "comparison is paired by seed: Δ is the mean difference of per-rollout Satisfaction with its 95 % BCa "
              "bootstrap interval, p the two-sided Wilcoxon signed-rank test (scipy; zero differences ranked, Pratt). "
-             "The tables are of each user's first session.", "", "## The targets", ""]
+             "The tables are of each user's first session; P(calibration) is the particle filter's posterior weight of "
+             "the hypothesis that the calibration holds, at the session's end.", "", "## The targets", ""]
     met = [t["met"] for t in checks.get("targets", [])]
     if met:
         lines += [f"{sum(met)} of {len(met)} met.", ""]
@@ -283,7 +284,7 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
 
     lines += ["", "## Every cell (first session, the seed sets pooled)", "",
               "| f | g_des | method | Satisfaction | per seed set | Eng. acc. | Compliance | Skill success | g RMSE | "
-              "coverage |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "coverage | P(calibration) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def fmt(v, spec=".3f"):
         return "" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
@@ -296,10 +297,12 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                 sat = _sat(rs)
                 rmse, cov = _errors(rs) if m.startswith("EMPC[") else (None, None)
                 per = ", ".join(f"{_sat(rows.get(m, f, g, s)).mean():.3f}" for s in sets)
+                shares = [r["calibration_share"] for r in rs if r.get("calibration_share") is not None]
                 lines.append(f"| {f:g} | {g:g} | {m} | {sat.mean():.3f} ± {sat.std():.3f} | {per} | "
                              f"{np.mean([r['engagement_acc'] for r in rs]):.3f} | "
                              f"{np.mean([r['workload_compliance'] for r in rs]):.3f} | "
-                             f"{np.mean([r['skill_success'] for r in rs]):.3f} | {fmt(rmse)} | {fmt(cov, '.2f')} |")
+                             f"{np.mean([r['skill_success'] for r in rs]):.3f} | {fmt(rmse)} | {fmt(cov, '.2f')} | "
+                             f"{fmt(float(np.mean(shares)) if shares else None, '.2f')} |")
     lines += ["", "## Consecutive sessions (Satisfaction mean; g RMSE; the seed sets pooled)", "",
               "| f | g_des | method | " + " | ".join(f"session {s}" for s in range(1, cfg.sessions + 1)) + " |",
               "|---|---|---|" + "---|" * cfg.sessions]
