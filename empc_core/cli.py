@@ -100,7 +100,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.user_profile is not None:
         from .estimators import read_profile
 
-        session.user_profile = read_profile(args.user_profile)
+        session.estimator_state = read_profile(args.user_profile)
     reported: list[bool] = []
 
     def report(result) -> None:

@@ -14,7 +14,7 @@ from .domain import DomainContext
 from .errors import ConfigError, RegistryError
 from .models import EngagementParams, WorkloadModel
 from .plugins import Registry, get_registry
-from .session import Session, TaskSettings, UserProfile
+from .session import Session, TaskSettings, UserTargets
 
 __all__ = ["build_component", "build_session"]
 
@@ -109,7 +109,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
         policy=policy,
         responder=responder,
         task=TaskSettings(cfg.task.steps, cfg.task.max_retries, cfg.task.tau_c),
-        user=UserProfile(cfg.user.g_des, cfg.user.tau_w, dict(cfg.user.impacts),
+        user=UserTargets(cfg.user.g_des, cfg.user.tau_w, dict(cfg.user.impacts),
                          {c.step: c.g_des for c in cfg.user.g_des_schedule},
                          schedule_overrides_user=cfg.user.schedule_overrides_user),
         engagement=EngagementParams(cfg.engagement.lambda_g, cfg.engagement.seconds_per_step, cfg.engagement.g0),

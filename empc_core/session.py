@@ -3,6 +3,13 @@
 The session emits events to its observers; it never draws, prints or sleeps for a UI. Time
 advances once per task step; a step takes up to ``1 + τ_r`` attempts and the policy decides
 before each. ``g_t`` and ``w_t`` are recorded at the end of each step.
+
+:meth:`Session.run` reads as its named steps: ``_begin`` (streams, plan, estimator),
+``_resume`` (what a cut-short run's log keeps), ``_announce``, then per task step
+``_run_step`` → ``_begin_step``, ``_attempt`` (``_decision_state``, ``_ask``, ``_move``) and
+``_end_step``, and ``_finish``. Each rule is written once: what an answer does to the person's
+state (``_take_answer``, for a run and a resumed run's replay), the retry counts
+(:mod:`empc_core.retries`), the ``g_des`` schedule (``_next_g_des``).
 """
 
 from __future__ import annotations
@@ -10,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
@@ -25,11 +33,12 @@ from .drivers.simulated import SimulatedDriver
 from .estimators.base import AnswerSignal, EstimatorContext
 from .experiments.metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
-from .resume import ResumePoint
+from .resume import AnsweredAttempt, ResumePoint
+from .retries import RetryCounts, count_step, step_flags
 from .run_control import RunControl
 from .streams import KeyedStream
 
-__all__ = ["Responder", "Observer", "TaskSettings", "UserProfile", "StepRecord", "SessionResult", "Session"]
+__all__ = ["Responder", "Observer", "TaskSettings", "UserTargets", "StepRecord", "SessionResult", "Session"]
 
 log = logging.getLogger(__name__)
 
@@ -67,13 +76,16 @@ class TaskSettings:
 
 
 @dataclass
-class UserProfile:
+class UserTargets:
     """The user's stated targets: ``g_des``, ``τ_w``, calibrated impacts ``K(q)``, and scripted
     changes of ``g_des`` (``{step: g_des}``, effective from that step's first decision).
 
     Once the user has chosen a ``g_des`` themselves (:meth:`Session.request_g_des`, e.g. on the
     tablet), later scripted changes are skipped (and logged as ``g_des_schedule_skipped``)
-    unless ``schedule_overrides_user``."""
+    unless ``schedule_overrides_user``.
+
+    (Formerly ``UserProfile``, a name that now means nothing else: the estimator's saved state
+    of a user is its *estimator state*, ``Session.estimator_state``.)"""
 
     g_des: float
     tau_w: float
@@ -120,6 +132,60 @@ class SessionResult:
         }
 
 
+@dataclass
+class _Run:
+    """What one run carries from step to step: its plan and predictions, the person's state
+    (true engagement, the estimator of ``g_t``, the workload window), the targets in force, the
+    records so far and, of a resumed run, where the cut was."""
+
+    plan: Any
+    skills: list[str]
+    predicted: list[float | None]
+    truth: Any
+    engagement: Any
+    workload: WorkloadTracker
+    g_des: float
+    tau_w: float
+    policy_rng: np.random.Generator
+    emit: bool
+    keep_world: bool  # a stopped attempt is done again with the same draws
+    unread_g: UnreadTarget | None
+    unread_w: UnreadTarget | None
+    needs_truth: bool
+    observe_answer: Callable[[AnswerSignal], None] | None
+    observe_report: Callable[[int, float], None] | None
+    planning: Callable[[], Any] | None
+    estimate: Callable[[int], Any] | None
+    self_report: Callable[[int], float | None] | None
+    user_chose: bool = False
+    query_id: int = 0
+    records: list[StepRecord] = field(default_factory=list)
+    estimates: list[Any] = field(default_factory=list)
+    retry_counts: RetryCounts = field(default_factory=dict)
+    planned_queries: dict[tuple, Any] = field(default_factory=dict)
+    resume: ResumePoint | None = None
+    cut_t: int | None = None
+
+
+@dataclass
+class _Step:
+    """One task step while it runs: the queries answered, its attempts, its decisions
+    ``(attempt, confidence, forced, query)`` and, of the step a cut interrupted, the attempts
+    the log has done and the next attempt's logged answer."""
+
+    step: TaskStep
+    asked: list[str] = field(default_factory=list)
+    attempts: int = 0
+    success: bool = False
+    first_r: int = 0
+    replay: AnsweredAttempt | None = None
+    decisions: list[tuple[int, float, bool, Any]] = field(default_factory=list)
+
+
+def _open_loop(context: EstimatorContext) -> OpenLoopEngagement:
+    return OpenLoopEngagement(context.params)
+
+
 class Session:
     """One run of a domain with a policy and a responder.
 
@@ -138,6 +204,14 @@ class Session:
         require_stop_device: whether the run may move only while a stop device (the
             participant's tablet) is connected, after the person pressed Start
             (:mod:`empc_core.safety`; ``None``: when the responder is the tablet).
+        estimator_state: what an estimator learned of this user in an earlier session (its
+            ``profile()``, e.g. ``empc run --estimator-state``), handed to the estimator at the
+            start of every run; None: it starts from its prior.
+
+    ``estimator`` builds the run's estimator of ``g_t`` from an
+    :class:`~empc_core.estimators.EstimatorContext` (default: the open-loop model). Deprecated
+    and still accepted: ``engagement_estimator`` (a factory of the engagement parameters alone)
+    and ``user_profile`` (now ``estimator_state``).
     """
 
     def __init__(
@@ -146,15 +220,17 @@ class Session:
         policy: Policy,
         responder: Responder,
         task: TaskSettings,
-        user: UserProfile,
+        user: UserTargets,
         engagement: EngagementParams,
         workload: WorkloadModel,
         observers: Sequence[Observer] = (),
         seed: int = 0,
-        engagement_estimator: Callable[[EngagementParams], Any] = OpenLoopEngagement,
+        engagement_estimator: Callable[[EngagementParams], Any] | None = None,
         estimator: Callable[[EstimatorContext], Any] | None = None,
         user_profile: dict[str, Any] | None = None,
         driver: Driver | None = None,
+        *,
+        estimator_state: dict[str, Any] | None = None,
     ):
         self.domain = domain
         self.policy = policy
@@ -166,9 +242,16 @@ class Session:
         self.observers = list(observers)
         self.seed = seed
         self.queries = domain.queries.with_impacts(user.impacts)
-        self._estimator_factory = engagement_estimator
-        self._estimator = estimator
-        self.user_profile = user_profile
+        if estimator is None and engagement_estimator is not None:
+            warnings.warn("Session(engagement_estimator=...) is deprecated: pass estimator=, a factory of an "
+                          "EstimatorContext (context.params are the engagement parameters)", FutureWarning, stacklevel=2)
+            legacy = engagement_estimator
+            estimator = lambda context: legacy(context.params)  # noqa: E731
+        self._estimator: Callable[[EstimatorContext], Any] = estimator if estimator is not None else _open_loop
+        if user_profile is not None:
+            warnings.warn("Session(user_profile=...) is deprecated: it is estimator_state=", FutureWarning, stacklevel=2)
+            estimator_state = user_profile if estimator_state is None else estimator_state
+        self.estimator_state = estimator_state
         self._g_des_request: float | None = None
         self._world = KeyedStream("world")
         self._plan_stream = KeyedStream("plan")
@@ -182,6 +265,17 @@ class Session:
         # responder is the participant's tablet. Whoever serves the stop device watches it.
         self.require_stop_device: bool | None = None
         self.domain_label = f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
+
+    @property
+    def user_profile(self) -> dict[str, Any] | None:
+        """Deprecated: :attr:`estimator_state`."""
+        warnings.warn("Session.user_profile is deprecated: it is Session.estimator_state", FutureWarning, stacklevel=2)
+        return self.estimator_state
+
+    @user_profile.setter
+    def user_profile(self, value: dict[str, Any] | None) -> None:
+        warnings.warn("Session.user_profile is deprecated: it is Session.estimator_state", FutureWarning, stacklevel=2)
+        self.estimator_state = value
 
     def _tell_driver(self, kind: str, source: str) -> None:
         (self.driver.on_stop if kind == "stop" else self.driver.on_continue)(source)
@@ -225,6 +319,21 @@ class Session:
             self.driver.end_run()
 
     def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
+        """The run as its named steps: begin, resume what a cut left, announce, each task step,
+        finish."""
+        run = self._begin(seed, resume)
+        if resume is not None:
+            self._resume(run, resume)
+        self._announce(run, resume)
+        for step in run.plan[len(run.records):]:
+            self._run_step(run, step)
+        return self._finish(run)
+
+    # -- the run's named steps ---------------------------------------------------------------
+
+    def _begin(self, seed: int | None, resume: "ResumePoint | None") -> "_Run":
+        """Seed every stream, reset the policy and the responder, ask the domain for its plan and
+        its predicted confidences and build the run's estimator of ``g_t``."""
         if resume is not None:
             if seed is not None and seed != resume.seed:
                 raise ValueError(f"resume: the log's run has seed {resume.seed}, not {seed}")
@@ -238,229 +347,269 @@ class Session:
             reset(self._world.seed_for(self.seed, -1) >> 64)
         who = self.domain_label
         plan = contract.check_plan(self.domain.task_plan(self._plan_stream.stream(self.seed)), who)
-        skills = [s.skill for s in plan]
         predicted = [contract.check_prediction(self.domain.confidence_model.predict(s), who, s.index) for s in plan]
-        needs_truth = bool(getattr(self.responder, "needs_truth", False))
         make_truth = getattr(self.responder, "true_engagement", None)
         truth = make_truth(self.engagement_params, self.queries) if make_truth is not None else None
-        if self._estimator is not None:
-            engagement = self._estimator(EstimatorContext(self.engagement_params, self.queries, truth,
-                                                          self.user_profile, self.seed))
-        else:
-            engagement = self._estimator_factory(self.engagement_params)
-        observe_answer = getattr(engagement, "observe_answer", None)
-        observe_report = getattr(engagement, "observe_report", None)
-        planning = getattr(engagement, "planning", None)
-        estimate = getattr(engagement, "estimate", None)
-        self_report = getattr(self.responder, "self_report", None)
-        planned_queries: dict[tuple, Any] = {}
-        retry_counts: dict[str, tuple[int, int, int, int]] = {}
-        workload = WorkloadTracker(self.workload_model)
-        step_decay = self.engagement_params.step_decay
-        g_des, tau_w = self.user.g_des, self.user.tau_w
-        user_chose = False
-        control = self.control
-        query_id = 0
-        emit = bool(self.observers)
-        # the loop's invariants, looked up once per run
-        prepare_attempt, execute = self.domain.prepare_attempt, self.domain.execute
-        confidence_of = self.domain.confidence_model.confidence
-        decide, world_stream, checkpoint = self.policy.decide, self._world.stream, control.checkpoint
-        check_attempt, check_confidence, check_result = contract.check_attempt, contract.check_confidence, \
-            contract.check_result
-        driver = self.driver
-        keep_world = emit or driver.interruptible  # a stopped attempt is done again with the same draws
-        tries, tau_c, tau_r = self.task.max_retries + 1, self.task.tau_c, self.task.max_retries
-        n_steps = len(plan)
+        engagement = self._estimator(EstimatorContext(self.engagement_params, self.queries, truth,
+                                                      self.estimator_state, self.seed))
         # a target the policy says it does not read reaches it as a value that refuses every use
         reads = targets_read(self.policy)
-        unread_g = None if "g_des" in reads else UnreadTarget("g_des", self.policy.name, reads)
-        unread_w = None if "tau_w" in reads else UnreadTarget("tau_w", self.policy.name, reads)
-        records: list[StepRecord] = []
-        estimates: list[Any] = []
-        carried: dict[int, list[str]] = {}
-        cut_t = None
-        if resume is not None:
-            records = self._restore(resume, plan, engagement, workload, truth)
-            g_des, user_chose, query_id = resume.g_des, resume.user_chose, resume.query_id
-            retry_counts.update(self._logged_retry_counts(resume, plan, tau_c))
-            if resume.next_step < len(plan):  # (all finished: only the session's end was lost)
-                cut_t = plan[resume.next_step].index
-                # the cut step's answered queries count in its record: the person did answer them
-                carried[cut_t] = [n for t, n in resume.answered if t == cut_t]
+        return _Run(
+            plan=plan, skills=[s.skill for s in plan], predicted=predicted, truth=truth, engagement=engagement,
+            workload=WorkloadTracker(self.workload_model), g_des=self.user.g_des, tau_w=self.user.tau_w,
+            policy_rng=policy_rng, emit=bool(self.observers),
+            keep_world=bool(self.observers) or self.driver.interruptible,
+            unread_g=None if "g_des" in reads else UnreadTarget("g_des", self.policy.name, reads),
+            unread_w=None if "tau_w" in reads else UnreadTarget("tau_w", self.policy.name, reads),
+            needs_truth=bool(getattr(self.responder, "needs_truth", False)),
+            observe_answer=getattr(engagement, "observe_answer", None),
+            observe_report=getattr(engagement, "observe_report", None),
+            planning=getattr(engagement, "planning", None), estimate=getattr(engagement, "estimate", None),
+            self_report=getattr(self.responder, "self_report", None),
+        )
+
+    def _resume(self, run: "_Run", resume: "ResumePoint") -> None:
+        """Take over a cut-short run: its finished steps, every answer it logged (replayed into
+        the engagement, its estimator and the workload), its ``g_des``, query numbering and retry
+        counts, and the attempts of the step the cut interrupted."""
+        run.records = self._restore(resume, run)
+        run.g_des, run.user_chose, run.query_id = resume.g_des, resume.user_chose, resume.query_id
+        for i in range(min(resume.next_step, len(run.plan))):
+            t = run.plan[i].index
+            count_step(run.retry_counts, run.plan[i].skill,
+                       *step_flags((d[1:] for d in resume.decisions if d[0] == t), self.task.tau_c))
+        if resume.next_step < len(run.plan):  # (all finished: only the session's end was lost)
+            run.resume, run.cut_t = resume, run.plan[resume.next_step].index
+
+    def _announce(self, run: "_Run", resume: "ResumePoint | None") -> None:
+        """The ``session_start`` event: the plan, the targets and the query set."""
+        if not run.emit:
+            return
+        robot = getattr(self.domain, "robot", None)
+        home = getattr(self.domain, "robot_home", None)
+        self._emit({"event": "session_start", "seed": self.seed, "domain": self.domain.name,
+                    "policy": self.policy.name, "T": len(run.plan), "g_des": run.g_des, "tau_w": run.tau_w,
+                    "skills": run.skills, "targets": [s.target for s in run.plan],
+                    "queries": [q.name for q in self.queries],
+                    "engagement_only": [q.name for q in self.queries if q.engagement_only],
+                    **({"robot": str(robot)} if robot else {}),
+                    **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
+                    **({"resumed_at_step": resume.next_step} if resume is not None else {})})
+
+    def _run_step(self, run: "_Run", step: TaskStep) -> None:
+        """One task step: up to ``1 + τ_r`` attempts, each decided before it runs, until one
+        succeeds; then the step's retry count and its record."""
+        s = self._begin_step(run, step)
+        for r in range(s.first_r, s.first_r if s.success else self.task.max_retries + 1):
+            if self._attempt(run, s, r):
+                break
+        count_step(run.retry_counts, step.skill, *step_flags(s.decisions, self.task.tau_c))
+        self._end_step(run, s)
+
+    def _begin_step(self, run: "_Run", step: TaskStep) -> "_Step":
+        """A step's state; for the step a cut interrupted, what the log says of it: its attempts
+        done (not run again), their decisions, the queries answered and the next attempt's
+        logged answer."""
+        t = step.index
+        if t != run.cut_t:
+            return _Step(step)
+        resume = run.resume
+        done = len(resume.cut_attempts)
+        return _Step(step, asked=[n for u, n in resume.answered if u == t], attempts=done, first_r=done,
+                     success=bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"]),
+                     replay=resume.cut_answer,
+                     decisions=[d[1:] for d in resume.decisions if d[0] == t and d[1] < done])
+
+    def _attempt(self, run: "_Run", s: "_Step", r: int) -> bool:
+        """Attempt ``r`` of a step: hold while stopped, ``g_des`` for it, perceive, decide (or
+        take the decision a cut-short run logged), ask, move. True when it succeeded."""
+        step, t, who, emit = s.step, s.step.index, self.domain_label, run.emit
+        replayed = s.replay if s.replay is not None and s.replay.attempt == r else None
+        self.control.checkpoint("decision", t, r, self._emit if emit else None)
+        # (a replayed decision had its g_des already; nothing to change without a request or a
+        # scripted change at the step's first attempt)
+        if replayed is None and (self._g_des_request is not None or (r == 0 and t in self.user.g_des_schedule)):
+            run.g_des, run.user_chose = self._next_g_des(run.g_des, t, r, run.user_chose, emit)
+        # Common random numbers: the world draws the same per (seed, step, attempt) whatever the
+        # policy does, so methods are compared on equal footing.
+        world = self._world.stream(self.seed, t, r)
+        attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
+        confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
+        state = self._decision_state(run, t, r, confidence)
+        if replayed is not None:  # answered before the cut: taken from the log, never asked again
+            decision, answer = self._replayed(replayed, step)
+        else:
+            decision = self.policy.decide(state)
+            answer = self._ask(run, s, r, decision, state, attempt)
+        s.decisions.append((r, confidence, decision.forced, decision.query))
+        result = self._move(run, s, r, attempt, answer, world)
+        s.attempts = r + 1
         if emit:
-            robot = getattr(self.domain, "robot", None)
-            home = getattr(self.domain, "robot_home", None)
-            self._emit({"event": "session_start", "seed": self.seed, "domain": self.domain.name,
-                        "policy": self.policy.name, "T": len(plan), "g_des": g_des, "tau_w": tau_w,
-                        "skills": skills, "targets": [s.target for s in plan],
-                        "queries": [q.name for q in self.queries],
-                        "engagement_only": [q.name for q in self.queries if q.engagement_only],
-                        **({"robot": str(robot)} if robot else {}),
-                        **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
-                        **({"resumed_at_step": resume.next_step} if resume is not None else {})})
-        for step in plan[len(records):]:
-            t = step.index
-            asked: list[str] = carried.pop(t, [])
-            success = False
-            attempts = 0
-            low_first = forced_step = False
-            first_r, replay = 0, None
-            if t == cut_t:  # the step the cut interrupted: its attempts done are not run again
-                first_r, replay = len(resume.cut_attempts), resume.cut_answer
-                success = bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"])
-                attempts = first_r
-                done = [d for d in resume.decisions if d[0] == t and d[1] < first_r]
-                low_first = any(d[1] == 0 and d[2] <= tau_c for d in done)
-                forced_step = any(d[3] and d[4] is not None for d in done)
-            for r in range(first_r, first_r if success else tries):
-                replayed = replay if replay is not None and replay.attempt == r else None
-                checkpoint("decision", t, r, self._emit if emit else None)
-                # (a replayed decision had its g_des already; nothing to change without a
-                # request or a scripted change at the step's first attempt)
-                if replayed is None and (self._g_des_request is not None or (r == 0 and t in self.user.g_des_schedule)):
-                    g_des, user_chose = self._next_g_des(g_des, t, r, user_chose, emit)
-                # Common random numbers: the world draws the same per (seed, step, attempt)
-                # whatever the policy does, so methods are compared on equal footing.
-                world = world_stream(self.seed, t, r)
-                attempt = check_attempt(prepare_attempt(step, r, world), who)
-                confidence = check_confidence(confidence_of(attempt, world), who)
-                queries, eng_state, decay = self.queries, engagement.state, step_decay
-                if planning is not None:  # the estimator's model: E-MPC plans with its mean
-                    model = planning()
-                    eng_state, decay = model.state, model.step_decay
-                    if model.impacts is not None:
-                        key = tuple(sorted(model.impacts.items()))
-                        queries = planned_queries.get(key)
-                        if queries is None:
-                            queries = planned_queries[key] = self.queries.with_impacts(model.impacts)
-                state = DecisionState(
-                    t=t, T=n_steps, attempt=r, skills=skills, confidence=confidence,
-                    predicted_confidence=predicted[t:],
-                    queries=queries, engagement=eng_state, step_decay=decay,
-                    workload=self.workload_model, history=workload.history(),
-                    g_des=g_des if unread_g is None else unread_g,
-                    tau_w=tau_w if unread_w is None else unread_w, tau_c=tau_c, tau_r=tau_r, rng=policy_rng, explain=emit,
-                    retry_counts=retry_counts,
-                )
-                if replayed is not None:  # answered before the cut: taken from the log, never asked again
-                    query = self.queries.get(replayed.query)
-                    decision = Decision(query, forced=replayed.forced)
-                    low_first = low_first or (r == 0 and confidence <= tau_c)
-                    forced_step = forced_step or replayed.forced
-                    answer = None
-                    if query.is_task_assistive(step.skill):
-                        answer = Answer(query.name, replayed.value, replayed.source,
-                                        response_time_s=replayed.response_time_s, correct=replayed.correct)
-                else:
-                    decision = decide(state)
-                    low_first = low_first or (r == 0 and confidence <= tau_c)
-                    forced_step = forced_step or (decision.forced and decision.query is not None)
-                    if emit:
-                        self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
-                                    "confidence": confidence, "query": decision.query.name if decision.query else None,
-                                    "forced": decision.forced, "g_des": g_des, "tau_w": tau_w,
-                                    "engagement_before": state.g_now, "workload_before": state.workload_now,
-                                    **({"explanation": decision.explanation} if decision.explanation else {})})
-                    answer = None
-                    if decision.query is not None:
-                        query = decision.query
-                        query_id += 1
-                        request = contract.check_request(self.domain.query_request(query, attempt), query, who)
-                        if needs_truth:
-                            contract.check_truth(request, who)
-                        if emit:
-                            self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
-                                        "query_id": query_id, "prompt": request.prompt,
-                                        "answer_kind": query.answer_kind, "options": request.options,
-                                        "task_assistive": query.is_task_assistive(step.skill),
-                                        **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
-                                           if getattr(request.image, "shape", None) is not None
-                                           and len(request.image.shape) >= 2 else {}),
-                                        **({"subject": request.subject} if request.subject else {})})
-                        reply = self.responder.ask(request)
-                        details = getattr(reply, "details", None) or {}
-                        missed = reply.reason if isinstance(reply, NoAnswer) else None
-                        if missed is not None:
-                            reply = None
-                        if emit:
-                            self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
-                                        "query_id": query_id, "answered": reply is not None,
-                                        **({"reason": missed} if missed else {}),
-                                        **({"source": reply.source, "value": reply.value,
-                                            "response_time_s": reply.response_time_s, "correct": reply.correct}
-                                           if reply is not None else {}),
-                                        **({"details": details} if details else {})})
-                        if truth is not None and reply is not None:
-                            truth.observe(t, query.name)
-                        if observe_answer is not None:
-                            observe_answer(AnswerSignal(
-                                t=t, query=self.queries.get(query.name), answered=reply is not None,
-                                response_time_s=reply.response_time_s if reply is not None else None,
-                                correct=reply.correct if reply is not None else None,
-                                n_options=len(request.options) if request.options else None,
-                                could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
-                        if reply is not None:
-                            asked.append(query.name)
-                            workload.add((query.q_d, query.q_rd))
-                            if observe_answer is None:
-                                engagement.observe(t, query.impact)
-                            if query.is_task_assistive(step.skill):
-                                answer = reply
-                checkpoint("motion", t, r, self._emit if emit else None)
-                if t == cut_t and r == first_r and resume.cut_stopped is not None:
-                    # the log's run was cut while this attempt's motion was stopped: the arm goes
-                    # to the domain's safe state before the attempt is done again
-                    self._to_safe_state(attempt, step, t, r, MotionOutcome.from_event(resume.cut_stopped), emit)
-                if emit:
-                    self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
-                                "assisted": answer is not None})
-                world_state = world.bit_generator.state if keep_world else None
-                stops = driver.stops
-                result = check_result(execute(attempt, answer, world), who)
-                if result.stopped or driver.stops != stops:
-                    result = self._again_after_stop(result, attempt, answer, world, world_state, step, t, r, emit)
-                attempts = r + 1
-                if emit:
-                    self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
-                                "target": step.target, "success": result.success, "assisted": result.used_answer,
-                                "reason": result.reason, **({"info": result.info} if result.info else {})})
-                if result.success:
-                    success = True
-                    break
-            n, k, n_low, k_low = retry_counts.get(step.skill, (0, 0, 0, 0))
-            retry_counts[step.skill] = (n + 1, k + forced_step, n_low + low_first, k_low + (forced_step and low_first))
-            report = self_report(t) if self_report is not None else None
-            if report is not None:
-                if emit:
-                    self._emit({"event": "self_report", "t": t, "value": report})
-                if observe_report is not None:
-                    observe_report(t, report)
-            est = estimate(t) if estimate is not None else None
-            record = StepRecord(
-                t=t, skill=step.skill, target=step.target, attempts=attempts, success=success,
-                queries=tuple(asked),
-                engagement=float(truth.value(t) if truth is not None else engagement.value(t)),
-                workload=min(1.0, max(0.0, workload.current())), g_des=g_des, tau_w=tau_w,
-            )
-            records.append(record)
-            if est is not None:
-                estimates.append(est)
-            if emit:
-                self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries),
-                            **({} if est is None else {"estimate": est.mean, "estimate_sd": est.sd,
-                                                       "estimate_lo": est.lo, "estimate_hi": est.hi})})
-            workload.advance()
-        profile = getattr(engagement, "profile", None)
+            self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
+                        "target": step.target, "success": result.success, "assisted": result.used_answer,
+                        "reason": result.reason, **({"info": result.info} if result.info else {})})
+        if result.success:
+            s.success = True
+        return result.success
+
+    def _decision_state(self, run: "_Run", t: int, r: int, confidence: float) -> DecisionState:
+        """What the policy decides from: the engagement it plans with (the estimator's model,
+        with its impacts ``K(q)``, when it has one), the workload history and the targets."""
+        queries, eng_state, decay = self.queries, run.engagement.state, self.engagement_params.step_decay
+        if run.planning is not None:  # the estimator's model: E-MPC plans with it
+            model = run.planning()
+            eng_state, decay = model.state, model.step_decay
+            if model.impacts is not None:
+                key = tuple(sorted(model.impacts.items()))
+                queries = run.planned_queries.get(key)
+                if queries is None:
+                    queries = run.planned_queries[key] = self.queries.with_impacts(model.impacts)
+        return DecisionState(
+            t=t, T=len(run.plan), attempt=r, skills=run.skills, confidence=confidence,
+            predicted_confidence=run.predicted[t:],
+            queries=queries, engagement=eng_state, step_decay=decay,
+            workload=self.workload_model, history=run.workload.history(),
+            g_des=run.g_des if run.unread_g is None else run.unread_g,
+            tau_w=run.tau_w if run.unread_w is None else run.unread_w, tau_c=self.task.tau_c,
+            tau_r=self.task.max_retries, rng=run.policy_rng, explain=run.emit,
+            retry_counts=run.retry_counts,
+        )
+
+    def _replayed(self, replayed: "AnsweredAttempt", step: TaskStep) -> tuple[Decision, Answer | None]:
+        """The decision and the answer a cut-short run logged for this attempt."""
+        query = self.queries.get(replayed.query)
+        answer = None
+        if query.is_task_assistive(step.skill):
+            answer = Answer(query.name, replayed.value, replayed.source,
+                            response_time_s=replayed.response_time_s, correct=replayed.correct)
+        return Decision(query, forced=replayed.forced), answer
+
+    def _ask(self, run: "_Run", s: "_Step", r: int, decision: Decision, state: DecisionState,
+             attempt: Attempt) -> Answer | None:
+        """Log the decision and, when it asks, show the query, wait for the reply and take the
+        answer into the engagement, its estimator and the workload; the task-assistive answer,
+        the one the attempt uses, or None."""
+        step, t, who, emit = s.step, s.step.index, self.domain_label, run.emit
+        if emit:
+            self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
+                        "confidence": state.confidence, "query": decision.query.name if decision.query else None,
+                        "forced": decision.forced, "g_des": run.g_des, "tau_w": run.tau_w,
+                        "engagement_before": state.g_now, "workload_before": state.workload_now,
+                        **({"explanation": decision.explanation} if decision.explanation else {})})
+        if decision.query is None:
+            return None
+        query = decision.query
+        run.query_id += 1
+        request = contract.check_request(self.domain.query_request(query, attempt), query, who)
+        if run.needs_truth:
+            contract.check_truth(request, who)
+        if emit:
+            self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
+                        "query_id": run.query_id, "prompt": request.prompt,
+                        "answer_kind": query.answer_kind, "options": request.options,
+                        "task_assistive": query.is_task_assistive(step.skill),
+                        **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
+                           if getattr(request.image, "shape", None) is not None
+                           and len(request.image.shape) >= 2 else {}),
+                        **({"subject": request.subject} if request.subject else {})})
+        reply = self.responder.ask(request)
+        details = getattr(reply, "details", None) or {}
+        missed = reply.reason if isinstance(reply, NoAnswer) else None
+        if missed is not None:
+            reply = None
+        if emit:
+            self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
+                        "query_id": run.query_id, "answered": reply is not None,
+                        **({"reason": missed} if missed else {}),
+                        **({"source": reply.source, "value": reply.value,
+                            "response_time_s": reply.response_time_s, "correct": reply.correct}
+                           if reply is not None else {}),
+                        **({"details": details} if details else {})})
+        self._take_answer(run, query, AnswerSignal(
+            t=t, query=self.queries.get(query.name), answered=reply is not None,
+            response_time_s=reply.response_time_s if reply is not None else None,
+            correct=reply.correct if reply is not None else None,
+            n_options=len(request.options) if request.options else None,
+            could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
+        if reply is None:
+            return None
+        s.asked.append(query.name)
+        return reply if query.is_task_assistive(step.skill) else None
+
+    def _take_answer(self, run: "_Run", query: Any, signal: AnswerSignal) -> None:
+        """The one rule for what a query does to the person's state, in a run and in a resumed
+        run's replay alike: an answered ``query`` adds ``q = [q_d, q_rd]`` to this step's
+        workload and moves the true engagement; the estimator observes ``signal`` (answered or
+        not) or, without a signal model, the engagement moves by the query's impact ``K(q)``."""
+        if signal.answered:
+            if run.truth is not None:
+                run.truth.observe(signal.t, query.name)
+            run.workload.add((query.q_d, query.q_rd))
+        if run.observe_answer is not None:
+            run.observe_answer(signal)
+        elif signal.answered:
+            run.engagement.observe(signal.t, query.impact)
+
+    def _move(self, run: "_Run", s: "_Step", r: int, attempt: Attempt, answer: Answer | None,
+              world: Any) -> AttemptResult:
+        """Hold while stopped, then carry the attempt out (with ``answer``, the task-assistive
+        one); a stopped motion is held and done again (:meth:`_again_after_stop`)."""
+        step, t, emit, driver = s.step, s.step.index, run.emit, self.driver
+        self.control.checkpoint("motion", t, r, self._emit if emit else None)
+        resume = run.resume
+        if t == run.cut_t and r == s.first_r and resume.cut_stopped is not None:
+            # the log's run was cut while this attempt's motion was stopped: the arm goes to the
+            # domain's safe state before the attempt is done again
+            self._to_safe_state(attempt, step, t, r, MotionOutcome.from_event(resume.cut_stopped), emit)
+        if emit:
+            self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
+                        "assisted": answer is not None})
+        world_state = world.bit_generator.state if run.keep_world else None
+        stops = driver.stops
+        result = contract.check_result(self.domain.execute(attempt, answer, world), self.domain_label)
+        if result.stopped or driver.stops != stops:
+            result = self._again_after_stop(result, attempt, answer, world, world_state, step, t, r, emit)
+        return result
+
+    def _end_step(self, run: "_Run", s: "_Step") -> None:
+        """A step's end: the self-report, the estimator's ``g_t``, the step's record (``g_t``:
+        the true engagement when the responder has one) and the next step's workload window."""
+        t = s.step.index
+        report = run.self_report(t) if run.self_report is not None else None
+        if report is not None:
+            if run.emit:
+                self._emit({"event": "self_report", "t": t, "value": report})
+            if run.observe_report is not None:
+                run.observe_report(t, report)
+        est = run.estimate(t) if run.estimate is not None else None
+        record = StepRecord(
+            t=t, skill=s.step.skill, target=s.step.target, attempts=s.attempts, success=s.success,
+            queries=tuple(s.asked),
+            engagement=float(run.truth.value(t) if run.truth is not None else run.engagement.value(t)),
+            workload=min(1.0, max(0.0, run.workload.current())), g_des=run.g_des, tau_w=run.tau_w,
+        )
+        run.records.append(record)
+        if est is not None:
+            run.estimates.append(est)
+        if run.emit:
+            self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries),
+                        **({} if est is None else {"estimate": est.mean, "estimate_sd": est.sd,
+                                                   "estimate_lo": est.lo, "estimate_hi": est.hi})})
+        run.workload.advance()
+
+    def _finish(self, run: "_Run") -> SessionResult:
+        """The run's metrics over its records, what the estimator learned, ``session_end``."""
+        records = run.records
+        profile = getattr(run.engagement, "profile", None)
         result = SessionResult(records, compute_metrics(
             engagement=np.array([s.engagement for s in records]),
             workload=np.array([s.workload for s in records]),
             g_des=np.array([s.g_des for s in records]),
             tau_w=np.array([s.tau_w for s in records]),
             success=np.array([s.success for s in records]),
-        ), profile() if profile is not None else None, estimates)
-        if emit:
-            control.checkpoint("end", len(plan), 0, self._emit, hold=False)
+        ), profile() if profile is not None else None, run.estimates)
+        if run.emit:
+            self.control.checkpoint("end", len(run.plan), 0, self._emit, hold=False)
             self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
         return result
 
@@ -526,12 +675,11 @@ class Session:
             self.control.checkpoint("motion", t, r, self._emit if emit else None)
         return None
 
-    def _restore(self, resume: "ResumePoint", plan: list, engagement: Any, workload: WorkloadTracker,
-                 truth: Any = None) -> list[StepRecord]:
-        """Replay a cut-short run's answered queries into ``engagement`` (as answers without
-        signals: an estimator's process model only), the true engagement and ``workload`` (in
-        the log's order, each step advancing the workload window) and return its finished steps."""
-        observe_answer = getattr(engagement, "observe_answer", None)
+    def _restore(self, resume: "ResumePoint", run: "_Run") -> list[StepRecord]:
+        """Replay a cut-short run's answered queries (as answers without signals: an estimator's
+        process model only), in the log's order, each finished step advancing the workload
+        window, and return its finished steps."""
+        plan = run.plan
         by_name = {q.name: q for q in self.queries}
         records = []
         answered = list(resume.answered)
@@ -540,13 +688,7 @@ class Session:
             for _, name in [a for a in answered if a[0] == t]:
                 if name not in by_name:
                     raise ValueError(f"resume: the log answers query {name!r}, which this domain does not have")
-                workload.add(by_name[name].vector)
-                if truth is not None:
-                    truth.observe(t, name)
-                if observe_answer is not None:
-                    observe_answer(AnswerSignal(t=t, query=by_name[name], answered=True))
-                else:
-                    engagement.observe(t, by_name[name].impact)
+                self._take_answer(run, by_name[name], AnswerSignal(t=t, query=by_name[name], answered=True))
             if i < resume.next_step:
                 e = resume.steps[i]
                 if (int(e["t"]), e["skill"], e["target"]) != (t, plan[i].skill, plan[i].target):
@@ -556,27 +698,13 @@ class Session:
                                           success=bool(e["success"]), queries=tuple(e["queries"]),
                                           engagement=float(e["engagement"]), workload=float(e["workload"]),
                                           g_des=float(e["g_des"]), tau_w=float(e["tau_w"])))
-                workload.advance()
+                run.workload.advance()
         return records
-
-    @staticmethod
-    def _logged_retry_counts(resume: "ResumePoint", plan: list, tau_c: float) -> dict[str, tuple[int, int, int, int]]:
-        """The per-skill retry counts ``(steps, forced steps, steps whose first attempt was at
-        or under τ_c, both)`` of a cut-short run's finished steps, from its logged decisions."""
-        counts: dict[str, tuple[int, int, int, int]] = {}
-        for i in range(min(resume.next_step, len(plan))):
-            t, skill = plan[i].index, plan[i].skill
-            logged = [d for d in resume.decisions if d[0] == t]
-            low = any(d[1] == 0 and d[2] <= tau_c for d in logged)
-            forced = any(d[3] and d[4] is not None for d in logged)
-            n, k, n_low, k_low = counts.get(skill, (0, 0, 0, 0))
-            counts[skill] = (n + 1, k + forced, n_low + low, k_low + (forced and low))
-        return counts
 
     def _next_g_des(self, g_des: float, t: int, r: int, user_chose: bool, emit: bool) -> tuple[float, bool]:
         """``g_des`` for the decision before attempt ``r`` of step ``t``, and whether the user
         has chosen one: the user's latest choice and the step's scripted change, by the rule of
-        :class:`UserProfile`."""
+        :class:`UserTargets`."""
         scheduled = self.user.g_des_schedule.get(t) if r == 0 else None
         requested, self._g_des_request = self._g_des_request, None
         if self.user.schedule_overrides_user:
@@ -601,3 +729,11 @@ class Session:
         if emit:
             self._emit({"event": "g_des_change", "t": t, "g_des": value, "source": source})
         return value
+
+
+def __getattr__(name: str) -> Any:
+    if name == "UserProfile":  # the targets' former name, kept importable
+        warnings.warn("empc_core.session.UserProfile is deprecated: it is UserTargets (the user's stated targets)",
+                      FutureWarning, stacklevel=2)
+        return UserTargets
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -17,6 +17,7 @@ from empc_core.models import EngagementParams, OpenLoopEngagement
 from empc_core.models.observation import (ObservationOptions, log_lik_report, median_response_time, p_correct,
                                           p_lapse)
 from empc_core.runner import build_session
+from empc_core.session import Session
 
 PARAMS = EngagementParams(1 / 60, 30.0, 0.1)
 HARD = QueryType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
@@ -276,8 +277,12 @@ def test_the_default_estimator_and_the_registered_open_loop_give_the_same_run():
     two = build_session(parse_run_config({**base, "estimator": {"name": "open_loop"}})).run(seed=4)
     assert [s.__dict__ for s in one.steps] == [s.__dict__ for s in two.steps]
     s = build_session(parse_run_config(base))
-    s._estimator = None  # the legacy engagement_estimator argument
-    assert [r.__dict__ for r in s.run(seed=4).steps] == [r.__dict__ for r in one.steps]
+    with pytest.warns(FutureWarning, match=r"engagement_estimator=\.\.\.\) is deprecated: pass estimator="):
+        legacy = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model,
+                         engagement_estimator=OpenLoopEngagement)
+    assert [r.__dict__ for r in legacy.run(seed=4).steps] == [r.__dict__ for r in one.steps]
+    bare = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model)
+    assert [r.__dict__ for r in bare.run(seed=4).steps] == [r.__dict__ for r in one.steps]
 
 
 def test_signals_use_their_own_stream_and_the_truth_is_recorded():
@@ -329,3 +334,18 @@ def test_run_with_a_user_profile_writes_it_and_starts_from_it(tmp_path, capsys):
     assert main(["run", str(path), "--quiet", "--user-profile", str(profile)]) == 0
     assert read_profile(profile) != first  # the second session went on from the first
     assert "wrote the user profile" in capsys.readouterr().out
+
+
+def test_the_former_names_of_the_targets_and_the_estimator_state_still_work_with_a_warning():
+    import empc_core.session as session_module
+
+    with pytest.warns(FutureWarning, match="UserProfile is deprecated: it is UserTargets"):
+        assert session_module.UserProfile is session_module.UserTargets
+    s = build_session(parse_run_config(_config(domain={"name": "feeding", "options": {"p_success": 0.7}})))
+    with pytest.warns(FutureWarning, match="Session.user_profile is deprecated: it is Session.estimator_state"):
+        s.user_profile = {"estimator": "x"}
+    assert s.estimator_state == {"estimator": "x"}
+    with pytest.warns(FutureWarning, match=r"Session\(user_profile=\.\.\.\) is deprecated: it is estimator_state="):
+        old = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model,
+                      user_profile={"estimator": "y"})
+    assert old.estimator_state == {"estimator": "y"}

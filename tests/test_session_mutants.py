@@ -29,7 +29,7 @@ from empc_core.domain import (
     TaskStep,
 )
 from empc_core.models import EngagementParams, WorkloadModel
-from empc_core.session import Session, TaskSettings, UserProfile
+from empc_core.session import Session, TaskSettings, UserTargets
 from empc_core.streams import KeyedStream
 from empc_core.testing import EventRecorder
 
@@ -146,7 +146,7 @@ class Responder:
 def scripted(observe: bool = True):
     domain, policy, responder = Toy(), Scripted(), Responder()
     session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5),
-                      UserProfile(0.4, 0.5, {"chat": 0.6}, {3: 0.7}),
+                      UserTargets(0.4, 0.5, {"chat": 0.6}, {3: 0.7}),
                       EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS),
                       observers=[EventRecorder()] if observe else [], seed=5)
     responder.session = session
@@ -329,7 +329,7 @@ def test_the_policy_stream_is_the_runs_own():
     for seed in (5, 6):
         domain = Toy()
         responder = Responder()
-        session = Session(domain, Draws(), responder, TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5, {"chat": 0.6}),
+        session = Session(domain, Draws(), responder, TaskSettings(3, 1, 0.5), UserTargets(0.4, 0.5, {"chat": 0.6}),
                           EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS),
                           seed=seed)
         responder.session = session
@@ -354,7 +354,7 @@ def test_stop_and_continue_reach_the_domain_at_once_and_a_domain_without_hooks_i
         queries = domain.queries
         confidence_model = domain.confidence_model
 
-    bare = Session(Bare(), Scripted(), Responder(), TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5),
+    bare = Session(Bare(), Scripted(), Responder(), TaskSettings(3, 1, 0.5), UserTargets(0.4, 0.5),
                    EngagementParams(1.0, 1.0, 0.1), WorkloadModel(np.array(KERNEL)))
     with caplog.at_level(logging.DEBUG, logger="empc_core.run_control"):
         assert bare.control.stop("tablet") and bare.control.resume("tablet")
@@ -444,7 +444,7 @@ def test_resume_refuses_another_seed_an_unknown_query_and_another_plan_and_ends_
 
 def _one_step_session(responder, domain=None, kernel=KERNEL, bias=BIAS, observers=True):
     domain = domain or Toy()
-    session = Session(domain, Scripted(), responder, TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5),
+    session = Session(domain, Scripted(), responder, TaskSettings(3, 1, 0.5), UserTargets(0.4, 0.5),
                       EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(kernel), bias),
                       observers=[EventRecorder()] if observers else [], seed=5)
     responder.session = session
@@ -547,9 +547,9 @@ class Slider(Replies):
 
 
 @pytest.mark.parametrize("overrides", [False, True])
-def test_the_users_slider_and_the_schedule_by_the_rule_of_user_profile(overrides):
+def test_the_users_slider_and_the_schedule_by_the_rule_of_user_targets(overrides):
     session, _ = _one_step_session(Slider(None))
-    session.user = UserProfile(0.4, 0.5, {}, {2: 0.3, 3: 0.1}, schedule_overrides_user=overrides)
+    session.user = UserTargets(0.4, 0.5, {}, {2: 0.3, 3: 0.1}, schedule_overrides_user=overrides)
     steps = session.run().steps
     changes = [{k: v for k, v in e.items() if k != "event"} | {"event": e["event"]}
                for e in session.observers[0].events if e["event"].startswith("g_des")]
@@ -634,10 +634,10 @@ def _estimated(resume=None):
     domain, policy, responder = Toy(), Scripted(), TrueUser()
     spies = []
     session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5),
-                      UserProfile(0.4, 0.5, {"chat": 0.6}, {3: 0.7}),
+                      UserTargets(0.4, 0.5, {"chat": 0.6}, {3: 0.7}),
                       EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS),
                       observers=[EventRecorder()], seed=5,
-                      estimator=lambda ctx: spies.append(Spy(ctx)) or spies[-1], user_profile={"old": 1})
+                      estimator=lambda ctx: spies.append(Spy(ctx)) or spies[-1], estimator_state={"old": 1})
     responder.session = session
     result = session.run(resume=resume)
     return session, result, spies[0], responder, policy
@@ -826,7 +826,7 @@ def test_each_contract_error_names_the_domain():
 
 
 def test_a_session_is_seeded_0_unless_told_and_g_des_0_may_be_requested():
-    session = Session(Toy(), Scripted(), Replies(None), TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5),
+    session = Session(Toy(), Scripted(), Replies(None), TaskSettings(3, 1, 0.5), UserTargets(0.4, 0.5),
                       EngagementParams(1.0, 1.0, 0.1), WorkloadModel(np.array(KERNEL)))
     assert session.seed == 0
     session.request_g_des(0.0)
@@ -869,7 +869,7 @@ def test_the_retry_counts_each_decision_is_shown():
             return super().decide(state)
 
     domain, policy, responder = Toy(), Counting(), Responder()
-    session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5), UserProfile(0.4, 0.5, {"chat": 0.6}),
+    session = Session(domain, policy, responder, TaskSettings(3, 1, 0.5), UserTargets(0.4, 0.5, {"chat": 0.6}),
                       EngagementParams(math.log(2) / 30.0, 30.0, 0.2), WorkloadModel(np.array(KERNEL), BIAS), seed=5)
     responder.session = session
     session.run()

@@ -22,7 +22,7 @@ from empc_core.resume import ResumePoint
 from empc_core.robots import JointTrajectory
 from empc_core.run_control import RunControl
 from empc_core.runner import build_session
-from empc_core.session import Session, TaskSettings, UserProfile
+from empc_core.session import Session, TaskSettings, UserTargets
 from empc_core.testing import EventRecorder, StopDuringMotion
 from empc_core.control.baselines import NeverQuery
 from empc_core.responders import SimulatedUser, SimulatedUserOptions
@@ -192,7 +192,7 @@ class _Sure(ConfidenceModel):
 
 def poke_session(domain, driver):
     return Session(domain, NeverQuery(), SimulatedUser(SimulatedUserOptions()), TaskSettings(len(domain.task_plan(None)), 2, 0.5),
-                   UserProfile(0.5, 0.5), EngagementParams(1 / 60, 30.0, 0.1), WorkloadModel(np.full((10, 2), 0.025), 0.0),
+                   UserTargets(0.5, 0.5), EngagementParams(1 / 60, 30.0, 0.1), WorkloadModel(np.full((10, 2), 0.025), 0.0),
                    observers=[EventRecorder()], driver=driver)
 
 

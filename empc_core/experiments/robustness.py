@@ -186,7 +186,7 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
     session = build_session(parse_run_config(cell.run, "robustness"), "robustness")
     rows = []
     for i in cell.seeds:
-        session.user_profile = None
+        session.estimator_state = None
         for s in range(1, cell.sessions + 1):
             result = session.run(seed=i + _SESSION_SEED * (s - 1))
             truth = np.array([r.engagement for r in result.steps])
@@ -199,7 +199,7 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
             rows.append({"seed_set": cell.seed_set, "rollout": i, "session": s, **result.metrics.as_dict(),
                          "truth": truth, "estimate": mean, "lo": lo, "hi": hi,
                          "calibration_share": _calibration_share(result.profile)})
-            session.user_profile = result.profile
+            session.estimator_state = result.profile
     return rows
 
 
