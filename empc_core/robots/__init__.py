@@ -12,7 +12,7 @@ from typing import Any
 from .chain import Joint, KinematicChain
 from .ik import IKResult, solve_ik
 from .motion import MotionPlan
-from .retreat import from_where_the_arm_is, plan_retreat
+from .retreat import from_where_the_arm_is, plan_retreat, retreat_from_stop
 from .trajectory import JointTrajectory, TrajectoryError, display_payload, plan_cartesian_path, plan_joint_motion
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "display_payload",
     "MotionPlan",
     "plan_retreat",
+    "retreat_from_stop",
     "from_where_the_arm_is",
     "load_robot",
 ]

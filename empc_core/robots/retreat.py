@@ -15,7 +15,7 @@ from .chain import KinematicChain
 from .motion import MotionPlan
 from .trajectory import TrajectoryError, plan_cartesian_path, plan_joint_motion
 
-__all__ = ["plan_retreat", "from_where_the_arm_is"]
+__all__ = ["plan_retreat", "retreat_from_stop", "from_where_the_arm_is"]
 
 
 def plan_retreat(chain: KinematicChain, q_from, q_home, offset, *, frame: str | None = None,
@@ -45,6 +45,26 @@ def plan_retreat(chain: KinematicChain, q_from, q_home, offset, *, frame: str | 
             reason = f"no straight retreat ({exc}); straight home in joint space"
     segments.append(("home", plan_joint_motion(chain, q, q_home, **timing)))
     return MotionPlan(True, reason, 0.0, tuple(segments))
+
+
+def retreat_from_stop(chain: KinematicChain, stopped_at, q_home, offset, *, home_tolerance: float = 1e-6,
+                      **retreat) -> MotionPlan | None:
+    """The retreat (:func:`plan_retreat`) from where a stopped motion left the arm, ``stopped_at``
+    (n,) [rad] (``MotionOutcome.positions``), to ``q_home`` (n,) [rad]; None when that is unknown
+    (None) or the arm is home already (every joint within ``home_tolerance`` [rad]).
+
+    ``offset`` is the tool's move (3,) [m] in the base frame, or a function of the clipped joint
+    positions (n,) [rad] giving it (a retreat that depends on where the tool is); ``retreat``
+    holds :func:`plan_retreat`'s keywords (``frame``, ``cart_speed_cap``, ``dt``, ``max_step``,
+    ``max_rot_step``).
+    """
+    if stopped_at is None:
+        return None
+    q = np.clip(np.asarray(stopped_at, dtype=float), chain.lower, chain.upper)
+    if np.max(np.abs(q - np.asarray(q_home, dtype=float))) < home_tolerance:
+        return None
+    shift = offset(q) if callable(offset) else offset
+    return plan_retreat(chain, q, q_home, shift, **retreat)
 
 
 def from_where_the_arm_is(chain: KinematicChain, here, segments, *, tolerance: float = 1e-3,

@@ -53,7 +53,7 @@ from empc_core.domain import (
     SkillLibrary,
     TaskPlan,
 )
-from empc_core.robots import from_where_the_arm_is, plan_retreat
+from empc_core.robots import from_where_the_arm_is, retreat_from_stop
 
 from .execution import HOME, ROBOT, MotionPlan, arm_planner
 from .motions import align_motion, fasten_motion, insert_motion, pick_motion, verify_motion
@@ -213,15 +213,12 @@ class AssemblyDomain(Domain):
     def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
         """From where a stopped motion left the arm: the tool straight up ``approach_height_m``,
         then home. None when the arm is home already or where it is is unknown."""
-        if stopped.positions is None:
-            return None
         chain, o = self.planner.chain, self.options.execution
-        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
-        if np.max(np.abs(q - self.planner.home)) < 1e-6:
+        plan = retreat_from_stop(chain, stopped.positions, self.planner.home, (0.0, 0.0, o.approach_height_m),
+                                 frame=o.tool_frame, cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s,
+                                 max_step=o.max_step_m, max_rot_step=o.max_rot_step_rad)
+        if plan is None:
             return None
-        plan = plan_retreat(chain, q, self.planner.home, (0.0, 0.0, o.approach_height_m), frame=o.tool_frame,
-                            cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
-                            max_rot_step=o.max_rot_step_rad)
         return Motion.from_plan(plan, "safe", chain.joint_names, {"part": attempt.step.info["part"]},
                                 attempt.step.target)
 

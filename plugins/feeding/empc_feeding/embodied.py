@@ -33,7 +33,7 @@ from empc_core.domain import (
     TaskPlan,
     TaskStep,
 )
-from empc_core.robots import from_where_the_arm_is, plan_retreat
+from empc_core.robots import from_where_the_arm_is, retreat_from_stop
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .candidates import ANGLE_PROMPT, LINE_DIRECTIONS, mask_candidates
@@ -218,17 +218,17 @@ class EmbodiedFeedingDomain(Domain):
         """From where a stopped motion left the arm back above the plate: the utensil straight
         up to the approach height over the plate (when it is lower), then a joint move to the
         home pose. None when the arm is home already or where it is is unknown."""
-        if stopped.positions is None:
-            return None
         chain, o = self.planner.chain, self.options.execution
-        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
-        if np.max(np.abs(q - self.planner.home)) < 1e-6:
-            return None
         clear = self.plate.centre[2] + o.contact_height_m + o.approach_height_m
-        rise = max(0.0, clear - float(chain.fk(q, UTENSIL_FRAME)[2, 3]))
-        plan = plan_retreat(chain, q, self.planner.home, (0.0, 0.0, rise), frame=UTENSIL_FRAME,
-                            cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
-                            max_rot_step=o.max_rot_step_rad)
+
+        def rise(q: np.ndarray) -> tuple[float, float, float]:
+            return 0.0, 0.0, max(0.0, clear - float(chain.fk(q, UTENSIL_FRAME)[2, 3]))
+
+        plan = retreat_from_stop(chain, stopped.positions, self.planner.home, rise, frame=UTENSIL_FRAME,
+                                 cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
+                                 max_rot_step=o.max_rot_step_rad)
+        if plan is None:
+            return None
         return Motion.from_plan(plan, "safe", chain.joint_names, {"item": attempt.step.info.get("item")},
                                 attempt.step.target)
 

@@ -44,7 +44,7 @@ from empc_core.domain import (
     TaskStep,
 )
 
-from empc_core.robots import from_where_the_arm_is, plan_retreat
+from empc_core.robots import from_where_the_arm_is, retreat_from_stop
 
 from .execution import HOME, ROBOT, TOOL_FRAME, MotionPlan, grooming_planner
 from .options import HairGroomingOptions
@@ -175,15 +175,16 @@ class HairGroomingDomain(Domain):
         """From where a stopped motion left the arm: the comb backs ``approach_clearance_m`` away
         from the head along its own axis (out of the hair), then the arm goes home. None when
         the arm is home already or where it is is unknown."""
-        if stopped.positions is None:
-            return None
         chain, o = self.planner.chain, self.options.execution
-        q = np.clip(np.asarray(stopped.positions, dtype=float), chain.lower, chain.upper)
-        if np.max(np.abs(q - self.planner.home)) < 1e-6:
+
+        def away(q: np.ndarray) -> np.ndarray:
+            return -chain.fk(q, TOOL_FRAME)[:3, 2] * o.approach_clearance_m  # the comb's z axis points into the head
+
+        plan = retreat_from_stop(chain, stopped.positions, self.planner.home, away, frame=TOOL_FRAME,
+                                 cart_speed_cap=o.cart_speed_cap_m_s, dt=o.dt_s, max_step=o.max_step_m,
+                                 max_rot_step=o.max_rot_step_rad)
+        if plan is None:
             return None
-        away = -chain.fk(q, TOOL_FRAME)[:3, 2] * o.approach_clearance_m  # the comb's z axis points into the head
-        plan = plan_retreat(chain, q, self.planner.home, away, frame=TOOL_FRAME, cart_speed_cap=o.cart_speed_cap_m_s,
-                            dt=o.dt_s, max_step=o.max_step_m, max_rot_step=o.max_rot_step_rad)
         return Motion.from_plan(plan, "safe", chain.joint_names, {"section": attempt.step.info["section"]},
                                 attempt.step.target)
 
