@@ -40,34 +40,27 @@ def _port(text: str) -> int:
     return value
 
 
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= value <= 1.0:  # also refuses nan
-        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number in [0, 1]")
-    return value
+def _number(low: float, high: float, *, open_low: bool = False, what: str = "a number"):
+    """An argparse type: a number in [``low``, ``high``] ((``low``, ``high``] with ``open_low``),
+    refused (nan too) naming the value and what is allowed, as ``what``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (low < value <= high if open_low else low <= value <= high):  # also refuses nan
+            interval = f"{'(' if open_low else '['}{low:g}, {high:g}]"
+            raise argparse.ArgumentTypeError(f"{text} is not allowed; give {what} in {interval}")
+        return value
+
+    parse.__name__ = f"number in {'(' if open_low else '['}{low:g}, {high:g}]"
+    return parse
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 < value <= 100.0:  # also refuses nan
-        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number in (0, 100]")
-    return value
-
-
-def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= value <= 3600.0:
-        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number of seconds in [0, 3600]")
-    return value
+_fraction = _number(0, 1)
+_positive_float = _number(0, 100, open_low=True)
+_nonnegative_float = _number(0, 3600, what="a number of seconds")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
