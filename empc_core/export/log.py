@@ -12,11 +12,14 @@ import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from ..errors import ConfigError
 
-__all__ = ["LoggedSession", "read_log", "parse_line"]
+__all__ = ["LoggedSession", "read_log", "parse_line", "NOT_JSON", "log_bytes", "log_rows"]
+
+NOT_JSON = "not a complete JSON event"
+"""What :func:`parse_line` says of a line that is not JSON (e.g. the last one, cut by a kill)."""
 
 
 @dataclass
@@ -46,10 +49,30 @@ def parse_line(raw: bytes) -> dict[str, Any] | str:
     try:
         event = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError):
-        return "not a complete JSON event"
+        return NOT_JSON
     if not isinstance(event, dict) or not isinstance(event.get("event"), str):
         return 'not an event (a JSON object with an "event" key)'
     return event
+
+
+def log_bytes(path: str | Path, give: str = "a JSON Lines session log (empc run --log)") -> tuple[Path, bytes]:
+    """The log file at ``path`` and its bytes; :class:`~empc_core.errors.ConfigError` naming the
+    file when it cannot be read (a folder: ``give`` says what to give instead)."""
+    p = Path(path)
+    try:
+        return p, p.read_bytes()
+    except IsADirectoryError:
+        raise ConfigError(f"{p}: is a directory; give {give}") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+
+
+def log_rows(raw: bytes) -> Iterator[tuple[int, dict[str, Any] | str]]:
+    """Each non-blank line of a log's bytes: its number (from 1) and its event, or why it is not
+    one (:func:`parse_line`)."""
+    for number, row in enumerate(raw.split(b"\n"), 1):
+        if row.strip():
+            yield number, parse_line(row)
 
 
 def read_log(path: str | Path, warn: Callable[[str], None] | None = None) -> list[LoggedSession]:
@@ -61,22 +84,12 @@ def read_log(path: str | Path, warn: Callable[[str], None] | None = None) -> lis
     it stops at. Raises :class:`~empc_core.errors.ConfigError` when the file cannot be read or
     holds no event."""
     warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr))
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except IsADirectoryError:
-        raise ConfigError(f"{p}: is a directory; give a JSON Lines session log (empc run --log)") from None
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
-    rows = raw.split(b"\n")
-    last = max((i for i, row in enumerate(rows, 1) if row.strip()), default=0)
+    p, raw = log_bytes(path)
+    last = max((i for i, row in enumerate(raw.split(b"\n"), 1) if row.strip()), default=0)
     sessions: list[LoggedSession] = []
     skipped = 0
     previous_time: float | None = None
-    for number, row in enumerate(rows, 1):
-        if not row.strip():
-            continue
-        event = parse_line(row)
+    for number, event in log_rows(raw):
         if isinstance(event, str):
             skipped += 1
             cut = number == last and not raw.endswith(b"\n")

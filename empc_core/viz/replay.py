@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import ConfigError
+from ..export.log import NOT_JSON, log_bytes, log_rows
 from .explain import status_markdown
 from .monitor import MonitorObserver, MonitorOptions
 
@@ -71,24 +72,11 @@ def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None,
     replay reads (:data:`REPLAYED_FIELDS`); the first that does not raises
     :class:`ConfigError` naming the file, the line and the field."""
     warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr))
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except IsADirectoryError:
-        raise ConfigError(f"{p}: is a directory; give a JSON Lines log") from None
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+    p, raw = log_bytes(path, give="a JSON Lines log")
     sessions: list[list[dict[str, Any]]] = []
-    for number, line in enumerate(raw.split(b"\n"), 1):
-        if not line.strip():
-            continue
-        try:
-            event = json.loads(line.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            warn(f"{p}:{number}: not a complete JSON event (cut by a crash?); skipped")
-            continue
-        if not isinstance(event, dict) or "event" not in event or not isinstance(event["event"], str):
-            warn(f"{p}:{number}: not an event (a JSON object with an \"event\" key); skipped")
+    for number, event in log_rows(raw):
+        if isinstance(event, str):
+            warn(f"{p}:{number}: {event}{' (cut by a crash?)' if event == NOT_JSON else ''}; skipped")
             continue
         problem = event_problem(event) if check else None
         if problem:
