@@ -98,20 +98,14 @@ class Outcomes:
 
 def run_until_pressed(session: Any, presser: Presser, timeout: float) -> None:
     """Run ``session`` in a thread until every press was made and answered; then end it."""
-    from empc_core.errors import RunStopped
+    from empc_core.testing import SessionThread
 
-    def go():
-        try:
-            session.run()
-        except RunStopped:
-            pass
-
-    thread = threading.Thread(target=go, daemon=True)
-    thread.start()
+    run = SessionThread(session).start()
     if not presser.done.wait(timeout):
         raise SystemExit(f"timed out after {timeout} s with {len(presser.stopped)} stopped motions")
-    session.control.close()
-    thread.join(30)
+    run.end(30)
+    if run.error is not None:
+        raise run.error
 
 
 def after_each(presses: list[float], ends: list[float]) -> list[float]:

@@ -1,6 +1,7 @@
 """Helpers for a domain's tests: a policy that always asks one query, a record of what each
 attempt's ``Domain.execute`` received, a check that a run's records and metrics follow from
-what was asked, and Stop pressed during a motion the way the tablet presses it.
+what was asked, Stop pressed during a motion the way the tablet presses it (and a run so
+stopped beside the same run nobody stopped), and a session run in a thread of its own.
 
 The session passes an answer to ``execute`` only when the query was task-assistive for the
 attempt's skill; an engagement-only answer never assists. ``assistance_seen`` lets a domain's
@@ -14,12 +15,15 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Any
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
 
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
 
-__all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "assistance_seen", "check_records"]
+__all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "SessionThread", "StoppedRun", "assistance_seen",
+           "check_records", "simulated_session", "run_stopped"]
 
 
 class EventRecorder:
@@ -93,6 +97,128 @@ class StopDuringMotion:
 
     def close(self) -> None:
         pass
+
+
+class SessionThread:
+    """``session.run(*args, **kwargs)`` in a daemon thread (:meth:`start`), as a run answered on
+    a tablet goes: the run ended by closing its control (:class:`~empc_core.errors.RunStopped`,
+    e.g. through :meth:`end`) ends quietly.
+
+    Attributes:
+        result: the run's ``SessionResult`` once it has ended by itself (None before, or when
+            it was ended or raised).
+        error: the exception the run raised other than ``RunStopped`` (None when none), for the
+            test to report.
+        thread: the thread.
+    """
+
+    def __init__(self, session: Any, *args: Any, **kwargs: Any):
+        self.session = session
+        self.result: Any = None
+        self.error: BaseException | None = None
+        self.thread = threading.Thread(target=self._run, args=args, kwargs=kwargs, daemon=True)
+
+    def _run(self, *args: Any, **kwargs: Any) -> None:
+        from .errors import RunStopped
+
+        try:
+            self.result = self.session.run(*args, **kwargs)
+        except RunStopped:
+            pass
+        except BaseException as exc:  # noqa: BLE001 (kept for the test to report)
+            self.error = exc
+
+    def start(self) -> "SessionThread":
+        self.thread.start()
+        return self
+
+    def join(self, timeout: float | None = None) -> bool:
+        """Wait up to ``timeout`` [s] for the run to end; whether it has."""
+        self.thread.join(timeout)
+        return not self.thread.is_alive()
+
+    def end(self, timeout: float | None = None) -> bool:
+        """Close the session's control (a run held or running ends with ``RunStopped``) and wait
+        up to ``timeout`` [s] for it to end; whether it has."""
+        self.session.control.close()
+        return self.join(timeout)
+
+
+def simulated_session(config: str | Path, timing: str = "instant", steps: int | None = None,
+                      **driver: Any) -> Any:
+    """The session of the run configuration file ``config`` with ``steps`` steps (default: the
+    file's), an :class:`EventRecorder` among its observers and the simulated driver:
+    ``timing`` ``"instant"`` or ``"real_time"``, its other options in ``driver`` (e.g.
+    ``speed=20.0``, docs/robots.md)."""
+    from .config import load_run_config
+    from .drivers import SimulatedDriver, SimulatedDriverOptions
+    from .runner import build_session
+
+    cfg = load_run_config(config)
+    if steps is not None:
+        cfg = cfg.model_copy(update={"task": cfg.task.model_copy(update={"steps": steps})})
+    session = build_session(cfg, str(config), extra_observers=[EventRecorder()])
+    session.driver = SimulatedDriver(SimulatedDriverOptions(timing=timing, **driver))
+    return session
+
+
+@dataclass
+class StoppedRun:
+    """A run with Stop pressed during its motions beside the same run nobody stopped
+    (:func:`run_stopped`).
+
+    Attributes:
+        stopped, plain: the two sessions (their domains as the runs left them).
+        result, unstopped: their ``SessionResult`` s.
+        stopper: the :class:`StopDuringMotion` that pressed (``stopper.stopped``: the
+            ``motion_stopped`` events).
+        attempts: for every call of ``Domain.execute`` in the stopped run, ``(stopped, before,
+            after)``: whether its motion was stopped, and ``snapshot(domain)`` before and after it.
+    """
+
+    stopped: Any
+    plain: Any
+    result: Any
+    unstopped: Any
+    stopper: StopDuringMotion
+    attempts: list[tuple[bool, Any, Any]] = field(default_factory=list)
+
+
+def run_stopped(make_session: Callable[..., Any], snapshot: Callable[[Any], Any], *, presses: int = 1,
+                after_s: float = 0.1, speed: float = 20.0, seed: int | None = None) -> StoppedRun:
+    """Run ``make_session("real_time", speed=speed)`` with Stop pressed ``after_s`` [s] into each
+    of its first ``presses`` motions (:class:`StopDuringMotion`), recording ``snapshot(domain)``
+    (the domain's world, in a form that compares with ``==``) before and after every attempt's
+    ``execute``; then ``make_session("instant")``, which nobody stops, with the same ``seed``.
+    Asserts that both end with the same steps and metrics (a run stopped and continued ends as
+    one not stopped); what a stopped attempt may change is the domain's to check, in
+    :attr:`StoppedRun.attempts`."""
+    stopped = make_session("real_time", speed=speed)
+    stopper = StopDuringMotion(stopped, after_s=after_s, presses=presses)
+    stopped.observers.append(stopper)
+    domain = stopped.domain
+    execute, saved = domain.execute, vars(domain).get("execute")
+    attempts: list[tuple[bool, Any, Any]] = []
+
+    def watched(attempt, answer, rng):
+        before = snapshot(domain)
+        result = execute(attempt, answer, rng)
+        attempts.append((result.stopped, before, snapshot(domain)))
+        return result
+
+    domain.execute = watched
+    try:
+        result = stopped.run(seed)
+    finally:
+        if saved is None:
+            del domain.execute
+        else:
+            domain.execute = saved
+    plain = make_session("instant")
+    unstopped = plain.run(seed)
+    assert result.steps == unstopped.steps, "the stopped run's steps differ from the run nobody stopped"
+    assert result.metrics == unstopped.metrics, "the stopped run's metrics differ from the run nobody stopped"
+    return StoppedRun(stopped, plain, result, unstopped, stopper, attempts)
 
 
 class AskAlways(Policy):

@@ -1,5 +1,6 @@
-"""docs/plugin-api.md stays the whole contract: every public name of the domain interfaces and
-every hook has a section, every dataclass field is named in it, and every example runs."""
+"""docs/plugin-api.md stays the whole contract: every public name of the domain interfaces, of
+the test kit (empc_core.testing) and every hook has a section, every dataclass field is named in
+it, and every example runs."""
 
 from __future__ import annotations
 
@@ -10,11 +11,12 @@ from pathlib import Path
 import pytest
 
 import empc_core.domain as domain
+import empc_core.testing as testing
 from empc_core.hookspecs import EmpcSpec
 
 DOC = (Path(__file__).resolve().parents[1] / "docs" / "plugin-api.md").read_text(encoding="utf-8")
 HOOKS = sorted(name for name in vars(EmpcSpec) if name.startswith("empc_register"))
-NAMES = sorted(domain.__all__) + HOOKS + ["hookimpl", "DefaultedOptions", "package_yaml"]
+NAMES = sorted(domain.__all__) + HOOKS + ["hookimpl", "DefaultedOptions", "package_yaml"] + sorted(testing.__all__)
 
 
 def section(name: str) -> str:

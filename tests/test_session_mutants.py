@@ -707,26 +707,16 @@ def test_the_world_stream_reaches_the_confidence_model_and_execute():
 def _pressed(press, timeout=10.0):
     """The scripted run with ``press`` {(t, attempt): [(kind, source)]} made during execute, in a
     thread; its events (wall-clock stamps set aside), or None when it was still held at ``timeout``."""
-    import threading
-
-    from empc_core.errors import RunStopped
+    from empc_core.testing import SessionThread
 
     session, domain, *_ = scripted()
     domain.control, domain.press = session.control, press
-
-    def run():
-        try:
-            session.run()
-        except RunStopped:
-            pass
-
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    thread.join(timeout)
-    if thread.is_alive():
-        session.control.close()  # let it end (RunStopped in the thread)
-        thread.join(timeout)
+    run = SessionThread(session).start()
+    if not run.join(timeout):
+        run.end(timeout)  # let it end (RunStopped in the thread)
         return None
+    if run.error is not None:
+        raise run.error
     return [{k: v for k, v in e.items() if k not in ("at", "held_s")} for e in session.observers[0].events
             if e["event"] in ("stop", "continue")]
 

@@ -5,21 +5,14 @@ from pathlib import Path
 
 import numpy as np
 
-from empc_core.config import load_run_config
 from empc_core.domain import Attempt, MotionOutcome, TaskStep
-from empc_core.drivers import SimulatedDriver, SimulatedDriverOptions
-from empc_core.runner import build_session
-from empc_core.testing import EventRecorder, StopDuringMotion
+from empc_core.testing import run_stopped, simulated_session
 
 CONFIG = Path(__file__).resolve().parents[3] / "configs" / "assembly.yaml"
 
 
 def session(timing, steps=4, **options):
-    cfg = load_run_config(CONFIG)
-    cfg = cfg.model_copy(update={"task": cfg.task.model_copy(update={"steps": steps})})
-    s = build_session(cfg, str(CONFIG), extra_observers=[EventRecorder()])
-    s.driver = SimulatedDriver(SimulatedDriverOptions(timing=timing, **options))
-    return s
+    return simulated_session(CONFIG, timing, steps, **options)
 
 
 def snapshot(domain):
@@ -28,29 +21,13 @@ def snapshot(domain):
 
 
 def test_a_stopped_assembly_motion_moves_no_part_and_the_run_ends_the_same():
-    stopped = session("real_time", speed=20.0)
-    stopper = StopDuringMotion(stopped, after_s=0.1, presses=3)
-    stopped.observers.append(stopper)
-    seen = []
-    execute = stopped.domain.execute
-
-    def watched(attempt, answer, rng):
-        before = snapshot(stopped.domain)
-        result = execute(attempt, answer, rng)
-        seen.append((result.stopped, before, snapshot(stopped.domain)))
-        return result
-
-    stopped.domain.execute = watched
-    result = stopped.run()
-    assert len(stopper.stopped) >= 2 and any(s for s, _, _ in seen)
-    for s, before, after in seen:
+    run = run_stopped(session, snapshot, presses=3)  # and the same steps and metrics as a run not stopped
+    assert len(run.stopper.stopped) >= 2 and any(s for s, _, _ in run.attempts)
+    for s, before, after in run.attempts:
         if s:  # a stopped attempt changed nothing but the (empty) entry of the part it looked at
             assert {k: v for k, v in after.items() if k in before} == before
             assert all(v == (False, None, False) for k, v in after.items() if k not in before)
-    plain = session("instant")
-    unstopped = plain.run()
-    assert result.steps == unstopped.steps and result.metrics == unstopped.metrics
-    assert snapshot(stopped.domain) == snapshot(plain.domain)
+    assert snapshot(run.stopped.domain) == snapshot(run.plain.domain)
 
 
 def test_the_safe_motion_raises_the_tool_then_goes_home():

@@ -5,45 +5,24 @@ from pathlib import Path
 
 import numpy as np
 
-from empc_core.config import load_run_config
-from empc_core.drivers import MotionOutcome, SimulatedDriver, SimulatedDriverOptions
-from empc_core.runner import build_session
-from empc_core.testing import EventRecorder, StopDuringMotion
+from empc_core.drivers import MotionOutcome
+from empc_core.testing import run_stopped, simulated_session
 from empc_hair_grooming.execution import TOOL_FRAME
 
 CONFIG = Path(__file__).resolve().parents[3] / "configs" / "hair_grooming.yaml"
 
 
 def session(timing, steps=3, **options):
-    cfg = load_run_config(CONFIG)
-    cfg = cfg.model_copy(update={"task": cfg.task.model_copy(update={"steps": steps})})
-    s = build_session(cfg, str(CONFIG), extra_observers=[EventRecorder()])
-    s.driver = SimulatedDriver(SimulatedDriverOptions(timing=timing, **options))
-    return s
+    return simulated_session(CONFIG, timing, steps, **options)
 
 
 def test_a_stopped_grooming_motion_changes_no_hair_and_the_run_ends_the_same():
-    stopped = session("real_time", speed=20.0)
-    stopper = StopDuringMotion(stopped, after_s=0.1, presses=2)
-    stopped.observers.append(stopper)
-    tangle = []
-    execute = stopped.domain.execute
-
-    def watched(attempt, answer, rng):
-        before = dict(stopped.domain.tangle.level)
-        result = execute(attempt, answer, rng)
-        tangle.append((result.stopped, before, dict(stopped.domain.tangle.level)))
-        return result
-
-    stopped.domain.execute = watched
-    result = stopped.run(3)
-    assert len(stopper.stopped) == 2
-    assert any(s for s, _, _ in tangle)
-    assert all(before == after for s, before, after in tangle if s)  # a stopped motion groomed nothing
-    plain = session("instant")
-    unstopped = plain.run(3)
-    assert result.steps == unstopped.steps and result.metrics == unstopped.metrics
-    assert stopped.domain.tangle.level == plain.domain.tangle.level
+    # and the same steps and metrics as a run not stopped
+    run = run_stopped(session, lambda domain: dict(domain.tangle.level), presses=2, seed=3)
+    assert len(run.stopper.stopped) == 2
+    assert any(s for s, _, _ in run.attempts)
+    assert all(before == after for s, before, after in run.attempts if s)  # a stopped motion groomed nothing
+    assert run.stopped.domain.tangle.level == run.plain.domain.tangle.level
 
 
 def test_the_safe_motion_backs_the_comb_away_from_the_head_then_goes_home():
