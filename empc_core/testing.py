@@ -13,17 +13,21 @@ tests check that rule on the domain's own sessions::
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
+from .models import EngagementState, WorkloadModel
 
 __all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "SessionThread", "StoppedRun", "assistance_seen",
-           "check_records", "simulated_session", "run_stopped"]
+           "check_records", "decision_state", "simulated_session", "run_stopped"]
 
 
 class EventRecorder:
@@ -232,6 +236,21 @@ class AskAlways(Policy):
         return Decision(state.queries.get(self.query_name), forced=state.forced)
 
 
+def decision_state(queries: Any, skills: Any, **fields: Any) -> DecisionState:
+    """A policy's decision state for its tests: ``queries`` (a ``QuerySet``) and the skill of
+    every step (``skills``, T of them), ``fields`` over these defaults: step ``t`` = 1 of
+    ``T`` = ``len(skills)``, no retry used (``attempt`` 0), confidence 1.0, no prediction
+    (``predicted_confidence`` T − 1 ``None``), ``g_{t_k}`` = 0.1 at ``t_k`` = 0, a step decay
+    of ``exp(−0.5)``, a workload kernel of 0.025 per unit load over 10 steps (10, 2) with no
+    load yet (``history`` zeros (10, 2)), ``g_des`` = ``τ_w`` = ``τ_c`` = 0.5 and ``τ_r`` = 2."""
+    T = len(skills)
+    base = dict(t=1, T=T, attempt=0, skills=skills, confidence=1.0, predicted_confidence=[None] * (T - 1),
+                queries=queries, engagement=EngagementState(0.1, 0), step_decay=math.exp(-0.5),
+                workload=WorkloadModel(np.full((10, 2), 0.025)), history=np.zeros((10, 2)), g_des=0.5, tau_w=0.5,
+                tau_c=0.5, tau_r=2)
+    return DecisionState(**(base | fields))
+
+
 def assistance_seen(session: Any, query: str, seed: int = 0) -> list[tuple[str, bool, Any]]:
     """Run ``session`` once with :class:`AskAlways` ``query`` and return, for every attempt,
     ``(skill, answered, answer passed to execute)``; ``answered`` says whether the responder
@@ -283,8 +302,6 @@ def check_records(session: Any, result: Any) -> None:
     * ``w_t`` (clipped to [0, 1]) from the recorded queries and the workload kernel;
     * Skill Success, Engagement Accuracy, Workload Compliance and Satisfaction from the records.
     """
-    import math
-
     steps = result.steps
     tau_r = session.task.max_retries
     assert [s.t for s in steps] == list(range(1, len(steps) + 1)), "steps must be 1..T"

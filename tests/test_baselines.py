@@ -7,8 +7,9 @@ import pytest
 
 from empc_core.control.policy import DecisionState
 from empc_core.domain import QuerySet, QueryType
-from empc_core.models import EngagementState, WorkloadModel
+from empc_core.models import WorkloadModel
 from empc_core.plugins import get_registry
+from empc_core.testing import decision_state
 
 A = math.exp(-0.5)
 SKILLS = ("skewer", "scoop", "twirl")
@@ -25,25 +26,9 @@ def policy(name: str, options=None):
 
 
 def state(**kw) -> DecisionState:
-    base = dict(
-        t=1,
-        T=10,
-        attempt=0,
-        skills=["skewer"] * 10,
-        confidence=1.0,
-        predicted_confidence=[None] * 9,
-        queries=QUERIES,
-        engagement=EngagementState(0.1, 0),
-        step_decay=A,
-        workload=WorkloadModel(np.full((10, 2), 0.025)),
-        history=np.zeros((10, 2)),
-        g_des=0.5,
-        tau_w=0.5,
-        tau_c=0.5,
-        tau_r=2,
-        rng=np.random.default_rng(0),
-    )
-    return DecisionState(**(base | kw))
+    """Step 1 of 10 ``skewer`` steps, g_{t_k} = 0.1, no load yet, g_des = τ_w = τ_c = 0.5, τ_r = 2."""
+    return decision_state(**({"queries": QUERIES, "skills": ["skewer"] * 10, "T": 10,
+                              "predicted_confidence": [None] * 9, "rng": np.random.default_rng(0)} | kw))
 
 
 def name_of(decision):

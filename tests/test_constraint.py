@@ -8,8 +8,9 @@ import pytest
 from empc_core.control.empc import EMPC
 from empc_core.control.policy import DecisionState
 from empc_core.domain import QuerySet, QueryType
-from empc_core.models import EngagementState, WorkloadModel
+from empc_core.models import EngagementState
 from empc_core.plugins import get_registry
+from empc_core.testing import decision_state
 
 A = math.exp(-0.5)
 SKILLS = ("skewer", "scoop", "twirl")
@@ -27,24 +28,9 @@ def policy(name: str = "empc") -> EMPC:
 
 
 def state(**kw) -> DecisionState:
-    base = dict(
-        t=1,
-        T=10,
-        attempt=0,
-        skills=["skewer", "scoop", "twirl", "skewer", "scoop"] * 2,
-        confidence=1.0,
-        predicted_confidence=[None] * 9,
-        queries=QUERIES,
-        engagement=EngagementState(0.1, 0),
-        step_decay=A,
-        workload=WorkloadModel(np.full((10, 2), 0.025)),
-        history=np.zeros((10, 2)),
-        g_des=0.5,
-        tau_w=0.5,
-        tau_c=0.5,
-        tau_r=2,
-    )
-    return DecisionState(**(base | kw))
+    """Step 1 of 10 (the three skills in turn), g_{t_k} = 0.1, no load yet, g_des = τ_w = τ_c = 0.5, τ_r = 2."""
+    return decision_state(**({"queries": QUERIES, "skills": ["skewer", "scoop", "twirl", "skewer", "scoop"] * 2,
+                              "T": 10, "predicted_confidence": [None] * 9} | kw))
 
 
 def name_of(decision) -> str | None:

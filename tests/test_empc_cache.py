@@ -4,17 +4,16 @@ problem reads are never confused, and the cache keeps its most recently used ent
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 
-import numpy as np
 import pytest
 
 from empc_core.control import empc as empc_module
 from empc_core.control.policy import DecisionState
 from empc_core.domain import QuerySet, QueryType
-from empc_core.models import EngagementState, WorkloadModel
+from empc_core.models import EngagementState
 from empc_core.plugins import get_registry
+from empc_core.testing import decision_state
 
 QUERIES = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
                     QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
@@ -22,11 +21,8 @@ QUERIES = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
 
 
 def state(**kw) -> DecisionState:
-    base = dict(t=1, T=6, attempt=0, skills=["a"] * 6, confidence=1.0, predicted_confidence=[None] * 5,
-                queries=QUERIES, engagement=EngagementState(0.1, 0), step_decay=math.exp(-0.5),
-                workload=WorkloadModel(np.full((10, 2), 0.025)), history=np.zeros((10, 2)),
-                g_des=0.0, tau_w=0.5, tau_c=0.5, tau_r=0, explain=False)
-    return DecisionState(**(base | kw))
+    return decision_state(**({"queries": QUERIES, "skills": ["a"] * 6, "T": 6, "predicted_confidence": [None] * 5,
+                              "g_des": 0.0, "tau_r": 0, "explain": False} | kw))
 
 
 @pytest.fixture

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from empc_core.config import parse_run_config
@@ -15,9 +14,9 @@ from empc_core.control.empc import EMPC
 from empc_core.control.policy import DecisionState
 from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, QueryRequest, QuerySet,
                               QueryType, Skill, SkillLibrary, TaskPlan, TaskStep)
-from empc_core.models import EngagementState, WorkloadModel
 from empc_core.plugins import get_registry
 from empc_core.runner import build_session
+from empc_core.testing import decision_state
 
 TAU_C = 0.5
 BELOW, ABOVE = math.nextafter(TAU_C, 0.0), math.nextafter(TAU_C, 1.0)
@@ -33,11 +32,8 @@ def rule(c, attempt, tau_r):
 
 
 def state(**kw) -> DecisionState:
-    base = dict(t=1, T=4, attempt=0, skills=["a", "b", "a", "b"], confidence=1.0, predicted_confidence=[None] * 3,
-                queries=QUERIES, engagement=EngagementState(0.1, 0), step_decay=math.exp(-0.5),
-                workload=WorkloadModel(np.full((10, 2), 0.025)), history=np.zeros((10, 2)),
-                g_des=0.0, tau_w=0.5, tau_c=TAU_C, tau_r=2)
-    return DecisionState(**(base | kw))
+    return decision_state(**({"queries": QUERIES, "skills": ["a", "b", "a", "b"], "T": 4,
+                              "predicted_confidence": [None] * 3, "g_des": 0.0, "tau_c": TAU_C} | kw))
 
 
 def empc() -> EMPC:

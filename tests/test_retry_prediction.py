@@ -10,6 +10,7 @@ from empc_core.control.empc import EMPC, EMPCOptions
 from empc_core.control.policy import DecisionState
 from empc_core.domain import QuerySet, QueryType
 from empc_core.models import EngagementState, WorkloadModel
+from empc_core.testing import decision_state
 
 HARD = QueryType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
 EASY = QueryType("mcq", 1, 1, 0.5, frozenset(), "choice")
@@ -17,12 +18,9 @@ KERNEL = np.full((10, 2), 0.025)
 
 
 def _state(**over) -> DecisionState:
-    base = dict(t=1, T=3, attempt=0, skills=["skewer", "skewer", "skewer"], confidence=0.3,
-                predicted_confidence=[None, None], queries=QuerySet([HARD, EASY]), engagement=EngagementState(0.1, 0),
-                step_decay=float(np.exp(-0.5)), workload=WorkloadModel(KERNEL), history=np.zeros((10, 2)),
-                g_des=0.5, tau_w=0.5, tau_c=0.5, tau_r=2, retry_counts={"skewer": (3, 1, 1, 1)})
-    base.update(over)
-    return DecisionState(**base)
+    return decision_state(**({"queries": QuerySet([HARD, EASY]), "skills": ["skewer", "skewer", "skewer"], "T": 3,
+                              "predicted_confidence": [None, None], "confidence": 0.3,
+                              "workload": WorkloadModel(KERNEL), "retry_counts": {"skewer": (3, 1, 1, 1)}} | over))
 
 
 def _empc(retries: bool = True) -> EMPC:
