@@ -158,25 +158,34 @@ def test_larger_instances(solver):
         check_optimal(problem, SOLVERS[solver](problem), brute_force(problem))
 
 
-# ---------------------------------------------------------------- ties
+# ---------------------------------------------------------------- hand-made problems
 
 
-def tie_problem(allowed, loads=((0, 0), (1, 1), (2, 2)), impacts=(0.0, 0.5, 1.0), **kw) -> MPCProblem:
+def problem_kwargs(loads, impacts, allowed, memory: int = 10, **kw) -> dict:
+    """An ``MPCProblem``'s arguments: the actions' ``loads`` (n_a, 2) and ``impacts`` (n_a,), the
+    ``allowed`` actions per step (L, n_a), g_{t_k} = 0.1 one step old, decay ``A``, a kernel of
+    0.025 over ``memory`` steps with no load yet, g_des = τ_w = 0.5; ``kw`` over them."""
     base = dict(
         loads=np.array(loads, dtype=float),
-        impacts=np.array(impacts),
+        impacts=np.array(impacts, dtype=float),
         allowed=np.array(allowed, dtype=bool),
         g_tk=0.1,
         age=1,
         step_decay=A,
-        kernel=np.full((10, 2), 0.025),
+        kernel=np.full((memory, 2), 0.025),
         bias=0.0,
-        history=np.zeros((10, 2)),
+        history=np.zeros((memory, 2)),
         g_des=0.5,
-        tau_w=1.0,
-        w_engagement=0.0,
+        tau_w=0.5,
     )
-    return MPCProblem(**(base | kw))
+    return base | kw
+
+
+# ---------------------------------------------------------------- ties
+
+
+def tie_problem(allowed, loads=((0, 0), (1, 1), (2, 2)), impacts=(0.0, 0.5, 1.0), **kw) -> MPCProblem:
+    return MPCProblem(**(problem_kwargs(loads, impacts, allowed, tau_w=1.0, w_engagement=0.0) | kw))
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -216,19 +225,8 @@ def test_identical_query_types_tie_to_the_lower_index(solver, horizon):
 
 
 def hand_problem(tau_w: float) -> MPCProblem:
-    return MPCProblem(
-        loads=np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
-        impacts=np.array([0.0, 0.5, 1.0]),
-        allowed=np.ones((1, 3), dtype=bool),
-        g_tk=0.1,
-        age=1,
-        step_decay=A,
-        kernel=np.full((10, 2), 0.025),
-        bias=0.0,
-        history=np.zeros((10, 2)),
-        g_des=0.8,
-        tau_w=tau_w,
-    )
+    return MPCProblem(**problem_kwargs([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]], [0.0, 0.5, 1.0], np.ones((1, 3)),
+                                       g_des=0.8, tau_w=tau_w))
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -272,20 +270,7 @@ def test_single_step_by_hand(solver):
 
 
 def valid_kwargs(**kw) -> dict:
-    base = dict(
-        loads=np.array([[0.0, 0.0], [1.0, 1.0]]),
-        impacts=np.array([0.0, 0.5]),
-        allowed=np.ones((2, 2), dtype=bool),
-        g_tk=0.1,
-        age=1,
-        step_decay=A,
-        kernel=np.full((3, 2), 0.025),
-        bias=0.0,
-        history=np.zeros((3, 2)),
-        g_des=0.5,
-        tau_w=0.5,
-    )
-    return base | kw
+    return problem_kwargs([[0.0, 0.0], [1.0, 1.0]], [0.0, 0.5], np.ones((2, 2)), memory=3) | kw
 
 
 def test_infeasible_problem_raises():
