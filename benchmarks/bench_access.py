@@ -30,11 +30,11 @@ for _path in (_ROOT, _ROOT / "tests" / "viz"):
         sys.path.insert(0, str(_path))
 
 from access_harness import (  # noqa: E402
-    FOCUS_CONTRAST,
     Keyboard,
     Switch,
     feeding_config,
     feeding_run,
+    focus_rings,
     keyboard_through,
     scan_through,
 )
@@ -133,15 +133,7 @@ def focus_contrast(chromium, tmp: Path, seed: int, high: bool) -> dict:
         page.get_by_role("button", name="Start", exact=True).wait_for()
 
         def measure(screen: str):
-            page.keyboard.press("Shift")
-            count = page.evaluate("() => (window.focusables = [...document.querySelectorAll('button, [tabindex=\"0\"]')]"
-                                  ".filter((el) => el.getClientRects().length > 0 && !el.closest('[hidden]') "
-                                  "&& !el.disabled)).length")
-            rings = []
-            for i in range(count):
-                page.evaluate("(i) => window.focusables[i].focus()", i)
-                rings.append(page.evaluate(FOCUS_CONTRAST)["worst"])
-            worst[screen] = round(min(rings), 2)
+            worst[screen] = round(min(ring["worst"] for ring in focus_rings(page)), 2)
 
         measure("Start")
         page.wait_for_timeout(1100)

@@ -14,3 +14,22 @@ def cluster():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as local:
         yield local.scheduler_address
+
+
+@pytest.fixture
+def tablet():
+    """Makes started tablets on a free loopback port (``make(**TabletOptions fields)``); closes
+    them all after the test."""
+    from empc_core.tablet import TabletOptions, TabletResponder
+
+    made = []
+
+    def make(**options):
+        t = TabletResponder(TabletOptions(port=0, **options))
+        t.start()
+        made.append(t)
+        return t
+
+    yield make
+    for t in made:
+        t.close()

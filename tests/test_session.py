@@ -269,22 +269,16 @@ def test_decision_states_match_what_was_recorded():
 
 def test_a_missed_answer_is_logged_with_its_reason_and_the_attempt_runs_unassisted():
     from empc_core.domain import NoAnswer
+    from empc_core.testing import EventRecorder
 
     class Lapsing:
         def ask(self, request):
             return NoAnswer("timeout: no answer within 30 s")
 
-    events = []
-
-    class Keep:
-        def on_event(self, event):
-            events.append(event)
-
-        def close(self):
-            pass
-
+    recorder = EventRecorder()
+    events = recorder.events
     cfg = parse_run_config({"domain": {"name": "feeding"}, "policy": {"name": "always_query"}, "task": {"steps": 3}})
-    session = build_session(cfg, extra_observers=[Keep()])
+    session = build_session(cfg, extra_observers=[recorder])
     session.responder = Lapsing()
     result = session.run(0)
     answers = [e for e in events if e["event"] == "answer"]

@@ -38,21 +38,6 @@ def request(kind="choice", assists=frozenset(), truth="red", fields=None, skill=
                         fields=fields or {}, subject="carrot")
 
 
-@pytest.fixture
-def tablet():
-    made = []
-
-    def make(**options):
-        t = TabletResponder(TabletOptions(port=0, **options))
-        t.start()
-        made.append(t)
-        return t
-
-    yield make
-    for t in made:
-        t.close()
-
-
 def ask_in_thread(tablet, req):
     box = {}
 

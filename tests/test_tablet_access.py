@@ -132,21 +132,6 @@ def test_candidates_on_a_drawing_without_a_picture_are_checked_against_the_blank
 # ---------------------------------------------------------------- time the person controls
 
 
-@pytest.fixture
-def tablet():
-    made = []
-
-    def make(**options):
-        t = TabletResponder(TabletOptions(port=0, **options))
-        t.start()
-        made.append(t)
-        return t
-
-    yield make
-    for t in made:
-        t.close()
-
-
 def engagement_only():
     query = QueryType("colour", 1, 1, 0.5, frozenset(), "choice")
     return QueryRequest(query, TaskStep(1, "look", "item_1"), 0, "Which colour?", options=["red", "blue"], truth="red")

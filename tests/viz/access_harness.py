@@ -8,14 +8,13 @@ Used by ``tests/viz/test_access_browser.py``.
 
 from __future__ import annotations
 
-import threading
 import time
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from ui_harness import read_log, wait_for
+from ui_harness import SessionRun, wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -133,6 +132,20 @@ AT_END = """(back) => {
 }"""
 
 
+def focus_rings(page) -> list[dict]:
+    """Every control of the screen, focused from the keyboard's side, and its focus ring measured
+    (:data:`FOCUS_CONTRAST`)."""
+    page.keyboard.press("Shift")  # the last input is a key: a focus shows its ring
+    count = page.evaluate("() => (window.focusables = [...document.querySelectorAll('button, [tabindex=\\'0\\']')]"
+                          ".filter((el) => el.getClientRects().length > 0 && !el.closest('[hidden]') && !el.disabled))"
+                          ".length")
+    rings = []
+    for i in range(count):
+        page.evaluate("(i) => window.focusables[i].focus()", i)
+        rings.append(page.evaluate(FOCUS_CONTRAST))
+    return rings
+
+
 def focused(page) -> dict:
     """What has the focus on ``page``: tag, id, text, aria-label, off (aria-disabled), spot."""
     return page.evaluate(FOCUSED)
@@ -244,47 +257,6 @@ def feeding_config(seed: int = 3, steps: int = 4, **tablet: Any) -> dict:
     return data
 
 
-class SessionRun:
-    """A session answered on the tablet, logging to ``log``, run in a thread once started (the
-    safety watchdog as the session has it: on for a tablet run, so it waits for Start)."""
-
-    def __init__(self, session, log: Path):
-        self.session = session
-        self.tablet = session.responder
-        self.tablet.start()
-        self.url = self.tablet.local_url
-        self.log = log
-        self.error: BaseException | None = None
-        self.thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self):
-        from empc_core.errors import RunStopped
-
-        try:
-            self.session.run()
-        except RunStopped:
-            pass
-        except BaseException as exc:  # noqa: BLE001 (reported by the test)
-            self.error = exc
-
-    def start(self) -> "SessionRun":
-        self.thread.start()
-        return self
-
-    def events(self, kind: str | None = None) -> list[dict]:
-        events = read_log(self.log) if self.log.exists() else []
-        return [e for e in events if kind is None or e["event"] == kind]
-
-    def close(self):
-        self.session.control.close()
-        self.tablet.close()
-        self.thread.join(10)
-        for observer in self.session.observers:
-            close = getattr(observer, "close", None)
-            if close is not None:
-                close()
-
-
 def feeding_run(log: Path, config: dict) -> SessionRun:
     """The feeding session of ``config`` (see :func:`feeding_config`) logging to ``log``."""
     from empc_core.config import parse_run_config
@@ -336,6 +308,26 @@ def wait_for_screen_change(page, run, number: int, timeout: float = 30.0) -> Non
     raise AssertionError(f"question {number} stayed open")
 
 
+def screens(page, run, timeout: float):
+    """The screen the page shows (:func:`visible_screen`), again on every turn, until the end
+    screen; fails when the run raised or did not end within ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while visible_screen(page) != "done":
+        assert time.monotonic() < deadline, "the run did not end"
+        assert run.error is None, run.error
+        yield visible_screen(page)
+
+
+def open_question(page, run, screen: str | None, answered: dict):
+    """The tablet's open question when the page shows it (``screen`` is ``"question"`` and the
+    title names its number) and it is not among ``answered`` yet; None otherwise."""
+    q = run.tablet.current
+    if screen != "question" or q is None or q.outcome or q.number in answered or \
+            not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+        return None
+    return q
+
+
 def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeout: float = 240.0) -> dict:
     """Answer every question of ``run`` with the keyboard as a person who sees the food well,
     pressing Start / Continue as they come, until the end screen; Escape (Stop) once on question
@@ -343,11 +335,7 @@ def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeou
     domain = run.session.domain
     done: dict = {"answers": {}, "stopped": False, "first": {}, "spans": {}}
     seen_stops = 0
-    deadline = time.monotonic() + timeout
-    while visible_screen(page) != "done":
-        assert time.monotonic() < deadline, "the run did not end"
-        assert run.error is None, run.error
-        screen = visible_screen(page)
+    for screen in screens(page, run, timeout):
         if screen == "stopped":
             stops = len(run.events("stop"))
             f = focused(page)
@@ -358,9 +346,8 @@ def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeou
             kb.press("Enter")
             wait_for(lambda: visible_screen(page) != "stopped", what="the run to go on")
             continue
-        q = run.tablet.current
-        if screen != "question" or q is None or q.outcome or q.number in done["answers"] or \
-                not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+        q = open_question(page, run, screen, done["answers"])
+        if q is None:
             page.wait_for_timeout(30)
             continue
         number = q.number
@@ -398,18 +385,13 @@ def scan_through(page, run, switch: Switch, timeout: float = 300.0) -> dict:
     """Answer every question of ``run`` with a switch, as :func:`keyboard_through` does with keys."""
     domain = run.session.domain
     done: dict = {"answers": {}, "spans": {}}
-    deadline = time.monotonic() + timeout
-    while visible_screen(page) != "done":
-        assert time.monotonic() < deadline, "the run did not end"
-        assert run.error is None, run.error
-        screen = visible_screen(page)
+    for screen in screens(page, run, timeout):
         if screen == "stopped":
             switch.choose(lambda f: f["id"] == "continue", "Start / Continue")
             wait_for(lambda: visible_screen(page) != "stopped", what="the run to go on")
             continue
-        q = run.tablet.current
-        if screen != "question" or q is None or q.outcome or q.number in done["answers"] or \
-                not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+        q = open_question(page, run, screen, done["answers"])
+        if q is None:
             page.wait_for_timeout(30)
             continue
         shown_at = time.monotonic()

@@ -21,13 +21,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the harnesses, besid
 
 from access_harness import (  # noqa: E402
     CONTROLS_IN_VIEW,
-    FOCUS_CONTRAST,
     LARGE_TEXT_CHECK,
     Keyboard,
     SessionRun,
     Switch,
     feeding_config,
     feeding_run,
+    focus_rings,
     focused,
     keyboard_through,
     right_answer,
@@ -37,7 +37,6 @@ from access_harness import (  # noqa: E402
 from ui_harness import (  # noqa: E402
     LAYOUT_CHECK,
     axe_violations,
-    browser,
     chromium_available,
     picture,
     picture_domain,
@@ -60,10 +59,9 @@ WATCH_FOCUS = """() => { window.bodyFrames = 0; const tick = () => {
   requestAnimationFrame(tick); }; requestAnimationFrame(tick); }"""
 
 
-@pytest.fixture(scope="module")
-def chromium():
-    with browser() as chromium:
-        yield chromium
+def two_steps(log):
+    """A two-step picture-domain session answered on the tablet (its buttons live after 300 ms)."""
+    return picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 300}}, task={"steps": 2})
 
 
 @pytest.fixture
@@ -448,19 +446,6 @@ def test_the_feeding_spots_are_large_apart_and_on_the_picture_at_both_sizes(runs
 # ---------------------------------------------------------------- focus, large text, high contrast
 
 
-def focus_rings(page) -> list[dict]:
-    """Every control of the screen, focused from the keyboard's side, and its focus ring measured."""
-    page.keyboard.press("Shift")  # the last input is a key: a focus shows its ring
-    count = page.evaluate("() => (window.focusables = [...document.querySelectorAll('button, [tabindex=\\'0\\']')]"
-                          ".filter((el) => el.getClientRects().length > 0 && !el.closest('[hidden]') && !el.disabled))"
-                          ".length")
-    rings = []
-    for i in range(count):
-        page.evaluate("(i) => window.focusables[i].focus()", i)
-        rings.append(page.evaluate(FOCUS_CONTRAST))
-    return rings
-
-
 @pytest.mark.parametrize("contrast", ["normal", "high"])
 def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(runs, chromium, contrast):
     run = runs(feeding_config(seed=3, steps=4, high_contrast=contrast == "high", on_timeout="proceed",
@@ -597,10 +582,7 @@ def test_more_time_on_a_countdown_and_a_warning_before_it_lapses(runs, chromium)
 
 def test_a_new_question_clears_the_last_notice_and_the_end_has_no_connection_warning(runs, chromium):
     with picture_domain():
-        def session(log):
-            return picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 300}},
-                                   task={"steps": 2})
-        run = runs(session=session)
+        run = runs(session=two_steps)
     page = tablet_page(chromium, run.url, "phone", shows="Waiting for the robot to start")
     run.start()
     page.get_by_text("What colour is the item?").first.wait_for()
@@ -634,10 +616,7 @@ SPEECH_STUB = """(() => {
 
 def test_read_aloud_speaks_each_new_question_where_a_voice_exists_and_says_when_none_does(runs, chromium):
     with picture_domain():
-        def session(log):
-            return picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 300}},
-                                   task={"steps": 2})
-        run = runs(session=session)
+        run = runs(session=two_steps)
     # this chromium has no voice: the settings say so, and reading aloud cannot be switched on
     plain = tablet_page(chromium, run.url, "tablet", shows="Waiting for the robot to start")
     plain.get_by_role("button", name="Aa: text size, colours and reading aloud").click()

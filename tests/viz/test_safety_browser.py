@@ -18,7 +18,6 @@ from ui_harness import (  # noqa: E402
     SafetyRun,
     StallingProxy,
     axe_violations,
-    browser,
     browser_mark,
     safety_runs,
     tablet_page,
@@ -28,12 +27,6 @@ from ui_harness import (  # noqa: E402
 pytestmark = browser_mark()
 
 from empc_core.safety import LINK_LOST_REASON, NO_DEVICE_REASON  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    with browser() as chromium:
-        yield chromium
 
 
 @pytest.fixture

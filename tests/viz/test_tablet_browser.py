@@ -4,7 +4,6 @@ emulation at a 390×844 phone and a 1024×768 tablet). Every request goes to 127
 from __future__ import annotations
 
 import sys
-import threading
 from pathlib import Path
 
 import pytest
@@ -13,8 +12,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside t
 
 from ui_harness import (  # noqa: E402
     LAYOUT_CHECK,
+    SessionRun,
     axe_violations,
-    browser,
     chromium_available,
     open_view,
     picture_domain,
@@ -33,42 +32,14 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-class Served:
+class Served(SessionRun):
     """A picture-domain session answered on the tablet, run in a thread; see :func:`served`."""
 
     def __init__(self, log: Path, options: dict, **sections):
         with picture_domain():
-            self.session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, **options}},
-                                           **sections)
-        self.tablet = self.session.responder
-        self.tablet.start()
-        self.url = self.tablet.local_url
-        self.log = log
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.result = None
-
-    def _run(self):
-        from empc_core.errors import RunStopped
-
-        try:
-            self.result = self.session.run()
-        except RunStopped:
-            pass
-
-    def start(self) -> "Served":
-        self.thread.start()
-        return self
-
-    def events(self, kind: str | None = None) -> list[dict]:
-        events = read_log(self.log) if self.log.exists() else []
-        return [e for e in events if kind is None or e["event"] == kind]
-
-    def close(self):
-        self.session.control.close()
-        self.tablet.close()
-        self.thread.join(10)
-        for observer in self.session.observers:
-            observer.close()
+            session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, **options}},
+                                      **sections)
+        super().__init__(session, log)
 
 
 @pytest.fixture
@@ -83,12 +54,6 @@ def served(tmp_path):
     yield make
     for s in made:
         s.close()
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    with browser() as chromium:
-        yield chromium
 
 
 def choose_involvement(page, words: str) -> None:

@@ -21,6 +21,7 @@ from ui_harness import (  # noqa: E402
     browser,
     chromium_available,
     free_port,
+    logged_run,
     open_view,
     picture,
     picture_domain,
@@ -184,11 +185,7 @@ def test_replay_slider_shows_the_session_at_each_step(tmp_path):
     from empc_core.viz.replay import ReplayMonitor, read_sessions
 
     log = tmp_path / "run.jsonl"
-    with picture_domain():
-        session = picture_session(log, responder={"name": "simulated_user"})
-        session.run()
-        for observer in session.observers:
-            observer.close()
+    logged_run(log)
     (events,) = read_sessions(log)
     monitor = ReplayMonitor(events, MonitorOptions(port=0))
     monitor.start()

@@ -14,7 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
-from ui_harness import picture_domain, picture_session, read_log  # noqa: E402
+from ui_harness import logged_run, read_log  # noqa: E402
 
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
@@ -63,11 +63,7 @@ def test_trajectory_from_info_interpolates_and_rejects_malformed_payloads():
 
 def test_state_and_text_follow_a_logged_session(tmp_path):
     log = tmp_path / "run.jsonl"
-    with picture_domain():
-        session = picture_session(log, responder={"name": "simulated_user"})
-        session.run()
-        for obs in session.observers:
-            obs.close()
+    logged_run(log)
     state = MonitorState()
     for event in read_log(log):
         state.apply(event)
@@ -173,12 +169,8 @@ def test_replay_splits_sessions_and_cuts_at_step_ends(tmp_path):
     from empc_core.viz.replay import read_sessions, step_cuts
 
     log = tmp_path / "run.jsonl"
-    with picture_domain():
-        for seed in (0, 1):
-            session = picture_session(log, responder={"name": "simulated_user"}, seed=seed)
-            session.run()
-            for obs in session.observers:
-                obs.close()
+    for seed in (0, 1):
+        logged_run(log, seed=seed)
     sessions = read_sessions(log)
     assert [s[0]["seed"] for s in sessions] == [0, 1]
     cuts = step_cuts(sessions[1])

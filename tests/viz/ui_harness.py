@@ -20,7 +20,6 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from empc_core.config import parse_run_config
-from empc_core.errors import RunStopped
 from empc_core.defaults import deep_merge
 from empc_core.domain import (
     Answer,
@@ -40,6 +39,7 @@ from empc_core.domain import (
 from empc_core.observers import JsonlLog, JsonlLogOptions
 from empc_core.plugins import get_registry, reset_registry
 from empc_core.runner import build_session
+from empc_core.testing import SessionThread
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -145,6 +145,16 @@ def picture_session(log: Path | None, responder: dict | None = None, **sections:
     return build_session(cfg, extra_observers=[] if log is None else [JsonlLog(JsonlLogOptions(path=log))])
 
 
+def logged_run(log: Path, **sections: Any) -> None:
+    """A :func:`picture_session` answered by the simulated user, run to its end, logging to
+    ``log`` (appended to: a log may hold several sessions)."""
+    with picture_domain():
+        session = picture_session(log, responder={"name": "simulated_user"}, **sections)
+        session.run()
+        for observer in session.observers:
+            observer.close()
+
+
 def read_log(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
 
@@ -211,10 +221,39 @@ def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
         notices.nth(i).locator("button").first.click()
 
 
+# ---------------------------------------------------------------- a session answered on the tablet
+
+
+class SessionRun(SessionThread):
+    """A built session answered on its tablet (``session.responder``, started here; ``url`` its
+    address), logging to ``log``, run in a thread once started (:meth:`start`); the safety
+    watchdog as the session has it (on for a tablet run, so it waits for Start)."""
+
+    def __init__(self, session: Any, log: Path):
+        super().__init__(session)
+        self.tablet = session.responder
+        self.tablet.start()
+        self.url = self.tablet.local_url
+        self.log = log
+
+    def events(self, kind: str | None = None) -> list[dict]:
+        events = read_log(self.log) if self.log.exists() else []
+        return [e for e in events if kind is None or e["event"] == kind]
+
+    def close(self) -> None:
+        self.session.control.close()
+        self.tablet.close()
+        self.thread.join(10)
+        for observer in self.session.observers:
+            close = getattr(observer, "close", None)
+            if close is not None:
+                close()
+
+
 # ---------------------------------------------------------------- the safety watchdog
 
 
-class SafetyRun:
+class SafetyRun(SessionRun):
     """A picture-domain session of ``look`` steps answered by the tablet (watchdog on by
     default, g_des 0: nothing asked unless ``user`` says otherwise), in a thread;
     every motion takes ``motion_s`` (an observer sleeps on it), so a run lasts long enough to
@@ -223,42 +262,18 @@ class SafetyRun:
     def __init__(self, log: Path, steps: int = 40, motion_s: float = 0.05, tablet: dict | None = None,
                  start: bool = True, **sections):
         with picture_domain():
-            self.session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 0,
-                                                                                        **(tablet or {})}},
-                                           **{"task": {"steps": steps, "max_retries": 0}, "user": {"g_des": 0.0},
-                                              "safety": {"require_stop_device": None},
-                                              "domain": {"name": "picture", "options": {"plan": ["look"]}},
-                                              **sections})
-        self.tablet = self.session.responder
+            session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 0,
+                                                                                   **(tablet or {})}},
+                                      **{"task": {"steps": steps, "max_retries": 0}, "user": {"g_des": 0.0},
+                                         "safety": {"require_stop_device": None},
+                                         "domain": {"name": "picture", "options": {"plan": ["look"]}},
+                                         **sections})
         self.said: list[str] = []
-        self.tablet.watchdog._say = self.said.append
-        self.session.observers.append(SlowMotion(motion_s))
-        self.tablet.start()
-        self.log = log
-        self.error: BaseException | None = None
-        self.thread = threading.Thread(target=self._run, daemon=True)
+        session.responder.watchdog._say = self.said.append
+        session.observers.append(SlowMotion(motion_s))
+        super().__init__(session, log)
         if start:
-            self.thread.start()
-
-    def _run(self):
-        try:
-            self.session.run()
-        except RunStopped:
-            pass
-        except BaseException as exc:  # noqa: BLE001 (reported by the test)
-            self.error = exc
-
-    def events(self, kind: str) -> list[dict]:
-        return [e for e in read_log(self.log) if e["event"] == kind] if self.log.exists() else []
-
-    def close(self):
-        self.session.control.close()
-        self.tablet.close()
-        self.thread.join(10)
-        for observer in self.session.observers:
-            close = getattr(observer, "close", None)
-            if close is not None:
-                close()
+            self.start()
 
 
 def safety_runs(folder: Path):

@@ -248,19 +248,13 @@ def test_attempt_info_carries_a_display_trajectory_for_the_monitor():
     """The monitor animates ``info["trajectory"]``: strictly increasing times, 7 joints, the
     planned duration, inside the joint limits."""
     from empc_core.plugins import load_robot
+    from empc_core.testing import EventRecorder
 
-    events = []
-
-    class Keep:
-        def on_event(self, event):
-            events.append(event)
-
-        def close(self):
-            pass
-
+    recorder = EventRecorder()
+    events = recorder.events
     cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied"}},
                             "task": {"steps": 2}, "seed": 4})
-    session = build_session(cfg, extra_observers=[Keep()])
+    session = build_session(cfg, extra_observers=[recorder])
     assert (session.domain.robot, len(session.domain.robot_home)) == ("kinova_gen3", 7)
     session.run()
     arm = load_robot("kinova_gen3")
