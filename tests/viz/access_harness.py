@@ -320,10 +320,12 @@ def screens(page, run, timeout: float):
 
 def open_question(page, run, screen: str | None, answered: dict):
     """The tablet's open question when the page shows it (``screen`` is ``"question"`` and the
-    title names its number) and it is not among ``answered`` yet; None otherwise."""
+    title names its number) and it is not among ``answered`` yet; None otherwise, after 30 ms
+    (for the page to move on)."""
     q = run.tablet.current
     if screen != "question" or q is None or q.outcome or q.number in answered or \
             not page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
+        page.wait_for_timeout(30)
         return None
     return q
 
@@ -348,7 +350,6 @@ def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeou
             continue
         q = open_question(page, run, screen, done["answers"])
         if q is None:
-            page.wait_for_timeout(30)
             continue
         number = q.number
         first = focused(page)
@@ -392,7 +393,6 @@ def scan_through(page, run, switch: Switch, timeout: float = 300.0) -> dict:
             continue
         q = open_question(page, run, screen, done["answers"])
         if q is None:
-            page.wait_for_timeout(30)
             continue
         shown_at = time.monotonic()
         answer = right_answer(domain, q.request)
