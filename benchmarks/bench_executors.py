@@ -39,7 +39,7 @@ if str(_ROOT) not in sys.path:  # runnable from a checkout without installing
 
 from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.executors import map_ordered, open_executor  # noqa: E402
-from empc_core.experiments.study import PAPER_STUDY, load_study_config  # noqa: E402
+from empc_core.experiments.simulation import PAPER_SIMULATION, load_simulation_config  # noqa: E402
 from empc_core.shards import Condition, cut_shards, package_versions, run_shard  # noqa: E402
 from empc_core.sweep import set_key_path  # noqa: E402
 
@@ -51,7 +51,7 @@ def conditions(points: int, rollouts: int) -> list[Condition]:
     varying fastest: E-MPC's problem does not contain p_success, so the five conditions of one
     (g_des, tau_w) meet many of the same problems, and a shard that holds them (5 × 100 rollouts
     with the default --shard-size 500) solves each once (its worker remembers the solutions)."""
-    base = load_study_config(PAPER_STUDY).base
+    base = load_simulation_config(PAPER_SIMULATION).base
     grid = [(g, w, p) for g in np.round(np.linspace(0.1, 0.9, 10), 2) for w in (0.25, 0.5, 0.75, 1.0)
             for p in (0.6, 0.7, 0.8, 0.9, 1.0)]
     out = []

@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import empc_core.control.empc as empc
     from empc_core.config import parse_run_config
-    from empc_core.experiments.study import PAPER_STUDY, load_study_config, study_jobs
+    from empc_core.experiments.simulation import PAPER_SIMULATION, load_simulation_config, simulation_jobs
     from empc_core.runner import build_session
 
     solves = [0]
@@ -35,9 +35,9 @@ def main(argv: list[str] | None = None) -> int:
         return real(problem)
 
     empc.solve = counting
-    cfg = load_study_config(PAPER_STUDY)
+    cfg = load_simulation_config(PAPER_SIMULATION)
     runs: dict[str, dict] = {}
-    for job in study_jobs(cfg, args.rollouts):
+    for job in simulation_jobs(cfg, args.rollouts):
         if job.key[0][0] in ("EMPC", "NoFakeQueries", "A2", "A3"):
             resolved = parse_run_config(job.run, "study").model_dump(mode="json")
             runs.setdefault(json.dumps(resolved, sort_keys=True), resolved)

@@ -1,10 +1,10 @@
 # The feeding run of configs/feeding.yaml with the particle filter as the engagement estimator
 # (docs/model.md, "Engagement estimators"): the simulated user gives the signals the filter
 # weighs (response times, correctness, a self-report every 5 steps), and its true decay and
-# query impacts are not the calibration's. With --user-profile FILE the filter starts from what
+# query impacts are not the calibration's. With --estimator-state FILE the filter starts from what
 # the same user's last session learned and saves what this one learned:
 #
-#   empc run configs/feeding_particle.yaml --user-profile out/me.json   # run it twice: the second starts from the first
+#   empc run configs/feeding_particle.yaml --estimator-state out/me.json   # run it twice: the second starts from the first
 domain:
   name: feeding
   options:

@@ -9,6 +9,7 @@ import os
 import sys
 from pathlib import Path
 
+from .deprecation import DeprecatedOption
 from .errors import ConfigError, EmpcError, PluginContractError, WorkFailed
 
 __all__ = ["main"]
@@ -97,22 +98,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
         extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
     session = build_session(cfg, str(args.config), extra_observers=extra)
     attach_recording(args, session)
-    if args.user_profile is not None:
+    if args.estimator_state is not None:
         from .estimators import read_profile
 
-        session.user_profile = read_profile(args.user_profile)
+        session.user_profile = read_profile(args.estimator_state)
     reported: list[bool] = []
 
     def report(result) -> None:
-        """The metrics, and the user profile saved: as soon as the run ends (with --ui, before
-        the views are kept up until Ctrl-C)."""
+        """The metrics, and the estimator's state saved: as soon as the run ends (with --ui,
+        before the views are kept up until Ctrl-C)."""
         sys.stdout.flush()
         _print_metrics(result.metrics.as_dict())
-        if args.user_profile is not None and result.profile is not None:
+        if args.estimator_state is not None and result.profile is not None:
             from .estimators import write_profile
 
-            write_profile(args.user_profile, result.profile)
-            print(f"wrote the user profile ({result.profile.get('estimator')}) to {args.user_profile}")
+            write_profile(args.estimator_state, result.profile)
+            print(f"wrote the estimator's state ({result.profile.get('estimator')}) to {args.estimator_state}")
         sys.stdout.flush()
         reported.append(True)
 
@@ -152,21 +153,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-_METRIC_NAMES = {"skill_success": "Skill Success", "engagement_acc": "Engagement Accuracy",
-                 "workload_compliance": "Workload Compliance", "satisfaction": "Satisfaction"}
-
-
-_METRIC_MEANINGS = {"skill_success": "steps that succeeded within the retries",
-                    "engagement_acc": "1 - RMS(g_t - g_des): engagement on target",
-                    "workload_compliance": "steps with workload w_t <= tau_w",
-                    "satisfaction": "mean over steps of 1 - |g_t - g_des|, 0 where w_t > tau_w or the step failed"}
-
-
 def _print_metrics(metrics: dict) -> None:
     """The four metrics, each a fraction in [0, 1] (higher is better), as ``run`` and ``replay`` show them."""
+    from .metrics import METRIC_NAMES, metric
+
     print("\nmetrics (fractions in [0, 1], higher is better)")
     for key, value in metrics.items():
-        print(f"  {_METRIC_NAMES.get(key, key):<20} {float(value):.3f}   {_METRIC_MEANINGS.get(key, '')}")
+        m = metric(key) if key in METRIC_NAMES else None
+        print(f"  {m.label if m else key:<20} {float(value):.3f}   {m.meaning if m else ''}")
 
 
 def _culprit(exc: BaseException) -> str:
@@ -292,12 +286,12 @@ def _settings(args: argparse.Namespace):
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .experiments.study import run_study
+    from .experiments.simulation import run_simulation
 
     from .experiments.report import claims_summary
 
     out = Path(args.out)
-    run_study(config=args.config, out=out, rollouts=args.rollouts, settings=_settings(args),
+    run_simulation(config=args.config, out=out, rollouts=args.rollouts, settings=_settings(args),
               progress=not args.no_progress)
     print(f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json")
     print(claims_summary(out / "report.md"))
@@ -308,7 +302,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import run_compare
 
     out = Path(args.out)
-    run_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
+    run_compare(args.config, out, study_path=args.simulation_study, rollouts=args.rollouts, tau_w=args.tau_w,
                 settings=_settings(args), progress=not args.no_progress, retries=args.retries)
     print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
     return 0
@@ -350,9 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_NATURAL, default=None, help="override the config's seed (≥ 0)")
     p.add_argument("--log", type=Path, default=None, help="append the session as JSON Lines to this file")
     p.add_argument("--quiet", action="store_true", help="print only the metrics")
-    p.add_argument("--user-profile", type=Path, default=None, metavar="FILE",
-                   help="the engagement estimator starts from this user's saved state (if the file exists) and "
-                        "saves what it learned there after the run (written atomically; docs/model.md)")
+    p.add_argument("--estimator-state", type=Path, default=None, metavar="FILE",
+                   help="the engagement estimator starts from the state it saved for this person (if the file "
+                        "exists) and saves what it learned there after the run (written atomically; docs/model.md)")
+    p.add_argument("--user-profile", dest="estimator_state", type=Path, metavar="FILE", action=DeprecatedOption,
+                   new="--estimator-state")
     from .export.cli import add_export_parser, add_recording_options
 
     add_recording_options(p)
@@ -380,7 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's simulation study: tables, figures, report")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--config", type=Path, default=None, help="study config (default: the packaged paper_sim.yaml)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="simulation study file (default: the packaged paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per condition (default: the config's)")
     _add_execution_options(p)
     p.add_argument("--no-progress", action="store_true")
@@ -389,8 +386,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="E-MPC against the baselines on any run config's domain")
     p.add_argument("config", type=Path, help="run config (its domain, responder, task...)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--study", type=Path, default=None,
-                   help="methods and personas (default: the packaged study, empc_core/defaults/paper_sim.yaml)")
+    p.add_argument("--simulation-study", type=Path, default=None, metavar="FILE",
+                   help="the methods and personas: a simulation study file (default: the paper's, "
+                        "empc_core/defaults/paper_sim.yaml)")
+    p.add_argument("--study", dest="simulation_study", type=Path, metavar="FILE", action=DeprecatedOption,
+                   new="--simulation-study")
     p.add_argument("--rollouts", type=_POSITIVE, default=10)
     p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
     retry = p.add_mutually_exclusive_group()

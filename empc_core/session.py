@@ -23,7 +23,7 @@ from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
 from .estimators.base import AnswerSignal, EstimatorContext
-from .experiments.metrics import Metrics, compute_metrics
+from .metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .resume import ResumePoint
 from .run_control import RunControl

@@ -17,7 +17,7 @@ import yaml
 
 from empc_core.experiments.aggregate import METRIC_COLUMNS, StudyResults, mann_whitney, metric_row
 from empc_core.experiments.outputs import tables
-from empc_core.experiments.study import StudyConfig, run_study, study_jobs
+from empc_core.experiments.simulation import SimulationConfig, run_simulation, simulation_jobs
 
 # ---------------------------------------------------------------- metric_row
 
@@ -110,8 +110,8 @@ TUNED = {  # (g_des, p_success) -> {gamma: satisfaction of the two rollouts}
 }
 
 
-def tiny_config() -> StudyConfig:
-    return StudyConfig.model_validate({
+def tiny_config() -> SimulationConfig:
+    return SimulationConfig.model_validate({
         "base": {"domain": {"name": "feeding"}}, "rollouts": 2,
         "grid": {"g_des": list(G), "p_success": list(P), "tau_w": [W]},
         "p_success_key": "domain.options.p_success",
@@ -277,7 +277,7 @@ def read(path):
 def test_reproduce_on_a_closed_form_domain(tmp_path):
     path = study_file(tmp_path)
     out = tmp_path / "out"
-    run_study(path, out, progress=False)
+    run_simulation(path, out, progress=False)
     t1 = {(float(r["g_des"]), r["method"]): r for r in read(out / "table1.csv")}
     for g in (0.2, 0.8):
         for m in ("EMPC", "NoWorkloadCst", "NoEngagementTrack"):
@@ -305,7 +305,7 @@ def test_reproduce_on_a_closed_form_domain(tmp_path):
 
 def test_study_jobs_cover_the_grid_once_per_method_and_sweep():
     cfg = tiny_config()
-    jobs = study_jobs(cfg, 2)
+    jobs = simulation_jobs(cfg, 2)
     keys = [j.key for j in jobs]
     assert len(keys) == len(set(keys)) == (3 + 2 + 1 + 1) * 4  # 3 methods, 2 tuned values, 2 sweeps
     j = next(j for j in jobs if j.key == (("WorkloadAware", 1.0), 0.8, 0.5, W))
@@ -325,7 +325,7 @@ def test_a_study_without_the_ablations_reports_only_the_claims_it_can_check(tmp_
     data["appendix"]["query_impact"]["method"] = "Always"
     path = tmp_path / "two_methods.yaml"
     path.write_text(yaml.safe_dump(data))
-    run_study(path, tmp_path / "out", progress=False)
+    run_simulation(path, tmp_path / "out", progress=False)
     report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
     assert "E-MPC has the highest Satisfaction of all methods at g_des = 0.2" in report
     assert "NoWorkloadCst exceeds" not in report and "NoEngagementTrack tracks" not in report

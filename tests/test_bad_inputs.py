@@ -190,7 +190,7 @@ def test_run_refuses_a_file_it_cannot_use(tmp_path, make, fragment):
     (["reproduce", "--out", "{d}/o", "--config", "{d}/study.yaml"], "unknown key 'wrong'"),
     (["compare", "{d}/missing.yaml", "--out", "{d}/o"], "cannot read"),
     (["compare", "{d}/bad_run.yaml", "--out", "{d}/o"], "user.g_des"),
-    (["compare", "{ROOT}/configs/feeding.yaml", "--out", "{d}/o", "--study", "{d}/study.yaml"], "unknown key 'wrong'"),
+    (["compare", "{ROOT}/configs/feeding.yaml", "--out", "{d}/o", "--simulation-study", "{d}/study.yaml"], "unknown key 'wrong'"),
     (["run", "{ROOT}/configs/feeding.yaml", "--log", "{d}"], "is a directory; --log takes a file"),
     (["run", "{ROOT}/configs/feeding.yaml", "--port", "9000"], "--host, --monitor-host and --port need --ui"),
     (["run", "{ROOT}/configs/feeding.yaml", "--seed", "-3"], "argument --seed: -3 is not allowed"),

@@ -150,7 +150,7 @@ def test_module_entry_point_runs():
 
 def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
     assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "3",
-                 "--study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0
+                 "--simulation-study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0
     header, rows = _rows(tmp_path / "compare.csv")
     assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
                       "diff_hi_95"]
@@ -186,11 +186,11 @@ def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
 
 def test_compare_keeps_each_persona_for_the_whole_task(tmp_path):
     from empc_core.experiments.compare import compare_jobs
-    from empc_core.experiments.study import PAPER_STUDY, load_study_config
+    from empc_core.experiments.simulation import PAPER_SIMULATION, load_simulation_config
 
     run = yaml.safe_load((ROOT / "configs/feeding.yaml").read_text())
     assert run["user"]["g_des_schedule"]  # the shipped config changes g_des at step 6
-    jobs = compare_jobs(run, load_study_config(PAPER_STUDY), [0.8], [0.5], 1)
+    jobs = compare_jobs(run, load_simulation_config(PAPER_SIMULATION), [0.8], [0.5], 1)
     assert jobs and all("g_des_schedule" not in job.run["user"] and job.run["user"]["g_des"] == 0.8 for job in jobs)
     assert run["user"]["g_des_schedule"]  # the caller's config is left as it was
 

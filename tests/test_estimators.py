@@ -316,16 +316,16 @@ def test_lapses_and_self_reports_reach_the_estimator_and_the_log():
     assert len(result.estimates) == 10 and result.profile["estimator"] == "particle"
 
 
-def test_run_with_a_user_profile_writes_it_and_starts_from_it(tmp_path, capsys):
+def test_run_with_an_estimator_state_writes_it_and_starts_from_it(tmp_path, capsys):
     from empc_core.cli import main
 
     path = tmp_path / "run.yaml"
     path.write_text(yaml.safe_dump(_config(estimator={"name": "particle", "options": {"particles": 100}},
                                            responder={"name": "simulated_user", "options": {"signals": {}}})))
     profile = tmp_path / "me.json"
-    assert main(["run", str(path), "--quiet", "--user-profile", str(profile)]) == 0
+    assert main(["run", str(path), "--quiet", "--estimator-state", str(profile)]) == 0
     first = read_profile(profile)
     assert first["estimator"] == "particle" and len(first["lambda_g"]) == 100
-    assert main(["run", str(path), "--quiet", "--user-profile", str(profile)]) == 0
+    assert main(["run", str(path), "--quiet", "--estimator-state", str(profile)]) == 0
     assert read_profile(profile) != first  # the second session went on from the first
-    assert "wrote the user profile" in capsys.readouterr().out
+    assert "wrote the estimator's state" in capsys.readouterr().out

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from empc_core.experiments.metrics import (
+from empc_core.metrics import (
     METRIC_NAMES,
     Metrics,
     compute_metrics,
@@ -93,7 +93,7 @@ def test_success_may_be_given_as_numbers():
 
 
 def test_a_workload_that_equals_the_limit_up_to_rounding_complies():
-    from empc_core.experiments.metrics import WORKLOAD_TOLERANCE, satisfaction, workload_compliance
+    from empc_core.metrics import WORKLOAD_TOLERANCE, satisfaction, workload_compliance
 
     w = 0.0
     for _ in range(20):  # twenty loads of 0.025: 0.5 on paper, 0.5000000000000001 in floating point

@@ -11,7 +11,7 @@ from pathlib import Path
 from empc_core.cli import build_parser
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTPUT_OPTIONS = ("--out", "--log", "--user-profile")
+OUTPUT_OPTIONS = ("--out", "--log", "--estimator-state")
 
 
 def usage_commands() -> list[list[str]]:
@@ -49,7 +49,7 @@ def test_inputs_under_out_are_written_by_an_earlier_command():
     for words in usage_commands():
         for i, word in enumerate(words):
             previous = words[i - 1] if i else ""
-            if word.startswith("out/") and previous not in OUTPUT_OPTIONS and previous != "--user-profile":
+            if word.startswith("out/") and previous not in OUTPUT_OPTIONS and previous != "--estimator-state":
                 assert word in written, f"README: `empc {' '.join(words)}` reads {word} before any command writes it"
         written |= {words[i + 1] for i, w in enumerate(words[:-1]) if w in OUTPUT_OPTIONS}
 

@@ -8,7 +8,7 @@ import pytest
 
 from empc_core.config import parse_run_config
 from empc_core.defaults import deep_merge
-from empc_core.experiments.metrics import METRIC_NAMES
+from empc_core.metrics import METRIC_NAMES
 from empc_core.runner import build_session
 from empc_core.session import Session
 from empc_core.shards import trajectories

@@ -8,17 +8,16 @@ from typing import Iterable
 import numpy as np
 from scipy.stats import mannwhitneyu
 
-from .metrics import METRIC_NAMES
+from ..metrics import METRIC_NAMES
 
-__all__ = ["METRIC_COLUMNS", "StudyResults", "metric_row", "mann_whitney"]
+__all__ = ["TABLE1_METRICS", "METRIC_COLUMNS", "StudyResults", "metric_row", "mann_whitney"]
 
-#: The metric columns of every CSV, in the order of the CSV contract.
-METRIC_COLUMNS = (
-    "engagement_acc_mean", "engagement_acc_std",
-    "workload_compliance_mean", "workload_compliance_std",
-    "satisfaction_mean", "satisfaction_std",
-    "skill_success_mean",
-)
+#: The metrics of the paper's Table I, in its order (Skill Success is not in it).
+TABLE1_METRICS = ("engagement_acc", "workload_compliance", "satisfaction")
+
+#: The metric columns of every CSV, in the order of the CSV contract: the mean and population
+#: std of each of Table I's metrics, then the mean Skill Success.
+METRIC_COLUMNS = (*(f"{m}_{s}" for m in TABLE1_METRICS for s in ("mean", "std")), "skill_success_mean")
 
 _IDX = {n: i for i, n in enumerate(METRIC_NAMES)}
 

@@ -22,12 +22,16 @@ import numpy as np
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
+from ..metrics import metric
 from .aggregate import METRIC_COLUMNS, StudyResults, metric_row
 from .paired import paired_difference
 from ..shards import ExecutionSettings
-from .study import PAPER_STUDY, Job, load_study_config, run_jobs
+from .simulation import PAPER_SIMULATION, Job, load_simulation_config, run_jobs
 
 __all__ = ["compare_jobs", "run_compare"]
+
+#: The metrics of compare.md's table, in its column order.
+_MD_METRICS = ("satisfaction", "engagement_acc", "workload_compliance", "skill_success")
 
 
 def _retry_options(policy: str, retries: bool | None) -> dict[str, Any]:
@@ -69,14 +73,14 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     same command."""
     run = read_yaml(config)
     parse_run_config(run, str(config))  # fail early, naming the file
-    study = load_study_config(PAPER_STUDY if study_path is None else study_path)
+    study = load_simulation_config(PAPER_SIMULATION if study_path is None else study_path)
     begin_outputs(out)  # before any work: an unwritable --out is said at once
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts, retries)
     flag = "" if retries is None else (" --retries-in-prediction" if retries else " --one-attempt-prediction")
     settings = settings or ExecutionSettings()
-    command = (f"empc compare {config} --study {study_path or PAPER_STUDY} --rollouts {rollouts}"
+    command = (f"empc compare {config} --study {study_path or PAPER_SIMULATION} --rollouts {rollouts}"
                + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag)
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare", command, settings,
@@ -111,7 +115,7 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
              f"for every method, each persona's g_des for the whole task; {elapsed:.1f} s. Each method against EMPC "
              "pair by pair (seed and tau_w): Δ = its mean Satisfaction minus EMPC's with the 95 % bootstrap interval, "
              "p the two-sided Wilcoxon signed-rank test.", "",
-             "| g_des | method | Satisfaction | Engagement Acc. | Compliance | Skill Success | Δ vs EMPC | p vs EMPC |",
+             "| g_des | method | " + " | ".join(metric(m).short for m in _MD_METRICS) + " | Δ vs EMPC | p vs EMPC |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         row = dict(zip(header, r))

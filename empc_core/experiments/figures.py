@@ -12,12 +12,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from ..atomic import write_bytes_atomic  # noqa: E402
+from ..metrics import metric  # noqa: E402
+from .aggregate import TABLE1_METRICS  # noqa: E402
 
 __all__ = ["draw_all"]
-
-_LABEL = {"engagement_acc": "Engagement Acc.", "workload_compliance": "Workload Compliance",
-          "satisfaction": "Satisfaction", "skill_success": "Skill Success"}
-
 
 def _save(fig, path: Path) -> None:
     # (every figure lays itself out, its legend inside it: no "tight" bounding box, which costs a
@@ -69,7 +67,7 @@ def _lines(header, rows, x, facet, metrics, series="method", xlog=False, title="
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
             if j == 0:
-                ax.set_ylabel(_LABEL[m])
+                ax.set_ylabel(metric(m).short)
             if i == 0 and facet:
                 ax.set_title(f"{facet} = {f}")
             if i == len(metrics) - 1:
@@ -95,7 +93,7 @@ def _bars(header, rows, ref, alpha, title):
                 ax.text(xv, min(1.0, r[2] + r[3]) + 0.02, "*", ha="center")
     ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
     ax.set_ylim(0, 1.1)
-    ax.set_ylabel("Satisfaction")
+    ax.set_ylabel(metric("satisfaction").label)
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title + f"  (* p < {alpha} vs {ref}, Mann-Whitney U)", fontsize=9)
     fig.tight_layout()
@@ -104,7 +102,7 @@ def _bars(header, rows, ref, alpha, title):
 
 def _table1(cfg, header, rows):
     paper = {(c.g_des, c.method): c for c in cfg.paper_table1}
-    metrics = ["engagement_acc", "workload_compliance", "satisfaction"]
+    metrics = TABLE1_METRICS
     g_values = sorted({r[0] for r in rows})
     names = list(dict.fromkeys(r[1] for r in rows))
     fig, axes = plt.subplots(1, 3, figsize=(15, 3.8), sharey=True)
@@ -118,7 +116,7 @@ def _table1(cfg, header, rows):
                 if (g, name) in paper:
                     ax.plot(xv, getattr(paper[(g, name)], m), "k_", ms=8, mew=2)
         ax.set_xticks(range(len(g_values)), [f"g_des = {g}" for g in g_values])
-        ax.set_title(_LABEL[m] + " (black: the paper)")
+        ax.set_title(metric(m).label + " (black: the paper)")
         ax.set_ylim(0, 1.05)
     handles, labels = axes[0].get_legend_handles_labels()
     _legend_below(fig, handles, labels, 5)

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_text_atomic
-from .aggregate import METRIC_COLUMNS, StudyResults
+from ..metrics import metric
+from .aggregate import METRIC_COLUMNS, TABLE1_METRICS, StudyResults
 
 __all__ = ["claims", "write_report"]
 
@@ -99,7 +100,7 @@ def write_report(cfg, res: StudyResults, tabs, out: Path, rollouts: int, elapsed
         if pc is None:
             continue
         cells = []
-        for m in ("engagement_acc", "workload_compliance", "satisfaction"):
+        for m in TABLE1_METRICS:
             ours, theirs = row[m + "_mean"], getattr(pc, m)
             ok = abs(ours - theirs) <= cfg.table1_tolerance
             if not ok:
@@ -111,8 +112,8 @@ def write_report(cfg, res: StudyResults, tabs, out: Path, rollouts: int, elapsed
         "",
         f"Δ = ours − paper; ✗ marks a cell outside ±{cfg.table1_tolerance}.",
         "",
-        _md_table(["g_des", "method", "Eng. acc. (ours)", "paper", "Δ", "Compliance (ours)", "paper", "Δ",
-                   "Satisfaction (ours)", "paper", "Δ"], side),
+        _md_table(["g_des", "method", *(h for m in TABLE1_METRICS for h in (f"{metric(m).short} (ours)", "paper", "Δ"))],
+                  side),
         "",
         ("Every cell lies within the tolerance." if not misses else
          "Cells outside the tolerance:\n\n" + "\n".join(f"- {m}" for m in misses)),

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..shards import ExecutionSettings
-from .metrics import METRIC_NAMES
+from ..metrics import METRIC_NAMES, metric
 from .paired import PairedDifference, paired_difference
 from .robustness import TRUE_STATE, Cell, RobustnessConfig, load_robustness_config, robustness_cells, run_cells, seed_sets
 
@@ -283,8 +283,9 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                     f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds) + " |")
 
     lines += ["", "## Every cell (first session, the seed sets pooled)", "",
-              "| f | g_des | method | Satisfaction | per seed set | Eng. acc. | Compliance | Skill success | g RMSE | "
-              "coverage | P(calibration) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+              f"| f | g_des | method | {metric('satisfaction').short} | per seed set | "
+              + " | ".join(metric(m).short for m in ("engagement_acc", "workload_compliance", "skill_success"))
+              + " | g RMSE | coverage | P(calibration) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def fmt(v, spec=".3f"):
         return "" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ..experiments.metrics import METRIC_NAMES
+from ..metrics import METRIC_NAMES
 from .trajectories import metrics_row, shared_key, step_counts, trajectory_of
 from .units import Shard
 

@@ -23,7 +23,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..control.targets import TARGETS, targets_read
-from ..experiments.metrics import compute_metrics
+from ..metrics import compute_metrics
 from .units import canonical_json
 
 __all__ = ["Trajectory", "step_counts", "shared_key", "trajectory_of", "metrics_row", "forget"]

@@ -38,6 +38,7 @@ import numpy as np
 
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..errors import ConfigError
+from ..metrics import METRIC_NAMES, METRICS
 from .instruments import SCORES, score_instrument
 from .register import Audit, audit
 from .store import read_events, study_digest
@@ -395,7 +396,6 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                      [[c, n] for c, n in prefs.items()] + [["(no answer)", pref_missing]])
 
     queries, objective = [], []
-    metric_names = ["skill_success", "engagement_acc", "workload_compliance", "satisfaction"]
     for c in conditions:
         asked = eo = runs = finished = 0
         metrics = []
@@ -412,16 +412,16 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                     asked += 1
                     eo += e["query"] in only
                 elif e.get("event") == "session_end":
-                    metrics.append([float(e["metrics"][m]) for m in metric_names])
+                    metrics.append([float(e["metrics"][m]) for m in METRIC_NAMES])
             finished += any(e.get("event") == "session_end" for e in events)
         queries.append([c, runs, asked, eo, eo / asked if asked else None])
-        arr = np.array(metrics) if metrics else np.zeros((0, 4))
-        objective.append([c, finished] + [v for j in range(4) for v in
+        arr = np.array(metrics) if metrics else np.zeros((0, len(METRIC_NAMES)))
+        objective.append([c, finished] + [v for j in range(len(METRIC_NAMES)) for v in
                                           ((float(arr[:, j].mean()), float(arr[:, j].std(ddof=1)) if len(arr) > 1 else None)
                                            if len(arr) else (None, None))])
     write_csv_atomic(out_dir / "queries.csv", ["condition", "runs", "asked", "engagement_only", "engagement_only_share"], queries)
     write_csv_atomic(out_dir / "objective.csv", ["condition", "finished_runs"] +
-                     [f"{m}_{s}" for m in metric_names for s in ("mean", "sd")], objective)
+                     [f"{m}_{s}" for m in METRIC_NAMES for s in ("mean", "sd")], objective)
 
     _figure(out_dir / "fig_ratings.png", table, tests, conditions)
     finished = (sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
@@ -540,10 +540,11 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
     lines += [f"| {q[0]} | {q[1]} | {q[2]} | {q[3]} | {_fmt(q[4])} |" for q in queries]
     lines += ["", "The paper: 51.65 % of the queries E-MPC asked were engagement-only.", "",
               "## Objective metrics per condition (mean ± sd over finished runs)", "",
-              "| condition | runs | skill success | engagement accuracy | workload compliance | satisfaction |",
-              "|---|---|---|---|---|---|"]
+              "| condition | runs | " + " | ".join(m.label for m in METRICS) + " |",
+              "|---|---|" + "---|" * len(METRICS)]
     for o in objective:
-        lines.append(f"| {o[0]} | {o[1]} | " + " | ".join(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}" for j in range(4)) + " |")
+        lines.append(f"| {o[0]} | {o[1]} | " + " | ".join(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}"
+                                                         for j in range(len(METRICS))) + " |")
     lines += ["", "## Missing answers", ""]
     lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
     lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "

@@ -10,7 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.stats import t as student_t
 
-from ..experiments.metrics import METRIC_NAMES
+from ..metrics import METRIC_NAMES
 from ..shards import ROLLOUT_COLUMNS
 
 __all__ = ["COUNT_NAMES", "value_text", "tidy_table", "summary_table", "interval"]

@@ -89,7 +89,7 @@ def metrics_markdown(metrics: dict[str, float] | None) -> str:
     """The four metrics at the end of a run (fractions in [0, 1])."""
     if not metrics:
         return ""
-    names = {"skill_success": "Skill Success", "engagement_acc": "Engagement Accuracy",
-             "workload_compliance": "Workload Compliance", "satisfaction": "Satisfaction"}
-    rows = [f"| {names.get(k, k)} | {float(v):.3f} |" for k, v in metrics.items() if isinstance(v, (int, float))]
+    from ..metrics import METRIC_LABELS
+
+    rows = [f"| {METRIC_LABELS.get(k, k)} | {float(v):.3f} |" for k, v in metrics.items() if isinstance(v, (int, float))]
     return "\n".join(["| metric | value |", "|---|---|", *rows])
