@@ -102,3 +102,16 @@ def test_run_with_the_former_user_profile_option_still_saves_the_state(tmp_path,
     captured = capsys.readouterr()
     assert "note: --user-profile is deprecated: use --estimator-state" in captured.err
     assert f"wrote the estimator's state (particle) to {state}" in captured.out and state.is_file()
+
+
+def test_a_file_that_is_no_estimator_state_is_refused_naming_it(tmp_path, capsys):
+    from empc_core.cli import main
+
+    state = tmp_path / "me.json"
+    state.write_text("[1, 2]\n")
+    assert main(["run", str(ROOT / "configs/feeding_particle.yaml"), "--quiet", "--estimator-state", str(state)]) == 2
+    assert capsys.readouterr().err == (f"error: {state}: not an estimator state (a JSON object with an 'estimator' "
+                                       "key)\n")
+    state.write_text('{"estimator": "particle", "queries": ["nope"]}\n')
+    assert main(["run", str(ROOT / "configs/feeding_particle.yaml"), "--quiet", "--estimator-state", str(state)]) == 2
+    assert "estimator state: not the particle filter's" in capsys.readouterr().err

@@ -249,7 +249,7 @@ class ParticleEstimator:
         self.impacts = np.where(free[:, None], jittered, self.impacts[idx])
         self.log_w = np.full(n, -np.log(n))
 
-    # -- per-user profile ------------------------------------------------------------------
+    # -- the saved state of a person (--estimator-state) -----------------------------------
     def profile(self) -> dict:
         """What a next session of the same user starts from: the ``λ_g`` and ``K`` particles, which
         of them are the calibration's, and their weights (JSON-serialisable)."""
@@ -266,12 +266,12 @@ class ParticleEstimator:
             # (a profile written before the calibration hypothesis: every particle is H1's)
             cal = np.asarray(profile.get("calibrated", [False] * len(profile["weights"])), dtype=bool)
         except (KeyError, TypeError, ValueError) as exc:
-            raise ConfigError(f"user profile: not a particle profile ({exc})") from None
+            raise ConfigError(f"estimator state: not the particle filter's ({exc})") from None
         if names != self.names:
-            raise ConfigError(f"user profile: its queries {names} are not this domain's {self.names}")
+            raise ConfigError(f"estimator state: its queries {names} are not this domain's {self.names}")
         if lam.ndim != 1 or k.shape != (lam.size, len(self.names)) or w.shape != lam.shape or cal.shape != lam.shape \
                 or np.any(lam <= 0) or np.any(w < 0) or not w.sum() > 0:
-            raise ConfigError("user profile: lambda_g, impacts, calibrated and weights do not fit together")
+            raise ConfigError("estimator state: lambda_g, impacts, calibrated and weights do not fit together")
         w = w / w.sum()
         if lam.size != n:  # another particle count: draw n from the saved ones
             idx = self.rng.choice(lam.size, size=n, p=w)

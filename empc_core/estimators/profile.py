@@ -1,4 +1,8 @@
-"""Per-user estimator state on disk (``empc run --user-profile FILE``): JSON, written atomically."""
+"""The estimator's saved state of a person on disk (``empc run --estimator-state FILE``, formerly
+``--user-profile``): what it learned of them, not their targets. JSON, written atomically.
+
+The estimator hands it over as ``profile()`` and gets it back as ``EstimatorContext.profile``
+(the plugin contract's names, ``docs/plugin-api.md``)."""
 
 from __future__ import annotations
 
@@ -13,16 +17,16 @@ __all__ = ["read_profile", "write_profile"]
 
 
 def read_profile(path: str | Path) -> dict[str, Any] | None:
-    """The profile saved at ``path``, or ``None`` when there is none yet (a first session)."""
+    """The state saved at ``path``, or ``None`` when there is none yet (a first session)."""
     p = Path(path)
     if not p.exists():
         return None
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"{p}: not a readable user profile ({exc})") from None
+        raise ConfigError(f"{p}: not a readable estimator state ({exc})") from None
     if not isinstance(data, dict) or "estimator" not in data:
-        raise ConfigError(f"{p}: not a user profile (a JSON object with an 'estimator' key)")
+        raise ConfigError(f"{p}: not an estimator state (a JSON object with an 'estimator' key)")
     return data
 
 

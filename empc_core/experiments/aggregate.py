@@ -1,4 +1,4 @@
-"""From per-rollout metrics of every job to the study's tables: tuning, pooling, statistics."""
+"""From per-rollout metrics of every job to the simulation study's tables: tuning, pooling, statistics."""
 
 from __future__ import annotations
 

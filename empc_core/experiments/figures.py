@@ -1,4 +1,4 @@
-"""The study's figures (matplotlib, Agg), drawn from the same rows as the CSVs."""
+"""The simulation study's figures (matplotlib, Agg), drawn from the same rows as the CSVs."""
 
 from __future__ import annotations
 
@@ -124,7 +124,7 @@ def _table1(cfg, header, rows):
 
 
 def draw_all(cfg, tabs, out: Path) -> None:
-    """One PNG per table or figure of the study."""
+    """One PNG per table or figure of the simulation study."""
     h, r = tabs["table1"]
     _save(_table1(cfg, h, r), out / "table1.png")
     metrics = ["engagement_acc", "skill_success", "satisfaction"]

@@ -1,4 +1,4 @@
-"""Writes the study's CSVs (the contract tools read), figures and ``report.md``."""
+"""Writes the simulation study's CSVs (the contract tools read), figures and ``report.md``."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ __all__ = ["tables", "write_outputs"]
 
 
 def tables(cfg, res: StudyResults) -> dict[str, tuple[list[str], list[list]]]:
-    """Every CSV of the study as ``name -> (header, rows)``."""
+    """Every CSV of the simulation study as ``name -> (header, rows)``."""
     g_values, p_values, w_values = cfg.grid.g_des, cfg.grid.p_success, cfg.grid.tau_w
     methods = list(cfg.methods)
     out: dict[str, tuple[list[str], list[list]]] = {}

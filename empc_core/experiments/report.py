@@ -1,4 +1,4 @@
-"""``report.md``: the study's tables, the tuned values, the significance tests, our Table I
+"""``report.md``: the simulation study's tables, the tuned values, the significance tests, our Table I
 beside the paper's, and each of the paper's claims checked against our numbers."""
 
 from __future__ import annotations
