@@ -101,7 +101,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.estimator_state is not None:
         from .estimators import read_profile
 
-        session.user_profile = read_profile(args.estimator_state)
+        session.estimator_state = read_profile(args.estimator_state)
     reported: list[bool] = []
 
     def report(result) -> None:

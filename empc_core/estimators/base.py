@@ -72,7 +72,7 @@ class EstimatorContext:
         params: the calibrated ``λ_g`` [1/s], ``seconds_per_step`` [s], ``g_0``.
         queries: the query set with the calibrated ``K(q)``.
         truth: the simulated person's true engagement, or ``None`` (a real person).
-        profile: the per-user state a previous session saved (``--user-profile``), or ``None``.
+        profile: the per-user state a previous session saved (``--estimator-state``, formerly ``--user-profile``), or ``None``.
         seed: the run's seed (for an estimator's own randomness).
     """
 
