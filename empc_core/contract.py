@@ -18,7 +18,8 @@ from .domain import Attempt, AttemptResult, Domain, QueryRequest, QueryType, Tas
 from .errors import ConfigError, PluginContractError
 
 __all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
-           "check_result", "check_truth", "check_floor", "forceable_unassisted", "check_assistance"]
+           "check_result", "check_truth", "check_floor", "forceable_unassisted", "check_assistance",
+           "check_content", "check_revision"]
 
 
 def _number(value: Any) -> bool:
@@ -82,12 +83,12 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
                                   f"{query.name!r}; it must return a QueryRequest")
     _image(request.image, who, "image")
     _image(request.context_image, who, "context_image")
-    if query.answer_kind == "choice" and request.options is not None and not all(
+    if query.form == "choice" and request.options is not None and not all(
             isinstance(o, str) for o in request.options):
         raise PluginContractError(f"{who}: query_request's options for {query.name!r} must be strings, "
                                   f"got {request.options!r}")
     fields = request.fields
-    if query.answer_kind == "points" and fields and ("candidates" in fields or "directions" in fields
+    if query.form == "points" and fields and ("candidates" in fields or "directions" in fields
                                                      or "angle_prompt" in fields):
         from .tablet.aids import aid_problem
 
@@ -111,7 +112,7 @@ def check_truth(request: QueryRequest, who: str) -> None:
     """A simulated user picks a choice or a yes/no from ``truth``: such a query without one
     cannot be simulated. (A drawing may come without one: the simulated user then answers
     ``None``, "a drawing was given", for domains that only need to know that it was.)"""
-    kind = request.query.answer_kind
+    kind = request.query.form
     if request.truth is None and (kind == "yes_no" or (kind == "choice" and request.options)):
         raise PluginContractError(
             f"{who}: query_request gave no truth for query {request.query.name!r}; the simulated user answers "
@@ -168,3 +169,47 @@ def check_assistance(domain: Domain, tau_c: float, source: str, who: str) -> Non
         f"(the query set: {_query_set(domain)}), or, if the "
         f"confidence of {names} never falls to {tau_c} or below, declare that floor with "
         f"ConfidenceModel.floor (docs/plugin-api.md)")
+
+
+def check_content(domain: Domain, source: str, who: str) -> None:
+    """Refuse, at config load, an interaction type the domain gives no content for (content is
+    given per type's name, never by form: a type declared in a config with no content of its
+    own would otherwise be shown another's)."""
+    gives = getattr(domain, "gives_content", None)
+    if gives is None:
+        return
+    missing = [q.name for q in domain.queries if gives(q.name) is False]
+    if missing:
+        raise ConfigError(
+            f"{source}: {who}: the domain gives no content for interaction type{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(repr(m) for m in missing)}; it gives content for {domain.content_names()}. Remove "
+            f"{'them' if len(missing) > 1 else 'it'} from the domain's queries, or give the content in a plugin "
+            "(a method marked @content(name), docs/plugin-api.md)")
+
+
+def check_revision(revision: Any, interaction: Any, remaining: Any, skills: Any, who: str) -> Any:
+    """A plan revision from ``Domain.on_answer``: None, or a PlanRevision of the steps from the
+    current one on (the same count and indices; the current step's skill and target kept;
+    every skill in the library), from an interaction whose effect may change the task."""
+    from .interactions import PlanRevision
+
+    if revision is None:
+        return None
+    where = f"{who}: on_answer for {interaction.name!r}"
+    if not isinstance(revision, PlanRevision):
+        raise PluginContractError(f"{where} returned {type(revision).__name__}; it must return a PlanRevision or None")
+    if not interaction.changes_task:
+        raise PluginContractError(f"{where} revised the plan, but the interaction's effect is {interaction.effect!r}; "
+                                  "only an effect 'plan' or 'parameter' may (declare it so, or return None)")
+    steps = tuple(revision.steps)
+    want = [s.index for s in remaining]
+    if [getattr(s, "index", None) for s in steps] != want:
+        raise PluginContractError(f"{where}: the revision's steps have indices {[getattr(s, 'index', None) for s in steps]}; "
+                                  f"they must be the remaining steps' {want} (the plan keeps its T steps)")
+    first, now = steps[0], remaining[0]
+    if (first.skill, first.target) != (now.skill, now.target):
+        raise PluginContractError(f"{where}: the current step {now.index} is under way ({now.skill} {now.target!r}); "
+                                  f"the revision made it {first.skill} {first.target!r} (only its info may change)")
+    for s in steps:
+        skills.get(s.skill)
+    return revision

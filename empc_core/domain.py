@@ -7,14 +7,17 @@ The controller never sees a domain; the session translates between them.
 
 from __future__ import annotations
 
+import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Iterable, Literal, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 import numpy as np
 
 from .drivers.motion import Motion, MotionOutcome
-from .errors import ConfigError
+from .errors import ConfigError, PluginContractError
+from .interactions import (EFFECTS, FORMS, Effect, Form, InteractionType, PlanRevision, content,
+                           content_names)
 
 if TYPE_CHECKING:
     from .drivers.base import Driver
@@ -25,6 +28,13 @@ __all__ = [
     "Skill",
     "SkillLibrary",
     "QueryType",
+    "InteractionType",
+    "FORMS",
+    "EFFECTS",
+    "Form",
+    "Effect",
+    "PlanRevision",
+    "content",
     "QuerySet",
     "TaskStep",
     "TaskPlan",
@@ -40,8 +50,9 @@ __all__ = [
     "DomainContext",
 ]
 
-AnswerKind = Literal["choice", "points", "yes_no"]
-ANSWER_KINDS: tuple[str, ...] = ("choice", "points", "yes_no")
+#: The old names of the forms (:data:`~empc_core.interactions.FORMS`, ``Form``).
+AnswerKind = Form
+ANSWER_KINDS: tuple[str, ...] = FORMS
 
 
 @dataclass(frozen=True)
@@ -84,52 +95,8 @@ class SkillLibrary:
             raise ConfigError(f"unknown skill {name!r}; the skill library has {list(self._skills)}") from None
 
 
-@dataclass(frozen=True)
-class QueryType:
-    """A query type ``q = [q_d, q_rd]`` the robot can ask.
-
-    Attributes:
-        name: identifier used in configs and logs.
-        q_d: query difficulty (workload side), ``≥ 0``.
-        q_rd: query response difficulty (engagement side), ``≥ 0``.
-        impact: query impact ``K(q) ∈ [0, 1]``: the engagement that asking this query at every
-            step converges to (user-specific; calibrated per persona).
-        assists: the skills this query is *task-assistive* for; empty for an engagement-only
-            ("fake") query.
-        answer_kind: ``"choice"`` (multiple choice), ``"points"`` (points/angle on an image) or
-            ``"yes_no"``.
-    """
-
-    name: str
-    q_d: float
-    q_rd: float
-    impact: float
-    assists: frozenset[str] = frozenset()
-    answer_kind: AnswerKind = "choice"
-
-    def __post_init__(self) -> None:
-        if self.q_d < 0 or self.q_rd < 0:
-            raise ConfigError(f"query {self.name!r}: q_d and q_rd must be ≥ 0, got [{self.q_d}, {self.q_rd}]")
-        if not 0.0 <= self.impact <= 1.0:
-            raise ConfigError(f"query {self.name!r}: impact K(q) must lie in [0, 1], got {self.impact}")
-        if self.answer_kind not in ANSWER_KINDS:
-            raise ConfigError(
-                f"query {self.name!r}: answer_kind {self.answer_kind!r} is not one of {list(ANSWER_KINDS)}"
-            )
-        object.__setattr__(self, "assists", frozenset(self.assists))
-
-    @property
-    def vector(self) -> np.ndarray:
-        """``q = [q_d, q_rd]``, shape (2,)."""
-        return np.array([self.q_d, self.q_rd], dtype=float)
-
-    @property
-    def engagement_only(self) -> bool:
-        """True for a query that helps no skill (the paper's "fake" query)."""
-        return not self.assists
-
-    def is_task_assistive(self, skill: str) -> bool:
-        return skill in self.assists
+#: The old name of :class:`~empc_core.interactions.InteractionType` (the same class).
+QueryType = InteractionType
 
 
 class QuerySet:
@@ -328,6 +295,10 @@ class DomainContext:
     steps: int
 
 
+#: Domain classes already warned that they override ``query_request`` (once per class).
+_WARNED: set[type] = set()
+
+
 class Domain(ABC):
     """A task domain: skill library, query set, confidence model, task plan and execution.
 
@@ -339,6 +310,7 @@ class Domain(ABC):
     queries: QuerySet
     confidence_model: ConfidenceModel
     driver: "Driver | None" = None
+    plan: tuple[TaskStep, ...] = ()
 
     @abstractmethod
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
@@ -351,13 +323,85 @@ class Domain(ABC):
         ``rng`` here, in the confidence model and in :meth:`execute` is the attempt's world
         stream, the same for every policy; draw from it during the call, never keep it."""
 
-    @abstractmethod
+    def add_content(self, name: str, provider: Callable[[InteractionType, Attempt], QueryRequest]) -> None:
+        """Give ``provider(interaction, attempt) -> QueryRequest`` as this domain's content for
+        the interaction type ``name`` (for types declared as data, e.g. in YAML; it wins over a
+        :func:`~empc_core.interactions.content` method of the same name)."""
+        self.__dict__.setdefault("_contents", {})[name] = provider
+
+    def _provider(self, name: str) -> Callable[[InteractionType, Attempt], QueryRequest] | None:
+        given = self.__dict__.get("_contents", {}).get(name)
+        if given is not None:
+            return given
+        method = content_names(type(self)).get(name)
+        return None if method is None else getattr(self, method)
+
     def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
-        """The content a responder is shown for ``query`` at ``attempt``."""
+        """The content a responder is shown for ``query`` at ``attempt``: the domain's
+        :func:`~empc_core.interactions.content` method for the type's name.
+
+        Overriding it (content chosen in one method, often by the form) is the old way and is
+        deprecated: mark one method per interaction type with ``@content(name)`` instead."""
+        provider = self._provider(query.name)
+        if provider is None:
+            raise PluginContractError(
+                f"domain {getattr(self, 'name', type(self).__name__)!r} gives no content for interaction type "
+                f"{query.name!r}; it gives content for {self.content_names()} (mark a method "
+                f"@content({query.name!r}))")
+        return provider(query, attempt)
+
+    def content_names(self) -> list[str]:
+        """The interaction types this domain gives content for by name (sorted)."""
+        return sorted({*content_names(type(self)), *self.__dict__.get("_contents", {})})
+
+    def interaction_request(self, interaction: InteractionType, attempt: Attempt) -> QueryRequest:
+        """What the session shows for ``interaction`` at ``attempt``: the content the domain
+        gives for the type's name, else (the old path, deprecated) its own ``query_request``."""
+        provider = self._provider(interaction.name)
+        if provider is not None:
+            return provider(interaction, attempt)
+        if type(self).query_request is not Domain.query_request and type(self) not in _WARNED:
+            _WARNED.add(type(self))
+            warnings.warn(f"{type(self).__name__}.query_request gives content for interaction type "
+                          f"{interaction.name!r}: overriding Domain.query_request is deprecated; mark one method "
+                          "per interaction type with @empc_core.domain.content(name)", DeprecationWarning,
+                          stacklevel=2)
+        return self.query_request(interaction, attempt)
+
+    def gives_content(self, name: str) -> bool | None:
+        """Whether the domain gives content for the interaction type ``name``: True or False
+        for a domain whose content is its :func:`~empc_core.interactions.content` methods, None
+        when it overrides ``query_request`` (the old path: it cannot be told before asking)."""
+        if self._provider(name) is not None:
+            return True
+        return None if type(self).query_request is not Domain.query_request else False
 
     @abstractmethod
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         """Run the attempt; ``answer`` is the user's task-assistive answer when one was given."""
+
+    def follow_plan(self, steps: Sequence[TaskStep]) -> None:
+        """The plan the run follows (all ``T`` steps), told at the start of every run (a resumed
+        run: with the revisions its log holds) and after every revision; content may read it
+        (e.g. the items left). The default keeps it in :attr:`plan`."""
+        self.plan = tuple(steps)
+
+    def steps_after(self, step: TaskStep) -> tuple[TaskStep, ...]:
+        """The steps of :attr:`plan` after ``step`` (by index); empty before :meth:`follow_plan`."""
+        return tuple(s for s in getattr(self, "plan", ()) if s.index > step.index)
+
+    def on_answer(self, interaction: InteractionType, answer: Answer, attempt: Attempt,
+                  remaining: Sequence[TaskStep]) -> PlanRevision | None:
+        """Every answer reaches the domain here, whatever the interaction's effect, right after
+        it came (before the attempt runs). ``remaining`` are the plan's steps from the current
+        one (``attempt.step``, index ``t``) to the last, as the session follows them.
+
+        For an interaction of effect ``"plan"`` or ``"parameter"`` the domain may return a
+        :class:`~empc_core.interactions.PlanRevision` of ``remaining``: the session logs it
+        (``plan_revision``), follows it (the monitor, the tablet and a resumed run too) and runs
+        the coming attempt with the current step as revised. Any other effect must return None
+        (the session refuses a revision from it). The default returns None."""
+        return None
 
     def on_stop(self, source: str) -> None:
         """The user or the operator pressed Stop (``source``: ``"tablet"``, ``"monitor"``, ...).

@@ -12,7 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from .config import EngagementConfig, TaskConfig, WorkloadConfig, format_validation_error
 from .control.policy import DecisionState
 from .defaults import deep_merge, load_defaults
-from .domain import QuerySet, QueryType
+from .domain import QuerySet
+from .interactions import InteractionSpec
 from .errors import ConfigError
 from .models import EngagementParams, EngagementState, WorkloadModel
 from .plugins import get_registry
@@ -29,13 +30,10 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class QuerySpec(_Strict):
+class QuerySpec(InteractionSpec):
+    """An interaction type of the state: its name and the shared schema (:class:`InteractionSpec`)."""
+
     name: str
-    q_d: float = Field(ge=0)
-    q_rd: float = Field(ge=0)
-    impact: float = Field(ge=0, le=1, description="K(q)")
-    assists: list[str] = Field(default_factory=list, description="skills it is task-assistive for")
-    answer_kind: Literal["choice", "points", "yes_no"] = "choice"
 
 
 class EngagementNow(_Strict):
@@ -73,8 +71,7 @@ def _defaults() -> dict[str, Any]:
 
 def plan(request: PlanRequest, source: str = "<state>") -> dict[str, Any]:
     """The decision for ``request`` with its explanation (JSON-ready)."""
-    queries = QuerySet(QueryType(q.name, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind)
-                       for q in request.queries)
+    queries = QuerySet(q.interaction(q.name) for q in request.queries)
     kernel = request.workload.kernel()
     history = np.zeros_like(kernel)
     if len(request.history) > kernel.shape[0]:

@@ -73,7 +73,8 @@ class SimulatedUser:
     """Answers from the request's ground truth (``QueryRequest.truth``) with configurable noise.
 
     Truth formats: a string for ``choice`` (the correct option), a bool for ``yes_no``, and for
-    ``points`` a dict with ``points`` (list of [x, y] px) and optionally ``angle`` [rad].
+    ``points`` a dict with ``points`` (list of [x, y] px) and optionally ``angle`` [rad]. An
+    explanation (form ``"explanation"``) is heard at once: an answer with value None, no draw.
 
     The person's true engagement (:class:`~empc_core.models.true_user.TrueEngagement`) starts
     with every run (:meth:`true_engagement`, called by the session). With ``signals`` the answers
@@ -120,10 +121,12 @@ class SimulatedUser:
 
     def ask(self, request: QueryRequest) -> Answer | NoAnswer:
         o = self.options
+        if not request.query.asks:  # an explanation: heard, nothing to answer, nothing drawn
+            return Answer(request.query.name, None, self.source, response_time_s=0.0)
         if o.signals is not None and self.truth is not None:
             return self._ask_with_signals(request, o.signals)
         truth = request.truth
-        kind = request.query.answer_kind
+        kind = request.query.form
         value: Any = truth
         correct: bool | None = None if truth is None else True
         if kind == "choice" and truth is not None and request.options:
@@ -151,7 +154,7 @@ class SimulatedUser:
             if rng.random() < float(p_lapse(g, s)):
                 return NoAnswer("lapse: the simulated user did not answer (signals.on_timeout: proceed)")
         truth = request.truth
-        kind = query.answer_kind
+        kind = query.form
         n = len(request.options) if request.options else None
         correct = bool(rng.random() < float(p_correct(kind, n, g, s)))
         value: Any = truth
@@ -183,6 +186,8 @@ class TerminalResponder:
 
     def ask(self, request: QueryRequest) -> Answer | None:
         print(f"\n[{request.query.name}] {request.prompt}", file=self.stdout)
+        if not request.query.asks:  # an explanation: said, nothing to read
+            return Answer(request.query.name, None, self.source)
         if request.options:
             for i, opt in enumerate(request.options, 1):
                 print(f"  {i}. {opt}", file=self.stdout)
@@ -190,7 +195,7 @@ class TerminalResponder:
         if not line:
             return None
         text = line.strip()
-        kind = request.query.answer_kind
+        kind = request.query.form
         if kind == "choice" and request.options:
             try:
                 value: Any = request.options[int(text) - 1]

@@ -92,6 +92,7 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
     label = f"domain {cfg.domain.name!r} (plugin {reg.get('domain', cfg.domain.name).plugin!r})"
     # eq. 6 at load: every skill that can be forced has a task-assistive query, for every seed
     contract.check_assistance(domain, cfg.task.tau_c, source, label)
+    contract.check_content(domain, source, label)  # every interaction type shows its own content
     policy = build_component(reg, "policy", "policy", cfg.policy.name, cfg.policy.options, source)
     if responder is None:
         responder = build_component(reg, "responder", "responder", cfg.responder.name, cfg.responder.options, source)

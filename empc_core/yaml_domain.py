@@ -24,6 +24,7 @@ from typing import Annotated, Any, Callable, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .interactions import InteractionSpec
 from .domain import (
     Answer,
     Attempt,
@@ -47,13 +48,12 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class QuerySpec(_Strict):
-    q_d: float = Field(ge=0, description="query difficulty")
-    q_rd: float = Field(ge=0, description="query response difficulty")
-    impact: float = Field(ge=0, le=1, description="K(q)")
-    assists: list[str] = Field(default_factory=list, description="skills it is task-assistive for (empty: engagement-only)")
-    answer_kind: Literal["choice", "points", "yes_no"] = "choice"
-    prompt: str = Field("", description="what the user is asked")
+class QuerySpec(InteractionSpec):
+    """An interaction type of a YAML domain: the shared schema (:class:`InteractionSpec`) and
+    what the person is shown. A YAML domain cannot revise its plan, so its effects are
+    ``assist`` and ``none``."""
+
+    prompt: str = Field("", description="what the user is asked (or told, for an explanation)")
     options: list[str] = Field(default_factory=list, description="choices of a multiple-choice query")
 
 
@@ -90,10 +90,12 @@ class YamlDomainOptions(_Strict):
     def _consistent(self) -> "YamlDomainOptions":
         known = set(self.skills)
         for name, q in self.queries.items():
-            bad = sorted(set(q.assists) - known)
-            if bad:
-                raise ValueError(f"query {name!r} assists unknown skills {bad}; skills are {sorted(known)}")
-            if q.answer_kind == "choice" and len(q.options) < 2:
+            q.check_skills(name, known)
+            kind = q.interaction(name)
+            if kind.changes_task:
+                raise ValueError(f"query {name!r} has effect {kind.effect!r}: a YAML domain cannot revise its plan "
+                                 "(that needs a domain plugin's Domain.on_answer); its effects are assist and none")
+            if kind.form == "choice" and len(q.options) < 2:
                 raise ValueError(f"query {name!r} is multiple choice and needs at least 2 options")
         bad = sorted(set(self.plan) - known)
         if bad:
@@ -173,11 +175,10 @@ class YamlDomain(Domain):
         self.name = options.name
         self.steps = context.steps
         self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
-        self.queries = QuerySet(
-            (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
-            self.skills,
-        )
+        self.queries = QuerySet((q.interaction(n) for n, q in options.queries.items()), self.skills)
         self.confidence_model = _confidence_model(options.confidence, options.success_probability)
+        for name in self.queries.names:  # content per interaction type, from its own declaration
+            self.add_content(name, self._declared_content)
 
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         plan = self.options.plan
@@ -188,12 +189,14 @@ class YamlDomain(Domain):
         p = self.options.success_probability(step.skill)
         return Attempt(step, index, latent={"would_succeed": bool(rng.random() < p)})
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _declared_content(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        """The prompt and options the type's own declaration gives; the simulated truth of a
+        choice cycles through its options with the step, a yes/no's is the attempt's outcome."""
         spec = self.options.queries[query.name]
         truth: Any = None
-        if query.answer_kind == "choice":
+        if query.form == "choice":
             truth = spec.options[attempt.step.index % len(spec.options)]
-        elif query.answer_kind == "yes_no":
+        elif query.form == "yes_no":
             truth = bool(attempt.latent["would_succeed"])
         return QueryRequest(query, attempt.step, attempt.index, spec.prompt or query.name,
                             options=list(spec.options) or None, truth=truth)

@@ -196,7 +196,7 @@ class EMPC(Policy):
                 forced = c is not None and c <= tau_c and not retries_left
             row = self._rows.get((skill, forced))
             if row is None:
-                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.engagement_only)
+                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.unforced)
                                             for q in actions[1:])
                 if not any(row):
                     # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)

@@ -83,9 +83,10 @@ class DecisionState:
         return self.queries.task_assistive(self.skill if skill is None else skill)
 
     def feasible(self, skill: str | None = None) -> list[QueryType]:
-        """``Q^{feas, φ}``: engagement-only queries and those task-assistive for ``skill``."""
+        """``Q^{feas, φ}``: the interactions that assist no skill (engagement-only queries among
+        them) and those task-assistive for ``skill``."""
         s = self.skill if skill is None else skill
-        return [q for q in self.queries if q.engagement_only or q.is_task_assistive(s)]
+        return [q for q in self.queries if q.unforced or q.is_task_assistive(s)]
 
     def cheapest_assistive(self) -> QueryType | None:
         """The task-assistive query for the current skill that adds the least workload."""

@@ -202,7 +202,7 @@ class ParticleEstimator:
             if signal.response_time_s is not None and signal.response_time_s > 0:
                 ll += log_lik_response_time(signal.response_time_s, o.t0(q.q_rd), g_minus, o)
             if signal.correct is not None:
-                ll += log_lik_correct(bool(signal.correct), q.answer_kind, signal.n_options, g_minus, o)
+                ll += log_lik_correct(bool(signal.correct), q.form, signal.n_options, g_minus, o)
         self._weigh(ll)
         if signal.answered:
             self._impulse(signal.t, q.name)

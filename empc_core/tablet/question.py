@@ -54,7 +54,7 @@ def png_bytes(image: np.ndarray) -> bytes:
 def check_value(request: QueryRequest, value: Any) -> str | None:
     """Why ``value`` cannot answer ``request`` (None when it can): the page's answer is checked
     before it reaches the session."""
-    kind = request.query.answer_kind
+    kind = request.query.form
     if kind == "choice":
         if request.options and value not in request.options:
             return f"not one of the options {request.options}"
@@ -146,7 +146,7 @@ class Question:
         """The picture shown (and drawn on): the request's, or a blank surface for a drawing
         (made once per question: every push of the view reads its size)."""
         image = as_rgb(self.request.image)
-        if image is None and self.request.query.answer_kind == "points":
+        if image is None and self.request.query.form == "points":
             image = blank_canvas()
         return image
 
@@ -171,12 +171,12 @@ class Question:
                 low, high = float(angle.get("min", low)), float(angle.get("max", high))
             angle = {"min": low, "max": high, "directions": aids.directions(fields, low, high),
                      "prompt": str(fields.get("angle_prompt") or aids.ANGLE_PROMPT)}
-        drawing = request.query.answer_kind == "points" and image is not None
+        drawing = request.query.form == "points" and image is not None
         spots, spots_from = aids.candidates(fields, (image.shape[1], image.shape[0])) if drawing else (None, None)
         remaining = self.left_s if self.deadline is None else max(0.0, self.deadline - time.monotonic())
         return {
             "number": self.number,
-            "kind": request.query.answer_kind,
+            "kind": request.query.form,
             "prompt": request.prompt,
             "subject": request.subject,
             "options": list(request.options or []),

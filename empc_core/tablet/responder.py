@@ -345,7 +345,7 @@ class TabletResponder:
             if problem:
                 return f"invalid: {problem}"
             request = question.request
-            kind = request.query.answer_kind
+            kind = request.query.form
             correct = None if request.truth is None or kind == "points" else value == request.truth
             question.answer = Answer(request.query.name, value, self.source,
                                      response_time_s=round(time.monotonic() - question.asked_at, 4), correct=correct)

@@ -24,6 +24,12 @@ prompts:
     skewer: "Tap where the fork should go in"
     scoop: "Tap where the spoon should start, then where it should end"
     twirl: "Tap where the fork should go in to twirl"
+  # the transparent interactions (empc_feeding/interactions.py), asked only when a config
+  # declares them under queries (configs/feeding_transparent.yaml); {item}: the item in plain words
+  which_next: "Which one next?"
+  bite_size: "A smaller or a bigger bite?"
+  explain_next: "I'll pick up the {item} next"
+  explain_again: "I'll try the {item} again"
 shapes: [round, square, long, irregular]
 # --- the abstract model -------------------------------------------------------------------
 confidence:

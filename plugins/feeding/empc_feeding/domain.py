@@ -34,11 +34,14 @@ from empc_core.domain import (
     SkillLibrary,
     TaskPlan,
     TaskStep,
+    content,
 )
+from empc_core.interactions import InteractionSpec
 
 from .acquisition import AcquisitionOptions
 from .execution import ExecutionOptions, placement_problems
 from .geometry import GeometryOptions
+from .interactions import TransparentInteractions
 from .perception import PerceptionOptions
 from .plates import FoodType, Plate, resolve_plate
 from .plates import food_types as _food_types
@@ -57,12 +60,8 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class QueryOptions(_Strict):
-    q_d: float = Field(ge=0, description="query difficulty")
-    q_rd: float = Field(ge=0, description="query response difficulty")
-    impact: float = Field(ge=0, le=1, description="default impact K(q) (a persona may override it)")
-    assists: list[str] = Field(description="skills this query is task-assistive for")
-    answer_kind: Literal["choice", "points", "yes_no"]
+#: The schema of a feeding interaction type (the core's one declaration; kept under its old name).
+QueryOptions = InteractionSpec
 
 
 class ConfidenceOptions(_Strict):
@@ -144,9 +143,7 @@ class FeedingOptions(DefaultedOptions):
             if food.shape not in self.shapes:
                 raise ValueError(f"food {food.name!r} has shape {food.shape!r}; shapes are {self.shapes}")
         for name, q in self.queries.items():
-            bad = sorted(set(q.assists) - set(self.skills))
-            if bad:
-                raise ValueError(f"query {name!r} assists unknown skills {bad}; skills are {sorted(self.skills)}")
+            q.check_skills(name, self.skills)
         return self
 
 
@@ -165,10 +162,7 @@ class NoisyBinaryConfidence(ConfidenceModel):
 def feeding_library(options: FeedingOptions) -> tuple[SkillLibrary, QuerySet]:
     """The skill library and the query set the options declare (the same for both models)."""
     skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
-    queries = QuerySet(
-        (QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind) for n, q in options.queries.items()),
-        skills,
-    )
+    queries = QuerySet((q.interaction(n) for n, q in options.queries.items()), skills)
     return skills, queries
 
 
@@ -184,8 +178,12 @@ def feeding_prompt(options: FeedingOptions, query: QueryType, skill: str) -> str
 _PLANS: dict[tuple, TaskPlan] = {}
 
 
-class FeedingDomain(Domain):
-    """Bite acquisition with the abstract confidence model."""
+class FeedingDomain(TransparentInteractions, Domain):
+    """Bite acquisition with the abstract confidence model.
+
+    Content per interaction type: ``shape_mcq`` (the food's shape, engagement-only) and
+    ``draw_points`` (the drawing, task-assistive), and the transparent ``which_next``,
+    ``bite_size`` and ``explain_next`` (:mod:`empc_feeding.interactions`)."""
 
     name = "feeding"
 
@@ -220,12 +218,15 @@ class FeedingDomain(Domain):
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
         return Attempt(step, index, observation=None, latent={"would_succeed": bool(rng.random() < self.options.p_success)})
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
-        prompt = feeding_prompt(self.options, query, attempt.step.skill)
-        if query.answer_kind == "choice":
-            return QueryRequest(query, attempt.step, attempt.index, prompt, options=list(self.options.shapes),
-                                truth=attempt.step.info.get("shape"))
-        return QueryRequest(query, attempt.step, attempt.index, prompt, truth=None)
+    @content("shape_mcq")
+    def _shape_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        return QueryRequest(query, attempt.step, attempt.index, feeding_prompt(self.options, query, attempt.step.skill),
+                            options=list(self.options.shapes), truth=attempt.step.info.get("shape"))
+
+    @content("draw_points")
+    def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        return QueryRequest(query, attempt.step, attempt.index, feeding_prompt(self.options, query, attempt.step.skill),
+                            truth=None)
 
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         if answer is not None and answer.correct is not False:

@@ -32,6 +32,7 @@ from empc_core.domain import (
     QueryType,
     TaskPlan,
     TaskStep,
+    content,
 )
 from empc_core.robots import from_where_the_arm_is, plan_retreat
 
@@ -39,6 +40,7 @@ from .acquisition import Action, Judgement, ideal_action, judge
 from .candidates import ANGLE_PROMPT, LINE_DIRECTIONS, mask_candidates
 from .domain import FeedingOptions, feeding_library, feeding_prompt
 from .execution import ROBOT, arm_planner
+from .interactions import TransparentInteractions
 from .robot import HOME, UTENSIL_FRAME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
@@ -49,7 +51,7 @@ __all__ = ["EmbodiedFeedingDomain"]
 _VERB = {"skewer": "skewered", "scoop": "scooped", "twirl": "twirled"}
 
 
-class EmbodiedFeedingDomain(Domain):
+class EmbodiedFeedingDomain(TransparentInteractions, Domain):
     """Bite acquisition from the options' plate with the Kinova Gen3.
 
     ``robot`` and ``robot_home`` tell a monitor which registered arm to draw; each attempt's
@@ -116,28 +118,37 @@ class EmbodiedFeedingDomain(Domain):
                                              self.crops[item.name], rng)
         return Attempt(step, index, observation=perception)
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _shown(self, attempt: Attempt) -> dict[str, Any]:
+        """The item in plain words and the whole plate with it ringed, beside every question."""
+        item = self.plate.item(attempt.step.info["item"])
+        return {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
+
+    @content("shape_mcq")
+    def _shape_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step = attempt.step
+        item = self.plate.item(step.info["item"])
+        shapes = list(self.options.shapes)
+        return QueryRequest(query, step, attempt.index, feeding_prompt(self.options, query, step.skill), options=shapes,
+                            image=self.crops[item.name].image, fields={"options": shapes}, truth=item.shape,
+                            **self._shown(attempt))
+
+    @content("draw_points")
+    def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
         crop = self.crops[item.name]
         prompt = feeding_prompt(self.options, query, step.skill)
-        shown = {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
-        if query.answer_kind == "choice":
-            shapes = list(self.options.shapes)
-            return QueryRequest(query, step, attempt.index, prompt, options=shapes, image=crop.image,
-                                fields={"options": shapes}, truth=item.shape, **shown)
-        if query.answer_kind == "points":
-            ideal = ideal_action(item, step.skill, self.options.acquisition)
-            pixels = crop.to_px(ideal.points).tolist()
-            spots = {"candidates": self._candidates(item)}
-            if step.skill == "scoop":
-                return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
-                                    fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
+        shown = self._shown(attempt)
+        ideal = ideal_action(item, step.skill, self.options.acquisition)
+        pixels = crop.to_px(ideal.points).tolist()
+        spots = {"candidates": self._candidates(item)}
+        if step.skill == "scoop":
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
-                                fields={"points": 1, "angle": True, **spots, "directions": list(LINE_DIRECTIONS),
-                                        "angle_prompt": ANGLE_PROMPT},
-                                truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
-        return QueryRequest(query, step, attempt.index, prompt, image=crop.image, **shown)
+                                fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
+        return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
+                            fields={"points": 1, "angle": True, **spots, "directions": list(LINE_DIRECTIONS),
+                                    "angle_prompt": ANGLE_PROMPT},
+                            truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
 
     def _candidates(self, item: FoodItem) -> list[list[float]]:
         """Spots on ``item``'s crop a person can choose instead of pointing precisely (from its
@@ -165,12 +176,16 @@ class EmbodiedFeedingDomain(Domain):
         and ``angle_error_rad`` (against the ideal action), ``inside_region``, ``angle_ok``,
         ``reach_ok``, ``approach_ik_error_m``, ``trajectory_s`` (planned duration [s]),
         ``slipped``, the estimate's ``point_variance_m2``, ``angle_variance_rad2`` and ``in_mask``
-        (None where not checked), and ``answer_note`` when a drawn answer was not used as given.
+        (None where not checked), ``answer_note`` when a drawn answer was not used as given, and
+        ``bite`` when the person chose the bite's size (``bite_size``).
         """
         o = self.options
         step = attempt.step
         item = self.plate.item(step.info["item"])
         perception: Perception = attempt.observation
+        # the bite size the person chose (bite_size), passed on with the motion for the robot's
+        # controller; the simulated acquisition does not model how much food a bite takes
+        bite = {"bite": step.info["bite"]} if "bite" in step.info else {}
         # Drawn first, whatever the path, so that every policy meets the same slips.
         slipped = bool(rng.random() < o.acquisition.slip_probability)
         action, source, note = perception.action, "estimated", ""
@@ -189,7 +204,7 @@ class EmbodiedFeedingDomain(Domain):
                                              frame=UTENSIL_FRAME, dt=ex.dt_s)
             moved = self.move(Motion(step.skill, chain.joint_names, segments, {
                 "item": item.name, "food": item.food, "source": source, "points_m": contact.tolist(),
-                "angle_rad": float(action.angle)}, step.target))
+                "angle_rad": float(action.angle), **bite}, step.target))
             if moved.stopped:
                 return AttemptResult.stopped_motion(moved)
         assessment = self.confidence_model.assess(perception)
@@ -207,6 +222,7 @@ class EmbodiedFeedingDomain(Domain):
         }
         if note:
             info["answer_note"] = note
+        info.update(bite)
         success = acquired and not slipped
         reason = self._reason(item, step.skill, source, motion.reason, verdict, motion.duration, success)
         if moved is not None and moved.failed:
