@@ -9,7 +9,10 @@ answer is taken from the log and the motion runs with it: a person is never aske
 they already answered. Only a question left unanswered at the cut is asked again. An attempt
 whose motion was stopped (a ``motion_stopped`` event, no ``attempt`` event) is not done: it is
 done again, and when the log was cut while it was held, the arm first goes from where that
-event says it stopped to the domain's safe state. The log itself is only appended to. The world's random draws are keyed by (seed, step, attempt), so a
+event says it stopped to the domain's safe state. An answer that revised the plan left a
+``plan_revision`` event: the resumed run follows the plan as revised (the domain's plan for the
+seed, then every logged revision in order), and when the cut fell between such an answer and its
+revision, the domain hears the logged answer again. The log itself is only appended to. The world's random draws are keyed by (seed, step, attempt), so a
 simulated world picks up where it was.
 """
 
@@ -56,6 +59,9 @@ class ResumePoint:
             session's per-skill retry counts are rebuilt from them).
         cut_stopped: the ``motion_stopped`` event of the next attempt when the log was cut while
             it was held (no motion of that attempt after it), else None.
+        revisions: the ``plan_revision`` events, in order: an answer revised the plan from their
+            step on, and the resumed run follows the plan as revised (the domain's own plan,
+            then each revision).
     """
 
     steps: tuple[dict[str, Any], ...]
@@ -71,6 +77,7 @@ class ResumePoint:
     cut_answer: AnsweredAttempt | None = None
     decisions: tuple[tuple[int, int, float, bool, str | None], ...] = ()
     cut_stopped: dict[str, Any] | None = None
+    revisions: tuple[dict[str, Any], ...] = ()
 
     @property
     def next_step(self) -> int:
@@ -119,9 +126,15 @@ class ResumePoint:
         cut_attempts, cut_answer = _cut_step(events_list, steps)
         decisions = tuple((int(e["t"]), int(e["attempt"]), float(e.get("confidence", 1.0)), bool(e.get("forced")),
                            e.get("query")) for e in events_list if e.get("event") == "decision")
+        revisions = tuple(e for e in events_list if e.get("event") == "plan_revision")
+        for e in revisions:
+            if not isinstance(e.get("steps"), list) or not e["steps"] or not all(
+                    isinstance(x, dict) and "t" in x and "skill" in x for x in e["steps"]):
+                raise ConfigError(f"{source}: a plan_revision event (step {e.get('t')}) lists no steps "
+                                  "({t, skill, target, info} each); the log cannot be resumed")
         return cls(tuple(steps), tuple(answered), float(g_des), user_chose, query_id, int(seed),
                    str(policy), str(domain), count, cut_attempts, cut_answer, decisions,
-                   _held_motion(events_list, steps, len(cut_attempts)))
+                   _held_motion(events_list, steps, len(cut_attempts)), revisions)
 
 
 def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):

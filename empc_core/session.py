@@ -26,7 +26,7 @@ import numpy as np
 from . import contract
 from .control.policy import Decision, DecisionState, Policy
 from .control.targets import UnreadTarget, targets_read
-from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, TaskStep
+from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, TaskPlan, TaskStep
 from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
@@ -324,9 +324,10 @@ class Session:
         run = self._begin(seed, resume)
         if resume is not None:
             self._resume(run, resume)
+        self._follow_plan(run)
         self._announce(run, resume)
-        for step in run.plan[len(run.records):]:
-            self._run_step(run, step)
+        while len(run.records) < len(run.plan):  # (an answer may revise the steps still to come)
+            self._run_step(run, run.plan[len(run.records)])
         return self._finish(run)
 
     # -- the run's named steps ---------------------------------------------------------------
@@ -372,6 +373,8 @@ class Session:
         """Take over a cut-short run: its finished steps, every answer it logged (replayed into
         the engagement, its estimator and the workload), its ``g_des``, query numbering and retry
         counts, and the attempts of the step the cut interrupted."""
+        for revision in resume.revisions:  # the plan as the cut run followed it, then its records
+            self._revise(run, [_step_of(e) for e in revision["steps"]])
         run.records = self._restore(resume, run)
         run.g_des, run.user_chose, run.query_id = resume.g_des, resume.user_chose, resume.query_id
         for i in range(min(resume.next_step, len(run.plan))):
@@ -380,6 +383,48 @@ class Session:
                        *step_flags((d[1:] for d in resume.decisions if d[0] == t), self.task.tau_c))
         if resume.next_step < len(run.plan):  # (all finished: only the session's end was lost)
             run.resume, run.cut_t = resume, run.plan[resume.next_step].index
+
+    def _follow_plan(self, run: "_Run") -> None:
+        """Tell the domain the plan the run follows (``Domain.follow_plan``)."""
+        follow = getattr(self.domain, "follow_plan", None)
+        if follow is not None:
+            follow(tuple(run.plan))
+
+    def _revise(self, run: "_Run", steps: Sequence[TaskStep]) -> None:
+        """Follow a revision of the plan from step ``steps[0].index`` on: the steps, their skills
+        and their predicted confidences (the session's, a resumed run's replay alike)."""
+        at = len(run.plan) - len(steps)
+        plan = list(run.plan[:at]) + list(steps)
+        run.plan = contract.check_plan(TaskPlan(plan, self.domain.skills), self.domain_label)
+        run.skills = [x.skill for x in run.plan]
+        run.predicted = run.predicted[:at] + [
+            contract.check_prediction(self.domain.confidence_model.predict(x), self.domain_label, x.index) for x in steps]
+
+    def _on_answer(self, run: "_Run", s: "_Step", r: int, query: Any, answer: Answer, attempt: Attempt,
+                   query_id: int) -> None:
+        """Every answer reaches the domain (``Domain.on_answer``); a revision it returns (only an
+        interaction of effect ``plan`` or ``parameter`` may) is logged as ``plan_revision``
+        and followed from the current step on: the coming attempt runs with the current step
+        as revised."""
+        hook = getattr(self.domain, "on_answer", None)
+        if hook is None:
+            return
+        at = len(run.records)  # the current step's place in the plan
+        remaining = tuple(run.plan[at:])
+        revision = contract.check_revision(hook(query, answer, attempt, remaining), query, remaining,
+                                           self.domain.skills, self.domain_label)
+        if revision is None:
+            return
+        steps = list(revision.steps)
+        self._revise(run, steps)
+        s.step = attempt.step = run.plan[at]
+        self._follow_plan(run)
+        if run.emit:
+            self._emit({"event": "plan_revision", "t": s.step.index, "attempt": r, "query": query.name,
+                        "query_id": query_id, "effect": query.effect, "reason": revision.reason,
+                        "steps": [_step_event(x) for x in steps],
+                        "targets": [x.target for x in run.plan],
+                        **({"details": revision.details} if revision.details else {})})
 
     def _announce(self, run: "_Run", resume: "ResumePoint | None") -> None:
         """The ``session_start`` event: the plan, the targets and the query set."""
@@ -392,6 +437,7 @@ class Session:
                     "skills": run.skills, "targets": [s.target for s in run.plan],
                     "queries": [q.name for q in self.queries],
                     "engagement_only": [q.name for q in self.queries if q.engagement_only],
+                    "interactions": {q.name: {"form": q.form, "effect": q.effect} for q in self.queries},
                     **({"robot": str(robot)} if robot else {}),
                     **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
                     **({"resumed_at_step": resume.next_step} if resume is not None else {})})
@@ -438,9 +484,18 @@ class Session:
         state = self._decision_state(run, t, r, confidence)
         if replayed is not None:  # answered before the cut: taken from the log, never asked again
             decision, answer = self._replayed(replayed, step)
+            query = decision.query
+            if query.changes_task and not any(int(e["t"]) == t and int(e["attempt"]) == r
+                                               for e in run.resume.revisions):
+                # cut between the answer and its revision: the domain hears the answer again
+                self._on_answer(run, s, r, query, Answer(query.name, replayed.value, replayed.source,
+                                                         replayed.response_time_s or 0.0, replayed.correct),
+                                attempt, run.query_id)
+                step = s.step
         else:
             decision = self.policy.decide(state)
             answer = self._ask(run, s, r, decision, state, attempt)
+            step = s.step  # (as an answer may have revised it)
         s.decisions.append((r, confidence, decision.forced, decision.query))
         result = self._move(run, s, r, attempt, answer, world)
         s.attempts = r + 1
@@ -500,13 +555,15 @@ class Session:
             return None
         query = decision.query
         run.query_id += 1
-        request = contract.check_request(self.domain.query_request(query, attempt), query, who)
+        ask_domain = getattr(self.domain, "interaction_request", None) or self.domain.query_request
+        request = contract.check_request(ask_domain(query, attempt), query, who)
         if run.needs_truth:
             contract.check_truth(request, who)
         if emit:
             self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
                         "query_id": run.query_id, "prompt": request.prompt,
-                        "answer_kind": query.answer_kind, "options": request.options,
+                        "form": query.form, "effect": query.effect, "answer_kind": query.form,
+                        "options": request.options,
                         "task_assistive": query.is_task_assistive(step.skill),
                         **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
                            if getattr(request.image, "shape", None) is not None
@@ -534,6 +591,7 @@ class Session:
         if reply is None:
             return None
         s.asked.append(query.name)
+        self._on_answer(run, s, r, query, reply, attempt, run.query_id)
         return reply if query.is_task_assistive(step.skill) else None
 
     def _take_answer(self, run: "_Run", query: Any, signal: AnswerSignal) -> None:
@@ -737,3 +795,13 @@ def __getattr__(name: str) -> Any:
                       FutureWarning, stacklevel=2)
         return UserTargets
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _step_event(step: TaskStep) -> dict[str, Any]:
+    """A step as a ``plan_revision`` event lists it (JSON)."""
+    return {"t": step.index, "skill": step.skill, "target": step.target, "info": dict(step.info)}
+
+
+def _step_of(event: dict[str, Any]) -> TaskStep:
+    """The step a ``plan_revision`` event lists."""
+    return TaskStep(int(event["t"]), str(event["skill"]), str(event.get("target", "")), dict(event.get("info") or {}))

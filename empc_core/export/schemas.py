@@ -46,7 +46,8 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "seed": _d(_INT, "the run's seed"), "domain": _STR, "policy": _STR,
         "T": _d(_INT, "number of task steps"), "g_des": _d(_FRACTION, "desired engagement g_des"),
         "tau_w": _d(_FRACTION, "workload limit tau_w"), "skills": _STRINGS, "targets": _STRINGS,
-        "queries": _STRINGS, "engagement_only": _d(_STRINGS, "query types that assist no skill"),
+        "queries": _STRINGS, "engagement_only": _d(_STRINGS, "questions whose answer changes nothing (fake queries)"),
+        "interactions": _d({"type": "object"}, "{name: {form, effect}} of every interaction type"),
         "robot": _d(_STR, "the robot the domain names"),
         "robot_home": _d({"type": "array", "items": _NUM}, "the robot's home joint positions [rad]"),
         "resumed_at_step": _INT}),
@@ -64,7 +65,8 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "workload_before": _d(_NUM, "w_t before the decision"), "explanation": {"type": "object"}}),
     "query": (("t", "attempt", "query", "query_id"), {
         "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _d(_INT, "1, 2, ... per run"),
-        "prompt": _STR, "answer_kind": _d(_STR, "choice, points or yes_no"),
+        "prompt": _STR, "form": _d(_STR, "choice, points, yes_no or explanation"),
+        "effect": _d(_STR, "assist, plan, parameter or none"), "answer_kind": _d(_STR, "the old name of form"),
         "options": {"type": ["array", "null"], "items": _STR}, "task_assistive": _BOOL,
         "image_size": _d({"type": "array", "items": _INT, "minItems": 2, "maxItems": 2}, "[W, H] of the picture [px]"),
         "subject": _STR}),
@@ -73,6 +75,10 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "reason": _d(_STR, "why no answer came"), "source": _STR, "value": _d({}, "the answer"),
         "response_time_s": _d(_NULLABLE_NUM, "time to answer [s]"), "correct": {"type": ["boolean", "null"]},
         "details": {"type": "object"}}),
+    "plan_revision": (("t", "attempt", "query", "steps"), {
+        "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _INT, "effect": _STR, "reason": _STR,
+        "steps": _d({"type": "array", "items": {"type": "object"}}, "the steps from t on as revised"),
+        "targets": _STRINGS, "details": {"type": "object"}}),
     "motion": (("t", "attempt", "skill"), {
         "t": _T, "attempt": _ATTEMPT, "skill": _STR, "target": _STR, "assisted": _BOOL}),
     "attempt": (("t", "attempt", "skill", "success"), {

@@ -31,7 +31,7 @@ from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
 from .question import Question, check_value, summarize
 from .switches import STOP_KEY, ScanOptions
-from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words
+from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words, plain_name
 
 if TYPE_CHECKING:
     from ..run_control import RunControl
@@ -117,6 +117,9 @@ class TabletResponder:
         self._words = StatusWords()
         self._status = ("starting", "Waiting for the robot to start")
         self._step = (0, 0)
+        self._plan: list[str] = []  # the targets of the plan the run follows (revised as it is)
+        self._revised = ""  # why the plan was last revised, until the next step
+        self._said = ""  # the robot's last explanation, until the next step
         self._retries_left = True
         self._finished = False
         self._lock = threading.RLock()
@@ -272,6 +275,13 @@ class TabletResponder:
         """Show ``request`` and wait for its first valid answer (see the module docstring)."""
         if self.server is None:
             self.reset(0)
+        if not request.query.asks:  # an explanation: said on the screen, nothing to answer
+            with self._lock:
+                if self._closed:
+                    raise RunStopped("the tablet was closed during the run")
+                self._said = request.prompt
+            self._changed()
+            return Answer(request.query.name, None, self.source, response_time_s=0.0, details={"said": True})
         with self._lock:
             if self._closed:
                 raise RunStopped("the tablet was closed during the run")
@@ -461,6 +471,10 @@ class TabletResponder:
             if kind == "session_start":
                 self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
                 self._step = (0, int(event.get("T", 0)))
+                self._plan, self._revised, self._said = [str(x) for x in event.get("targets") or []], "", ""
+            elif kind == "plan_revision":
+                self._plan = [str(x) for x in event.get("targets") or self._plan]
+                self._revised = str(event.get("reason", ""))
                 if self._session is not None:
                     self._hold_for_start = True
             elif kind == "g_des_change":
@@ -468,6 +482,8 @@ class TabletResponder:
                 if event.get("source") == "user":
                     self.g_des_requested = None
             elif kind == "decision":
+                if int(event["t"]) != self._step[0]:
+                    self._revised = self._said = ""
                 self._step = (int(event["t"]), self._step[1])
                 self._retries_left = True
             elif kind == "session_end":
@@ -480,7 +496,7 @@ class TabletResponder:
         if kind == "session_start" and getattr(self, "_hold_for_start", False):
             self._hold_for_start = False
             self.watchdog.run_starting()  # nothing moves before the person pressed Start
-        if said is not None or kind in ("session_start", "g_des_change"):
+        if said is not None or kind in ("session_start", "g_des_change", "plan_revision"):
             self._changed()
 
     # -- the view --------------------------------------------------------------------------
@@ -523,6 +539,8 @@ class TabletResponder:
                 "form": None if form is None else form.view(self.token, self.options.lock_ms),
                 "last": last_view,
                 "step": {"t": self._step[0], "T": self._step[1]},
+                "plan": self._plan_view(),
+                "said": self._said,
                 "engagement": {
                     "enabled": self._session is not None and not finished and form is None,
                     "value": g_des,
@@ -533,6 +551,15 @@ class TabletResponder:
                 "can_stop": control is not None and not (finished and form is None),
                 "connections": self.connections,
             }
+
+    def _plan_view(self) -> dict[str, Any]:
+        """What comes next, as the run follows the plan: ``now`` and ``next`` (the items in plain
+        words, None where there is none) and ``revised`` (why the plan changed, this step)."""
+        t, plan = self._step[0], self._plan
+        now = plan[t - 1] if 1 <= t <= len(plan) else None
+        after = plan[t] if 0 <= t < len(plan) else None
+        return {"now": plain_name(now) if now else None, "next": plain_name(after) if after else None,
+                "revised": self._revised}
 
     def _access_view(self) -> dict[str, Any]:
         """How the page is worked (JSON): the Stop key, switch scanning, the time given, and the

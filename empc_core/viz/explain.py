@@ -40,6 +40,12 @@ def status_markdown(state: MonitorState, mode: str = "running") -> str:
     if state.outcome:
         t, attempt = state.outcome_at
         lines += ["", f"last attempt (step {t}, attempt {attempt + 1}): {state.outcome}"]
+    upcoming = state.upcoming()
+    if upcoming:
+        lines += ["", "next: " + ", ".join(f"`{x}`" for x in upcoming)]
+    if state.revisions:
+        last = state.revisions[-1]
+        lines += ["", f"plan revised at step {last.get('t')} by `{last.get('query')}`: {last.get('reason') or 'no reason given'}"]
     return "\n".join(lines)
 
 

@@ -96,6 +96,12 @@ class MonitorState:
     trajectory: Trajectory | None = None
     trajectory_serial: int = 0
     curves: CurveBuffer = field(default_factory=CurveBuffer)
+    plan: list[str] = field(default_factory=list)
+    revisions: list[dict[str, Any]] = field(default_factory=list)
+
+    def upcoming(self, n: int = 3) -> list[str]:
+        """The targets of the next ``n`` steps after the current one, as the run follows the plan."""
+        return self.plan[self.t:self.t + n] if self.t >= 0 else []
 
     def apply(self, event: dict[str, Any]) -> None:
         """Fold one event into the state."""
@@ -111,6 +117,10 @@ class MonitorState:
             self.last_query, self.last_query_id, self.outcome, self.finished = None, None, "", False
             self.stopped_by, self.last_query_event, self.answered = None, None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
+            self.plan, self.revisions = [str(x) for x in event.get("targets") or []], []
+        elif kind == "plan_revision":
+            self.plan = [str(x) for x in event.get("targets") or self.plan]
+            self.revisions.append(event)
         elif kind == "g_des_change":
             self.g_des = event["g_des"]
         elif kind == "decision":

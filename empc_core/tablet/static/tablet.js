@@ -213,6 +213,7 @@
     $("waiting-title").textContent = view.status.text;
     if (view.phase === "done") { $("done-title").textContent = view.status.text; if (before && before.phase !== "done") setNotice("", false); }
     $("waiting-more").textContent = view.phase === "status" ? "The robot will ask you when it needs you." : "";
+    renderPlan();
     renderStop();
     renderInvolve();
     renderOpeners();
@@ -222,6 +223,17 @@
     else if (view.phase === "question") fresh = renderQuestion(view.question);
     else if (view.phase !== "stopped") stopCountdown();
     settle(currentScreen(), fresh);
+  }
+
+  // what the robot said (an explanation) and what comes next, as the plan now stands
+  function renderPlan() {
+    const said = view.said || "";
+    $("waiting-said").textContent = said;
+    show("waiting-said", view.phase === "status" && said !== "");
+    const plan = view.plan || {};
+    const next = plan.next ? `Next: the ${plan.next}` + (plan.revised ? ` (${plan.revised})` : "") : "";
+    $("plan-next").textContent = next;
+    show("plan-next", view.phase === "status" && next !== "");
   }
 
   function renderStop() {
