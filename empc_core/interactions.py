@@ -28,6 +28,7 @@ plugins' options read is :class:`InteractionSpec`.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Literal
@@ -249,9 +250,10 @@ def content(*names: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return mark
 
 
+@functools.lru_cache(maxsize=None)
 def content_names(cls: type) -> dict[str, str]:
     """``{interaction type name: method name}`` of the :func:`content` methods of ``cls`` and its
-    bases (a subclass's own wins)."""
+    bases (a subclass's own wins; worked out once per class: read it, never change it)."""
     found: dict[str, str] = {}
     for klass in reversed(cls.__mro__):
         for attr, value in vars(klass).items():

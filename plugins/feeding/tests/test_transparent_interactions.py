@@ -191,3 +191,39 @@ def test_a_revision_from_an_interaction_that_changes_nothing_is_refused():
     with pytest.raises(PluginContractError, match=r"on_answer for 'shape_mcq' revised the plan, but the "
                                                   r"interaction's effect is 'none'"):
         session.run()
+
+
+def test_the_tablet_follows_the_revised_plan_and_says_what_comes_next():
+    pytest.importorskip("starlette")
+    from empc_core.tablet import TabletOptions, TabletResponder
+
+    tablet = TabletResponder(TabletOptions(port=0))
+    tablet.start()
+    seen: list[dict] = []
+    tablet.add_listener(lambda: seen.append(tablet.view()))
+    session = _session(None, responder=tablet)
+    session.policy = Script({(2, 0): "which_next", (4, 0): "explain_next"})
+    import threading
+    import time
+
+    thread = threading.Thread(target=session.run, daemon=True)
+    thread.start()
+    offered = None
+    try:
+        deadline = time.monotonic() + 30
+        while thread.is_alive():
+            assert time.monotonic() < deadline
+            question = tablet.current
+            if question is not None and not question.outcome:
+                offered = list(question.request.options)
+                assert tablet.submit(1, question.number, offered[-1]) == "accepted"
+            time.sleep(0.005)
+    finally:
+        tablet.close()
+    chosen = offered[-1]
+    revised = [v["plan"] for v in seen if v["plan"]["revised"]]
+    assert revised and revised[0] == {"now": revised[0]["now"], "next": chosen,
+                                      "revised": f"the person chose the {chosen} next"}
+    # the explanation is said on the screen, asked nothing (no question opened for it)
+    assert any(v["said"].startswith("I'll pick up the ") for v in seen)
+    assert tablet._number == 1
