@@ -364,7 +364,7 @@ class Domain(ABC):
             _WARNED.add(type(self))
             warnings.warn(f"{type(self).__name__}.query_request gives content for interaction type "
                           f"{interaction.name!r}: overriding Domain.query_request is deprecated; mark one method "
-                          "per interaction type with @empc_core.domain.content(name)", DeprecationWarning,
+                          "per interaction type with @empc_core.domain.content(name)", FutureWarning,
                           stacklevel=2)
         return self.query_request(interaction, attempt)
 

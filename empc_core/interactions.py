@@ -102,7 +102,7 @@ class InteractionType:
                  form: str = _UNSET, effect: str | None = None, *, answer_kind: str = _UNSET) -> None:
         if answer_kind is not _UNSET:
             warnings.warn("QueryType(answer_kind=...) is deprecated: the keyword is form= (InteractionType)",
-                          DeprecationWarning, stacklevel=2)
+                          FutureWarning, stacklevel=2)
             if form is not _UNSET and form != answer_kind:
                 raise ConfigError(f"interaction type {name!r}: form {form!r} and answer_kind {answer_kind!r} differ")
             form = answer_kind
@@ -136,7 +136,7 @@ class InteractionType:
     @property
     def answer_kind(self) -> str:
         """The old name of :attr:`form` (deprecated: read ``form``)."""
-        warnings.warn("QueryType.answer_kind is deprecated: read InteractionType.form", DeprecationWarning,
+        warnings.warn("QueryType.answer_kind is deprecated: read InteractionType.form", FutureWarning,
                       stacklevel=2)
         return self.form
 

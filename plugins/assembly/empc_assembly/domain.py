@@ -52,6 +52,7 @@ from empc_core.domain import (
     Skill,
     SkillLibrary,
     TaskPlan,
+    content,
 )
 from empc_core.robots import from_where_the_arm_is, plan_retreat
 
@@ -101,7 +102,7 @@ class AssemblyDomain(Domain):
         self.options = options
         self.steps = context.steps
         self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
-        self.queries = QuerySet((QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind)
+        self.queries = QuerySet((q.interaction(n)
                                  for n, q in options.queries.items()), self.skills)
         self.scene = Scene(options)
         self.scene_objects = self.scene.scene_objects()
@@ -149,23 +150,33 @@ class AssemblyDomain(Domain):
         part = self.scene.part(step.info["part"])
         return self._target(step.skill, part, self.state.get(step.info["key"]))[0]
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
-        step = attempt.step
-        part = self.scene.part(step.info["part"])
+    def _prompt(self, query: QueryType, attempt: Attempt) -> str:
+        """The query's prompt for the step's skill, naming the part."""
         prompt = self.options.prompts.get(query.name, query.name)
         if isinstance(prompt, dict):
-            prompt = prompt.get(step.skill, next(iter(prompt.values())))
-        prompt = f"{prompt} ({part.name})"
+            prompt = prompt.get(attempt.step.skill, next(iter(prompt.values())))
+        return f"{prompt} ({self.scene.part(attempt.step.info['part']).name})"
+
+    @content("mark_alignment")
+    def _mark_alignment(self, query: QueryType, attempt: Attempt) -> QueryRequest:
         view = self._view(attempt)
-        if query.answer_kind == "points":
-            truth = {"points": view.to_px(self.point_truth(attempt)).tolist()}
-            return QueryRequest(query, step, attempt.index, prompt, image=view.image, fields={"points": 1}, truth=truth)
-        if query.answer_kind == "yes_no":
-            truth = self.state.get(step.info["key"]).in_place(part)
-            return QueryRequest(query, step, attempt.index, prompt, image=view.image, truth=bool(truth))
+        truth = {"points": view.to_px(self.point_truth(attempt)).tolist()}
+        return QueryRequest(query, attempt.step, attempt.index, self._prompt(query, attempt), image=view.image,
+                            fields={"points": 1}, truth=truth)
+
+    @content("confirm_alignment")
+    def _confirm_alignment(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step = attempt.step
+        truth = self.state.get(step.info["key"]).in_place(self.scene.part(step.info["part"]))
+        return QueryRequest(query, step, attempt.index, self._prompt(query, attempt), image=self._view(attempt).image,
+                            truth=bool(truth))
+
+    @content("choose_part")
+    def _choose_part(self, query: QueryType, attempt: Attempt) -> QueryRequest:
         names = self.scene.part_names
-        return QueryRequest(query, step, attempt.index, prompt, options=names, image=view.image,
-                            fields={"options": names}, truth=part.name)
+        return QueryRequest(query, attempt.step, attempt.index, self._prompt(query, attempt), options=names,
+                            image=self._view(attempt).image, fields={"options": names},
+                            truth=self.scene.part(attempt.step.info["part"]).name)
 
     # --- execution ----------------------------------------------------------------------
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:

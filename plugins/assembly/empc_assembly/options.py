@@ -6,6 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from empc_core.interactions import InteractionSpec
+
 from empc_core.defaults import DefaultedOptions, package_yaml
 
 __all__ = [
@@ -39,12 +41,8 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class QueryOptions(_Strict):
-    q_d: float = Field(ge=0, description="query difficulty")
-    q_rd: float = Field(ge=0, description="query response difficulty")
-    impact: float = Field(ge=0, le=1, description="default impact K(q)")
-    assists: list[str] = Field(description="skills this query is task-assistive for")
-    answer_kind: Literal["choice", "points", "yes_no"]
+#: The schema of an interaction type (the core's one declaration; kept under its old name).
+QueryOptions = InteractionSpec
 
 
 class PartKind(_Strict):

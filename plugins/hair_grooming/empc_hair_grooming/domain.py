@@ -42,6 +42,7 @@ from empc_core.domain import (
     SkillLibrary,
     TaskPlan,
     TaskStep,
+    content,
 )
 
 from empc_core.robots import from_where_the_arm_is, plan_retreat
@@ -78,7 +79,7 @@ class HairGroomingDomain(Domain):
         self.options = options
         self.steps = context.steps
         self.skills = SkillLibrary(Skill(n, d) for n, d in options.skills.items())
-        self.queries = QuerySet((QueryType(n, q.q_d, q.q_rd, q.impact, frozenset(q.assists), q.answer_kind)
+        self.queries = QuerySet((q.interaction(n)
                                  for n, q in options.queries.items()), self.skills)
         self.head = options.build_head()
         self.ideal = {name: ideal_stroke(self.head, s, options.stroke.span) for name, s in self.head.sections.items()}
@@ -121,23 +122,27 @@ class HairGroomingDomain(Domain):
         perception = self.detector.perceive(step.skill, section, level, self.ideal[section], rng)
         return Attempt(step, index, observation=perception, latent={"tangle": level})
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
-        step = attempt.step
-        section = step.info["section"]
-        view = self.views[section]
-        prompt = self.options.prompts.get(query.name, query.name)
-        if query.answer_kind == "points":
-            return QueryRequest(query, step, attempt.index, prompt, image=view.image, fields={"points": 2},
-                                truth={"points": view.to_px(self.ideal[section]).tolist()})
-        if query.name == "choose_section":
-            names = list(self.head.sections)
-            return QueryRequest(query, step, attempt.index, prompt, options=names, image=view.image,
-                                fields={"options": names}, truth=section)
-        if query.answer_kind == "choice":
-            styles = list(self.options.styles)
-            return QueryRequest(query, step, attempt.index, prompt, options=styles, image=view.image,
-                                fields={"options": styles}, truth=styles[0])
-        return QueryRequest(query, step, attempt.index, prompt, image=view.image)
+    @content("draw_stroke")
+    def _draw_stroke(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step, section = attempt.step, attempt.step.info["section"]
+        return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),
+                            image=self.views[section].image, fields={"points": 2},
+                            truth={"points": self.views[section].to_px(self.ideal[section]).tolist()})
+
+    @content("choose_section")
+    def _choose_section(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step, section = attempt.step, attempt.step.info["section"]
+        names = list(self.head.sections)
+        return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),
+                            options=names, image=self.views[section].image, fields={"options": names}, truth=section)
+
+    @content("style_mcq")
+    def _style_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+        step, section = attempt.step, attempt.step.info["section"]
+        styles = list(self.options.styles)
+        return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),
+                            options=styles, image=self.views[section].image, fields={"options": styles},
+                            truth=styles[0])
 
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         """Plan and judge the attempt; ``reason`` is one line for the step table.

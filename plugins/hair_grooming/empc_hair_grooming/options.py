@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from empc_core.interactions import InteractionSpec
 
 from empc_core.defaults import DefaultedOptions, package_yaml
 
@@ -30,12 +32,8 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class QueryOptions(_Strict):
-    q_d: float = Field(ge=0)
-    q_rd: float = Field(ge=0)
-    impact: float = Field(ge=0, le=1)
-    assists: list[str]
-    answer_kind: Literal["choice", "points", "yes_no"]
+#: The schema of an interaction type (the core's one declaration; kept under its old name).
+QueryOptions = InteractionSpec
 
 
 class HeadOptions(_Strict):
