@@ -93,7 +93,7 @@ def tabs_to_stop(chromium, tmp: Path, seed: int) -> dict[str, int]:
         while len(found) < 3 and run.thread.is_alive():
             q = wait_for(lambda: run.tablet.current, timeout=30, what="a question")
             page.locator("#q-title", has_text=f"Question {q.number}").wait_for()
-            kind = "shape question" if q.request.query.answer_kind == "choice" else f"drawing ({q.request.step.skill})"
+            kind = "shape question" if q.request.query.form == "choice" else f"drawing ({q.request.step.skill})"
             if kind not in found:
                 for n in range(1, 40):
                     page.keyboard.press("Shift+Tab")
@@ -150,7 +150,7 @@ def focus_contrast(chromium, tmp: Path, seed: int, high: bool) -> dict:
         while len(worst) < 3:
             q = wait_for(lambda: run.tablet.current, timeout=30, what="a question")
             page.locator("#q-title", has_text=f"Question {q.number}").wait_for()
-            kind = "shape question" if q.request.query.answer_kind == "choice" else "drawing"
+            kind = "shape question" if q.request.query.form == "choice" else "drawing"
             if kind not in worst:
                 measure(kind)
             run.tablet.submit(0, q.number, q.request.truth)

@@ -142,7 +142,7 @@ def tablet_latency(rounds: int) -> dict:
                     question = wait_for(lambda: tablet.current, what="a question")
                     number = question.number
                     _, color, _ = picture(question.request.step.index)
-                    if question.request.query.answer_kind == "choice":
+                    if question.request.query.form == "choice":
                         button = page.get_by_role("button", name=color.capitalize())
                     else:
                         page.get_by_text("Tap the picture to place the point.").first.wait_for()
@@ -153,7 +153,7 @@ def tablet_latency(rounds: int) -> dict:
                     wait_for(button.is_enabled, what="the answer to unlock")
                     button.scroll_into_view_if_needed()  # "Send my drawing" is below the picture on a phone
                     box = button.bounding_box()
-                    kind = "choice" if question.request.query.answer_kind == "choice" else "drawing"
+                    kind = "choice" if question.request.query.form == "choice" else "drawing"
                     answers = sum(1 for k, _ in log.written if k.startswith("answer"))
                     t0 = time.time()
                     page.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
