@@ -97,7 +97,7 @@ def test_a_plugins_own_interaction_shows_its_own_content_and_moves_the_fork(regi
     assert start["interactions"]["nudge"] == {"form": "choice", "effect": "parameter"}
     assert "nudge" not in start["engagement_only"]  # its answer changes what the robot does
     revision = next(e for e in events if e["event"] == "plan_revision")
-    assert revision["t"] == 1 and revision["steps"][0]["info"]["nudge_m"] == [-0.004, 0.0]
+    assert revision["t"] == 1 and revision["steps"][0]["info"]["nudge_m"] == [0.0, 0.004]
     assert revision["reason"] == "the person nudged the fork: a bit to the left"
     # the same run answered "Right there": the contact point of step 1 is 4 mm apart, step 2 the same
     still, _ = _run(tmp_path, "Right there")

@@ -18,10 +18,11 @@ from empc_feeding.embodied import EmbodiedFeedingDomain
 
 __all__ = ["NUDGE", "NUDGES", "SharedControlFeeding", "empc_register_domains"]
 
-#: The choices and how far each moves the contact point, plate frame [m].
+#: The choices, as the person sees the item's picture, and how far each moves the contact point,
+#: plate frame [m] (plate +x is image up, +y image left: docs/feeding.md).
 NUDGES: dict[str, tuple[float, float]] = {
-    "A bit to the left": (-0.004, 0.0), "A bit to the right": (0.004, 0.0),
-    "A bit further": (0.0, 0.004), "A bit closer": (0.0, -0.004), "Right there": (0.0, 0.0)}
+    "A bit to the left": (0.0, 0.004), "A bit to the right": (0.0, -0.004),
+    "A bit further": (0.004, 0.0), "A bit closer": (-0.004, 0.0), "Right there": (0.0, 0.0)}
 
 NUDGE = InteractionType("nudge", 0.8, 0.8, 0.6, form="choice", effect="parameter")
 
