@@ -55,7 +55,8 @@ class Responder(Protocol):
 
     def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
         """The answer to ``request``; ``NoAnswer(reason)`` or ``None`` when none came (the
-        attempt runs unassisted)."""
+        attempt runs unassisted). An explanation (``request.query.asks`` False) asks nothing:
+        show or say ``request.prompt`` and return an ``Answer`` with value None at once."""
 
 
 class Observer(Protocol):
@@ -555,7 +556,10 @@ class Session:
             return None
         query = decision.query
         run.query_id += 1
-        ask_domain = getattr(self.domain, "interaction_request", None) or self.domain.query_request
+        # content by the type's name; a query_request set on the domain object itself (a wrapper)
+        # is what its setter wants the session to ask
+        own = vars(self.domain).get("query_request") if hasattr(self.domain, "__dict__") else None
+        ask_domain = own or getattr(self.domain, "interaction_request", None) or self.domain.query_request
         request = contract.check_request(ask_domain(query, attempt), query, who)
         if run.needs_truth:
             contract.check_truth(request, who)

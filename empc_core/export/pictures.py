@@ -39,7 +39,7 @@ class PictureLog:
     """An observer that appends each question's pictures to ``log`` (a
     :class:`~empc_core.observers.JsonlLog`) right after its ``query`` line.
 
-    :meth:`attach` wraps the domain's ``query_request`` (on the domain object only) so that the
+    :meth:`attach` wraps the domain's ``interaction_request`` (on the domain object only) so that the
     request the session is about to log is seen; list this observer after the log."""
 
     def __init__(self, log: Any):
@@ -47,15 +47,18 @@ class PictureLog:
         self._pending: Any = None
 
     def attach(self, domain: Any) -> None:
-        make = domain.query_request
+        # the session asks interaction_request (content by the type's name), the older
+        # query_request when a domain has no such method
+        which = "interaction_request" if hasattr(domain, "interaction_request") else "query_request"
+        make = getattr(domain, which)
 
-        def query_request(query: Any, attempt: Any) -> Any:
+        def request_seen(query: Any, attempt: Any) -> Any:
             request = make(query, attempt)
             self._pending = request
             return request
 
-        query_request.__doc__ = make.__doc__
-        domain.query_request = query_request
+        request_seen.__doc__ = make.__doc__
+        setattr(domain, which, request_seen)
 
     def on_event(self, event: dict[str, Any]) -> None:
         if event.get("event") != "query" or self._pending is None:
