@@ -31,7 +31,7 @@ from __future__ import annotations
 import functools
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Literal
+from typing import TYPE_CHECKING, Any, Callable, Literal, get_args
 
 import numpy as np
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
@@ -57,13 +57,13 @@ __all__ = [
 
 Form = Literal["choice", "points", "yes_no", "explanation"]
 #: Every form an interaction type may have (the one list the core and the tablet read).
-FORMS: tuple[str, ...] = ("choice", "points", "yes_no", "explanation")
+FORMS: tuple[str, ...] = get_args(Form)
 #: The forms that ask the person something (all but ``"explanation"``).
 ANSWERED_FORMS: tuple[str, ...] = ("choice", "points", "yes_no")
 
 Effect = Literal["assist", "plan", "parameter", "none"]
 #: Every effect an interaction type may have.
-EFFECTS: tuple[str, ...] = ("assist", "plan", "parameter", "none")
+EFFECTS: tuple[str, ...] = get_args(Effect)
 #: The effects whose answer may revise the plan (``Domain.on_answer`` → :class:`PlanRevision`).
 TASK_EFFECTS: tuple[str, ...] = ("plan", "parameter")
 

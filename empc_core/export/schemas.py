@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..interactions import EFFECTS, FORMS
+
 __all__ = ["EVENT_FIELDS", "event_schema", "ENGAGEMENT_SCHEMA", "WORKLOAD_SCHEMA", "JOINT_STATE_SCHEMA",
            "COMPRESSED_IMAGE_SCHEMA", "FRAME_TRANSFORMS_SCHEMA"]
 
@@ -65,8 +67,8 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "workload_before": _d(_NUM, "w_t before the decision"), "explanation": {"type": "object"}}),
     "query": (("t", "attempt", "query", "query_id"), {
         "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _d(_INT, "1, 2, ... per run"),
-        "prompt": _STR, "form": _d(_STR, "choice, points, yes_no or explanation"),
-        "effect": _d(_STR, "assist, plan, parameter or none"), "answer_kind": _d(_STR, "the old name of form"),
+        "prompt": _STR, "form": _d({"type": "string", "enum": list(FORMS)}, "how it was put to the person"),
+        "effect": _d({"type": "string", "enum": list(EFFECTS)}, "what its answer does"), "answer_kind": _d(_STR, "the old name of form"),
         "options": {"type": ["array", "null"], "items": _STR}, "task_assistive": _BOOL,
         "image_size": _d({"type": "array", "items": _INT, "minItems": 2, "maxItems": 2}, "[W, H] of the picture [px]"),
         "subject": _STR}),

@@ -109,6 +109,15 @@ def test_which_one_next_reorders_the_rest_of_the_plan_as_the_log_and_the_monitor
     assert [s.target for s in result.steps][:3] == expected[:3]
     # the records follow the last revision
     assert [s.target for s in result.steps] == revisions[-1]["targets"]
+    # every event of the run is valid against its published schema (empc export's channels)
+    jsonschema = pytest.importorskip("jsonschema")
+    from empc_core.export.schemas import event_schema
+
+    for e in events:
+        name, schema = event_schema(e["event"])
+        found = jsonschema.Draft202012Validator(schema).iter_errors({**e, "session": 1})  # (as export numbers it)
+        assert not [x.message for x in found], (name, e)
+    assert event_schema("plan_revision")[0] == "empc.plan_revision"
     # the monitor follows it: it names the next bites and the revision
     state = MonitorState()
     for e in events:
