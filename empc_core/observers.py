@@ -137,6 +137,10 @@ class StepTable:
                   f"{event['g_des']:>5.2f} {event['workload']:>6.3f} {event['tau_w']:>5.2f}", file=self.stream)
         elif kind == "g_des_change":
             print(f"{event['t']:>3}     g_des -> {event['g_des']} ({event['source']})", file=self.stream)
+        elif kind == "plan_revision":
+            rest = ", ".join(event.get("targets", [])[int(event["t"]):int(event["t"]) + 3])
+            print(f"{event['t']:>3}     plan revised ({event.get('reason') or event['query']})"
+                  + (f"; next: {rest}" if rest else ""), file=self.stream)
 
     def close(self) -> None:
         self.stream.flush()

@@ -591,7 +591,7 @@ class Session:
             response_time_s=reply.response_time_s if reply is not None else None,
             correct=reply.correct if reply is not None else None,
             n_options=len(request.options) if request.options else None,
-            could_lapse=not decision.forced and not query.is_task_assistive(step.skill)))
+            could_lapse=query.asks and not decision.forced and not query.is_task_assistive(step.skill)))
         if reply is None:
             return None
         s.asked.append(query.name)

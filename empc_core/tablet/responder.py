@@ -287,7 +287,9 @@ class TabletResponder:
                 raise RunStopped("the tablet was closed during the run")
             self._number += 1
             question = Question(self._number, request, time.monotonic())
-            question.labelled = self.options.label_engagement_only and not question.task_assistive
+            # "just for you": only a question whose answer changes nothing (a plan or a parameter
+            # question assists no skill, and its answer still decides something)
+            question.labelled = self.options.label_engagement_only and request.query.engagement_only
             if self.options.on_timeout == "proceed" and not question.task_assistive:
                 question.deadline = question.asked_at + self.options.timeout_s
             if question.deadline is not None and self._control is not None and self._control.stopped:

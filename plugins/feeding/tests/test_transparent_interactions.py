@@ -206,26 +206,28 @@ def test_the_tablet_follows_the_revised_plan_and_says_what_comes_next():
     pytest.importorskip("starlette")
     from empc_core.tablet import TabletOptions, TabletResponder
 
-    tablet = TabletResponder(TabletOptions(port=0))
+    tablet = TabletResponder(TabletOptions(port=0, label_engagement_only=True))
     tablet.start()
     seen: list[dict] = []
     tablet.add_listener(lambda: seen.append(tablet.view()))
     session = _session(None, responder=tablet)
-    session.policy = Script({(2, 0): "which_next", (4, 0): "explain_next"})
+    session.policy = Script({(2, 0): "which_next", (3, 0): "shape_mcq", (4, 0): "explain_next"})
     import threading
     import time
 
     thread = threading.Thread(target=session.run, daemon=True)
     thread.start()
-    offered = None
+    offered, labelled = None, {}
     try:
         deadline = time.monotonic() + 30
         while thread.is_alive():
             assert time.monotonic() < deadline
             question = tablet.current
             if question is not None and not question.outcome:
-                offered = list(question.request.options)
-                assert tablet.submit(1, question.number, offered[-1]) == "accepted"
+                name = question.request.query.name
+                labelled[name] = tablet.view()["question"]["just_for_you"]
+                offered = list(question.request.options) if name == "which_next" else offered
+                assert tablet.submit(1, question.number, question.request.options[-1]) == "accepted"
             time.sleep(0.005)
     finally:
         tablet.close()
@@ -235,4 +237,6 @@ def test_the_tablet_follows_the_revised_plan_and_says_what_comes_next():
                                       "revised": f"the person chose the {chosen} next"}
     # the explanation is said on the screen, asked nothing (no question opened for it)
     assert any(v["said"].startswith("I'll pick up the ") for v in seen)
-    assert tablet._number == 1
+    assert tablet._number == 2
+    # "just for you, it does not change what the robot does" only where that is true
+    assert labelled == {"which_next": False, "shape_mcq": True}
