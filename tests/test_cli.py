@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import subprocess
 import sys
@@ -229,11 +230,14 @@ def test_a_plugin_bug_is_reported_with_the_plugin_name(tmp_path, capsys):
     cfg.write_text("domain: {name: feeding, options: {model: embodied}}\ntask: {steps: 2}\n")
     from empc_feeding import embodied
 
-    original = embodied.EmbodiedFeedingDomain.query_request
+    cls = embodied.EmbodiedFeedingDomain
+    originals = {name: getattr(cls, name) for name in ("_shape_question", "_drawing")}  # its content methods
     try:
-        embodied.EmbodiedFeedingDomain.query_request = lambda self, q, a: original(self, q, None)
+        for name, original in originals.items():
+            setattr(cls, name, functools.wraps(original)(lambda self, q, a, _original=original: _original(self, q, None)))
         assert main(["run", str(cfg), "--quiet"]) == 1
     finally:
-        embodied.EmbodiedFeedingDomain.query_request = original
+        for name, original in originals.items():
+            setattr(cls, name, original)
     err = capsys.readouterr().err
     assert "error: the run stopped: plugin 'feeding' (" in err and "embodied.py" in err
