@@ -375,7 +375,11 @@ class Session:
         the engagement, its estimator and the workload), its ``g_des``, query numbering and retry
         counts, and the attempts of the step the cut interrupted."""
         for revision in resume.revisions:  # the plan as the cut run followed it, then its records
-            self._revise(run, [_step_of(e) for e in revision["steps"]])
+            steps = [_step_of(e) for e in revision["steps"]]
+            if [s.index for s in steps] != [s.index for s in run.plan[len(run.plan) - len(steps):]]:
+                raise ValueError(f"resume: the log revises steps {[s.index for s in steps]} of a plan of "
+                                 f"{len(run.plan)} steps: not the same run")
+            self._revise(run, steps)
         run.records = self._restore(resume, run)
         run.g_des, run.user_chose, run.query_id = resume.g_des, resume.user_chose, resume.query_id
         for i in range(min(resume.next_step, len(run.plan))):
