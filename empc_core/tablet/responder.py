@@ -474,11 +474,11 @@ class TabletResponder:
                 self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
                 self._step = (0, int(event.get("T", 0)))
                 self._plan, self._revised, self._said = [str(x) for x in event.get("targets") or []], "", ""
+                if self._session is not None:
+                    self._hold_for_start = True
             elif kind == "plan_revision":
                 self._plan = [str(x) for x in event.get("targets") or self._plan]
                 self._revised = str(event.get("reason", ""))
-                if self._session is not None:
-                    self._hold_for_start = True
             elif kind == "g_des_change":
                 self.g_des = float(event["g_des"])
                 if event.get("source") == "user":
