@@ -63,7 +63,9 @@ SCRIPT = {(2, 0): "which_next", (3, 0): "bite_size", (4, 0): "explain_next", (6,
 def _session(log: Path | None, model: str = "abstract", steps: int = 8, responder=None):
     cfg = load_run_config(CONFIG)
     cfg = cfg.model_copy(update={"domain": cfg.domain.model_copy(update={"options": {
-        **cfg.domain.options, "model": model}}), "task": cfg.task.model_copy(update={"steps": steps})})
+        **cfg.domain.options, "model": model}}), "task": cfg.task.model_copy(update={"steps": steps}),
+        # (a tablet here is answered by the test, with no page: nobody presses Start)
+        "safety": cfg.safety.model_copy(update={"require_stop_device": False})})
     session = build_session(cfg, extra_observers=[] if log is None else [JsonlLog(JsonlLogOptions(path=log))],
                             responder=responder or Chooser())
     session.policy = Script(SCRIPT)
