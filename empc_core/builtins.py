@@ -59,6 +59,7 @@ def empc_register_policies(register):
     register("no_workload_cst", _empc_variant("NoWorkloadCst", workload_cost=False))
     register("no_engagement_track", _empc_variant("NoEngagementTrack", engagement_cost=False))
     register("no_fake_queries", _empc_variant("NoFakeQueries", fake_queries=False))
+    register("transparent_empc", _empc_variant("TransparentEMPC", transparent=True))
     register("always_query", _plain(AlwaysQuery))
     register("never_query", _plain(NeverQuery))
     register("task_confidence_aware", _plain(TaskConfidenceAware))

@@ -297,6 +297,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.report import claims_summary
 
     out = Path(args.out)
+    if args.transparent:
+        from .experiments.transparency import run_transparency_study
+
+        run_transparency_study(out, config=args.config, rollouts=args.rollouts, settings=_settings(args),
+                               progress=not args.no_progress)
+        print(f"wrote {out}/: transparent.csv, transparent_pooled.csv, transparent_cost.csv, transparent.md, "
+              "MANIFEST.json")
+        return 0
     run_study(config=args.config, out=out, rollouts=args.rollouts, settings=_settings(args),
               progress=not args.no_progress)
     print(f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json")
@@ -308,6 +316,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from .experiments.compare import run_compare
 
     out = Path(args.out)
+    if args.transparent:
+        from .experiments.transparency import run_transparent_compare
+
+        run_transparent_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
+                                settings=_settings(args), progress=not args.no_progress, retries=args.retries)
+        print(f"wrote {out}/transparent.csv, {out}/transparent_pooled.csv, {out}/transparent_cost.csv, "
+              f"{out}/transparent.md, {out}/MANIFEST.json")
+        return 0
     run_compare(args.config, out, study_path=args.study, rollouts=args.rollouts, tau_w=args.tau_w,
                 settings=_settings(args), progress=not args.no_progress, retries=args.retries)
     print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
@@ -382,6 +398,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--config", type=Path, default=None, help="study config (default: the packaged paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per condition (default: the config's)")
+    p.add_argument("--transparent", action="store_true",
+                   help="the transparency study instead: E-MPC, transparent E-MPC and the baselines on the paper's "
+                        "grid, paired p-values (--config default: empc_core/defaults/transparent_sim.yaml)")
     _add_execution_options(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_reproduce)
@@ -392,7 +411,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--study", type=Path, default=None,
                    help="methods and personas (default: the packaged study, empc_core/defaults/paper_sim.yaml)")
     p.add_argument("--rollouts", type=_POSITIVE, default=10)
-    p.add_argument("--tau-w", type=_fraction, nargs="+", default=None, help="workload limits (default: Table I's)")
+    p.add_argument("--tau-w", type=_fraction, nargs="+", default=None,
+                   help="workload limits (default: Table I's; with --transparent every tau_w of the study's grid)")
+    p.add_argument("--transparent", action="store_true",
+                   help="add transparent E-MPC (no engagement-only questions) and compare every method with E-MPC "
+                        "and with it, per persona and tau_w (transparent.csv, transparent.md)")
     retry = p.add_mutually_exclusive_group()
     retry.add_argument("--retries-in-prediction", dest="retries", action="store_const", const=True, default=None,
                        help="E-MPC and its ablations expect the forced queries of retries (docs/model.md)")

@@ -15,7 +15,7 @@ from empc_core.runner import build_session
 
 POLICIES = [
     "always_query", "empc", "never_query", "no_engagement_track", "no_fake_queries",
-    "no_workload_cst", "periodic", "random", "task_confidence_aware", "workload_aware",
+    "no_workload_cst", "periodic", "random", "task_confidence_aware", "transparent_empc", "workload_aware",
 ]
 
 

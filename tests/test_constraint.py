@@ -123,7 +123,8 @@ def test_predicted_low_confidence_forces_future_steps_only_without_retries():
     assert d.explanation["planned"] == [None] * 5
 
 
-@pytest.mark.parametrize("name", ["empc", "no_workload_cst", "no_engagement_track", "no_fake_queries"])
+@pytest.mark.parametrize("name", ["empc", "no_workload_cst", "no_engagement_track", "no_fake_queries",
+                                  "transparent_empc"])
 def test_every_variant_obeys_the_constraint(name):
     p = policy(name)
     for s in random_states(seed=1, n=150):

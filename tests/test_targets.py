@@ -23,6 +23,7 @@ READS = {
     "no_workload_cst": {"g_des"},
     "no_engagement_track": {"tau_w"},
     "no_fake_queries": {"g_des", "tau_w"},
+    "transparent_empc": {"g_des", "tau_w"},
     "always_query": set(),
     "never_query": set(),
     "task_confidence_aware": set(),

@@ -27,7 +27,12 @@ class EMPCOptions(BaseModel):
     lambda_w: float = Field(ge=0, description="weight λ_w of the workload penalty")
     engagement_cost: bool = Field(True, description="false: the NoEngagementTrack ablation")
     workload_cost: bool = Field(True, description="false: the NoWorkloadCst ablation")
-    fake_queries: bool = Field(True, description="false: the NoFakeQueries ablation (no engagement-only queries)")
+    fake_queries: bool = Field(True, description="false: the NoFakeQueries ablation: only task-assistive queries "
+                                                 "(those that assist a skill)")
+    transparent: bool = Field(
+        False, description="true: transparent E-MPC: every interaction but the engagement-only ('fake') questions, "
+                           "those that ask something and change nothing (an explanation, a choice that changes "
+                           "the plan stay); with the paper's query set the same as fake_queries: false")
     retries_in_prediction: bool = Field(
         False, description="true: the prediction expects the forced queries of retries (docs/model.md); "
                            "false: the paper's one-attempt prediction")
@@ -82,7 +87,7 @@ class EMPC(Policy):
         self.options = options
         o = options
         self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries,
-                           o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean, o.retry_prior_weight)
+                           o.transparent, o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean, o.retry_prior_weight)
         # what depends on the query set alone, for the last query set seen (a run's is fixed)
         self._for_queries: object = None
         self._actions: list[QueryType | None] = []
@@ -105,8 +110,15 @@ class EMPC(Policy):
         return (state.g_des if o.engagement_cost else 0.0), (state.tau_w if o.workload_cost else 0.0)
 
     def actions(self, state: DecisionState) -> list[QueryType | None]:
-        """The action set: the no-query action, then the query types this variant may ask."""
-        return [None] + [q for q in state.queries if self.options.fake_queries or not q.engagement_only]
+        """The action set ``Q' ∪ {0}``: the no-query action, then the query types this variant
+        may ask: all of ``Q``; with ``fake_queries: false`` (NoFakeQueries) only the
+        task-assistive ones (``q.assists`` not empty); with ``transparent: true`` all but the
+        engagement-only questions (``q.engagement_only``). The two differ only where a domain
+        offers an interaction that assists no skill and is not engagement-only (a choice that
+        reorders the plan, an explanation): transparent E-MPC may ask it, NoFakeQueries never."""
+        o = self.options
+        return [None] + [q for q in state.queries
+                         if (o.fake_queries or q.assists) and not (o.transparent and q.engagement_only)]
 
     def _of_queries(self, state: DecisionState) -> None:
         """Remember what :meth:`actions`, the key and :meth:`problem` read of ``state.queries``
@@ -116,7 +128,8 @@ class EMPC(Policy):
             return
         self._actions = self.actions(state)
         # the options and the query set as one small number: equal contents, equal numbers
-        content = (self._signature, tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists) for q in queries))
+        content = (self._signature, tuple((q.name, q.q_d, q.q_rd, q.impact, q.assists, q.engagement_only)
+                                          for q in queries))
         self._queries_key = _prefix(content)
         self._arrays = None
         self._rows, self._later_rows = _row_tables(self._queries_key)
@@ -196,7 +209,9 @@ class EMPC(Policy):
                 forced = c is not None and c <= tau_c and not retries_left
             row = self._rows.get((skill, forced))
             if row is None:
-                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.engagement_only)
+                # an interaction that assists no skill (engagement-only or transparent) fits any
+                # step that is not forced; a task-assistive one the steps of its skills
+                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and not q.assists)
                                             for q in actions[1:])
                 if not any(row):
                     # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)

@@ -6,5 +6,6 @@ empc: &empc
 no_workload_cst: *empc
 no_engagement_track: *empc
 no_fake_queries: *empc
+transparent_empc: *empc   # E-MPC without engagement-only questions (docs/domains.md)
 workload_aware:
   gamma_scale: 1.0     # the study chooses it per condition from its grid

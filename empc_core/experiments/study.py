@@ -22,7 +22,7 @@ from ..errors import ConfigError
 from ..shards import Condition, ExecutionSettings, canonical_json, run_conditions
 from .metrics import METRIC_NAMES
 
-__all__ = ["StudyConfig", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
+__all__ = ["StudyConfig", "Method", "Grid", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
 
 PAPER_STUDY = Path(__file__).resolve().parent.parent / "defaults" / "paper_sim.yaml"
 """The paper's simulation study, shipped in the package (``empc reproduce`` and ``empc compare``
