@@ -196,3 +196,17 @@ def test_reproduce_transparent_on_a_small_grid(tmp_path):
     assert {_tau(r) for r in cost} == {0.5, "all"} and len(cost) == 8
     assert sorted(json.loads((out / "MANIFEST.json").read_text())["files"]) == sorted(
         ["transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent.md"])
+
+
+def test_the_user_study_adds_transparent_e_mpc_to_the_papers_study():
+    from empc_core.study.schema import load_study
+
+    root = Path(__file__).resolve().parents[1] / "configs"
+    paper, transparent = load_study(root / "study_paper.yaml"), load_study(root / "study_transparent.yaml")
+    assert [(c.name, c.policy.name) for c in transparent.conditions] == [
+        *[(c.name, c.policy.name) for c in paper.conditions], ("Transparent-E-MPC", "transparent_empc")]
+    # everything but the methods and the questions after each is the paper's study
+    for key in ("run", "between", "counterbalance", "calibration", "simulated"):
+        assert getattr(transparent, key) == getattr(paper, key), key
+    names = [q.name for q in transparent.questionnaires.after_condition]
+    assert names == ["paper_post_method", "transparency"]
