@@ -141,6 +141,19 @@ def _fmt_diff(d: PairedDifference | None) -> tuple[str, str]:
     return f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]", f"{d.p:.2g}"
 
 
+def _verdict(d: PairedDifference, alpha: float) -> str:
+    """"costs" / "gains" where the test (p < alpha) and the interval (all of it below / above 0)
+    agree; "no difference" where p ≥ alpha; "unclear" where they disagree (a shift of the ranks
+    with an interval of the mean that holds 0, or the reverse)."""
+    if d.p >= alpha:
+        return "no difference"
+    if d.mean < 0 and d.hi < 0:
+        return "costs"
+    if d.mean > 0 and d.lo > 0:
+        return "gains"
+    return "unclear"
+
+
 def _analyse(results: _Results, methods: list[str], g_values, alpha: float):
     """The rows of the three CSVs and the lines of the report's tables."""
     per_tau = [[w] for w in results.tau_values]
@@ -177,8 +190,7 @@ def _analyse(results: _Results, methods: list[str], g_values, alpha: float):
                 cost_rows.append([g, "all" if taus is None else taus[0], k, float(a[:, i].mean()),
                                   float(b[:, i].mean()), d.mean, d.lo, d.hi, f"{d.p:.3g}"])
                 cells.append(d)
-            verdict = ("costs" if cells[METRIC_NAMES.index("satisfaction")].below(alpha) else
-                       "gains" if cells[METRIC_NAMES.index("satisfaction")].above(alpha) else "no difference")
+            verdict = _verdict(cells[METRIC_NAMES.index("satisfaction")], alpha)
             cost_table.append(f"| {g} | {'all' if taus is None else taus[0]} | "
                               + " | ".join(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
                                            for d in (cells[METRIC_NAMES.index(k)] for k in _METRIC_LABELS))
@@ -207,8 +219,9 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
     lines = [f"# {title}", "", f"`{command}`: {intro}", "",
              "## Where transparency costs Satisfaction", "",
              f"{TRANSPARENT_METHOD} − {REFERENCE}, paired by condition and seed: the mean difference with its 95 % "
-             f"BCa interval and the two-sided Wilcoxon signed-rank p; \"costs\" / \"gains\" where the Satisfaction "
-             f"difference is significant at {alpha}, \"no difference\" otherwise.", "",
+             f"BCa interval and the two-sided Wilcoxon signed-rank p; verdict on Satisfaction: \"costs\" / \"gains\" "
+             f"where p < {alpha} and the interval lies below / above 0, \"no difference\" where p ≥ {alpha}, "
+             "\"unclear\" where the test and the interval disagree.", "",
              "| g_des | tau_w | " + " | ".join(_METRIC_LABELS.values()) + " | verdict |",
              "|---|---|---|---|---|---|---|", *cost_table, ""]
     if "NoFakeQueries" in methods:
