@@ -4,14 +4,14 @@ every interaction but the engagement-only questions, and ``empc compare --transp
 
 import csv
 import json
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from empc_core.cli import main
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import QuerySet
 from empc_core.errors import ConfigError
 from empc_core.experiments.aggregate import StudyResults
 from empc_core.experiments.metrics import METRIC_NAMES
@@ -24,22 +24,16 @@ from empc_core.experiments.transparency import (
     transparency_jobs,
     with_transparent,
 )
+from empc_core.interactions import InteractionType
 from empc_core.plugins import get_registry
 
 from .test_constraint import OPTIONS, QUERIES, name_of, random_states, state
 
 
-@dataclass(frozen=True)
-class _Explanation(QueryType):
-    """An interaction that assists no skill yet is not engagement-only: it asks nothing, or its
-    answer changes the plan (the transparent interactions of a domain that offers them)."""
-
-    @property
-    def engagement_only(self) -> bool:
-        return False
-
-
-WITH_TRANSPARENT = QuerySet([*QUERIES, _Explanation("explain_next", 0.2, 0.2, 0.3)])
+#: The paper's query set with the feeding domain's transparent interactions
+#: (configs/feeding_transparent.yaml): a choice that reorders the plan and an explanation.
+WITH_TRANSPARENT = QuerySet([*QUERIES, InteractionType("which_next", 1.0, 1.0, 0.6, form="choice", effect="plan"),
+                             InteractionType("explain_next", 0.2, 0.2, 0.3, form="explanation", effect="none")])
 
 
 def policy(name: str):
@@ -57,9 +51,9 @@ def test_action_sets_of_the_three_variants():
     s = state(queries=WITH_TRANSPARENT)
     names = {n: [None if q is None else q.name for q in policy(n).actions(s)]
              for n in ("empc", "no_fake_queries", "transparent_empc")}
-    assert names == {"empc": [None, "shape_mcq", "draw_points", "explain_next"],
+    assert names == {"empc": [None, "shape_mcq", "draw_points", "which_next", "explain_next"],
                      "no_fake_queries": [None, "draw_points"],
-                     "transparent_empc": [None, "draw_points", "explain_next"]}
+                     "transparent_empc": [None, "draw_points", "which_next", "explain_next"]}
 
 
 def test_on_the_papers_query_set_it_decides_as_no_fake_queries():
@@ -79,8 +73,8 @@ def test_with_a_transparent_interaction_it_asks_it_and_never_a_fake_question():
         assert all(q != "shape_mcq" for q in d.explanation["planned"])
         if s.forced:
             assert d.query is not None and d.query.is_task_assistive(s.skill)
-        asked += name_of(d) == "explain_next"
-        assert "explain_next" not in ablated.decide(s).explanation["planned"]
+        asked += name_of(d) in ("which_next", "explain_next")
+        assert set(ablated.decide(s).explanation["planned"]) <= {None, "draw_points"}
     assert asked > 0
 
 

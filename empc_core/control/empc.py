@@ -87,7 +87,8 @@ class EMPC(Policy):
         self.options = options
         o = options
         self._signature = (o.horizon, o.lambda_w, o.engagement_cost, o.workload_cost, o.fake_queries,
-                           o.transparent, o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean, o.retry_prior_weight)
+                           o.transparent, o.retries_in_prediction, o.retry_prior_mean, o.retry_prior_low_mean,
+                           o.retry_prior_weight)
         # what depends on the query set alone, for the last query set seen (a run's is fixed)
         self._for_queries: object = None
         self._actions: list[QueryType | None] = []
@@ -211,7 +212,7 @@ class EMPC(Policy):
             if row is None:
                 # an interaction that assists no skill (engagement-only or transparent) fits any
                 # step that is not forced; a task-assistive one the steps of its skills
-                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and not q.assists)
+                row = (not forced,) + tuple(q.is_task_assistive(skill) or (not forced and q.unforced)
                                             for q in actions[1:])
                 if not any(row):
                     # the backstop of the check at config load (docs/plugin-api.md, ConfidenceModel.floor)
