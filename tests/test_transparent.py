@@ -141,10 +141,23 @@ def test_the_report_pairs_by_seed_and_computes_the_wilcoxon_p(tmp_path):
     assert json.loads((tmp_path / "MANIFEST.json").read_text())["complete"]
 
 
-def test_the_packaged_study_names_both_methods():
+def test_the_packaged_study_names_both_methods_and_offers_the_transparent_interactions():
     cfg = load_transparency_config(TRANSPARENT_STUDY)
     assert list(cfg.methods)[:2] == ["EMPC", "TransparentEMPC"]
     assert cfg.grid.g_des == [0.2, 0.5, 0.8] and cfg.grid.tau_w == [0.25, 0.5, 0.75, 1.0]
+    assert cfg.grid.p_success == [0.6, 0.7, 0.8, 0.9, 1.0]
+    queries = cfg.base["domain"]["options"]["queries"]
+    assert {n: (q["form"], q["effect"]) for n, q in queries.items()} == {
+        "which_next": ("choice", "plan"), "bite_size": ("choice", "parameter"), "explain_next": ("explanation", "none")}
+
+
+@pytest.mark.parametrize("name", ["transparent_paper_queries.yaml", "transparent_low_impact.yaml"])
+def test_the_documented_variants_differ_from_the_packaged_study_only_in_the_interactions(name):
+    packaged = load_transparency_config(TRANSPARENT_STUDY)
+    variant = load_transparency_config(Path(__file__).resolve().parents[1] / "docs" / "examples" / name)
+    assert variant.model_dump(exclude={"base"}) == packaged.model_dump(exclude={"base"})
+    assert {k: v for k, v in variant.base.items() if k != "domain"} == {
+        k: v for k, v in packaged.base.items() if k != "domain"}
 
 
 def test_a_study_without_transparent_empc_is_refused_naming_the_file(tmp_path):
