@@ -1,5 +1,6 @@
 # The paper's user study with a third method, transparent E-MPC (policy transparent_empc: E-MPC
-# without the engagement-only questions, docs/domains.md): per participant the paper's four
+# without the engagement-only questions, docs/domains.md), and the feeding domain's transparent
+# interactions offered to every method: per participant the paper's four
 # calibration questions, then WorkloadAware, E-MPC and transparent E-MPC on the same plate (the
 # order by a Williams design for three methods: six orders, the plate crossed with them, a
 # complete block of 12 participants), the paper's five questions and two on transparency after
@@ -13,7 +14,13 @@ name: transparent_user_study
 run:                               # the base run config, merged over the run defaults
   domain:
     name: feeding
-    options: {model: embodied}     # the plate is the between-subject factor below
+    options:
+      model: embodied              # the plate is the between-subject factor below
+      queries:                     # configs/feeding_transparent.yaml's three transparent interactions,
+        which_next: {q_d: 1, q_rd: 1, impact: 0.6, form: choice, effect: plan}            # for every method,
+        bite_size: {q_d: 0.5, q_rd: 0.5, impact: 0.4, form: choice, effect: parameter}   # so that E-MPC and
+        explain_next: {q_d: 0.2, q_rd: 0.2, impact: 0.2, form: explanation, effect: none}  # transparent E-MPC
+                                   # differ only in the shape question; their K(q) are assumptions (docs/model.md)
   responder:
     name: tablet                   # the participant's own tablet (--simulated replaces it)
     options: {on_timeout: wait}

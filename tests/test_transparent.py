@@ -212,8 +212,13 @@ def test_the_user_study_adds_transparent_e_mpc_to_the_papers_study():
     paper, transparent = load_study(root / "study_paper.yaml"), load_study(root / "study_transparent.yaml")
     assert [(c.name, c.policy.name) for c in transparent.conditions] == [
         *[(c.name, c.policy.name) for c in paper.conditions], ("Transparent-E-MPC", "transparent_empc")]
-    # everything but the methods and the questions after each is the paper's study
-    for key in ("run", "between", "counterbalance", "calibration", "simulated"):
+    # everything but the methods, the transparent interactions and the questions after each is the paper's study
+    for key in ("between", "counterbalance", "calibration", "simulated"):
         assert getattr(transparent, key) == getattr(paper, key), key
+    run = transparent.run
+    queries = run["domain"]["options"].pop("queries")
+    assert run == paper.run
+    assert {n: q["effect"] for n, q in queries.items()} == {"which_next": "plan", "bite_size": "parameter",
+                                                           "explain_next": "none"}
     names = [q.name for q in transparent.questionnaires.after_condition]
     assert names == ["paper_post_method", "transparency"]

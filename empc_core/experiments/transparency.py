@@ -243,7 +243,7 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
                 f"(Δ {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p = {d.p:.2g})")
         if best_other is not None:
             e = pooled_diffs[(best_other, g)][TRANSPARENT_METHOD]
-            line += (f"; best baseline {best_other} {sat[best_other]:.3f} ({best_other} − {TRANSPARENT_METHOD} "
+            line += (f"; best other {best_other} {sat[best_other]:.3f} ({best_other} − {TRANSPARENT_METHOD} "
                      f"{e.mean:+.3f}, p = {e.p:.2g})")
         lines.append(line + f"; best overall {best}.")
     lines += ["", "## Per persona and tau_w", "", "| g_des | tau_w | method " + cols,
