@@ -28,9 +28,10 @@ plugins' options read is :class:`InteractionSpec`.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Literal
+from typing import TYPE_CHECKING, Any, Callable, Literal, get_args
 
 import numpy as np
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
@@ -56,13 +57,13 @@ __all__ = [
 
 Form = Literal["choice", "points", "yes_no", "explanation"]
 #: Every form an interaction type may have (the one list the core and the tablet read).
-FORMS: tuple[str, ...] = ("choice", "points", "yes_no", "explanation")
+FORMS: tuple[str, ...] = get_args(Form)
 #: The forms that ask the person something (all but ``"explanation"``).
 ANSWERED_FORMS: tuple[str, ...] = ("choice", "points", "yes_no")
 
 Effect = Literal["assist", "plan", "parameter", "none"]
 #: Every effect an interaction type may have.
-EFFECTS: tuple[str, ...] = ("assist", "plan", "parameter", "none")
+EFFECTS: tuple[str, ...] = get_args(Effect)
 #: The effects whose answer may revise the plan (``Domain.on_answer`` → :class:`PlanRevision`).
 TASK_EFFECTS: tuple[str, ...] = ("plan", "parameter")
 
@@ -101,7 +102,7 @@ class InteractionType:
                  form: str = _UNSET, effect: str | None = None, *, answer_kind: str = _UNSET) -> None:
         if answer_kind is not _UNSET:
             warnings.warn("QueryType(answer_kind=...) is deprecated: the keyword is form= (InteractionType)",
-                          DeprecationWarning, stacklevel=2)
+                          FutureWarning, stacklevel=2)
             if form is not _UNSET and form != answer_kind:
                 raise ConfigError(f"interaction type {name!r}: form {form!r} and answer_kind {answer_kind!r} differ")
             form = answer_kind
@@ -135,7 +136,7 @@ class InteractionType:
     @property
     def answer_kind(self) -> str:
         """The old name of :attr:`form` (deprecated: read ``form``)."""
-        warnings.warn("QueryType.answer_kind is deprecated: read InteractionType.form", DeprecationWarning,
+        warnings.warn("QueryType.answer_kind is deprecated: read InteractionType.form", FutureWarning,
                       stacklevel=2)
         return self.form
 
@@ -249,9 +250,10 @@ def content(*names: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return mark
 
 
+@functools.lru_cache(maxsize=None)
 def content_names(cls: type) -> dict[str, str]:
     """``{interaction type name: method name}`` of the :func:`content` methods of ``cls`` and its
-    bases (a subclass's own wins)."""
+    bases (a subclass's own wins; worked out once per class: read it, never change it)."""
     found: dict[str, str] = {}
     for klass in reversed(cls.__mro__):
         for attr, value in vars(klass).items():
