@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -154,51 +155,81 @@ def _verdict(d: PairedDifference, alpha: float) -> str:
     return "unclear"
 
 
-def _analyse(results: _Results, methods: list[str], g_values, alpha: float):
-    """The rows of the three CSVs and the lines of the report's tables."""
-    per_tau = [[w] for w in results.tau_values]
+@dataclass
+class _Tables:
+    """What ``_write`` writes: the rows of the three CSVs and the lines of the report's tables."""
+
+    header: list[str]
+    rows: list[list] = field(default_factory=list)            # per persona and τ_w
+    pooled_rows: list[list] = field(default_factory=list)     # per persona
+    cost_rows: list[list] = field(default_factory=list)       # transparent − E-MPC per metric
+    table: list[str] = field(default_factory=list)
+    pooled_table: list[str] = field(default_factory=list)
+    cost_table: list[str] = field(default_factory=list)
+    #: (method, g_des) -> {reference: its paired Satisfaction difference, every τ_w pooled}
+    pooled_diffs: dict[tuple[str, float], dict[str, PairedDifference | None]] = field(default_factory=dict)
+
+    @property
+    def pooled_header(self) -> list[str]:
+        return [h for h in self.header if h != "tau_w"]
+
+
+COST_HEADER = ["g_des", "tau_w", "metric", f"{TRANSPARENT_METHOD}_mean", f"{REFERENCE}_mean", "diff", "diff_lo_95",
+               "diff_hi_95", "p_value"]
+
+
+def _method_cells(g: float, tau, m: str, v: np.ndarray, diffs: dict) -> tuple[list, str]:
+    """A method's CSV row and table line at persona ``g`` and ``tau`` (``"all"``: pooled)."""
+    cells = [g, tau, m, *metric_row(v)]
+    for d in diffs.values():
+        cells += [None, None, None, None] if d is None else [f"{d.p:.3g}", d.mean, d.lo, d.hi]
+    line = (f"| {g} | " + ("" if tau == "all" else f"{tau} | ") + f"{m} | "
+            f"{float(_sat(v).mean()):.3f} ± {float(_sat(v).std()):.3f} | "
+            + " | ".join(f"{float(v[:, METRIC_NAMES.index(k)].mean()):.3f}"
+                         for k in ("engagement_acc", "workload_compliance", "skill_success"))
+            + " | " + " | ".join(" | ".join(_fmt_diff(d)) for d in diffs.values()) + " |")
+    return (cells if tau != "all" else cells[:1] + cells[2:]), line
+
+
+def _cost_cells(g: float, tau, a: np.ndarray, b: np.ndarray, alpha: float) -> tuple[list[list], str]:
+    """Transparent E-MPC (``a``) − E-MPC (``b``) on each metric: CSV rows and a table line."""
+    rows, by_metric = [], {}
+    for i, k in enumerate(METRIC_NAMES):
+        d = by_metric[k] = paired_difference(a[:, i], b[:, i])
+        rows.append([g, tau, k, float(a[:, i].mean()), float(b[:, i].mean()), d.mean, d.lo, d.hi, f"{d.p:.3g}"])
+    line = (f"| {g} | {tau} | " + " | ".join(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
+                                           for d in (by_metric[k] for k in _METRIC_LABELS))
+            + f" | {_verdict(by_metric['satisfaction'], alpha)} |")
+    return rows, line
+
+
+def _analyse(results: _Results, methods: list[str], g_values, alpha: float) -> _Tables:
+    """Every method against E-MPC and transparent E-MPC, per persona and ``τ_w`` and pooled."""
+    refs = (REFERENCE, TRANSPARENT_METHOD)
     header = ["g_des", "tau_w", "method", *METRIC_COLUMNS]
-    for ref in (REFERENCE, TRANSPARENT_METHOD):
+    for ref in refs:
         header += [f"p_value_vs_{ref}", f"satisfaction_diff_vs_{ref}", f"diff_vs_{ref}_lo_95", f"diff_vs_{ref}_hi_95"]
-    rows, pooled_rows, cost_rows, table, pooled_table, cost_table = [], [], [], [], [], []
-    pooled_diffs: dict[tuple[str, float], dict[str, PairedDifference]] = {}
+    out = _Tables(header)
     for g in g_values:
-        for taus in per_tau + [None]:
-            refs = {r: _sat(results.values(r, g, taus)) for r in (REFERENCE, TRANSPARENT_METHOD)}
+        for taus in [[w] for w in results.tau_values] + [None]:
+            tau = "all" if taus is None else taus[0]
+            ref_sat = {r: _sat(results.values(r, g, taus)) for r in refs}
             for m in methods:
                 v = results.values(m, g, taus)
-                diffs = {r: (None if r == m else paired_difference(_sat(v), refs[r])) for r in refs}
+                diffs = {r: (None if r == m else paired_difference(_sat(v), ref_sat[r])) for r in refs}
+                row, line = _method_cells(g, tau, m, v, diffs)
                 if taus is None:
-                    pooled_diffs[(m, g)] = diffs
-                cells = [g, "all" if taus is None else taus[0], m, *metric_row(v)]
-                for r in refs:
-                    d = diffs[r]
-                    cells += [None, None, None, None] if d is None else [f"{d.p:.3g}", d.mean, d.lo, d.hi]
-                (pooled_rows if taus is None else rows).append(cells if taus is not None else cells[:1] + cells[2:])
-                line = (f"| {g} | " + ("" if taus is None else f"{taus[0]} | ") + f"{m} | "
-                        f"{float(_sat(v).mean()):.3f} ± {float(_sat(v).std()):.3f} | "
-                        + " | ".join(f"{float(v[:, METRIC_NAMES.index(k)].mean()):.3f}"
-                                     for k in ("engagement_acc", "workload_compliance", "skill_success"))
-                        + " | " + " | ".join(" | ".join(_fmt_diff(diffs[r])) for r in refs) + " |")
-                (pooled_table if taus is None else table).append(line)
-            # the cost of transparency: TransparentEMPC − EMPC on each metric
-            a, b = results.values(TRANSPARENT_METHOD, g, taus), results.values(REFERENCE, g, taus)
-            cells = []
-            for k in METRIC_NAMES:
-                i = METRIC_NAMES.index(k)
-                d = paired_difference(a[:, i], b[:, i])
-                cost_rows.append([g, "all" if taus is None else taus[0], k, float(a[:, i].mean()),
-                                  float(b[:, i].mean()), d.mean, d.lo, d.hi, f"{d.p:.3g}"])
-                cells.append(d)
-            verdict = _verdict(cells[METRIC_NAMES.index("satisfaction")], alpha)
-            cost_table.append(f"| {g} | {'all' if taus is None else taus[0]} | "
-                              + " | ".join(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
-                                           for d in (cells[METRIC_NAMES.index(k)] for k in _METRIC_LABELS))
-                              + f" | {verdict} |")
-    cost_header = ["g_des", "tau_w", "metric", f"{TRANSPARENT_METHOD}_mean", f"{REFERENCE}_mean", "diff",
-                   "diff_lo_95", "diff_hi_95", "p_value"]
-    return (header, rows, [h for h in header if h != "tau_w"], pooled_rows, cost_header, cost_rows,
-            table, pooled_table, cost_table, pooled_diffs)
+                    out.pooled_diffs[(m, g)] = diffs
+                    out.pooled_rows.append(row)
+                    out.pooled_table.append(line)
+                else:
+                    out.rows.append(row)
+                    out.table.append(line)
+            rows, line = _cost_cells(g, tau, results.values(TRANSPARENT_METHOD, g, taus),
+                                     results.values(REFERENCE, g, taus), alpha)
+            out.cost_rows += rows
+            out.cost_table.append(line)
+    return out
 
 
 def _same_as(results: _Results, a: str, b: str, g_values) -> bool:
@@ -208,12 +239,11 @@ def _same_as(results: _Results, a: str, b: str, g_values) -> bool:
 
 def _write(out: Path, title: str, command: str, intro: str, results: _Results, methods: list[str], g_values,
            alpha: float) -> None:
-    (header, rows, pooled_header, pooled_rows, cost_header, cost_rows, table, pooled_table, cost_table,
-     pooled_diffs) = _analyse(results, methods, g_values, alpha)
+    t = _analyse(results, methods, g_values, alpha)
     begin_outputs(out)
-    write_csv_atomic(out / "transparent.csv", header, rows)
-    write_csv_atomic(out / "transparent_pooled.csv", pooled_header, pooled_rows)
-    write_csv_atomic(out / "transparent_cost.csv", cost_header, cost_rows)
+    write_csv_atomic(out / "transparent.csv", t.header, t.rows)
+    write_csv_atomic(out / "transparent_pooled.csv", t.pooled_header, t.pooled_rows)
+    write_csv_atomic(out / "transparent_cost.csv", COST_HEADER, t.cost_rows)
     cols = "| Satisfaction | Engagement Acc. | Compliance | Skill Success | Δ vs EMPC | p vs EMPC | " \
            "Δ vs TransparentEMPC | p vs TransparentEMPC |"
     lines = [f"# {title}", "", f"`{command}`: {intro}", "",
@@ -223,7 +253,7 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
              f"where p < {alpha} and the interval lies below / above 0, \"no difference\" where p ≥ {alpha}, "
              "\"unclear\" where the test and the interval disagree.", "",
              "| g_des | tau_w | " + " | ".join(_METRIC_LABELS.values()) + " | verdict |",
-             "|---|---|---|---|---|---|---|", *cost_table, ""]
+             "|---|---|---|---|---|---|---|", *t.cost_table, ""]
     if "NoFakeQueries" in methods:
         same = _same_as(results, TRANSPARENT_METHOD, "NoFakeQueries", g_values)
         lines += [(f"{TRANSPARENT_METHOD} and NoFakeQueries gave the same metrics in every rollout: the query set "
@@ -232,22 +262,22 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
                   (f"{TRANSPARENT_METHOD} and NoFakeQueries differ: the query set offers transparent "
                    "interactions that NoFakeQueries never asks."), ""]
     lines += ["## Per persona, every tau_w pooled", "", "| g_des | method " + cols,
-              "|---|---|---|---|---|---|---|---|---|---|", *pooled_table, ""]
+              "|---|---|---|---|---|---|---|---|---|---|", *t.pooled_table, ""]
     for g in g_values:
         sat = {m: float(_sat(results.values(m, g)).mean()) for m in methods}
         best = max(methods, key=sat.get)
         others = [m for m in methods if m not in (REFERENCE, TRANSPARENT_METHOD)]
         best_other = max(others, key=sat.get) if others else None
-        d = pooled_diffs[(TRANSPARENT_METHOD, g)][REFERENCE]
+        d = t.pooled_diffs[(TRANSPARENT_METHOD, g)][REFERENCE]
         line = (f"- g_des = {g}: {REFERENCE} {sat[REFERENCE]:.3f}, {TRANSPARENT_METHOD} {sat[TRANSPARENT_METHOD]:.3f} "
                 f"(Δ {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p = {d.p:.2g})")
         if best_other is not None:
-            e = pooled_diffs[(best_other, g)][TRANSPARENT_METHOD]
+            e = t.pooled_diffs[(best_other, g)][TRANSPARENT_METHOD]
             line += (f"; best other {best_other} {sat[best_other]:.3f} ({best_other} − {TRANSPARENT_METHOD} "
                      f"{e.mean:+.3f}, p = {e.p:.2g})")
         lines.append(line + f"; best overall {best}.")
     lines += ["", "## Per persona and tau_w", "", "| g_des | tau_w | method " + cols,
-              "|---|---|---|---|---|---|---|---|---|---|---|", *table, ""]
+              "|---|---|---|---|---|---|---|---|---|---|---|", *t.table, ""]
     write_text_atomic(out / "transparent.md", "\n".join(lines) + "\n")
     finish_outputs(out, command, list(OUTPUT_FILES))
 
