@@ -22,7 +22,7 @@ from .simulation import (
     simulation_jobs,
 )
 
-__all__ = ["StudyConfig", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
+__all__ = ["StudyConfig", "Method", "Grid", "Job", "study_jobs", "job_label", "run_jobs", "run_study", "load_study_config", "PAPER_STUDY"]
 
 StudyConfig = SimulationConfig
 load_study_config = load_simulation_config
