@@ -76,7 +76,7 @@ class Waving(Domain):
         return Attempt(step, index)
 
     def query_request(self, query, attempt):
-        if query.answer_kind == "choice":
+        if query.form == "choice":
             return QueryRequest(query, attempt.step, attempt.index, "Which?", options=["a", "b"], truth="a")
         return QueryRequest(query, attempt.step, attempt.index, "Where?", fields={"points": 1},
                             truth={"points": [[1.0, 2.0]]})

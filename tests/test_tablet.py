@@ -60,7 +60,7 @@ def answer_until_done(tab, thread, timeout=30.0):
         assert time.monotonic() < deadline, "the run did not finish"
         question = tab.current
         if question is not None and not question.outcome:
-            kind = question.request.query.answer_kind
+            kind = question.request.query.form
             tab.submit(1, question.number, "green" if kind == "choice" else {"points": [[5.0, 5.0]], "angle": 0.0})
         time.sleep(0.01)
 

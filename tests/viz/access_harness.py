@@ -276,7 +276,7 @@ def right_answer(domain, request) -> dict:
 
     from empc_feeding.acquisition import Action, judge
 
-    if request.query.answer_kind == "choice":
+    if request.query.form == "choice":
         return {"option": request.truth}
     fields = request.fields
     item = domain.plate.item(request.step.info["item"])
@@ -354,7 +354,7 @@ def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeou
         number = q.number
         first = focused(page)
         done["first"][number] = first
-        kb.screen(f"question {number} {q.request.query.answer_kind} {q.request.step.skill}")
+        kb.screen(f"question {number} {q.request.query.form} {q.request.step.skill}")
         if stop_on == number and not done["stopped"]:
             page.keyboard.press("Escape")  # Stop, from wherever the focus is
             wait_for(lambda: run.session.control.stopped_by == "tablet", what="the Stop")
@@ -377,7 +377,7 @@ def keyboard_through(page, run, kb: Keyboard, stop_on: int | None = None, timeou
             kb.choose("Send my drawing")
         done["answers"][number] = answer
         wait_for_screen_change(page, run, number)
-        done["spans"][number] = (shown_at, time.monotonic(), q.request.query.answer_kind, q.request.step.skill)
+        done["spans"][number] = (shown_at, time.monotonic(), q.request.query.form, q.request.step.skill)
         assert not focused(page)["body"], "the focus fell to the page body after an answer"
     return done
 
@@ -406,5 +406,5 @@ def scan_through(page, run, switch: Switch, timeout: float = 300.0) -> dict:
             switch.choose(lambda f: f["text"] == "Send my drawing", "Send my drawing")
         done["answers"][q.number] = answer
         wait_for_screen_change(page, run, q.number)
-        done["spans"][q.number] = (shown_at, time.monotonic(), q.request.query.answer_kind, q.request.step.skill)
+        done["spans"][q.number] = (shown_at, time.monotonic(), q.request.query.form, q.request.step.skill)
     return done

@@ -240,7 +240,7 @@ def test_the_whole_study_protocol_with_the_keyboard_alone(tmp_path, chromium, de
             q = tablet.current
             if screen == "question" and q is not None and not q.outcome and \
                     page.locator("#q-title").inner_text().startswith(f"Question {q.number}"):
-                kb.screen(f"question {q.request.query.answer_kind}")
+                kb.screen(f"question {q.request.query.form}")
                 answer = right_answer(sessions[-1].domain, q.request)
                 if "option" in answer:
                     kb.choose(answer["option"].capitalize())
@@ -422,7 +422,7 @@ def test_the_feeding_spots_are_large_apart_and_on_the_picture_at_both_sizes(runs
     wait_for(lambda: start.is_enabled(), what="Start to take a press")
     pages["phone"].keyboard.press("Enter")  # the focus is on Start
     wait_for(lambda: run.tablet.current is not None, what="a question")
-    while run.tablet.current.request.query.answer_kind != "points":
+    while run.tablet.current.request.query.form != "points":
         number = run.tablet.current.number
         run.tablet.submit(0, number, run.tablet.current.request.truth)
         wait_for(lambda: run.tablet.current is not None and run.tablet.current.number != number, what="next")
@@ -467,7 +467,7 @@ def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(r
         assert page.evaluate(CONTROLS_IN_VIEW)["problems"] == []
         rings = focus_rings(page)
         measured += rings
-        kinds.add(q.request.query.answer_kind)
+        kinds.add(q.request.query.form)
         run.tablet.submit(0, q.number, right_value(run, q))
         wait_for(lambda n=q.number: run.tablet.current is None or run.tablet.current.number != n, what="next")
     for ring in measured:
@@ -512,7 +512,7 @@ def test_largest_text_and_high_contrast_lose_nothing_and_are_kept_for_the_partic
     for _ in range(3):  # a few questions at 200 %, each control reachable and whole above the Stop bar
         q = wait_for(lambda: run.tablet.current, what="a question")
         page.locator("#q-title", has_text=f"Question {q.number}").wait_for()
-        kb.screen(f"question {q.request.query.answer_kind}")
+        kb.screen(f"question {q.request.query.form}")
         stop_top = page.locator(".stopbar").bounding_box()["y"]
         count = page.evaluate("() => [...document.querySelectorAll('#question button, #question [tabindex=\\'0\\']')]"
                               ".filter((el) => el.getClientRects().length > 0 && !el.closest('[hidden]')).length")

@@ -100,7 +100,7 @@ class PictureDomain(Domain):
 
     def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
         image, color, centre = picture(attempt.step.index)
-        if query.answer_kind == "choice":
+        if query.form == "choice":
             return QueryRequest(query, attempt.step, attempt.index, "What colour is the item?",
                                 options=list(COLORS), image=image, truth=color)
         return QueryRequest(query, attempt.step, attempt.index, "Where should I poke it, and at what angle?",
