@@ -14,8 +14,8 @@ from empc_core.cli import main
 from empc_core.domain import QuerySet
 from empc_core.errors import ConfigError
 from empc_core.experiments.aggregate import StudyResults
-from empc_core.experiments.metrics import METRIC_NAMES
-from empc_core.experiments.study import Method
+from empc_core.metrics import METRIC_NAMES
+from empc_core.experiments.simulation import Method
 from empc_core.experiments.transparency import (
     TRANSPARENT_STUDY,
     _Results,

@@ -28,7 +28,7 @@ from ..shards import Condition, ExecutionSettings, canonical_json, run_condition
 from ..metrics import METRIC_NAMES
 
 __all__ = ["SimulationConfig", "Job", "simulation_jobs", "job_label", "run_jobs", "run_simulation",
-           "load_simulation_config", "PAPER_SIMULATION"]
+           "load_simulation_config", "load_study_file", "PAPER_SIMULATION"]
 
 PAPER_SIMULATION = Path(__file__).resolve().parent.parent / "defaults" / "paper_sim.yaml"
 """The paper's simulation study, shipped in the package (``empc reproduce`` and ``empc compare``
@@ -117,14 +117,21 @@ class SimulationConfig(_Strict):
         return self
 
 
-def load_simulation_config(path: str | Path) -> SimulationConfig:
+def load_study_file(path: str | Path, model: type[BaseModel]) -> Any:
+    """A simulation study file (or another file of a ``base`` run and its methods, e.g. the
+    transparency study's) read and validated with ``model``; its ``base`` is checked as a run
+    config at once, so an error names the file."""
     data = read_yaml(path)
     try:
-        cfg = SimulationConfig.model_validate(data)
+        cfg = model.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, str(path), model=SimulationConfig)) from None
+        raise ConfigError(format_validation_error(exc, str(path), model=model)) from None
     parse_run_config(cfg.base, f"{path}: base")  # fail early, with the file named
     return cfg
+
+
+def load_simulation_config(path: str | Path) -> SimulationConfig:
+    return load_study_file(path, SimulationConfig)
 
 
 class Job(BaseModel):

@@ -11,9 +11,18 @@ and warns (a :class:`FutureWarning`). The former names are the new ones: ``Study
 from __future__ import annotations
 
 from ..deprecation import warn_moved
-from .simulation import (
+from .simulation import (  # noqa: F401 (the former module's classes, importable from it as before)
     PAPER_SIMULATION,
+    Appendix,
+    Cell,
+    Fig3b,
+    Grid,
+    ImpactSweep,
     Job,
+    LambdaSweep,
+    Method,
+    PaperCell,
+    Tune,
     SimulationConfig,
     job_label,
     load_simulation_config,

@@ -27,18 +27,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
-from ..config import format_validation_error, parse_run_config, read_yaml
+from ..config import parse_run_config, read_yaml
 from ..errors import ConfigError
 from ..shards import ExecutionSettings
 from ..study.schema import set_key
 from .aggregate import METRIC_COLUMNS, StudyResults, metric_row
-from .metrics import METRIC_NAMES
+from ..metrics import METRIC_NAMES, METRICS
 from .paired import PairedDifference, paired_difference
 from .simulation import PAPER_SIMULATION as PAPER_STUDY, Grid, Job, Method, run_jobs
 from .simulation import load_simulation_config as load_study_config
+from .simulation import load_study_file
 
 __all__ = ["TRANSPARENT_STUDY", "TRANSPARENT_METHOD", "TRANSPARENT_POLICY", "TransparencyConfig",
            "load_transparency_config", "with_transparent", "transparency_jobs", "run_transparent_compare",
@@ -53,8 +54,8 @@ REFERENCE = "EMPC"
 
 OUTPUT_FILES = ("transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent.md")
 
-_METRIC_LABELS = {"satisfaction": "Satisfaction", "engagement_acc": "Engagement Acc.",
-                  "workload_compliance": "Compliance", "skill_success": "Skill Success"}
+# the report's columns: Satisfaction first, then the other three in their declared order
+_METRIC_LABELS = {m.name: m.short for m in sorted(METRICS, key=lambda m: m.name != "satisfaction")}
 
 
 class TransparencyConfig(BaseModel):
@@ -79,13 +80,7 @@ class TransparencyConfig(BaseModel):
 
 
 def load_transparency_config(path: str | Path) -> TransparencyConfig:
-    data = read_yaml(path)
-    try:
-        cfg = TransparencyConfig.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, str(path), model=TransparencyConfig)) from None
-    parse_run_config(cfg.base, f"{path}: base")  # fail early, with the file named
-    return cfg
+    return load_study_file(path, TransparencyConfig)
 
 
 def with_transparent(methods: dict[str, Method]) -> dict[str, Method]:
