@@ -181,7 +181,10 @@ def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromiu
     assert page.evaluate("() => window.lockedAtFirst") is True
     assert page.evaluate("() => window.focusedAtFirst") is True
     held = page.evaluate("() => window.unlocked - window.appeared")
-    assert held >= 1490  # ms: locked at least the configured 1500 ms (timer slack below 10 ms)
+    # ms: locked at least the configured 1500 ms. The page unlocks 10 ms after lock_ms; the observer
+    # runs only after the whole task that built the question (the lock starts inside it), so under
+    # load it notes the question's appearance late and the measured hold comes out a little short
+    assert held >= 1450
     page.get_by_role("button", name="Green").tap()
     wait_for(lambda: len(s.events("answer")) == 1, what="the answer")
 

@@ -97,7 +97,8 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         tablet.get_by_role("button", name="Not at all", exact=True).tap()
         tablet.get_by_role("button", name="Use “Not at all”").tap()
         tablet.get_by_text("✓ Changed to “Not at all”").first.wait_for()
-        tablet.wait_for_timeout(1100)  # the drawing's inputs lock again when it comes back
+        # the drawing's inputs lock again when it comes back, for lock_ms from when it is shown
+        tablet.locator("#question:not(.locked)").wait_for(timeout=5000)
         send.tap()
         tablet.get_by_text("✓ Answer received: 1 point, angle 30°. Thank you!").first.wait_for()
         monitor.get_by_text("finished").first.wait_for(timeout=20_000)
