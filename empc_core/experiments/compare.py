@@ -28,7 +28,7 @@ from .paired import paired_difference
 from ..shards import ExecutionSettings
 from .simulation import PAPER_SIMULATION, Job, load_simulation_config, run_jobs
 
-__all__ = ["compare_jobs", "run_compare"]
+__all__ = ["compare_jobs", "compare_command", "prediction_flag", "run_compare"]
 
 #: The metrics of compare.md's table, in its column order.
 _MD_METRICS = ("satisfaction", "engagement_acc", "workload_compliance", "skill_success")
@@ -65,6 +65,21 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
     return jobs
 
 
+def prediction_flag(retries: bool | None) -> str:
+    """The command-line flag that sets E-MPC's prediction (``""``: as the study file gives it)."""
+    return "" if retries is None else (" --retries-in-prediction" if retries else " --one-attempt-prediction")
+
+
+def compare_command(config: str | Path, study_path: str | Path | None, rollouts: int, tau_values: list | None,
+                    retries: bool | None, transparent: bool = False) -> str:
+    """The ``empc compare`` command a comparison's outputs record (its shards are named by it);
+    ``tau_values`` None when the default ``τ_w`` was used."""
+    return (f"empc compare {config}" + (" --transparent" if transparent else "")
+            + f" --study {study_path or PAPER_SIMULATION} --rollouts {rollouts}"
+            + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_values is not None else "")
+            + prediction_flag(retries))
+
+
 def run_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
                 rollouts: int = 10, tau_w: list[float] | None = None, settings: ExecutionSettings | None = None,
                 progress: bool = True, retries: bool | None = None) -> list[list]:
@@ -78,10 +93,9 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     g_values = study.grid.g_des
     tau_values = tau_w or [study.table1.tau_w]
     jobs = compare_jobs(run, study, g_values, tau_values, rollouts, retries)
-    flag = "" if retries is None else (" --retries-in-prediction" if retries else " --one-attempt-prediction")
+    flag = prediction_flag(retries)
     settings = settings or ExecutionSettings()
-    command = (f"empc compare {config} --study {study_path or PAPER_SIMULATION} --rollouts {rollouts}"
-               + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag)
+    command = compare_command(config, study_path, rollouts, tau_values if tau_w else None, retries)
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare", command, settings,
                    progress=f"compare: {len(jobs)} conditions × {rollouts}" if progress else None)

@@ -292,10 +292,10 @@ def run_transparent_compare(config: str | Path, out: Path, study_path: str | Pat
     begin_outputs(out)
     g_values, tau_values = study.grid.g_des, tau_w or study.grid.tau_w
     jobs = transparency_jobs(run, methods, g_values, tau_values, rollouts, retries=retries)
-    flag = "" if retries is None else (" --retries-in-prediction" if retries else " --one-attempt-prediction")
+    from .compare import compare_command
+
     settings = settings or ExecutionSettings()
-    command = (f"empc compare {config} --transparent --study {study_path or PAPER_STUDY} --rollouts {rollouts}"
-               + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag)
+    command = compare_command(config, study_path, rollouts, tau_values if tau_w else None, retries, transparent=True)
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare-transparent", command, settings,
                    progress=f"compare --transparent: {len(jobs)} conditions × {rollouts}" if progress else None)
