@@ -40,7 +40,8 @@ class HoldAfterRevision:
         self.release.set()
 
 
-def test_which_one_next_on_the_page_then_the_page_says_what_comes_next():
+@pytest.mark.parametrize("device", ["phone", "tablet"])  # 390x844 and 1024x768
+def test_which_one_next_on_the_page_then_the_page_says_what_comes_next(device, tmp_path):
     from empc_core.config import load_run_config
     from empc_core.control.policy import Decision, Policy
     from empc_core.runner import build_session
@@ -67,7 +68,7 @@ def test_which_one_next_on_the_page_then_the_page_says_what_comes_next():
     thread = threading.Thread(target=session.run, daemon=True)
     try:
         with browser() as chromium:
-            page = tablet_page(chromium, tablet.local_url, "phone", shows="Waiting for the robot to start")
+            page = tablet_page(chromium, tablet.local_url, device, shows="Waiting for the robot to start")
             thread.start()
             page.get_by_text("Which one next?").first.wait_for(timeout=15_000)
             options = tablet.current.request.options
@@ -77,7 +78,9 @@ def test_which_one_next_on_the_page_then_the_page_says_what_comes_next():
             line = f"Next: the {chosen} (the person chose the {chosen} next)"
             page.get_by_text(line).first.wait_for(timeout=15_000)
             assert hold.event["targets"][2].rsplit("_", 1)[0].replace("_", " ") == chosen
+            page.screenshot(path=str(tmp_path / f"next_{device}.png"))
             assert page.evaluate(LAYOUT_CHECK)["problems"] == []
+            assert page.locator("#stop").is_visible()  # Stop stays in reach beside what comes next
             assert axe_violations(page) == []
             hold.release.set()
             thread.join(30)
