@@ -464,8 +464,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default=None, help="loopback address to bind (default: the config's, or 127.0.0.1)")
     p.add_argument("--port", type=_port, default=None, help="port (default: the config's, or 9090; 0: any free one)")
     p.add_argument("--speed", type=_positive_float, default=1.0, help="play trajectories this many times faster")
-    p.add_argument("--watchdog", type=_nonnegative_float, default=0.5, metavar="S",
-                   help="abort the goal after S seconds without a heartbeat (0: no watchdog; default 0.5)")
+    p.add_argument("--watchdog", type=_nonnegative_float, default=None, metavar="S",
+                   help="the robot-side watchdog (ros2/empc_watchdog) cancels the goals after S seconds without a "
+                        "heartbeat (0: no watchdog; default: its heartbeat_timeout_s, 0.4)")
     p.set_defaults(func=_cmd_fake_robot)
 
     p = sub.add_parser("plugins", help="installed plugins and what each registers")

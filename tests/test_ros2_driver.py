@@ -199,7 +199,7 @@ def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
     assert any(h > pressed + 1.0 for h in fake.heartbeats)  # and again after Continue
 
 
-def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_aborts_the_goal(fake, tmp_path):
+def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_cancels_the_goal(fake, tmp_path):
     config = tmp_path / "feeding_ros2.yaml"
     config.write_text(textwrap.dedent(f"""
         domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
@@ -209,7 +209,7 @@ def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_abor
         seed: 1
     """))
     fake.options.speed = 0.5  # a slow arm: the goal is still running when the run dies
-    fake.options.watchdog_s = 0.5  # ADA's
+    fake.options.watchdog_s = 0.5  # ADA's (the shipped watchdog's is 0.4: tests/test_watchdog_fake_robot.py)
     process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -218,12 +218,12 @@ def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_abor
         os.kill(process.pid, signal.SIGKILL)
         killed = time.monotonic()
         process.wait(10)
-        goal = next(g for g in fake.goals if g.ended_at is None or g.status == "aborted")
-        wait_for(lambda: goal.status == "aborted", timeout=5, what="the watchdog")
+        goal = next(g for g in fake.goals if g.ended_at is None or g.status == "canceled")
+        wait_for(lambda: goal.status == "canceled", timeout=5, what="the watchdog")
     finally:
         if process.poll() is None:
             process.kill()
-    assert goal.reason.startswith("watchdog: no heartbeat")
+    assert goal.reason.startswith("canceled by the watchdog: no heartbeat")
     assert not any(h > killed + 0.05 for h in fake.heartbeats)
     assert goal.ended_at - fake.heartbeats[-1] <= fake.options.watchdog_s + 0.1
 

@@ -9,8 +9,9 @@ over WebSocket, JSON: ``advertise`` / ``publish`` (the run's heartbeat), ``subsc
 set time). A goal is checked against the robot model as a controller would refuse it (joint
 names, position limits, the speed between points and from where the arm is) and played in real
 time (or ``speed`` times faster), publishing joint states and feedback; a cancel stops the arm
-where it is. A watchdog aborts the goal in progress, and refuses new ones, when the heartbeat has
-been silent for ``watchdog_s`` (as ADA's action servers do). :meth:`FakeRobot.inject_fault`,
+where it is. The robot-side watchdog a lab deploys (``ros2/empc_watchdog``) runs here too, its
+own logic (:mod:`.fake_watchdog`): when the heartbeat has been silent for ``watchdog_s`` it
+cancels the goal in progress, and any goal accepted while it stays silent. :meth:`FakeRobot.inject_fault`,
 :meth:`FakeRobot.press_estop` and :meth:`FakeRobot.drop` (close the link, or stop answering
 without closing it) rehearse what goes wrong. There is no ROS underneath: no DDS, no
 controller manager, no physics, no tolerances but the ones above; a run that works here has
@@ -26,7 +27,6 @@ import asyncio
 import ipaddress
 import json
 import logging
-import math
 import threading
 import time
 from collections import deque
@@ -38,6 +38,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import EmpcError
+from .fake_watchdog import DEFAULT_TIMEOUT_S, FakeWatchdog
 
 __all__ = ["FakeRobotOptions", "FakeSkill", "GoalRecord", "FakeRobot", "GOAL_STATUS"]
 
@@ -68,8 +69,8 @@ class FakeRobotOptions(BaseModel):
     speed: float = Field(1.0, gt=0, le=100, description="trajectories play this many times faster than real time")
     state_hz: float = Field(50.0, gt=0, le=500, description="joint states published per second while serving [Hz]")
     feedback_hz: float = Field(10.0, gt=0, le=100, description="action feedback per second [Hz]")
-    watchdog_s: float = Field(0.5, ge=0, description="abort the goal and refuse new ones after this long "
-                                                     "without a heartbeat [s] (0: no watchdog)")
+    watchdog_s: float = Field(DEFAULT_TIMEOUT_S, ge=0, description="the watchdog cancels the goals after this long "
+                                                                   "without a heartbeat [s] (0: no watchdog)")
     max_speed_factor: float = Field(1.1, ge=1, description="refuse a goal moving a joint faster than this "
                                                            "times its velocity limit")
     trajectory_action: str = "/joint_trajectory_controller/follow_joint_trajectory"
@@ -190,6 +191,7 @@ class FakeRobot:
         self._ready = threading.Event()
         self._stopping: asyncio.Event | None = None
         self._lock = threading.Lock()
+        self.watchdog = FakeWatchdog(self)
 
     # -- serving ---------------------------------------------------------------------------
 
@@ -240,10 +242,12 @@ class FakeRobot:
         if on_ready is not None:
             on_ready(self.url)
         publisher = asyncio.create_task(self._publish_states())
+        watchdog = asyncio.create_task(self.watchdog.run())
         try:
             await self._stopping.wait()
         finally:
             publisher.cancel()
+            watchdog.cancel()
             if self._goal is not None:
                 self._end_goal("aborted", "the fake robot stopped serving")
             server.close()
@@ -326,7 +330,7 @@ class FakeRobot:
             else:
                 raise _Rejected(f"no action server {action!r} (the fake robot offers {o.trajectory_action!r}"
                                 + "".join(f", {a!r}" for a in o.skills) + ")")
-            self._check_ready()
+            self._check_ready(action)
         except _Rejected as exc:
             record.status, record.reason, record.ended_at = "rejected", str(exc), time.monotonic()
             self._note(f"refused goal {goal_id}: {exc}")
@@ -340,20 +344,14 @@ class FakeRobot:
         self._note(f"goal {goal_id} on {action}: {duration:.2f} s")
         goal.task = asyncio.create_task(self._play(goal))
 
-    def _check_ready(self) -> None:
+    def _check_ready(self, action: str) -> None:
         if self.fault:
             raise _Rejected("the robot is in fault; clear the fault first")
         if self.estop:
             raise _Rejected("the e-stop is pressed")
-        if self._heartbeat_stale():
-            raise _Rejected(f"no heartbeat on {self.options.heartbeat_topic} for {self.options.watchdog_s} s "
-                            "(the watchdog holds the arm)")
-
-    def _heartbeat_stale(self) -> bool:
-        limit = self.options.watchdog_s
-        if limit <= 0:
-            return False
-        return not self.heartbeats or time.monotonic() - self.heartbeats[-1] > limit
+        refusal = self.watchdog.refusal(action)
+        if refusal:
+            raise _Rejected(refusal)
 
     def _check_trajectory(self, record: GoalRecord, m: dict[str, Any]) -> float:
         """Validate a FollowJointTrajectory goal against the robot model; its duration [s]."""
@@ -412,10 +410,6 @@ class FakeRobot:
             elapsed = time.monotonic() - goal.started
             if knots_t is not None:
                 self.positions = np.array([np.interp(elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
-            if o.watchdog_s > 0 and self._heartbeat_stale():
-                silent = time.monotonic() - self.heartbeats[-1] if self.heartbeats else math.inf
-                self._end_goal("aborted", f"watchdog: no heartbeat for {silent:.2f} s")
-                return
             if elapsed >= goal.duration:
                 self._end_goal("succeeded", "")
                 return

@@ -26,13 +26,14 @@ COMMANDS = "fault, clear, estop, release, drop [S], silent [S], status, quit"
 
 def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequence[float] | None = None,
                     host: str | None = None, port: int | None = None, speed: float = 1.0,
-                    watchdog_s: float = 0.5) -> tuple[FakeRobot, str]:
+                    watchdog_s: float | None = None) -> tuple[FakeRobot, str]:
     """The fake robot a run config's ``ros2`` driver expects (or, without a config, ``robot`` at
-    ``home``) and a line saying what it is; the flags given override the config."""
+    ``home``) and a line saying what it is; the flags given override the config (``watchdog_s``
+    None: the watchdog's own heartbeat timeout)."""
     from ..plugins import get_registry
 
     reg = get_registry()
-    options: dict[str, Any] = {"speed": speed, "watchdog_s": watchdog_s}
+    options: dict[str, Any] = {"speed": speed, **({"watchdog_s": watchdog_s} if watchdog_s is not None else {})}
     name, pose = robot or "kinova_gen3", home
     if config is not None:
         from ..config import load_run_config
