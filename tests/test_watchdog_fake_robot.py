@@ -1,0 +1,229 @@
+"""The robot-side watchdog's logic (ros2/empc_watchdog) run by the fake robot, on loopback: empc
+killed mid-motion and the goal cancelled within 0.5 s; a goal sent while the heartbeat is silent
+cancelled; cancels that fail retried, then the trajectory controller deactivated and refusing
+goals until it is reactivated by hand."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("roslibpy")
+pytest.importorskip("websockets")
+
+from empc_watchdog import CancelRequest, SwitchRequest  # noqa: E402
+
+from empc_core.drivers import DriverRun, Motion  # noqa: E402
+from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.drivers.fake_watchdog import FakeWatchdog  # noqa: E402
+from empc_core.drivers.goals import follow_joint_trajectory_goal  # noqa: E402
+from empc_core.drivers.rehearsal import fake_robot_from  # noqa: E402
+from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
+from empc_core.plugins import load_robot  # noqa: E402
+from empc_core.robots import plan_joint_motion  # noqa: E402
+from empc_core.run_control import RunControl  # noqa: E402
+from empc_feeding.robot import HOME  # noqa: E402
+
+GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
+ROOT = Path(__file__).resolve().parents[1]
+TRAJ = "/joint_trajectory_controller/follow_joint_trajectory"
+
+
+def wait_for(predicate, timeout=15.0, what="it"):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.005)
+
+
+@pytest.fixture
+def fake():
+    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0))
+    robot.start()
+    yield robot
+    robot.stop()
+
+
+def trajectory(offset=0.3, joint=0, start=HOME):
+    goal = np.array(start, dtype=float)
+    goal[joint] += offset
+    return plan_joint_motion(load_robot("kinova_gen3"), np.array(start, dtype=float), goal, dt=0.02)
+
+
+def requests(fake, kind, after=0.0):
+    return [(t, r) for t, r in fake.watchdog.requests if isinstance(r, kind) and t >= after]
+
+
+@pytest.mark.realtime
+@pytest.mark.subprocess
+def test_empc_killed_mid_motion_the_watchdog_cancels_the_goal_within_half_a_second(fake, tmp_path):
+    assert fake.options.watchdog_s == 0.4  # the shipped watchdog's heartbeat_timeout_s
+    config = tmp_path / "feeding_ros2.yaml"
+    config.write_text(textwrap.dedent(f"""
+        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
+        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
+        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
+        task: {{steps: 3}}
+        seed: 1
+    """))
+    fake.options.speed = 0.5  # a slow arm: the goal still runs when empc dies
+    process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
+                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: any(g.status == "executing" for g in fake.goals), timeout=60, what="a goal")
+        time.sleep(0.3)
+        goal = next(g for g in fake.goals if g.status == "executing")
+        os.kill(process.pid, signal.SIGKILL)
+        killed = time.monotonic()
+        process.wait(10)
+        wait_for(lambda: goal.status != "executing", timeout=5, what="the watchdog")
+        moving_at_cancel = fake.positions.copy()
+        time.sleep(0.2)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    (cancelled_at, cancel), *_ = requests(fake, CancelRequest, after=killed)
+    last_beat = fake.heartbeats[-1]
+    assert last_beat <= killed + 0.05  # nothing heard from a dead process
+    assert cancel.action == TRAJ
+    assert cancelled_at - last_beat > 0.4  # not before the heartbeat is lost ...
+    assert cancelled_at - killed <= 0.5  # ... and within 0.5 s of empc's death
+    assert goal.status == "canceled" and goal.reason.startswith("canceled by the watchdog: no heartbeat for 0.4")
+    assert goal.ended_at - killed <= 0.5
+    assert np.allclose(fake.positions, moving_at_cancel)  # the arm stays where the cancel stopped it
+    assert requests(fake, SwitchRequest) == []  # the cancel was answered and the goal ended: no last resort
+
+
+def send_goal_without_heartbeat(fake, goal_id="rogue:1"):
+    """A client that sends a trajectory goal and never a heartbeat; the result it gets."""
+    from websockets.sync.client import connect
+
+    with connect(fake.url) as ws:
+        ws.send(json.dumps({"op": "send_action_goal", "id": goal_id, "action": TRAJ,
+                            "action_type": "control_msgs/action/FollowJointTrajectory",
+                            "args": follow_joint_trajectory_goal(trajectory(), GEN3), "feedback": False}))
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            message = json.loads(ws.recv(timeout=5))
+            if message.get("op") == "action_result":
+                return message
+    raise AssertionError("no result")
+
+
+@pytest.mark.realtime
+def test_a_goal_sent_while_the_heartbeat_is_silent_is_accepted_by_the_controller_and_cancelled(fake):
+    result = send_goal_without_heartbeat(fake)
+    (record,) = fake.goals
+    assert result["status"] == 5  # CANCELED
+    assert record.status == "canceled" and record.reason == "canceled by the watchdog: no heartbeat yet"
+    assert record.ended_at - record.received_at < 0.2  # at the watchdog's next checks (every 0.02 s)
+    assert any("accepted on " + TRAJ + " before any heartbeat: cancelling" in text for _, text in fake.log)
+
+
+def driver_for(fake):
+    control = RunControl()
+    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5))
+    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
+    driver.begin_run(DriverRun(control))
+    return driver, control
+
+
+@pytest.mark.realtime
+def test_cancels_that_fail_are_retried_then_the_controller_is_deactivated_and_refuses_goals_until_reactivated(fake):
+    fake.options.speed = 1.0
+    fake.watchdog.rehearse_cancels("rejected", "unanswered", "rejected")
+    driver, control = driver_for(fake)
+    import threading
+
+    motion = Motion("skewer", GEN3, (("approach", trajectory(offset=1.0)),))
+    outcome = {}
+    thread = threading.Thread(target=lambda: outcome.setdefault("o", driver.execute(motion)), daemon=True)
+    thread.start()
+    wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="the goal")
+    goal = fake.goals[-1]
+    lost = time.monotonic()
+    driver._closed.set()  # the heartbeat stops (empc hangs), the goal goes on: as rosbridge leaves it
+    wait_for(lambda: goal.status != "executing", timeout=5, what="the last resort")
+    thread.join(5)
+    driver.close()
+    cancels = requests(fake, CancelRequest, after=lost)
+    (switched_at, switch), = requests(fake, SwitchRequest, after=lost)
+    assert [r.action for _, r in cancels] == [TRAJ] * 3
+    assert (switch.service, switch.deactivate, switch.strictness) == (
+        "/controller_manager/switch_controller", ("joint_trajectory_controller",), 2)
+    assert goal.status == "aborted" and goal.reason == "Current goal cancelled during deactivate transition."
+    assert switched_at - cancels[0][0] < 1.0  # rejected, 0.25 s unanswered, rejected: then at once
+    assert not fake.watchdog.controller_active
+    notes = [text for _, text in fake.log]
+    assert any("reactivate it by hand: ros2 control switch_controllers --activate joint_trajectory_controller" in n
+               for n in notes)
+    assert outcome["o"].status == "stopped"  # the driver holds the run: the robot aborted its motion
+
+    driver, control = driver_for(fake)  # empc again: the controller refuses goals until reactivated by hand
+    try:
+        start = fake.positions.copy()
+        refused = driver.execute(Motion("skewer", GEN3, (("approach", trajectory(offset=0.1, start=start)),)))
+        assert refused.status == "stopped"
+        assert "Can't accept new action goals. Controller is not running." in refused.reason
+        assert control.stopped
+        fake.watchdog.reactivate()
+        control.resume("tablet")
+        done = driver.execute(Motion("skewer", GEN3, (("approach", trajectory(offset=0.1, start=start)),)))
+        assert done.status == "done"
+    finally:
+        driver.close()
+
+
+class _Announcing:
+    """Stands in for a fake robot whose rosapi lists internal subscribers."""
+
+    def __init__(self, watchdog_s):
+        self.options = FakeRobotOptions(port=0, watchdog_s=watchdog_s)
+        self.heartbeats, self.goals, self.log, self.announced = [], [], [], []
+
+    def add_internal_subscriber(self, topic, node_name):
+        self.announced.append((topic, node_name))
+
+    def _note(self, text):
+        self.log.append(text)
+
+
+@pytest.mark.parametrize("watchdog_s, announced", [(0.4, [("/empc/heartbeat", "/empc_watchdog")]), (0.0, [])])
+def test_the_fake_robots_watchdog_is_announced_as_the_heartbeats_subscriber_only_when_it_runs(watchdog_s, announced):
+    robot = _Announcing(watchdog_s)
+    watchdog = FakeWatchdog(robot)
+
+    async def briefly():
+        task = asyncio.create_task(watchdog.run())
+        await asyncio.sleep(0.05)
+        task.cancel()
+
+    asyncio.run(briefly())
+    assert robot.announced == announced
+    assert watchdog.requests == []  # no goal, no heartbeat: nothing to cancel
+    assert (watchdog.logic is None) == (watchdog_s == 0)
+
+
+def test_the_fake_robot_takes_the_watchdogs_parameters_from_its_options():
+    fake, _ = fake_robot_from(None)
+    assert fake.options.watchdog_s == 0.4
+    fake.options.skills = {"/AcquireFood": {"type": "ada_feeding_msgs/action/AcquireFood"}}
+    params = fake.watchdog.params()
+    assert params.actions == (TRAJ, "/AcquireFood") and params.heartbeat_timeout_s == 0.4
+    fake.options.watchdog_s = 0.1  # a shorter timeout checks at least twice within it
+    assert fake.watchdog.params().check_period_s == 0.02
+    fake.options.watchdog_s = 0.03
+    assert fake.watchdog.params().check_period_s == 0.015
+    with pytest.raises(ValueError, match="rehearsed cancel is 'rejected' or 'unanswered', not 'lost'"):
+        fake.watchdog.rehearse_cancels("lost")
