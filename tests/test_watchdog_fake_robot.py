@@ -227,3 +227,18 @@ def test_the_fake_robot_takes_the_watchdogs_parameters_from_its_options():
     assert fake.watchdog.params().check_period_s == 0.015
     with pytest.raises(ValueError, match="rehearsed cancel is 'rejected' or 'unanswered', not 'lost'"):
         fake.watchdog.rehearse_cancels("lost")
+
+
+def test_the_fake_robots_terminal_reactivates_the_controller_after_the_last_resort():
+    import io
+
+    from empc_core.drivers.rehearsal import _console
+
+    fake, _ = fake_robot_from(None)
+    fake.watchdog.controller_active = False  # as the last resort leaves it
+    out = io.StringIO()
+    _console(fake, io.StringIO("status\nreactivate\nstatus\n"), out)
+    first, reactivated, second = out.getvalue().splitlines()
+    assert "trajectory controller deactivated, " in first
+    assert reactivated == "fake robot: the trajectory controller is active"
+    assert "deactivated" not in second and fake.watchdog.controller_active

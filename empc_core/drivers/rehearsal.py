@@ -5,7 +5,8 @@ Given a run config whose ``driver`` is ``ros2``, the fake robot takes everything
 domain's arm and home pose, the address (a loopback one), the action, topic and skill names;
 otherwise ``--robot`` and ``--home``. While it serves, lines typed on its terminal rehearse what
 goes wrong: ``fault``, ``clear``, ``estop``, ``release``, ``drop [S]`` (cut the link for S
-seconds), ``silent [S]`` (stop answering without closing), ``status``, ``quit``.
+seconds), ``silent [S]`` (stop answering without closing), ``reactivate`` (the trajectory
+controller activated again by hand after the watchdog's last resort), ``status``, ``quit``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .fake_robot import FakeRobot, FakeRobotOptions, FakeSkill
 
 __all__ = ["fake_robot_from", "serve_fake_robot", "COMMANDS"]
 
-COMMANDS = "fault, clear, estop, release, drop [S], silent [S], status, quit"
+COMMANDS = "fault, clear, estop, release, drop [S], silent [S], reactivate, status, quit"
 
 
 def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequence[float] | None = None,
@@ -105,10 +106,14 @@ def _console(fake: FakeRobot, commands: TextIO, out: TextIO) -> None:
                 fake.press_estop(False)
             elif word in ("drop", "silent"):
                 fake.drop("close" if word == "drop" else "silent", seconds)
+            elif word == "reactivate":
+                fake.watchdog.reactivate()
+                print("fake robot: the trajectory controller is active", file=out, flush=True)
             elif word == "status":
                 goal = next((g for g in reversed(fake.goals) if g.status == "executing"), None)
                 print(f"fake robot: joints {[round(float(q), 3) for q in fake.positions]}, "
                       f"{'fault, ' if fake.fault else ''}{'e-stop, ' if fake.estop else ''}"
+                      f"{'' if fake.watchdog.controller_active else 'trajectory controller deactivated, '}"
                       f"{len(fake.goals)} goals, " + (f"goal {goal.id} executing" if goal else "no goal executing"),
                       file=out, flush=True)
             elif word in ("quit", "exit"):
