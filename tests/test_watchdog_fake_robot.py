@@ -242,3 +242,44 @@ def test_the_fake_robots_terminal_reactivates_the_controller_after_the_last_reso
     assert "trajectory controller deactivated, " in first
     assert reactivated == "fake robot: the trajectory controller is active"
     assert "deactivated" not in second and fake.watchdog.controller_active
+
+
+def test_options_the_watchdog_cannot_run_with_are_refused_and_a_watchdog_that_fails_refuses_every_goal(fake):
+    from empc_core.errors import EmpcError
+
+    with pytest.raises(EmpcError, match="fake robot: its watchdog cannot run with these options: parameter "
+                                        "heartbeat_topic: 'empc/heartbeat' is not allowed; a name starting with /"):
+        FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, heartbeat_topic="empc/heartbeat"))
+    fake.options.heartbeat_topic = "empc/heartbeat"  # changed while it serves: its next check fails
+    wait_for(lambda: fake.watchdog.failed, timeout=2, what="the watchdog to fail")
+    result = send_goal_without_heartbeat(fake)
+    assert result["result"] is False and "the watchdog stopped working (ValueError: parameter heartbeat_topic" in \
+        result["values"]
+
+
+@pytest.mark.realtime
+def test_a_skill_goal_is_cancelled_by_the_watchdog_too(fake):
+    from empc_core.drivers.fake_robot import FakeSkill
+
+    fake.options.skills = {"/AcquireFood": FakeSkill(type="ada_feeding_msgs/action/AcquireFood", duration_s=30)}
+    control = RunControl()
+    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, skills={
+        "skewer": {"action": "/AcquireFood", "type": "ada_feeding_msgs/action/AcquireFood"}}))
+    driver.begin_run(DriverRun(control))
+    import threading
+
+    thread = threading.Thread(target=lambda: driver.execute(Motion("skewer", GEN3, ())), daemon=True)
+    thread.start()
+    try:
+        wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="the skill goal")
+        goal = fake.goals[-1]
+        assert goal.action == "/AcquireFood"
+        lost = time.monotonic()
+        driver._closed.set()  # the heartbeat stops
+        wait_for(lambda: goal.status != "executing", timeout=3, what="the watchdog")
+    finally:
+        driver.close()
+        thread.join(5)
+    assert goal.status == "canceled" and goal.reason.startswith("canceled by the watchdog: no heartbeat for 0.4")
+    assert sorted(r.action for _, r in requests(fake, CancelRequest, after=lost)) == ["/AcquireFood", TRAJ]
+    assert goal.ended_at - fake.heartbeats[-1] < 0.4 + 0.1

@@ -24,6 +24,8 @@ from typing import Any
 from empc_watchdog import CancelCode, CancelRequest, GoalStatus, SwitchRequest, Watchdog, WatchdogParams
 from empc_watchdog.node import NODE_NAME
 
+from ..errors import EmpcError
+
 __all__ = ["FakeWatchdog", "DEFAULT_TIMEOUT_S"]
 
 #: The watchdog's heartbeat timeout as shipped (``heartbeat_timeout_s``) [s].
@@ -44,6 +46,8 @@ class FakeWatchdog:
         logic: the :class:`empc_watchdog.Watchdog` (None while there is no watchdog).
         requests: ``(monotonic time [s], request)`` of every request the logic made.
         controller_active: whether the trajectory controller is active.
+        failed: why the watchdog stopped working (``""`` while it works); the fake robot then
+            refuses every goal.
     """
 
     def __init__(self, fake: Any, **params: Any):
@@ -52,8 +56,13 @@ class FakeWatchdog:
         self.logic: Watchdog | None = None
         self.requests: list[tuple[float, CancelRequest | SwitchRequest]] = []
         self.controller_active = True
+        self.failed = ""
         self._rehearsed: deque[str] = deque()
         self._heard: float | None = None
+        try:
+            self.params()
+        except ValueError as exc:
+            raise EmpcError(f"fake robot: its watchdog cannot run with these options: {exc}") from None
 
     def params(self) -> WatchdogParams | None:
         """The parameters the fake robot's options give now (None: no watchdog)."""
@@ -75,7 +84,12 @@ class FakeWatchdog:
         if params is not None and announce is not None:  # rosapi then lists the watchdog as a subscriber
             announce(params.heartbeat_topic, "/" + NODE_NAME)
         while True:
-            self.step(time.monotonic())
+            try:
+                self.step(time.monotonic())
+            except Exception as exc:  # a watchdog that stopped working must not look like one that works
+                self.failed = f"{type(exc).__name__}: {exc}"
+                self.fake._note(f"watchdog: stopped working ({self.failed}); every goal is refused")
+                return
             await asyncio.sleep(self.logic.params.check_period_s if self.logic is not None else 0.02)
 
     def step(self, now: float) -> None:
@@ -148,7 +162,9 @@ class FakeWatchdog:
         self.controller_active = True
 
     def refusal(self, action: str) -> str:
-        """Why the trajectory controller refuses a goal on ``action`` now (``""``: it does not)."""
+        """Why a goal on ``action`` is refused now (``""``: it is not)."""
+        if self.failed:
+            return f"the watchdog stopped working ({self.failed})"
         if action == self.fake.options.trajectory_action and not self.controller_active:
             return "Can't accept new action goals. Controller is not running."
         return ""
