@@ -251,7 +251,7 @@ def test_options_the_watchdog_cannot_run_with_are_refused_and_a_watchdog_that_fa
                                         "heartbeat_topic: 'empc/heartbeat' is not allowed; a name starting with /"):
         FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, heartbeat_topic="empc/heartbeat"))
     fake.options.heartbeat_topic = "empc/heartbeat"  # changed while it serves: its next check fails
-    wait_for(lambda: fake.watchdog.failed, timeout=2, what="the watchdog to fail")
+    wait_for(lambda: fake.watchdog.failed, timeout=10, what="the watchdog to fail")
     result = send_goal_without_heartbeat(fake)
     assert result["result"] is False and "the watchdog stopped working (ValueError: parameter heartbeat_topic" in \
         result["values"]

@@ -67,7 +67,7 @@ class FakeWatchdog:
     def params(self) -> WatchdogParams | None:
         """The parameters the fake robot's options give now (None: no watchdog)."""
         o = self.fake.options
-        if o.watchdog_s <= 0:
+        if o.watchdog_s <= 0 or self._without("watchdog"):
             return None
         timeout = float(o.watchdog_s)
         fields = {"heartbeat_topic": o.heartbeat_topic, "heartbeat_timeout_s": timeout,
@@ -79,18 +79,17 @@ class FakeWatchdog:
 
     async def run(self) -> None:
         """Check every ``check_period_s`` until cancelled."""
-        params = self.params()
-        announce = getattr(self.fake, "add_internal_subscriber", None)
-        if params is not None and announce is not None:  # rosapi then lists the watchdog as a subscriber
-            announce(params.heartbeat_topic, "/" + NODE_NAME)
-        while True:
-            try:
+        try:
+            params = self.params()
+            announce = getattr(self.fake, "add_internal_subscriber", None)
+            if params is not None and announce is not None:  # rosapi then lists the watchdog as a subscriber
+                announce(params.heartbeat_topic, "/" + NODE_NAME)
+            while True:
                 self.step(time.monotonic())
-            except Exception as exc:  # a watchdog that stopped working must not look like one that works
-                self.failed = f"{type(exc).__name__}: {exc}"
-                self.fake._note(f"watchdog: stopped working ({self.failed}); every goal is refused")
-                return
-            await asyncio.sleep(self.logic.params.check_period_s if self.logic is not None else 0.02)
+                await asyncio.sleep(self.logic.params.check_period_s if self.logic is not None else 0.02)
+        except Exception as exc:  # a watchdog that stopped working must not look like one that works
+            self.failed = f"{type(exc).__name__}: {exc}"
+            self.fake._note(f"watchdog: stopped working ({self.failed}); every goal is refused")
 
     def step(self, now: float) -> None:
         """One check at ``now`` (monotonic [s]): what the node's timer does."""
@@ -131,8 +130,12 @@ class FakeWatchdog:
                 fake._end_goal("aborted", "Current goal cancelled during deactivate transition.")
             logic.on_switch_answer(request.id, True, "", now)
             return
-        if request.action != fake.options.trajectory_action and request.action not in fake.options.skills:
+        offered = (request.action == fake.options.trajectory_action and not self._without("trajectory_action")) \
+            or request.action in fake.options.skills
+        if not offered:
             logic.on_request_failed(request.id, f"no service {request.service}", now)
+            return
+        if self._without("cancel"):  # a robot that ignores cancels ignores the watchdog's too
             return
         if self._rehearsed:
             answer = self._rehearsed.popleft()
@@ -146,6 +149,10 @@ class FakeWatchdog:
             fake._end_goal("canceled", "canceled by the watchdog: "
                            + (f"no heartbeat for {silent:.2f} s" if silent is not None else "no heartbeat yet"))
         logic.on_cancel_answer(request.id, CancelCode.ERROR_NONE, cancelled, now)
+
+    def _without(self, part: str) -> bool:
+        """Whether the fake robot was started without ``part`` (its ``without`` option, where it has one)."""
+        return part in (getattr(self.fake.options, "without", None) or ())
 
     # -- rehearsing ----------------------------------------------------------------------------
 
