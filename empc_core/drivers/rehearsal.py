@@ -5,7 +5,8 @@ Given a run config whose ``driver`` is ``ros2``, the fake robot takes everything
 domain's arm and home pose, the address (a loopback one), the action, topic and skill names;
 otherwise ``--robot`` and ``--home``. While it serves, lines typed on its terminal rehearse what
 goes wrong: ``fault``, ``clear``, ``estop``, ``release``, ``drop [S]`` (cut the link for S
-seconds), ``silent [S]`` (stop answering without closing), ``status``, ``quit``.
+seconds), ``silent [S]`` (stop answering without closing), ``reactivate`` (the trajectory
+controller activated again by hand after the watchdog's last resort), ``status``, ``quit``.
 """
 
 from __future__ import annotations
@@ -21,18 +22,19 @@ from .fake_robot import FakeRobot, FakeRobotOptions, FakeSkill
 
 __all__ = ["fake_robot_from", "serve_fake_robot", "COMMANDS"]
 
-COMMANDS = "fault, clear, estop, release, drop [S], silent [S], status, quit"
+COMMANDS = "fault, clear, estop, release, drop [S], silent [S], reactivate, status, quit"
 
 
 def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequence[float] | None = None,
                     host: str | None = None, port: int | None = None, speed: float = 1.0,
-                    watchdog_s: float = 0.5) -> tuple[FakeRobot, str]:
+                    watchdog_s: float | None = None) -> tuple[FakeRobot, str]:
     """The fake robot a run config's ``ros2`` driver expects (or, without a config, ``robot`` at
-    ``home``) and a line saying what it is; the flags given override the config."""
+    ``home``) and a line saying what it is; the flags given override the config (``watchdog_s``
+    None: the watchdog's own heartbeat timeout)."""
     from ..plugins import get_registry
 
     reg = get_registry()
-    options: dict[str, Any] = {"speed": speed, "watchdog_s": watchdog_s}
+    options: dict[str, Any] = {"speed": speed, **({"watchdog_s": watchdog_s} if watchdog_s is not None else {})}
     name, pose = robot or "kinova_gen3", home
     if config is not None:
         from ..config import load_run_config
@@ -104,10 +106,14 @@ def _console(fake: FakeRobot, commands: TextIO, out: TextIO) -> None:
                 fake.press_estop(False)
             elif word in ("drop", "silent"):
                 fake.drop("close" if word == "drop" else "silent", seconds)
+            elif word == "reactivate":
+                fake.watchdog.reactivate()
+                print("fake robot: the trajectory controller is active", file=out, flush=True)
             elif word == "status":
                 goal = next((g for g in reversed(fake.goals) if g.status == "executing"), None)
                 print(f"fake robot: joints {[round(float(q), 3) for q in fake.positions]}, "
                       f"{'fault, ' if fake.fault else ''}{'e-stop, ' if fake.estop else ''}"
+                      f"{'' if fake.watchdog.controller_active else 'trajectory controller deactivated, '}"
                       f"{len(fake.goals)} goals, " + (f"goal {goal.id} executing" if goal else "no goal executing"),
                       file=out, flush=True)
             elif word in ("quit", "exit"):
