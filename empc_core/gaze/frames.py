@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["FRAME_FIELDS", "Frames", "poses_of_frames", "poses_of_video", "write_frames_csv", "read_frames_csv"]
+__all__ = ["FRAME_FIELDS", "Frames", "format_row", "poses_of_frames", "poses_of_video", "write_frames_csv", "read_frames_csv"]
 
 FRAME_FIELDS = ["time", "face", "pitch", "yaw", "roll", "reprojection_px"]
 
@@ -119,17 +119,22 @@ def poses_of_video(path: str | Path, start_time: float, progress: Callable[[int,
     return rows
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, digits: int = 4) -> str:
     if isinstance(v, float):
-        return "" if math.isnan(v) else f"{v:.4f}"
+        return "" if math.isnan(v) else f"{v:.{digits}f}"
     return str(v)
+
+
+def format_row(row: list[Any]) -> str:
+    """One row as a CSV line (no newline): the time to the microsecond, angles to 1e-4 deg."""
+    return ",".join([_fmt(float(row[0]), 6)] + [_fmt(v) for v in row[1:]])
 
 
 def write_frames_csv(path: str | Path, rows: Iterable[list[Any]]) -> Path:
     """Write the rows atomically (the file appears whole or not at all)."""
     from ..atomic import write_text_atomic
 
-    lines = [",".join(FRAME_FIELDS)] + [",".join(_fmt(v) for v in r) for r in rows]
+    lines = [",".join(FRAME_FIELDS)] + [format_row(r) for r in rows]
     write_text_atomic(Path(path), "\n".join(lines) + "\n")
     return Path(path)
 

@@ -15,12 +15,13 @@ camera, as :mod:`.headpose`; the face's forward is toward the camera, so this is
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["TASK_TARGETS", "NO_HIT", "NO_FACE", "Target", "Calibration", "direction", "angle_between",
-           "calibrate"]
+__all__ = ["TASK_TARGETS", "NO_HIT", "NO_FACE", "CALIBRATION_FILE", "Target", "Calibration", "direction",
+           "angle_between", "calibrate", "save_calibration", "load_calibration"]
 
 TASK_TARGETS = ("robot", "plate", "tablet")
 """The paper's task objects, in the order the calibration asks for them."""
@@ -127,3 +128,30 @@ def calibrate(samples: Mapping[str, Sequence[tuple[float, float]]], spread: floa
         targets.append(Target(str(name), round(yaw, 3), round(pitch, 3), round(min(radius, 180.0), 3),
                               int(face.sum()), int((~face).sum())))
     return Calibration(tuple(targets), dict(meta or {}))
+
+
+CALIBRATION_FILE = "gaze_calibration.jsonl"
+"""A participant's gaze calibrations, append-only: one line each; the last one counts, so a
+calibration is redone by adding one, and every earlier one is kept."""
+
+
+def save_calibration(path: str | Path, calibration: Calibration) -> None:
+    """Append ``calibration`` to the participant's calibration file (synced to disk)."""
+    from ..observers import JsonlLog, JsonlLogOptions
+
+    log = JsonlLog(JsonlLogOptions(path=Path(path)))
+    try:
+        log.on_event({"event": "gaze_calibration", **calibration.as_dict()})
+    finally:
+        log.close()
+
+
+def load_calibration(path: str | Path) -> Calibration | None:
+    """The last calibration in ``path``, or ``None`` when there is none."""
+    from ..study.store import read_events
+
+    events = [e for e in read_events(Path(path)) if e.get("event") == "gaze_calibration"]
+    if not events:
+        return None
+    data = {k: v for k, v in events[-1].items() if k not in ("event", "run_id", "logged_at")}
+    return Calibration.from_dict(data, f"{path}: line {len(events)} of its calibrations")

@@ -1,4 +1,4 @@
-"""``empc study run | analyze | power`` (docs/study.md)."""
+"""``empc study run | analyze | gaze | attach-video | power`` (docs/study.md)."""
 
 from __future__ import annotations
 
@@ -28,6 +28,8 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
     r.add_argument("--monitor-host", default=None, help="address the monitor binds with --ui (default 127.0.0.1)")
     r.add_argument("--port", type=port, default=None,
                    help="tablet port (default 8081; 0: any free port); with --ui the monitor on the one before")
+    r.add_argument("--redo-gaze-calibration", action="store_true",
+                   help="with gaze: in the study file, look at the targets again (a new calibration is added)")
     _execution(r, positive)
     r.set_defaults(func=_cmd_run)
 
@@ -41,6 +43,29 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
                         "stopping; the report lists them and why")
     a.add_argument("--no-progress", action="store_true")
     a.set_defaults(func=_cmd_analyze)
+
+    g = study_sub.add_parser("gaze", help="the paper's gaze tables: hit rates and head pose, close vs deviated engagement")
+    g.add_argument("folder", type=Path, help="the --out folder of `empc study run`")
+    g.add_argument("--out", type=Path, required=True, help="report folder")
+    g.add_argument("--study", type=Path, default=None, help="the study file (default: the one the participants ran)")
+    g.add_argument("--threshold", type=float, default=None,
+                   help="|g_t - g_des| above it is deviated (default: the study file's gaze.threshold, else 0.3)")
+    g.add_argument("--max-gap", type=float, default=10.0,
+                   help="report a face lost for longer than this many seconds (default 10)")
+    g.add_argument("--allow-incomplete", action="store_true", help="as for analyze")
+    g.set_defaults(func=_cmd_gaze)
+
+    v = study_sub.add_parser("attach-video", help="a lab's own video of a run: head pose per frame, on the log's clock")
+    v.add_argument("folder", type=Path, help="the --out folder of `empc study run`")
+    v.add_argument("--participant", required=True)
+    v.add_argument("--run", type=positive, required=True, help="the run's position K (run-K-CONDITION.jsonl)")
+    v.add_argument("--video", type=Path, required=True)
+    v.add_argument("--start", type=float, default=None,
+                   help="the video's first frame on the log's clock (seconds since the epoch)")
+    v.add_argument("--sync-at", type=float, default=None,
+                   help="seconds into the video where the run's sync mark (the tablet's flash) is seen")
+    v.add_argument("--tolerance", type=float, default=1.0, help="largest allowed clock mismatch [s] (default 1)")
+    v.set_defaults(func=_cmd_attach_video)
 
     w = study_sub.add_parser("power", help="how often the differences come out significant with N simulated participants")
     w.add_argument("study", type=Path)
@@ -90,7 +115,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runs import run_person
 
     run_person(study, args.study, args.out, args.participant, host=args.host, port=args.port, ui=args.ui,
-               monitor_host=args.monitor_host)
+               monitor_host=args.monitor_host, redo_gaze=args.redo_gaze_calibration)
     return 0
 
 
@@ -124,6 +149,40 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
           + ", ".join(f"{c} {n}" for c, n in summary["preference"].items())
           + (f"; {summary['missing_answers']} answers missing (missing.csv)" if summary["missing_answers"] else ""))
     print(f"counterbalancing: {summary['balance']['design']}")
+    return 0
+
+
+def _cmd_gaze(args: argparse.Namespace) -> int:
+    from ..gaze.report import gaze_report
+    from .analysis import _study_for
+
+    threshold = args.threshold
+    if threshold is None:
+        _, study, _ = _study_for(args.folder, args.study) if args.folder.is_dir() else (None, None, None)
+        threshold = study.gaze.threshold if study is not None and study.gaze is not None else 0.3
+    summary = gaze_report(args.folder, args.out, args.study, threshold=threshold, max_gap_s=args.max_gap,
+                          allow_incomplete=args.allow_incomplete)
+    for problem in summary["problems"]:
+        print(f"{problem[0]}: {problem[3]}: {problem[4]}", file=sys.stderr)
+    pooled = summary["pooled"]
+    c2 = pooled["chi2"]
+    print(f"wrote {args.out}/: gaze.md, gaze_frames.csv, gaze_hits.csv, gaze_head_pose.csv, gaze_chi2.csv, "
+          f"gaze_steps.csv, gaze_problems.csv, fig_gaze.png, MANIFEST.json")
+    print(f"{summary['participants']} participants, {summary['frames']} frames; close / deviated frames with a face: "
+          f"{pooled['hits']['close']['frames']} / {pooled['hits']['deviated']['frames']}; "
+          + (f"chi2 = {c2['chi2']:.2f}, dof = {c2['dof']}, p = {c2['p']:.3g}" if c2["p"] is not None
+             else f"no chi2 test ({c2['why']})"))
+    return 0
+
+
+def _cmd_attach_video(args: argparse.Namespace) -> int:
+    from ..gaze.attach import attach_video
+
+    path, summary = attach_video(args.folder, args.participant, args.run, args.video, start=args.start,
+                                 sync_at=args.sync_at, tolerance_s=args.tolerance, progress=True)
+    print(f"wrote {path}: {summary['frames']} frames, {summary['faces']} with a face; video start on the log's clock "
+          f"{summary['start']:.3f}" + (f" (sync mark off by {summary['sync_offset_s']:+.3f} s)"
+                                       if summary.get("sync_offset_s") is not None else ""))
     return 0
 
 

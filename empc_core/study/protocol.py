@@ -3,7 +3,8 @@ order (a "ready?" screen before each), the questionnaires after each, the post-s
 questions; written as it happens (:mod:`.store`) and resumed after the last completed part.
 
 The protocol is a list of *parts*, each named in the participant's ``protocol.jsonl``:
-``calibration``, ``ready:K``, ``run:K:CONDITION``, ``after:K:CONDITION:INSTRUMENT``,
+``calibration``, (with ``gaze:`` in the study file) ``consent:camera`` and ``gaze_calibration``,
+``ready:K``, ``run:K:CONDITION``, ``after:K:CONDITION:INSTRUMENT``,
 ``post:INSTRUMENT``. A part is done when the log says ``part_done``; a rerun skips it. Inside a
 part, every answer is logged as it is given and never asked again; a run cut short resumes
 from its first attempt not done (:mod:`empc_core.resume`).
@@ -29,6 +30,7 @@ from .instruments import Item, score_instrument
 from .schema import StudyConfig, set_key
 from .simulated import SimulatedParticipant, experience_from_events
 from .store import ParticipantStore, enrol, read_events, study_digest
+from ..gaze.study import StudyGaze
 
 __all__ = ["Part", "parts_of", "condition_config", "run_participant", "TabletAgent", "SimulatedAgent",
            "method_labels"]
@@ -40,7 +42,7 @@ class Part:
     … among the conditions; 0 outside them)."""
 
     name: str
-    kind: str  # calibration | ready | run | after | post
+    kind: str  # calibration | consent | gaze_calibration | ready | run | after | post
     k: int = 0
     condition: str = ""
     instrument: str = ""
@@ -49,6 +51,8 @@ class Part:
 def parts_of(study: StudyConfig, order: list[str]) -> list[Part]:
     """The participant's parts, in order."""
     parts = [Part("calibration", "calibration")] if study.calibration else []
+    if study.gaze is not None:  # the camera: consent first, then the gaze calibration before the first run
+        parts += [Part("consent:camera", "consent"), Part("gaze_calibration", "gaze_calibration")]
     for k, name in enumerate(order, 1):
         parts.append(Part(f"ready:{k}", "ready", k, name))
         parts.append(Part(f"run:{k}:{name}", "run", k, name))
@@ -131,6 +135,8 @@ class SimulatedAgent:
 
     def answer(self, item: Item, spec: dict[str, Any], check: Callable, demo: Any, context: Any) -> tuple[Any, float]:
         self.person.reseed(f"{context.get('part', '')}/{item.id}")  # the same answer however often it resumes
+        if context.get("consent"):
+            return True, 0.0  # a simulated participant agrees to the camera
         if context.get("maps_to"):
             return self.person.calibrate(item, context["maps_to"]), 0.0
         if item.id == "preferred":
@@ -161,13 +167,15 @@ def _item_spec(item: Item, title: str, progress: str, options: tuple[str, ...] |
 class _Runner:
     def __init__(self, study: StudyConfig, study_path: str, out: Path, pid: str, agent: Any,
                  control: Any = None, on_part: Callable[[str, str], None] | None = None,
-                 session_hook: Callable[[Any], Any] | None = None):
+                 session_hook: Callable[[Any], Any] | None = None, redo_gaze: bool = False):
         self.study, self.source, self.out = study, str(study_path), Path(out)
         self.store = ParticipantStore(self.out, pid)
         self.agent = agent
         self.control = control
         self.on_part = on_part or (lambda part, text: None)
         self.session_hook = session_hook
+        self.redo_gaze = redo_gaze
+        self.gaze = StudyGaze(self) if study.gaze is not None else None
 
     def _emit(self, event: dict[str, Any]) -> None:
         self.store.log(event)
@@ -208,17 +216,34 @@ class _Runner:
         done = self.store.done_parts()
         if done:
             self._emit({"event": "resumed", "done": len(done), "parts": len(parts)})
-        for i, part in enumerate(parts, 1):
-            if part.name in done:
-                continue
-            self.on_part(part.name, f"part {i} of {len(parts)}: {part.name}")
-            self._emit({"event": "part_start", "part": part.name})
-            result = getattr(self, f"_{part.kind}")(part, info, order)
-            self._emit({"event": "part_done", "part": part.name, **(result or {})})
+        try:
+            for i, part in enumerate(parts, 1):
+                if part.name in done and not (self.redo_gaze and part.kind == "gaze_calibration"):
+                    continue
+                self.on_part(part.name, f"part {i} of {len(parts)}: {part.name}")
+                self._emit({"event": "part_start", "part": part.name})
+                result = getattr(self, f"_{part.kind}")(part, info, order)
+                self._emit({"event": "part_done", "part": part.name, **(result or {})})
+        finally:
+            if self.gaze is not None:
+                self.gaze.close()
         self.agent.say("That's everything. Thank you for taking part!", ended=True)
         self.on_part("end", "finished")
         self.store.close()
         return info
+
+    def _consent(self, part: Part, info: dict, order: list[str]) -> dict[str, Any]:
+        from ..gaze.study import consent_items
+
+        items = consent_items(self.study.gaze)
+        answers = self._ask_items(part, items, "The camera", lambda item: {"consent": True})
+        self._write_once("consent.json", {"camera": bool(answers.get("consent_camera")),
+                                          "video": bool(answers.get("consent_video", False)),
+                                          "asked": [item.prompt for item in items]})
+        return {"camera": bool(answers.get("consent_camera")), "video": bool(answers.get("consent_video", False))}
+
+    def _gaze_calibration(self, part: Part, info: dict, order: list[str]) -> dict[str, Any]:
+        return self.gaze.calibrate(part)
 
     def _ask_items(self, part: Part, items: tuple[Item, ...], title: str, context_of: Callable[[Item], dict],
                    shown_options: Callable[[Item], tuple[str, ...] | None] = lambda item: None,
@@ -321,14 +346,19 @@ class _Runner:
         self.agent.say(f"{labels[part.condition]}: starting")
         if self.session_hook is not None:
             self.session_hook(session)
+        watching = self.gaze is not None and self.gaze.start_run(part)
         try:
             result = session.run(resume=resume)
         finally:
+            if watching:
+                self.gaze.stop_run(part)
             for obs in session.observers:
                 if obs is log:
                     obs.close()
             if not simulated_responder and hasattr(responder, "unbind"):
                 responder.unbind()
+        if self.gaze is not None:
+            self.gaze.after_run(part)
         self.agent.say("Thank you. A few questions about it next.")
         return {"log": log_name, "metrics": result.metrics.as_dict()}
 
@@ -402,10 +432,11 @@ def _enrolment_text(info: dict[str, Any]) -> str:
 
 def run_participant(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, agent: Any,
                     control: Any = None, on_part: Callable[[str, str], None] | None = None,
-                    session_hook: Callable[[Any], Any] | None = None) -> dict[str, Any]:
+                    session_hook: Callable[[Any], Any] | None = None, redo_gaze: bool = False) -> dict[str, Any]:
     """Run (or resume) participant ``pid``'s protocol into ``out/pid/``; their
     ``participant.json`` content. ``control``: a :class:`~empc_core.run_control.RunControl`
     that holds the protocol between items while stopped; ``on_part(name, text)`` hears each
     part as it starts; ``session_hook(session)`` sees each run's session before it starts (the
-    monitor binds there)."""
-    return _Runner(study, str(study_path), Path(out), pid, agent, control, on_part, session_hook).run()
+    monitor binds there); ``redo_gaze``: do the gaze calibration again (a new one is added, the
+    earlier ones kept)."""
+    return _Runner(study, str(study_path), Path(out), pid, agent, control, on_part, session_hook, redo_gaze).run()

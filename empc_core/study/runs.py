@@ -67,7 +67,7 @@ TOKEN_FILE = "tablet.token"
 
 def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid: str, host: str | None = None,
                port: int | None = None, ui: bool = False, monitor_host: str | None = None,
-               out_stream: Any = None, qr: bool = True) -> dict[str, Any]:
+               out_stream: Any = None, qr: bool = True, redo_gaze: bool = False) -> dict[str, Any]:
     """Participant ``pid``'s session on the participant's tablet (served here, its address and
     QR code printed), the operator's monitor too with ``ui``; resumes after the last completed
     part when run again."""
@@ -124,7 +124,7 @@ def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid:
 
     try:
         info = run_participant(study, study_path, out, pid, TabletAgent(tablet), control=control, on_part=on_part,
-                               session_hook=session_hook)
+                               session_hook=session_hook, redo_gaze=redo_gaze)
     finally:
         tablet.close()
         if monitor is not None:

@@ -18,7 +18,7 @@ from ..errors import ConfigError
 from .instruments import INSTRUMENTS, Item
 
 __all__ = ["Condition", "BetweenFactor", "CalibrationItem", "Questionnaire", "Questionnaires", "Population",
-           "StudyConfig", "load_study", "parse_study", "set_key"]
+           "SimulatedGaze", "GazeSettings", "StudyConfig", "load_study", "parse_study", "set_key"]
 
 
 class _Strict(BaseModel):
@@ -127,6 +127,68 @@ class Population(_Strict):
         return value
 
 
+_PAPER_CLOSE = {"robot": 0.6443, "plate": 0.1151, "tablet": 0.0927, "no_hit": 0.1479}
+_PAPER_DEVIATED = {"robot": 0.7335, "plate": 0.0433, "tablet": 0.0414, "no_hit": 0.1818}
+
+
+class SimulatedGaze(_Strict):
+    """Synthetic head poses of simulated participants (``--simulated N``): a test harness for
+    the gaze analysis, not a claim about people. Each frame looks at a target drawn from
+    ``close`` or ``deviated`` (by the participant's *true* ``|g_t − g_des|`` against the study's
+    threshold; defaults: the paper's rates), its yaw and pitch the target's direction plus
+    N(0, ``spread_deg``); a "no hit" frame looks anywhere outside every target; ``no_face``
+    of the frames have no face."""
+
+    frames_per_step: int = Field(30, ge=1, le=2000)
+    directions: dict[str, tuple[float, float]] = Field(
+        default_factory=lambda: {"robot": (-55.0, -35.0), "plate": (-20.0, -50.0), "tablet": (25.0, -40.0)},
+        description="each target's (yaw, pitch) [deg] as the camera sees the head")
+    spread_deg: float = Field(4.0, gt=0, le=30)
+    close: dict[str, float] = Field(default_factory=lambda: dict(_PAPER_CLOSE))
+    deviated: dict[str, float] = Field(default_factory=lambda: dict(_PAPER_DEVIATED))
+    no_face: float = Field(0.02, ge=0, lt=1)
+
+    @model_validator(mode="after")
+    def _shares(self) -> "SimulatedGaze":
+        for name in ("close", "deviated"):
+            shares = getattr(self, name)
+            wanted = set(self.directions) | {"no_hit"}
+            if set(shares) != wanted:
+                raise ValueError(f"gaze.simulated.{name}: give a share for each of {sorted(wanted)}, got {sorted(shares)}")
+            if any(v < 0 for v in shares.values()) or abs(sum(shares.values()) - 1.0) > 1e-6:
+                raise ValueError(f"gaze.simulated.{name}: shares are >= 0 and add up to 1, got {shares}")
+        return self
+
+
+class GazeSettings(_Strict):
+    """Where the participant looks (docs/study.md, Gaze): the camera, consent, the gaze
+    calibration and the analysis' threshold."""
+
+    camera: int | str = Field(0, description="OpenCV camera: a device number (0: the first webcam) or a stream URL")
+    fps: float = Field(15.0, ge=5, le=60, description="frames per second to read and estimate")
+    width: int = Field(640, ge=160, le=3840)
+    height: int = Field(480, ge=120, le=2160)
+    record_video: bool = Field(False, description="also keep the video (MJPG .avi) in the participant's folder, "
+                               "with their consent; head poses are kept either way")
+    calibration_seconds: float = Field(4.0, ge=1, le=30, description="seconds of looking at each target")
+    targets: list[str] = Field(default_factory=lambda: ["robot", "plate", "tablet"], min_length=1)
+    threshold: float = Field(0.3, ge=0, le=1, description="|g_t - g_des| above it is deviated (the paper: 0.3)")
+    simulated: SimulatedGaze = Field(default_factory=SimulatedGaze)
+
+    @model_validator(mode="after")
+    def _targets(self) -> "GazeSettings":
+        from ..gaze.targets import TASK_TARGETS
+
+        unknown = [t for t in self.targets if t not in TASK_TARGETS]
+        if unknown or len(set(self.targets)) != len(self.targets):
+            raise ValueError(f"gaze.targets: {self.targets}; give each of {list(TASK_TARGETS)} at most once "
+                             "(the paper's task objects)")
+        if set(self.targets) != set(self.simulated.directions):
+            raise ValueError(f"gaze.simulated.directions: give one for each of gaze.targets {self.targets}, "
+                             f"got {sorted(self.simulated.directions)}")
+        return self
+
+
 class StudyConfig(_Strict):
     """One user study: the base run, the conditions, counterbalancing, calibration,
     questionnaires, and the simulated population."""
@@ -139,6 +201,7 @@ class StudyConfig(_Strict):
     calibration: list[CalibrationItem] = Field(default_factory=list)
     questionnaires: Questionnaires = Field(default_factory=Questionnaires)
     simulated: Population = Field(default_factory=Population)
+    gaze: GazeSettings | None = Field(None, description="record head pose on camera (docs/study.md, Gaze)")
 
     @model_validator(mode="after")
     def _unique(self) -> "StudyConfig":
