@@ -52,6 +52,7 @@ def calibration_figure(path: str | Path, calibration: Calibration,
     ax.set_xlabel("yaw (deg)")
     ax.set_ylabel("pitch (deg)")
     ax.set_aspect("equal", adjustable="datalim")
+    ax.margins(0.2)
     ax.set_title("gaze calibration: a frame hits the nearest target within its circle", fontsize=9)
     ax.grid(alpha=0.3)
     fig.tight_layout()

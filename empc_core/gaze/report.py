@@ -173,7 +173,7 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
     pooled = tables["pooled"]
     gaze_figure(out_dir / "fig_gaze.png", {g: {c: pooled["hits"][g]["rates"][c] or 0.0 for c in CATEGORIES}
                                            for g in GROUPS}, CATEGORIES,
-                [(r[12] if r[12] is not None else 0.0, r[15]) for r in step_rows])
+                [(r[10] if r[10] is not None else 0.0, r[13]) for r in step_rows])
     write_text_atomic(out_dir / "gaze.md", _markdown(study.name, tables, threshold, problems, len(people)))
     if write_manifest:
         finish_outputs(out_dir, command or f"empc study gaze {folder} --out {out} --threshold {threshold:g}", GAZE_FILES)

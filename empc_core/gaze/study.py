@@ -134,8 +134,13 @@ class StudyGaze:
         return self.runner.store.file(frames_file(part.k, part.condition))
 
     def start_run(self, part: Any) -> bool:
-        """Start the camera for a person's run (True when it runs)."""
-        if self.runner.agent.simulated or not self.consent()["camera"]:
+        """Show and log the run's sync mark, and start the camera for a person's run (True when
+        it runs)."""
+        if self.runner.agent.simulated:
+            return False
+        self.runner.agent.say(f"Sync mark {part.k}")  # a lab's own video sees it: `study attach-video --sync-at`
+        self.runner._emit({"event": "sync_mark", "part": part.name})
+        if not self.consent()["camera"]:
             return False
         camera = self._open()
         if camera is None:

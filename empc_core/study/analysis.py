@@ -430,13 +430,43 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                "preference": prefs, "preference_binom_p": binom_p, "missing_answers": len(missing),
                "left_out": {subject: [str(x) for x in problems] for subject, problems in found.left_out.items()},
                "balance": balance}
-    write_text_atomic(out_dir / "report.md", _report(study, people, table, tests, prefs, pref_missing, binom_p, queries,
-                                                     objective, missing, conditions, found, balance, study_file, digest))
+    from ..gaze.report import GAZE_FILES, gaze_present, gaze_report
+
+    gaze = None
+    if gaze_present(root, people):  # the gaze tables too, when the study has head poses
+        gaze = gaze_report(root, out_dir, study_file, threshold=study.gaze.threshold if study.gaze else 0.3,
+                           allow_incomplete=allow_incomplete, write_manifest=False)
+        summary["gaze"] = {"frames": gaze["frames"], "chi2_p": gaze["pooled"]["chi2"]["p"]}
+    report = _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions,
+                     found, balance, study_file, digest)
+    if gaze is not None:
+        report += _gaze_section(gaze)
+    write_text_atomic(out_dir / "report.md", report)
     files = ["responses.csv", "table.csv", "missing.csv", "left_out.csv", "tests.csv", "preference.csv", "queries.csv",
-             "objective.csv", "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else [])
+             "objective.csv", "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else []) \
+        + (GAZE_FILES if gaze is not None else [])
     command = f"empc study analyze {folder} --out {out}" + (" --allow-incomplete" if allow_incomplete else "")
     finish_outputs(out_dir, command, files)
     return summary
+
+
+def _gaze_section(gaze: dict[str, Any]) -> str:
+    """The gaze tables' headline in the report; gaze.md has them in full."""
+    from ..gaze.analysis import CATEGORIES, PAPER_HITS
+
+    h = gaze["pooled"]["hits"]
+    c2 = gaze["pooled"]["chi2"]
+    lines = ["## Gaze (head pose; gaze.md has both tables, per participant and per step)", "",
+             "| category | close (%) | deviated (%) | paper: close / deviated (%) |", "|---|---|---|---|"]
+    for c in CATEGORIES:
+        rc, rd = h["close"]["rates"][c], h["deviated"]["rates"][c]
+        lines.append(f"| {c.replace('_', ' ')} | {_fmt(rc, 2) or 'n/a'} | {_fmt(rd, 2) or 'n/a'} | "
+                     f"{PAPER_HITS[c][0]:.2f} / {PAPER_HITS[c][1]:.2f} |")
+    lines += ["", (f"χ² = {c2['chi2']:.2f}, dof = {c2['dof']}, p = {c2['p']:.3g} over {c2['n']} frames"
+                   if c2["p"] is not None else f"No χ² test: {c2['why']}") + " (the paper: p < 0.001).", ""]
+    if gaze["problems"]:
+        lines += [f"{len(gaze['problems'])} gaze problems (gaze_problems.csv).", ""]
+    return "\n".join(lines)
 
 
 def _balance(study: Any, people: list[Participant]) -> dict[str, Any]:

@@ -142,7 +142,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if summary["balance"]["warning"]:
         print(f"warning: {summary['balance']['warning']}", file=sys.stderr)
     print(f"wrote {args.out}/: report.md, table.csv, tests.csv, responses.csv, preference.csv, queries.csv, "
-          f"objective.csv, missing.csv, left_out.csv, fig_ratings.png, MANIFEST.json")
+          f"objective.csv, missing.csv, left_out.csv, fig_ratings.png, "
+          + ("gaze.md, gaze_*.csv, fig_gaze.png, " if "gaze" in summary else "") + "MANIFEST.json")
     left = ", ".join(summary["left_out"])
     print(f"{summary['participants']} participants of {summary['enrolled']} enrolled"
           + (f" (left out: {left}; left_out.csv says why)" if left else "") + f", {summary['finished']} finished; preferred: "
