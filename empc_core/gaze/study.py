@@ -28,7 +28,10 @@ from .figures import calibration_figure
 from .frames import read_frames_csv, write_frames_csv
 from .targets import CALIBRATION_FILE, calibrate, load_calibration, save_calibration
 
-__all__ = ["consent_items", "StudyGaze"]
+__all__ = ["consent_items", "StudyGaze", "MIN_LIVE_FPS"]
+
+MIN_LIVE_FPS = 10
+"""The live path must estimate at least this many frames a second (benchmarks/bench_gaze.py)."""
 
 
 def consent_items(settings: Any) -> tuple[Item, ...]:
@@ -150,6 +153,7 @@ class StudyGaze:
         if video is not None and video.exists():  # a resumed run: never overwrite a video
             video = video.with_name(f"{video.stem}-{int(time.time())}.avi")
         camera.run_into(self._frames_path(part), video)
+        self._started = (time.monotonic(), camera.frames)
         self.runner._emit({"event": "camera_started", "part": part.name, "frames_file": self._frames_path(part).name,
                            "video": None if video is None else video.name})
         return True
@@ -157,8 +161,15 @@ class StudyGaze:
     def stop_run(self, part: Any) -> None:
         if self.camera is not None:
             self.camera.stop()
-            self.runner._emit({"event": "camera_stopped_run", "part": part.name, "frames": self.camera.frames,
-                               "faces": self.camera.faces})
+            began, before = getattr(self, "_started", (time.monotonic(), self.camera.frames))
+            seconds = time.monotonic() - began
+            rate = (self.camera.frames - before) / seconds if seconds > 0 else 0.0
+            self.runner._emit({"event": "camera_stopped_run", "part": part.name, "frames": self.camera.frames - before,
+                               "faces": self.camera.faces, "frames_per_s": round(rate, 2)})
+            if seconds > 5 and rate < MIN_LIVE_FPS:
+                self._say("gaze_slow", f"{part.name}: head pose kept up with {rate:.1f} frames/s, below "
+                          f"{MIN_LIVE_FPS} (a slow or busy lab computer; lower gaze.fps or gaze.width); the frames "
+                          "are kept, the tables use them as they are")
 
     def after_run(self, part: Any) -> None:
         """A simulated participant's head poses for the run just logged (synthetic, from their

@@ -165,9 +165,10 @@ def test_study_analyze_includes_gaze_and_a_lost_face_is_reported(simulated_study
         row[1:] = [0, math.nan, math.nan, math.nan, math.nan]
     path.unlink()
     write_frames_csv(path, rows)
-    out = gaze_report(copy, tmp_path / "b", max_gap_s=0.01)
+    gap = float(f.time[-1] - f.time[half])
+    out = gaze_report(copy, tmp_path / "b", max_gap_s=0.9 * gap)
     lost = [p for p in out["problems"] if p[3] == "face_lost"]
-    assert lost and lost[0][0] == "sim-002" and "no face for" in lost[0][4]
+    assert [p[:2] for p in lost] == [["sim-002", 1]] and f"no face for {gap:.1f} s" in lost[0][4]
 
 
 def test_a_folder_without_head_poses_is_refused(tmp_path):

@@ -54,6 +54,7 @@ def test_a_camera_that_stops_keeps_every_frame_and_says_so(tmp_path, astronaut, 
     assert (tmp_path / "video.avi").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_attach_video_checks_the_clock(tmp_path, astronaut, face_centre, landmarker):
     from empc_core.gaze.attach import attach_video
     from empc_core.study.runs import run_simulated

@@ -57,6 +57,7 @@ def test_stored_append_only_the_last_counts(tmp_path):
     assert last.targets[0].yaw == 5.0 and last.meta["number"] == 2
 
 
+@pytest.mark.slow
 def test_a_calibrated_setup_classifies_real_face_frames(astronaut, landmarker, face_centre):
     """Calibrate on frames of the astronaut turned toward three targets, then classify other
     frames turned toward them (and away from them): the estimator's own bias is in both."""
