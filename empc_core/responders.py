@@ -88,6 +88,7 @@ class SimulatedUser:
         self.options = options
         self.rng = np.random.default_rng(options.seed)
         self.signal_rng = np.random.default_rng([options.seed, 0, 1])
+        self.gaze_rng = np.random.default_rng([options.seed, 0, 2])  # its own: the other signals stay as they were
         self.truth: TrueEngagement | None = None
         self._run_seed = 0
 
@@ -95,6 +96,7 @@ class SimulatedUser:
         """Start a run: the persona's draws depend on its own seed and the run's."""
         self.rng = _seeded(self.rng, (self.options.seed, seed))
         self.signal_rng = _seeded(self.signal_rng, (self.options.seed, seed, 1))
+        self.gaze_rng = _seeded(self.gaze_rng, (self.options.seed, seed, 2))
         self._run_seed = seed
 
     def true_engagement(self, calibrated: EngagementParams, queries: QuerySet) -> TrueEngagement:
@@ -118,6 +120,17 @@ class SimulatedUser:
         if o is None or not o.report_every or self.truth is None or t % o.report_every:
             return None
         return float(np.clip(self.truth.value(t) + self.signal_rng.normal(0.0, o.report_sd), 0.0, 1.0))
+
+    def gaze_share(self, t: int, g_des: float) -> tuple[int, int] | None:
+        """At the end of step ``t`` with ``signals.gaze``: (frames on a task target, frames) of
+        ``signals.gaze_frames`` frames, ``Binomial(n, p_on(g_t))`` (the observation model)."""
+        o = self.options.signals
+        if o is None or not o.gaze or self.truth is None:
+            return None
+        from .models.observation import p_on_target
+
+        n = o.gaze_frames
+        return int(self.gaze_rng.binomial(n, float(p_on_target(self.truth.value(t), g_des, o)))), n
 
     def ask(self, request: QueryRequest) -> Answer | NoAnswer:
         o = self.options

@@ -158,6 +158,8 @@ class _Run:
     planning: Callable[[], Any] | None
     estimate: Callable[[int], Any] | None
     self_report: Callable[[int], float | None] | None
+    gaze_share: Callable[[int, float], tuple[int, int] | None] | None = None
+    observe_gaze: Callable[[int, int, int, float], None] | None = None
     user_chose: bool = False
     query_id: int = 0
     records: list[StepRecord] = field(default_factory=list)
@@ -254,6 +256,9 @@ class Session:
             estimator_state = user_profile if estimator_state is None else estimator_state
         self.estimator_state = estimator_state
         self._g_des_request: float | None = None
+        # where the person looks, at each step's end: (frames on a task target, frames), e.g. the
+        # study's camera (empc_core.gaze); None: the responder's own gaze_share, if it has one
+        self.gaze_share: Callable[[int, float], tuple[int, int] | None] | None = None
         self._world = KeyedStream("world")
         self._plan_stream = KeyedStream("plan")
         self._policy_stream = KeyedStream("policy")
@@ -368,6 +373,8 @@ class Session:
             observe_report=getattr(engagement, "observe_report", None),
             planning=getattr(engagement, "planning", None), estimate=getattr(engagement, "estimate", None),
             self_report=getattr(self.responder, "self_report", None),
+            gaze_share=self.gaze_share if self.gaze_share is not None else getattr(self.responder, "gaze_share", None),
+            observe_gaze=getattr(engagement, "observe_gaze", None),
         )
 
     def _resume(self, run: "_Run", resume: "ResumePoint") -> None:
@@ -647,6 +654,12 @@ class Session:
                 self._emit({"event": "self_report", "t": t, "value": report})
             if run.observe_report is not None:
                 run.observe_report(t, report)
+        seen = run.gaze_share(t, run.g_des) if run.gaze_share is not None else None
+        if seen is not None:  # where the person looked during the step: (frames on a task target, frames)
+            if run.emit:
+                self._emit({"event": "gaze", "t": t, "on_target": int(seen[0]), "frames": int(seen[1])})
+            if run.observe_gaze is not None:
+                run.observe_gaze(t, int(seen[0]), int(seen[1]), run.g_des)
         est = run.estimate(t) if run.estimate is not None else None
         record = StepRecord(
             t=t, skill=s.step.skill, target=s.step.target, attempts=s.attempts, success=s.success,

@@ -22,7 +22,8 @@ one of the calibration's (``calibrated^i``).
   ``ε ~ N(0, σ_p²)``, clipped to [0, 1]; ``t_k ← t``. Between queries ``g_t^i = a^i·g_{t_k}^i``.
 * **Observations** (``empc_core/models/observation.py``) weigh the particles by the likelihood
   of the response time, the correctness and the lapse of every query at the engagement it met
-  (before its impulse), and of every self-report at ``g_t``.
+  (before its impulse), of every self-report at ``g_t``, and (``observation.gaze``, off by
+  default) of the share of a step's camera frames on a task target at ``g_t``.
 * **Resampling**: systematic, when the effective sample size falls below ``ess_fraction·N``;
   then ``ln λ_g`` and ``K`` of the H1 particles are jittered (σ_λ', σ_K') so that the
   parameters do not collapse (an H0 particle stays the calibration's).
@@ -48,8 +49,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import ConfigError
 from ..models import EngagementState
-from ..models.observation import (ObservationOptions, log_lik_correct, log_lik_lapse, log_lik_report,
-                                  log_lik_response_time)
+from ..models.observation import (ObservationOptions, log_lik_correct, log_lik_gaze, log_lik_lapse,
+                                  log_lik_report, log_lik_response_time)
 from .base import AnswerSignal, Estimate, EstimatorContext, PlanningModel
 
 __all__ = ["ParticleOptions", "ParticleEstimator", "particle_estimator"]
@@ -210,6 +211,13 @@ class ParticleEstimator:
     def observe_report(self, t: int, value: float) -> None:
         """A self-report ``value`` of ``g_t``."""
         self._weigh(log_lik_report(float(value), self.particles_at(t), self.options.observation))
+
+    def observe_gaze(self, t: int, on_target: int, frames: int, g_des: float) -> None:
+        """Of step ``t``'s ``frames`` camera frames with a face, ``on_target`` were on a task
+        target (``observation.gaze``; ignored when it is off)."""
+        o = self.options.observation
+        if o.gaze and frames > 0:
+            self._weigh(log_lik_gaze(int(on_target), int(frames), self.particles_at(t), g_des, o))
 
     def _impulse(self, t: int, query: str) -> None:
         j = self._column.get(query)

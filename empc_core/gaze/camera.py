@@ -78,6 +78,8 @@ class CameraCapture:
         self.frames = 0
         self.faces = 0
         self.stopped_by_itself = False
+        self._recent: list[tuple[float, float]] = []  # (yaw, pitch) of the frames since take_recent
+        self._lock = threading.Lock()
 
     def run_into(self, path: str | Path, video_path: str | Path | None = None) -> None:
         """Start writing rows to ``path`` (and images to ``video_path`` when given)."""
@@ -121,6 +123,8 @@ class CameraCapture:
                 pose = landmarker.pose(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
                 self.frames += 1
                 self.faces += pose is not None
+                with self._lock:
+                    self._recent.append((math.nan, math.nan) if pose is None else (pose.yaw, pose.pitch))
                 out.append([now, 0, math.nan, math.nan, math.nan, math.nan] if pose is None else
                            [now, 1, pose.pitch, pose.yaw, pose.roll, pose.reprojection_px])
                 rest = period - (time.monotonic() - began)
@@ -132,6 +136,12 @@ class CameraCapture:
                 writer.release()
             if self._landmarker is None:
                 landmarker.close()
+
+    def take_recent(self) -> list[tuple[float, float]]:
+        """(yaw, pitch) of every frame since the last call (NaN without a face), and forget them."""
+        with self._lock:
+            recent, self._recent = self._recent, []
+        return recent
 
     def stop(self) -> None:
         """Stop writing (the file is complete when this returns)."""

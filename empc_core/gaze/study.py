@@ -158,6 +158,28 @@ class StudyGaze:
                            "video": None if video is None else video.name})
         return True
 
+    def bind(self, session: Any) -> None:
+        """Hand the session where the person looked at each step's end (the ``gaze`` event; the
+        estimator weighs it when its ``observation.gaze`` is on)."""
+        if self.camera is not None and not self.runner.agent.simulated:
+            self.camera.take_recent()  # the frames before the run are not the first step's
+            session.gaze_share = self.share
+
+    def share(self, t: int, g_des: float) -> tuple[int, int] | None:
+        """(frames on a task target, frames with a face) since the previous step's end."""
+        from .targets import NO_FACE, NO_HIT
+
+        if self.camera is None:
+            return None
+        calibration = load_calibration(self.runner.store.file(CALIBRATION_FILE))
+        recent = self.camera.take_recent()
+        if calibration is None or not recent:
+            return None
+        yaw, pitch = np.array(recent, dtype=float).T
+        hits = calibration.classify(yaw, pitch)
+        faces = int(np.sum(hits != NO_FACE))
+        return int(np.sum((hits != NO_FACE) & (hits != NO_HIT))), faces
+
     def stop_run(self, part: Any) -> None:
         if self.camera is not None:
             self.camera.stop()

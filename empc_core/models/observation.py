@@ -11,7 +11,14 @@ engagement ``g`` (the engagement before the query's own impulse):
 * a missed answer (a lapse, only where ``on_timeout: proceed`` lets an engagement-only
   question lapse): probability ``0.3·(1 − g)²``;
 * a self-report every ``k`` steps: ``clip(g_t + N(0, 0.1²), 0, 1)`` of the engagement at the
-  end of the step.
+  end of the step;
+* where the person looks (``gaze``, off by default): of a step's ``n`` camera frames with a face,
+  ``k`` are on a task target (robot, plate, tablet), ``k ~ Binomial(n, p_on(g))`` with
+  ``p_on(g) = p_dev + (p_close − p_dev)·exp(−½·((g − g_des)/w)²)`` (defaults from the paper's
+  gaze table: ``p_close`` = 1 − 0.1479, ``p_dev`` = 1 − 0.1818, ``w`` = 0.3, its threshold); the
+  filter tempers it to at most ``gaze_frames_max`` frames a step, as successive frames are not
+  independent. The paper shows only that association, across participants: that it holds
+  within a person, step by step, is the assumption.
 
 Every function is vectorised over ``g`` (any shape) and returns that shape.
 """
@@ -24,8 +31,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["ObservationOptions", "median_response_time", "p_correct", "p_lapse", "log_lik_response_time",
-           "log_lik_correct", "log_lik_lapse", "log_lik_report"]
+__all__ = ["ObservationOptions", "median_response_time", "p_correct", "p_lapse", "p_on_target",
+           "log_lik_response_time", "log_lik_correct", "log_lik_lapse", "log_lik_report", "log_lik_gaze"]
 
 _LN2 = math.log(2.0)
 
@@ -47,6 +54,17 @@ class ObservationOptions(BaseModel):
         "proceed", description="proceed: an engagement-only question may lapse (as the tablet's on_timeout)")
     report_every: int = Field(0, ge=0, description="k: a self-report of g at the end of every k-th step (0: none)")
     report_sd: float = Field(0.1, gt=0, description="sd of the self-report's noise")
+    gaze: bool = Field(False, description="weigh by where the person looks (the share of a step's frames on a task "
+                                         "target); off by default")
+    gaze_on_close: float = Field(0.8521, gt=0, lt=1, description="p_close: P(a frame on a target) at g = g_des "
+                                                                 "(the paper: 1 - 14.79 % no hit)")
+    gaze_on_deviated: float = Field(0.8182, gt=0, lt=1, description="p_dev: P(a frame on a target) far from g_des "
+                                                                    "(the paper: 1 - 18.18 % no hit)")
+    gaze_width: float = Field(0.3, gt=0, le=1, description="w: the deviation |g - g_des| at which p_on has fallen "
+                                                           "to exp(-1/2) of the way (the paper's threshold)")
+    gaze_frames: int = Field(30, ge=1, le=10_000, description="frames with a face a simulated user shows a step")
+    gaze_frames_max: int = Field(10, ge=1, le=10_000, description="the filter counts at most this many frames a "
+                                                                  "step (frames are not independent)")
 
     def t0(self, q_rd: float) -> float:
         """``t0(q)`` [s] of a query with response difficulty ``q_rd``."""
@@ -103,6 +121,23 @@ def log_lik_report(y: float, g, o: ObservationOptions):
         return np.log(np.maximum(1.0 - _norm_cdf((1.0 - g) / sd), 1e-300))
     z = (y - g) / sd
     return -0.5 * z * z
+
+
+def p_on_target(g, g_des: float, o: ObservationOptions):
+    """P(a frame on a task target | g, g_des) (module docstring)."""
+    g = np.asarray(g, dtype=float)
+    bump = np.exp(-0.5 * ((g - float(g_des)) / o.gaze_width) ** 2)
+    return o.gaze_on_deviated + (o.gaze_on_close - o.gaze_on_deviated) * bump
+
+
+def log_lik_gaze(on_target: int, frames: int, g, g_des: float, o: ObservationOptions):
+    """log P(``on_target`` of ``frames`` frames on a target | g), tempered: the counts scaled to
+    at most ``gaze_frames_max`` frames (up to a constant in ``g``)."""
+    if frames <= 0:
+        return np.zeros_like(np.asarray(g, dtype=float))
+    scale = min(1.0, o.gaze_frames_max / frames)
+    p = np.clip(p_on_target(g, g_des, o), 1e-9, 1 - 1e-9)
+    return scale * (on_target * np.log(p) + (frames - on_target) * np.log1p(-p))
 
 
 def _norm_cdf(z):

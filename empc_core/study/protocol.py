@@ -347,6 +347,8 @@ class _Runner:
         if self.session_hook is not None:
             self.session_hook(session)
         watching = self.gaze is not None and self.gaze.start_run(part)
+        if watching:
+            self.gaze.bind(session)
         try:
             result = session.run(resume=resume)
         finally:
