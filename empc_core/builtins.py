@@ -1,4 +1,5 @@
-"""The core's own plugin: built-in policies, responders, observers, executors, estimators and drivers,
+"""The core's own plugin: built-in policies, responders, observers, executors, estimators, drivers and
+perception (cameras, segmenters, skill estimators),
 registered through the same hooks a third-party plugin uses."""
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from .executors.dask_cluster import DaskExecutor
 from .executors.process import ProcessExecutor
 from .executors.serial import SerialExecutor
 from .hookspecs import hookimpl
+from .perception import (ClassicalSegmenter, ClassicalSegmenterOptions, ExampleEstimator, ExampleEstimatorOptions,
+                         FakeCamera, FakeCameraOptions, SimulatedEstimator, SimulatedEstimatorOptions)
 from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
 from .viz.monitor import MonitorObserver, MonitorOptions
@@ -27,7 +30,8 @@ from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
 __all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers",
-           "empc_register_executors", "empc_register_estimators", "empc_register_drivers"]
+           "empc_register_executors", "empc_register_estimators", "empc_register_drivers", "empc_register_cameras",
+           "empc_register_segmenters", "empc_register_skill_estimators"]
 
 
 def _with_options(factory, options_model):
@@ -101,3 +105,29 @@ def empc_register_estimators(register):
 def empc_register_drivers(register):
     register("simulated", _with_options(lambda options: SimulatedDriver(options), SimulatedDriverOptions))
     register("ros2", _with_options(lambda options: Ros2Driver(options), Ros2DriverOptions))  # roslibpy: on connecting
+
+
+def _simulated_estimator(options: SimulatedEstimatorOptions) -> SimulatedEstimator:
+    return SimulatedEstimator(options)
+
+
+_simulated_estimator.needs_truth = True  # reads the simulation's ideal action
+
+
+@hookimpl
+def empc_register_cameras(register):
+    register("fake", _with_options(lambda options: FakeCamera(options=options), FakeCameraOptions))
+    from .perception.ros2_camera import Ros2Camera, Ros2CameraOptions  # roslibpy: on connecting
+
+    register("ros2", _with_options(lambda options: Ros2Camera(options), Ros2CameraOptions))
+
+
+@hookimpl
+def empc_register_segmenters(register):
+    register("classical", _with_options(lambda options: ClassicalSegmenter(options), ClassicalSegmenterOptions))
+
+
+@hookimpl
+def empc_register_skill_estimators(register):
+    register("simulated", _with_options(_simulated_estimator, SimulatedEstimatorOptions))
+    register("example", _with_options(lambda options: ExampleEstimator(options), ExampleEstimatorOptions))

@@ -1,4 +1,4 @@
-"""The plugin contract of empc: eight registration hooks.
+"""The plugin contract of empc: eleven registration hooks.
 
 A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
 below. It is found through the ``empc`` entry-point group; the built-ins register through the
@@ -62,3 +62,22 @@ class EmpcSpec:
         """Register robot drivers, which carry out a domain's motions on a robot or a simulator.
         ``factory(options) -> Driver`` (``empc_core.drivers``; the run config's ``driver:``
         section, default the built-in ``simulated``). ``Options`` as above."""
+
+    @hookspec
+    def empc_register_cameras(self, register):
+        """Register cameras, where a domain's frames come from (colour, aligned depth, intrinsics,
+        pose). ``factory(options) -> Camera`` (``empc_core.perception``; the run config's
+        ``perception.camera``; without one a domain draws its own picture). ``Options`` as above."""
+
+    @hookspec
+    def empc_register_segmenters(self, register):
+        """Register segmenters, which find the items and their masks in a frame. ``factory(options)
+        -> Segmenter`` (``empc_core.perception``; the run config's ``perception.segmenter``)."""
+
+    @hookspec
+    def empc_register_skill_estimators(self, register):
+        """Register skill estimators, which predict a skill's parameters from an item's crop and the
+        skill's text, one stochastic prediction per call. ``factory(options) -> SkillEstimator``
+        (``empc_core.perception``; the run config's ``perception.skill_estimator``; the core runs
+        the passes and the paper's confidence rule). A factory with ``needs_truth = True`` reads
+        what only a simulation knows."""

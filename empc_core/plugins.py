@@ -29,11 +29,15 @@ KINDS = {
     "executor": "empc_register_executors",
     "estimator": "empc_register_estimators",
     "driver": "empc_register_drivers",
+    "camera": "empc_register_cameras",
+    "segmenter": "empc_register_segmenters",
+    "skill_estimator": "empc_register_skill_estimators",
 }
 
 PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
           "robot": "robots", "executor": "executors", "estimator": "estimators",
-          "driver": "drivers"}
+          "driver": "drivers", "camera": "cameras", "segmenter": "segmenters",
+          "skill_estimator": "skill estimators"}
 
 
 @dataclass(frozen=True)
@@ -63,7 +67,8 @@ class PluginInfo:
 
 
 class Registry:
-    """Every registered domain, policy, responder, observer, robot, executor, estimator and driver."""
+    """Every registered domain, policy, responder, observer, robot, executor, estimator, driver, camera,
+    segmenter and skill estimator."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}

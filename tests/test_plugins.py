@@ -71,9 +71,10 @@ def test_a_misspelled_hook_is_reported_and_the_rest_of_the_plugin_still_register
                      empc_register_policies=lambda register: register("mine", lambda o: None))
     _load(reg, [FakeEntryPoint("typo", plugin)])
     assert reg.plugins["typo"].error == (
-        "empc_register_domain is not an empc hook (misspelled?); the hooks are empc_register_domains, "
-        "empc_register_drivers, empc_register_estimators, "
-        "empc_register_executors, empc_register_observers, empc_register_policies, empc_register_responders, empc_register_robots")
+        "empc_register_domain is not an empc hook (misspelled?); the hooks are empc_register_cameras, "
+        "empc_register_domains, empc_register_drivers, empc_register_estimators, "
+        "empc_register_executors, empc_register_observers, empc_register_policies, empc_register_responders, "
+        "empc_register_robots, empc_register_segmenters, empc_register_skill_estimators")
     assert "toy" not in reg.names("domain") and "mine" in reg.names("policy")
 
 

@@ -19,16 +19,15 @@ variance) is within its threshold and, for the skills with a failure-identificat
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from empc_core.domain import Attempt, ConfidenceModel
+from empc_core.perception import EstimateRequest, SimulatedEstimator, SimulatedEstimatorOptions, SimulatedTruth, estimate
 
 from .acquisition import Action
-from .geometry import wrap_angle
 from .plates import FoodType
 from .render import Crop
 
@@ -72,10 +71,13 @@ class Perception:
 
 
 class SkillEstimator:
-    """Draws the estimator's passes for one attempt (see the module docstring)."""
+    """Draws the estimator's passes for one attempt (see the module docstring): the core's
+    ``simulated`` skill estimator (:class:`empc_core.perception.SimulatedEstimator`), run through
+    the core's passes and mean/variance (:func:`empc_core.perception.estimate`)."""
 
     def __init__(self, options: PerceptionOptions):
         self.options = options
+        self._simulated = SimulatedEstimator(SimulatedEstimatorOptions(view_sigma=options.view_sigma))
 
     def estimate(self, ideal: Action, skill: str, food: FoodType, crop: Crop, rng: np.random.Generator) -> Perception:
         """The estimate of ``ideal`` for ``skill`` on an item of ``food``.
@@ -88,19 +90,15 @@ class SkillEstimator:
             rng: the attempt's world stream; a skill always takes the same number of draws, so
                 the draws after it (a slip in execution) do not depend on the estimate.
         """
-        k = self.options.passes
-        view = math.exp(rng.normal(0.0, self.options.view_sigma))
-        shared = rng.normal(0.0, food.bias_m, ideal.points.shape)
-        points = ideal.points + view * (shared + rng.normal(0.0, food.dropout_m, (k,) + ideal.points.shape))
-        mean_points = points.mean(axis=0)
-        point_variance = float(np.mean(np.sum((points - mean_points) ** 2, axis=-1)))
+        request = EstimateRequest(crop.image, crop.mask, skill, skill, points=len(ideal.points),
+                                  angle=skill != "scoop",
+                                  truth=SimulatedTruth(ideal.points, ideal.angle, food.bias_m, food.dropout_m,
+                                                       food.angle_bias_rad, food.angle_dropout_rad))
+        est = estimate(self._simulated, request, self.options.passes, rng)
         if skill == "scoop":
-            return Perception(skill, points, None, Action.scoop(*mean_points), point_variance, None, crop)
-        angles = ideal.angle + view * (rng.normal(0.0, food.angle_bias_rad) + rng.normal(0.0, food.angle_dropout_rad, k))
-        # The mean of angles modulo π: the circular mean of the doubled angles, halved.
-        mean_angle = 0.5 * math.atan2(float(np.mean(np.sin(2 * angles))), float(np.mean(np.cos(2 * angles))))
-        angle_variance = float(np.mean(wrap_angle(angles - mean_angle) ** 2))
-        return Perception(skill, points, angles, Action(mean_points, mean_angle), point_variance, angle_variance, crop)
+            return Perception(skill, est.point_passes, None, Action.scoop(*est.points), est.point_variance, None, crop)
+        return Perception(skill, est.point_passes, est.angle_passes, Action(est.points, est.angle), est.point_variance,
+                          est.angle_variance, crop)
 
 
 @dataclass(frozen=True)
