@@ -475,6 +475,21 @@ class FakeRobot:
                     await self._send(conn, msg)
             await asyncio.sleep(1.0 / o.state_hz)
 
+    def publish(self, topic: str, msg: dict[str, Any]) -> None:
+        """Publish ``msg`` on ``topic`` to whoever subscribed, from any thread: a fake sensor
+        beside the arm (e.g. :class:`empc_core.perception.fake_camera_node.FakeCameraPublisher`).
+        Nothing happens when the fake robot is not serving."""
+        loop = self._loop
+        if loop is None or loop.is_closed():
+            return
+        message = {"op": "publish", "topic": topic, "msg": msg}
+
+        async def send() -> None:
+            for conn in list(self._subs.get(topic, ())):
+                await self._send(conn, message)
+
+        asyncio.run_coroutine_threadsafe(send(), loop)
+
     def _bool(self, topic: str, value: bool) -> dict[str, Any]:
         return {"op": "publish", "topic": topic, "msg": {"data": bool(value)}}
 

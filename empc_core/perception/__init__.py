@@ -3,6 +3,7 @@
 * a *camera* (``empc_register_cameras``) gives frames: colour, aligned depth, intrinsics and the
   camera's pose (:mod:`.frames`); built-ins ``fake`` (:mod:`.fake_camera`, renders a scene) and
   ``ros2`` (:mod:`.ros2_camera`, a ROS 2 camera over rosbridge, the ``ros`` extra);
+  :mod:`.fake_camera_node` publishes a fake camera through the fake robot, to rehearse ``ros2`` on;
 * a *segmenter* (``empc_register_segmenters``) finds the items and their masks in a frame
   (:mod:`.segmenter`); built-in ``classical`` (OpenCV, the ``vision`` extra);
 * a *skill estimator* (``empc_register_skill_estimators``) predicts a skill's parameters from an

@@ -278,7 +278,7 @@ class Ros2Camera(Camera):
             raise CameraError("the ros2 camera needs roslibpy: pip install 'empc[ros]'") from None
         o = self.options
         url = urlparse(o.url)
-        ros = roslibpy.Ros(url.hostname, url.port or 80, is_secure=url.scheme == "wss")
+        ros = roslibpy.Ros(url.hostname, url.port or 80, is_secure=url.scheme == "wss", transport="asyncio")
         try:
             ros.run(timeout=o.connect_timeout_s)
         except Exception:
