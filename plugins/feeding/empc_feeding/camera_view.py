@@ -1,0 +1,211 @@
+"""The robot's own picture of an item: a camera frame, the item's mask, its crop, the estimate
+on it, and drawn points back into 3-D.
+
+:class:`CameraPerception` takes the newest frame of the run's camera (never one older than
+``max_frame_age_s`` or taken before the arm's last motion ended: it waits up to ``wait_s`` for a
+good one, then holds the run with the reason, ``control.stop("camera", reason)``, and looks
+again after Continue), segments it, and picks the segment of the plate's item: the one whose
+centre, back-projected through the aligned depth, is nearest where the plate's layout puts the
+item (the layout is assumed known to within ``match_radius_m``). The crop is the segment's
+bounding box grown by ``margin`` on every side, made square and resampled to ``crop_px``; the
+question shows it, its candidate spots come from the mask on it, and the skill estimator runs
+on it (``passes`` passes, the paper's rule with the mask check).
+
+Crop pixels map to frame pixels by one scale and offset (:class:`CameraCrop`), so an image angle
+on the crop is the same angle on the frame; a drawn point becomes a base-frame point through the
+frame's depth, intrinsics and pose (:func:`empc_core.perception.pixel_to_base`), a drawn angle
+the utensil's rotation on the plate (:func:`empc_core.perception.drawn_angle_to_yaw`).
+Variances in crop pixels² become m² with the crop's scale at the item's depth,
+``(s · z / f_x)²`` [m/px]², ``s`` frame px per crop px.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from empc_core.perception import (EstimateRequest, Frame, NoDepth, Segment, drawn_angle_to_yaw, estimate,
+                                  frame_problem, pixel_to_base)
+
+from .acquisition import Action
+from .plates import FoodItem, Plate
+
+__all__ = ["CameraViewOptions", "CameraCrop", "CameraPerception", "FrameUnavailable"]
+
+
+class FrameUnavailable(RuntimeError):
+    """No usable frame (the run was closed while waiting for one); the message says why."""
+
+
+class CameraViewOptions(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    max_frame_age_s: float = Field(1.0, gt=0, description="a frame older than this is never used [s]")
+    wait_s: float = Field(2.0, ge=0, description="how long to wait for a usable frame before holding the run [s]")
+    poll_s: float = Field(0.05, gt=0, description="how often to look for one meanwhile [s]")
+    depth_search_px: float = Field(3.0, ge=0, description="how far from a drawn point its depth may be taken [px]")
+    margin: float = Field(0.5, ge=0, description="the crop's margin round the item's box, a fraction of its side")
+    crop_px: int = Field(160, ge=16, le=2048, description="side of the crop shown and estimated on [px]")
+    match_radius_m: float = Field(0.03, gt=0, description="how far the item may be from where the plate's layout "
+                                                          "puts it [m]")
+    passes: int = Field(16, ge=2, le=1024, description="skill estimator passes per estimate")
+
+
+@dataclass(frozen=True, eq=False)
+class CameraCrop:
+    """The square crop of a frame round one item.
+
+    Attributes:
+        frame: the frame it was cut from.
+        origin: ``(u0, v0)`` the crop's top-left corner on the frame [px].
+        scale: frame px per crop px.
+        image: (N, N, 3) uint8, the crop resampled to ``crop_px``.
+        mask: (N, N) bool, the item's mask on it.
+        frame_mask: (H, W) bool, the item's mask on the frame.
+    """
+
+    frame: Frame
+    origin: tuple[float, float]
+    scale: float
+    image: np.ndarray
+    mask: np.ndarray
+    frame_mask: np.ndarray
+
+    def to_frame(self, pixels) -> np.ndarray:
+        """Crop pixels (N, 2) as frame pixels (N, 2)."""
+        p = np.asarray(pixels, dtype=float).reshape(-1, 2)
+        return p * self.scale + np.asarray(self.origin)
+
+    def to_crop(self, pixels) -> np.ndarray:
+        """Frame pixels (N, 2) as crop pixels (N, 2)."""
+        return (np.asarray(pixels, dtype=float).reshape(-1, 2) - np.asarray(self.origin)) / self.scale
+
+    def in_mask(self, pixels) -> np.ndarray:
+        """Whether crop pixels (N, 2) fall on the item's mask; (N,) bool (False off the crop)."""
+        uv = np.floor(np.asarray(pixels, dtype=float).reshape(-1, 2)).astype(int)
+        n = self.mask.shape[0]
+        on = (uv[:, 0] >= 0) & (uv[:, 0] < n) & (uv[:, 1] >= 0) & (uv[:, 1] < n)
+        hit = np.zeros(len(uv), dtype=bool)
+        hit[on] = self.mask[uv[on, 1], uv[on, 0]]
+        return hit
+
+    def to_base(self, pixel, radius_px: float) -> np.ndarray:
+        """A crop pixel as a base-frame point (3,) [m]; :class:`~empc_core.perception.NoDepth` when
+        no depth is within ``radius_px`` frame pixels."""
+        return pixel_to_base(self.frame, self.to_frame(pixel)[0], radius_px).point
+
+    def yaw(self, pixel, image_angle: float, point_base) -> float:
+        """A drawn image angle [rad] at crop ``pixel`` as the utensil's rotation on the plate [rad]."""
+        return drawn_angle_to_yaw(self.frame, self.to_frame(pixel)[0], image_angle, point_base)
+
+    def metres_per_px(self, depth_m: float) -> float:
+        """One crop pixel at depth ``depth_m`` [m], in metres."""
+        return self.scale * depth_m / float(self.frame.info.k[0, 0])
+
+
+def _crop(frame: Frame, segment: Segment, options: CameraViewOptions) -> CameraCrop:
+    import cv2
+
+    u0, v0, u1, v1 = segment.bbox
+    side = max(u1 - u0, v1 - v0) * (1.0 + 2.0 * options.margin)
+    cu, cv = 0.5 * (u0 + u1), 0.5 * (v0 + v1)
+    origin = (cu - 0.5 * side, cv - 0.5 * side)
+    n = options.crop_px
+    scale = side / n
+    # crop pixel centre (j + 0.5) ↦ frame coordinate origin + scale (j + 0.5); OpenCV's pixel centres are integers
+    m = np.array([[scale, 0.0, origin[0] + 0.5 * scale - 0.5], [0.0, scale, origin[1] + 0.5 * scale - 0.5]])
+    flags = cv2.WARP_INVERSE_MAP
+    image = cv2.warpAffine(frame.colour, m, (n, n), flags=cv2.INTER_LINEAR | flags, borderMode=cv2.BORDER_REPLICATE)
+    mask = cv2.warpAffine(segment.mask.astype(np.uint8), m, (n, n), flags=cv2.INTER_NEAREST | flags,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
+    return CameraCrop(frame, origin, scale, image, mask, segment.mask)
+
+
+class CameraPerception:
+    """The robot's picture of the plate's items (module docstring).
+
+    Args:
+        camera, segmenter, estimator: the run's (``empc_core.perception`` kinds).
+        plate: the plate's layout (where each item is expected, base frame).
+        options: :class:`CameraViewOptions`.
+        control: returns the run's :class:`~empc_core.run_control.RunControl` (None between runs).
+        moved_at: returns when the arm's last motion ended [s, Unix time], or None.
+        clock: the time now [s, Unix time].
+    """
+
+    def __init__(self, camera: Any, segmenter: Any, estimator: Any, plate: Plate,
+                 options: CameraViewOptions | None = None, control: Callable[[], Any] = lambda: None,
+                 moved_at: Callable[[], float | None] = lambda: None, clock: Callable[[], float] = time.time,
+                 sleep: Callable[[float], None] = time.sleep):
+        self.camera, self.segmenter, self.estimator = camera, segmenter, estimator
+        self.plate = plate
+        self.options = options or CameraViewOptions()
+        self.control, self.moved_at, self.clock, self.sleep = control, moved_at, clock, sleep
+        self.holds: list[str] = []
+
+    def frame(self) -> Frame:
+        """A usable frame: waits, then holds the run with the reason until Continue, and again."""
+        o = self.options
+        name = getattr(self.camera, "name", "the camera")
+        while True:
+            deadline = self.clock() + o.wait_s
+            while True:
+                frame = self.camera.latest()
+                why = frame_problem(frame, self.clock(), o.max_frame_age_s, self.moved_at(), name)
+                if frame is None and getattr(self.camera, "problem", ""):
+                    why = f"{name}: {self.camera.problem}"
+                if not why:
+                    return frame
+                if self.clock() >= deadline:
+                    break
+                self.sleep(o.poll_s)
+            self.holds.append(why)
+            control = self.control()
+            if control is None:
+                raise FrameUnavailable(why)
+            control.stop("camera", why)
+            control.checkpoint("decision", 0, 0, None)  # until Continue (raises RunStopped when closed)
+
+    def locate(self, frame: Frame, item: FoodItem) -> Segment:
+        """The segment of ``item``: nearest where the plate's layout puts it (module docstring)."""
+        expected = self.plate.to_base([item.pose[:2]])[0]
+        best, best_d = None, math.inf
+        for segment in self.segmenter.segment(frame):
+            rows, cols = np.nonzero(segment.mask)
+            centre = (cols.mean() + 0.5, rows.mean() + 0.5)
+            try:
+                point = pixel_to_base(frame, centre, max(self.options.depth_search_px, 6.0)).point
+            except NoDepth:
+                continue
+            d = float(np.hypot(*(point[:2] - expected[:2])))
+            if d < best_d:
+                best, best_d = segment, d
+        if best is None or best_d > self.options.match_radius_m:
+            raise LookupError(f"the {item.name.replace('_', ' ')} is not where the plate's layout puts it "
+                              f"(nothing found within {self.options.match_radius_m * 100:.0f} cm)")
+        return best
+
+    def view(self, item: FoodItem, frame: Frame | None = None) -> CameraCrop:
+        """The crop of ``item`` on a usable frame (or on ``frame``)."""
+        frame = frame if frame is not None else self.frame()
+        return _crop(frame, self.locate(frame, item), self.options)
+
+    def estimate(self, crop: CameraCrop, skill: str, description: str, rng: np.random.Generator):
+        """The estimator's passes on ``crop``: (estimate in crop px, action in the plate frame [m],
+        point variance [m²], the depth of the item's centre [m])."""
+        points = 2 if skill == "scoop" else 1
+        request = EstimateRequest(crop.image, crop.mask, skill, description, points=points, angle=skill != "scoop")
+        est = estimate(self.estimator, request, self.options.passes, rng)
+        base = np.array([crop.to_base(p, self.options.depth_search_px) for p in est.points])
+        plate_xy = base[:, :2] - np.asarray(self.plate.centre[:2])
+        if skill == "scoop":
+            action = Action.scoop(plate_xy[0], plate_xy[1])
+        else:
+            action = Action(plate_xy, crop.yaw(est.points[0], est.angle, base[0]))
+        depth = pixel_to_base(crop.frame, crop.to_frame(est.points[0])[0], self.options.depth_search_px).depth_m
+        return est, action, est.point_variance * crop.metres_per_px(depth) ** 2, depth
