@@ -44,6 +44,23 @@ class Component(_Strict):
     options: dict[str, Any] = Field(default_factory=dict, description="validated by the component's own options model")
 
 
+class PerceptionConfig(_Strict):
+    """The robot's own perception (docs/perception.md): where frames come from, who finds the
+    items in them and who estimates a skill's parameters. Without it a domain keeps its simulated
+    perception."""
+
+    camera: Component = Field(description="a registered camera (`empc plugins`): fake, ros2, or a lab's")
+    segmenter: Component = Field(default_factory=lambda: Component(name="classical"),
+                                 description="a registered segmenter (default classical, OpenCV)")
+    skill_estimator: Component = Field(description="a registered skill estimator: the lab's model, or example "
+                                                   "(an example, not a model)")
+    passes: int = Field(16, ge=2, le=1024, description="estimator passes per estimate (16 in the paper)")
+    max_frame_age_s: float = Field(1.0, gt=0, description="a frame older than this is never used [s]")
+    wait_s: float = Field(2.0, ge=0, description="how long to wait for a usable frame before holding the run [s]")
+    depth_search_px: float = Field(3.0, ge=0, le=50, description="how far from a drawn point its depth may be "
+                                                                 "taken [px]")
+
+
 class TaskConfig(_Strict):
     steps: int = Field(ge=1, le=10_000, description="T, planning steps of the task")
     max_retries: int = Field(ge=0, le=100, description="τ_r, retries after a first failure")
@@ -129,6 +146,9 @@ class RunConfig(_Strict):
                                  description="the engagement estimator (default open_loop, the paper's)")
     driver: Component | None = Field(None, description="the robot driver carrying out the motions (default: the "
                                                        "simulated arm; docs/robots.md)")
+    perception: PerceptionConfig | None = Field(None, description="the robot's camera, segmenter and skill "
+                                                                  "estimator (default: the domain's simulated "
+                                                                  "perception; docs/perception.md)")
     task: TaskConfig
     engagement: EngagementConfig
     workload: WorkloadConfig

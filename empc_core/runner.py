@@ -68,6 +68,33 @@ def _estimator_factory(reg: Registry, cfg: RunConfig, responder: Any, source: st
     return functools.partial(entry.factory, options)
 
 
+def _use_perception(reg: Registry, cfg: RunConfig, domain: Any, source: str, label: str) -> None:
+    """Build ``cfg.perception``'s camera, segmenter and skill estimator and hand them to the domain
+    (``Domain.use_perception``); a domain without it, or an estimator that reads the simulation's
+    truth, is refused."""
+    from .perception.setup import PerceptionSetup
+
+    p = cfg.perception
+    use = getattr(domain, "use_perception", None)
+    if use is None:
+        raise ConfigError(f"{source}: perception: {label} does not take a camera (it has no use_perception); "
+                          "remove the perception section")
+    entry = reg.get("skill_estimator", p.skill_estimator.name) if p.skill_estimator.name in reg.names(
+        "skill_estimator") else None
+    if entry is not None and getattr(entry.factory, "needs_truth", False):
+        allowed = [n for n in reg.names("skill_estimator")
+                   if not getattr(reg.get("skill_estimator", n).factory, "needs_truth", False)]
+        raise ConfigError(f"{source}: perception.skill_estimator.name: {p.skill_estimator.name!r} reads the "
+                          f"simulation's ideal action, which a camera's picture does not give; use one of: "
+                          f"{', '.join(allowed)}")
+    camera = build_component(reg, "camera", "perception.camera", p.camera.name, p.camera.options, source)
+    segmenter = build_component(reg, "segmenter", "perception.segmenter", p.segmenter.name, p.segmenter.options,
+                                source)
+    estimator = build_component(reg, "skill_estimator", "perception.skill_estimator", p.skill_estimator.name,
+                                p.skill_estimator.options, source)
+    use(PerceptionSetup(camera, segmenter, estimator, p.passes, p.max_frame_age_s, p.wait_s, p.depth_search_px))
+
+
 def _given(options: Any, loc: tuple) -> bool:
     """Whether the key path ``loc`` of a validation error is in the user's ``options``."""
     node = options
@@ -101,6 +128,8 @@ def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry |
     estimator = _estimator_factory(reg, cfg, responder, source)
     driver = (build_component(reg, "driver", "driver", cfg.driver.name, cfg.driver.options, source)
               if cfg.driver is not None else None)
+    if cfg.perception is not None:
+        _use_perception(reg, cfg, domain, source, label)
     unknown = sorted(set(cfg.user.impacts) - set(domain.queries.names))
     if unknown:
         raise ConfigError(f"{source}: user.impacts: unknown query types {unknown}; "

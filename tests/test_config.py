@@ -62,7 +62,8 @@ def test_unknown_top_level_key(write):
     msg = error_of(path)
     assert str(path) in msg
     assert "usr: unknown key 'usr'" in msg
-    assert "allowed keys: domain, driver, engagement, estimator, observers, policy, responder, safety, seed, task, user, workload" in msg
+    assert ("allowed keys: domain, driver, engagement, estimator, observers, perception, policy, responder, safety, seed, "
+            "task, user, workload") in msg
 
 
 def test_unknown_nested_key(write):

@@ -22,6 +22,7 @@ from .fake_camera import FakeCamera, FakeCameraOptions, Rendered, Scene, SceneIt
 from .frames import Camera, CameraError, CameraInfo, Frame, frame_problem
 from .projection import BasePoint, NoDepth, back_project, drawn_angle_to_yaw, nearest_depth, pixel_to_base, project
 from .segmenter import ClassicalSegmenter, ClassicalSegmenterOptions, Segment, Segmenter, mask_iou
+from .setup import PerceptionSetup
 from .simulated import SimulatedEstimator, SimulatedEstimatorOptions, SimulatedTruth
 
 __all__ = ["Assessment", "Estimate", "EstimateRequest", "Prediction", "SkillEstimator", "assess", "circular_mean",
@@ -29,4 +30,4 @@ __all__ = ["Assessment", "Estimate", "EstimateRequest", "Prediction", "SkillEsti
            "Scene", "SceneItem", "look_at", "render", "Camera", "CameraError", "CameraInfo", "Frame", "frame_problem",
            "BasePoint", "NoDepth", "back_project", "drawn_angle_to_yaw", "nearest_depth", "pixel_to_base", "project",
            "ClassicalSegmenter", "ClassicalSegmenterOptions", "Segment", "Segmenter", "mask_iou",
-           "SimulatedEstimator", "SimulatedEstimatorOptions", "SimulatedTruth"]
+           "SimulatedEstimator", "SimulatedEstimatorOptions", "SimulatedTruth", "PerceptionSetup"]

@@ -10,12 +10,13 @@ item's true mask and each pixel's true surface point (:class:`Rendered`).
 
 :class:`FakeCamera` is a :class:`~.frames.Camera`: ``pose()`` says where its optical frame is (in
 a run: the arm's forward kinematics at the joint positions), and :meth:`FakeCamera.latest`
-renders the scene from there, stamped now. :meth:`FakeCamera.stop` rehearses a camera that
+renders the scene from there, stamped when drawn. :meth:`FakeCamera.stop` rehearses a camera that
 stops publishing: the newest frame then stays the last one rendered.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -31,12 +32,14 @@ __all__ = ["SceneItem", "Scene", "Rendered", "FakeCameraOptions", "FakeCamera", 
 @dataclass(frozen=True, eq=False)
 class SceneItem:
     """A flat-topped item: ``inside(xy)`` (N, 2) base-frame [m] -> (N,) bool is its outline,
-    ``top_z`` [m] the height of its top in the base frame, ``colour`` RGB 0-255."""
+    ``top_z`` [m] the height of its top in the base frame, ``colour`` RGB 0-255; ``bound``
+    ``(x, y, r)`` [m], when given, a circle the outline lies in (only the rays meeting it are tested)."""
 
     name: str
     colour: tuple[int, int, int]
     top_z: float
     inside: Callable[[np.ndarray], np.ndarray]
+    bound: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,11 +120,19 @@ def render(scene: Scene, info: CameraInfo, pose: np.ndarray, stamp: float, depth
         on = ok & (np.hypot(xy[:, 0] - pc[0], xy[:, 1] - pc[1]) <= scene.plate_radius) & (t < best_t)
         best_t[on], colour[on] = t[on], scene.plate_colour
         for index, item in enumerate(scene.items):
-            t, ok, xy = hit(item.top_z)
-            cand = np.flatnonzero(ok & (t < best_t))
-            inside = np.zeros(n, dtype=bool)
-            inside[cand] = np.asarray(item.inside(xy[cand]), dtype=bool)
-            best_t[inside], colour[inside], item_of[inside] = t[inside], item.colour, index
+            idx = _window(item, pose, k, w, h)
+            if idx is None:
+                continue
+            t = (item.top_z - origin[2]) / dz[idx]
+            ok = np.isfinite(t) & (t > 0) & (t < best_t[idx])
+            xy = origin[:2] + np.where(ok, t, 0.0)[:, None] * rays[idx, :2]
+            if item.bound is not None:
+                bx, by, br = item.bound
+                ok &= (xy[:, 0] - bx) ** 2 + (xy[:, 1] - by) ** 2 <= br * br
+            cand = np.flatnonzero(ok)
+            inside = cand[np.asarray(item.inside(xy[cand]), dtype=bool)]
+            hit_idx = idx[inside]
+            best_t[hit_idx], colour[hit_idx], item_of[hit_idx] = t[inside], item.colour, index
     found = np.isfinite(best_t)
     depth = np.where(found, best_t, 0.0)  # optical z, since the rays have z = 1 in the optical frame
     if depth_unit_m > 0:
@@ -130,6 +141,27 @@ def render(scene: Scene, info: CameraInfo, pose: np.ndarray, stamp: float, depth
     frame = Frame(colour.reshape(h, w, 3), depth.reshape(h, w).astype(np.float32), info, pose.copy(), float(stamp),
                   source)
     return Rendered(frame, item_of.reshape(h, w), surface.reshape(h, w, 3), tuple(i.name for i in scene.items))
+
+
+def _window(item: SceneItem, pose: np.ndarray, k: np.ndarray, w: int, h: int) -> np.ndarray | None:
+    """The flat indices of the pixels whose rays may meet ``item`` (all when it has no bound):
+    the box of its bound's square projected on the image (a convex shape's projection lies in
+    the box of its corners' when all are in front of the camera); None when it is off the image."""
+    if item.bound is None:
+        return np.arange(w * h)
+    from .projection import project
+
+    bx, by, br = item.bound
+    corners = np.array([[bx + sx * br, by + sy * br, item.top_z] for sx in (-1, 1) for sy in (-1, 1)])
+    uv, z = project(corners, pose, k)
+    if np.any(z <= 0):
+        return np.arange(w * h)
+    c0, r0 = np.floor(uv.min(axis=0)).astype(int) - 1
+    c1, r1 = np.ceil(uv.max(axis=0)).astype(int) + 1
+    c0, r0, c1, r1 = max(c0, 0), max(r0, 0), min(c1, w), min(r1, h)
+    if c0 >= c1 or r0 >= r1:
+        return None
+    return (np.arange(r0, r1)[:, None] * w + np.arange(c0, c1)[None, :]).ravel()
 
 
 class FakeCameraOptions(BaseModel):
@@ -187,8 +219,10 @@ class FakeCamera(Camera):
         """Render a frame now (whether stopped or not)."""
         if self.scene is None or self.pose is None:
             raise ValueError("the fake camera has no scene to look at yet (FakeCamera.show)")
-        self.last = render(self.scene, self.info, np.asarray(self.pose(), dtype=float), self.clock(),
-                           self.options.depth_unit_m, self.name)
+        shot = render(self.scene, self.info, np.asarray(self.pose(), dtype=float), 0.0, self.options.depth_unit_m,
+                      self.name)
+        # stamped when drawn: the scene and the pose cannot change while this thread draws them
+        self.last = dataclasses.replace(shot, frame=dataclasses.replace(shot.frame, stamp=float(self.clock())))
         self.rendered += 1
         return self.last
 

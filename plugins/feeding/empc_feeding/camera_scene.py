@@ -29,7 +29,8 @@ def plate_scene(plate: Plate, foods: dict[str, FoodType], render: RenderOptions,
             return inside_shape(local, item.shape, item.size, geometry)
         return inside
 
-    items = tuple(SceneItem(item.name, tuple(foods[item.food].colour), cz + item_height_m, outline(item))
+    items = tuple(SceneItem(item.name, tuple(foods[item.food].colour), cz + item_height_m, outline(item),
+                            (cx + item.pose[0], cy + item.pose[1], 0.5 * float(np.hypot(*item.size)) + 1e-3))
                   for item in plate.items)
     return Scene(cz - table_below_m, tuple(render.table_colour), (cx, cy, cz), plate.radius,
                  tuple(render.plate_colour), items)

@@ -67,6 +67,14 @@ class CameraCrop:
         image: (N, N, 3) uint8, the crop resampled to ``crop_px``.
         mask: (N, N) bool, the item's mask on it.
         frame_mask: (H, W) bool, the item's mask on the frame.
+        plate_centre: (3,) the plate's centre in base_link [m] (plate-frame points are base points less it).
+        surface_z: the item's top in base_link [m], the median of its mask's back-projected pixels.
+        depth_search_px: how far from a drawn point its depth may be taken [frame px].
+
+    It has the methods of :class:`~.render.Crop` that a question and the confidence use
+    (``to_px``, ``from_px``, ``in_mask``, ``angle_to_image``, ``angle_from_image``, plate-frame
+    points [m]), so the domain asks about it as about a drawn crop; points off the item's top
+    are taken at its height.
     """
 
     frame: Frame
@@ -75,6 +83,9 @@ class CameraCrop:
     image: np.ndarray
     mask: np.ndarray
     frame_mask: np.ndarray
+    plate_centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    surface_z: float = 0.0
+    depth_search_px: float = 3.0
 
     def to_frame(self, pixels) -> np.ndarray:
         """Crop pixels (N, 2) as frame pixels (N, 2)."""
@@ -85,7 +96,51 @@ class CameraCrop:
         """Frame pixels (N, 2) as crop pixels (N, 2)."""
         return (np.asarray(pixels, dtype=float).reshape(-1, 2) - np.asarray(self.origin)) / self.scale
 
-    def in_mask(self, pixels) -> np.ndarray:
+    # -- the drawn crop's interface (plate-frame points [m]) -----------------------------------
+
+    def _base(self, points) -> np.ndarray:
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        return np.column_stack((p + np.asarray(self.plate_centre[:2]), np.full(len(p), self.surface_z)))
+
+    def to_px(self, points) -> np.ndarray:
+        """Plate-frame points (N, 2) [m], on the item's top, as crop pixels (N, 2)."""
+        from empc_core.perception import project
+
+        return self.to_crop(project(self._base(points), self.frame.pose, self.frame.info.k)[0])
+
+    def from_px(self, pixels) -> np.ndarray:
+        """Crop pixels (N, 2) as plate-frame points (N, 2) [m] through the frame's depth;
+        :class:`~empc_core.perception.NoDepth` for a pixel without depth near it."""
+        base = np.array([self.to_base(p, self.depth_search_px) for p in np.asarray(pixels, dtype=float).reshape(-1, 2)])
+        return base[:, :2] - np.asarray(self.plate_centre[:2])
+
+    def in_mask(self, points) -> np.ndarray:
+        """Whether plate-frame points (N, 2) [m] fall on the item's mask; (N,) bool."""
+        return self.in_mask_px(self.to_px(points))
+
+    def _centre(self) -> tuple[np.ndarray, np.ndarray]:
+        rows, cols = np.nonzero(self.mask)
+        pixel = np.array([cols.mean() + 0.5, rows.mean() + 0.5]) if rows.size else np.full(2, self.mask.shape[0] / 2)
+        return pixel, self._base(self.from_px([pixel]))[0]
+
+    def angle_to_image(self, angle: float) -> float:
+        """A plate-frame angle [rad] as the image angle on the crop at the item's centre [rad]."""
+        _, point = self._centre()
+        step = 0.005 * np.array([math.cos(angle), math.sin(angle)])
+        centre = point[:2] - np.asarray(self.plate_centre[:2])
+        behind, ahead = self.to_px(np.vstack([centre - step, centre + step]))
+        return math.atan2(-(ahead[1] - behind[1]), ahead[0] - behind[0])
+
+    def angle_from_image(self, angle: float, pixel=None) -> float:
+        """An image angle [rad] drawn at crop ``pixel`` (default: the item's centre) as the
+        utensil's rotation on the plate [rad]."""
+        if pixel is None:
+            pixel, point = self._centre()
+        else:
+            point = self.to_base(pixel, self.depth_search_px)
+        return self.yaw(pixel, angle, point)
+
+    def in_mask_px(self, pixels) -> np.ndarray:
         """Whether crop pixels (N, 2) fall on the item's mask; (N,) bool (False off the crop)."""
         uv = np.floor(np.asarray(pixels, dtype=float).reshape(-1, 2)).astype(int)
         n = self.mask.shape[0]
@@ -108,7 +163,7 @@ class CameraCrop:
         return self.scale * depth_m / float(self.frame.info.k[0, 0])
 
 
-def _crop(frame: Frame, segment: Segment, options: CameraViewOptions) -> CameraCrop:
+def _crop(frame: Frame, segment: Segment, options: CameraViewOptions, plate: Plate) -> CameraCrop:
     import cv2
 
     u0, v0, u1, v1 = segment.bbox
@@ -123,7 +178,18 @@ def _crop(frame: Frame, segment: Segment, options: CameraViewOptions) -> CameraC
     image = cv2.warpAffine(frame.colour, m, (n, n), flags=cv2.INTER_LINEAR | flags, borderMode=cv2.BORDER_REPLICATE)
     mask = cv2.warpAffine(segment.mask.astype(np.uint8), m, (n, n), flags=cv2.INTER_NEAREST | flags,
                           borderMode=cv2.BORDER_CONSTANT, borderValue=0).astype(bool)
-    return CameraCrop(frame, origin, scale, image, mask, segment.mask)
+    rows, cols = np.nonzero(segment.mask)
+    pick = np.linspace(0, rows.size - 1, min(rows.size, 400)).astype(int)
+    from empc_core.perception import back_project
+
+    z = frame.depth[rows[pick], cols[pick]]
+    ok = np.isfinite(z) & (z > 0)
+    cam = back_project(np.column_stack((cols[pick][ok] + 0.5, rows[pick][ok] + 0.5)), z[ok], frame.info.k)
+    surface_z = float(np.median(cam @ frame.pose[:3, :3].T[:, 2] + frame.pose[2, 3])) if ok.any() else plate.centre[2]
+    for a in (image, mask):
+        a.setflags(write=False)
+    return CameraCrop(frame, origin, scale, image, mask, segment.mask, tuple(plate.centre), surface_z,
+                      options.depth_search_px)
 
 
 class CameraPerception:
@@ -193,7 +259,7 @@ class CameraPerception:
     def view(self, item: FoodItem, frame: Frame | None = None) -> CameraCrop:
         """The crop of ``item`` on a usable frame (or on ``frame``)."""
         frame = frame if frame is not None else self.frame()
-        return _crop(frame, self.locate(frame, item), self.options)
+        return _crop(frame, self.locate(frame, item), self.options, self.plate)
 
     def estimate(self, crop: CameraCrop, skill: str, description: str, rng: np.random.Generator):
         """The estimator's passes on ``crop``: (estimate in crop px, action in the plate frame [m],

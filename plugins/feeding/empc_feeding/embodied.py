@@ -34,6 +34,7 @@ from empc_core.domain import (
     TaskStep,
     content,
 )
+from empc_core.perception import NoDepth
 from empc_core.robots import from_where_the_arm_is, retreat_from_stop
 
 from .acquisition import Action, Judgement, ideal_action, judge
@@ -102,6 +103,32 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                                 "yaw": yaw, "position": centre.tolist(), "color": colour})
         return objects
 
+    camera_view = None  # the robot's own perception (camera_view.CameraPerception) when the run config has one
+
+    def use_perception(self, setup) -> None:
+        """The run config's ``perception:`` (an :class:`empc_core.perception.PerceptionSetup`): from
+        now on each attempt looks at the camera's frame, not at the drawn plate
+        (:mod:`.camera_view`). A fake camera without a scene is shown this plate from above."""
+        from .camera_scene import overhead_pose, plate_scene
+        from .camera_view import CameraPerception, CameraViewOptions
+
+        camera = setup.camera
+        if getattr(camera, "scene", "n/a") is None and hasattr(camera, "show"):
+            o = self.options
+            camera.show(plate_scene(self.plate, o.food_types, o.render, o.geometry),
+                        lambda: overhead_pose(self.plate))
+        options = CameraViewOptions(max_frame_age_s=setup.max_frame_age_s, wait_s=setup.wait_s,
+                                    depth_search_px=setup.depth_search_px, passes=setup.passes,
+                                    crop_px=self.options.render.crop_px)
+        self.camera_view = CameraPerception(camera, setup.segmenter, setup.skill_estimator, self.plate, options,
+                                            control=lambda: self.driver.control if self.driver is not None else None,
+                                            moved_at=self._moved_at)
+
+    def _moved_at(self) -> float | None:
+        """When the arm's last motion ended [s, Unix time], or None."""
+        outcome = self.driver.last_outcome if self.driver is not None else None
+        return getattr(outcome, "ended_at", None) or None
+
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
         items = self.plate.items
         rounds = -(-self.steps // len(items))
@@ -113,10 +140,22 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
 
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
         item = self.plate.item(step.info["item"])
+        if self.camera_view is not None:
+            return Attempt(step, index, observation=self._camera_perception(item, step.skill, rng))
         ideal = ideal_action(item, step.skill, self.options.acquisition)
         perception = self.estimator.estimate(ideal, step.skill, self.options.food_types[item.food],
                                              self.crops[item.name], rng)
         return Attempt(step, index, observation=perception)
+
+    def _camera_perception(self, item: FoodItem, skill: str, rng: np.random.Generator) -> Perception:
+        """The estimate on the camera's crop of ``item``: its passes in crop pixels, the action
+        and the point variance in the plate frame [m, m²] (:mod:`.camera_view`). The estimator
+        draws from a stream of its own, seeded by one draw of the attempt's."""
+        view = self.camera_view
+        crop = view.view(item)
+        own = np.random.default_rng(int(rng.integers(2**63)))
+        est, action, variance_m2, _ = view.estimate(crop, skill, f"{skill} the {item.name.replace('_', ' ')}", own)
+        return Perception(skill, est.point_passes, est.angle_passes, action, variance_m2, est.angle_variance, crop)
 
     def _shown(self, attempt: Attempt) -> dict[str, Any]:
         """The item in plain words and the whole plate with it ringed, beside every question."""
@@ -129,19 +168,20 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         item = self.plate.item(step.info["item"])
         shapes = list(self.options.shapes)
         return QueryRequest(query, step, attempt.index, feeding_prompt(self.options, query, step.skill), options=shapes,
-                            image=self.crops[item.name].image, fields={"options": shapes}, truth=item.shape,
+                            image=attempt.observation.crop.image, fields={"options": shapes}, truth=item.shape,
                             **self._shown(attempt))
 
     @content("draw_points")
     def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
-        crop = self.crops[item.name]
+        crop = attempt.observation.crop  # the drawn crop, or the camera's
         prompt = feeding_prompt(self.options, query, step.skill)
         shown = self._shown(attempt)
         ideal = ideal_action(item, step.skill, self.options.acquisition)
         pixels = crop.to_px(ideal.points).tolist()
-        spots = {"candidates": self._candidates(item)}
+        spots = {"candidates": self._candidates(item) if self.camera_view is None else
+                 mask_candidates(crop.mask, self.options.render.crop_px / 6, at_least=2 if item.skill == "scoop" else 1)}
         if step.skill == "scoop":
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
                                 fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
@@ -222,6 +262,8 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         }
         if note:
             info["answer_note"] = note
+        if self.camera_view is not None:  # the frame this decision used
+            info["frame"] = perception.crop.frame.record()
         info.update(bite)
         success = acquired and not slipped
         reason = self._reason(item, step.skill, source, motion.reason, verdict, motion.duration, success)
@@ -278,10 +320,15 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
             return None, f"answer ignored: {needed} point(s) needed, got {len(pixels)}"
         if not np.all(np.isfinite(pixels)):
             return None, "answer ignored: points are not finite"
-        points = perception.crop.from_px(pixels[:needed])
+        try:
+            points = perception.crop.from_px(pixels[:needed])
+        except NoDepth as exc:  # a drawn point on the camera's picture where it measured no depth
+            return None, f"answer ignored: {exc}"
         if perception.skill == "scoop":
             return Action.scoop(points[0], points[1]), ""
         angle = value.get("angle")
         if isinstance(angle, (int, float)) and np.isfinite(angle):
+            if self.camera_view is not None:  # turned where it was drawn, on the camera's view
+                return Action(points, perception.crop.angle_from_image(float(angle), pixels[0])), ""
             return Action(points, perception.crop.angle_from_image(float(angle))), ""
         return Action(points, perception.action.angle), "angle from the estimate"

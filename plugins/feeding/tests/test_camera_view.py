@@ -83,7 +83,7 @@ def test_the_example_estimator_on_the_cameras_crop_finds_the_items_and_the_paper
         centre = action.points.mean(axis=0)
         assert np.hypot(*(centre - np.asarray(item.pose[:2]))) < 0.006, item.name
         assert 0.30 < depth < 0.45 and variance_m2 > 0
-        a = assess(est, 1.0, 0.05, crop.in_mask(est.points) if item.skill in ("skewer", "scoop") else None)
+        a = assess(est, 1.0, 0.05, crop.in_mask_px(est.points) if item.skill in ("skewer", "scoop") else None)
         assert a.in_mask in (True, None), item.name
         if item.skill == "skewer" and item.shape == "long":
             assert abs((action.angle - ideal.angle + math.pi / 2) % math.pi - math.pi / 2) < 0.15, item.name
@@ -128,3 +128,18 @@ def test_an_item_not_where_the_layout_says_is_said():
     with pytest.raises(LookupError, match=r"^the turkey is not where the plate's layout puts it \(nothing found "
                                           r"within 3 cm\)$"):
         view.view(moved, frame)
+
+
+def test_the_crop_answers_as_a_drawn_crop_does_in_plate_coordinates():
+    o, camera, view, _ = setup()
+    frame = view.frame()
+    for item in o.plate.items:
+        crop = view.view(item, frame)
+        assert crop.surface_z == pytest.approx(o.plate.centre[2] + 0.02, abs=0.0015)  # the 1 mm depth steps
+        centre = np.array([item.pose[:2]])
+        px = crop.to_px(centre)
+        assert np.allclose(crop.from_px(px), centre, atol=0.002)
+        assert crop.in_mask(centre).all() and not crop.in_mask(centre + [0.0, 0.2]).any()
+        ideal = ideal_action(item, "skewer", o.acquisition)
+        back = crop.angle_from_image(crop.angle_to_image(ideal.angle))
+        assert abs((back - ideal.angle + math.pi / 2) % math.pi - math.pi / 2) < 0.01

@@ -1,0 +1,108 @@
+"""A whole embodied feeding run looking through the fake camera: each question's picture is the
+camera's crop, the drawn point reaches the arm as the right 3-D contact point, and the log
+carries the frame each decision used."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from empc_core.config import parse_run_config
+from empc_core.errors import ConfigError
+from empc_core.runner import build_session
+from empc_feeding.acquisition import ideal_action
+from empc_feeding.camera_view import CameraCrop
+
+pytest.importorskip("cv2")
+
+
+def config(policy="always_query", steps=4, **perception):
+    return parse_run_config({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        "policy": {"name": policy},
+        "responder": {"name": "simulated_user", "options": {"point_noise_px": 0.0, "angle_noise_rad": 0.0,
+                                                            "choice_error": 0.0}},
+        "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
+                                                                         "options": {"across": ["skewer", "twirl"]}},
+                       **perception},
+        "task": {"steps": steps}, "seed": 3,
+    })
+
+
+class Recorder:
+    def __init__(self):
+        self.events, self.requests = [], []
+
+    def on_event(self, event):
+        self.events.append(json.loads(json.dumps(event)))
+
+    def close(self):
+        pass
+
+
+@pytest.mark.slow
+def test_a_run_through_the_fake_camera_asks_about_its_crop_and_moves_to_the_drawn_point():
+    session = build_session(config(), extra_observers=[rec := Recorder()])
+    domain = session.domain
+    asked = []
+    original = domain.query_request
+
+    def spy(query, attempt):
+        request = original(query, attempt)
+        asked.append((request, attempt.observation.crop))
+        return request
+
+    domain.query_request = spy
+    motions = []
+    run = session.driver.run
+
+    def record(motion):
+        motions.append(motion)
+        return run(motion)
+
+    session.driver.run = record
+    session.run()
+    plate = domain.plate
+    assert asked and all(isinstance(crop, CameraCrop) and request.image is crop.image for request, crop in asked)
+    attempts = [e for e in rec.events if e["event"] == "attempt"]
+    assert attempts and all(set(e["info"]["frame"]) == {"stamp", "width", "height", "digest", "source"}
+                            for e in attempts)
+    assert all(e["info"]["frame"]["width"] == 640 and len(e["info"]["frame"]["digest"]) == 64 for e in attempts)
+    drawn = [e for e in attempts if e["info"]["source"] == "drawn"]
+    assert drawn
+    sent = {m.parameters["item"]: m.parameters["points_m"] for m in motions if "points_m" in m.parameters}
+    for e in drawn:
+        item = plate.item(e["info"]["item"])
+        ideal = ideal_action(item, item.skill, domain.options.acquisition)
+        truth = plate.to_base(ideal.points)
+        # the truth's pixels on the camera's crop, drawn, back through depth: within 3 mm of it
+        got = np.asarray(e["info"]["points_m"])
+        assert np.max(np.hypot(*(got[:, :2] - truth[:, :2]).T)) < 0.003, item.name
+        assert sent[item.name] == e["info"]["points_m"]  # what the arm was sent
+        if item.skill != "scoop":
+            err = (e["info"]["angle_rad"] - ideal.angle + math.pi / 2) % math.pi - math.pi / 2
+            assert abs(err) < 0.02, item.name
+
+
+def test_a_simulated_estimator_with_a_camera_is_refused():
+    with pytest.raises(ConfigError, match=r"perception.skill_estimator.name: 'simulated' reads the simulation's ideal "
+                                          r"action, which a camera's picture does not give; use one of: example"):
+        build_session(parse_run_config({
+            "domain": {"name": "feeding", "options": {"model": "embodied"}},
+            "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "simulated"}}, "seed": 1}), "x.yaml")
+
+
+def test_a_domain_without_a_camera_path_is_refused():
+    with pytest.raises(ConfigError, match=r"^x.yaml: perception: domain 'feeding' \(plugin 'feeding'\) does not take a "
+                                          r"camera"):
+        build_session(parse_run_config({
+            "domain": {"name": "feeding", "options": {"model": "abstract"}},
+            "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example"}}, "seed": 1}), "x.yaml")
+
+
+def test_without_perception_the_run_is_the_simulated_one():
+    cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied"}}, "seed": 1})
+    assert cfg.perception is None and build_session(cfg).domain.camera_view is None
