@@ -192,7 +192,7 @@ class FakeCamera(Camera):
         rendered: how many frames were rendered.
     """
 
-    name = "fake camera"
+    name = "the fake camera"
 
     def __init__(self, scene: Scene | None = None, pose: Callable[[], np.ndarray] | None = None,
                  options: FakeCameraOptions | None = None, clock: Callable[[], float] = time.time):

@@ -252,7 +252,7 @@ class Ros2Camera(Camera):
         received: messages received per topic.
     """
 
-    name = "ros2 camera"
+    name = "the robot's camera"
 
     def __init__(self, options: Ros2CameraOptions | None = None):
         self.options = options or Ros2CameraOptions()

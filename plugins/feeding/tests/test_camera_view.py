@@ -107,7 +107,7 @@ def test_a_stopped_camera_holds_the_run_with_the_reason_and_looks_again_after_co
     frame = view.frame()
     assert frame.stamp == clock.now  # a new picture, never the old one
     # it waited wait_s = 2 s for a new one first, then held: 3 + 2 s old
-    assert said == [("camera", "the newest picture from fake camera is 5.0 s old (the limit is 1 s): is it running?")]
+    assert said == [("camera", "the newest picture from the fake camera is 5.0 s old (the limit is 1 s): is it running?")]
 
 
 def test_a_frame_from_before_the_arms_last_motion_is_waited_past():
