@@ -235,7 +235,13 @@ class CameraPerception:
             if control is None:
                 raise FrameUnavailable(why)
             control.stop("camera", why)
-            control.checkpoint("decision", 0, 0, None)  # until Continue (raises RunStopped when closed)
+            # until Continue; the session's next checkpoint logs the presses (none are taken here)
+            while control.stopped:
+                if control.closed:
+                    from empc_core.errors import RunStopped
+
+                    raise RunStopped("the run was closed")
+                self.sleep(o.poll_s)
 
     def locate(self, frame: Frame, item: FoodItem) -> Segment:
         """The segment of ``item``: nearest where the plate's layout puts it (module docstring)."""

@@ -106,3 +106,48 @@ def test_a_domain_without_a_camera_path_is_refused():
 def test_without_perception_the_run_is_the_simulated_one():
     cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied"}}, "seed": 1})
     assert cfg.perception is None and build_session(cfg).domain.camera_view is None
+
+
+@pytest.mark.slow
+@pytest.mark.realtime
+def test_a_camera_that_stops_holds_the_run_with_the_reason_and_no_old_picture_is_used():
+    import threading
+    import time
+
+    session = build_session(config(steps=3, wait_s=0.3), extra_observers=[rec := Recorder()])
+    camera = session.domain.camera_view.camera
+    run = session.driver.run
+    held = {}
+
+    def record(motion):
+        outcome = run(motion)
+        camera.stop()  # the camera stops publishing after the first motion
+        return outcome
+
+    session.driver.run = record
+
+    def operator():
+        control = session.control
+        end = time.monotonic() + 60
+        while time.monotonic() < end and control.stopped_by != "camera":
+            time.sleep(0.02)
+        held["by"], held["reason"] = control.stopped_by, control.reason
+        camera.stop(False)  # the camera is back; the operator presses Continue
+        session.driver.run = run
+        control.resume("operator")
+
+    helper = threading.Thread(target=operator, daemon=True)
+    helper.start()
+    session.run()
+    helper.join(5)
+    # the newest picture predates the motion; on a loaded machine it may be past the age limit first
+    assert held["by"] == "camera"
+    assert held["reason"] == "the newest picture from the fake camera was taken before the arm's last motion ended" \
+        or (held["reason"].startswith("the newest picture from the fake camera is ")
+            and held["reason"].endswith(" s old (the limit is 1 s): is it running?"))
+    stops = [e for e in rec.events if e["event"] == "stop"]
+    assert stops and stops[0]["source"] == "camera" and stops[0]["reason"] == held["reason"]
+    attempts = [e for e in rec.events if e["event"] == "attempt"]
+    # every attempt after the hold used a frame taken after the arm's last motion: never the old one
+    stamps = [e["info"]["frame"]["stamp"] for e in attempts]
+    assert len(set(stamps)) == len(stamps)

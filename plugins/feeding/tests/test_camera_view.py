@@ -97,13 +97,24 @@ def test_a_stopped_camera_holds_the_run_with_the_reason_and_looks_again_after_co
     said = []
 
     class Control:
+        closed = False
+
+        def __init__(self):
+            self.polls = 0
+
         def stop(self, source, reason):
             said.append((source, reason))
 
-        def checkpoint(self, *args):
-            camera.stop(False)  # Continue pressed once the camera runs again
+        @property
+        def stopped(self):
+            self.polls += 1
+            if self.polls > 3:  # Continue pressed once the camera runs again
+                camera.stop(False)
+                return False
+            return True
 
-    view.control = lambda: Control()
+    control = Control()
+    view.control = lambda: control
     frame = view.frame()
     assert frame.stamp == clock.now  # a new picture, never the old one
     # it waited wait_s = 2 s for a new one first, then held: 3 + 2 s old
