@@ -35,7 +35,7 @@ from empc_core.perception import (EstimateRequest, Frame, NoDepth, Segment, draw
 from .acquisition import Action
 from .plates import FoodItem, Plate
 
-__all__ = ["CameraViewOptions", "CameraCrop", "CameraPerception", "FrameUnavailable"]
+__all__ = ["CameraViewOptions", "CameraCrop", "CameraPerception", "FrameUnavailable", "plate_context"]
 
 
 class FrameUnavailable(RuntimeError):
@@ -281,3 +281,41 @@ class CameraPerception:
             action = Action(plate_xy, crop.yaw(est.points[0], est.angle, base[0]))
         depth = pixel_to_base(crop.frame, crop.to_frame(est.points[0])[0], self.options.depth_search_px).depth_m
         return est, action, est.point_variance * crop.metres_per_px(depth) ** 2, depth
+
+
+_HIGHLIGHT = (255, 213, 0)
+_OUTLINE = (25, 25, 25)
+
+
+def plate_context(crop: CameraCrop, plate: Plate, size_px: int = 320) -> np.ndarray:
+    """The camera's picture of the whole plate around the item, ``size_px`` square (H, W, 3)
+    uint8, with the item's outline drawn in yellow (on a dark edge): the tablet's "where it is on
+    the plate" picture, from the same frame as the crop. The square is the box of the plate's rim
+    projected on the frame, with a tenth of margin."""
+    import cv2
+
+    from empc_core.perception import project
+
+    frame = crop.frame
+    angles = np.linspace(0.0, 2.0 * math.pi, 32, endpoint=False)
+    cx, cy, cz = plate.centre
+    rim = np.column_stack((cx + plate.radius * np.cos(angles), cy + plate.radius * np.sin(angles), np.full(32, cz)))
+    uv, z = project(rim, frame.pose, frame.info.k)
+    if np.any(z <= 0):
+        uv = np.array([[0.0, 0.0], list(frame.size)])
+    low, high = uv.min(axis=0), uv.max(axis=0)
+    side = float(max(high - low)) * 1.1
+    centre = 0.5 * (low + high)
+    origin = centre - 0.5 * side
+    scale = side / size_px
+    m = np.array([[scale, 0.0, origin[0] + 0.5 * scale - 0.5], [0.0, scale, origin[1] + 0.5 * scale - 0.5]])
+    image = cv2.warpAffine(frame.colour, m, (size_px, size_px), flags=cv2.INTER_AREA | cv2.WARP_INVERSE_MAP,
+                           borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
+    mask = cv2.warpAffine(crop.frame_mask.astype(np.uint8), m, (size_px, size_px),
+                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+    contours, _ = cv2.findContours(cv2.dilate(mask, np.ones((11, 11), np.uint8)), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_SIMPLE)
+    image = np.ascontiguousarray(image)
+    cv2.drawContours(image, contours, -1, _OUTLINE, 9)
+    cv2.drawContours(image, contours, -1, _HIGHLIGHT, 5)
+    return image

@@ -158,8 +158,14 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         return Perception(skill, est.point_passes, est.angle_passes, action, variance_m2, est.angle_variance, crop)
 
     def _shown(self, attempt: Attempt) -> dict[str, Any]:
-        """The item in plain words and the whole plate with it ringed, beside every question."""
+        """The item in plain words and the whole plate with it ringed, beside every question (with
+        a camera: the camera's picture of the plate, from the crop's frame)."""
         item = self.plate.item(attempt.step.info["item"])
+        if self.camera_view is not None:  # the same frame as the crop, the item outlined
+            from .camera_view import plate_context
+
+            return {"subject": item.name.replace("_", " "),
+                    "context_image": plate_context(attempt.observation.crop, self.plate)}
         return {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
 
     @content("shape_mcq")

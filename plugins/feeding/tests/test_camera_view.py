@@ -154,3 +154,21 @@ def test_the_crop_answers_as_a_drawn_crop_does_in_plate_coordinates():
         ideal = ideal_action(item, "skewer", o.acquisition)
         back = crop.angle_from_image(crop.angle_to_image(ideal.angle))
         assert abs((back - ideal.angle + math.pi / 2) % math.pi - math.pi / 2) < 0.01
+
+
+def test_the_plate_around_the_item_comes_from_the_same_frame_with_the_item_outlined():
+    from empc_feeding.camera_view import plate_context
+
+    o, camera, view, _ = setup()
+    frame = view.frame()
+    item = o.plate.item("carrots")
+    crop = view.view(item, frame)
+    image = plate_context(crop, o.plate)
+    assert image.shape == (320, 320, 3) and image.dtype == np.uint8
+    yellow = np.all(image == (255, 213, 0), axis=-1)
+    assert yellow.sum() > 100  # the outline
+    rows, cols = np.nonzero(yellow)
+    # the outline is round the carrots: where the carrots' colour is on the context picture
+    carrot = np.all(image == o.food_types["carrots"].colour, axis=-1)
+    cr, cc = np.nonzero(carrot)
+    assert abs(rows.mean() - cr.mean()) < 6 and abs(cols.mean() - cc.mean()) < 6
