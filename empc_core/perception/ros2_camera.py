@@ -284,7 +284,8 @@ class Ros2Camera(Camera):
         except Exception:
             ros.factory._stop = True  # roslibpy keeps retrying otherwise (no public way to stop it)
             raise CameraError(f"cannot reach rosbridge at {o.url} within {o.connect_timeout_s:g} s for the camera: is "
-                              "rosbridge_server running there, or `empc fake-robot --camera` to rehearse?") from None
+                              "rosbridge_server running there (with the camera's driver), or the fake robot with its camera "
+                              "(empc_core.perception.fake_camera_node) to rehearse?") from None
         self._ros = ros
         self.problem = "no picture from the camera yet"
         subscriptions = [
