@@ -310,6 +310,11 @@ class Session:
                               "this run: serve the participant's tablet (responder: tablet, or --ui)")
         live = self.live if self.live is not None else any(
             getattr(x, "live", False) for x in (self.responder, *self.observers))
+        robot = getattr(self.domain, "robot", None)
+        if robot and getattr(self.driver, "needs_robot", False):  # (a driver of a real arm: its model)
+            from .plugins import load_robot
+
+            self.driver.use_robot(load_robot(str(robot)), getattr(self.domain, "robot_home", None))
         self.driver.begin_run(DriverRun(self.control, bool(live)))
         try:
             use_driver = getattr(self.domain, "use_driver", None)

@@ -273,6 +273,7 @@ def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
     fast = plan_joint_motion(chain, here, here + [0.3, 0, 0, 0, 0, 0, 0], dt=0.02)
     factor = 2.0 / np.max(np.abs(fast.velocities) / chain.velocity_limits)  # twice the fastest joint's limit
     rushed = type(fast)(fast.times / factor, fast.positions, fast.velocities * factor)
+    fake.options.like = "plain"  # a rosbridge that answers a rejected goal (kortex mode: tests/test_kortex_rehearsal.py)
     outcome = driver.run(Motion("skewer", GEN3, (("approach", rushed),)))
     driver.close()
     assert outcome.stopped and control.reason.startswith("the robot refused the skewer approach motion: "

@@ -27,7 +27,7 @@ import logging
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -75,6 +75,8 @@ class Driver(ABC):
     """
 
     name = "driver"
+    needs_robot = False
+    """Whether the session hands the driver the arm's model (:meth:`use_robot`) before a run."""
 
     def __init__(self) -> None:
         self.stops = 0
@@ -95,6 +97,10 @@ class Driver(ABC):
         """The control of the run in progress (None between runs)."""
         run = self._run
         return run.control if run is not None else None
+
+    def use_robot(self, chain: Any, safe_pose: Any = None) -> None:
+        """The domain's arm (a :class:`~empc_core.robots.KinematicChain`) and its safe pose (n,)
+        [rad] (session thread, before :meth:`begin_run`; only when :attr:`needs_robot`)."""
 
     def begin_run(self, run: DriverRun) -> None:
         """A run starts (session thread). Connect here, or raise :class:`DriverError` saying why not."""

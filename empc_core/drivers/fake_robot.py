@@ -32,20 +32,25 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from http import HTTPStatus
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import EmpcError
+from .graph import ROSBRIDGE_NODE
+from .joints import wrap_to_pi
 
-__all__ = ["FakeRobotOptions", "FakeSkill", "GoalRecord", "FakeRobot", "GOAL_STATUS"]
+__all__ = ["FakeRobotOptions", "FakeSkill", "GoalRecord", "FakeRobot", "GOAL_STATUS", "PARTS"]
 
 log = logging.getLogger(__name__)
 
 #: ``action_msgs/msg/GoalStatus`` values.
 GOAL_STATUS = {"unknown": 0, "accepted": 1, "executing": 2, "canceling": 3, "succeeded": 4, "canceled": 5,
                "aborted": 6}
+
+#: Parts of the robot the fake robot can be started without (``without``), to see a check fail.
+PARTS = ("rosapi", "joint_states", "fault_topic", "trajectory_action", "watchdog", "cancel")
 
 
 class FakeSkill(BaseModel):
@@ -66,7 +71,22 @@ class FakeRobotOptions(BaseModel):
     host: str = Field("127.0.0.1", description="loopback address to bind (127.0.0.0/8 or ::1)")
     port: int = Field(9090, ge=0, le=65535, description="port (0: any free port)")
     speed: float = Field(1.0, gt=0, le=100, description="trajectories play this many times faster than real time")
-    state_hz: float = Field(50.0, gt=0, le=500, description="joint states published per second while serving [Hz]")
+    like: Literal["kortex", "plain"] = Field(
+        "kortex", description="kortex: ros2_kortex behind rosbridge 2.1 (wrapped joint readings, faults that only "
+                              "stop the arm while the controller reports success, no reply to a rejected goal, an "
+                              "early cancel dropped); plain: an idealised robot (goals abort on a fault, refusals "
+                              "are answered)")
+    state_hz: float = Field(1000.0, gt=0, le=2000, description="joint states (and, like kortex, fault states) "
+                                                               "published per second while serving [Hz]")
+    fault_topic_type: str = Field("example_interfaces/msg/Bool", description="the fault topic's type "
+                                                                             "(picknik_reset_fault_controller's)")
+    accept_delay_s: float = Field(0.005, ge=0, le=5, description="time from a goal's arrival to its goal handle [s]; "
+                                                                 "like kortex, a cancel in between is dropped")
+    status_messages: bool = Field(False, description="answer a type conflict with a rosbridge 'status' message "
+                                                     "(rosbridge 2.1 only logs it on the robot)")
+    distro: str = Field("humble", description="the ROS distribution /rosapi/get_ros_version reports")
+    without: list[Literal["rosapi", "joint_states", "fault_topic", "trajectory_action", "watchdog", "cancel"]] = \
+        Field(default_factory=list, description="parts left out, to rehearse what a check says without them")
     feedback_hz: float = Field(10.0, gt=0, le=100, description="action feedback per second [Hz]")
     watchdog_s: float = Field(0.5, ge=0, description="abort the goal and refuse new ones after this long "
                                                      "without a heartbeat [s] (0: no watchdog)")
@@ -93,6 +113,10 @@ class GoalRecord:
         status: ``"rejected"``, ``"executing"``, ``"succeeded"``, ``"canceled"``, ``"aborted"``.
         reason: why it was rejected or aborted; ended_at: when it ended (or None).
         args: the goal as sent (JSON).
+        accepted_at: when its goal handle existed (None: never accepted).
+        cancels_dropped: cancels that came before the goal handle and were dropped (like rosbridge 2.1).
+        answered: whether the client got an ``action_result`` (like rosbridge 2.1, a rejected goal gets none).
+        start: (n,) [rad] the joint state the robot reported when the goal arrived.
     """
 
     id: str
@@ -106,6 +130,10 @@ class GoalRecord:
     cancel_received_at: float | None = None
     ended_at: float | None = None
     args: Any = None
+    accepted_at: float | None = None
+    cancels_dropped: int = 0
+    answered: bool = True
+    start: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 class _Rejected(Exception):
@@ -182,6 +210,10 @@ class FakeRobot:
         self._conns: set[Any] = set()
         self._silent: set[Any] = set()
         self._subs: dict[str, set[Any]] = {}
+        self._sub_options: dict[tuple[str, Any], dict[str, Any]] = {}
+        self._internal_subs: dict[str, dict[str, str]] = {}
+        self._advertised: dict[str, str] = {}
+        self.status_sent: list[dict[str, Any]] = []
         self._down_until = 0.0
         self._goal: _Goal | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -190,6 +222,95 @@ class FakeRobot:
         self._ready = threading.Event()
         self._stopping: asyncio.Event | None = None
         self._lock = threading.Lock()
+        self._register_watchdog_listener()
+
+    @property
+    def kortex(self) -> bool:
+        """Whether the fake robot behaves like ros2_kortex behind rosbridge 2.1 (``like: kortex``)."""
+        return self.options.like == "kortex"
+
+    def reading(self) -> np.ndarray:
+        """The joint positions (n,) [rad] the robot reports: like kortex, wrapped to [−π, π]
+        (every joint, as ``hardware_interface.cpp`` ``read()`` does)."""
+        return wrap_to_pi(self.positions) if self.kortex else self.positions.copy()
+
+    # -- the ROS graph as rosapi sees it -------------------------------------------------------
+
+    def add_internal_subscriber(self, topic: str, node_name: str, msg_type: str | None = None) -> None:
+        """Register a node of the robot's own (e.g. the watchdog, ``/empc_watchdog``) as a
+        subscriber of ``topic`` (of ``msg_type``, default the topic's): ``/rosapi/subscribers``
+        lists it, and ``/rosapi/topics`` lists the topic while anyone subscribes to it."""
+        self._internal_subs.setdefault(topic, {})[node_name] = msg_type or self._topic_type(topic) or ""
+
+    def remove_internal_subscriber(self, topic: str, node_name: str) -> None:
+        """Undo :meth:`add_internal_subscriber` (the node went away)."""
+        self._internal_subs.get(topic, {}).pop(node_name, None)
+
+    def _register_watchdog_listener(self) -> None:
+        """The fake robot's heartbeat watchdog (``watchdog_s``) listens as the node ``/empc_watchdog``."""
+        if self.options.watchdog_s > 0 and "watchdog" not in self.options.without:
+            self.add_internal_subscriber(self.options.heartbeat_topic, "/empc_watchdog", "std_msgs/msg/Header")
+
+    def _own_topics(self) -> dict[str, str]:
+        """The topics the robot's own nodes publish, with their types."""
+        o, parts = self.options, self.options.without
+        topics = {"/rosout": "rcl_interfaces/msg/Log", "/parameter_events": "rcl_interfaces/msg/ParameterEvent"}
+        if "joint_states" not in parts:
+            topics[o.joint_states_topic] = "sensor_msgs/msg/JointState"
+        if o.fault_topic and "fault_topic" not in parts:
+            topics[o.fault_topic] = o.fault_topic_type
+        if o.estop_topic:
+            topics[o.estop_topic] = "std_msgs/msg/Bool"
+        return topics
+
+    def _topic_type(self, topic: str) -> str | None:
+        own = self._own_topics()
+        if topic in own:
+            return own[topic]
+        if topic in self._advertised:
+            return self._advertised[topic]
+        types = [t for t in self._internal_subs.get(topic, {}).values() if t]
+        return types[0] if types else None
+
+    def graph_topics(self) -> dict[str, str]:
+        """Every topic in the graph (published, advertised through the bridge, or subscribed by
+        a node of the robot's) with its type, as ``/rosapi/topics`` lists them."""
+        topics = dict(self._own_topics())
+        topics.update({t: k for t, k in self._advertised.items() if t not in topics})
+        for topic, nodes in self._internal_subs.items():
+            if nodes and topic not in topics:
+                topics[topic] = next((k for k in nodes.values() if k), "")
+        return topics
+
+    def subscribers(self, topic: str) -> list[str]:
+        """The node names subscribing to ``topic``, as ``/rosapi/subscribers`` lists them: the
+        robot's own (:meth:`add_internal_subscriber`) and rosbridge's, while a client subscribes."""
+        nodes = sorted(self._internal_subs.get(topic, {}))
+        if self._subs.get(topic):
+            nodes.append(ROSBRIDGE_NODE)
+        return nodes
+
+    def action_servers(self) -> list[str]:
+        """The action servers ``/rosapi/action_servers`` lists."""
+        o = self.options
+        servers = [] if "trajectory_action" in o.without else [o.trajectory_action]
+        return sorted(servers + list(o.skills))
+
+    def _rosapi(self, service: str, args: Any) -> tuple[bool, Any]:
+        """A rosapi service's answer (rosapi_msgs/srv/*, rosbridge_suite 2.1): (result, values)."""
+        args = args if isinstance(args, dict) else {}
+        topics = self.graph_topics()
+        if service == "/rosapi/topics":
+            return True, {"topics": list(topics), "types": list(topics.values())}
+        if service == "/rosapi/topic_type":
+            return True, {"type": topics.get(str(args.get("topic", "")), "")}
+        if service == "/rosapi/subscribers":
+            return True, {"subscribers": self.subscribers(str(args.get("topic", "")))}
+        if service == "/rosapi/action_servers":
+            return True, {"action_servers": self.action_servers()}
+        if service == "/rosapi/get_ros_version":
+            return True, {"version": 2, "distro": self.options.distro}
+        return False, f"Service {service} does not exist"
 
     # -- serving ---------------------------------------------------------------------------
 
@@ -275,73 +396,130 @@ class FakeRobot:
             self._silent.discard(conn)
             for subscribers in self._subs.values():
                 subscribers.discard(conn)
+            for key in [k for k in self._sub_options if k[1] is conn]:
+                del self._sub_options[key]
             self._note("a client disconnected")
 
     async def _dispatch(self, conn: Any, m: dict[str, Any]) -> None:
         op, o = m.get("op"), self.options
         if op == "cancel_action_goal":
-            received = time.monotonic()
-            goal = self._goal
-            for record in reversed(self.goals):
-                if record.id == m.get("id") and record.cancel_received_at is None:
-                    record.cancel_received_at = received
-                    break
-            if goal is not None and goal.record.id == m.get("id"):
-                self._end_goal("canceled", "canceled by the client")
+            self._on_cancel(m)
         elif op == "publish":
             if m.get("topic") == o.heartbeat_topic:
                 self.heartbeats.append(time.monotonic())
         elif op == "subscribe":
-            topic = str(m.get("topic"))
-            self._subs.setdefault(topic, set()).add(conn)
-            if topic == o.fault_topic:
-                await self._send(conn, self._bool(topic, self.fault))
-            elif topic == o.estop_topic:
-                await self._send(conn, self._bool(topic, self.estop))
+            await self._on_subscribe(conn, m)
         elif op == "unsubscribe":
-            self._subs.get(str(m.get("topic")), set()).discard(conn)
+            topic = str(m.get("topic"))
+            self._subs.get(topic, set()).discard(conn)
+            self._sub_options.pop((topic, conn), None)
         elif op == "send_action_goal":
             await self._new_goal(conn, m)
-        elif op in ("advertise", "unadvertise", "advertise_service", "unadvertise_service"):
+        elif op == "advertise":
+            self._advertised[str(m.get("topic"))] = str(m.get("type", ""))
+        elif op in ("unadvertise", "advertise_service", "unadvertise_service"):
             pass
         elif op == "call_service":
-            await self._send(conn, {"op": "service_response", "id": m.get("id"), "service": m.get("service"),
-                                    "values": f"the fake robot offers no service {m.get('service')!r}",
-                                    "result": False})
+            service = str(m.get("service"))
+            if service.startswith("/rosapi/") and "rosapi" not in o.without:
+                result, values = self._rosapi(service, m.get("args"))
+            else:
+                result, values = False, f"the fake robot offers no service {service!r}"
+            await self._send(conn, {"op": "service_response", "id": m.get("id"), "service": service,
+                                    "values": values, "result": result})
         else:
             self._note(f"ignored op {op!r}")
+
+    def _on_cancel(self, m: dict[str, Any]) -> None:
+        """A ``cancel_action_goal``. Like rosbridge 2.1 (issue #1013), a cancel that comes before
+        the goal handle exists is dropped; ``without: [cancel]`` ignores every cancel."""
+        received = time.monotonic()
+        record = next((r for r in reversed(self.goals) if r.id == m.get("id")), None)
+        if record is not None and record.cancel_received_at is None:
+            record.cancel_received_at = received
+        if "cancel" in self.options.without:
+            self._note(f"ignored the cancel of goal {m.get('id')} (started without cancel)")
+            return
+        goal = self._goal
+        if goal is not None and goal.record.id == m.get("id"):
+            self._end_goal("canceled", "canceled by the client")
+        elif record is not None and record.accepted_at is None and record.status == "executing":
+            record.cancels_dropped += 1
+            self._note(f"dropped a cancel of goal {record.id}: it came before the goal handle (rosbridge 2.1)")
+
+    async def _on_subscribe(self, conn: Any, m: dict[str, Any]) -> None:
+        """A ``subscribe``: with its ``throttle_rate`` [ms] and ``queue_length``; a type that is
+        not the topic's is a type conflict: no subscription (and, with ``status_messages``, a
+        ``status`` message saying so)."""
+        o = self.options
+        topic, wanted = str(m.get("topic")), m.get("type")
+        actual = self._topic_type(topic)
+        if wanted and actual and wanted != actual:
+            text = (f"subscribe: Tried to register topic {topic} with type {wanted} but it is already established "
+                    f"with type {actual}")
+            self._note(text)
+            if o.status_messages:
+                status = {"op": "status", "level": "error", "msg": text, **({"id": m["id"]} if "id" in m else {})}
+                self.status_sent.append(status)
+                await self._send(conn, status)
+            return
+        self._subs.setdefault(topic, set()).add(conn)
+        self._sub_options[(topic, conn)] = {"type": wanted or actual, "throttle_rate": int(m.get("throttle_rate") or 0),
+                                            "queue_length": int(m.get("queue_length") or 0), "last": -math.inf}
+        if topic == o.fault_topic and not self.kortex:
+            await self._send(conn, self._bool(topic, self.fault))
+        elif topic == o.estop_topic:
+            await self._send(conn, self._bool(topic, self.estop))
+
+    def subscription(self, topic: str) -> list[dict[str, Any]]:
+        """The options of every client subscription to ``topic`` (type, throttle_rate, queue_length)."""
+        return [dict(v) for (t, _), v in self._sub_options.items() if t == topic]
 
     # -- goals -----------------------------------------------------------------------------
 
     async def _new_goal(self, conn: Any, m: dict[str, Any]) -> None:
         o = self.options
         action, goal_id = str(m.get("action")), str(m.get("id"))
-        record = GoalRecord(goal_id, action, time.monotonic(), args=m.get("args"))
+        record = GoalRecord(goal_id, action, time.monotonic(), args=m.get("args"), start=self.reading())
         self.goals.append(record)
         try:
+            if action not in self.action_servers():
+                raise _Rejected(f"no action server {action!r} (the fake robot offers "
+                                + ", ".join(repr(a) for a in self.action_servers()) + ")")
             if action == o.trajectory_action:
                 duration = self._check_trajectory(record, m)
-            elif action in o.skills:
-                duration = o.skills[action].duration_s / o.speed
             else:
-                raise _Rejected(f"no action server {action!r} (the fake robot offers {o.trajectory_action!r}"
-                                + "".join(f", {a!r}" for a in o.skills) + ")")
+                duration = o.skills[action].duration_s / o.speed
             self._check_ready()
         except _Rejected as exc:
             record.status, record.reason, record.ended_at = "rejected", str(exc), time.monotonic()
+            if self.kortex:  # rosbridge 2.1 never answers a rejected goal nor one to a missing server (#1139)
+                record.answered = False
+                self._note(f"refused goal {goal_id}: {exc} (no reply, as rosbridge 2.1)")
+                return
             self._note(f"refused goal {goal_id}: {exc}")
             await self._send(conn, {"op": "action_result", "id": goal_id, "action": action,
                                     "values": f"goal rejected: {exc}", "status": GOAL_STATUS["unknown"],
                                     "result": False})
             return
+        if self.kortex and o.accept_delay_s > 0:
+            asyncio.get_running_loop().call_later(o.accept_delay_s, self._accept, record, conn, duration)
+        else:
+            self._accept(record, conn, duration)
+
+    def _accept(self, record: GoalRecord, conn: Any, duration: float) -> None:
+        """The goal handle exists: the goal plays (loop thread)."""
+        if record.status != "executing" or self._loop is None or self._loop.is_closed():
+            return
+        record.accepted_at = time.monotonic()
         if self._goal is not None:
             self._end_goal("aborted", "preempted by a new goal")
         goal = self._goal = _Goal(record, conn, duration)
-        self._note(f"goal {goal_id} on {action}: {duration:.2f} s")
+        self._note(f"goal {record.id} on {record.action}: {duration:.2f} s")
         goal.task = asyncio.create_task(self._play(goal))
 
     def _check_ready(self) -> None:
-        if self.fault:
+        if self.fault and not self.kortex:  # (kortex's trajectory controller does not know of the fault)
             raise _Rejected("the robot is in fault; clear the fault first")
         if self.estop:
             raise _Rejected("the e-stop is pressed")
@@ -351,7 +529,7 @@ class FakeRobot:
 
     def _heartbeat_stale(self) -> bool:
         limit = self.options.watchdog_s
-        if limit <= 0:
+        if limit <= 0 or "watchdog" in self.options.without:
             return False
         return not self.heartbeats or time.monotonic() - self.heartbeats[-1] > limit
 
@@ -383,7 +561,7 @@ class FakeRobot:
         if outside.size:
             raise _Rejected(f"{self.joint_names[outside[0]]} leaves its position limits")
         all_times = np.concatenate([[0.0], times])
-        all_positions = np.vstack([self.positions, positions])
+        all_positions = np.vstack([self.reading(), positions])  # (kortex: from the wrapped reading, as the JTC)
         dt = np.diff(all_times)
         if dt[0] == 0.0:  # the first point at t = 0 must be where the arm is
             if np.max(np.abs(all_positions[1] - all_positions[0])) > 1e-3:
@@ -403,14 +581,14 @@ class FakeRobot:
     async def _play(self, goal: _Goal) -> None:
         o = self.options
         record = goal.record
-        start_q = self.positions.copy()
+        start_q = self.reading()  # the controller starts from the joint state (kortex's: wrapped)
         knots_t = np.concatenate([[0.0], record.times / o.speed]) if record.times.size else None
         knots_q = np.vstack([start_q, record.positions]) if knots_t is not None else None
         period = 1.0 / o.feedback_hz
         next_feedback = 0.0
         while self._goal is goal:
             elapsed = time.monotonic() - goal.started
-            if knots_t is not None:
+            if knots_t is not None and not (self.kortex and self.fault):  # faulted, kortex sends no commands
                 self.positions = np.array([np.interp(elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
             if o.watchdog_s > 0 and self._heartbeat_stale():
                 silent = time.monotonic() - self.heartbeats[-1] if self.heartbeats else math.inf
@@ -427,7 +605,7 @@ class FakeRobot:
     async def _feedback(self, goal: _Goal, elapsed: float) -> None:
         record = goal.record
         if record.action == self.options.trajectory_action:
-            actual = self._point(self.positions, elapsed * self.options.speed)
+            actual = self._point(self.reading(), elapsed * self.options.speed)
             values = {"header": {"stamp": _stamp(), "frame_id": ""}, "joint_names": list(self.joint_names),
                       "desired": actual, "actual": actual,
                       "error": self._point(np.zeros(len(self.joint_names)), 0.0)}
@@ -464,16 +642,35 @@ class FakeRobot:
     # -- topics ----------------------------------------------------------------------------
 
     async def _publish_states(self) -> None:
+        """Joint states at ``state_hz`` (joint_state_broadcaster at the controller's rate) and,
+        like kortex, the fault state as often (picknik_reset_fault_controller publishes it every
+        update); each subscription gets them at most once per its ``throttle_rate``."""
         o = self.options
+        period = 1.0 / o.state_hz
+        due = time.monotonic()
         while True:
-            subscribers = self._subs.get(o.joint_states_topic)
-            if subscribers:
+            if "joint_states" not in o.without and self._subs.get(o.joint_states_topic):
                 msg = {"op": "publish", "topic": o.joint_states_topic,
                        "msg": {"header": {"stamp": _stamp(), "frame_id": ""}, "name": list(self.joint_names),
-                               "position": [float(x) for x in self.positions], "velocity": [], "effort": []}}
-                for conn in list(subscribers):
-                    await self._send(conn, msg)
-            await asyncio.sleep(1.0 / o.state_hz)
+                               "position": [float(x) for x in self.reading()], "velocity": [], "effort": []}}
+                await self._publish(o.joint_states_topic, msg)
+            if self.kortex and o.fault_topic and "fault_topic" not in o.without and self._subs.get(o.fault_topic):
+                await self._publish(o.fault_topic, self._bool(o.fault_topic, self.fault))
+            due += period
+            now = time.monotonic()
+            due = max(due, now - period)
+            await asyncio.sleep(max(0.0, due - now))
+
+    async def _publish(self, topic: str, msg: dict[str, Any]) -> None:
+        """``msg`` to every subscriber of ``topic`` whose ``throttle_rate`` [ms] allows it now."""
+        now = time.monotonic()
+        for conn in list(self._subs.get(topic, ())):
+            options = self._sub_options.get((topic, conn))
+            if options is not None:
+                if (now - options["last"]) * 1e3 < options["throttle_rate"]:
+                    continue
+                options["last"] = now
+            await self._send(conn, msg)
 
     def _bool(self, topic: str, value: bool) -> dict[str, Any]:
         return {"op": "publish", "topic": topic, "msg": {"data": bool(value)}}
@@ -487,7 +684,7 @@ class FakeRobot:
             pass
 
     async def _announce(self, topic: str | None, value: bool) -> None:
-        if topic is None:
+        if topic is None or (topic == self.options.fault_topic and "fault_topic" in self.options.without):
             return
         for conn in list(self._subs.get(topic, ())):
             await self._send(conn, self._bool(topic, value))
@@ -520,13 +717,16 @@ class FakeRobot:
         done.wait(5)
 
     def inject_fault(self) -> None:
-        """An internal fault: the arm stops (the goal in progress aborts), the fault topic says
-        ``true``, and goals are refused until :meth:`clear_fault`."""
+        """An internal fault: the arm stops and the fault topic says ``true`` until
+        :meth:`clear_fault`. Like kortex, the trajectory controller does not know: the goal in
+        progress runs out its time and reports success, and new goals are accepted (and do not
+        move the arm); plain, the goal aborts and new ones are refused."""
 
         async def fault() -> None:
             self.fault = True
             self._note("internal fault")
-            self._end_goal("aborted", "internal fault")
+            if not self.kortex:
+                self._end_goal("aborted", "internal fault")
             await self._announce(self.options.fault_topic, True)
 
         self._call(fault)

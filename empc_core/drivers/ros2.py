@@ -30,6 +30,7 @@ import logging
 import math
 import threading
 import time
+import uuid
 from typing import Any
 from urllib.parse import urlparse
 
@@ -38,9 +39,11 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .base import Driver, DriverError, DriverRun
 from .goals import TemplateError, fill_template, follow_joint_trajectory_goal, heartbeat_msg
+from .graph import ROSAPI, action_problems, listener_problem, listeners, topic_problems
+from .joints import check_goal, continuous_mask, unwrap_near
 from .motion import Motion, MotionOutcome
 
-__all__ = ["SkillAction", "Ros2DriverOptions", "Ros2Driver", "GEN3_JOINTS"]
+__all__ = ["SkillAction", "Ros2DriverOptions", "Ros2Driver", "GEN3_JOINTS", "goal_id"]
 
 log = logging.getLogger(__name__)
 
@@ -76,9 +79,32 @@ class Ros2DriverOptions(_Strict):
     trajectory_action_type: str = "control_msgs/action/FollowJointTrajectory"
     joint_states_topic: str | None = Field("/joint_states", description="sensor_msgs/msg/JointState (none: no check "
                                                                         "of where the arm is, no live arm)")
-    fault_topic: str | None = Field("/fault_controller/internal_fault", description="std_msgs/msg/Bool; true holds "
-                                                                                    "the run")
-    estop_topic: str | None = Field(None, description="std_msgs/msg/Bool; true (pressed) holds the run")
+    fault_topic: str | None = Field("/fault_controller/internal_fault", description="a Bool; true holds the run")
+    fault_topic_type: str = Field("example_interfaces/msg/Bool", description="its type (picknik_reset_fault_"
+                                                                             "controller publishes example_interfaces/msg/Bool)")
+    estop_topic: str | None = Field(None, description="a Bool; true (pressed) holds the run")
+    estop_topic_type: str = Field("std_msgs/msg/Bool", description="its type")
+    check_graph: bool = Field(True, description="at connect, ask rosapi for every topic's type and every action "
+                                                "server, and refuse to start when one is missing or of another type")
+    require_watchdog: bool = Field(True, description="refuse to start when nothing on the robot subscribes to the "
+                                                     "heartbeat (rosapi's /rosapi/subscribers)")
+    rosapi_timeout_s: float = Field(3.0, gt=0, description="how long a rosapi call may take at connect [s]")
+    state_throttle_ms: int = Field(50, ge=0, le=1000, description="joint states at most this often [ms] (rosbridge's "
+                                                                  "throttle_rate: 20 Hz, not the controller's 1 kHz)")
+    fault_throttle_ms: int = Field(50, ge=0, le=150, description="fault and e-stop states at most this often [ms]")
+    queue_length: int = Field(1, ge=0, le=100, description="rosbridge's queue of each subscription (the newest only)")
+    continuous_joints: list[str] | None = Field(None, description="joints without end stops, read wrapped to "
+                                                                  "[-pi, pi] (default: the robot model's continuous "
+                                                                  "joints, joint_1/3/5/7 on the Gen3)")
+    max_flange_path_m: float = Field(1.5, gt=0, description="the longest flange path of one goal [m]; a longer goal "
+                                                            "is not sent")
+    arrival_tolerance_rad: float = Field(0.05, gt=0, description="after a goal succeeded, the arm must be this "
+                                                                 "close to its last point [rad], else the run holds")
+    cancel_repeat_s: float = Field(0.1, gt=0, le=1, description="Stop repeats the cancel this often until the goal "
+                                                                "ends [s] (rosbridge 2.1 drops a cancel that comes "
+                                                                "before the goal handle)")
+    return_home: bool = Field(True, description="at the end of a run that was not held, the arm goes back to the "
+                                                "domain's safe pose (through the same checks)")
     heartbeat_topic: str = Field("/empc/heartbeat", description="std_msgs/msg/Header, published while the run may move")
     heartbeat_hz: float = Field(20.0, ge=10, le=200, description="heartbeats per second [Hz]")
     connect_timeout_s: float = Field(10.0, gt=0, description="how long the first connection may take [s]")
@@ -117,7 +143,15 @@ class _Goal:
         self.stop_requested = False
         self.unsent = False  # Stop came before it went out: there is nothing to cancel
         self.lost = False
+        self.heard = False  # feedback or a result came: the action server answered
+        self.cancels = 0
         self.sent_at = time.monotonic()
+
+
+def goal_id(action: str) -> str:
+    """A goal's rosbridge id, unique across processes and restarts (rosbridge keeps its goal
+    handlers in a class-level table keyed by it; roslibpy's counter restarts at 1)."""
+    return f"send_action_goal:{action}:{uuid.uuid4().hex}"
 
 
 class Ros2Driver(Driver):
@@ -149,6 +183,48 @@ class Ros2Driver(Driver):
         self._topics: list[Any] = []
         self._heartbeat_topic: Any = None
         self._url = urlparse(self.options.url)
+        self._chain: Any = None
+        self._safe_pose: np.ndarray | None = None
+        self._expected: tuple[tuple[str, ...], np.ndarray] | None = None  # where the plan says the arm is
+        self.distro = ""
+        self.watchdogs: list[str] = []
+        self.status_errors: list[str] = []
+
+    needs_robot = True
+
+    def use_robot(self, chain: Any, safe_pose: Any = None) -> None:
+        """The arm's model (continuous joints, the flange path of a goal) and the domain's safe pose."""
+        self._chain = chain
+        self._safe_pose = None if safe_pose is None else np.asarray(safe_pose, dtype=float)
+
+    def _continuous(self, names: tuple[str, ...]) -> np.ndarray:
+        """Which of the robot's joints ``names`` are continuous (the option, else the model's)."""
+        if self.options.continuous_joints is not None:
+            return continuous_mask(names, self.options.continuous_joints)
+        chain = self._chain
+        if chain is None:
+            return np.zeros(len(names), dtype=bool)
+        model = [str(n) for n, low, high in zip(chain.joint_names, chain.lower, chain.upper)
+                 if not (math.isfinite(low) and math.isfinite(high))]
+        domain = list(chain.joint_names)
+        robot = list(self.options.joint_names) if self.options.joint_names is not None else domain
+        by_robot = {robot[i]: domain[i] for i in range(min(len(robot), len(domain)))}
+        return np.array([by_robot.get(n, n) in model for n in names], dtype=bool)
+
+    def link_state(self) -> str:
+        """The link in one line: where, ROS, the watchdog, the fault topic."""
+        o = self.options
+        parts = [f"connected to {o.url}" if self.connected else f"not connected to {o.url}"]
+        if self.distro:
+            parts.append(f"ROS 2 {self.distro}")
+        if self.watchdogs:
+            parts.append(f"watchdog heard ({', '.join(self.watchdogs)} subscribes to {o.heartbeat_topic})")
+        elif not o.require_watchdog:
+            parts.append("no watchdog checked (require_watchdog: false)")
+        if o.fault_topic:
+            parts.append(("fault topic OK" if o.check_graph else "fault topic not checked")
+                         + (" (the robot reports a fault)" if self._fault else ""))
+        return "; ".join(parts)
 
     # -- connection ------------------------------------------------------------------------
 
@@ -174,8 +250,10 @@ class Ros2Driver(Driver):
                 factory = self.factory
                 factory.setProtocolOptions(autoPingInterval=o.ping_interval_s, autoPingTimeout=o.ping_timeout_s)
                 factory.initialDelay, factory.factor, factory.maxDelay = 0.5, 2.0, o.reconnect_max_delay_s
-                factory.on("ready", lambda _proto: ready.set())
+                factory.on("ready", lambda proto: (driver._hook_status(proto), ready.set()))
                 super().connect()
+
+        driver = self
 
         port = url.port or (443 if url.scheme == "wss" else 80)
         ros = _Ros(url.hostname, port, is_secure=url.scheme == "wss", transport="asyncio")
@@ -186,21 +264,93 @@ class Ros2Driver(Driver):
                               "`empc fake-robot` to rehearse?")
         self._ros = ros
         self.connected = True
+        try:
+            self._check_graph()
+        except DriverError:
+            self.close()
+            raise
         ros.factory.on("ready", self._on_ready)
         ros.on("close", self._on_close)
-        topics = [(o.joint_states_topic, "sensor_msgs/msg/JointState", self._on_joint_state),
-                  (o.fault_topic, "std_msgs/msg/Bool", self._on_fault),
-                  (o.estop_topic, "std_msgs/msg/Bool", self._on_estop)]
-        for name, kind, callback in topics:
+        topics = [(o.joint_states_topic, "sensor_msgs/msg/JointState", self._on_joint_state, o.state_throttle_ms),
+                  (o.fault_topic, o.fault_topic_type, self._on_fault, o.fault_throttle_ms),
+                  (o.estop_topic, o.estop_topic_type, self._on_estop, o.fault_throttle_ms)]
+        for name, kind, callback, throttle in topics:
             if name:
-                topic = roslibpy.Topic(ros, name, kind)
+                topic = roslibpy.Topic(ros, name, kind, throttle_rate=throttle, queue_length=o.queue_length)
                 topic.subscribe(callback)
                 self._topics.append(topic)
         self._heartbeat_topic = roslibpy.Topic(ros, o.heartbeat_topic, "std_msgs/msg/Header")
         self._heartbeat_topic.advertise()
-        log.info("driver ros2: connected to rosbridge at %s", o.url)
+        log.warning("driver ros2: %s", self.link_state())
 
-    def _on_ready(self, _proto: Any) -> None:
+    def expected_topics(self) -> dict[str, str]:
+        """The topics the driver subscribes to, with the types it expects."""
+        o = self.options
+        return {t: k for t, k in ((o.joint_states_topic, "sensor_msgs/msg/JointState"),
+                                  (o.fault_topic, o.fault_topic_type), (o.estop_topic, o.estop_topic_type)) if t}
+
+    def expected_actions(self) -> list[str]:
+        """The action servers the driver sends goals to."""
+        o = self.options
+        return [o.trajectory_action] + sorted({s.action for s in o.skills.values()})
+
+    def rosapi(self, which: str, args: dict[str, Any] | None = None) -> dict[str, Any]:
+        """Call rosapi's ``which`` service (:data:`~.graph.ROSAPI`) and return its answer;
+        :class:`DriverError` saying which service did not answer."""
+        name, kind = ROSAPI[which]
+        roslibpy = self._roslibpy
+        try:
+            answer = roslibpy.Service(self._ros, name, kind).call(roslibpy.ServiceRequest(args or {}),
+                                                                   timeout=self.options.rosapi_timeout_s)
+        except Exception as exc:
+            raise DriverError(f"rosapi did not answer {name} within {self.options.rosapi_timeout_s:g} s ({exc}): is "
+                              "rosapi running beside rosbridge (rosbridge_websocket_launch.xml starts both)?") from None
+        return dict(answer)
+
+    def _check_graph(self) -> None:
+        """Refuse to start (:class:`DriverError`) when a topic or action the run uses is missing
+        or of another type, or nothing on the robot listens to the heartbeat."""
+        o = self.options
+        if not (o.check_graph or o.require_watchdog):
+            return
+        version = self.rosapi("ros_version")
+        self.distro = str(version.get("distro", ""))
+        problems: list[str] = []
+        if o.check_graph:
+            topics = self.rosapi("topics")
+            problems += topic_problems(self.expected_topics(), topics.get("topics", []), topics.get("types", []))
+            servers = self.rosapi("action_servers").get("action_servers", [])
+            problems += action_problems(self.expected_actions(), servers)
+        if o.require_watchdog:
+            subscribers = self.rosapi("subscribers", {"topic": o.heartbeat_topic}).get("subscribers", [])
+            self.watchdogs = listeners(subscribers)
+            problem = listener_problem(o.heartbeat_topic, subscribers)
+            if problem:
+                problems.append(problem)
+        if problems:
+            raise DriverError(f"the robot at {o.url} is not ready for this run: " + "; ".join(problems))
+
+    def _hook_status(self, proto: Any) -> None:
+        """Read rosbridge's ``status`` messages on this connection (roslibpy 2.1 has no handler
+        for them and drops them; it has no public way to add one)."""
+        handlers = getattr(proto, "_message_handlers", None)
+        if isinstance(handlers, dict):
+            handlers["status"] = self._on_status
+
+    def _on_status(self, message: Any) -> None:
+        """A rosbridge ``status`` message: logged; an error about one of our subscriptions or
+        goals holds the run."""
+        level, text, sid = str(message.get("level", "")), str(message.get("msg", "")), str(message.get("id", ""))
+        log.warning("driver ros2: rosbridge says (%s) %s", level or "status", text)
+        if level not in ("error", "err"):
+            return
+        ours = [t for t in (*self.expected_topics(), *self.expected_actions()) if t in text or t in sid]
+        if ours:
+            self.status_errors.append(text)
+            self.hold(f"rosbridge reports an error on {ours[0]}: {text}")
+
+    def _on_ready(self, proto: Any) -> None:
+        self._hook_status(proto)
         if not self.connected:
             self.connected = True
             log.warning("driver ros2: reconnected to rosbridge at %s; the run stays held until Continue",
@@ -217,6 +367,35 @@ class Ros2Driver(Driver):
         if goal is not None:
             goal.lost = True
             goal.event.set()
+
+    def end_run(self) -> None:
+        """The run ended: when it was not held, the arm goes back to the domain's safe pose
+        (``return_home``) through the same checks as every goal. A held or abandoned run leaves
+        the arm where it is: only a person decides to move it then."""
+        try:
+            self._return_home()
+        finally:
+            super().end_run()
+
+    def _return_home(self) -> None:
+        control, chain, home = self.control, self._chain, self._safe_pose
+        if not self.options.return_home or control is None or chain is None or home is None or not self.connected:
+            return
+        names = tuple(chain.joint_names)
+        if control.stopped or control.closed:
+            log.warning("driver ros2: the run ended held; the arm stays where it is, not at its safe pose: bring it "
+                        "there yourself once it is safe")
+            return
+        here = self.live_positions(names)
+        if here is None or np.max(np.abs(np.array(here) - home)) <= self.options.start_tolerance_rad / 2:
+            return
+        from ..robots.trajectory import plan_joint_motion
+
+        motion = Motion("safe", names, (("home", plan_joint_motion(chain, np.array(here), home)),))
+        log.warning("driver ros2: the run is over; the arm goes back to its safe pose (%.1f s)", motion.duration)
+        outcome = self.run(motion)
+        if not outcome.done:
+            log.warning("driver ros2: the arm did not reach its safe pose: %s", outcome.reason or outcome.status)
 
     def close(self) -> None:
         self._closing = True
@@ -309,6 +488,7 @@ class Ros2Driver(Driver):
         ros = self._ros
         if ros is None:
             return
+        goal.cancels += 1
         message = self._roslibpy.Message({"op": "cancel_action_goal", "id": goal.id, "action": goal.action})
 
         def send(proto: Any) -> Any:
@@ -319,15 +499,19 @@ class Ros2Driver(Driver):
 
     def _send_goal(self, action: str, action_type: str, args: dict[str, Any]) -> _Goal:
         ros = self._ros
-        goal = _Goal(f"send_action_goal:{action}:{ros.id_counter}", action)
+        goal = _Goal(goal_id(action), action)
         message = self._roslibpy.Message({"op": "send_action_goal", "id": goal.id, "action": action,
                                           "action_type": action_type, "args": args, "feedback": True})
 
         def finish(kind: str, payload: Any) -> None:
             self._goal_ended = time.monotonic()
+            goal.heard = True
             goal.result = (kind, payload)
             goal.done.set()
             goal.event.set()
+
+        def heard(_feedback: Any) -> None:
+            goal.heard = True
 
         def send(proto: Any) -> Any:
             control = self.control
@@ -339,7 +523,7 @@ class Ros2Driver(Driver):
                 goal.event.set()
                 wanted = False
             if wanted:  # a goal queued across a drop is never sent after it
-                proto.send_ros_action_goal(message, lambda r: finish("result", r), lambda _f: None,
+                proto.send_ros_action_goal(message, lambda r: finish("result", r), heard,
                                            lambda e: finish("error", e))
             return proto
 
@@ -356,21 +540,43 @@ class Ros2Driver(Driver):
         names = self.options.joint_names
         return tuple(names) if names is not None else motion.joint_names
 
+    def _reference(self, names: tuple[str, ...]) -> np.ndarray | None:
+        """Where the plan says the arm is (the last goal's last point, else the safe pose), for
+        the robot's joints ``names`` [rad]; None when unknown."""
+        if self._expected is not None and self._expected[0] == names:
+            return self._expected[1]
+        if self._safe_pose is not None and self._safe_pose.shape == (len(names),):
+            return self._safe_pose
+        return None
+
+    def _unwrapped(self, state: dict[str, float] | None, names: tuple[str, ...],
+                   near: np.ndarray | None = None) -> tuple[float, ...] | None:
+        """``state``'s positions of ``names`` with every continuous joint on the branch nearest
+        ``near`` (default: :meth:`_reference`) [rad]; None without them all."""
+        if state is None or not all(n in state for n in names):
+            return None
+        q = np.array([state[n] for n in names])
+        near = self._reference(names) if near is None else near
+        if near is not None:
+            q = unwrap_near(q, near, self._continuous(names))
+        return tuple(float(x) for x in q)
+
     def _positions(self, motion: Motion) -> tuple[float, ...] | None:
         """Where the arm stands after the last goal: from a joint state heard after it ended (the
-        next motion starts there, not where the arm was a state earlier), else the last one."""
+        next motion starts there, not where the arm was a state earlier), else the last one;
+        continuous joints unwrapped near where the plan put them."""
         names = self._robot_names(motion)
         state = self._fresh_state() or (self._state[1] if self._state is not None else None)
-        return None if state is None else (tuple(state[n] for n in names) if all(n in state for n in names) else None)
+        return self._unwrapped(state, names)
 
     def live_positions(self, joint_names) -> tuple[float, ...] | None:
         """The arm's joint state now (heard within ``state_timeout_s``; ``joint_names`` are the
-        domain's, mapped by the ``joint_names`` option), or None."""
+        domain's, mapped by the ``joint_names`` option; continuous joints unwrapped near where
+        the plan last put them), or None."""
         names = tuple(self.options.joint_names) if self.options.joint_names is not None else tuple(joint_names)
         if len(names) != len(tuple(joint_names)) or not self.options.joint_states_topic:
             return None
-        state = self._fresh_state()
-        return None if state is None else (tuple(state[n] for n in names) if all(n in state for n in names) else None)
+        return self._unwrapped(self._fresh_state(), names)
 
     def _fresh_state(self) -> dict[str, float] | None:
         """A joint state heard after the last goal ended and within ``state_timeout_s``, waiting
@@ -418,58 +624,103 @@ class Ros2Driver(Driver):
             control = self.control
             if control is not None and (control.stopped or control.closed):  # stopped between two goals
                 return self._stopped(self.stop_reason(), played, phase, motion)
-            problem = self._check_start(trajectory.positions[0], names, phase, motion)
+            what = f"{motion.skill} {phase}"
+            sent, problem = self._goal_trajectory(trajectory, names, what)
             if problem:
                 self.hold(problem)
                 return self._stopped(problem, played, phase, motion)
             self._beat_now()  # a heartbeat just before the goal: the robot's watchdog has heard one
             goal = self._send_goal(o.trajectory_action, o.trajectory_action_type,
-                                   follow_joint_trajectory_goal(trajectory, names))
+                                   follow_joint_trajectory_goal(sent, names))
             limit = trajectory.duration * o.goal_timeout_factor + o.goal_timeout_margin_s
-            ended = self._await(goal, limit, f"{motion.skill} {phase}", played, trajectory.duration, phase, motion)
+            ended = self._await(goal, limit, what, played, trajectory.duration, phase, motion)
+            self._expected = (names, np.array(trajectory.positions[-1], dtype=float))
+            if ended is None:
+                ended = self._arrived(trajectory.positions[-1], names, what, played + trajectory.duration, phase,
+                                      motion)
             if ended is not None:
                 return ended
             played += trajectory.duration
         return MotionOutcome("done", "", played, self._positions(motion), phase, time.time())
 
-    def _check_start(self, start: np.ndarray, names: tuple[str, ...], phase: str, motion: Motion) -> str:
-        if not self.options.joint_states_topic:
-            return ""
+    def _goal_trajectory(self, trajectory: Any, names: tuple[str, ...], what: str) -> tuple[Any, str]:
+        """The segment as it is sent (continuous joints moved by whole turns onto the branch the
+        arm reports, so that the controller, which starts from the reported state, takes the
+        short way) and why it must not be sent (``""`` when it may)."""
+        o = self.options
+        if not o.joint_states_topic:
+            return trajectory, ""
         state = self._fresh_state()
         if state is None:
-            return (f"no joint state on {self.options.joint_states_topic} for {self.options.state_timeout_s:g} s: "
-                    "cannot tell where the arm is, so the motion was not sent")
+            return trajectory, (f"no joint state on {o.joint_states_topic} for {o.state_timeout_s:g} s: cannot tell "
+                                "where the arm is, so the motion was not sent")
         missing = [n for n in names if n not in state]
         if missing:
-            return f"the joint states on {self.options.joint_states_topic} lack {', '.join(missing)}"
-        offsets = np.abs(np.array([state[n] for n in names]) - start)
+            return trajectory, f"the joint states on {o.joint_states_topic} lack {', '.join(missing)}"
+        reading = np.array([state[n] for n in names])
+        start = np.asarray(trajectory.positions[0], dtype=float)
+        here = unwrap_near(reading, start, self._continuous(names))
+        offsets = np.abs(here - start)
         worst = int(np.argmax(offsets))
-        if offsets[worst] > self.options.start_tolerance_rad:
-            return (f"the arm is {offsets[worst]:.3f} rad from where the {motion.skill} {phase} motion starts "
-                    f"({names[worst]}; at most {self.options.start_tolerance_rad:g} rad), so it was not sent: bring "
-                    "the arm to its home pose, then press Continue")
-        return ""
+        if offsets[worst] > o.start_tolerance_rad:
+            return trajectory, (f"the arm is {offsets[worst]:.3f} rad from where the {what} motion starts "
+                                f"({names[worst]}; at most {o.start_tolerance_rad:g} rad), so it was not sent: bring "
+                                "the arm to its home pose, then press Continue")
+        shift = reading - here  # whole turns on the continuous joints, 0 elsewhere
+        sent = type(trajectory)(trajectory.times, trajectory.positions + shift, trajectory.velocities)
+        problem = check_goal(reading, sent.positions[1:], names, what=f"the {what} motion",
+                             chain=self._chain if self._chain is not None and self._chain.dof == len(names) else None,
+                             max_path_m=o.max_flange_path_m)
+        if problem:
+            problem += ": bring the arm to its home pose, then press Continue"
+        return sent, problem
+
+    def _arrived(self, last: np.ndarray, names: tuple[str, ...], what: str, played: float, phase: str,
+                 motion: Motion) -> MotionOutcome | None:
+        """After a goal the robot reports succeeded: None when the arm is at its last point
+        ``last`` (n,) [rad]; else the run holds (a motion the arm did not make is no success)."""
+        o = self.options
+        if not o.joint_states_topic:
+            return None
+        q = self._unwrapped(self._fresh_state(), names, near=np.asarray(last, dtype=float))
+        if q is None:
+            reason = (f"the robot reports the {what} motion succeeded, and no joint state came after it on "
+                      f"{o.joint_states_topic}: cannot tell whether the arm moved")
+        else:
+            offsets = np.abs(np.array(q) - np.asarray(last, dtype=float))
+            worst = int(np.argmax(offsets))
+            if offsets[worst] <= o.arrival_tolerance_rad:
+                return None
+            reason = (f"the robot reports the {what} motion succeeded, yet the arm is {offsets[worst]:.3f} rad from "
+                      f"where it ends ({names[worst]}; at most {o.arrival_tolerance_rad:g} rad): it did not make the "
+                      "motion. Check the arm (a fault?), then press Continue")
+        self.hold(reason)
+        return self._stopped(reason, played, phase, motion)
 
     def _await(self, goal: _Goal, limit: float, what: str, played: float, duration: float, phase: str,
                motion: Motion) -> MotionOutcome | None:
         """Wait for ``goal``; None when it succeeded, else the outcome that ends the motion."""
         o = self.options
-        finished = goal.event.wait(limit)
+        goal.event.wait(limit)
         elapsed = min(duration, time.monotonic() - goal.sent_at)
         try:
             if goal.result is None:
                 if goal.lost:
                     return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
                 if not goal.stop_requested:  # past its time limit: cancelled, and the run held
-                    reason = f"the {what} motion did not finish within {limit:.1f} s; it was cancelled"
+                    if goal.heard:
+                        reason = f"the {what} motion did not finish within {limit:.1f} s; it was cancelled"
+                    else:
+                        reason = (f"the action server {goal.action} did not answer the {what} goal within {limit:.1f} "
+                                  "s (rosbridge without #1139/#1156 never answers a goal the server rejects, nor one "
+                                  "to a missing server); it was cancelled")
                     self.hold(reason)  # (on_stop sends the cancel)
                     if not goal.stop_requested:
                         goal.stop_requested = True
                         self._cancel(goal)
-                if not goal.done.wait(o.cancel_timeout_s):
-                    log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s; "
-                                "check the arm", what, o.cancel_timeout_s)
-                    return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
+                if not self._confirm_cancel(goal):
+                    log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s "
+                                "(%d cancels sent); check the arm", what, o.cancel_timeout_s, goal.cancels)
                 return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
             kind, payload = goal.result
             if kind == "error":
@@ -480,6 +731,8 @@ class Ros2Driver(Driver):
             status = getattr(payload.get("status"), "value", payload.get("status"))
             values = payload.get("values") if isinstance(payload.get("values"), dict) else {}
             if status == _SUCCEEDED and int(values.get("error_code", 0) or 0) == 0:
+                if goal.stop_requested:  # it ended before the cancel took: held all the same
+                    return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
                 return None
             if goal.stop_requested:
                 return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
@@ -493,6 +746,20 @@ class Ros2Driver(Driver):
             with self._lock:
                 if self._goal is goal:
                     self._goal = None
+
+    def _confirm_cancel(self, goal: _Goal) -> bool:
+        """Wait for the goal to end after its cancel, sending the cancel again every
+        ``cancel_repeat_s`` (rosbridge 2.1 drops one that came before the goal handle, #1013);
+        False when it did not end within ``cancel_timeout_s``."""
+        o = self.options
+        if goal.unsent:
+            return True
+        deadline = time.monotonic() + o.cancel_timeout_s
+        while not goal.done.wait(min(o.cancel_repeat_s, max(0.0, deadline - time.monotonic()))):
+            if time.monotonic() >= deadline or goal.lost or self._ros is None:
+                return goal.done.is_set()
+            self._cancel(goal)
+        return True
 
     def _execute_skill(self, motion: Motion, spec: SkillAction) -> MotionOutcome:
         try:

@@ -1,0 +1,315 @@
+"""The ros2 driver against the fake robot like ros2_kortex behind rosbridge 2.1 (issue 27), on
+loopback: wrapped joint readings, the fault controller's example_interfaces/msg/Bool, a
+controller that reports success while faulted, no reply to a rejected goal, an early cancel
+dropped, rosapi's view of the graph."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("roslibpy")
+pytest.importorskip("websockets")
+
+from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
+from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.drivers.joints import unwrap_near, wrap_to_pi  # noqa: E402
+from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions, goal_id  # noqa: E402
+from empc_core.plugins import load_robot  # noqa: E402
+from empc_core.robots import plan_joint_motion  # noqa: E402
+from empc_core.run_control import RunControl  # noqa: E402
+from empc_core.config import parse_run_config  # noqa: E402
+from empc_core.runner import build_session  # noqa: E402
+from empc_core.testing import EventRecorder  # noqa: E402
+from empc_feeding.robot import HOME  # noqa: E402
+
+pytestmark = [pytest.mark.realtime]
+
+GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
+
+
+def wait_for(predicate, timeout=15.0, what="it"):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+def _config(steps, driver=None):
+    return parse_run_config({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        **({"driver": driver} if driver else {}),
+        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
+        "task": {"steps": steps}, "seed": 1})
+
+
+def feeding(fake, steps=2, **options):
+    cfg = _config(steps, {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5, **options}})
+    return build_session(cfg, "<test>", extra_observers=[EventRecorder()])
+
+
+def simulated(steps=2):
+    return build_session(_config(steps), "<test>").run()
+
+
+def events(session):
+    return next(o for o in session.observers if isinstance(o, EventRecorder)).events
+
+
+def run_in_thread(session):
+    out = {}
+
+    def go():
+        try:
+            out["result"] = session.run()
+        except BaseException as exc:  # re-raised by the test
+            out["error"] = exc
+
+    thread = threading.Thread(target=go, daemon=True)
+    thread.start()
+    return thread, out
+
+
+def finish(session, thread, out, timeout=60.0):
+    thread.join(timeout)
+    session.driver.close()
+    assert not thread.is_alive(), "the run did not finish"
+    if "error" in out:
+        raise out["error"]
+    return out["result"]
+
+TRAJECTORY = "/joint_trajectory_controller/follow_joint_trajectory"
+CONTINUOUS = np.array([True, False, True, False, True, False, True])
+PAST_PI = np.array(HOME) + [0, 0, 0.01, 0, 0, 0, 0]  # joint_3 at 3.15, reported as -3.1332
+
+
+def kortex(home=PAST_PI, **options):
+    options = {"port": 0, "speed": 20.0, "watchdog_s": 1.0, **options}
+    robot = FakeRobot(load_robot("kinova_gen3"), home, FakeRobotOptions(**options))
+    robot.start()
+    return robot
+
+
+@pytest.fixture
+def fake():
+    robot = kortex()
+    yield robot
+    robot.stop()
+
+
+def direct(fake, **options):
+    control = RunControl()
+    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, **options))
+    driver.use_robot(load_robot("kinova_gen3"), HOME)
+    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
+    driver.begin_run(DriverRun(control))
+    return driver, control
+
+
+def trajectory_goals(fake):
+    return [g for g in fake.goals if g.action == TRAJECTORY and g.positions.size]
+
+
+def test_the_fake_robot_reports_joints_wrapped_like_kortex(fake):
+    assert fake.positions[2] == pytest.approx(3.15)
+    assert fake.reading()[2] == pytest.approx(3.15 - 2 * math.pi)  # -3.1332: ros2_kortex's read()
+    assert fake.options.fault_topic_type == "example_interfaces/msg/Bool" and fake.options.state_hz == 1000.0
+
+
+def test_a_whole_feeding_run_with_wrapped_readings_never_turns_a_joint_more_than_pi(fake):
+    session = feeding(fake, steps=3)
+    result = session.run()
+    session.driver.close()
+    goals = trajectory_goals(fake)
+    assert goals and all(g.status == "succeeded" for g in goals), [(g.status, g.reason) for g in goals]
+    assert any(g.start[2] < 0 for g in goals)  # joint_3 read past the wrap, on the other branch
+    for g in goals:
+        path = np.vstack([g.start, g.positions])
+        assert np.max(np.abs(np.diff(path, axis=0))) <= math.pi
+        assert np.max(np.abs(g.positions - g.start)) <= math.pi
+    assert result.steps == simulated(3).steps
+    # and the run ended with the arm back at its safe pose (the same branch as HOME once unwrapped)
+    assert np.max(np.abs(unwrap_near(fake.reading(), HOME, CONTINUOUS) - HOME)) < 1e-6
+
+
+def test_the_way_home_after_a_hold_takes_the_short_way(fake):
+    fake.options.speed = 2.0
+    session = feeding(fake)
+
+    def press():
+        wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in fake.goals), what="a goal")
+        time.sleep(0.2)
+        session.control.stop("tablet")
+        wait_for(lambda: "motion_stopped" in [e["event"] for e in events(session)], what="the stopped motion")
+        fake.options.speed = 20.0
+        session.control.resume("tablet")
+
+    threading.Thread(target=press, daemon=True).start()
+    result = session.run()
+    session.driver.close()
+    cancelled = next(g for g in fake.goals if g.status == "canceled")
+    home = next(g for g in fake.goals if g.received_at > cancelled.ended_at)
+    assert home.status == "succeeded"
+    turn = np.max(np.abs(home.positions[:, 2] - home.start[2]))
+    assert turn < 1.0, f"joint_3 turned {turn:.3f} rad on the way home"
+    assert result.steps == simulated().steps
+
+
+def test_a_fault_on_the_real_type_holds_the_run_within_200_ms_while_the_controller_reports_success(fake):
+    fake.options.speed = 1.0
+    session = feeding(fake)
+    thread, out = run_in_thread(session)
+    wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in fake.goals), what="a goal")
+    goal = next(g for g in fake.goals if g.status == "executing")
+    faulted = time.monotonic()
+    fake.inject_fault()
+    wait_for(lambda: session.control.stopped_by == "robot", timeout=2, what="the hold")
+    held = time.monotonic() - faulted
+    assert held < 0.2, f"held {held * 1e3:.0f} ms after the fault"
+    assert "internal fault (/fault_controller/internal_fault)" in session.control.reason
+    assert goal.status != "aborted"  # kortex's controller does not abort on a fault (the driver cancelled it)
+    fake.clear_fault()
+    fake.options.speed = 20.0
+    wait_for(lambda: not session.driver._fault, timeout=2, what="the cleared fault")
+    session.control.resume("monitor")
+    result = finish(session, thread, out)
+    assert result.steps == simulated().steps
+
+
+def test_a_goal_the_arm_did_not_carry_out_is_not_a_success(fake):
+    driver, control = direct(fake, fault_topic=None)  # a driver deaf to the fault: only the arm's position tells
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.inject_fault()  # kortex sends no commands; the controller still reports success
+    here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
+    target = here + [0.3, 0, 0, 0, 0, 0, 0]
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", plan_joint_motion(load_robot("kinova_gen3"), here,
+                                                                                   target, dt=0.02)),)))
+    driver.close()
+    assert fake.goals[-1].status == "succeeded"
+    assert outcome.stopped and control.stopped_by == "robot"
+    assert control.reason.startswith("the robot reports the skewer approach motion succeeded, yet the arm is 0.300 "
+                                     "rad from where it ends (joint_1; at most 0.05 rad): it did not make the motion")
+
+
+def test_a_wrongly_typed_or_missing_topic_refuses_the_start_naming_it():
+    for options, message in [
+        ({"fault_topic_type": "std_msgs/msg/Bool"},
+         "topic /fault_controller/internal_fault is std_msgs/msg/Bool, not example_interfaces/msg/Bool"),
+        ({"without": ["joint_states"]}, "topic /joint_states is missing (expected sensor_msgs/msg/JointState)"),
+        ({"without": ["trajectory_action"]}, f"action {TRAJECTORY} has no server"),
+        ({"without": ["watchdog"]}, "nothing on the robot subscribes to the heartbeat /empc/heartbeat"),
+        ({"without": ["rosapi"]}, "rosapi did not answer /rosapi/get_ros_version within 1 s"),
+    ]:
+        robot = kortex(**options)
+        try:
+            driver = Ros2Driver(Ros2DriverOptions(url=robot.url, connect_timeout_s=5, rosapi_timeout_s=1))
+            with pytest.raises(DriverError) as caught:
+                driver.begin_run(DriverRun(RunControl()))
+            driver.close()
+            assert message in str(caught.value), (options, str(caught.value))
+        finally:
+            robot.stop()
+    robot = kortex(without=["watchdog"])  # allowed on purpose
+    try:
+        driver = Ros2Driver(Ros2DriverOptions(url=robot.url, connect_timeout_s=5, require_watchdog=False))
+        driver.begin_run(DriverRun(RunControl()))
+        assert driver.connected and "no watchdog checked" in driver.link_state()
+        driver.close()
+    finally:
+        robot.stop()
+
+
+def test_a_rejected_goal_that_gets_no_reply_ends_held_naming_the_action_server(fake):
+    driver, control = direct(fake, goal_timeout_factor=1.0, goal_timeout_margin_s=0.3, cancel_timeout_s=0.3)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
+    bad = here.copy()
+    bad[1] = 2.3  # joint_2 past its limit (2.24 rad): the controller refuses, rosbridge 2.1 says nothing
+    chain = load_robot("kinova_gen3")
+    trajectory = plan_joint_motion(chain, here, here, dt=0.02)
+    trajectory = type(trajectory)(np.array([0.0, 1.0]), np.vstack([here, bad]), np.zeros((2, 7)))
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", trajectory),)))
+    driver.close()
+    assert fake.goals[-1].status == "rejected" and not fake.goals[-1].answered
+    assert outcome.stopped and not outcome.done
+    assert control.reason.startswith(f"the action server {TRAJECTORY} did not answer the skewer approach goal within")
+
+
+def test_an_early_cancel_dropped_by_rosbridge_is_sent_again_and_the_motion_ends_held():
+    fake = kortex(accept_delay_s=0.3, speed=1.0)
+    try:
+        driver, control = direct(fake)
+        wait_for(lambda: driver._state is not None, what="a joint state")
+        here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
+        motion = Motion("skewer", GEN3, (("approach", plan_joint_motion(load_robot("kinova_gen3"), here,
+                                                                         here + [0.3, 0, 0, 0, 0, 0, 0], dt=0.02)),))
+
+        def press():
+            wait_for(lambda: len(fake.goals) == 1, what="the goal")
+            control.stop("tablet")  # before the goal handle exists (0.3 s)
+
+        threading.Thread(target=press, daemon=True).start()
+        outcome = driver.run(motion)
+        driver.close()
+    finally:
+        fake.stop()
+    goal = fake.goals[0]
+    assert goal.cancels_dropped >= 1  # the first cancel came before the handle and was lost
+    assert goal.status == "canceled"  # a repeated one took
+    assert outcome.stopped and control.stopped_by == "tablet"
+
+
+def test_a_rosbridge_status_error_on_our_subscription_holds_the_run():
+    fake = kortex(fault_topic_type="std_msgs/msg/Bool", status_messages=True)
+    try:
+        driver, control = direct(fake, check_graph=False)
+        wait_for(lambda: control.stopped, timeout=5, what="the hold")
+        driver.close()
+    finally:
+        fake.stop()
+    assert control.reason.startswith("rosbridge reports an error on /fault_controller/internal_fault: subscribe: "
+                                     "Tried to register topic /fault_controller/internal_fault with type "
+                                     "example_interfaces/msg/Bool but it is already established with type "
+                                     "std_msgs/msg/Bool")
+
+
+def test_subscriptions_are_throttled_and_goal_ids_unique_across_processes(fake):
+    driver, control = direct(fake)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    joint_states = fake.subscription("/joint_states")
+    faults = fake.subscription("/fault_controller/internal_fault")
+    assert [(s["type"], s["throttle_rate"], s["queue_length"]) for s in joint_states] == [
+        ("sensor_msgs/msg/JointState", 50, 1)]
+    assert [(s["type"], s["throttle_rate"]) for s in faults] == [("example_interfaces/msg/Bool", 50)]
+    heard = []
+    driver.add_state_listener(lambda names, q: heard.append(time.monotonic()))
+    time.sleep(1.0)
+    driver.close()
+    assert 5 <= len(heard) <= 25  # about 20 Hz of the robot's 1000
+    a, b = goal_id(TRAJECTORY), goal_id(TRAJECTORY)
+    assert a != b and a.startswith(f"send_action_goal:{TRAJECTORY}:") and len(a.rsplit(":", 1)[1]) == 32
+
+
+def test_rosapi_lists_what_the_robot_offers_and_who_listens(fake):
+    fake.add_internal_subscriber("/camera/color/image_raw", "/ada_perception", "sensor_msgs/msg/Image")
+    topics = fake.graph_topics()
+    assert topics["/joint_states"] == "sensor_msgs/msg/JointState"
+    assert topics["/fault_controller/internal_fault"] == "example_interfaces/msg/Bool"
+    assert topics["/empc/heartbeat"] == "std_msgs/msg/Header" and topics["/camera/color/image_raw"] == \
+        "sensor_msgs/msg/Image"
+    assert fake.subscribers("/empc/heartbeat") == ["/empc_watchdog"]
+    assert fake.action_servers() == [TRAJECTORY]
+    assert fake._rosapi("/rosapi/get_ros_version", {}) == (True, {"version": 2, "distro": "humble"})
+    assert fake._rosapi("/rosapi/topic_type", {"topic": "/nothing"}) == (True, {"type": ""})
+    driver, _ = direct(fake)
+    wait_for(lambda: "/rosbridge_websocket" in fake.subscribers("/joint_states"), what="the bridge's subscription")
+    assert driver.rosapi("subscribers", {"topic": "/empc/heartbeat"}) == {"subscribers": ["/empc_watchdog"]}
+    driver.close()
+    fake.remove_internal_subscriber("/empc/heartbeat", "/empc_watchdog")
+    assert fake.subscribers("/empc/heartbeat") == []
+    assert wrap_to_pi(fake.positions).tolist() == fake.reading().tolist()
