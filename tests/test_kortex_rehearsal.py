@@ -176,6 +176,7 @@ def test_a_fault_on_the_real_type_holds_the_run_within_200_ms_while_the_controll
     fake.clear_fault()
     fake.options.speed = 20.0
     wait_for(lambda: not session.driver._fault, timeout=2, what="the cleared fault")
+    wait_for(lambda: "motion_stopped" in [e["event"] for e in events(session)], what="the stopped motion")
     session.control.resume("monitor")
     result = finish(session, thread, out)
     assert result.steps == simulated().steps

@@ -684,8 +684,9 @@ class FakeRobot:
             pass
 
     async def _announce(self, topic: str | None, value: bool) -> None:
-        if topic is None or (topic == self.options.fault_topic and "fault_topic" in self.options.without):
-            return
+        if topic is None or (topic == self.options.fault_topic and ("fault_topic" in self.options.without
+                                                                     or self.kortex)):
+            return  # (like kortex, the fault topic is published every update by _publish_states, in order)
         for conn in list(self._subs.get(topic, ())):
             await self._send(conn, self._bool(topic, value))
 
