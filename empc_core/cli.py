@@ -1,5 +1,5 @@
 """The ``empc`` command: run, replay, reproduce, compare, robustness, sweep, plan, bench, plugins,
-export, fake-robot, study."""
+export, fake-robot, preflight, study."""
 
 from __future__ import annotations
 
@@ -248,7 +248,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_fake_robot(args: argparse.Namespace) -> int:
     from .drivers.rehearsal import fake_robot_from, serve_fake_robot
 
-    fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog)
+    fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog,
+                                 like=args.like, without=args.without or None, fault_topic_type=args.fault_type,
+                                 status_messages=args.status_messages or None, state_hz=args.state_hz)
     serve_fake_robot(fake, what)
     return 0
 
@@ -276,6 +278,16 @@ def _settings(args: argparse.Namespace):
                         f"(got --executor {args.executor})")
     return ExecutionSettings(args.executor, args.workers, args.scheduler,
                              args.shard_size or DEFAULT_SHARD_SIZE, args.fresh)
+
+
+def _cmd_preflight(args: argparse.Namespace) -> int:
+    from .drivers.preflight import preflight
+
+    print(f"preflight of {args.config}", flush=True)
+    checks, ok = preflight(args.config, say=lambda line: print(line, flush=True))
+    failed = [c.name for c in checks if c.status != "ok"]
+    print("ready: every check passed" if ok else f"not ready: {', '.join(failed)}", flush=True)
+    return 0 if ok else 1
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -466,7 +478,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=_positive_float, default=1.0, help="play trajectories this many times faster")
     p.add_argument("--watchdog", type=_nonnegative_float, default=0.5, metavar="S",
                    help="abort the goal after S seconds without a heartbeat (0: no watchdog; default 0.5)")
+    p.add_argument("--like", choices=("kortex", "plain"), default=None,
+                   help="kortex (default): ros2_kortex behind rosbridge 2.1, its wrapped joints and quirks; plain: "
+                        "an idealised robot")
+    p.add_argument("--without", nargs="+", default=None, metavar="PART",
+                   choices=("rosapi", "joint_states", "fault_topic", "trajectory_action", "watchdog", "cancel"),
+                   help="leave parts out, to see what empc preflight says: rosapi, joint_states, fault_topic, "
+                        "trajectory_action, watchdog, cancel")
+    p.add_argument("--fault-type", default=None, metavar="TYPE",
+                   help="the fault topic's type (default example_interfaces/msg/Bool, as picknik_reset_fault_"
+                        "controller)")
+    p.add_argument("--status-messages", action="store_true",
+                   help="answer a type conflict with a rosbridge status message (rosbridge 2.1 only logs it)")
+    p.add_argument("--state-hz", type=_number(1, 2000, what="a rate [Hz]"), default=None,
+                   help="joint states per second (default 1000, the controller's rate)")
     p.set_defaults(func=_cmd_fake_robot)
+
+    p = sub.add_parser("preflight", help="check the ros2 driver's robot before a session (docs/robots.md)")
+    p.add_argument("config", type=Path, help="a run config with a ros2 driver")
+    p.set_defaults(func=_cmd_preflight)
 
     p = sub.add_parser("plugins", help="installed plugins and what each registers")
     p.add_argument("--json", action="store_true")

@@ -26,9 +26,11 @@ COMMANDS = "fault, clear, estop, release, drop [S], silent [S], status, quit"
 
 def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequence[float] | None = None,
                     host: str | None = None, port: int | None = None, speed: float = 1.0,
-                    watchdog_s: float = 0.5) -> tuple[FakeRobot, str]:
+                    watchdog_s: float = 0.5, **more: Any) -> tuple[FakeRobot, str]:
     """The fake robot a run config's ``ros2`` driver expects (or, without a config, ``robot`` at
-    ``home``) and a line saying what it is; the flags given override the config."""
+    ``home``) and a line saying what it is; the flags given override the config. ``more`` are
+    further :class:`~.fake_robot.FakeRobotOptions` (``like``, ``without``, ``fault_topic_type``,
+    ``status_messages``, ``state_hz``), those that are not None."""
     from ..plugins import get_registry
 
     reg = get_registry()
@@ -57,6 +59,7 @@ def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequenc
                                  DomainContext(steps=cfg.task.steps))
         name = robot or getattr(domain, "robot", None) or name
         pose = home if home is not None else getattr(domain, "robot_home", None)
+    options.update({k: v for k, v in more.items() if v is not None})
     if host is not None:
         options["host"] = host
     if port is not None:
@@ -75,7 +78,10 @@ def serve_fake_robot(fake: FakeRobot, what: str, commands: TextIO | None = None,
     fake.on_note = lambda text: print(f"fake robot: {text}", file=out, flush=True)
 
     def ready(url: str) -> None:
-        print(f"fake robot (a rehearsal tool, not ROS): {what}, rosbridge protocol on {url}", file=out, flush=True)
+        like = f"like {fake.options.like}" + (f", without {', '.join(fake.options.without)}"
+                                              if fake.options.without else "")
+        print(f"fake robot (a rehearsal tool, not ROS): {what}, rosbridge protocol on {url} ({like})", file=out,
+              flush=True)
         print(f"type {COMMANDS}", file=out, flush=True)
         threading.Thread(target=_console, args=(fake, commands, out), name="empc-fake-robot-console",
                          daemon=True).start()

@@ -148,6 +148,13 @@ class _Goal:
         self.sent_at = time.monotonic()
 
 
+def _cancelled(goal: _Goal) -> bool:
+    """Whether the robot reported ``goal`` cancelled (status 5, not aborted or succeeded)."""
+    kind, payload = goal.result if goal.result is not None else ("", None)
+    status = payload.get("status") if kind == "result" and hasattr(payload, "get") else None
+    return getattr(status, "value", status) == _CANCELED
+
+
 def goal_id(action: str) -> str:
     """A goal's rosbridge id, unique across processes and restarts (rosbridge keeps its goal
     handlers in a class-level table keyed by it; roslibpy's counter restarts at 1)."""
@@ -189,6 +196,8 @@ class Ros2Driver(Driver):
         self.distro = ""
         self.watchdogs: list[str] = []
         self.status_errors: list[str] = []
+        self.cancel_confirmed: bool | None = None  # whether the robot ended the last cancelled goal
+        self.cancels_sent = 0  # cancels sent for it
 
     needs_robot = True
 
@@ -353,8 +362,7 @@ class Ros2Driver(Driver):
         self._hook_status(proto)
         if not self.connected:
             self.connected = True
-            log.warning("driver ros2: reconnected to rosbridge at %s; the run stays held until Continue",
-                        self.options.url)
+            log.warning("driver ros2: reconnected: %s; the run stays held until Continue", self.link_state())
 
     def _on_close(self, _proto: Any) -> None:
         was, self.connected = self.connected, False
@@ -703,6 +711,7 @@ class Ros2Driver(Driver):
         o = self.options
         goal.event.wait(limit)
         elapsed = min(duration, time.monotonic() - goal.sent_at)
+        self.cancel_confirmed = None
         try:
             if goal.result is None:
                 if goal.lost:
@@ -718,11 +727,15 @@ class Ros2Driver(Driver):
                     if not goal.stop_requested:
                         goal.stop_requested = True
                         self._cancel(goal)
-                if not self._confirm_cancel(goal):
+                ended = self._confirm_cancel(goal)
+                self.cancel_confirmed, self.cancels_sent = goal.unsent or _cancelled(goal), goal.cancels
+                if not ended:
                     log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s "
                                 "(%d cancels sent); check the arm", what, o.cancel_timeout_s, goal.cancels)
                 return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
             kind, payload = goal.result
+            if goal.stop_requested:  # confirmed only by a goal the robot reports cancelled
+                self.cancel_confirmed, self.cancels_sent = _cancelled(goal), goal.cancels
             if kind == "error":
                 values = payload.get("values") if isinstance(payload, dict) else payload
                 reason = f"the robot refused the {what} motion: {values}"
