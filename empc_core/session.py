@@ -509,6 +509,7 @@ class Session:
         s.decisions.append((r, confidence, decision.forced, decision.query))
         result = self._move(run, s, r, attempt, answer, world)
         s.attempts = r + 1
+        self._log_measured(t, r, emit)
         if emit:
             self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
                         "target": step.target, "success": result.success, "assisted": result.used_answer,
@@ -516,6 +517,14 @@ class Session:
         if result.success:
             s.success = True
         return result.success
+
+    def _log_measured(self, t: int, r: int, emit: bool) -> None:
+        """The arm's joint states the driver measured during the attempt (``arm_measured``);
+        nothing with a driver that measures none (the simulated arm)."""
+        names, samples = self.driver.take_measured()
+        if emit and samples:
+            self._emit({"event": "arm_measured", "t": t, "attempt": r, "joint_names": list(names),
+                        "samples": [[round(float(at), 3), [round(float(x), 5) for x in q]] for at, q in samples]})
 
     def _decision_state(self, run: "_Run", t: int, r: int, confidence: float) -> DecisionState:
         """What the policy decides from: the engagement it plans with (the estimator's model,

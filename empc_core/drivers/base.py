@@ -173,6 +173,13 @@ class Driver(ABC):
             return "stopped"
         return f"stopped by the {control.stopped_by}" + (f": {control.reason}" if control.reason else "")
 
+    def take_measured(self) -> tuple[tuple[str, ...], list[tuple[float, tuple[float, ...]]]]:
+        """The arm's measured joint states since the last call, at a bounded rate: the robot's
+        joint names and ``(wall-clock time [s since the epoch], positions (n,) [rad])`` samples
+        (session thread; the session logs them as ``arm_measured``). A driver that measures
+        nothing (the simulated arm) returns ``((), [])``, and nothing is logged."""
+        return (), []
+
     def add_state_listener(self, listener: StateListener) -> None:
         """Call ``listener(joint_names, positions)`` with every joint state the driver has."""
         self._state_listeners.append(listener)

@@ -103,6 +103,8 @@ class Ros2DriverOptions(_Strict):
     cancel_repeat_s: float = Field(0.1, gt=0, le=1, description="Stop repeats the cancel this often until the goal "
                                                                 "ends [s] (rosbridge 2.1 drops a cancel that comes "
                                                                 "before the goal handle)")
+    log_state_hz: float = Field(10.0, ge=0, le=50, description="measured joint states logged per second during a "
+                                                               "run (arm_measured; 0: none)")
     return_home: bool = Field(True, description="at the end of a run that was not held, the arm goes back to the "
                                                 "domain's safe pose (through the same checks)")
     heartbeat_topic: str = Field("/empc/heartbeat", description="std_msgs/msg/Header, published while the run may move")
@@ -196,6 +198,8 @@ class Ros2Driver(Driver):
         self.distro = ""
         self.watchdogs: list[str] = []
         self.status_errors: list[str] = []
+        self._measured: list[tuple[float, tuple[float, ...]]] = []
+        self._measured_at = -math.inf
         self.cancel_confirmed: bool | None = None  # whether the robot ended the last cancelled goal
         self.cancels_sent = 0  # cancels sent for it
 
@@ -424,8 +428,25 @@ class Ros2Driver(Driver):
         if len(names) != len(positions):
             return
         state = {str(n): float(p) for n, p in zip(names, positions)}
-        self._state = (time.monotonic(), state)
+        now = time.monotonic()
+        self._state = (now, state)
         self.publish_state(tuple(state), np.array(list(state.values())))
+        hz = self.options.log_state_hz
+        if hz > 0 and self.control is not None and now - self._measured_at >= 1.0 / hz and len(self._measured) < 100_000:
+            names = self._logged_names()
+            q = self._unwrapped(state, names) if names else None
+            if q is not None:
+                self._measured_at = now
+                self._measured.append((time.time(), q))
+
+    def _logged_names(self) -> tuple[str, ...]:
+        if self.options.joint_names is not None:
+            return tuple(self.options.joint_names)
+        return tuple(self._chain.joint_names) if self._chain is not None else ()
+
+    def take_measured(self) -> tuple[tuple[str, ...], list[tuple[float, tuple[float, ...]]]]:
+        samples, self._measured = self._measured, []
+        return self._logged_names(), samples
 
     def _on_fault(self, msg: dict[str, Any]) -> None:
         fault = bool(msg.get("data"))

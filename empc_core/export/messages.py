@@ -15,6 +15,10 @@ topic                     kind         from
 ``/tf``                   transforms   the arm's link frames at each of those joint positions (the
                                        robot ``session_start`` names, by forward kinematics;
                                        translations to 0.1 µm, quaternions to 1e-8)
+``/arm/clock``            event        each ``attempt`` with a trajectory: which clock laid its knots
+                                       (``log`` or ``model``) and by how much it was shifted [s]
+``/arm/measured``         joint_state  ``arm_measured``: the joint states a driver measured (the
+                                       real arm), at their wall-clock times
 ``/query/image``          image        a ``picture`` event (``which: image``): the picture asked on
 ``/query/context``        image        a ``picture`` event (``which: context``)
 ``/answer/marks``         image        an ``answer`` with drawn points: the marks on the picture
@@ -23,7 +27,13 @@ topic                     kind         from
 
 Times are the events' wall-clock ``logged_at`` [s since the epoch] in integer nanoseconds. A
 trajectory's knots are timed from the start of its motion (the ``motion`` event of the same
-step and attempt; without one, the attempt's end minus the trajectory's duration).
+step and attempt; without one, the attempt's end minus the trajectory's duration): the **log
+clock**. A run that was not played in real time (headless: each motion is logged milliseconds
+after the one before, whatever its planned duration) is laid out on the **model clock** instead:
+a motion that would start before the one before it ended starts 1 ms after it, so that every
+channel's times only go forward; ``/arm/clock`` says which clock each motion used. The
+measured joint states of ``arm_measured`` keep their own times, and a sample older than the one
+before it on ``/arm/measured`` is left out.
 """
 
 from __future__ import annotations
@@ -115,6 +125,8 @@ class SessionConverter:
         self._chain: Any = None
         self._joint_names: tuple[str, ...] | None = None
         self._motion_ns: dict[tuple[int, int], int] = {}
+        self._arm_free_ns = -1  # when the last laid-out motion ends [ns]: the next starts after it
+        self._measured_ns = -1
         self._queries: dict[int, dict[str, Any]] = {}
         self._pictures: dict[int, bytes] = {}
         self._warned: set[str] = set()
@@ -133,6 +145,8 @@ class SessionConverter:
             self._motion_ns[(int(event["t"]), int(event["attempt"]))] = stamp
         elif kind == "attempt":
             out += self._trajectory(event, stamp)
+        elif kind == "arm_measured":
+            out += self._measured(event)
         elif kind == "query" and "query_id" in event:
             self._queries[int(event["query_id"])] = event
         elif kind == "picture":
@@ -163,11 +177,31 @@ class SessionConverter:
         trajectory = Trajectory.from_info(event.get("info"))
         if trajectory is None:
             return []
-        start = self._motion_ns.get((int(event["t"]), int(event["attempt"])))
-        if start is None:
-            start = stamp - int(round(trajectory.duration * 1e9))
+        logged = self._motion_ns.get((int(event["t"]), int(event["attempt"])))
+        if logged is None:
+            logged = stamp - int(round(trajectory.duration * 1e9))
+        start = max(logged, self._arm_free_ns + 1_000_000) if self._arm_free_ns >= 0 else logged
         times = start + np.round(trajectory.times * 1e9).astype(np.int64)
-        return self._joints(trajectory.positions, times)
+        self._arm_free_ns = int(times[-1])
+        clock = {"event": "arm_clock", "session": self.session, "run_id": self.run_id, "t": int(event["t"]),
+                 "attempt": int(event["attempt"]), "clock": "log" if start == logged else "model",
+                 "shift_s": round((start - logged) * 1e-9, 3), "logged_at": round(start * 1e-9, 3)}
+        return [Message("/arm/clock", "event", start, clock)] + self._joints(trajectory.positions, times)
+
+    def _measured(self, event: dict[str, Any]) -> list[Message]:
+        names = tuple(str(n) for n in event.get("joint_names") or ())
+        out = []
+        for sample in event.get("samples") or ():
+            try:
+                at, q = float(sample[0]), tuple(float(x) for x in sample[1])
+            except (TypeError, ValueError, IndexError):
+                continue
+            when = to_ns(at)
+            if len(q) != len(names) or when <= self._measured_ns:
+                continue
+            self._measured_ns = when
+            out.append(Message("/arm/measured", "joint_state", when, JointSample(names, q)))
+        return out
 
     def _joints(self, positions: np.ndarray, times: np.ndarray) -> list[Message]:
         n = positions.shape[1]

@@ -214,3 +214,41 @@ def test_a_nan_in_the_log_becomes_null_not_invalid_json(tmp_path, capsys):
     export(capsys, log, "--to", tmp_path / "nan.mcap")
     (decision, *_) = by_topic(read_mcap(tmp_path / "nan.mcap"), "/events/decision")
     assert decision["data"]["confidence"] is None
+
+
+def test_a_headless_run_is_laid_out_on_the_model_clock_and_the_measured_arm_has_its_own_channel(tmp_path, capsys):
+    """Two motions of 1.2 s logged a millisecond apart (a run not played in real time): the second
+    starts 1 ms after the first ends (times by hand); the measured arm keeps its own times."""
+    knots = {"times": [0.0, 0.6, 1.2], "positions": [HOME, REACH, HOME]}
+    events = [
+        {"event": "session_start", "seed": 1, "domain": "picture", "policy": "EMPC", "T": 2, "g_des": 0.5,
+         "tau_w": 0.4, "robot": "kinova_gen3", "robot_home": HOME, "logged_at": 1000.0},
+        {"event": "motion", "t": 1, "attempt": 0, "skill": "poke", "target": "a", "assisted": False,
+         "logged_at": 1000.010},
+        {"event": "attempt", "t": 1, "attempt": 0, "skill": "poke", "target": "a", "success": True,
+         "assisted": False, "reason": "", "info": {"trajectory": knots}, "logged_at": 1000.011},
+        {"event": "motion", "t": 2, "attempt": 0, "skill": "poke", "target": "b", "assisted": False,
+         "logged_at": 1000.012},
+        {"event": "arm_measured", "t": 2, "attempt": 0, "joint_names": [f"joint_{k}" for k in range(1, 8)],
+         "samples": [[1000.5, HOME], [1000.4, REACH], [1000.6, REACH]], "logged_at": 1000.0125},
+        {"event": "attempt", "t": 2, "attempt": 0, "skill": "poke", "target": "b", "success": True,
+         "assisted": False, "reason": "", "info": {"trajectory": knots}, "logged_at": 1000.013},
+        {"event": "session_end", "metrics": {}, "logged_at": 1000.020},
+    ]
+    log = write_log(tmp_path / "headless.jsonl", events)
+    assert main(["export", str(log), "--to", str(tmp_path / "h.mcap")]) == 0
+    capsys.readouterr()
+    messages = read_mcap(tmp_path / "h.mcap")
+    joints = [m["log_time"] for m in messages if m["topic"] == "/arm/joint_states"]
+    # home at 1000.000; step 1 from its motion (1000.010) on the log clock; step 2 logged at 1000.012,
+    # before step 1 ends (1001.210): it starts at 1001.211, the model clock, 1.199 s later than logged
+    assert joints == [1_000_000_000_000, 1_000_010_000_000, 1_000_610_000_000, 1_001_210_000_000,
+                      1_001_211_000_000, 1_001_811_000_000, 1_002_411_000_000]
+    clocks = [m["data"] for m in messages if m["topic"] == "/arm/clock"]
+    assert [(c["t"], c["clock"], c["shift_s"]) for c in clocks] == [(1, "log", 0.0), (2, "model", 1.199)]
+    measured = [m for m in messages if m["topic"] == "/arm/measured"]
+    assert [m["log_time"] for m in measured] == [1_000_500_000_000, 1_000_600_000_000]  # 1000.4 went back: left out
+    assert [m["data"]["position"] for m in measured] == [HOME, REACH]
+    for topic in {m["topic"] for m in messages}:
+        times = [m["log_time"] for m in messages if m["topic"] == topic]
+        assert times == sorted(times), topic

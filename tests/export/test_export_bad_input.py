@@ -34,7 +34,8 @@ def test_a_cut_last_line_is_named_skipped_and_the_rest_exported(tmp_path, capsys
             "skipped") in err
     # the session is now unfinished: said with the line it stops at, and in the file itself
     assert f"warning: {log}:10: session 1 (from line 1) is unfinished: it stops here, after step 2" in err
-    assert "wrote" in out and "(29 messages)" in out  # 10 events, 2 + 2 numbers, 7 + 7 arm, 1 marks
+    # 10 events, 2 + 2 numbers, 7 + 7 arm, 1 marks, 2 /arm/clock (one per attempt with a trajectory)
+    assert "wrote" in out and "(31 messages)" in out
     assert mcap_metadata(tmp_path / "cut.mcap")["empc"]["unfinished_sessions"] == "1"
     assert mcap_metadata(tmp_path / "cut.mcap")["empc.session.1"]["finished"] == "false"
     assert [m["data"]["event"] for m in read_mcap(tmp_path / "cut.mcap") if m["topic"].startswith("/events/")][-1] \

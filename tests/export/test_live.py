@@ -62,7 +62,8 @@ def without_clock(messages) -> list[tuple[str, str]]:
 
     def strip(value):
         if isinstance(value, dict):
-            return {k: strip(v) for k, v in value.items() if k not in ("run_id", "logged_at", "timestamp", "stamp")}
+            return {k: strip(v) for k, v in value.items() if k not in ("run_id", "logged_at", "timestamp", "stamp",
+                                                                       "shift_s")}
         if isinstance(value, list):
             return [strip(v) for v in value]
         return value
