@@ -144,6 +144,10 @@ def test_a_real_run_every_event_step_and_picture_with_valid_schemas(tmp_path, ca
     messages = read_mcap(tmp_path / "run.mcap")
     events = [m for m in messages if m["topic"].startswith("/events/")]
     assert [m["data"] for m in events] == [{**e, "session": 1} for e in logged]
+    for topic in {m["topic"] for m in messages}:  # a headless run: every channel's times only go forward
+        times = [m["log_time"] for m in messages if m["topic"] == topic]
+        assert times == sorted(times), topic
+    assert any(m["data"]["clock"] == "model" for m in messages if m["topic"] == "/arm/clock")
     validators = {}
     for m in messages:
         assert m["schema_encoding"] == "jsonschema" and m["encoding"] == "json"
