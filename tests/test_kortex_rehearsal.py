@@ -314,3 +314,36 @@ def test_rosapi_lists_what_the_robot_offers_and_who_listens(fake):
     fake.remove_internal_subscriber("/empc/heartbeat", "/empc_watchdog")
     assert fake.subscribers("/empc/heartbeat") == []
     assert wrap_to_pi(fake.positions).tolist() == fake.reading().tolist()
+
+
+def test_a_run_under_the_driver_logs_the_measured_arm_and_its_export_only_goes_forward(fake, tmp_path):
+    from empc_core.export import export_log
+    from empc_core.observers import JsonlLog, JsonlLogOptions
+
+    log = tmp_path / "run.jsonl"
+    cfg = _config(2, {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5}})
+    session = build_session(cfg, "<test>", extra_observers=[JsonlLog(JsonlLogOptions(path=log))])
+    session.run()
+    session.driver.close()
+    import json
+
+    logged = [json.loads(line) for line in log.read_text().splitlines()]
+    measured = [e for e in logged if e["event"] == "arm_measured"]
+    assert measured and all(e["joint_names"] == list(GEN3) for e in measured)
+    samples = [s for e in measured for s in e["samples"]]
+    gaps = np.diff([s[0] for s in samples])
+    assert np.all(gaps > 0) and np.min(gaps) >= 0.09  # at most 10 per second (log_state_hz)
+    # unwrapped: joint_3 near the plan's 3.14, never the reading's -3.13
+    assert all(abs(s[1][2] - 3.14) < 1.0 for s in samples)
+    export_log(log, tmp_path / "run.mcap")
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent / "export"))
+    from export_helpers import read_mcap  # (tests/export's reader)
+
+    messages = read_mcap(tmp_path / "run.mcap")
+    assert sum(m["topic"] == "/arm/measured" for m in messages) == len(samples)
+    for topic in {m["topic"] for m in messages}:
+        times = [m["log_time"] for m in messages if m["topic"] == topic]
+        assert times == sorted(times), topic
