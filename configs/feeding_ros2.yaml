@@ -7,6 +7,7 @@
 #   empc run configs/feeding_ros2.yaml
 #
 # The fake robot reads this file for the arm, its home pose, the address and the names below.
+# Before a session with a participant: empc preflight configs/feeding_ros2.yaml
 domain:
   name: feeding
   options:
@@ -19,7 +20,8 @@ driver:
     trajectory_action: /joint_trajectory_controller/follow_joint_trajectory   # ros2_kortex's
     trajectory_action_type: control_msgs/action/FollowJointTrajectory
     joint_states_topic: /joint_states
-    fault_topic: /fault_controller/internal_fault   # std_msgs/msg/Bool; true holds the run
+    fault_topic: /fault_controller/internal_fault   # true holds the run
+    fault_topic_type: example_interfaces/msg/Bool   # picknik_reset_fault_controller's type
     estop_topic: null                        # a std_msgs/msg/Bool e-stop topic of your own, if any
     heartbeat_topic: /empc/heartbeat         # std_msgs/msg/Header, watched by the robot-side watchdog
     heartbeat_hz: 20

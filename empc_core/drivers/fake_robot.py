@@ -2,19 +2,35 @@
 kinematic model. It is a rehearsal tool, not ROS.
 
 It speaks what the ``ros2`` driver (through roslibpy) and a lab's rosbridge_server exchange,
-over WebSocket, JSON: ``advertise`` / ``publish`` (the run's heartbeat), ``subscribe`` (the arm's
-``sensor_msgs/msg/JointState``, the fault and e-stop ``std_msgs/msg/Bool``), ``send_action_goal``
-/ ``cancel_action_goal`` answered with ``action_feedback`` and ``action_result`` (a
-``control_msgs/action/FollowJointTrajectory`` controller, and named skill actions that take a
-set time). A goal is checked against the robot model as a controller would refuse it (joint
-names, position limits, the speed between points and from where the arm is) and played in real
-time (or ``speed`` times faster), publishing joint states and feedback; a cancel stops the arm
-where it is. A watchdog aborts the goal in progress, and refuses new ones, when the heartbeat has
-been silent for ``watchdog_s`` (as ADA's action servers do). :meth:`FakeRobot.inject_fault`,
-:meth:`FakeRobot.press_estop` and :meth:`FakeRobot.drop` (close the link, or stop answering
-without closing it) rehearse what goes wrong. There is no ROS underneath: no DDS, no
-controller manager, no physics, no tolerances but the ones above; a run that works here has
-been rehearsed, not validated on a robot.
+over WebSocket, JSON: ``advertise`` / ``publish`` (the run's heartbeat), ``subscribe`` with
+``throttle_rate`` and ``queue_length`` (the arm's ``sensor_msgs/msg/JointState``, the fault and
+e-stop Bools), ``send_action_goal`` / ``cancel_action_goal`` answered with ``action_feedback`` and
+``action_result`` (a ``control_msgs/action/FollowJointTrajectory`` controller, and named skill
+actions that take a set time), and ``call_service`` for rosapi (``/rosapi/topics``,
+``/rosapi/topic_type``, ``/rosapi/subscribers``, ``/rosapi/action_servers``,
+``/rosapi/get_ros_version``), whose answers reflect the real subscriptions: rosbridge's own
+(``/rosbridge_websocket``) while a client subscribes, and the robot's nodes registered with
+:meth:`FakeRobot.add_internal_subscriber` (the watchdog, ``/empc_watchdog``). A goal is checked
+against the robot model as a controller would refuse it (joint names, position limits, the speed
+between points and from the reported state) and played in real time (or ``speed`` times
+faster), publishing joint states and feedback; a cancel stops the arm where it is. A watchdog
+aborts the goal in progress, and refuses new ones, when the heartbeat has been silent for
+``watchdog_s`` (as ADA's action servers do).
+
+``like: kortex`` (the default) rehearses ros2_kortex behind rosbridge 2.1, as their sources read
+(docs/robots.md): joint readings wrapped to [−π, π] (``hardware_interface.cpp`` ``read()``), the
+controller interpolating from the wrapped reading, joint and fault states at the controller's
+1 kHz (``state_hz``), the fault as ``example_interfaces/msg/Bool``; a fault stops the arm while
+the trajectory controller runs out its goal and reports success; a rejected goal or one to a
+missing server gets no reply (before rosbridge #1139); a cancel that comes within
+``accept_delay_s`` of its goal, before the goal handle, is dropped (#1013); a subscription of the
+wrong type gets nothing (with ``status_messages``, a ``status`` message). ``like: plain`` is an
+idealised robot (no wrap, goals abort on a fault and refusals are answered). ``without`` leaves
+parts out (:data:`PARTS`), so that each check of ``empc preflight`` can be seen to fail.
+:meth:`FakeRobot.inject_fault`, :meth:`FakeRobot.press_estop` and :meth:`FakeRobot.drop` (close
+the link, or stop answering without closing it) rehearse what goes wrong. There is no ROS
+underneath: no DDS, no controller manager, no physics, no tolerances but the ones above; a run
+that works here has been rehearsed, not validated on a robot.
 
 Everything the robot heard is recorded (goals with their times, cancels, heartbeats) for tests
 and benchmarks. It binds loopback only: it has no access control.

@@ -19,6 +19,7 @@ failed. Nothing moves: the only goal is one that holds the arm where it is, and 
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from dataclasses import dataclass
@@ -99,12 +100,16 @@ def preflight(config: Path, say: Callable[[str], None] | None = None) -> tuple[l
     control = RunControl()
     control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
     try:
+        quiet = logging.getLogger("empc_core.drivers.ros2")
+        level, quiet.level = quiet.level, logging.ERROR  # (its connect line says the checks are off: they run here)
         try:
             driver.begin_run(DriverRun(control))
         except DriverError as exc:
             record("rosbridge", False, str(exc))
             skip_rest("rosbridge is not reachable")
             return checks, False
+        finally:
+            quiet.setLevel(level)
         record("rosbridge", True, f"reachable at {o.url}")
         try:
             version = driver.rosapi("ros_version")

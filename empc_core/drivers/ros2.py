@@ -1,17 +1,32 @@
 """The ``ros2`` driver: a ROS 2 robot through rosbridge (roslibpy ≥ 2.1, the optional extra ``ros``).
 
+* At connect, rosapi is asked (:mod:`.graph`) for the type of every topic the driver subscribes
+  to, for every action server it sends goals to and for who subscribes to the heartbeat; a topic
+  missing or of another type, a missing action server or nobody on the robot listening to the
+  heartbeat (``require_watchdog``) refuses the start, naming it. ``empc preflight`` runs the same
+  checks one by one (:mod:`.preflight`).
 * Each segment of a motion is a ``control_msgs/action/FollowJointTrajectory`` goal on
   ``trajectory_action`` (default the Gen3's ``/joint_trajectory_controller/follow_joint_trajectory``,
   joints ``joint_1`` … ``joint_7``), sent only when the arm is within ``start_tolerance_rad`` of
-  where the segment starts (read from ``joint_states_topic``); a skill listed in ``skills`` is
-  instead one goal of that skill's own action, filled from its template
-  (:func:`~empc_core.drivers.goals.fill_template`).
-* Stop cancels the goal in progress at once, from the thread that pressed; the motion ends
-  ``stopped`` when the robot confirms (or after ``cancel_timeout_s``).
+  where the segment starts (read from ``joint_states_topic``). ros2_kortex reports every joint
+  wrapped to [−π, π]: a continuous joint's reading is taken on the branch nearest the plan
+  (:mod:`.joints`), the goal is moved by whole turns onto the branch the arm reports (the
+  controller starts from the reported state), and no goal leaves that turns a joint more than π
+  between points or from the arm, or moves the flange more than ``max_flange_path_m``. After a
+  goal the robot reports succeeded, the arm must be within ``arrival_tolerance_rad`` of its last
+  point, else the run holds (a motion the arm did not make is no success). A skill listed in
+  ``skills`` is instead one goal of that skill's own action, filled from its template
+  (:func:`~empc_core.drivers.goals.fill_template`). Goal ids are unique across processes.
+* Stop cancels the goal in progress at once, from the thread that pressed, and the cancel is
+  sent again every ``cancel_repeat_s`` until the goal ends (rosbridge 2.1 drops a cancel that
+  comes before the goal handle); the motion ends ``stopped`` when the robot confirms (or after
+  ``cancel_timeout_s``).
 * The run is held (``control.stop("robot", reason)``) when the robot reports a fault on
-  ``fault_topic`` (``std_msgs/msg/Bool``, default ros2_kortex's
-  ``/fault_controller/internal_fault``) or its e-stop on ``estop_topic``, aborts or refuses a
-  goal, a goal outlives ``duration × goal_timeout_factor + goal_timeout_margin_s``, or the link
+  ``fault_topic`` (``fault_topic_type``, default picknik_reset_fault_controller's
+  ``example_interfaces/msg/Bool`` on ros2_kortex's ``/fault_controller/internal_fault``) or its
+  e-stop on ``estop_topic``, aborts or refuses a goal, a goal gets no answer or outlives
+  ``duration × goal_timeout_factor + goal_timeout_margin_s`` (the reason names the action
+  server), rosbridge sends an error ``status`` about one of our topics or actions, or the link
   to rosbridge is lost (closed, or WebSocket pings unanswered for ``ping_timeout_s``). The
   driver reconnects with backoff (``reconnect_max_delay_s`` at most) and never goes on by
   itself: the run waits for Continue.
@@ -19,7 +34,10 @@
   while the run may move, and stops the moment it is held, ends or the process dies, so a
   watchdog on the robot (docs/robots.md) can stop the arm: rosbridge does not cancel a goal
   when its client disconnects.
-* ``joint_states_topic`` is streamed to the driver's state listeners (the monitor draws the arm).
+* ``joint_states_topic`` is streamed to the driver's state listeners (the monitor draws the arm)
+  at most every ``state_throttle_ms`` (rosbridge's ``throttle_rate``, ``queue_length``), and
+  logged at ``log_state_hz`` (``arm_measured``). At the end of a run that was not held the arm
+  goes back to the domain's safe pose (``return_home``), through the same checks.
 
 roslibpy runs its asyncio transport on a thread of its own; its callbacks arrive there.
 """
