@@ -114,7 +114,7 @@ class Ros2DriverOptions(_Strict):
     continuous_joints: list[str] | None = Field(None, description="joints without end stops, read wrapped to "
                                                                   "[-pi, pi] (default: the robot model's continuous "
                                                                   "joints, joint_1/3/5/7 on the Gen3)")
-    max_flange_path_m: float = Field(1.5, gt=0, description="the longest flange path of one goal [m]; a longer goal "
+    max_flange_path_m: float = Field(1.0, gt=0, description="the longest flange path of one goal [m]; a longer goal "
                                                             "is not sent")
     arrival_tolerance_rad: float = Field(0.05, gt=0, description="after a goal succeeded, the arm must be this "
                                                                  "close to its last point [rad], else the run holds")
