@@ -79,3 +79,25 @@ def test_the_flange_path_of_one_motion_is_bounded():
     assert check_goal([0.0], [[0.3], [0.1]], ("joint_1",), chain=_Line(), max_path_m=0.6) == ""
     assert check_goal([0.0], [[0.3], [0.1]], ("joint_1",), chain=_Line(), max_path_m=0.4, what="the safe home motion") \
         == "the safe home motion would move the flange 0.50 m (at most 0.4 m in one motion), so it was not sent"
+
+
+def test_the_way_home_planned_from_a_wrapped_reading_is_refused_twice_over():
+    """The issue's case: joint_3 at 3.15 reads -3.1332; a joint move planned from that reading to
+    HOME turns joint_3 by 6.273 rad (2 pi - 0.01) the long way and moves the flange 2.53 m."""
+    from empc_core.plugins import load_robot
+    from empc_core.robots import plan_joint_motion
+
+    chain = load_robot("kinova_gen3")
+    home = np.array([0.0, 0.26, 3.14, -2.27, 0.0, 0.96, 1.57])
+    reading = wrap_to_pi(home + [0, 0, 0.01, 0, 0, 0, 0])
+    long_way = plan_joint_motion(chain, reading, home)
+    assert np.ptp(long_way.positions[:, 2]) == pytest.approx(2 * math.pi - 0.01, abs=1e-9)
+    assert flange_path_length(chain, long_way.positions) > 2.5
+    reason = check_goal(reading, long_way.positions[1:], GEN3, chain=chain, max_path_m=1.0)
+    assert reason.startswith("the motion would take joint_3 6.273 rad from where the arm is (-3.133 → 3.140 rad")
+    reason = check_goal(reading, long_way.positions[1:], GEN3, max_joint_step_rad=10.0, chain=chain, max_path_m=1.0)
+    assert reason.startswith("the motion would move the flange 2.53 m (at most 1 m in one motion)")
+    # taken on the plan's branch, the same pose is 0.01 rad from home: the short way
+    here = unwrap_near(reading, home, continuous_mask(GEN3, ("joint_1", "joint_3", "joint_5", "joint_7")))
+    short = plan_joint_motion(chain, here, home)
+    assert check_goal(here, short.positions[1:], GEN3, chain=chain, max_path_m=1.0) == ""
