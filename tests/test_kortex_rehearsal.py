@@ -282,6 +282,7 @@ def test_a_rosbridge_status_error_on_our_subscription_holds_the_run():
 def test_subscriptions_are_throttled_and_goal_ids_unique_across_processes(fake):
     driver, control = direct(fake)
     wait_for(lambda: driver._state is not None, what="a joint state")
+    wait_for(lambda: fake.subscription("/fault_controller/internal_fault"), what="the fault subscription")
     joint_states = fake.subscription("/joint_states")
     faults = fake.subscription("/fault_controller/internal_fault")
     assert [(s["type"], s["throttle_rate"], s["queue_length"]) for s in joint_states] == [
