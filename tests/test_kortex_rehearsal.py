@@ -348,3 +348,26 @@ def test_a_run_under_the_driver_logs_the_measured_arm_and_its_export_only_goes_f
     for topic in {m["topic"] for m in messages}:
         times = [m["log_time"] for m in messages if m["topic"] == topic]
         assert times == sorted(times), topic
+
+
+def test_after_a_reconnection_the_graph_is_checked_again_and_no_motion_starts_without_the_watchdog(fake):
+    driver, control = direct(fake)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.remove_internal_subscriber("/empc/heartbeat", "/empc_watchdog")  # the robot comes back without it
+    fake.drop("close", down_s=0.5)
+    wait_for(lambda: control.stopped_by == "robot", what="the hold")
+    wait_for(lambda: driver.connected, timeout=20, what="the reconnection")
+    wait_for(lambda: driver._graph_problem.startswith("after the reconnection, "), timeout=10, what="the check")
+    assert "nothing on the robot subscribes to the heartbeat /empc/heartbeat" in driver._graph_problem
+    control.resume("monitor")
+    here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
+    goals = len(fake.goals)
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", plan_joint_motion(load_robot("kinova_gen3"), here,
+                                                                                   here + [0.1, 0, 0, 0, 0, 0, 0],
+                                                                                   dt=0.02)),)))
+    assert outcome.stopped and len(fake.goals) == goals  # nothing sent
+    assert control.reason.startswith("after the reconnection, the robot at ")
+    fake.add_internal_subscriber("/empc/heartbeat", "/empc_watchdog")
+    driver._recheck_graph()  # (what a reconnection runs; here by hand, the link stayed up)
+    assert driver._graph_problem == ""
+    driver.close()

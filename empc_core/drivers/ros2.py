@@ -218,6 +218,7 @@ class Ros2Driver(Driver):
         self.status_errors: list[str] = []
         self._measured: list[tuple[float, tuple[float, ...]]] = []
         self._measured_at = -math.inf
+        self._graph_problem = ""  # (after a reconnection, until the graph is checked again)
         self.cancel_confirmed: bool | None = None  # whether the robot ended the last cancelled goal
         self.cancels_sent = 0  # cancels sent for it
 
@@ -384,7 +385,23 @@ class Ros2Driver(Driver):
         self._hook_status(proto)
         if not self.connected:
             self.connected = True
+            self._graph_problem = "the robot's graph is being checked again after the reconnection; press Continue " \
+                                  "in a moment"
             log.warning("driver ros2: reconnected: %s; the run stays held until Continue", self.link_state())
+            threading.Thread(target=self._recheck_graph, name="empc-ros2-recheck", daemon=True).start()
+
+    def _recheck_graph(self) -> None:
+        """After a reconnection (its own thread: rosapi answers on roslibpy's): the graph checked
+        again, as at connect (the robot's computer may have restarted without a part); until it
+        passes, no motion starts."""
+        try:
+            self._check_graph()
+        except DriverError as exc:
+            self._graph_problem = f"after the reconnection, {exc}"
+            self.hold(self._graph_problem)
+            return
+        self._graph_problem = ""
+        log.warning("driver ros2: the robot's graph checked again after the reconnection: %s", self.link_state())
 
     def _on_close(self, _proto: Any) -> None:
         was, self.connected = self.connected, False
@@ -644,6 +661,8 @@ class Ros2Driver(Driver):
         """Why the arm must not move now (``""`` when it may)."""
         if not self.connected:
             return f"not connected to the robot (rosbridge at {self.options.url}); press Continue once it is back"
+        if self._graph_problem:
+            return self._graph_problem
         if self._fault:
             return f"the robot still reports a fault ({self.options.fault_topic}); clear it, then press Continue"
         if self._estop:
