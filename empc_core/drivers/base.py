@@ -27,7 +27,7 @@ import logging
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -75,6 +75,8 @@ class Driver(ABC):
     """
 
     name = "driver"
+    needs_robot = False
+    """Whether the session hands the driver the arm's model (:meth:`use_robot`) before a run."""
 
     def __init__(self) -> None:
         self.stops = 0
@@ -95,6 +97,10 @@ class Driver(ABC):
         """The control of the run in progress (None between runs)."""
         run = self._run
         return run.control if run is not None else None
+
+    def use_robot(self, chain: Any, safe_pose: Any = None) -> None:
+        """The domain's arm (a :class:`~empc_core.robots.KinematicChain`) and its safe pose (n,)
+        [rad] (session thread, before :meth:`begin_run`; only when :attr:`needs_robot`)."""
 
     def begin_run(self, run: DriverRun) -> None:
         """A run starts (session thread). Connect here, or raise :class:`DriverError` saying why not."""
@@ -166,6 +172,13 @@ class Driver(ABC):
         if control is None or control.stopped_by is None:
             return "stopped"
         return f"stopped by the {control.stopped_by}" + (f": {control.reason}" if control.reason else "")
+
+    def take_measured(self) -> tuple[tuple[str, ...], list[tuple[float, tuple[float, ...]]]]:
+        """The arm's measured joint states since the last call, at a bounded rate: the robot's
+        joint names and ``(wall-clock time [s since the epoch], positions (n,) [rad])`` samples
+        (session thread; the session logs them as ``arm_measured``). A driver that measures
+        nothing (the simulated arm) returns ``((), [])``, and nothing is logged."""
+        return (), []
 
     def add_state_listener(self, listener: StateListener) -> None:
         """Call ``listener(joint_names, positions)`` with every joint state the driver has."""

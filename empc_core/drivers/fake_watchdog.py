@@ -81,9 +81,8 @@ class FakeWatchdog:
         """Check every ``check_period_s`` until cancelled."""
         try:
             params = self.params()
-            announce = getattr(self.fake, "add_internal_subscriber", None)
-            if params is not None and announce is not None:  # rosapi then lists the watchdog as a subscriber
-                announce(params.heartbeat_topic, "/" + NODE_NAME)
+            if params is not None:  # rosapi then lists the watchdog as a subscriber of the heartbeat
+                self.fake.add_internal_subscriber(params.heartbeat_topic, "/" + NODE_NAME, "std_msgs/msg/Header")
             while True:
                 self.step(time.monotonic())
                 await asyncio.sleep(self.logic.params.check_period_s if self.logic is not None else 0.02)
@@ -151,8 +150,8 @@ class FakeWatchdog:
         logic.on_cancel_answer(request.id, CancelCode.ERROR_NONE, cancelled, now)
 
     def _without(self, part: str) -> bool:
-        """Whether the fake robot was started without ``part`` (its ``without`` option, where it has one)."""
-        return part in (getattr(self.fake.options, "without", None) or ())
+        """Whether the fake robot was started without ``part`` (its ``without`` option)."""
+        return part in self.fake.options.without
 
     # -- rehearsing ----------------------------------------------------------------------------
 
