@@ -11,14 +11,23 @@ $(STAMP): pyproject.toml $(addsuffix /pyproject.toml,$(PLUGINS))
 	$(VENV)/bin/pip install --quiet -e '.[test]' $(addprefix -e ,$(PLUGINS))
 	touch $(STAMP)
 
-.PHONY: venv run test reproduce bench mutate
+.PHONY: venv run test test-fast reproduce bench mutate
 venv: $(STAMP)
 
 run: $(STAMP)
 	$(VENV)/bin/empc run configs/feeding.yaml
 
+# The whole suite on xdist workers (one chromium each); a test running past the `timeout` in
+# pyproject.toml fails naming itself. `make test-fast`, the edit loop, leaves out the tiers that
+# are slow by nature (docs/testing.md). TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
+FAST := not browser and not realtime and not subprocess and not slow
+
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
+
+test-fast: $(STAMP)
+	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup -m "$(FAST)" $(PYTEST_ARGS)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/empc reproduce --out out/paper_sim --rollouts 30

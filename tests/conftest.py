@@ -33,3 +33,14 @@ def tablet():
     yield make
     for t in made:
         t.close()
+
+
+def pytest_collection_modifyitems(items):
+    """A test that takes the shared chromium or a Dask cluster is in the ``browser`` or the
+    ``subprocess`` tier whether or not its module says so (``make test-fast`` leaves it out)."""
+    for item in items:
+        names = getattr(item, "fixturenames", ())
+        if "chromium" in names:
+            item.add_marker(pytest.mark.browser)
+        if "cluster" in names:
+            item.add_marker(pytest.mark.subprocess)

@@ -144,6 +144,7 @@ def test_reproduce_csv_contract(study):
             assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC")
 
 
+@pytest.mark.subprocess
 def test_module_entry_point_runs():
     res = subprocess.run([sys.executable, "-m", "empc_core.cli", "plugins"], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0 and "feeding" in res.stdout

@@ -21,6 +21,7 @@ def empc(*args, **kw):
                           timeout=120, **kw)
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("args, message", [
     (["run", "configs/feeding.yaml", "--seed", "-1"], "argument --seed: -1 is not allowed; give a whole number ≥ 0"),
     (["run", "configs/feeding.yaml", "--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
@@ -40,6 +41,7 @@ def test_bad_values_are_refused_before_anything_runs(args, message, tmp_path):
     assert not (ROOT / "x").exists()
 
 
+@pytest.mark.subprocess
 def test_a_closed_pipe_ends_the_run_quietly():
     proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -61,6 +63,7 @@ def test_atomic_output_has_the_permissions_open_would_give(tmp_path):
     assert stat.S_IMODE((tmp_path / "b.csv").stat().st_mode) == 0o600
 
 
+@pytest.mark.subprocess
 def test_a_log_cut_mid_line_replays_its_complete_sessions_and_a_new_run_starts_on_a_new_line(tmp_path):
     import json
 
@@ -90,6 +93,7 @@ def test_a_log_cut_mid_line_replays_its_complete_sessions_and_a_new_run_starts_o
     assert third.returncode == 0 and "Skill Success" in third.stdout
 
 
+@pytest.mark.subprocess
 def test_run_and_replay_print_the_same_metric_names(tmp_path):
     log = tmp_path / "run.jsonl"
     run = empc("run", "configs/feeding.yaml", "--log", str(log))
@@ -99,6 +103,7 @@ def test_run_and_replay_print_the_same_metric_names(tmp_path):
     assert "Engagement Accuracy" in tail(run.stdout) and "engagement_acc" not in tail(run.stdout)
 
 
+@pytest.mark.subprocess
 def test_compare_works_from_any_directory_with_the_packaged_study(tmp_path):
     out = subprocess.run([sys.executable, "-m", "empc_core.cli", "compare", str(ROOT / "configs" / "meal_prep.yaml"),
                           "--out", str(tmp_path / "cmp"), "--rollouts", "1", "--no-progress"], cwd=tmp_path,
@@ -107,6 +112,7 @@ def test_compare_works_from_any_directory_with_the_packaged_study(tmp_path):
     assert (tmp_path / "cmp" / "compare.csv").read_text(encoding="utf-8").startswith("g_des,method,")
 
 
+@pytest.mark.subprocess
 def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
     import json
     import signal
@@ -135,6 +141,7 @@ def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
         assert json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))["command"].endswith("--rollouts 2")
 
 
+@pytest.mark.subprocess
 def test_what_the_commands_print_reads_plainly(tmp_path):
     import json
 

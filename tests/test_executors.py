@@ -64,7 +64,8 @@ def test_a_plugin_executor_is_used_by_name():
         reg._entries["executor"].pop("counting")
 
 
-@pytest.mark.parametrize("name, workers", [("serial", 1), ("process", 1), ("process", 2)])
+@pytest.mark.parametrize("name, workers", [("serial", 1), pytest.param("process", 1, marks=pytest.mark.subprocess),
+                                           pytest.param("process", 2, marks=pytest.mark.subprocess)])
 def test_results_come_back_in_the_items_order(name, workers):
     seen = []
     assert map_ordered(slow_square, list(range(10)), name, workers=workers,
@@ -72,11 +73,12 @@ def test_results_come_back_in_the_items_order(name, workers):
     assert sorted(seen) == list(range(10))
 
 
+@pytest.mark.subprocess
 def test_results_come_back_in_the_items_order_on_dask(cluster):
     assert map_ordered(slow_square, list(range(10)), "dask", scheduler=cluster) == [x * x for x in range(10)]
 
 
-@pytest.mark.parametrize("name, workers", [("serial", 1), ("process", 2)])
+@pytest.mark.parametrize("name, workers", [("serial", 1), pytest.param("process", 2, marks=pytest.mark.subprocess)])
 def test_a_failing_task_is_named_and_what_finished_before_is_handed_over(name, workers):
     done = {}
     with pytest.raises(TaskFailed) as err:
@@ -86,17 +88,20 @@ def test_a_failing_task_is_named_and_what_finished_before_is_handed_over(name, w
     assert {0, 1, 2} <= set(done) and 3 not in done and all(done[i] == i for i in done)
 
 
+@pytest.mark.subprocess
 def test_a_failing_task_on_dask_is_named(cluster):
     with pytest.raises(TaskFailed) as err:
         map_ordered(fails_at_three, list(range(6)), "dask", scheduler=cluster)
     assert err.value.index == 3 and err.value.error == "ValueError: no 3"
 
 
+@pytest.mark.subprocess
 def test_process_workers_run_with_one_blas_thread():
     for env in map_ordered(blas_environment, [0, 1], "process", workers=2):
         assert set(env.values()) == {"1"}
 
 
+@pytest.mark.subprocess
 def test_dask_workers_run_with_one_blas_thread(cluster):
     for env in map_ordered(blas_environment, [0, 1], "dask", scheduler=cluster):
         assert env["OMP_NUM_THREADS"] == env["OPENBLAS_NUM_THREADS"] == env["MKL_NUM_THREADS"] == "1"
@@ -118,6 +123,7 @@ def digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.csv"))}
 
 
+@pytest.mark.subprocess
 def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
     runs = {"serial": ["--executor", "serial"], "process1": ["--executor", "process", "--workers", "1"],
             "process2": ["--executor", "process", "--workers", "2", "--shard-size", "100"],
@@ -137,6 +143,7 @@ def worker_pid(_: int) -> int:
     return os.getpid()
 
 
+@pytest.mark.subprocess
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the worker's state from /proc")
 def test_a_process_worker_exits_when_its_command_is_killed(tmp_path):
     import signal

@@ -11,6 +11,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 KILLS = 25
 
@@ -27,6 +29,7 @@ def _events(raw: bytes) -> tuple[list[dict], bytes]:
     return events, tail
 
 
+@pytest.mark.subprocess
 def test_sigkill_at_random_points_leaves_a_prefix_of_the_uninterrupted_log(tmp_path):
     config = tmp_path / "long.yaml"
     config.write_text("domain: {name: feeding}\ntask: {steps: 120}\nseed: 3\n", encoding="utf-8")

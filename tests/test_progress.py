@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from empc_core.cli import main
 from empc_core.executors import map_ordered
 from empc_core.shards.progress import RolloutNotes, rollouts_noted
@@ -43,6 +45,7 @@ def test_the_bar_shows_what_is_done_inside_an_item_still_running(capsys):
     assert "3/10" in err and "10/10" in err  # inside the item, then its end
 
 
+@pytest.mark.subprocess
 def test_a_sweep_with_the_bar_writes_the_same_bytes_as_without(tmp_path, capsys):
     path = write_sweep(tmp_path)
     for name, extra in (("quiet", ["--no-progress"]), ("bar", [])):

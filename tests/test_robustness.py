@@ -79,6 +79,7 @@ def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, c
     assert "the robustness targets:" in capsys.readouterr().out
 
 
+@pytest.mark.subprocess
 def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):
     for name, extra in (("serial", ["--executor", "serial"]), ("process", ["--executor", "process", "--workers", "2"])):
         assert main(["robustness", "--out", str(tmp_path / name), "--config", str(tiny), "--no-progress", *extra]) == 0

@@ -199,6 +199,7 @@ def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
     assert any(h > pressed + 1.0 for h in fake.heartbeats)  # and again after Continue
 
 
+@pytest.mark.subprocess
 def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_aborts_the_goal(fake, tmp_path):
     config = tmp_path / "feeding_ros2.yaml"
     config.write_text(textwrap.dedent(f"""
@@ -325,6 +326,7 @@ def test_the_driver_options_are_validated():
 # ---------------------------------------------------------------- the two commands of docs/robots.md
 
 
+@pytest.mark.subprocess
 def test_configs_feeding_ros2_runs_against_the_fake_robot_command(tmp_path):
     """``empc fake-robot configs/feeding_ros2.yaml`` and ``empc run configs/feeding_ros2.yaml``,
     on a free port (the config's own 9090 may be taken) and with 2 steps."""
@@ -359,6 +361,7 @@ def test_configs_feeding_ros2_runs_against_the_fake_robot_command(tmp_path):
     assert "succeeded" in out and "no goal executing" in out
 
 
+@pytest.mark.subprocess
 def test_the_fake_robot_command_refuses_what_it_cannot_stand_in_for(tmp_path):
     run = subprocess.run([sys.executable, "-m", "empc_core.cli", "fake-robot", str(ROOT / "configs" / "feeding.yaml")],
                          cwd=ROOT, capture_output=True, text=True, timeout=60)

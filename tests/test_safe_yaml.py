@@ -87,6 +87,7 @@ def test_a_file_past_the_size_limit_a_directory_and_a_missing_file(tmp_path):
         read_yaml(tmp_path / "missing.yaml")
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("text, message", [
     ("user:\n  g_des: 0.2\n  g_des: 0.8\n", "is given twice"),
     ("seed: .nan\n", "is not a finite number"),

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import empc_core
 from empc_core.shards import code as shard_code
@@ -65,6 +66,7 @@ def test_the_shard_names_carry_the_code_digest_and_a_resumed_command_starts_afre
     assert not (tmp_path / ".shards" / f"{shards[0].name}.json").exists()
 
 
+@pytest.mark.subprocess
 def test_every_module_a_rollout_runs_is_in_the_digest(tmp_path):
     """Run rollouts of every shipped domain in a fresh interpreter and list the modules it
     loaded from this checkout: each lies in a folder the digest reads."""

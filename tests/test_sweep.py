@@ -149,6 +149,7 @@ def test_the_tidy_and_aggregate_csvs(tmp_path, capsys):
     assert manifest["complete"] and sorted(manifest["files"]) == ["sweep.csv", "sweep_summary.csv"]
 
 
+@pytest.mark.subprocess
 def test_a_sweep_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
     path = write_sweep(tmp_path, sweep={"user.g_des": [0.2, 0.8], "policy.name": ["empc", "random"],
                                         "engagement.lambda_g": {"log_uniform": ["1/240", "1/15"], "n": 2}})
@@ -163,6 +164,7 @@ def test_a_sweep_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
         assert value == found["serial"], name
 
 
+@pytest.mark.subprocess
 def test_dask_starts_a_local_cluster_of_its_own(tmp_path):
     pytest.importorskip("distributed")
     path = write_sweep(tmp_path, rollouts=2)
@@ -230,6 +232,7 @@ def test_a_changed_sweep_starts_afresh_and_says_so(tmp_path, capsys):
     assert "starting afresh (--fresh)" in capsys.readouterr().err
 
 
+@pytest.mark.subprocess
 def test_a_killed_sweep_resumed_gives_exactly_the_uninterrupted_output(tmp_path, capsys):
     # 30 points of 2 rollouts with 200 steps each: seconds of work, so the kill lands mid-way.
     spec = {"rollouts": 2, "base": {**yaml.safe_load(Path(MEAL).read_text(encoding="utf-8")), "task": {"steps": 200}},

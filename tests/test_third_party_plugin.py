@@ -127,6 +127,7 @@ def installed_toy(tmp_path):
     # nothing to clean up in this environment: the plugin only ever lived in tmp_path/venv
 
 
+@pytest.mark.subprocess
 def test_install_run_uninstall(installed_toy):
     where, python = installed_toy
     listing = _cli(python, "plugins")

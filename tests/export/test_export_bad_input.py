@@ -116,6 +116,7 @@ def test_missing_times_and_bad_arguments_are_refused_plainly(tmp_path, capsys):
     assert query["log_time"] == 1_000_010_000_000
 
 
+@pytest.mark.subprocess
 def test_the_command_never_prints_a_traceback(tmp_path):
     log = tmp_path / "cut.jsonl"
     log.write_text('{"event": "session_start", "logged_at": 1.0, "run_id": "a"}\n{"event": "st', encoding="utf-8")

@@ -123,6 +123,7 @@ def test_mcap_and_pictures_need_the_log_and_a_new_file(tmp_path, capsys):
     assert (tmp_path / "old.mcap").read_bytes() == b"mine" and not (tmp_path / "l.jsonl").exists()
 
 
+@pytest.mark.subprocess
 def test_a_killed_recording_is_rebuilt_from_its_log_equal_to_the_uninterrupted_run(tmp_path, capsys):
     config = feeding_config(tmp_path, steps=24)
     log, live = tmp_path / "killed.jsonl", tmp_path / "killed.mcap"

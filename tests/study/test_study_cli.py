@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from empc_core.cli import main
 
 HERE = Path(__file__).resolve().parent
@@ -41,6 +43,7 @@ def test_bad_inputs_exit_2_with_the_reason(tmp_path, capsys):
     assert "counterbalance: Input should be 'williams'" in capsys.readouterr().err
 
 
+@pytest.mark.subprocess
 def test_simulated_zero_is_refused_by_argparse(tmp_path):
     run = subprocess.run([sys.executable, "-m", "empc_core.cli", "study", "run", str(SHORT), "--out", str(tmp_path),
                           "--simulated", "0"], capture_output=True, text=True)

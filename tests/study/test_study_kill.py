@@ -12,6 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from empc_core.study.schema import load_study
 from empc_core.study.store import read_events
 
@@ -38,6 +40,7 @@ def _lines(folder: Path) -> int:
     return sum(p.read_bytes().count(b"\n") for p in folder.rglob("*.jsonl"))
 
 
+@pytest.mark.subprocess
 def test_sigkill_at_random_moments_then_resume(tmp_path):
     whole = tmp_path / "whole"
     subprocess.run(CLI + ["--out", str(whole)], check=True, capture_output=True)
@@ -68,6 +71,7 @@ def test_sigkill_at_random_moments_then_resume(tmp_path):
     assert kills >= 6  # (a trial whose process finished between two looks is not killed)
 
 
+@pytest.mark.subprocess
 def test_the_same_folder_on_every_executor(tmp_path):
     base = [sys.executable, "-m", "empc_core.cli", "study", "run", str(SHORT), "--simulated", "3"]
     subprocess.run(base + ["--out", str(tmp_path / "serial"), "--executor", "serial"], check=True, capture_output=True)

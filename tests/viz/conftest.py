@@ -2,13 +2,33 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
-@pytest.fixture(scope="module")
+import ui_harness  # noqa: E402
+
+
+@pytest.fixture(scope="session", autouse=True)
+def shared_chromium():
+    """One chromium per test process (each xdist worker has its own), launched by the first
+    browser test that asks for it (``ui_harness.browser`` or the ``chromium`` fixture) and
+    closed when the session ends; a session with no browser test launches none."""
+    ui_harness.SHARED = ui_harness.SharedBrowser()
+    try:
+        yield ui_harness.SHARED
+    finally:
+        ui_harness.SHARED.close()
+        ui_harness.SHARED = None
+
+
+@pytest.fixture
 def chromium():
-    """Debian's chromium through Playwright (``ui_harness.browser``), one per test module."""
-    from ui_harness import browser  # beside this file; each test module puts it on sys.path
-
-    with browser() as chromium:
+    """The shared chromium for one test: the contexts and pages the test opens in it
+    (``new_page`` opens a context of its own) are closed after it, so no storage or open
+    WebSocket reaches the next test."""
+    with ui_harness.browser() as chromium:
         yield chromium

@@ -38,6 +38,7 @@ from ui_harness import (  # noqa: E402
     LAYOUT_CHECK,
     axe_violations,
     chromium_available,
+    enabled,
     picture,
     picture_domain,
     picture_session,
@@ -48,7 +49,7 @@ from ui_harness import (  # noqa: E402
 pytest.importorskip("starlette")
 pytest.importorskip("playwright")
 pytest.importorskip("axe_playwright_python")
-pytestmark = pytest.mark.skipif(not chromium_available(), reason="needs Debian's chromium at /usr/bin/chromium")
+pytestmark = [pytest.mark.browser, pytest.mark.skipif(not chromium_available(), reason="needs Debian's chromium at /usr/bin/chromium")]
 
 STUDY = Path(__file__).resolve().parents[1] / "study" / "browser_study.yaml"
 
@@ -452,9 +453,10 @@ def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(r
                               timeout_s=120, label_engagement_only=True))
     page = tablet_page(chromium, run.url, "phone" if contrast == "high" else "tablet")
     run.start()
-    page.get_by_role("button", name="Start", exact=True).wait_for()
+    start = page.get_by_role("button", name="Start", exact=True)
+    start.wait_for()
     assert page.evaluate("() => document.documentElement.dataset.contrast") == contrast
-    page.wait_for_timeout(1100)
+    enabled(start)  # Start takes no press for its first second
     page.keyboard.press("Enter")
     kb = Keyboard(page)
     measured = []

@@ -32,6 +32,7 @@ def start_ui(config, *args) -> tuple[subprocess.Popen, str]:
     return proc, "".join(lines)
 
 
+@pytest.mark.subprocess
 def test_run_ui_serves_both_views_until_interrupted(tmp_path):
     config = tmp_path / "ui.yaml"
     config.write_text("domain: {name: feeding}\nobservers: [{name: monitor, options: {speed: 0}}]\n"
@@ -58,12 +59,14 @@ def test_run_ui_serves_both_views_until_interrupted(tmp_path):
     assert log.read_text(encoding="utf-8").count('"event": "step_end"') == 3
 
 
+@pytest.mark.subprocess
 def test_host_and_port_need_ui(tmp_path):
     out = subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--port", "9000"],
                          cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 2 and "--host, --monitor-host and --port need --ui" in out.stderr
 
 
+@pytest.mark.subprocess
 def test_a_tablet_on_every_interface_is_warned_about_and_the_monitor_stays_on_loopback(tmp_path):
     """Binds 0.0.0.0 for the tablet; the test connects through 127.0.0.1 only."""
     config = tmp_path / "ui.yaml"

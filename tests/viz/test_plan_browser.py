@@ -16,8 +16,8 @@ from ui_harness import LAYOUT_CHECK, axe_violations, browser, chromium_available
 pytest.importorskip("starlette")
 pytest.importorskip("playwright")
 pytest.importorskip("axe_playwright_python")
-pytestmark = pytest.mark.skipif(not chromium_available(),
-                                reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)")
+pytestmark = [pytest.mark.browser, pytest.mark.skipif(not chromium_available(),
+                                reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)")]
 
 ROOT = Path(__file__).resolve().parents[2]
 

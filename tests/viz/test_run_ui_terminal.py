@@ -16,6 +16,7 @@ pytest.importorskip("viser")
 pytest.importorskip("uvicorn")
 
 
+@pytest.mark.subprocess
 def test_the_metrics_are_printed_when_the_run_ends_and_each_line_is_its_own(tmp_path):
     config = tmp_path / "short.yaml"
     config.write_text("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 3}\nseed: 1\n")

@@ -19,12 +19,14 @@ from ui_harness import (  # noqa: E402
     StallingProxy,
     axe_violations,
     browser_mark,
+    enabled,
     safety_runs,
     tablet_page,
+    unlocked,
     wait_for,
 )
 
-pytestmark = browser_mark()
+pytestmark = [pytest.mark.browser, browser_mark()]
 
 from empc_core.safety import LINK_LOST_REASON, NO_DEVICE_REASON  # noqa: E402
 
@@ -36,8 +38,7 @@ def runs(tmp_path):
 
 def press_start(page) -> None:
     page.get_by_role("heading", name="Ready when you are").wait_for()
-    page.wait_for_timeout(1100)  # Continue / Start takes no tap for its first second
-    page.get_by_role("button", name="Start", exact=True).tap()
+    enabled(page.get_by_role("button", name="Start", exact=True)).tap()  # no tap for its first second
 
 
 def motions_after(run: SafetyRun, at: float) -> list[dict]:
@@ -120,7 +121,7 @@ def test_double_taps_never_change_the_engagement_level(runs, chromium):
     gaps = [100, 150, 200, 250, 300, 350, 400]
     for number, gap in enumerate(gaps, start=1):
         page.get_by_text(f"Question {number}").first.wait_for()
-        page.wait_for_timeout(1100)
+        unlocked(page)
         box = page.get_by_role("button", name="Green").bounding_box()
         x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
         page.touchscreen.tap(x, y)
@@ -164,7 +165,7 @@ def test_taps_up_to_a_second_after_a_new_question_appears_never_answer_it(runs, 
         })""", [number, delay])
         page.wait_for_timeout(300)
         assert len(run.events("answer")) == number - 1, f"a tap {delay} ms after question {number} appeared answered it"
-        page.wait_for_timeout(1100)
+        unlocked(page)
         page.get_by_role("button", name="Red").tap()  # a deliberate answer, after the lock
         wait_for(lambda: len(run.events("answer")) == number, what=f"the answer to question {number}")
     assert [a["value"] for a in run.events("answer")] == ["red"] * len(delays)

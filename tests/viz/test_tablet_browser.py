@@ -15,21 +15,23 @@ from ui_harness import (  # noqa: E402
     SessionRun,
     axe_violations,
     chromium_available,
+    enabled,
     open_view,
     picture_domain,
     picture_session,
     read_log,
     tablet_page,
+    unlocked,
     wait_for,
 )
 
 pytest.importorskip("starlette")
 pytest.importorskip("playwright")
 pytest.importorskip("axe_playwright_python")
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.browser, pytest.mark.skipif(
     not chromium_available(),
     reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)",
-)
+)]
 
 
 class Served(SessionRun):
@@ -75,7 +77,7 @@ def wait_for_question(s: Served, number: int):
 
 @pytest.mark.parametrize("device", ["phone", "tablet"])
 def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, device, tmp_path):
-    s = served({"label_engagement_only": True, "on_timeout": "proceed", "timeout_s": 300})
+    s = served({"label_engagement_only": True, "on_timeout": "proceed", "timeout_s": 300, "lock_ms": 50})
     page = tablet_page(chromium, s.url, device, shows="Waiting for the robot to start")
     states = {}
 
@@ -88,14 +90,14 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     check("before the run, between questions")
     s.start()
     page.get_by_text("What colour is the item?").first.wait_for()
-    page.wait_for_timeout(1100)  # the input lock
+    unlocked(page)  # the input lock
     check("choice, labelled, countdown")
     assert page.locator("#q-just").is_visible() and page.locator("#q-countdown").is_visible()
     assert page.get_by_role("img", name="Picture for: What colour is the item?").is_visible()
     page.get_by_role("button", name="Green").tap()
     page.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
     page.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
-    page.wait_for_timeout(1100)
+    unlocked(page)
     picture = page.locator("#q-picture").bounding_box()
     page.touchscreen.tap(picture["x"] + picture["width"] * 0.5, picture["y"] + picture["height"] * 0.5)
     page.get_by_text("Point placed. Tap again to move it.").first.wait_for()
@@ -108,8 +110,7 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     page.get_by_role("button", name="Stop the robot").tap()
     page.get_by_role("heading", name="Stopped").wait_for()
     check("stopped")
-    page.wait_for_timeout(1100)  # Continue unlocks after a second
-    page.get_by_role("button", name="Continue").tap()
+    enabled(page.get_by_role("button", name="Continue")).tap()  # Continue unlocks after a second
     page.get_by_role("heading", name="Stopped").wait_for(state="hidden")
     s.tablet.choose_g_des(0.0)  # no more questions after this one: the run goes to its end
     page.get_by_role("button", name="Send my drawing").tap()
@@ -139,7 +140,7 @@ def test_the_status_screen_between_questions_is_plain_words(served, chromium):
 def test_a_double_tap_answers_only_one_question(served, chromium):
     s = served({}).start()
     page = tablet_page(chromium, s.url, "phone", shows="What colour is the item?")
-    page.wait_for_timeout(1100)
+    unlocked(page)  # the first tap once question 1 takes taps; the second lands in question 2's lock
     green = page.get_by_role("button", name="Green").bounding_box()
     x, y = green["x"] + green["width"] / 2, green["y"] + green["height"] / 2
     page.touchscreen.tap(x, y)
@@ -181,10 +182,10 @@ def test_a_new_question_locks_its_inputs_for_the_configured_time(served, chromiu
     assert page.evaluate("() => window.lockedAtFirst") is True
     assert page.evaluate("() => window.focusedAtFirst") is True
     held = page.evaluate("() => window.unlocked - window.appeared")
-    # ms: locked at least the configured 1500 ms. The page unlocks 10 ms after lock_ms; the observer
-    # runs only after the whole task that built the question (the lock starts inside it), so under
-    # load it notes the question's appearance late and the measured hold comes out a little short
-    assert held >= 1450
+    # ms: locked at least the configured 1500 ms from when the question appeared. The observer runs
+    # at the end of the task that built the question; the page counts the lock again from the first
+    # frame that shows it (later still), so a busy machine makes the hold longer, never shorter
+    assert held >= 1500
     page.get_by_role("button", name="Green").tap()
     wait_for(lambda: len(s.events("answer")) == 1, what="the answer")
 

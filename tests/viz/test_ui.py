@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside t
 from ui_harness import (  # noqa: E402
     DEVICES,
     browser,
+    unlocked,
     chromium_available,
     free_port,
     logged_run,
@@ -33,10 +34,10 @@ from ui_harness import (  # noqa: E402
 
 pytest.importorskip("viser")
 pytest.importorskip("playwright")
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.browser, pytest.mark.skipif(
     not chromium_available(),
     reason="needs Debian's chromium at /usr/bin/chromium (apt-get install -y chromium)",
-)
+)]
 
 from empc_core.viz.app import UiApp  # noqa: E402
 from empc_core.viz.monitor import MonitorOptions  # noqa: E402
@@ -47,7 +48,8 @@ def ui(tmp_path):
     """A picture-domain session served by the monitor and the tablet; yields (app, log path)."""
     log = tmp_path / "run.jsonl"
     with picture_domain():
-        session = picture_session(log)
+        # a short input lock: these tests are not about it (tests/viz/test_tablet_browser.py is)
+        session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 50}})
         app = UiApp(session, host="127.0.0.1", port=0).start()
         try:
             yield app, log
@@ -72,7 +74,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
 
         # The monitor follows the run: the step counter and the chart's data grow.
         samples = len(app.monitor.state.curves)
-        tablet.wait_for_timeout(1100)
+        unlocked(tablet)
         tablet.get_by_role("button", name="Green").tap()  # step 1 shows a green item
         tablet.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
         tablet.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
@@ -84,7 +86,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         # Drawing: a tap at the centre of the picture lands at the image centre; two turns left
         # make the angle 30°; "Not at all" sets g_des 0 from the next decision.
         send = tablet.get_by_role("button", name="Send my drawing")
-        tablet.wait_for_timeout(1100)
+        unlocked(tablet)
         assert send.is_disabled()
         box = tablet.locator("#q-picture").bounding_box()
         tablet.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
@@ -100,7 +102,10 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         # the drawing's inputs lock again when it comes back, for lock_ms from when it is shown
         tablet.locator("#question:not(.locked)").wait_for(timeout=5000)
         send.tap()
-        tablet.get_by_text("✓ Answer received: 1 point, angle 30°. Thank you!").first.wait_for()
+        # what the log says, not the page's "✓ Answer received" line: the run's last steps ask
+        # nothing, so the page may already have gone on to "All done" when it is looked at
+        wait_for(lambda: [e["query"] for e in read_log(log) if e["event"] == "answer"] == ["color_mcq", "draw_point"],
+                 what="the drawing's answer in the log")
         monitor.get_by_text("finished").first.wait_for(timeout=20_000)
         monitor.get_by_text("question 2 (draw_point): 1 point, angle 30°").first.wait_for()
     assert app.join(timeout=10) is not None
@@ -133,10 +138,10 @@ def test_taps_off_centre_map_to_image_pixels_and_undo_removes_the_last(ui):
         tablet = context.new_page()
         tablet.goto(app.tablet_local_url)
         tablet.get_by_text("What colour is the item?").first.wait_for()
-        tablet.wait_for_timeout(1100)
+        unlocked(tablet)
         tablet.get_by_role("button", name="Green").tap()
         tablet.get_by_text("Where should I poke it").first.wait_for()
-        tablet.wait_for_timeout(1100)
+        unlocked(tablet)
         box = tablet.locator("#q-picture").bounding_box()
         tablet.touchscreen.tap(box["x"] + 0.75 * box["width"], box["y"] + 0.75 * box["height"])
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()

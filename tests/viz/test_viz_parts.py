@@ -152,6 +152,7 @@ def test_monitor_queues_events_and_redraws_at_most_at_its_rate():
     assert monitor.frames <= elapsed * 10.0 + 2
 
 
+@pytest.mark.subprocess
 def test_the_core_imports_without_viser():
     code = ("import sys; sys.modules['viser'] = None\n"
             "import empc_core.builtins, empc_core.viz, empc_core.cli\n"
@@ -188,6 +189,7 @@ def test_replay_splits_sessions_and_cuts_at_step_ends(tmp_path):
         read_sessions(tmp_path / "empty.jsonl", said.append)
 
 
+@pytest.mark.subprocess
 def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
     log = tmp_path / "run.jsonl"
     subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--quiet", "--log",

@@ -163,9 +163,53 @@ def chromium_available() -> bool:
     return shutil.which(CHROMIUM) is not None
 
 
+class SharedBrowser:
+    """One headless Chromium for a whole test process, launched the first time it is asked for
+    (:meth:`get`) and again if it has gone; :meth:`close` ends it. ``tests/viz/conftest.py``
+    installs one as :data:`SHARED` for the session, so that every browser test of an xdist
+    worker uses the same chromium, each in contexts of its own."""
+
+    def __init__(self) -> None:
+        self._playwright: Any = None
+        self._browser: Any = None
+
+    def get(self) -> Any:
+        if self._browser is None or not self._browser.is_connected():
+            self.close()
+            from playwright.sync_api import sync_playwright
+
+            self._playwright = sync_playwright().start()
+            self._browser = self._playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        return self._browser
+
+    def close(self) -> None:
+        browser, playwright = self._browser, self._playwright
+        self._browser = self._playwright = None
+        try:
+            if browser is not None:
+                browser.close()
+        finally:
+            if playwright is not None:
+                playwright.stop()
+
+
+SHARED: SharedBrowser | None = None
+"""The process's shared chromium while a test session runs (None: :func:`browser` launches one)."""
+
+
 @contextlib.contextmanager
 def browser() -> Iterator[Any]:
-    """A headless Chromium (the system one) driven by Playwright."""
+    """A headless Chromium (the system one) driven by Playwright: the shared one when
+    :data:`SHARED` is set (the contexts and pages opened in it are closed on leaving, the
+    browser stays), otherwise one launched for the duration."""
+    if SHARED is not None:
+        chromium = SHARED.get()
+        try:
+            yield chromium
+        finally:
+            for context in list(chromium.contexts):
+                context.close()
+        return
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -491,6 +535,19 @@ def tablet_page(chromium: Any, url: str, device: str = "phone", shows: str | Non
     if shows:
         page.get_by_text(shows).first.wait_for(timeout=15_000)
     return page
+
+
+def unlocked(page: Any, timeout: float = 10_000) -> None:
+    """Wait until the open question's inputs take taps again (its ``lock_ms`` lock is over):
+    as long as the page locks them, no fixed time."""
+    page.locator("#question:not(.locked)").wait_for(timeout=timeout)
+
+
+def enabled(locator: Any, timeout: float = 10.0) -> Any:
+    """Wait until ``locator`` (a button that locks for a moment, such as Continue or Start,
+    whose lock is aria-disabled) takes a press; the locator."""
+    wait_for(lambda: locator.is_enabled(), timeout=timeout, what="the button to unlock")
+    return locator
 
 
 def axe_violations(page: Any, impacts: tuple[str, ...] = ("serious", "critical")) -> list[str]:

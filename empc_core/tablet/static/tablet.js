@@ -453,6 +453,9 @@
     else buildDrawing(controls, q);
     liftWait = pointers.size > 0;  // a finger still down from the last screen: count from its lift
     lock(q.lock_ms);
+    // and again from the first frame that shows it: on a busy device the page may take a while
+    // to draw the question it has built, and the lock is for the person who sees it
+    requestAnimationFrame(() => { if (shown === q.number && sent !== shown) lock(q.lock_ms); });
     startCountdown(q);
     window.scrollTo(0, 0);  // a new question is read from its top (its inputs are locked meanwhile)
     layout();
