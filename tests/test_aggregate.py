@@ -274,6 +274,7 @@ def read(path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow
 def test_reproduce_on_a_closed_form_domain(tmp_path):
     path = study_file(tmp_path)
     out = tmp_path / "out"
@@ -318,6 +319,7 @@ def test_study_jobs_cover_the_grid_once_per_method_and_sweep():
     assert a3.run["engagement"] == {"lambda_g": 0.01}
 
 
+@pytest.mark.slow
 def test_a_study_without_the_ablations_reports_only_the_claims_it_can_check(tmp_path):
     data = yaml.safe_load(study_file(tmp_path).read_text())
     data["methods"] = {"EMPC": {"policy": "never_query"}, "Always": {"policy": "always_query"}}

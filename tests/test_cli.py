@@ -27,6 +27,7 @@ def _rows(path: Path) -> tuple[list[str], list[dict]]:
         return reader.fieldnames, list(reader)
 
 
+@pytest.mark.slow
 def test_run_prints_table_and_metrics_and_writes_jsonl(tmp_path, capsys):
     log = tmp_path / "session.jsonl"
     assert main(["run", str(ROOT / "configs/feeding.yaml"), "--seed", "3", "--log", str(log)]) == 0
@@ -46,6 +47,7 @@ def test_run_prints_table_and_metrics_and_writes_jsonl(tmp_path, capsys):
     assert set(metrics) == {"skill_success", "engagement_acc", "workload_compliance", "satisfaction"}
 
 
+@pytest.mark.slow
 def test_log_is_appended_not_overwritten(tmp_path):
     log = tmp_path / "s.jsonl"
     cfg = str(ROOT / "configs/feeding.yaml")
@@ -97,6 +99,8 @@ def test_plugins_lists_builtins_and_feeding(capsys):
     assert "policies: always_query, empc" in out
 
 
+@pytest.mark.timeout(600)
+@pytest.mark.slow
 def test_bench_small_has_no_mismatches(capsys):
     assert main(["bench", "--json", "--instances", "20", "--large-instances", "1"]) == 0
     rows = json.loads(capsys.readouterr().out)
@@ -116,6 +120,9 @@ def study(tmp_path_factory):
     return out
 
 
+@pytest.mark.xdist_group("reproduce_study")
+@pytest.mark.timeout(600)
+@pytest.mark.slow
 def test_reproduce_writes_every_artifact(study):
     for name in ("table1", "fig3a", "fig3b", "fig4a", "fig4b", "figA1", "figA2", "figA3"):
         assert (study / f"{name}.csv").stat().st_size > 0
@@ -124,6 +131,8 @@ def test_reproduce_writes_every_artifact(study):
     assert "Table I beside the paper's" in report and "Mann-Whitney" in report and "gamma_scale" in report
 
 
+@pytest.mark.xdist_group("reproduce_study")
+@pytest.mark.slow
 def test_reproduce_csv_contract(study):
     header, rows = _rows(study / "table1.csv")
     assert header == ["g_des", "method", *METRICS]
@@ -150,6 +159,7 @@ def test_module_entry_point_runs():
     assert res.returncode == 0 and "feeding" in res.stdout
 
 
+@pytest.mark.slow
 def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
     assert main(["compare", str(ROOT / "configs/meal_prep.yaml"), "--out", str(tmp_path), "--rollouts", "3",
                  "--simulation-study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0

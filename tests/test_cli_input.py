@@ -141,6 +141,7 @@ def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
         assert json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))["command"].endswith("--rollouts 2")
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_what_the_commands_print_reads_plainly(tmp_path):
     import json

@@ -123,6 +123,7 @@ def digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.csv"))}
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
     runs = {"serial": ["--executor", "serial"], "process1": ["--executor", "process", "--workers", "1"],

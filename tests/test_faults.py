@@ -29,6 +29,7 @@ def _events(raw: bytes) -> tuple[list[dict], bytes]:
     return events, tail
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_sigkill_at_random_points_leaves_a_prefix_of_the_uninterrupted_log(tmp_path):
     config = tmp_path / "long.yaml"

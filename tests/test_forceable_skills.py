@@ -238,6 +238,7 @@ def test_hair_grooming_at_tau_c_1_forces_every_skill_and_is_refused():
     assert "(floor('detangle_spray') = 1.0, floor('smooth') = 1.0)" in str(info.value)
 
 
+@pytest.mark.slow
 def test_every_shipped_run_config_loads_and_no_skill_is_left_unassisted():
     configs = [p for p in sorted((ROOT / "configs").glob("*.yaml")) if "domain" in read_yaml(p)]
     assert {p.stem for p in configs} >= {"feeding", "hair_grooming", "assembly", "meal_prep"}
@@ -247,6 +248,7 @@ def test_every_shipped_run_config_loads_and_no_skill_is_left_unassisted():
         assert forceable_unassisted(session.domain, cfg.task.tau_c, session.domain_label) == {}
 
 
+@pytest.mark.slow
 def test_hair_grooming_never_stops_for_want_of_a_query_even_without_retries():
     # before the floors, E-MPC stopped 18 of 30 such runs: "skill 'smooth' needs a task-assistive query"
     cfg = load_run_config(ROOT / "configs" / "hair_grooming.yaml")

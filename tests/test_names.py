@@ -94,6 +94,7 @@ def test_a_former_option_gives_its_value_to_the_new_one_with_a_note(capsys, old,
     assert getattr(parser.parse_args(words), dest) is None
 
 
+@pytest.mark.slow
 def test_run_with_the_former_user_profile_option_still_saves_the_state(tmp_path, capsys):
     from empc_core.cli import main
 

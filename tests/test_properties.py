@@ -41,6 +41,7 @@ configs = st.dictionaries(st.sampled_from(sorted(KEYS)), st.none(), max_size=6).
     lambda picked: st.fixed_dictionaries({k: KEYS[k] for k in picked}))
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(configs)
 def test_a_run_config_validates_or_is_refused_clearly(data):
@@ -57,6 +58,7 @@ plan_keys = st.dictionaries(
                      "engagement", "history", "task", "policy", "bogus"]), values, max_size=6)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(plan_keys)
 def test_a_plan_state_decides_or_is_refused_clearly(state):

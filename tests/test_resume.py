@@ -36,6 +36,8 @@ def _ends(path):
 ABSTRACT = {"model": "abstract", "p_success": 0.5}  # many failures and forced retries
 
 
+@pytest.mark.timeout(600)
+@pytest.mark.slow
 @pytest.mark.parametrize("domain_options,policy_options", [
     (None, {}), (ABSTRACT, {}), (ABSTRACT, {"retries_in_prediction": True})])  # (the per-skill retry counts)
 def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_path, domain_options, policy_options):
@@ -80,6 +82,7 @@ def _answered(path):
     return out
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_finished_run_and_a_log_of_another_run(tmp_path):
     cfg = _cfg()
     log = tmp_path / "run.jsonl"
@@ -97,6 +100,7 @@ def test_resume_refuses_a_finished_run_and_a_log_of_another_run(tmp_path):
         ResumePoint.from_events([e for e in cut if e["event"] != "session_start"], "x.jsonl")
 
 
+@pytest.mark.slow
 def test_the_cut_steps_answers_count_in_engagement_and_in_its_record(tmp_path):
     cfg = _cfg()
     full = tmp_path / "full.jsonl"

@@ -38,6 +38,7 @@ def tiny(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, capsys):
     out = tmp_path / "serial"
     assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress"]) == 0
@@ -87,6 +88,7 @@ def test_the_csvs_do_not_depend_on_the_executor(tiny, tmp_path):
         assert (tmp_path / "serial" / csv_name).read_bytes() == (tmp_path / "process" / csv_name).read_bytes()
 
 
+@pytest.mark.slow
 def test_seed_sets_from_the_command_line_and_their_errors(tiny, tmp_path, capsys):
     out = tmp_path / "one"
     assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress",

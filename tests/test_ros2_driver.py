@@ -96,6 +96,7 @@ def finish(session, thread, out, timeout=60.0):
     return out["result"]
 
 
+@pytest.mark.realtime
 def test_a_whole_feeding_run_goes_through_the_driver_as_joint_trajectory_goals(fake):
     session = feeding(fake, steps=3)
     result = session.run()
@@ -113,6 +114,7 @@ def test_a_whole_feeding_run_goes_through_the_driver_as_joint_trajectory_goals(f
     assert len(fake.heartbeats) > 0 and session.driver.heartbeats == len(fake.heartbeats)
 
 
+@pytest.mark.realtime
 def test_stop_cancels_the_goal_and_the_attempt_is_done_again_after_continue(fake):
     fake.options.speed = 2.0  # the goal runs long enough to be caught
     session = feeding(fake)
@@ -142,6 +144,7 @@ def test_stop_cancels_the_goal_and_the_attempt_is_done_again_after_continue(fake
     assert result.steps == simulated().steps
 
 
+@pytest.mark.realtime
 def test_a_fault_holds_the_run_until_it_is_cleared_and_continue_is_pressed(fake):
     session = feeding(fake)
     thread, out = run_in_thread(session)
@@ -163,6 +166,7 @@ def test_a_fault_holds_the_run_until_it_is_cleared_and_continue_is_pressed(fake)
     assert result.steps == simulated().steps
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("mode", ["close", "silent"])
 def test_a_dropped_bridge_holds_the_run_reconnects_and_goes_on_only_after_continue(fake, mode):
     session = feeding(fake)
@@ -182,6 +186,7 @@ def test_a_dropped_bridge_holds_the_run_reconnects_and_goes_on_only_after_contin
     assert result.steps == simulated().steps
 
 
+@pytest.mark.realtime
 def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
     session = feeding(fake)
     thread, out = run_in_thread(session)
@@ -258,6 +263,7 @@ def test_a_motion_that_does_not_start_where_the_arm_is_is_not_sent(fake):
     assert "the arm is 0.300 rad from where the skewer approach motion starts (joint_1" in control.reason
 
 
+@pytest.mark.realtime
 def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
     driver, control = direct(fake, goal_timeout_factor=1.0, goal_timeout_margin_s=0.2)
     wait_for(lambda: driver._state is not None, what="a joint state")

@@ -57,6 +57,7 @@ def test_an_alias_bomb_is_refused_before_it_is_built(tmp_path):
     assert load_yaml_text("a: &x [1, 2]\nb: *x\n", "x") == {"a": [1, 2], "b": [1, 2]}  # an honest alias
 
 
+@pytest.mark.slow
 def test_deep_nesting_is_refused(tmp_path):
     with pytest.raises(ConfigError, match=f"nested more than {MAX_DEPTH} levels deep"):
         read_yaml(write(tmp_path, "a: " + "[" * 200 + "]" * 200 + "\n"))

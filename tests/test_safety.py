@@ -32,6 +32,7 @@ def runs(tmp_path):
     yield from safety_runs(tmp_path)
 
 
+@pytest.mark.realtime
 def test_nothing_moves_before_a_tablet_connects_and_start_is_pressed(runs):
     run = runs()
     time.sleep(1.5)  # nobody opened the tablet
@@ -69,6 +70,7 @@ def test_a_tablet_already_open_holds_the_run_for_start(runs):
     page.close()
 
 
+@pytest.mark.realtime
 def test_a_silent_link_holds_the_run_within_the_timeout_and_only_continue_resumes(runs):
     run = runs(steps=400, tablet={"link_timeout_s": 1.0, "heartbeat_s": 0.2})
     page = Page(run.tablet)
@@ -129,6 +131,7 @@ def test_require_stop_device_without_a_device_is_refused_at_the_start(tmp_path):
         session.run()
 
 
+@pytest.mark.realtime
 def test_a_timed_question_pauses_while_stopped_and_resumes_with_the_time_left(runs):
     run = runs(steps=3, user={"g_des": 0.9},
                tablet={"on_timeout": "proceed", "timeout_s": 3.0})

@@ -84,6 +84,7 @@ def test_the_plugin_registers_through_its_entry_point(registry):
     assert not registry.failures
 
 
+@pytest.mark.realtime
 def test_a_plugins_own_interaction_shows_its_own_content_and_moves_the_fork(registry, tmp_path):
     from empc_shared_control import NUDGES  # (importable once the plugin is on the path)
 

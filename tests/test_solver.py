@@ -119,6 +119,7 @@ def check_optimal(problem: MPCProblem, solution, costs: dict) -> None:
 # ---------------------------------------------------------------- against the brute force
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_optimal_on_random_instances(solver):
     rng = np.random.default_rng(20240611)
@@ -149,6 +150,7 @@ def test_enumeration_in_chunks(monkeypatch):
         check_optimal(problem, enumeration.enumerate_solve(problem), brute_force(problem))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_larger_instances(solver):
     # A^L > 4096: enumeration chunks, solve() dispatches to branch and bound
@@ -336,6 +338,7 @@ def paper_like_problem(rng: np.random.Generator, horizon: int) -> MPCProblem:
                       tau_w=float(rng.choice([0.25, 0.5, 0.75])))
 
 
+@pytest.mark.slow
 def test_branch_and_bound_prunes_and_stays_exact_on_problems_big_enough_to_prune():
     # 4^8 = 65536, 5^7 = 78125 and 3^10 = 59049 sequences: enumeration evaluates every one
     rng = np.random.default_rng(20250107)
@@ -358,6 +361,7 @@ def test_branch_and_bound_prunes_and_stays_exact_on_problems_big_enough_to_prune
     assert bounded > 1000 and dominated > 100
 
 
+@pytest.mark.slow
 def test_dominance_fires_on_the_paper_sized_problem():
     rng = np.random.default_rng(3)
     fired = 0

@@ -100,6 +100,7 @@ def test_stop_from_another_thread_ends_a_real_time_motion_where_the_arm_is():
 # ---------------------------------------------------------------- a feeding run stopped mid-motion
 
 
+@pytest.mark.realtime
 def test_stop_during_a_feeding_motion_stops_it_at_once_and_the_attempt_is_done_again_from_home():
     driver = Recording(timing="real_time", speed=10.0)
     session = feeding(arm=driver)
@@ -141,6 +142,7 @@ def test_stop_during_a_feeding_motion_stops_it_at_once_and_the_attempt_is_done_a
     assert same == events(plain)
 
 
+@pytest.mark.realtime
 def test_a_run_stopped_twice_in_the_same_attempt_holds_each_time_and_ends_the_same():
     session = feeding(steps=1, arm=SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=10.0)))
     stopper = StopDuringMotion(session, after_s=0.15, presses=3)
@@ -252,6 +254,7 @@ def test_a_result_both_stopped_and_successful_is_a_contract_error():
         contract.check_result(bad, "domain 'poke'")
 
 
+@pytest.mark.slow
 def test_without_a_driver_section_a_run_is_the_instant_simulation():
     a, b = feeding(steps=3), feeding(steps=3, driver={"name": "simulated", "options": {"timing": "instant"}})
     assert isinstance(a.driver, SimulatedDriver) and a.driver.options.timing == "auto"
@@ -272,6 +275,7 @@ def test_a_driver_section_is_validated_like_the_rest():
 # ---------------------------------------------------------------- resume
 
 
+@pytest.mark.realtime
 def test_a_log_cut_while_a_stopped_motion_was_held_resumes_from_the_safe_state():
     session = feeding(arm=SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=10.0)))
     session.observers.append(StopDuringMotion(session, after_s=0.3))
@@ -296,6 +300,7 @@ def test_a_log_cut_while_a_stopped_motion_was_held_resumes_from_the_safe_state()
     assert resumed.steps == full.steps and resumed.metrics == full.metrics
 
 
+@pytest.mark.realtime
 def test_a_log_cut_after_the_stopped_attempt_was_done_again_has_nothing_held():
     session = feeding(arm=SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=10.0)))
     session.observers.append(StopDuringMotion(session, after_s=0.3))

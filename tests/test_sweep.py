@@ -232,6 +232,7 @@ def test_a_changed_sweep_starts_afresh_and_says_so(tmp_path, capsys):
     assert "starting afresh (--fresh)" in capsys.readouterr().err
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_a_killed_sweep_resumed_gives_exactly_the_uninterrupted_output(tmp_path, capsys):
     # 30 points of 2 rollouts with 200 steps each: seconds of work, so the kill lands mid-way.
@@ -298,7 +299,7 @@ def threaded_cluster():
         yield local.scheduler_address
 
 
-@pytest.mark.parametrize("executor", ["serial", "dask"])
+@pytest.mark.parametrize("executor", ["serial", pytest.param("dask", marks=pytest.mark.slow)])
 def test_a_worker_raising_names_the_shard_and_the_error_and_keeps_the_finished_shards(
         tmp_path, capsys, exploding, executor, request):
     path = write_sweep(tmp_path, base={**yaml.safe_load(Path(MEAL).read_text(encoding="utf-8")),
@@ -321,6 +322,7 @@ def test_a_worker_raising_names_the_shard_and_the_error_and_keeps_the_finished_s
     assert not (out / "sweep.csv").exists()
 
 
+@pytest.mark.slow
 def test_the_shipped_example_is_a_valid_sweep():
     sweep = load_sweep(ROOT / "configs" / "sweep_feeding.yaml")
     assert len(sweep.points) == 30 and sweep.keys == ("user.g_des", "policy.name", "engagement.lambda_g")

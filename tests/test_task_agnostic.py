@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 from empc_core.domain import DomainContext
 from empc_core.plugins import get_registry
 
@@ -31,6 +33,7 @@ def test_plugins_are_installed_for_this_check():
     assert "empc_feeding" in packages and {"skewer", "draw_points"} <= words
 
 
+@pytest.mark.slow
 def test_core_imports_no_plugin_and_names_no_domain_vocabulary():
     packages, words = _plugin_vocabulary()
     offences = []

@@ -64,6 +64,7 @@ def test_on_the_papers_query_set_it_decides_as_no_fake_queries():
         assert a.explanation["planned"] == b.explanation["planned"]
 
 
+@pytest.mark.slow
 def test_with_a_transparent_interaction_it_asks_it_and_never_a_fake_question():
     transparent, ablated = policy("transparent_empc"), policy("no_fake_queries")
     asked = 0
@@ -170,6 +171,7 @@ def test_a_study_without_transparent_empc_is_refused_naming_the_file(tmp_path):
 ABSTRACT = "domain: {name: feeding}\nresponder: {name: simulated_user}\nuser: {impacts: {draw_points: 1.0, shape_mcq: 0.5}}\n"
 
 
+@pytest.mark.slow
 def test_compare_transparent_end_to_end(tmp_path):
     config = tmp_path / "run.yaml"
     config.write_text(ABSTRACT)
@@ -188,6 +190,7 @@ def test_compare_transparent_end_to_end(tmp_path):
     assert "`empc compare " in md and "--transparent" in md
 
 
+@pytest.mark.slow
 def test_reproduce_transparent_on_a_small_grid(tmp_path):
     study = tmp_path / "study.yaml"
     text = TRANSPARENT_STUDY.read_text()

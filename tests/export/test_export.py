@@ -132,6 +132,7 @@ def test_several_sessions_one_file_each_message_names_its_session_or_one_file_pe
     assert err == ""
 
 
+@pytest.mark.slow
 def test_a_real_run_every_event_step_and_picture_with_valid_schemas(tmp_path, capsys):
     """A feeding run (the embodied Gen3) with its pictures logged, exported to MCAP and to rosbag2."""
     from jsonschema import Draft202012Validator

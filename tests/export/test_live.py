@@ -70,6 +70,7 @@ def without_clock(messages) -> list[tuple[str, str]]:
     return [(m["topic"], json.dumps(strip(m["data"]), sort_keys=True)) for m in messages]
 
 
+@pytest.mark.slow
 def test_the_live_recording_is_the_export_of_its_log(tmp_path, capsys):
     log, live = tmp_path / "run.jsonl", tmp_path / "live.mcap"
     assert main(["run", str(ROOT / "configs" / "feeding.yaml"), "--log", str(log), "--mcap", str(live),

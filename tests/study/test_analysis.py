@@ -23,6 +23,11 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
+# slow by nature: every test reads one simulated study, made once per worker (the group keeps
+# them on one worker under --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("study_analysis")]
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     root = tmp_path_factory.mktemp("study")
@@ -34,6 +39,8 @@ def report(tmp_path_factory):
     return root / "report"
 
 
+@pytest.mark.timeout(600)
+@pytest.mark.slow
 def test_tests_equal_scipy_and_holm_equals_statsmodels_on_the_written_csv(report):
     responses = [r for r in _rows(report / "responses.csv") if r["part"].startswith("after:")]
     tests = _rows(report / "tests.csv")
@@ -105,6 +112,7 @@ def test_engagement_only_share_counts_the_queries_in_the_logs(report, tmp_path):
 
 
 
+@pytest.mark.slow
 def test_three_conditions_get_friedman_and_kruskal_equal_to_scipy(tmp_path):
     from scipy.stats import friedmanchisquare
 

@@ -39,6 +39,8 @@ def _answer_for(view):
     return None
 
 
+@pytest.mark.timeout(600)
+@pytest.mark.realtime
 def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
     from websockets.sync.client import connect
 

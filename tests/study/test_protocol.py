@@ -87,6 +87,7 @@ def uninterrupted(tmp_path_factory):
     return out / "P01"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("at_answer", [1, 3, 6, 13])
 def test_killed_during_questions_resumes_without_losing_or_repeating(tmp_path, uninterrupted, at_answer):
     study = load_study(SHORT)
@@ -100,6 +101,7 @@ def test_killed_during_questions_resumes_without_losing_or_repeating(tmp_path, u
     _check_complete(tmp_path / "P01", study, uninterrupted)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k,at_step", [(1, 1), (2, 2)])
 def test_killed_mid_condition_resumes_at_the_unfinished_step(tmp_path, uninterrupted, k, at_step):
     study = load_study(SHORT)
@@ -129,6 +131,7 @@ def test_a_changed_study_file_is_refused_for_a_started_participant(tmp_path):
         run_participant(study, copy, tmp_path / "out", "P01", SimulatedAgent(study, 0, QUERIES))
 
 
+@pytest.mark.slow
 def test_participant_ids_are_pseudonymous_and_enrolment_numbers_persist(tmp_path):
     study = load_study(SHORT)
     with pytest.raises(ConfigError, match="pseudonymous ID"):
@@ -145,6 +148,7 @@ def test_participant_ids_are_pseudonymous_and_enrolment_numbers_persist(tmp_path
         assert read_events(tmp_path / i / "protocol.jsonl")[-1]["event"] != "part_start"
 
 
+@pytest.mark.slow
 def test_the_calibration_sets_the_runs_g_des_tau_w_and_impacts(tmp_path):
     study = load_study(ROOT / "configs" / "study_paper.yaml")
     run_participant(study, ROOT / "configs" / "study_paper.yaml", tmp_path, "P01", SimulatedAgent(study, 0, QUERIES))

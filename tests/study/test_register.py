@@ -29,6 +29,11 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
+# slow by nature: every test reads one simulated study, made once per worker (the group keeps
+# them on one worker under --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("study_register")]
+
+
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
     """Four simulated participants, complete and consistent."""
@@ -51,6 +56,7 @@ def _refused(data, tmp_path):
     return str(info.value)
 
 
+@pytest.mark.slow
 def test_a_consistent_folder_is_analysed_with_every_enrolled_participant(data, tmp_path):
     summary = analyze(data, tmp_path / "report")
     assert summary["participants"] == summary["enrolled"] == 4 and summary["left_out"] == {}
@@ -64,6 +70,7 @@ def test_a_consistent_folder_is_analysed_with_every_enrolled_participant(data, t
     assert "Every cell has as many participants." in report  # 4 = one complete block of 2 orders x 2 plates
 
 
+@pytest.mark.slow
 def test_the_study_file_is_found_from_any_directory(data, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert analyze(data, tmp_path / "report")["participants"] == 4
@@ -89,6 +96,7 @@ def test_a_typod_copy_of_a_folder_stops_the_analysis_naming_it(data, tmp_path):
     assert "--allow-incomplete" in text
 
 
+@pytest.mark.slow
 def test_with_allow_incomplete_the_copy_is_left_out_and_listed_and_n_stays(data, tmp_path):
     shutil.copytree(data / "sim-003", data / "sim-0O3")
     summary = analyze(data, tmp_path / "report", allow_incomplete=True)
@@ -154,6 +162,7 @@ def test_ids_and_numbers_must_agree_with_the_register(data, tmp_path):
     assert "enrolled with index 0; participant.json says 5" in text  # protocol.jsonl's own record
 
 
+@pytest.mark.slow
 def test_a_number_given_twice_and_an_enrolled_participant_without_a_folder(data, tmp_path):
     with open(data / "enrolment.jsonl", "a") as fh:
         fh.write(json.dumps({"event": "enrolled", "participant": "sim-009", "index": 2}) + "\n")
@@ -173,6 +182,7 @@ def test_answers_to_a_part_the_order_does_not_have_and_stray_files(data, tmp_pat
     assert f"sim-002: stray file: {data / 'sim-002' / wrong}: no part of this participant's protocol" in text
 
 
+@pytest.mark.slow
 def test_the_cli_exits_2_naming_the_problem_and_allow_incomplete_lists_it(data, tmp_path, capsys):
     shutil.copytree(data / "sim-003", data / "sim-0O3")
     assert main(["study", "analyze", str(data), "--out", str(tmp_path / "r"), "--no-progress"]) == 2
@@ -191,6 +201,7 @@ def test_an_empty_folder_has_no_register(tmp_path):
         analyze(tmp_path, tmp_path / "report")
 
 
+@pytest.mark.slow
 def test_instrument_scores_are_analysed_like_items(tmp_path):
     base = load_study(SHORT).model_dump(mode="json", exclude_none=True)
     base["questionnaires"]["after_condition"] = [{"name": "nasa_tlx_raw"}, {"name": "sus"}]

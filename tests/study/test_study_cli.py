@@ -12,6 +12,7 @@ HERE = Path(__file__).resolve().parent
 SHORT = HERE / "short_study.yaml"
 
 
+@pytest.mark.slow
 def test_simulated_run_then_analyze(tmp_path, capsys):
     assert main(["study", "run", str(SHORT), "--out", str(tmp_path / "s"), "--simulated", "2"]) == 0
     out, err = capsys.readouterr()

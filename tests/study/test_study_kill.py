@@ -40,6 +40,7 @@ def _lines(folder: Path) -> int:
     return sum(p.read_bytes().count(b"\n") for p in folder.rglob("*.jsonl"))
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_sigkill_at_random_moments_then_resume(tmp_path):
     whole = tmp_path / "whole"

@@ -49,7 +49,8 @@ def ui(tmp_path):
     log = tmp_path / "run.jsonl"
     with picture_domain():
         # a short input lock: these tests are not about it (tests/viz/test_tablet_browser.py is)
-        session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 50}})
+        session = picture_session(log, responder={"name": "tablet", "options": {"port": 0, "lock_ms": 50,
+                                                                                   "link_timeout_s": 10.0}})
         app = UiApp(session, host="127.0.0.1", port=0).start()
         try:
             yield app, log

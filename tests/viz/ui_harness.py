@@ -228,7 +228,7 @@ def open_view(chromium: Any, url: str, shows: str, width: int = 1280, height: in
     if requests is not None:
         page.on("request", lambda request: requests.append(request.url))
     page.goto(url)
-    page.get_by_text(shows).first.wait_for(timeout=15_000)
+    page.get_by_text(shows).first.wait_for(timeout=30_000)  # a deadline: the monitor's first draw, loaded
     return page
 
 
@@ -268,14 +268,25 @@ def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
 # ---------------------------------------------------------------- a session answered on the tablet
 
 
+STEADY_LINK_S = 10.0
+"""The tablet's link timeout [s] in the browser tests that are not about the link: on a loaded
+machine the page's heartbeat can come later than the real 1.5 s, and a link lost by chance
+changes what such a test sees. The link's own tests (``test_safety_browser.py``,
+``tests/test_safety.py``) keep the real value."""
+
+
 class SessionRun(SessionThread):
     """A built session answered on its tablet (``session.responder``, started here; ``url`` its
     address), logging to ``log``, run in a thread once started (:meth:`start`); the safety
-    watchdog as the session has it (on for a tablet run, so it waits for Start)."""
+    watchdog as the session has it (on for a tablet run, so it waits for Start). Unless
+    ``steady_link`` is False or the run's tablet options name one, the link times out after
+    :data:`STEADY_LINK_S`."""
 
-    def __init__(self, session: Any, log: Path):
+    def __init__(self, session: Any, log: Path, steady_link: bool = True):
         super().__init__(session)
         self.tablet = session.responder
+        if steady_link and "link_timeout_s" not in self.tablet.options.model_fields_set:
+            self.tablet.options.link_timeout_s = STEADY_LINK_S
         self.tablet.start()
         self.url = self.tablet.local_url
         self.log = log
@@ -315,7 +326,7 @@ class SafetyRun(SessionRun):
         self.said: list[str] = []
         session.responder.watchdog._say = self.said.append
         session.observers.append(SlowMotion(motion_s))
-        super().__init__(session, log)
+        super().__init__(session, log, steady_link=False)  # the link is what these runs are about
         if start:
             self.start()
 

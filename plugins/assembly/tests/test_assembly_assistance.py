@@ -1,6 +1,8 @@
 """In assembly the answer to the engagement-only part choice never assists an attempt; each
 task-assistive query reaches ``execute`` exactly at the skills it assists."""
 
+import pytest
+
 from empc_core.config import parse_run_config
 from empc_core.domain import Answer
 from empc_core.runner import build_session
@@ -21,6 +23,7 @@ def test_the_part_choice_never_assists():
     assert all(answer is None for _, _, answer in seen)
 
 
+@pytest.mark.slow
 def test_assistive_answers_reach_execute_exactly_at_their_skills():
     for query, skills in ASSISTS.items():
         seen = assistance_seen(session(), query)

@@ -32,6 +32,7 @@ def test_registered():
     assert isinstance(domain, AssemblyDomain) and domain.name == "assembly"
 
 
+@pytest.mark.slow
 def test_end_to_end_run_gives_T_steps_and_serialisable_events():
     cfg = load_run_config(CONFIG)
     sink = _Collect()

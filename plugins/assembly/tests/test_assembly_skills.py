@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from empc_core.domain import Answer
 from empc_core.plugins import load_robot
@@ -44,6 +45,7 @@ def test_align_succeeds_at_the_marked_point_and_fails_at_a_wrong_one(make_domain
     json.dumps(good.info), json.dumps(bad.info)
 
 
+@pytest.mark.slow
 def test_insert_then_verify_yes_and_no(make_domain):
     d = make_domain(execution={"settle_sigma_m": 0.0})
     step, plan = _step(d, "verify")
@@ -82,6 +84,7 @@ def test_unreachable_part_is_a_failed_attempt_with_a_reason(make_domain):
     json.dumps(result.info)
 
 
+@pytest.mark.slow
 def test_trajectories_stay_within_the_joint_limits(make_domain):
     d = make_domain()
     chain = load_robot("kinova_gen3")

@@ -4,6 +4,7 @@ is done again, and the run ends as if nobody had stopped it."""
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from empc_core.domain import Attempt, MotionOutcome, TaskStep
 from empc_core.testing import run_stopped, simulated_session
@@ -20,6 +21,7 @@ def snapshot(domain):
             for k, ps in domain.state._parts.items()}
 
 
+@pytest.mark.realtime
 def test_a_stopped_assembly_motion_moves_no_part_and_the_run_ends_the_same():
     run = run_stopped(session, snapshot, presses=3)  # and the same steps and metrics as a run not stopped
     assert len(run.stopper.stopped) >= 2 and any(s for s, _, _ in run.attempts)

@@ -222,6 +222,7 @@ def run(policy="empc", seed=2, steps=12, plate="fruit_salad"):
     return result, [json.loads(line) for line in observer.lines]
 
 
+@pytest.mark.slow
 def test_an_embodied_run_records_every_step_and_logs_json():
     result, events = run()
     assert len(result.steps) == 12 and [s.t for s in result.steps] == list(range(1, 13))
@@ -232,6 +233,7 @@ def test_an_embodied_run_records_every_step_and_logs_json():
     assert [e["t"] for e in events if e["event"] == "step_end"] == list(range(1, 13))
 
 
+@pytest.mark.slow
 def test_assisted_attempts_use_the_drawn_points():
     _, events = run(policy="always_query", steps=6, plate="thanksgiving")
     answers = [e for e in events if e["event"] == "answer"]
@@ -240,6 +242,7 @@ def test_assisted_attempts_use_the_drawn_points():
     assert all(e["assisted"] and e["info"]["source"] == "drawn" for e in attempts)
 
 
+@pytest.mark.slow
 def test_an_embodied_run_repeats_with_its_seed():
     assert run(seed=4, steps=5)[1] == run(seed=4, steps=5)[1]
 

@@ -131,6 +131,7 @@ def test_which_one_next_reorders_the_rest_of_the_plan_as_the_log_and_the_monitor
     assert f"next: `{expected[2]}`" in text and "plan revised at step 2 by `which_next`" in text
 
 
+@pytest.mark.slow
 def test_the_bite_size_reaches_the_coming_attempt_and_the_explanation_asks_nothing(tmp_path):
     log = tmp_path / "run.jsonl"
     session = _session(log, model="embodied", steps=4)
@@ -161,6 +162,7 @@ def _ends(path: Path) -> list[dict]:
     return out
 
 
+@pytest.mark.slow
 def test_a_run_cut_anywhere_after_a_revision_resumes_to_the_same_plan(tmp_path):
     full = tmp_path / "full.jsonl"
     whole = _session(full).run()

@@ -13,6 +13,7 @@ def session(steps: int = 6):
     return build_session(parse_run_config({"domain": {"name": "hair_grooming"}, "task": {"steps": steps}}))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("query", ["choose_section", "style_mcq"])
 def test_engagement_only_answers_never_assist(query):
     s = session()

@@ -1,8 +1,11 @@
 import numpy as np
+import pytest
 
 from empc_core.domain import Attempt, TaskStep
 
 
+@pytest.mark.timeout(600)
+@pytest.mark.slow
 def test_confidence_is_binary_and_predicts_comb_success(hair_domain):
     d = hair_domain
     sections = list(d.head.sections)

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from empc_core.domain import Answer, DomainContext, TaskStep
 from empc_hair_grooming.domain import HairGroomingDomain
@@ -56,6 +57,7 @@ def test_stroke_off_the_section_or_head_fails(hair_domain):
     assert result.info["answer_note"].startswith("answer ignored") and result.info["source"] == "planned"
 
 
+@pytest.mark.slow
 def test_unreachable_head_is_a_failed_attempt(hair_options):
     far = HairGroomingDomain(hair_options(head={"centre_m": [1.6, 0.0, 0.2]}), DomainContext(steps=6))
     plan = far.task_plan(np.random.default_rng(0))

@@ -1,6 +1,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from empc_core.config import load_run_config
 from empc_core.runner import build_session
 from empc_core.testing import check_records
@@ -16,6 +18,7 @@ class _Collect:
         self.events.append(event)
 
 
+@pytest.mark.slow
 def test_end_to_end_run():
     cfg = load_run_config(CONFIG)
     sink = _Collect()

@@ -4,6 +4,7 @@ before the attempt is done again, and the run ends as if nobody had stopped it."
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from empc_core.drivers import MotionOutcome
 from empc_core.testing import run_stopped, simulated_session
@@ -16,6 +17,7 @@ def session(timing, steps=3, **options):
     return simulated_session(CONFIG, timing, steps, **options)
 
 
+@pytest.mark.realtime
 def test_a_stopped_grooming_motion_changes_no_hair_and_the_run_ends_the_same():
     # and the same steps and metrics as a run not stopped
     run = run_stopped(session, lambda domain: dict(domain.tangle.level), presses=2, seed=3)
