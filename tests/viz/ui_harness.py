@@ -163,9 +163,53 @@ def chromium_available() -> bool:
     return shutil.which(CHROMIUM) is not None
 
 
+class SharedBrowser:
+    """One headless Chromium for a whole test process, launched the first time it is asked for
+    (:meth:`get`) and again if it has gone; :meth:`close` ends it. ``tests/viz/conftest.py``
+    installs one as :data:`SHARED` for the session, so that every browser test of an xdist
+    worker uses the same chromium, each in contexts of its own."""
+
+    def __init__(self) -> None:
+        self._playwright: Any = None
+        self._browser: Any = None
+
+    def get(self) -> Any:
+        if self._browser is None or not self._browser.is_connected():
+            self.close()
+            from playwright.sync_api import sync_playwright
+
+            self._playwright = sync_playwright().start()
+            self._browser = self._playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        return self._browser
+
+    def close(self) -> None:
+        browser, playwright = self._browser, self._playwright
+        self._browser = self._playwright = None
+        try:
+            if browser is not None:
+                browser.close()
+        finally:
+            if playwright is not None:
+                playwright.stop()
+
+
+SHARED: SharedBrowser | None = None
+"""The process's shared chromium while a test session runs (None: :func:`browser` launches one)."""
+
+
 @contextlib.contextmanager
 def browser() -> Iterator[Any]:
-    """A headless Chromium (the system one) driven by Playwright."""
+    """A headless Chromium (the system one) driven by Playwright: the shared one when
+    :data:`SHARED` is set (the contexts and pages opened in it are closed on leaving, the
+    browser stays), otherwise one launched for the duration."""
+    if SHARED is not None:
+        chromium = SHARED.get()
+        try:
+            yield chromium
+        finally:
+            for context in list(chromium.contexts):
+                context.close()
+        return
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -184,7 +228,7 @@ def open_view(chromium: Any, url: str, shows: str, width: int = 1280, height: in
     if requests is not None:
         page.on("request", lambda request: requests.append(request.url))
     page.goto(url)
-    page.get_by_text(shows).first.wait_for(timeout=15_000)
+    page.get_by_text(shows).first.wait_for(timeout=30_000)  # a deadline: the monitor's first draw, loaded
     return page
 
 
@@ -224,14 +268,25 @@ def dismiss_notices(page: Any, text: str = "Software WebGL rendering") -> None:
 # ---------------------------------------------------------------- a session answered on the tablet
 
 
+STEADY_LINK_S = 10.0
+"""The tablet's link timeout [s] in the browser tests that are not about the link: on a loaded
+machine the page's heartbeat can come later than the real 1.5 s, and a link lost by chance
+changes what such a test sees. The link's own tests (``test_safety_browser.py``,
+``tests/test_safety.py``) keep the real value."""
+
+
 class SessionRun(SessionThread):
     """A built session answered on its tablet (``session.responder``, started here; ``url`` its
     address), logging to ``log``, run in a thread once started (:meth:`start`); the safety
-    watchdog as the session has it (on for a tablet run, so it waits for Start)."""
+    watchdog as the session has it (on for a tablet run, so it waits for Start). Unless
+    ``steady_link`` is False or the run's tablet options name one, the link times out after
+    :data:`STEADY_LINK_S`."""
 
-    def __init__(self, session: Any, log: Path):
+    def __init__(self, session: Any, log: Path, steady_link: bool = True):
         super().__init__(session)
         self.tablet = session.responder
+        if steady_link and "link_timeout_s" not in self.tablet.options.model_fields_set:
+            self.tablet.options.link_timeout_s = STEADY_LINK_S
         self.tablet.start()
         self.url = self.tablet.local_url
         self.log = log
@@ -271,7 +326,7 @@ class SafetyRun(SessionRun):
         self.said: list[str] = []
         session.responder.watchdog._say = self.said.append
         session.observers.append(SlowMotion(motion_s))
-        super().__init__(session, log)
+        super().__init__(session, log, steady_link=False)  # the link is what these runs are about
         if start:
             self.start()
 
@@ -491,6 +546,19 @@ def tablet_page(chromium: Any, url: str, device: str = "phone", shows: str | Non
     if shows:
         page.get_by_text(shows).first.wait_for(timeout=15_000)
     return page
+
+
+def unlocked(page: Any, timeout: float = 10_000) -> None:
+    """Wait until the open question's inputs take taps again (its ``lock_ms`` lock is over):
+    as long as the page locks them, no fixed time."""
+    page.locator("#question:not(.locked)").wait_for(timeout=timeout)
+
+
+def enabled(locator: Any, timeout: float = 10.0) -> Any:
+    """Wait until ``locator`` (a button that locks for a moment, such as Continue or Start,
+    whose lock is aria-disabled) takes a press; the locator."""
+    wait_for(lambda: locator.is_enabled(), timeout=timeout, what="the button to unlock")
+    return locator
 
 
 def axe_violations(page: Any, impacts: tuple[str, ...] = ("serious", "critical")) -> list[str]:
