@@ -21,6 +21,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .ik import solve_ik
+from .memo import argument_key, remembered
 from .rotations import check_pose as _check_pose, frozen as _frozen, matrix_to_rotvec
 from .rotations import rotvec_to_matrix, rpy_to_matrix
 
@@ -327,8 +328,12 @@ class KinematicChain:
 
     def ik(self, target, q0=None, frame: str | None = None, **options):
         """Joint positions that put ``frame`` at ``target`` (4, 4); see :func:`empc_core.robots.ik.solve_ik`
-        for ``options`` and the returned :class:`~empc_core.robots.ik.IKResult`."""
-        return solve_ik(self, target, q0=q0, frame=frame, **options)
+        for ``options`` and the returned :class:`~empc_core.robots.ik.IKResult`.
+
+        The result is remembered for the same arguments (:mod:`.memo`) unless ``rng`` is a
+        Generator (whose state the restarts advance)."""
+        key = argument_key(target, q0, frame, options)
+        return remembered(self, "ik", key, lambda: solve_ik(self, target, q0=q0, frame=frame, **options))
 
     def _frame(self, frame: str | None) -> _FrameRef:
         name = self.tip_link if frame is None else frame

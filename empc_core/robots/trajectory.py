@@ -26,6 +26,7 @@ from ..errors import EmpcError
 from .chain import KinematicChain
 from .rotations import check_pose as _check_pose, matrix_to_rotvec, rotvec_to_matrix
 from .ik import solve_ik
+from .memo import argument_key, remembered
 
 __all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cartesian_path", "display_payload"]
 
@@ -117,6 +118,13 @@ def plan_joint_motion(
         A :class:`JointTrajectory` sampled every ``≤ dt`` from rest to rest; a single sample
         when start and goal coincide.
     """
+    key = argument_key(q_start, q_goal, cart_speed_cap, frame, dt)
+    return remembered(chain, "joint_motion", key,
+                      lambda: _plan_joint_motion(chain, q_start, q_goal, cart_speed_cap, frame, dt))
+
+
+def _plan_joint_motion(chain: KinematicChain, q_start, q_goal, cart_speed_cap: float, frame: str | None,
+                       dt: float) -> JointTrajectory:
     _check_rates(cart_speed_cap, dt)
     start = _check_configuration(chain, q_start, "q_start")
     goal = _check_configuration(chain, q_goal, "q_goal")
@@ -160,6 +168,15 @@ def plan_cartesian_path(
     Raises:
         TrajectoryError: IK failed or jumped; ``waypoint_index`` is the waypoint whose segment failed.
     """
+    key = argument_key(q_start, waypoints, cart_speed_cap, frame, dt, max_step, max_rot_step, max_joint_step,
+                       ik_options)
+    return remembered(chain, "cartesian_path", key, lambda: _plan_cartesian_path(
+        chain, q_start, waypoints, cart_speed_cap, frame, dt, max_step, max_rot_step, max_joint_step, ik_options))
+
+
+def _plan_cartesian_path(chain: KinematicChain, q_start, waypoints, cart_speed_cap: float, frame: str | None,
+                         dt: float, max_step: float, max_rot_step: float, max_joint_step: float,
+                         ik_options: dict | None) -> JointTrajectory:
     _check_rates(cart_speed_cap, dt)
     for name, value in (("max_step", max_step), ("max_rot_step", max_rot_step), ("max_joint_step", max_joint_step)):
         if not value > 0:
