@@ -4,7 +4,6 @@ against (tests and ``empc bench``). Cost grows as ``A^L``; keep it for small pro
 from __future__ import annotations
 
 from collections import OrderedDict
-from functools import lru_cache
 
 import numpy as np
 
@@ -34,7 +33,42 @@ def all_sequences(problem: MPCProblem, start: int = 0, stop: int | None = None) 
     return ((codes[:, None] // powers[None, :]) % a).astype(np.intp)
 
 
-@lru_cache(maxsize=4096)
+class _Memo:
+    """Read-only arrays by key, the least recently used dropped first once they hold more than
+    ``limit`` bytes."""
+
+    def __init__(self, limit: int):
+        self.limit, self.size, self.items = limit, 0, OrderedDict()
+
+    def get(self, key):
+        found = self.items.get(key)
+        if found is not None:
+            self.items.move_to_end(key)
+        return found
+
+    def put(self, key, arrays: tuple) -> tuple:
+        for arr in arrays:
+            arr.setflags(write=False)
+        self.items[key] = arrays
+        self.size += sum(arr.nbytes for arr in arrays)
+        while self.size > self.limit and len(self.items) > 1:
+            _, dropped = self.items.popitem(last=False)
+            self.size -= sum(arr.nbytes for arr in dropped)
+        return arrays
+
+    def clear(self) -> None:
+        self.items.clear()
+        self.size = 0
+
+
+#: The compiled problems' decay-free part (sequences and ``S``, by actions, feasibility and
+#: horizon) and their engagement coefficients (``P``, ``Q``, also by ``step_decay``, which an
+#: estimator may change at every decision), each bounded in bytes. (One cache of all four at
+#: 4096 problems held up to 0.8 GB with the particle filter's ever new ``step_decay``.)
+_STRUCTURES = _Memo(64 << 20)
+_COEFFICIENTS = _Memo(32 << 20)
+
+
 def _compiled(n_actions: int, allowed_bytes: bytes, horizon: int, step_decay: float):
     """The feasible sequences of a small problem and the tensors that make its costs two
     contractions: with ``a = step_decay`` and initial age ``τ``,
@@ -42,7 +76,20 @@ def _compiled(n_actions: int, allowed_bytes: bytes, horizon: int, step_decay: fl
     * ``g[n, l] = a^{τ+l}·g_{t_k} + P[n, l]·K − a^{τ}·Q[n, l]·K`` (eq. 1 unrolled: the first query
       of a sequence mixes with weight ``1 − a^{τ+i}``, later ones with ``1 − a^{gap}``),
     * ``w[n, l] = hist_w[l] + S[n, l]·C`` with ``C[d, a] = w_dᵀ q_a`` flattened.
+
+    Read-only, remembered (:data:`_STRUCTURES`, :data:`_COEFFICIENTS`).
     """
+    structure = (n_actions, allowed_bytes, horizon)
+    found = _STRUCTURES.get(structure)
+    seqs, s = found if found is not None else _STRUCTURES.put(structure, _structure(*structure))
+    key = (*structure, step_decay)
+    pq = _COEFFICIENTS.get(key)
+    p, q = pq if pq is not None else _COEFFICIENTS.put(key, _engagement_coefficients(seqs, n_actions, step_decay))
+    return seqs, p, q, s
+
+
+def _structure(n_actions: int, allowed_bytes: bytes, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """The feasible sequences (N, L) and ``S`` (N, L, L·A) of :func:`_compiled`."""
     allowed = np.frombuffer(allowed_bytes, dtype=bool).reshape(horizon, n_actions)
     codes = np.arange(n_actions**horizon, dtype=np.int64)
     powers = n_actions ** np.arange(horizon - 1, -1, -1, dtype=np.int64)
@@ -54,11 +101,7 @@ def _compiled(n_actions: int, allowed_bytes: bytes, horizon: int, step_decay: fl
     for i in range(horizon):
         for l in range(i, horizon):
             s[rows, l, l - i, seqs[:, i]] += 1.0
-    p, q = _engagement_coefficients(seqs, n_actions, step_decay)
-    s = s.reshape(n, horizon, horizon * n_actions)
-    for arr in (seqs, p, q, s):
-        arr.setflags(write=False)
-    return seqs, p, q, s
+    return seqs, s.reshape(n, horizon, horizon * n_actions)
 
 
 def _engagement_coefficients(seqs: np.ndarray, n_actions: int, step_decay: float):
@@ -137,7 +180,7 @@ def _products(compiled: tuple | None, p: np.ndarray, q: np.ndarray, s: np.ndarra
     if pk_qk is None:
         pk_qk = (p @ impacts, q @ impacts)
         _remember(_IMPACT_PRODUCTS, key_k, pk_qk)
-    key_c = (compiled, lag.tobytes(), lag.shape)
+    key_c = (compiled[:3], lag.tobytes(), lag.shape)  # S is the same for every step_decay
     sc = _LAG_PRODUCTS.get(key_c)
     if sc is None:
         sc = s @ lag.ravel()

@@ -303,13 +303,18 @@ class KinematicChain:
         states = self._propagate(q, ref.link)
         target = self._pose_batch(states[ref.link], ref)[:, :3, 3]
         jac = np.zeros((q.shape[0], 6, self.dof))
+        lever = np.empty((3, q.shape[0]))
         for i, link in enumerate(self._joint_link):
             if link > ref.link:
                 break
             cols, pos = states[link]
-            z = cols[2].T  # (N, 3): world axis of joint i
-            jac[:, :3, i] = np.cross(z, target - pos.T)
-            jac[:, 3:, i] = z
+            z = cols[2]  # (3, N): world axis of joint i
+            np.subtract(target.T, pos, out=lever)
+            # z × lever, component by component (the products and differences np.cross forms)
+            jac[:, 0, i] = z[1] * lever[2] - z[2] * lever[1]
+            jac[:, 1, i] = z[2] * lever[0] - z[0] * lever[2]
+            jac[:, 2, i] = z[0] * lever[1] - z[1] * lever[0]
+            jac[:, 3:, i] = z.T
         return jac
 
     def within_limits(self, q, tol: float = 0.0):

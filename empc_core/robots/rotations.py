@@ -96,8 +96,19 @@ def check_pose(pose, what: str) -> np.ndarray:
     if t.shape != (4, 4) or not np.all(np.isfinite(t)):
         raise ValueError(f"{what}: expected a finite (4, 4) pose, got shape {t.shape}")
     rot = t[:3, :3]
-    if not (np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) and np.linalg.det(rot) > 0):
+    # np.allclose's test |a − b| <= atol + rtol·|b| (rtol 1e-5), written out: the same verdicts
+    # on finite arrays at a fraction of the cost; an orthonormal block's determinant is ±1, so
+    # its sign is that of the triple product.
+    (a, b, c), (d, e, f), (g, h, i) = rot.tolist()
+    if not (bool(np.all(np.abs(rot @ rot.T - _EYE3) <= _ROTATION_TOL))
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0):
         raise ValueError(f"{what}: the upper-left 3×3 block is not a rotation matrix")
-    if not np.allclose(t[3], (0.0, 0.0, 0.0, 1.0)):
+    if not bool(np.all(np.abs(t[3] - _LAST_ROW) <= _LAST_ROW_TOL)):
         raise ValueError(f"{what}: the last row must be (0, 0, 0, 1), got {t[3].tolist()}")
     return t
+
+
+_EYE3 = frozen(np.eye(3))
+_ROTATION_TOL = frozen(1e-6 + 1e-5 * np.abs(_EYE3))
+_LAST_ROW = frozen(np.array([0.0, 0.0, 0.0, 1.0]))
+_LAST_ROW_TOL = frozen(1e-8 + 1e-5 * np.abs(_LAST_ROW))

@@ -19,6 +19,7 @@ from collections.abc import Iterable
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -248,6 +249,15 @@ def _min_jerk_inverse(s: np.ndarray) -> np.ndarray:
     return 0.5 * (low + high)
 
 
+@lru_cache(maxsize=256)
+def _knot_times(count: int) -> np.ndarray:
+    """``τ`` of the knots ``s = j/count``, ``j = 0..count`` (read-only; the same for every path of
+    ``count`` intervals)."""
+    tau = _min_jerk_inverse(np.arange(count + 1) / count)
+    tau.setflags(write=False)
+    return tau
+
+
 def _path(knots: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions (G, n) and tangents ``dq/ds`` (G, n) of the knot polyline at ``s`` (G,)."""
     count = knots.shape[0] - 1
@@ -264,7 +274,7 @@ def _time_scale(chain: KinematicChain, knots: np.ndarray, frame: str | None, cap
     if not np.any(tangents):
         return JointTrajectory(np.zeros(1), knots[:1], np.zeros((1, chain.dof)))
     # Joints: the steepest s'(τ) over each interval's preimage [τ(j/K), τ((j+1)/K)]; s' peaks at τ = ½.
-    tau_knots = _min_jerk_inverse(np.arange(count + 1) / count)
+    tau_knots = _knot_times(count)
     peak = _min_jerk(np.clip(0.5, tau_knots[:-1], tau_knots[1:]))[1]  # (K,)
     duration = float(np.max(np.abs(tangents) / chain.velocity_limits * peak[:, None]))
 

@@ -258,3 +258,45 @@ def test_rpy_is_fixed_axis_xyz():
     r, p, y = 0.3, -0.4, 1.1
     expected = rotvec_to_matrix((0, 0, y)) @ rotvec_to_matrix((0, p, 0)) @ rotvec_to_matrix((r, 0, 0))
     np.testing.assert_allclose(rpy_to_matrix((r, p, y)), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", [None, "probe", "l2", "l0"])
+def test_batched_jacobian_has_the_bits_of_np_cross(frame):
+    """The batched Jacobian's linear rows are z × (p − o) written out; they must be the very
+    numbers np.cross gives (planned durations, hence every recorded run, depend on them)."""
+    chain = skewed()
+    qs = np.random.default_rng(11).uniform(-3.0, 3.0, (257, chain.dof))
+    jac = chain.jacobian(qs, frame)
+    ref = chain._frame(frame)
+    states = chain._propagate(qs, ref.link)
+    target = chain._pose_batch(states[ref.link], ref)[:, :3, 3]
+    expected = np.zeros_like(jac)
+    for i, link in enumerate(chain._joint_link):
+        if link > ref.link:
+            break
+        cols, pos = states[link]
+        expected[:, :3, i] = np.cross(cols[2].T, target - pos.T)
+        expected[:, 3:, i] = cols[2].T
+    assert jac.tobytes() == expected.tobytes()
+
+
+def test_pose_check_gives_np_allclose_verdicts():
+    from empc_core.robots.rotations import check_pose
+
+    rng = np.random.default_rng(2)
+    for scale in (0.0, 1e-7, 4e-7, 1e-6, 3e-6, 1e-3):
+        for _ in range(50):
+            pose = np.eye(4)
+            pose[:3, :3] = rotvec_to_matrix(rng.normal(size=3)) + scale * rng.normal(size=(3, 3))
+            pose[3] = [0.0, 0.0, 0.0, 1.0] + scale * 1e-3 * rng.normal(size=4)
+            if rng.random() < 0.2:
+                pose[:3, :3] *= -1.0  # a reflection
+            rot = pose[:3, :3]
+            ok = (np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) and np.linalg.det(rot) > 0
+                  and np.allclose(pose[3], (0.0, 0.0, 0.0, 1.0)))
+            try:
+                checked = check_pose(pose, "pose")
+            except ValueError:
+                assert not ok
+            else:
+                assert ok and checked.tobytes() == pose.tobytes()

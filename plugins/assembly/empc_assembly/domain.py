@@ -67,6 +67,18 @@ from .state import AssemblyState, PartState
 
 __all__ = ["AssemblyObservation", "AssemblyDomain"]
 
+#: Views of the cell (read-only) shared by every domain of the process with the same options, by
+#: the options, the view's centre, the parts in view and the estimate's outline, exactly: every
+#: method of a comparison meets the same seeds, so often the same cell at the same step. Emptied
+#: when it reaches this size (a view of the default 160 px is 77 kB).
+_VIEWS_SIZE = 1024
+_VIEWS: dict[tuple, View] = {}
+
+
+def _bytes(a) -> tuple:
+    a = np.asarray(a, dtype=float)
+    return a.shape, a.tobytes()
+
 
 class _MotionEnded(Exception):
     """The driver did not finish the attempt's motion (``outcome``: stopped or failed)."""
@@ -141,7 +153,17 @@ class AssemblyDomain(Domain):
             return View(obs.estimate.xy.copy(), o.px_per_m, np.zeros((o.image_px, o.image_px, 3), dtype=np.uint8))
         poses = self.state.visible_poses(attempt.step.info["round"], list(self.scene.parts))
         outline = None if attempt.step.skill == "verify" else (obs.part, obs.estimate.xy, obs.estimate.yaw)
-        return render_view(self.scene, obs.estimate.xy, o, parts=poses, outline=outline)
+        centre = np.array(obs.estimate.xy, dtype=float)
+        key = (self.__dict__.setdefault("_drawn_from", self.options.model_dump_json()), _bytes(centre),
+               tuple((name, _bytes(pose)) for name, pose in poses.items()),
+               None if outline is None else (outline[0], _bytes(outline[1]), repr(outline[2])))
+        view = _VIEWS.get(key)
+        if view is None:
+            if len(_VIEWS) >= _VIEWS_SIZE:
+                _VIEWS.clear()
+            centre.setflags(write=False)
+            view = _VIEWS[key] = render_view(self.scene, centre, o, parts=poses, outline=outline)
+        return view
 
     def point_truth(self, attempt: Attempt) -> np.ndarray:
         """The true point (2,) [m] a marking answer should give: the part on the table (pick),

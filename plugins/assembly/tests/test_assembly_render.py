@@ -31,3 +31,24 @@ def test_image_shows_hole_part_and_outline(make_domain):
     colours = seated.image.reshape(-1, 3)
     assert np.any(np.all(colours == o.render.estimate_colour, axis=1))
     assert not view.image.flags.writeable
+
+
+def test_domains_with_the_same_options_share_a_view_of_the_same_cell_and_nothing_else(make_domain):
+    one, two = make_domain(), make_domain()
+    step = next(s for s in one.task_plan(np.random.default_rng(0)) if s.skill == "pick")
+    attempt = one.prepare_attempt(step, 0, np.random.default_rng(3))
+    view = one._view(attempt)
+    assert two._view(attempt) is view
+    obs = attempt.observation
+    poses = one.state.visible_poses(step.info["round"], list(one.scene.parts))
+    fresh = render_view(one.scene, obs.estimate.xy, one.options.render, parts=poses,
+                        outline=(obs.part, obs.estimate.xy, obs.estimate.yaw))
+    assert fresh.image.tobytes() == view.image.tobytes() and fresh.centre.tobytes() == view.centre.tobytes()
+    # another estimate, another cell or other options: another view
+    other = one.prepare_attempt(step, 0, np.random.default_rng(4))
+    assert one._view(other) is not view
+    one.state.get(step.info["key"]).held = True  # the part is picked up: no longer on the table
+    moved = one._view(attempt)
+    assert moved is not view and moved.image.tobytes() != view.image.tobytes()
+    larger = make_domain(render={"image_px": 120})._view(attempt)
+    assert larger.image.shape == (120, 120, 3)

@@ -16,6 +16,7 @@ before the attempt is done again.
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,35 @@ __all__ = ["EmbodiedFeedingDomain"]
 
 _VERB = {"skewer": "skewered", "scoop": "scooped", "twirl": "twirled"}
 
+#: Crops and plate pictures (read-only) shared by every domain of the process drawn from the same
+#: plate, food types, render and geometry options (:func:`_drawing_key`): a comparison builds a
+#: domain per condition, all of one plate. Emptied when it reaches this size (a picture is
+#: 0.3 MB at most).
+_DRAWN_SIZE = 128
+_DRAWN: dict[tuple, Any] = {}
+
+
+def _drawing_key(options: FeedingOptions) -> tuple[str, ...]:
+    """Everything a crop or a plate picture is drawn from, exactly (JSON keeps -0.0 and every
+    digit of a float)."""
+    foods = {name: food.model_dump(mode="json") for name, food in sorted(options.food_types.items())}
+    return (options.plate.model_dump_json(), json.dumps(foods), options.render.model_dump_json(),
+            options.geometry.model_dump_json())
+
+
+def _drawn(key: tuple, draw):
+    found = _DRAWN.get(key)
+    if found is None:
+        if len(_DRAWN) >= _DRAWN_SIZE:
+            _DRAWN.clear()
+        found = _DRAWN[key] = draw()
+    return found
+
+
+def _read_only(image: np.ndarray) -> np.ndarray:
+    image.setflags(write=False)
+    return image
+
 
 class EmbodiedFeedingDomain(TransparentInteractions, Domain):
     """Bite acquisition from the options' plate with the Kinova Gen3.
@@ -75,8 +105,10 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         self.steps = context.steps
         self.skills, self.queries = feeding_library(options)
         self.plate = options.plate
-        self.crops = {item.name: render_crop(self.plate, item, options.food_types[item.food], options.render,
-                                             options.geometry) for item in self.plate.items}
+        self._drawn_from = _drawing_key(options)
+        self.crops = {item.name: _drawn(("crop", item.name, *self._drawn_from), lambda item=item: render_crop(
+            self.plate, item, options.food_types[item.food], options.render, options.geometry))
+            for item in self.plate.items}
         self.estimator = SkillEstimator(options.perception)
         self.confidence_model = EstimatorConfidence(options.perception)
         self.planner = arm_planner(options.execution)
@@ -160,11 +192,12 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         return [list(p) for p in cache[item.name]]
 
     def _plate_image(self, item: FoodItem) -> np.ndarray:
-        """The whole plate with ``item`` ringed (drawn once per item, then kept)."""
+        """The whole plate with ``item`` ringed (drawn once per item and picture options, then
+        kept, read-only)."""
         cache = self.__dict__.setdefault("_plate_images", {})
         if item.name not in cache:
-            cache[item.name] = render_plate(self.plate, self.options.food_types, self.options.render,
-                                            self.options.geometry, highlight=item)
+            cache[item.name] = _drawn(("plate", item.name, *self._drawn_from), lambda: _read_only(render_plate(
+                self.plate, self.options.food_types, self.options.render, self.options.geometry, highlight=item)))
         return cache[item.name]
 
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:

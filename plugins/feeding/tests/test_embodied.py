@@ -328,3 +328,26 @@ def _safe_motion_domain():
 
     return EmbodiedFeedingDomain(FeedingOptions.model_validate({"model": "embodied", "plate": "thanksgiving"}),
                                  DomainContext(steps=3))
+
+
+def test_domains_of_the_same_plate_and_pictures_share_the_crops_and_plate_pictures_drawn_once(embodied_options):
+    from empc_feeding.render import render_crop, render_plate
+
+    options = embodied_options(plate="fruit_salad")
+    one = EmbodiedFeedingDomain(options, DomainContext(steps=3))
+    two = EmbodiedFeedingDomain(embodied_options(plate="fruit_salad"), DomainContext(steps=5))
+    for item in one.plate.items:
+        assert two.crops[item.name] is one.crops[item.name]
+        fresh = render_crop(options.plate, item, options.food_types[item.food], options.render, options.geometry)
+        assert fresh.image.tobytes() == one.crops[item.name].image.tobytes()
+        assert fresh.mask.tobytes() == one.crops[item.name].mask.tobytes()
+        picture = one._plate_image(item)
+        assert two._plate_image(item) is picture and not picture.flags.writeable
+        assert picture.tobytes() == render_plate(options.plate, options.food_types, options.render, options.geometry,
+                                                 highlight=item).tobytes()
+    # other picture options draw other pictures
+    finer = EmbodiedFeedingDomain(embodied_options(plate="fruit_salad", render={"crop_px": 96}),
+                                  DomainContext(steps=3))
+    item = one.plate.items[0]
+    assert finer.crops[item.name] is not one.crops[item.name]
+    assert finer.crops[item.name].image.shape[0] == 96 != one.crops[item.name].image.shape[0]
