@@ -65,13 +65,14 @@ def compare_csvs(a: Path, b: Path) -> tuple[list[str], list[str]]:
 
 
 def before_after(name: str, args_for: Callable[[Path], list[str]], before: str | None, repeat: int,
-                 per: tuple[int, str] | None = None) -> int:
+                 per: tuple[int, str] | None = None, after: str | None = None) -> int:
     """Run ``empc`` with ``args_for(out_dir)`` ``repeat`` times per code, the base commit
     ``before`` (if given) and the working tree alternating; print each run, the fastest of each
     code, their ratio and ``per`` = (count, unit) costs; compare every CSV of the first run of
-    each code. Returns 1 when a CSV differs, else 0."""
+    each code. ``after``: a commit to time instead of the working tree. Returns 1 when a CSV
+    differs, else 0."""
     with tempfile.TemporaryDirectory(prefix=f"bench_{name.split()[0]}_") as tmp:
-        codes = [("now", ROOT)]
+        codes = [("now", ROOT)] if not after else [(f"after ({after})", archive(after, Path(tmp) / "after"))]
         if before:
             codes.insert(0, (f"before ({before})", archive(before, Path(tmp) / "before")))
         runs: dict[str, list[dict]] = {label: [] for label, _ in codes}

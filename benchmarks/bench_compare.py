@@ -29,6 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("config", help="run config, relative to the repository root")
     parser.add_argument("--rollouts", type=int, default=10)
     parser.add_argument("--before", help="a commit to time first (default: the working tree alone)")
+    parser.add_argument("--after", help="a commit to time instead of the working tree")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each code, interleaved; the fastest is kept")
     parser.add_argument("--executor", default="process")
     args = parser.parse_args(argv)
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
                 "--executor", args.executor]
 
     return before_after(f"compare {args.config} --rollouts {args.rollouts} --executor {args.executor}", command,
-                        args.before, args.repeat, per=(CONDITIONS * args.rollouts, "rollout"))
+                        args.before, args.repeat, per=(CONDITIONS * args.rollouts, "rollout"), after=args.after)
 
 
 if __name__ == "__main__":

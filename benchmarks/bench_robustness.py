@@ -29,6 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rollouts", type=int, default=30)
     parser.add_argument("--before", help="a commit to time first (default: the working tree alone)")
+    parser.add_argument("--after", help="a commit to time instead of the working tree")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each code, interleaved; the fastest is kept")
     parser.add_argument("--executor", default="process")
     args = parser.parse_args(argv)
@@ -38,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
                 "--executor", args.executor]
 
     return before_after(f"robustness --rollouts {args.rollouts} --executor {args.executor}", command, args.before,
-                        args.repeat, per=(RUNS_PER_ROLLOUT * args.rollouts, "session run"))
+                        args.repeat, per=(RUNS_PER_ROLLOUT * args.rollouts, "session run"), after=args.after)
 
 
 if __name__ == "__main__":
