@@ -1,5 +1,11 @@
-"""``empc bench``: the exact solver against a vectorised exhaustive search of the same random
-problems, in the same run. Figures are printed, never asserted by timed tests."""
+"""``empc bench``: the exact decision against a vectorised exhaustive search of the same random
+problems, in the same run. Figures are printed, never asserted by timed tests.
+
+The solver timed is :func:`~empc_core.control.solve`, the exact decision E-MPC takes (the
+compiled enumeration up to 2048 sequences, branch and bound beyond); branch and bound alone is
+timed beside it. Each problem's derived arrays (its lag contributions and history workload,
+computed once per problem) are computed before either is timed, so that neither pays them for
+the other."""
 
 from __future__ import annotations
 
@@ -12,6 +18,7 @@ import numpy as np
 
 from .control.enumeration import enumerate_solve
 from .control.problem import MPCProblem
+from .control import solve
 from .control.solver import branch_and_bound
 
 __all__ = ["SIZES", "random_problem", "run_bench"]
@@ -51,24 +58,28 @@ def random_problem(rng: np.random.Generator, actions: int, horizon: int, kernel:
 
 def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random.Generator,
          tick: Any = None) -> dict[str, Any]:
-    solver_ms, enum_ms, mismatches = [], [], 0
+    solver_ms, bnb_ms, enum_ms, mismatches = [], [], [], 0
     for _ in range(instances):
         problem = random_problem(rng, actions, horizon, kernel)
+        problem.lag_contributions(), problem.history_workload()
         t0 = time.perf_counter()
-        s = branch_and_bound(problem)
+        s = solve(problem)
         t1 = time.perf_counter()
         e = enumerate_solve(problem, compile_small=False)
         t2 = time.perf_counter()
+        b = branch_and_bound(problem)
+        t3 = time.perf_counter()
         solver_ms.append((t1 - t0) * 1e3)
         enum_ms.append((t2 - t1) * 1e3)
-        if abs(s.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)):
+        bnb_ms.append((t3 - t2) * 1e3)
+        if any(abs(x.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)) for x in (s, b)):
             mismatches += 1
         if tick is not None:
             tick()
     sm, em = float(np.median(solver_ms)), float(np.median(enum_ms))
     return {"actions": actions, "horizon": horizon, "kernel": kernel, "instances": instances,
             "mismatches": mismatches, "solver_ms_median": round(sm, 4), "enumeration_ms_median": round(em, 4),
-            "speedup": round(em / sm, 2)}
+            "speedup": round(em / sm, 2), "branch_and_bound_ms_median": round(float(np.median(bnb_ms)), 4)}
 
 
 def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, progress: bool = False) -> list[dict]:

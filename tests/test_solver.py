@@ -479,3 +479,66 @@ def test_a_tie_of_exactly_two_goes_to_the_query_adding_least_workload(solver):
     # one forced step, two queries, every cost 0: the easy one (listed second) adds less
     sol = SOLVERS[solver](tie_problem([[False, True, True]], loads=((0, 0), (2, 2), (1, 1)), impacts=(0.0, 1.0, 0.5)))
     assert sol.sequence == (2,)
+
+
+# ---------------------------------------------------------------- the compiled enumeration's clear optimum
+
+
+def _reference_choice(problem):
+    """The compiled enumeration's own costs and tie rule, without the fused screen."""
+    compiled = (problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
+    seqs, p, q, s = enumeration._compiled(*compiled)
+    costs = enumeration._compiled_cost(problem, p, q, s, seqs, compiled)
+    i = enumeration.select_best(problem, seqs, costs)
+    return tuple(seqs[i].tolist()), float(costs[i]), compiled, (seqs, p, q, s)
+
+
+def test_the_fused_screen_chooses_what_the_compiled_costs_choose_or_leaves_it_to_them():
+    rng = np.random.default_rng(21)
+    screened = 0
+    for _ in range(400):
+        problem = random_problem(rng)
+        if problem.n_actions**problem.horizon > 4096:
+            continue
+        sequence, cost, compiled, arrays = _reference_choice(problem)
+        clear = enumeration._clear_optimum(problem, compiled, *arrays)
+        if clear is not None:
+            screened += 1
+            assert clear.sequence == sequence
+            assert clear.cost == pytest.approx(cost, rel=1e-12, abs=1e-13)
+        sol = enumeration.enumerate_solve(problem)
+        assert sol.sequence == sequence and sol.cost == pytest.approx(cost, rel=1e-12, abs=1e-13)
+    assert screened > 200  # most optima are clear
+
+
+@pytest.mark.parametrize("horizon", [1, 3, 5])
+def test_ties_and_near_ties_are_left_to_the_tie_rule(horizon):
+    # every sequence costs 0: a tie the screen must not decide
+    problem = tie_problem(np.ones((horizon, 3)))
+    _, _, compiled, arrays = _reference_choice(problem)
+    assert enumeration._clear_optimum(problem, compiled, *arrays) is None
+    # twin query types: each optimum has a twin of the same cost
+    twins = tie_problem(np.ones((horizon, 3)), loads=((0, 0), (1, 1), (1, 1)), impacts=(0.0, 0.7, 0.7),
+                        w_engagement=1.0, g_des=0.9)
+    _, _, compiled, arrays = _reference_choice(twins)
+    assert enumeration._clear_optimum(twins, compiled, *arrays) is None
+    # a twin whose impact is larger by 1e-13: closer than the screen's gap, so the reference decides
+    near = tie_problem(np.ones((horizon, 3)), loads=((0, 0), (1, 1), (1, 1)), impacts=(0.0, 0.7, 0.7 + 1e-13),
+                       w_engagement=1.0, g_des=0.9)
+    sequence, _, compiled, arrays = _reference_choice(near)
+    assert enumeration._clear_optimum(near, compiled, *arrays) is None
+    assert enumeration.enumerate_solve(near).sequence == sequence
+
+
+def test_a_clear_optimum_is_the_brute_force_one():
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        problem = random_problem(rng, horizon=int(rng.integers(1, 5)))
+        _, _, compiled, arrays = _reference_choice(problem)
+        clear = enumeration._clear_optimum(problem, compiled, *arrays)
+        if clear is None:
+            continue
+        costs = brute_force(problem)
+        best = min(costs.values())
+        assert costs[clear.sequence] == pytest.approx(best, rel=1e-12, abs=1e-13)
+        assert all(c > best + 1e-10 for seq, c in costs.items() if seq != clear.sequence)

@@ -146,6 +146,10 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     if compile_small and total <= _SMALL:
         compiled = (problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
         seqs, p, q, s = _compiled(*compiled)
+        if problem.expected_loads is None:
+            clear = _clear_optimum(problem, compiled, seqs, p, q, s)
+            if clear is not None:
+                return clear
         costs = _compiled_cost(problem, p, q, s, seqs, compiled)
         i = select_best(problem, seqs, costs)
         return Solution(tuple(seqs[i].tolist()), float(costs[i]), int(total))
@@ -165,6 +169,49 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
             j = select_best(problem, pair, np.array([best_cost, costs[i]]))
             best_seq, best_cost = pair[j], (best_cost, costs[i])[j]
     return Solution(tuple(int(x) for x in best_seq), float(best_cost), int(total))
+
+
+#: Below this relative gap between the best cost and the next, :func:`_clear_optimum` leaves the
+#: decision to :func:`_compiled_cost` (whose numbers, and tie rule, the recorded runs hold). It is
+#: about 10⁴ times the rounding error of either computation (a few ulps of each of ``2L`` terms,
+#: the workload terms ``λ_w·w²`` up to ~10³) and 10³ times the tie rule's 1e-12.
+_CLEAR_GAP = 1e-9
+_FUSED = _Memo(16 << 20)
+
+
+def _clear_optimum(problem: MPCProblem, compiled: tuple, seqs: np.ndarray, p: np.ndarray, q: np.ndarray,
+                   s: np.ndarray) -> Solution | None:
+    """The optimum of a compiled problem when it is clear, else ``None``.
+
+    The costs are those of :func:`_compiled_cost` in fewer, fused operations (``P`` and ``Q``
+    stacked into one product with ``K``, the squares summed by ``einsum``), so they can differ
+    from them by rounding. The sequence is returned only when every other feasible sequence
+    costs more by a relative :data:`_CLEAR_GAP` (far beyond that rounding), so that
+    :func:`_compiled_cost` and its tie rule would choose the same one; otherwise (a tie or a
+    near-tie) the caller decides by :func:`_compiled_cost`. The returned cost is this
+    computation's (equal to the reference's within rounding). Without ``expected_loads`` only."""
+    n, horizon = seqs.shape
+    fused = _FUSED.get(compiled)
+    if fused is None:
+        a = problem.n_actions
+        pows = problem.step_decay ** np.arange(horizon)
+        fused = _FUSED.put(compiled, (np.concatenate((p.reshape(-1, a), q.reshape(-1, a))),
+                                      s.reshape(n * horizon, -1), pows))
+    pq, s2d, pows = fused
+    a_tau = problem.step_decay**problem.age
+    x = pq @ problem.impacts
+    nl = n * horizon
+    e = x[:nl].reshape(n, horizon) - a_tau * x[nl:].reshape(n, horizon)
+    e += (a_tau * problem.g_tk) * pows - problem.g_des  # g − g_des
+    v = (s2d @ problem.lag_contributions().ravel()).reshape(n, horizon)
+    v += problem.history_workload() - problem.tau_w  # w − τ_w
+    np.maximum(v, 0.0, out=v)
+    cost = problem.w_engagement * np.einsum("ij,ij->i", e, e) + problem.lambda_w * np.einsum("ij,ij->i", v, v)
+    i = int(cost.argmin())
+    best = float(cost[i])
+    if np.count_nonzero(cost <= best + _CLEAR_GAP * max(1.0, abs(best))) > 1:
+        return None
+    return Solution(tuple(seqs[i].tolist()), best, int(problem.n_actions**horizon))
 
 
 def _products(compiled: tuple | None, p: np.ndarray, q: np.ndarray, s: np.ndarray, impacts: np.ndarray,
