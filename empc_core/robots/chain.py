@@ -21,6 +21,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .ik import solve_ik
+from .memo import argument_key, remembered
 from .rotations import check_pose as _check_pose, frozen as _frozen, matrix_to_rotvec
 from .rotations import rotvec_to_matrix, rpy_to_matrix
 
@@ -302,13 +303,18 @@ class KinematicChain:
         states = self._propagate(q, ref.link)
         target = self._pose_batch(states[ref.link], ref)[:, :3, 3]
         jac = np.zeros((q.shape[0], 6, self.dof))
+        lever = np.empty((3, q.shape[0]))
         for i, link in enumerate(self._joint_link):
             if link > ref.link:
                 break
             cols, pos = states[link]
-            z = cols[2].T  # (N, 3): world axis of joint i
-            jac[:, :3, i] = np.cross(z, target - pos.T)
-            jac[:, 3:, i] = z
+            z = cols[2]  # (3, N): world axis of joint i
+            np.subtract(target.T, pos, out=lever)
+            # z × lever, component by component (the products and differences np.cross forms)
+            jac[:, 0, i] = z[1] * lever[2] - z[2] * lever[1]
+            jac[:, 1, i] = z[2] * lever[0] - z[0] * lever[2]
+            jac[:, 2, i] = z[0] * lever[1] - z[1] * lever[0]
+            jac[:, 3:, i] = z.T
         return jac
 
     def within_limits(self, q, tol: float = 0.0):
@@ -327,8 +333,12 @@ class KinematicChain:
 
     def ik(self, target, q0=None, frame: str | None = None, **options):
         """Joint positions that put ``frame`` at ``target`` (4, 4); see :func:`empc_core.robots.ik.solve_ik`
-        for ``options`` and the returned :class:`~empc_core.robots.ik.IKResult`."""
-        return solve_ik(self, target, q0=q0, frame=frame, **options)
+        for ``options`` and the returned :class:`~empc_core.robots.ik.IKResult`.
+
+        The result is remembered for the same arguments (:mod:`.memo`) unless ``rng`` is a
+        Generator (whose state the restarts advance)."""
+        key = argument_key(target, q0, frame, options)
+        return remembered(self, "ik", key, lambda: solve_ik(self, target, q0=q0, frame=frame, **options))
 
     def _frame(self, frame: str | None) -> _FrameRef:
         name = self.tip_link if frame is None else frame

@@ -19,6 +19,7 @@ from collections.abc import Iterable
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from ..errors import EmpcError
 from .chain import KinematicChain
 from .rotations import check_pose as _check_pose, matrix_to_rotvec, rotvec_to_matrix
 from .ik import solve_ik
+from .memo import argument_key, remembered
 
 __all__ = ["JointTrajectory", "TrajectoryError", "plan_joint_motion", "plan_cartesian_path", "display_payload"]
 
@@ -117,6 +119,13 @@ def plan_joint_motion(
         A :class:`JointTrajectory` sampled every ``≤ dt`` from rest to rest; a single sample
         when start and goal coincide.
     """
+    key = argument_key(q_start, q_goal, cart_speed_cap, frame, dt)
+    return remembered(chain, "joint_motion", key,
+                      lambda: _plan_joint_motion(chain, q_start, q_goal, cart_speed_cap, frame, dt))
+
+
+def _plan_joint_motion(chain: KinematicChain, q_start, q_goal, cart_speed_cap: float, frame: str | None,
+                       dt: float) -> JointTrajectory:
     _check_rates(cart_speed_cap, dt)
     start = _check_configuration(chain, q_start, "q_start")
     goal = _check_configuration(chain, q_goal, "q_goal")
@@ -160,6 +169,15 @@ def plan_cartesian_path(
     Raises:
         TrajectoryError: IK failed or jumped; ``waypoint_index`` is the waypoint whose segment failed.
     """
+    key = argument_key(q_start, waypoints, cart_speed_cap, frame, dt, max_step, max_rot_step, max_joint_step,
+                       ik_options)
+    return remembered(chain, "cartesian_path", key, lambda: _plan_cartesian_path(
+        chain, q_start, waypoints, cart_speed_cap, frame, dt, max_step, max_rot_step, max_joint_step, ik_options))
+
+
+def _plan_cartesian_path(chain: KinematicChain, q_start, waypoints, cart_speed_cap: float, frame: str | None,
+                         dt: float, max_step: float, max_rot_step: float, max_joint_step: float,
+                         ik_options: dict | None) -> JointTrajectory:
     _check_rates(cart_speed_cap, dt)
     for name, value in (("max_step", max_step), ("max_rot_step", max_rot_step), ("max_joint_step", max_joint_step)):
         if not value > 0:
@@ -231,6 +249,15 @@ def _min_jerk_inverse(s: np.ndarray) -> np.ndarray:
     return 0.5 * (low + high)
 
 
+@lru_cache(maxsize=256)
+def _knot_times(count: int) -> np.ndarray:
+    """``τ`` of the knots ``s = j/count``, ``j = 0..count`` (read-only; the same for every path of
+    ``count`` intervals)."""
+    tau = _min_jerk_inverse(np.arange(count + 1) / count)
+    tau.setflags(write=False)
+    return tau
+
+
 def _path(knots: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions (G, n) and tangents ``dq/ds`` (G, n) of the knot polyline at ``s`` (G,)."""
     count = knots.shape[0] - 1
@@ -247,7 +274,7 @@ def _time_scale(chain: KinematicChain, knots: np.ndarray, frame: str | None, cap
     if not np.any(tangents):
         return JointTrajectory(np.zeros(1), knots[:1], np.zeros((1, chain.dof)))
     # Joints: the steepest s'(τ) over each interval's preimage [τ(j/K), τ((j+1)/K)]; s' peaks at τ = ½.
-    tau_knots = _min_jerk_inverse(np.arange(count + 1) / count)
+    tau_knots = _knot_times(count)
     peak = _min_jerk(np.clip(0.5, tau_knots[:-1], tau_knots[1:]))[1]  # (K,)
     duration = float(np.max(np.abs(tangents) / chain.velocity_limits * peak[:, None]))
 
