@@ -42,13 +42,16 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence]) -> None:
-    """A CSV with ``header``; floats are written with 6 decimals, ``None`` as an empty cell."""
+def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence],
+                     full_precision: bool = False) -> None:
+    """A CSV with ``header``; floats are written with 6 decimals (``full_precision``: as
+    ``repr``, which reads back to the same float), ``None`` as an empty cell."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
+    fmt = repr if full_precision else (lambda v: f"{v:.6f}")
     for row in rows:
-        w.writerow(["" if v is None else (f"{v:.6f}" if isinstance(v, float) else v) for v in row])
+        w.writerow(["" if v is None else (fmt(float(v)) if isinstance(v, float) else v) for v in row])
     write_text_atomic(path, buf.getvalue())
 
 

@@ -308,13 +308,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
         run_transparent_compare(args.config, out, study_path=args.simulation_study, rollouts=args.rollouts,
                                 tau_w=args.tau_w, settings=_settings(args), progress=not args.no_progress,
-                                retries=args.retries)
+                                retries=args.retries, margin=args.margin)
         print(f"wrote {out}/transparent.csv, {out}/transparent_pooled.csv, {out}/transparent_cost.csv, "
               f"{out}/transparent.md, {out}/MANIFEST.json")
         return 0
     run_compare(args.config, out, study_path=args.simulation_study, rollouts=args.rollouts, tau_w=args.tau_w,
-                settings=_settings(args), progress=not args.no_progress, retries=args.retries)
-    print(f"wrote {out}/compare.csv, {out}/compare.md, {out}/MANIFEST.json")
+                settings=_settings(args), progress=not args.no_progress, retries=args.retries, margin=args.margin)
+    print(f"wrote {out}/compare.csv, {out}/compare_rollouts.csv, {out}/compare.md, {out}/MANIFEST.json")
     return 0
 
 
@@ -404,7 +404,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "empc_core/defaults/paper_sim.yaml)")
     p.add_argument("--study", dest="simulation_study", type=Path, metavar="FILE", action=DeprecatedOption,
                    new="--simulation-study")
-    p.add_argument("--rollouts", type=_POSITIVE, default=10)
+    p.add_argument("--rollouts", type=_POSITIVE, default=30,
+                   help="seeded rollouts per persona and tau_w (default 30: compare.md says where the intervals are "
+                        "still wider than the margin)")
+    p.add_argument("--margin", type=_fraction, default=0.01,
+                   help="non-inferiority margin of E-MPC against each method, a share of its Satisfaction (default 0.01)")
     p.add_argument("--tau-w", type=_fraction, nargs="+", default=None,
                    help="workload limits (default: Table I's; with --transparent every tau_w of the study's grid)")
     p.add_argument("--transparent", action="store_true",
@@ -426,7 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robustness config (default: the packaged empc_core/defaults/robustness.yaml)")
     p.add_argument("--seed", type=_NATURAL, nargs="+", default=None, metavar="S",
                    help="first seed of each seed set: the grid runs on the rollouts S .. S + N - 1 of each "
-                        "(default: the config's seeds, 100 200 300)")
+                        "(default: the config's evaluation seeds, 1000 1100 1200)")
     p.add_argument("--executor", default="process",
                    help="where the rollouts run: serial, process (the default), dask, or a plugin's")
     p.add_argument("--workers", type=_POSITIVE, default=1, help="processes, or the local Dask cluster's workers")

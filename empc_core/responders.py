@@ -19,7 +19,14 @@ __all__ = ["TrueUserOptions", "SimulatedUserOptions", "SimulatedUser", "Terminal
 class TrueUserOptions(BaseModel):
     """The simulated person's true engagement parameters, relative to the run's calibration:
     ``λ_g = lambda_g_factor·λ_g^cal``, ``K(q) = clip(impact_factor·K^cal(q), 0, 1)``, and ``g_0``
-    (the run's ``engagement.g0`` unless given, or drawn per run from U(g0_range))."""
+    (the run's ``engagement.g0`` unless given, or drawn per run from U(g0_range)).
+
+    With ``person_spread = σ > 0`` the person is not their calibration: their own factors are
+    drawn once per person, ``λ_g`` times ``exp(σ·z_0 − σ²/2)`` and each query's ``K(q)`` times
+    ``exp(σ·z_j − σ²/2)`` (``z ~ N(0, I)``, mean-one log-normal factors: calibrated on average),
+    on top of the factors above, ``K`` clipped to [0, 1]. The draw is seeded by the persona's
+    seed and the person (:attr:`SimulatedUser.person`, ``person`` here, else the run's seed), so
+    the same person meets every method and every session. ``0`` (the default): no draw at all."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -28,6 +35,9 @@ class TrueUserOptions(BaseModel):
     g0: float | None = Field(None, ge=0, le=1, description="true g_0 (default: the run's engagement.g0)")
     g0_range: tuple[float, float] | None = Field(
         None, description="[lo, hi]: the true g_0 drawn per run from U(lo, hi) on a stream of its own")
+    person_spread: float = Field(0.0, ge=0, le=2, description="log-sd σ of the person's own factors on λ_g and "
+                                                               "every K(q) (mean one); 0: the person is the factors")
+    person: int | None = Field(None, ge=0, description="the person's seed for person_spread (default: the run's)")
 
 
 class SimulatedUserOptions(BaseModel):
@@ -90,6 +100,10 @@ class SimulatedUser:
         self.signal_rng = np.random.default_rng([options.seed, 0, 1])
         self.truth: TrueEngagement | None = None
         self._run_seed = 0
+        #: Who the simulated person is, for ``true_user.person_spread``: the seed of their own
+        #: factors (``None``: the run's seed). ``empc robustness`` sets it to the rollout, so a
+        #: person keeps their factors over consecutive sessions.
+        self.person: int | None = options.true_user.person
 
     def reset(self, seed: int) -> None:
         """Start a run: the persona's draws depend on its own seed and the run's."""
@@ -106,11 +120,25 @@ class SimulatedUser:
             lo, hi = tu.g0_range
             g0 = float(np.random.default_rng([self.options.seed, self._run_seed, 2]).uniform(lo, hi))
         lam = calibrated.lambda_g if tu.lambda_g_factor == 1.0 else calibrated.lambda_g * tu.lambda_g_factor
-        params = EngagementParams(lam, calibrated.seconds_per_step, g0)
         impacts = {q.name: (q.impact if tu.impact_factor == 1.0 else min(1.0, max(0.0, q.impact * tu.impact_factor)))
                    for q in queries}
+        if tu.person_spread > 0:
+            lam_f, k_f = self.person_factors(len(impacts))
+            lam = lam * lam_f
+            impacts = {name: min(1.0, max(0.0, k * f)) for (name, k), f in zip(impacts.items(), k_f)}
+        params = EngagementParams(lam, calibrated.seconds_per_step, g0)
         self.truth = TrueEngagement(params, impacts)
         return self.truth
+
+    def person_factors(self, n_queries: int) -> tuple[float, np.ndarray]:
+        """The person's own factors on ``λ_g`` and on each of ``n_queries`` ``K(q)`` (in the
+        queries' order), mean-one log-normal with log-sd ``person_spread``, from a stream of
+        their own (the persona's seed, the person, 3)."""
+        sigma = self.options.true_user.person_spread
+        who = self._run_seed if self.person is None else self.person
+        z = np.random.default_rng([self.options.seed, int(who), 3]).standard_normal(1 + n_queries)
+        f = np.exp(sigma * z - sigma**2 / 2)
+        return float(f[0]), f[1:]
 
     def self_report(self, t: int) -> float | None:
         """At the end of step ``t``: every ``signals.report_every`` steps, ``clip(g_t + N(0, sd²), 0, 1)``."""

@@ -44,7 +44,8 @@ def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, c
     manifest = json.loads((out / "MANIFEST.json").read_text())
     assert sorted(manifest["files"]) == sorted(["robustness.csv", "robustness_differences.csv",
                                                 "robustness_rollouts.csv", "robustness_error.csv",
-                                                "robustness_sessions.csv", "robustness.png", "report.md"])
+                                                "robustness_sessions.csv", "robustness_targets.csv",
+                                                "robustness.png", "report.md"])
     assert all((out / name).stat().st_mtime <= (out / "MANIFEST.json").stat().st_mtime for name in manifest["files"])
     cells = _rows(out / "robustness.csv")
     assert len(cells) == 2 * 3 * 4  # seed sets × factors × (three estimators + one baseline)
@@ -63,7 +64,7 @@ def test_the_tiny_grid_writes_every_file_and_the_manifest_last(tiny, tmp_path, c
         if d["reference"] == "EMPC[open_loop]" and d["seed_set"] != "pooled":
             mine = [by[(d["seed_set"], d["factor"], d["method"], str(i))] for i in (int(d["seed_set"]), int(d["seed_set"]) + 1)]
             ref = [by[(d["seed_set"], d["factor"], "EMPC[open_loop]", str(i))] for i in (int(d["seed_set"]), int(d["seed_set"]) + 1)]
-            assert float(d["satisfaction_diff_mean"]) == pytest.approx(sum(mine) / 2 - sum(ref) / 2, abs=1e-6)
+            assert float(d["satisfaction_diff_mean"]) == pytest.approx(sum(mine) / 2 - sum(ref) / 2, abs=1e-12)
             assert int(d["pairs"]) == 2
     pooled = [d for d in diffs if d["seed_set"] == "pooled"]
     assert pooled and all(int(d["pairs"]) == 4 for d in pooled)
@@ -120,3 +121,92 @@ def test_a_bad_robustness_config_names_the_file_and_key(tmp_path):
     path.write_text(yaml.safe_dump({**TINY, "factors": [1.0, -2.0]}))
     with pytest.raises(ConfigError, match=r"bad.yaml: factors: every factor must be > 0 \(got -2.0\)"):
         load_robustness_config(path)
+
+
+def _recompute(rollouts_csv, differences_csv, targets_csv, margin):
+    """Every interval and p of robustness_differences.csv and robustness_targets.csv, recomputed
+    from robustness_rollouts.csv alone (first sessions, by seed set in order, rollouts by seed)."""
+    import numpy as np
+
+    from empc_core.experiments.paired import paired_difference
+
+    rows = _rows(rollouts_csv)
+    sets = list(dict.fromkeys(r["seed_set"] for r in rows))
+    by: dict[tuple, list[tuple[int, float]]] = {}
+    for r in rows:
+        if r["session"] == "1":
+            by.setdefault((r["method"], r["factor"], r["g_des"], r["seed_set"]), []).append(
+                (int(r["rollout"]), float(r["satisfaction"])))
+
+    def sat(m, f, g, s):
+        keys = sets if s == "pooled" else [s]
+        return np.array([v for k in keys for _, v in sorted(by[(m, f, g, k)])])
+
+    diffs = _rows(differences_csv)
+    assert diffs
+    found = {}
+    for d in diffs:
+        mine = paired_difference(sat(d["method"], d["factor"], d["g_des"], d["seed_set"]),
+                                 sat(d["reference"], d["factor"], d["g_des"], d["seed_set"]))
+        # the published values are the floats themselves (repr), so they agree exactly
+        assert (float(d["satisfaction_diff_mean"]), float(d["diff_lo_95"]), float(d["diff_hi_95"]),
+                float(d["p_wilcoxon"]), int(d["pairs"])) == (mine.mean, mine.lo, mine.hi, mine.p, mine.n), d
+        found[(d["seed_set"], d["factor"], d["g_des"], d["method"], d["reference"])] = mine
+    targets = [t for t in _rows(targets_csv) if t["target"].startswith("no_harm")]
+    assert targets
+    for t in targets:
+        mine = found[(t["seed_set"], t["factor"], t["g_des"], "EMPC[particle]", "EMPC[open_loop]")]
+        bound = -margin * mine.reference
+        assert float(t["diff_lo_95"]) == mine.lo and float(t["bound"]) == bound and float(t["p_wilcoxon"]) == mine.p
+        assert t["met"] == str(mine.lo > bound)  # decided by the interval alone
+        assert t["rule"].startswith("non-inferiority")
+    return len(diffs)
+
+
+def test_every_p_and_interval_recomputes_from_the_published_files(tiny, tmp_path):
+    out = tmp_path / "run"
+    assert main(["robustness", "--out", str(out), "--config", str(tiny), "--executor", "serial", "--no-progress"]) == 0
+    assert _recompute(out / "robustness_rollouts.csv", out / "robustness_differences.csv",
+                      out / "robustness_targets.csv", TINY["targets"]["no_harm"]) > 0
+    # full precision: no value is cut to six decimals
+    assert any(len(r["satisfaction"].split(".")[-1]) > 6 for r in _rows(out / "robustness_rollouts.csv"))
+
+
+def test_the_report_names_the_seed_role_the_rules_and_the_person_spread(tiny, tmp_path):
+    cfg = yaml.safe_load(tiny.read_text())
+    cfg["design_seeds"] = [0]
+    cfg["base"]["responder"]["options"]["true_user"]["person_spread"] = 0.2
+    cfg["targets"]["no_harm_factors"] = [0.5, 1.0]
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "design"
+    assert main(["robustness", "--out", str(out), "--config", str(path), "--executor", "serial", "--no-progress",
+                 "--seed", "0"]) == 0
+    report = (out / "report.md").read_text()
+    assert "This run's sets are **design** seeds" in report and "Design seeds (the config's `design_seeds`): 0–1" in report
+    assert "log-sd 0.2 per person" in report
+    assert "no_harm: non-inferiority: the 95 % interval's lower bound above −1.00% of the reference" in report
+    assert "decided by non-inferiority" in report and "the rank test beside it: Wilcoxon p =" in report
+    kinds = {(t["target"], t["factor"]) for t in _rows(out / "robustness_targets.csv")}
+    assert ("no_harm", "0.5") in kinds and ("no_harm", "1.0") in kinds
+    out = tmp_path / "evaluation"
+    assert main(["robustness", "--out", str(out), "--config", str(path), "--executor", "serial", "--no-progress",
+                 "--seed", "50"]) == 0
+    assert "This run's sets are **evaluation** seeds: no design choice saw them" in (out / "report.md").read_text()
+
+
+def test_a_no_harm_factor_outside_the_grid_is_refused(tmp_path):
+    cfg = {**TINY, "targets": {**TINY["targets"], "no_harm_factors": [1.1]}}
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    with pytest.raises(ConfigError, match=r"c.yaml: targets.no_harm_factors: 1.1 is not one of the factors \(0.5, 1, 2\)"):
+        load_robustness_config(path)
+
+
+def test_seed_role():
+    from empc_core.experiments.robustness import seed_role
+
+    assert seed_role([1000, 1100], 30, [100, 200]) == "evaluation"
+    assert seed_role([100, 200], 30, [100, 200, 300]) == "design"
+    assert seed_role([100, 1000], 30, [100]) == "mixed"
+    assert seed_role([120], 30, [100]) == "mixed"  # 120..149 meets 100..129

@@ -24,14 +24,30 @@ from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..metrics import metric
 from .aggregate import METRIC_COLUMNS, StudyResults, metric_row
-from .paired import paired_difference
+from .decision import classify
+from .paired import PairedDifference, flipped, paired_difference
 from ..shards import ExecutionSettings
 from .simulation import PAPER_SIMULATION, Job, load_simulation_config, run_jobs
 
-__all__ = ["compare_jobs", "compare_command", "prediction_flag", "run_compare"]
+__all__ = ["compare_jobs", "compare_command", "prediction_flag", "run_compare", "cell_verdict", "DEFAULT_ROLLOUTS",
+           "DEFAULT_MARGIN", "ROLLOUT_HEADER"]
 
-#: The metrics of compare.md's table, in its column order.
-_MD_METRICS = ("satisfaction", "engagement_acc", "workload_compliance", "skill_success")
+#: ``empc compare``'s default rollouts per persona and τ_w: enough for the 95 % intervals of
+#: the paired differences to be narrower than the margin in most cells (``compare.md`` says where
+#: not, and how many the interval's half-width asks for).
+DEFAULT_ROLLOUTS = 30
+
+#: The non-inferiority margin of E-MPC against each method: 1 % of that method's Satisfaction.
+DEFAULT_MARGIN = 0.01
+
+#: compare_rollouts.csv: every rollout's metrics at full precision (the inputs of every interval and p).
+ROLLOUT_HEADER = ["g_des", "tau_w", "method", "rollout"]
+
+
+def cell_verdict(d: PairedDifference, margin: float) -> tuple[str, str]:
+    """E-MPC against one method from ``d`` = that method − E-MPC (paired): :func:`.decision.classify`
+    of E-MPC − the method, ``(verdict, rule)``; the margin a share of the method's mean."""
+    return classify(flipped(d), margin)
 
 
 def _retry_options(policy: str, retries: bool | None) -> dict[str, Any]:
@@ -81,11 +97,15 @@ def compare_command(config: str | Path, study_path: str | Path | None, rollouts:
 
 
 def run_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
-                rollouts: int = 10, tau_w: list[float] | None = None, settings: ExecutionSettings | None = None,
-                progress: bool = True, retries: bool | None = None) -> list[list]:
-    """Run the comparison and write ``compare.csv`` and ``compare.md``; returns the CSV rows. The
-    rollouts run as shards on ``settings``' executor, resuming what ``out/.shards`` holds of the
-    same command."""
+                rollouts: int = DEFAULT_ROLLOUTS, tau_w: list[float] | None = None,
+                settings: ExecutionSettings | None = None, progress: bool = True, retries: bool | None = None,
+                margin: float = DEFAULT_MARGIN) -> list[list]:
+    """Run the comparison and write ``compare.csv``, ``compare_rollouts.csv`` and ``compare.md``;
+    returns the CSV rows. Each method is decided against E-MPC by :func:`cell_verdict` with
+    ``margin``. The rollouts run as shards on ``settings``' executor, resuming what
+    ``out/.shards`` holds of the same command."""
+    if not 0 <= margin < 1:
+        raise ValueError(f"compare: the margin is a share of a method's Satisfaction in [0, 1), got {margin}")
     run = read_yaml(config)
     parse_run_config(run, str(config))  # fail early, naming the file
     study = load_simulation_config(PAPER_SIMULATION if study_path is None else study_path)
@@ -103,34 +123,48 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)
     methods = list(study.methods)
-    alpha = study.significance_level
 
     def paired_sat(m: str, g: float):
         """Satisfaction of every rollout of ``m`` at ``g``, by ``τ_w`` then seed (pairs align)."""
         return np.concatenate([res.satisfaction(m, g, tau_w=w) for w in tau_values])
 
     header = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
-              "diff_hi_95"]
+              "diff_hi_95", "verdict", "rule"]
     rows = []
     diffs: dict[tuple, Any] = {}
+    verdicts: dict[tuple, tuple[str, str]] = {}
     for g in g_values:
         ref = paired_sat("EMPC", g)
         for m in methods:
             d = None if m == "EMPC" else diffs.setdefault((m, g), paired_difference(paired_sat(m, g), ref))
-            rows.append([g, m, *metric_row(res.pooled(m, g)), None if d is None else f"{d.p:.3g}",
-                         None if d is None else d.mean, None if d is None else d.lo, None if d is None else d.hi])
+            v = None if d is None else verdicts.setdefault((m, g), cell_verdict(d, margin))
+            rows.append([g, m, *metric_row(res.pooled(m, g)), None if d is None else d.p,
+                         None if d is None else d.mean, None if d is None else d.lo, None if d is None else d.hi,
+                         None if v is None else v[0], None if v is None else v[1]])
     begin_outputs(out)
-    write_csv_atomic(out / "compare.csv", header, rows)
+    write_csv_atomic(out / "compare.csv", header, rows, full_precision=True)
+    from ..metrics import METRIC_NAMES
+
+    write_csv_atomic(out / "compare_rollouts.csv", ROLLOUT_HEADER + list(METRIC_NAMES), [
+        [g, w, m, i, *[float(x) for x in values]]
+        for g in g_values for w in tau_values for m in methods
+        for i, values in enumerate(res.pooled(m, g, tau_w=w))], full_precision=True)
     domain = run.get("domain", {}).get("name", "?")
     lines = [f"# E-MPC against the baselines on `{domain}`", "",
              f"`empc compare {config} --out {out} --rollouts {rollouts}"
-             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag + f" {settings.describe()}`: "
+             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag
+             + (f" --margin {margin:g}" if margin != DEFAULT_MARGIN else "") + f" {settings.describe()}`: "
              f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
              f"for every method, each persona's g_des for the whole task; {elapsed:.1f} s. Each method against EMPC "
              "pair by pair (seed and tau_w): Δ = its mean Satisfaction minus EMPC's with the 95 % bootstrap interval, "
-             "p the two-sided Wilcoxon signed-rank test.", "",
-             "| g_des | method | " + " | ".join(metric(m).short for m in _MD_METRICS) + " | Δ vs EMPC | p vs EMPC |",
-             "|---|---|---|---|---|---|---|---|"]
+             "p the two-sided Wilcoxon signed-rank test, reported beside the verdict, never deciding it. **Decision "
+             "rule** (stated before the data), on E-MPC − the method's interval alone: *better* when it lies above 0 "
+             f"(superiority), *not worse* when above −{margin:.0%} of the method's mean (non-inferiority), *worse* "
+             "when below 0, *undecided* when too wide for either; a *tie* when every pair is identical (E-MPC and "
+             "the method took the same decisions in every run), which is neither a win nor a loss.", "",
+             "| g_des | method | " + " | ".join(metric(m).short for m in _MD_METRICS)
+             + " | Δ vs EMPC | p vs EMPC | E-MPC is |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         row = dict(zip(header, r))
         d = diffs.get((row["method"], row["g_des"]))
@@ -138,20 +172,38 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
                      f"{row['engagement_acc_mean']:.3f} | {row['workload_compliance_mean']:.3f} | "
                      f"{row['skill_success_mean']:.3f} | "
                      + ("" if d is None else f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]") + " | "
-                     + ("" if d is None else f"{d.p:.2g}") + " |")
+                     + ("" if d is None else f"{d.p:.2g}") + " | "
+                     + ("" if d is None else verdicts[(row["method"], row["g_des"])][0]) + " |")
     lines.append("")
+    n_pairs = rollouts * len(tau_values)
     for g in g_values:
         sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
-        best = max((m for m in methods if m != "EMPC"), key=sat.get)
-        d = diffs[(best, g)]
-        if sat["EMPC"] >= sat[best] - 1e-12:
-            verdict = "E-MPC is the best" + (" (tied: the same Satisfaction)" if abs(d.mean) <= 1e-12 else "")
-        elif d.p > alpha:
-            verdict = f"E-MPC is not distinguishable from the best (paired p = {d.p:.2g} > {alpha})"
+        others = [m for m in methods if m != "EMPC"]
+        by = {v: [m for m in others if verdicts[(m, g)][0] == v] for v in ("better", "not worse", "tie", "worse",
+                                                                            "undecided")}
+        if by["worse"]:
+            head = "E-MPC is below " + ", ".join(by["worse"])
+        elif by["undecided"]:
+            head = "undecided: E-MPC is not shown better or not worse than " + ", ".join(by["undecided"])
+        elif not by["not worse"] and not by["tie"]:
+            head = "E-MPC is better than every other method"
+        elif not by["not worse"]:
+            head = "E-MPC is better than every method it differs from, and tied with " + ", ".join(by["tie"])
         else:
-            verdict = f"E-MPC is below the best (paired p = {d.p:.2g} <= {alpha})"
-        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}, best other {best} {sat[best]:.3f} "
-                     f"(best other − E-MPC: {d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]) — {verdict}.")
+            head = "E-MPC is not worse than every method (within the margin), better than " + (
+                ", ".join(by["better"]) or "none")
+        parts = [f"{k} {', '.join(v)}" for k, v in by.items() if v]
+        wide = []
+        for m in by["undecided"]:
+            d = diffs[(m, g)]
+            delta = margin * abs(d.reference + d.mean)
+            hw = (d.hi - d.lo) / 2
+            wide.append(f"{m}: half-width {hw:.4f} against a margin of {delta:.4f}, about "
+                        f"{int(np.ceil(n_pairs * (hw / delta) ** 2)) if delta else 'unbounded'} pairs needed")
+        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}; {head}. Per method: {'; '.join(parts)}."
+                     + (f" At {n_pairs} pairs the interval is too wide to decide against " + "; ".join(wide) + "."
+                        if wide else ""))
     write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
-    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}", ["compare.csv", "compare.md"])
+    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}",
+                   ["compare.csv", "compare_rollouts.csv", "compare.md"])
     return rows

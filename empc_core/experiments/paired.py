@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PairedDifference", "paired_difference"]
+__all__ = ["PairedDifference", "paired_difference", "flipped"]
 
 _RESAMPLES = 9999
 _BOOTSTRAP_SEED = 20240519
@@ -61,6 +61,12 @@ class PairedDifference:
     def above(self, alpha: float) -> bool:
         """Whether ``a`` is significantly above ``b``: a positive mean difference with ``p < alpha``."""
         return self.mean > 0 and self.p < alpha
+
+
+def flipped(d: PairedDifference) -> PairedDifference:
+    """``b − a`` from ``a − b``: the mean and the interval negated (the same resamples), the
+    reference ``a``'s mean, the same two-sided ``p``."""
+    return PairedDifference(d.n, -d.mean, -d.hi, -d.lo, d.reference + d.mean, d.p, d.confidence)
 
 
 def paired_difference(a, b, confidence: float = 0.95) -> PairedDifference:

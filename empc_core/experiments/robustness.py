@@ -27,7 +27,7 @@ from ..defaults import deep_merge
 from ..errors import ConfigError
 
 __all__ = ["RobustnessConfig", "ROBUSTNESS", "Cell", "robustness_cells", "run_cell", "run_cells", "load_robustness_config",
-           "seed_sets", "TRUE_STATE"]
+           "seed_sets", "seed_role", "TRUE_STATE"]
 
 ROBUSTNESS = Path(__file__).resolve().parent.parent / "defaults" / "robustness.yaml"
 
@@ -51,9 +51,13 @@ class Targets(_Strict):
         gt=0, le=1, validation_alias=AliasChoices("true_state_share", "oracle_share"),
         description="at the smallest and largest f, particle's Satisfaction >= this share of E-MPC's with the "
                     "true state (oracle_share: its deprecated name)")
-    alpha: float = Field(gt=0, lt=1, description="significance level of the paired tests")
-    no_harm: float = Field(ge=0, description="at f = 1, particle's Satisfaction not below open_loop's by more than "
-                                             "this share, in any cell of any seed set")
+    alpha: float = Field(gt=0, lt=1, description="level of the rank test reported beside each verdict (the "
+                                                 "verdicts are the 95 % intervals' alone, .decision)")
+    no_harm: float = Field(ge=0, description="non-inferiority margin: at the no_harm_factors, the lower bound of the "
+                                             "95 % interval of particle − open_loop above −no_harm × open_loop's "
+                                             "mean, in every seed set and pooled")
+    no_harm_factors: list[float] = Field(default_factory=lambda: [1.0], min_length=1,
+                                         description="the factors f where the no-harm target applies")
     coverage: tuple[float, float] = Field(description="the interval's coverage of the true g over the grid")
 
     @model_validator(mode="before")
@@ -74,6 +78,9 @@ class RobustnessConfig(_Strict):
     rollouts: int = Field(ge=1, lt=_SESSION_SEED, description="seeded rollouts per cell and seed set")
     seeds: list[int] = Field(default_factory=lambda: [0], min_length=1,
                              description="the first seed of each seed set (rollouts S .. S + rollouts - 1)")
+    design_seeds: list[int] = Field(default_factory=list,
+                                    description="first seeds of the sets design choices were made on; a run on "
+                                                "them is a design run, its verdicts are no evidence")
     sessions: int = Field(ge=1, le=100)
     estimators: list[str] = Field(min_length=1)
     estimator_options: dict[str, dict[str, Any]] = Field(
@@ -110,6 +117,10 @@ def load_robustness_config(path: str | Path | None = None) -> RobustnessConfig:
     for f in cfg.factors:
         if not f > 0:
             raise ConfigError(f"{p}: factors: every factor must be > 0 (got {f})")
+    missing = [f for f in cfg.targets.no_harm_factors if f not in cfg.factors]
+    if missing:
+        raise ConfigError(f"{p}: targets.no_harm_factors: {missing[0]:g} is not one of the factors "
+                          f"({', '.join(f'{f:g}' for f in cfg.factors)})")
     parse_run_config(cfg.base, f"{p}: base")  # fail before any work, naming the file
     seed_sets(cfg.seeds, cfg.rollouts, str(p))
     return cfg
@@ -137,6 +148,15 @@ def seed_sets(starts: list[int], rollouts: int, source: str = "--seed") -> list[
                 raise ConfigError(f"{source}: seeds: the sets from {a[0]} and {b[0]} share seeds with {rollouts} "
                                   f"rollouts each; give first seeds at least {rollouts} apart")
     return sets
+
+
+def seed_role(starts: list[int], rollouts: int, design: list[int]) -> str:
+    """``"evaluation"`` when no seed of the sets from ``starts`` is a seed of the design sets
+    (``design``: their first seeds, the same ``rollouts``), ``"design"`` when every set is a
+    design set, else ``"mixed"``."""
+    used = {i for s in design for i in range(s, s + rollouts)}
+    hit = [bool(used & set(range(s, s + rollouts))) for s in starts]
+    return "evaluation" if not any(hit) else "design" if all(s in design for s in starts) else "mixed"
 
 
 @dataclass(frozen=True)
@@ -187,6 +207,8 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
     rows = []
     for i in cell.seeds:
         session.estimator_state = None
+        if hasattr(session.responder, "person"):
+            session.responder.person = i  # one person per rollout, over its sessions and every method
         for s in range(1, cell.sessions + 1):
             result = session.run(seed=i + _SESSION_SEED * (s - 1))
             truth = np.array([r.engagement for r in result.steps])

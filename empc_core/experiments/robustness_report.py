@@ -17,13 +17,19 @@ import numpy as np
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..shards import ExecutionSettings
 from ..metrics import METRIC_NAMES, metric
+from .decision import Rule, Verdict, decide
 from .paired import PairedDifference, paired_difference
-from .robustness import TRUE_STATE, Cell, RobustnessConfig, load_robustness_config, robustness_cells, run_cells, seed_sets
+from .robustness import (TRUE_STATE, Cell, RobustnessConfig, load_robustness_config, robustness_cells, run_cells,
+                         seed_role, seed_sets)
 
-__all__ = ["run_robustness", "FILES", "OPEN_LOOP", "PARTICLE", "WITH_TRUE_STATE"]
+__all__ = ["run_robustness", "rules", "FILES", "OPEN_LOOP", "PARTICLE", "WITH_TRUE_STATE", "POOLED"]
 
 FILES = ["robustness.csv", "robustness_differences.csv", "robustness_rollouts.csv", "robustness_error.csv",
-         "robustness_sessions.csv", "robustness.png", "report.md"]
+         "robustness_sessions.csv", "robustness_targets.csv", "robustness.png", "report.md"]
+
+#: robustness_targets.csv: one row per target and where it was checked, with the rule that decided it.
+TARGET_HEADER = ["target", "seed_set", "factor", "g_des", "met", "rule", "satisfaction_diff_mean", "diff_lo_95",
+                 "diff_hi_95", "bound", "p_wilcoxon", "value"]
 
 OPEN_LOOP = "EMPC[open_loop]"
 PARTICLE = "EMPC[particle]"
@@ -120,9 +126,9 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
                     rmse, cov = _errors(rs) if m in estimators else (None, None)
                     d_ol, d_ts = rows.diff(m, OPEN_LOOP, f, g, s), rows.diff(m, WITH_TRUE_STATE, f, g, s)
                     table.append([s, f, g, m, *metrics, rmse, cov, None if d_ol is None else d_ol.mean,
-                                  _p(None if d_ol is None else d_ol.p), None if d_ts is None else d_ts.mean,
-                                  _p(None if d_ts is None else d_ts.p)])
-    write_csv_atomic(out / "robustness.csv", header, table)
+                                          None if d_ol is None else d_ol.p, None if d_ts is None else d_ts.mean,
+                                  None if d_ts is None else d_ts.p])
+    write_csv_atomic(out / "robustness.csv", header, table, full_precision=True)
 
     diff_rows = []
     for s in groups:
@@ -132,16 +138,17 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
                     for m in methods:
                         d = rows.diff(m, ref, f, g, s)
                         if d is not None:
-                            diff_rows.append([s, f, g, m, ref, d.n, d.mean, d.lo, d.hi, d.relative, _p(d.p)])
+                            diff_rows.append([s, f, g, m, ref, d.n, d.mean, d.lo, d.hi, d.relative, d.p])
     write_csv_atomic(out / "robustness_differences.csv",
                      ["seed_set", "factor", "g_des", "method", "reference", "pairs", "satisfaction_diff_mean",
-                      "diff_lo_95", "diff_hi_95", "relative_diff", "p_wilcoxon"], diff_rows)
+                      "diff_lo_95", "diff_hi_95", "relative_diff", "p_wilcoxon"], diff_rows, full_precision=True)
 
     write_csv_atomic(out / "robustness_rollouts.csv",
                      ["seed_set", "factor", "g_des", "method", "rollout", "session", *METRIC_NAMES, "g_rmse",
                       "interval_coverage", "calibration_share"],
                      [[s, f, g, m, r["rollout"], r["session"], *[float(r[k]) for k in METRIC_NAMES], *_errors([r]),
-                       r.get("calibration_share")] for (m, f, g, s), rs in rows.all.items() for r in rs])
+                       r.get("calibration_share")] for (m, f, g, s), rs in rows.all.items() for r in rs],
+                     full_precision=True)
 
     err_rows = []
     for f in cfg.factors:
@@ -152,7 +159,7 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
             for t in range(err.shape[1]):
                 err_rows.append([f, m, t + 1, float(np.mean(np.abs(err[:, t]))), float(np.mean(cov[:, t]))])
     write_csv_atomic(out / "robustness_error.csv", ["factor", "method", "t", "g_abs_error_mean", "interval_coverage"],
-                     err_rows)
+                     err_rows, full_precision=True)
 
     sess_rows = []
     everything = POOLED if len(sets) > 1 else sets[0]
@@ -165,10 +172,15 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
                     sess_rows.append([f, g, m, k, float(np.mean(_sat(rs))), float(np.std(_sat(rs))), rmse, cov])
     write_csv_atomic(out / "robustness_sessions.csv",
                      ["factor", "g_des", "method", "session", "satisfaction_mean", "satisfaction_std", "g_rmse",
-                      "interval_coverage"], sess_rows)
+                      "interval_coverage"], sess_rows, full_precision=True)
 
     _figure(out / "robustness.png", cfg, rows, err_rows, sess_rows, methods, estimators)
     checks = _checks(cfg, rows)
+    write_csv_atomic(out / "robustness_targets.csv", TARGET_HEADER, [
+        [t["target"], t["seed_set"], t.get("factor"), t.get("g_des"), t["met"], t["rule"], t.get("diff"), t.get("lo"),
+         t.get("hi"), t.get("bound"), t.get("p_wilcoxon"), t.get("value")] for t in checks["targets"]],
+        full_precision=True)
+    checks["seed_role"] = seed_role(sets, n, cfg.design_seeds)
     command = (f"empc robustness --out {out} --rollouts {n} --seed {' '.join(map(str, sets))}"
                + (f" --config {config}" if config else "") + f" --executor {settings.executor} --workers {settings.workers}")
     write_text_atomic(out / "report.md", _report(cfg, n, command, elapsed, rows, sess_rows, checks, methods))
@@ -180,10 +192,25 @@ def _set_name(s) -> str:
     return "pooled" if s == POOLED else f"seeds {s}"
 
 
-def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
-    """The robustness targets, each met or not with its value, in every seed set (and the no-harm
-    test over the sets pooled)."""
+def rules(cfg: RobustnessConfig) -> dict[str, Rule]:
+    """The decision rule of each target, from the config's targets (stated before the data)."""
     tg = cfg.targets
+    return {"no_harm": Rule("non_inferiority", tg.no_harm), "learns": Rule("superiority", 0.0),
+            "near_true_state": Rule("non_inferiority", 1.0 - tg.true_state_share)}
+
+
+def _target(kind: str, s, f, g, v: Verdict, extra: str = "") -> dict[str, Any]:
+    d = v.difference
+    return {"target": kind, "seed_set": s, "factor": f, "g_des": g, "met": v.met, "rule": v.rule.describe(),
+            "diff": d.mean, "lo": d.lo, "hi": d.hi, "bound": v.bound, "p_wilcoxon": d.p,
+            "text": extra + v.text()}
+
+
+def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
+    """The robustness targets, each decided by its rule (:mod:`.decision`) on the 95 % interval
+    of a paired difference, in every seed set and (no harm) over the sets pooled."""
+    tg = cfg.targets
+    rule = rules(cfg)
     out: dict[str, Any] = {"targets": []}
     have = {PARTICLE, OPEN_LOOP, WITH_TRUE_STATE} <= {k[0] for k in rows.first}
     if not have:
@@ -193,44 +220,40 @@ def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
     span = (min(cfg.factors), max(cfg.factors))
     for f in cfg.factors:
         for g in cfg.g_des:
-            if f == 1.0:
-                for s in sets:
+            if f in tg.no_harm_factors:
+                for s in sets + ([POOLED] if len(sets) > 1 else []):
                     d = rows.diff(PARTICLE, OPEN_LOOP, f, g, s)
-                    out["targets"].append({
-                        "target": "no_harm", "seed_set": s, "factor": f, "g_des": g, "met": bool(d.relative >= -tg.no_harm),
-                        "text": f"particle {d.reference + d.mean:.4f}, open_loop {d.reference:.4f}: {d.relative:+.2%} "
-                                f"(not below by more than {tg.no_harm:.0%}); Δ = {d.mean:+.4f} [{d.lo:+.4f}, "
-                                f"{d.hi:+.4f}], p = {d.p:.2g}"})
-                d = rows.diff(PARTICLE, OPEN_LOOP, f, g, pooled)
-                out["targets"].append({
-                    "target": "no_harm_pooled", "seed_set": pooled, "factor": f, "g_des": g, "met": not d.below(tg.alpha),
-                    "text": f"{d.n} pairs: Δ = {d.mean:+.4f} [{d.lo:+.4f}, {d.hi:+.4f}] ({d.relative:+.2%}), paired "
-                            f"p = {d.p:.2g} (not significantly below open_loop at alpha = {tg.alpha})"})
+                    out["targets"].append(_target(
+                        "no_harm_pooled" if s == POOLED else "no_harm", s, f, g, decide(rule["no_harm"], d),
+                        f"particle {d.reference + d.mean:.4f}, open_loop {d.reference:.4f} ({d.relative:+.2%}, "
+                        f"{d.n} pairs): "))
             elif f in span:
                 for s in sets:
                     d_ol = rows.diff(PARTICLE, OPEN_LOOP, f, g, s)
                     d_ts = rows.diff(PARTICLE, WITH_TRUE_STATE, f, g, s)
                     share = (d_ts.reference + d_ts.mean) / d_ts.reference
-                    met = bool(share >= tg.true_state_share and d_ol.above(tg.alpha))
-                    out["targets"].append({
-                        "target": "learns", "seed_set": s, "factor": f, "g_des": g, "met": met,
-                        "text": f"{share:.1%} of E-MPC with the true state (>= {tg.true_state_share:.0%}); "
-                                f"{d_ol.mean:+.4f} [{d_ol.lo:+.4f}, {d_ol.hi:+.4f}] against open_loop, paired "
-                                f"p = {d_ol.p:.2g} (above it at alpha = {tg.alpha})"})
+                    near = decide(rule["near_true_state"], d_ts)
+                    above = decide(rule["learns"], d_ol)
+                    out["targets"].append({**_target("learns", s, f, g, above, "against open_loop: "),
+                                           "met": bool(near.met and above.met),
+                                           "text": f"{share:.1%} of E-MPC with the true state; against true_state: "
+                                                   f"{near.text()}; against open_loop: {above.text()}"})
     lo, hi = tg.coverage
     for s in sets:
         cov = np.concatenate([_covered(r) for f in cfg.factors for g in cfg.g_des for r in rows.get(PARTICLE, f, g, s)])
         out["targets"].append({"target": "coverage", "seed_set": s, "met": bool(lo <= cov.mean() <= hi),
-                               "value": float(cov.mean()),
+                               "value": float(cov.mean()), "rule": "the share of steps covered in the range",
                                "text": f"the {cfg.interval:.0%} intervals cover the true g in {cov.mean():.1%} of the "
                                        f"steps over the grid (target {lo:.0%}–{hi:.0%})"})
     return out
 
 
 _TARGET_TITLES = {
-    "no_harm": "f = 1, every seed set: particle not below open_loop by more than {no_harm:.0%}",
-    "no_harm_pooled": "f = 1, the seed sets pooled: particle not significantly below open_loop (paired)",
-    "learns": "f = {lo:g} and {hi:g}: particle >= {share:.0%} of E-MPC with the true state and above open_loop (paired)",
+    "no_harm": "f = {nh}, every seed set: particle non-inferior to open_loop, margin {no_harm:.0%} of open_loop",
+    "no_harm_pooled": "f = {nh}, the seed sets pooled: particle non-inferior to open_loop, margin {no_harm:.0%} of "
+                      "open_loop",
+    "learns": "f = {lo:g} and {hi:g}: particle non-inferior to E-MPC with the true state (margin {ts:.0%} of it) and "
+              "superior to open_loop (margin 0)",
     "coverage": "the particle filter's intervals cover the true g in {clo:.0%}–{chi:.0%} of the steps",
 }
 
@@ -251,7 +274,27 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
              "comparison is paired by seed: Δ is the mean difference of per-rollout Satisfaction with its 95 % BCa "
              "bootstrap interval, p the two-sided Wilcoxon signed-rank test (scipy; zero differences ranked, Pratt). "
              "The tables are of each user's first session; P(calibration) is the particle filter's posterior weight of "
-             "the hypothesis that the calibration holds, at the session's end.", "", "## The targets", ""]
+             "the hypothesis that the calibration holds, at the session's end.", ""]
+    role = checks.get("seed_role", "evaluation")
+    design = ", ".join(f"{s}–{s + n - 1}" for s in cfg.design_seeds) or "none named"
+    spread = cfg.base["responder"]["options"]["true_user"].get("person_spread", 0.0)
+    lines += [f"**Seeds.** This run's sets are **{role}** seeds: "
+              + {"evaluation": "no design choice saw them, so its verdicts are evidence.",
+                 "design": "design choices were made on them, so its verdicts are no evidence of a claim.",
+                 "mixed": "some of them are design seeds, so its verdicts are no clean evidence."}[role]
+              + f" Design seeds (the config's `design_seeds`): {design}.", "",
+              f"**The simulated person.** " + (
+                  f"Each rollout is one person whose own factors on lambda_g and on every K(q) are drawn around the "
+                  f"calibration (times f): mean-one log-normal, log-sd {spread:g} per person (`person_spread`), the "
+                  "same person in every session and for every method; f = 1 is calibrated on average, not "
+                  "bit-identical." if spread else
+                  "Every person is exactly the calibration times f (`person_spread: 0`)."), "",
+              "**Decision rules** (stated in the config before the data; the 95 % interval alone decides, the "
+              f"Wilcoxon p is reported beside it at alpha = {tg.alpha}): "
+              + "; ".join(f"{k}: {r.describe()}" for k, r in rules(cfg).items())
+              + f" (the reference: open_loop for no_harm and learns, true_state for near_true_state; no_harm at "
+                f"f = {', '.join(f'{f:g}' for f in tg.no_harm_factors)}, learns and near_true_state together at "
+                f"f = {min(cfg.factors):g} and {max(cfg.factors):g}).", "", "## The targets", ""]
     met = [t["met"] for t in checks.get("targets", [])]
     if met:
         lines += [f"{sum(met)} of {len(met)} met.", ""]
@@ -260,8 +303,9 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
         if not found:
             continue
         lines += ["### " + _TARGET_TITLES[kind].format(no_harm=tg.no_harm, lo=min(cfg.factors), hi=max(cfg.factors),
-                                                       share=tg.true_state_share, clo=tg.coverage[0],
-                                                       chi=tg.coverage[1]), ""]
+                                                       ts=1 - tg.true_state_share, clo=tg.coverage[0],
+                                                       chi=tg.coverage[1],
+                                                       nh=", ".join(f"{f:g}" for f in tg.no_harm_factors)), ""]
         for t in found:
             where = _set_name(t["seed_set"]) + ("" if "factor" not in t else f", f = {t['factor']:g}, "
                                                                            f"g_des = {t['g_des']:g}")

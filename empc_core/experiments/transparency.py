@@ -36,6 +36,7 @@ from ..shards import ExecutionSettings
 from ..study.schema import set_key
 from .aggregate import METRIC_COLUMNS, StudyResults, metric_row
 from ..metrics import METRIC_NAMES, METRICS
+from .decision import classify
 from .paired import PairedDifference, paired_difference
 from .simulation import PAPER_SIMULATION as PAPER_STUDY, Grid, Job, Method, run_jobs
 from .simulation import load_simulation_config as load_study_config
@@ -52,7 +53,11 @@ TRANSPARENT_METHOD = "TransparentEMPC"
 TRANSPARENT_POLICY = "transparent_empc"
 REFERENCE = "EMPC"
 
-OUTPUT_FILES = ("transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent.md")
+OUTPUT_FILES = ("transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent_rollouts.csv",
+                "transparent.md")
+
+#: The non-inferiority margin of transparent E-MPC against E-MPC: 1 % of E-MPC's Satisfaction.
+DEFAULT_MARGIN = 0.01
 
 # the report's columns: Satisfaction first, then the other three in their declared order
 _METRIC_LABELS = {m.name: m.short for m in sorted(METRICS, key=lambda m: m.name != "satisfaction")}
@@ -138,17 +143,15 @@ def _fmt_diff(d: PairedDifference | None) -> tuple[str, str]:
     return f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]", f"{d.p:.2g}"
 
 
-def _verdict(d: PairedDifference, alpha: float) -> str:
-    """"costs" / "gains" where the test (p < alpha) and the interval (all of it below / above 0)
-    agree; "no difference" where p ≥ alpha; "unclear" where they disagree (a shift of the ranks
-    with an interval of the mean that holds 0, or the reverse)."""
-    if d.p >= alpha:
-        return "no difference"
-    if d.mean < 0 and d.hi < 0:
-        return "costs"
-    if d.mean > 0 and d.lo > 0:
-        return "gains"
-    return "unclear"
+#: :func:`.decision.classify`'s words for transparent E-MPC − E-MPC.
+_WORDS = {"better": "gains", "worse": "costs", "not worse": "not worse", "tie": "tie", "undecided": "undecided"}
+
+
+def _verdict(d: PairedDifference, margin: float) -> str:
+    """Transparent E-MPC − E-MPC by its interval alone (:func:`.decision.classify`): "gains" /
+    "costs" where the 95 % interval lies above / below 0, "not worse" where it lies above −margin
+    × E-MPC's mean, "tie" where every pair is identical, else "undecided"."""
+    return _WORDS[classify(d, margin)[0]]
 
 
 @dataclass
@@ -171,14 +174,14 @@ class _Tables:
 
 
 COST_HEADER = ["g_des", "tau_w", "metric", f"{TRANSPARENT_METHOD}_mean", f"{REFERENCE}_mean", "diff", "diff_lo_95",
-               "diff_hi_95", "p_value"]
+               "diff_hi_95", "p_value", "verdict"]
 
 
 def _method_cells(g: float, tau, m: str, v: np.ndarray, diffs: dict) -> tuple[list, str]:
     """A method's CSV row and table line at persona ``g`` and ``tau`` (``"all"``: pooled)."""
     cells = [g, tau, m, *metric_row(v)]
     for d in diffs.values():
-        cells += [None, None, None, None] if d is None else [f"{d.p:.3g}", d.mean, d.lo, d.hi]
+        cells += [None, None, None, None] if d is None else [d.p, d.mean, d.lo, d.hi]
     line = (f"| {g} | " + ("" if tau == "all" else f"{tau} | ") + f"{m} | "
             f"{float(_sat(v).mean()):.3f} ± {float(_sat(v).std()):.3f} | "
             + " | ".join(f"{float(v[:, METRIC_NAMES.index(k)].mean()):.3f}"
@@ -187,19 +190,20 @@ def _method_cells(g: float, tau, m: str, v: np.ndarray, diffs: dict) -> tuple[li
     return (cells if tau != "all" else cells[:1] + cells[2:]), line
 
 
-def _cost_cells(g: float, tau, a: np.ndarray, b: np.ndarray, alpha: float) -> tuple[list[list], str]:
+def _cost_cells(g: float, tau, a: np.ndarray, b: np.ndarray, margin: float) -> tuple[list[list], str]:
     """Transparent E-MPC (``a``) − E-MPC (``b``) on each metric: CSV rows and a table line."""
     rows, by_metric = [], {}
     for i, k in enumerate(METRIC_NAMES):
         d = by_metric[k] = paired_difference(a[:, i], b[:, i])
-        rows.append([g, tau, k, float(a[:, i].mean()), float(b[:, i].mean()), d.mean, d.lo, d.hi, f"{d.p:.3g}"])
+        rows.append([g, tau, k, float(a[:, i].mean()), float(b[:, i].mean()), d.mean, d.lo, d.hi, d.p,
+                     _verdict(d, margin)])
     line = (f"| {g} | {tau} | " + " | ".join(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
                                            for d in (by_metric[k] for k in _METRIC_LABELS))
-            + f" | {_verdict(by_metric['satisfaction'], alpha)} |")
+            + f" | {_verdict(by_metric['satisfaction'], margin)} |")
     return rows, line
 
 
-def _analyse(results: _Results, methods: list[str], g_values, alpha: float) -> _Tables:
+def _analyse(results: _Results, methods: list[str], g_values, margin: float) -> _Tables:
     """Every method against E-MPC and transparent E-MPC, per persona and ``τ_w`` and pooled."""
     refs = (REFERENCE, TRANSPARENT_METHOD)
     header = ["g_des", "tau_w", "method", *METRIC_COLUMNS]
@@ -222,7 +226,7 @@ def _analyse(results: _Results, methods: list[str], g_values, alpha: float) -> _
                     out.rows.append(row)
                     out.table.append(line)
             rows, line = _cost_cells(g, tau, results.values(TRANSPARENT_METHOD, g, taus),
-                                     results.values(REFERENCE, g, taus), alpha)
+                                     results.values(REFERENCE, g, taus), margin)
             out.cost_rows += rows
             out.cost_table.append(line)
     return out
@@ -234,20 +238,27 @@ def _same_as(results: _Results, a: str, b: str, g_values) -> bool:
 
 
 def _write(out: Path, title: str, command: str, intro: str, results: _Results, methods: list[str], g_values,
-           alpha: float) -> None:
-    t = _analyse(results, methods, g_values, alpha)
+           alpha: float, margin: float = DEFAULT_MARGIN) -> None:
+    t = _analyse(results, methods, g_values, margin)
     begin_outputs(out)
-    write_csv_atomic(out / "transparent.csv", t.header, t.rows)
-    write_csv_atomic(out / "transparent_pooled.csv", t.pooled_header, t.pooled_rows)
-    write_csv_atomic(out / "transparent_cost.csv", COST_HEADER, t.cost_rows)
+    write_csv_atomic(out / "transparent.csv", t.header, t.rows, full_precision=True)
+    write_csv_atomic(out / "transparent_pooled.csv", t.pooled_header, t.pooled_rows, full_precision=True)
+    write_csv_atomic(out / "transparent_cost.csv", COST_HEADER, t.cost_rows, full_precision=True)
+    write_csv_atomic(out / "transparent_rollouts.csv", ["g_des", "tau_w", "p_success", "method", "rollout",
+                                                        *METRIC_NAMES], [
+        [g, w, p, m, i, *[float(x) for x in row]]
+        for g in g_values for w in results.tau_values for p in results.p_values for m in methods
+        for i, row in enumerate(results.res.pooled(m, g, p, w))], full_precision=True)
     cols = "| Satisfaction | Engagement Acc. | Compliance | Skill Success | Δ vs EMPC | p vs EMPC | " \
            "Δ vs TransparentEMPC | p vs TransparentEMPC |"
     lines = [f"# {title}", "", f"`{command}`: {intro}", "",
              "## Where transparency costs Satisfaction", "",
              f"{TRANSPARENT_METHOD} − {REFERENCE}, paired by condition and seed: the mean difference with its 95 % "
-             f"BCa interval and the two-sided Wilcoxon signed-rank p; verdict on Satisfaction: \"costs\" / \"gains\" "
-             f"where p < {alpha} and the interval lies below / above 0, \"no difference\" where p ≥ {alpha}, "
-             "\"unclear\" where the test and the interval disagree.", "",
+             f"BCa interval and the two-sided Wilcoxon signed-rank p (reported beside the verdict, never deciding "
+             f"it); verdict on Satisfaction by the interval alone (rules stated before the data): \"costs\" / "
+             f"\"gains\" where it lies below / above 0 (superiority), \"not worse\" where it lies above "
+             f"−{margin:.0%} of {REFERENCE}'s mean (non-inferiority), \"tie\" where every pair is identical, "
+             "\"undecided\" where it is too wide for either.", "",
              "| g_des | tau_w | " + " | ".join(_METRIC_LABELS.values()) + " | verdict |",
              "|---|---|---|---|---|---|---|", *t.cost_table, ""]
     if "NoFakeQueries" in methods:
@@ -279,9 +290,9 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
 
 
 def run_transparent_compare(config: str | Path, out: Path, study_path: str | Path | None = None,
-                            rollouts: int = 10, tau_w: list[float] | None = None,
+                            rollouts: int = 30, tau_w: list[float] | None = None,
                             settings: ExecutionSettings | None = None, progress: bool = True,
-                            retries: bool | None = None) -> None:
+                            retries: bool | None = None, margin: float = DEFAULT_MARGIN) -> None:
     """``empc compare CONFIG --transparent``: the study's methods and ``TransparentEMPC`` on the
     run config's domain, for each persona and ``τ_w`` (default: every ``τ_w`` of the study's
     grid), at the run config's ``p_success``."""
@@ -307,7 +318,7 @@ def run_transparent_compare(config: str | Path, out: Path, study_path: str | Pat
              f"{settings.describe()}, {elapsed:.1f} s.")
     _write(out, f"Transparent E-MPC against E-MPC and the baselines on `{domain}`",
            command.replace(" --study " + str(PAPER_STUDY), "") + f" --out {out}", intro,
-           _Results(res, [None], tau_values), list(methods), g_values, study.significance_level)
+           _Results(res, [None], tau_values), list(methods), g_values, study.significance_level, margin)
 
 
 def run_transparency_study(out: Path, config: str | Path | None = None, rollouts: int | None = None,

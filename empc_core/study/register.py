@@ -13,7 +13,13 @@ against it and against the study file:
   ``run-K-CONDITION.jsonl`` with its ``session_end``, ``questionnaire-K-CONDITION-NAME.json``,
   ``post-NAME.json``), and the answers (and scores) a file holds are the ones the protocol log
   recorded as they were given; no answer belongs to a part this participant's order does not
-  have, and no questionnaire or run file is there that the protocol has no part for.
+  have, and no questionnaire or run file is there that the protocol has no part for;
+* every stored answer (in the part's file and in ``protocol.jsonl``) fits its item's scale and
+  type — a rating a whole number 1 to 5, a level a multiple of its step in 0–100, a choice one of
+  its options, ... (:meth:`.instruments.Item.check`), and names an item the part has (else an
+  *invalid answer*: a 7 on a 1–5 scale, or ``"4"`` for 4, would move a mean or count as skipped);
+* nothing hidden lies in the folder or a participant's: a dot-folder (``.sim-007``) or dot-file
+  is a *hidden entry*, reported (the register's own ``.enrolment.lock`` excepted), never skipped.
 
 Each finding is a :class:`Problem` naming the participant or folder it concerns, the file and
 what is wrong. ``empc study analyze`` stops on any, or with ``--allow-incomplete`` leaves out
@@ -37,6 +43,9 @@ __all__ = ["Problem", "Audit", "read_register", "audit", "REGISTER"]
 
 REGISTER = "enrolment.jsonl"
 
+#: The hidden files the study store itself keeps (in the study folder); any other is reported.
+_OWN_HIDDEN = {".enrolment.lock"}
+
 _WRITTEN = re.compile(r"^(questionnaire-.+\.json|post-.+\.json|run-.+\.jsonl)$")
 
 
@@ -46,8 +55,8 @@ class Problem:
 
     Attributes:
         subject: the participant ID or folder name that is left out with ``--allow-incomplete``.
-        kind: ``register``, ``duplicate``, ``stray folder``, ``missing file``, ``stray file`` or
-            ``disagreement``.
+        kind: ``register``, ``duplicate``, ``stray folder``, ``missing file``, ``stray file``,
+            ``disagreement``, ``invalid answer`` or ``hidden entry``.
         path: the file or folder concerned.
         text: what is wrong, in words.
     """
@@ -156,6 +165,8 @@ def audit(root: str | Path, study: Any, digest: str) -> Audit:
     for folder in folders:
         if folder.name not in enrolled:
             found.add(folder.name, "stray folder", folder, _stray_text(folder, enrolled))
+    for entry in sorted(p for p in root.iterdir() if p.name.startswith(".") and p.name not in _OWN_HIDDEN):
+        found.add(entry.name, "hidden entry", entry, _hidden_text(entry, enrolled))
     for pid, number in sorted(enrolled.items(), key=lambda kv: kv[1]):
         _participant(found, root / pid, pid, number, study, digest)
     return found
@@ -171,6 +182,17 @@ def _stray_text(folder: Path, enrolled: dict[str, int]) -> str:
         if said in enrolled and said != folder.name:
             text += f", who is registered with a folder of their own ({said}/): a copy of it?"
     return text + f"; it holds {answers} answers, none of them counted"
+
+
+def _hidden_text(entry: Path, enrolled: dict[str, int]) -> str:
+    """What a hidden entry is: a dot-folder that looks like a participant's, or a file."""
+    if not entry.is_dir():
+        return "a hidden file the study does not write; nothing in it is counted: remove it or say what it is"
+    text = _stray_text(entry, enrolled).replace(f"not in the register {REGISTER}", "a hidden folder", 1)
+    name = entry.name.lstrip(".")
+    if name in enrolled:
+        text += f"; its name is registered participant {name}'s with the dot: a hidden copy?"
+    return text
 
 
 def _participant(found: Audit, folder: Path, pid: str, number: int, study: Any, digest: str) -> None:
@@ -254,9 +276,43 @@ def _parts(found: Audit, folder: Path, pid: str, study: Any, order: list[str], e
                 add("missing file", folder / file, f"protocol.jsonl says {name} is done, but its answers' file is missing")
             continue
         _compare(found, pid, folder / file, name, part, data, given.get(name, {}))
+        _check_answers(found, pid, folder, file, name, _items(study, part, order), data, given.get(name, {}))
     for path in sorted(folder.iterdir()):
         if _WRITTEN.match(path.name) and path.name not in expected:
             add("stray file", path, f"no part of this participant's protocol (order {' then '.join(order)}) writes it")
+        elif path.name.startswith("."):
+            add("hidden entry", path, "a hidden " + ("folder" if path.is_dir() else "file") + " the study does not "
+                "write (a copy, or a write cut short?); nothing in it is counted: remove it or say what it is")
+
+
+def _items(study: Any, part: Any, order: list[str]) -> dict[str, Any] | None:
+    """The items of a calibration or questionnaire part by id (``None``: not known here)."""
+    if part.kind == "calibration":
+        return {item.id: item for item in study.calibration}
+    group = study.questionnaires.after_condition if part.kind == "after" else study.questionnaires.after_study
+    q = next((x for x in group if x.name == part.instrument), None)
+    return None if q is None else {item.id: item for item in q.resolved(order)}
+
+
+def _check_answers(found: Audit, pid: str, folder: Path, file: str, name: str, items: dict[str, Any] | None,
+                   data: Any, logged: dict[str, Any]) -> None:
+    """Every answer of the part's file and of protocol.jsonl against its item's scale and type."""
+    if items is None:
+        return
+    written = data.get("answers") if isinstance(data, dict) else None
+    for where, answers in ((folder / file, written if isinstance(written, dict) else {}),
+                           (folder / "protocol.jsonl", logged)):
+        for item_id in sorted(answers, key=str):
+            value = answers[item_id]
+            item = items.get(item_id)
+            if item is None:
+                found.add(pid, "invalid answer", where, f"{item_id} = {json.dumps(value)} in {name}: the questionnaire "
+                          f"has no item {item_id!r} (its items: {', '.join(items)})")
+                continue
+            why = item.check(value)
+            if why:
+                found.add(pid, "invalid answer", where, f"{item_id} = {json.dumps(value)} in {name}: {why} "
+                          f"(a {item.kind} item; allowed: {item.allowed()})")
 
 
 def _compare(found: Audit, pid: str, path: Path, name: str, part: Any, data: Any, logged: dict[str, Any]) -> None:

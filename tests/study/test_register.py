@@ -226,3 +226,80 @@ def test_instrument_scores_are_analysed_like_items(tmp_path):
     assert len(tests) == 18
     report = (tmp_path / "report" / "report.md").read_text()
     assert "| tlx_raw |" in report and "| sus |" in report and "Instrument scores (NASA-TLX 0-100" in report
+
+
+def _set_answer(folder: Path, part: str, file: str, item: str, value) -> None:
+    """Write ``value`` as the answer to ``item`` in both the part's file and protocol.jsonl (a
+    consistent but impossible record, as a hand-edited or foreign folder might hold)."""
+    path = folder / file
+    written = json.loads(path.read_text())
+    written["answers"][item] = value
+    path.write_text(json.dumps(written))
+    log = folder / "protocol.jsonl"
+    lines = []
+    for line in log.read_text().splitlines():
+        event = json.loads(line)
+        if event.get("event") == "answer" and event.get("part") == part and event.get("item") == item:
+            event["value"] = value
+        lines.append(json.dumps(event))
+    log.write_text("\n".join(lines) + "\n")
+
+
+def test_an_out_of_range_rating_in_both_files_is_refused_by_name(data, tmp_path):
+    folder = data / "sim-004"
+    info = json.loads((folder / "participant.json").read_text())
+    part, file = (f"after:1:{info['order'][0]}:paper_post_method",
+                  f"questionnaire-1-{info['order'][0]}-paper_post_method.json")
+    _set_answer(folder, part, file, "engagement_tracking", 7)
+    text = _refused(data, tmp_path)
+    assert "disagreement" not in text  # the two files agree; the value is what is wrong
+    for where in (folder / file, folder / "protocol.jsonl"):
+        assert (f"sim-004: invalid answer: {where}: engagement_tracking = 7 in {part}: not a whole number 1 to 5 "
+                "(a rating item; allowed: a whole number 1 to 5)") in text
+    summary = analyze(data, tmp_path / "report", allow_incomplete=True)
+    assert summary["participants"] == 3 and list(summary["left_out"]) == ["sim-004"]
+
+
+def test_an_answer_of_the_wrong_type_is_refused_not_counted_as_skipped(data, tmp_path):
+    folder = data / "sim-002"
+    info = json.loads((folder / "participant.json").read_text())
+    part, file = (f"after:2:{info['order'][1]}:paper_post_method",
+                  f"questionnaire-2-{info['order'][1]}-paper_post_method.json")
+    _set_answer(folder, part, file, "task_success", "4")
+    _set_answer(folder, part, file, "workload_acceptable", 1)
+    text = _refused(data, tmp_path)
+    assert (f"sim-002: invalid answer: {folder / file}: task_success = \"4\" in {part}: not a whole number 1 to 5 "
+            "(a rating item; allowed: a whole number 1 to 5)") in text
+    assert (f"sim-002: invalid answer: {folder / file}: workload_acceptable = 1 in {part}: not true or false "
+            "(a yes_no item; allowed: true or false)") in text
+
+
+def test_an_answer_to_an_item_the_questionnaire_lacks_and_a_choice_outside_its_options(data, tmp_path):
+    folder = data / "sim-001"
+    _set_answer(folder, "post:paper_post_study", "post-paper_post_study.json", "preferred", "Robot C")
+    _set_answer(folder, "post:paper_post_study", "post-paper_post_study.json", "mood", 3)
+    text = _refused(data, tmp_path)
+    assert "sim-001: invalid answer: " in text and "preferred = \"Robot C\" in post:paper_post_study: not one of" in text
+    assert "mood = 3 in post:paper_post_study: the questionnaire has no item 'mood' (its items: preferred, comments)" in text
+
+
+def test_a_hidden_copy_of_a_participant_is_reported_not_ignored(data, tmp_path):
+    shutil.copytree(data / "sim-003", data / ".sim-003")
+    text = _refused(data, tmp_path)
+    answers = sum(e["event"] == "answer" for e in read_events(data / "sim-003" / "protocol.jsonl"))
+    assert (f".sim-003: hidden entry: {data / '.sim-003'}: a hidden folder; its participant.json says it is sim-003, "
+            f"who is registered with a folder of their own (sim-003/): a copy of it?; it holds {answers} answers, "
+            "none of them counted; its name is registered participant sim-003's with the dot: a hidden copy?") in text
+    summary = analyze(data, tmp_path / "report", allow_incomplete=True)
+    assert summary["participants"] == 4 and list(summary["left_out"]) == [".sim-003"]  # N unchanged, and said
+
+
+def test_hidden_files_are_reported_and_the_registers_lock_is_not(data, tmp_path):
+    assert (data / ".enrolment.lock").exists()
+    assert analyze(data, tmp_path / "ok")["left_out"] == {}
+    (data / "sim-002" / ".questionnaire-1-x.json.k3j2").write_text("{}")  # a write cut short, or a copy
+    (data / ".notes").write_text("x")
+    text = _refused(data, tmp_path)
+    assert (f"sim-002: hidden entry: {data / 'sim-002' / '.questionnaire-1-x.json.k3j2'}: a hidden file the study "
+            "does not write") in text
+    assert f".notes: hidden entry: {data / '.notes'}: a hidden file the study does not write" in text
