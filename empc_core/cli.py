@@ -289,7 +289,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
         run_transparency_study(out, config=args.config, rollouts=args.rollouts, settings=_settings(args),
                                progress=not args.no_progress)
-        print(f"wrote {out}/: transparent.csv, transparent_pooled.csv, transparent_cost.csv, transparent.md, "
+        print(f"wrote {out}/: transparent.csv, transparent_pooled.csv, transparent_cost.csv, transparent_rollouts.csv, "
+              "transparent.md, "
               "MANIFEST.json")
         return 0
     run_simulation(config=args.config, out=out, rollouts=args.rollouts, settings=_settings(args),
@@ -310,6 +311,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                                 tau_w=args.tau_w, settings=_settings(args), progress=not args.no_progress,
                                 retries=args.retries, margin=args.margin)
         print(f"wrote {out}/transparent.csv, {out}/transparent_pooled.csv, {out}/transparent_cost.csv, "
+              f"{out}/transparent_rollouts.csv, "
               f"{out}/transparent.md, {out}/MANIFEST.json")
         return 0
     run_compare(args.config, out, study_path=args.simulation_study, rollouts=args.rollouts, tau_w=args.tau_w,

@@ -154,35 +154,37 @@ def test_compare_runs_the_paper_methods_on_another_domain(tmp_path):
                  "--simulation-study", str(ROOT / "empc_core/defaults/paper_sim.yaml"), "--no-progress"]) == 0
     header, rows = _rows(tmp_path / "compare.csv")
     assert header == ["g_des", "method", *METRICS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
-                      "diff_hi_95"]
+                      "diff_hi_95", "verdict", "rule"]
     assert sorted({r["method"] for r in rows}) == sorted(METHODS) and len(rows) == 3 * len(METHODS)
     for r in rows:
-        assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC")
+        assert (r["p_value_vs_EMPC"] == "") == (r["method"] == "EMPC") == (r["verdict"] == "")
         assert all(0.0 <= float(r[m]) <= 1.0 for m in METRICS)
         if r["method"] != "EMPC":  # the paired difference of means is the difference of the means
             empc = next(x for x in rows if x["g_des"] == r["g_des"] and x["method"] == "EMPC")
             diff = float(r["satisfaction_diff_vs_EMPC"])
             assert diff == pytest.approx(float(r["satisfaction_mean"]) - float(empc["satisfaction_mean"]), abs=2e-6)
             assert float(r["diff_lo_95"]) <= diff + 1e-6 and diff - 1e-6 <= float(r["diff_hi_95"])
+            # the verdict is the interval's alone (E-MPC − method = −(method − E-MPC))
+            lo, hi, ref = float(r["diff_lo_95"]), float(r["diff_hi_95"]), float(r["satisfaction_mean"])
+            expected = ("tie" if lo == hi == 0.0 else "better" if hi < 0 else "worse" if lo > 0
+                        else "not worse" if hi < 0.01 * ref else "undecided")
+            assert r["verdict"] == expected, r
     report = (tmp_path / "compare.md").read_text()
     assert "on `yaml`" in report and "g_des = 0.8: E-MPC" in report and "Wilcoxon signed-rank" in report
-    # each verdict agrees with the table: "the best" only at or above, "not distinguishable" only
-    # below with p > 0.05, "below the best" only with p <= 0.05
-    sat = {(float(r["g_des"]), r["method"]): float(r["satisfaction_mean"]) for r in rows}
-    pval = {(float(r["g_des"]), r["method"]): float(r["p_value_vs_EMPC"] or "nan") for r in rows}
+    assert "**Decision rule** (stated before the data)" in report
     verdicts = [line for line in report.splitlines() if line.startswith("- g_des = ")]
     assert len(verdicts) == 3
     for line in verdicts:
-        g = float(line.split("g_des = ")[1].split(":")[0])
-        best = line.split("best other ")[1].split()[0]
-        assert sat[(g, best)] == max(sat[(g, m)] for m in METHODS if m != "EMPC")
-        empc, other = sat[(g, "EMPC")], sat[(g, best)]
-        if "E-MPC is the best" in line:
-            assert empc >= other - 1e-6
-        elif "not distinguishable" in line:
-            assert empc < other and pval[(g, best)] > 0.05
-        else:
-            assert "below the best" in line and empc < other and pval[(g, best)] <= 0.05
+        g = line.split("g_des = ")[1].split(":")[0]
+        mine = {r["method"]: r["verdict"] for r in rows if r["g_des"] == g and r["method"] != "EMPC"}
+        for method, verdict in mine.items():
+            assert f"{verdict} " in line and method in line
+        if "worse" in mine.values():
+            assert "E-MPC is below" in line
+        if "tie" in mine.values() and "better" in line:
+            assert "tied with" in line or "tie " in line  # a tie is listed as a tie, never as a win
+    manifest = json.loads((tmp_path / "MANIFEST.json").read_text())
+    assert "compare_rollouts.csv" in manifest["files"]
 
 
 def test_compare_keeps_each_persona_for_the_whole_task(tmp_path):

@@ -114,7 +114,7 @@ def _metrics(sat):
 
 
 def _tau(row):
-    """A row's tau_w: a number, or "all" where every tau_w is pooled (floats are written with 6 decimals)."""
+    """A row's tau_w: a number, or "all" where every tau_w is pooled."""
     return row["tau_w"] if row["tau_w"] == "all" else float(row["tau_w"])
 
 
@@ -130,7 +130,9 @@ def test_the_report_pairs_by_seed_and_computes_the_wilcoxon_p(tmp_path):
     _write(tmp_path, "t", "cmd", "intro", res, ["EMPC", "TransparentEMPC"], [0.5], 0.05)
     cost = {(_tau(r), r["metric"]): r for r in csv.DictReader(open(tmp_path / "transparent_cost.csv"))}
     assert float(cost[("all", "satisfaction")]["diff"]) == pytest.approx(-0.035)
-    assert float(cost[("all", "satisfaction")]["p_value"]) == pytest.approx(0.03125, abs=1e-4)  # (written to 3 significant digits)
+    assert float(cost[("all", "satisfaction")]["p_value"]) == pytest.approx(0.03125, abs=1e-12)  # (written in full)
+    assert cost[("all", "satisfaction")]["verdict"] == "costs"  # the whole interval below 0
+    assert cost[("all", "workload_compliance")]["verdict"] == "tie"  # every pair identical
     assert float(cost[(0.5, "satisfaction")]["p_value"]) == pytest.approx(0.25)
     assert float(cost[("all", "workload_compliance")]["p_value"]) == 1.0
     pooled = {r["method"]: r for r in csv.DictReader(open(tmp_path / "transparent_pooled.csv"))}
@@ -182,7 +184,7 @@ def test_compare_transparent_end_to_end(tmp_path):
     by = {(float(r["g_des"]), r["method"]): r for r in rows}
     for g in (0.2, 0.5, 0.8):  # the paper's query set: transparent E-MPC plans as NoFakeQueries
         assert by[(g, "TransparentEMPC")]["satisfaction_mean"] == by[(g, "NoFakeQueries")]["satisfaction_mean"]
-        assert by[(g, "NoFakeQueries")]["p_value_vs_TransparentEMPC"] == "1"
+        assert by[(g, "NoFakeQueries")]["p_value_vs_TransparentEMPC"] == "1.0"  # every pair identical (written in full)
     md = (out / "transparent.md").read_text()
     assert "TransparentEMPC and NoFakeQueries gave the same metrics in every rollout" in md
     assert "`empc compare " in md and "--transparent" in md
@@ -202,7 +204,8 @@ def test_reproduce_transparent_on_a_small_grid(tmp_path):
     cost = list(csv.DictReader(open(out / "transparent_cost.csv")))
     assert {_tau(r) for r in cost} == {0.5, "all"} and len(cost) == 8
     assert sorted(json.loads((out / "MANIFEST.json").read_text())["files"]) == sorted(
-        ["transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent.md"])
+        ["transparent.csv", "transparent_pooled.csv", "transparent_cost.csv", "transparent_rollouts.csv",
+         "transparent.md"])
 
 
 def test_the_user_study_adds_transparent_e_mpc_to_the_papers_study():

@@ -50,6 +50,10 @@ def cell_verdict(d: PairedDifference, margin: float) -> tuple[str, str]:
     return classify(flipped(d), margin)
 
 
+#: The metrics of compare.md's table, in its column order.
+_MD_METRICS = ("satisfaction", "engagement_acc", "workload_compliance", "skill_success")
+
+
 def _retry_options(policy: str, retries: bool | None) -> dict[str, Any]:
     """``{"retries_in_prediction": retries}`` for a policy whose options have it (E-MPC and its
     ablations), else nothing; ``retries=None`` leaves every policy as the study gives it."""
