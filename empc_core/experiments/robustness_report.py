@@ -212,9 +212,10 @@ def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
     tg = cfg.targets
     rule = rules(cfg)
     out: dict[str, Any] = {"targets": []}
-    have = {PARTICLE, OPEN_LOOP, WITH_TRUE_STATE} <= {k[0] for k in rows.first}
-    if not have:
+    methods = {k[0] for k in rows.first}
+    if not {PARTICLE, OPEN_LOOP} <= methods:
         return out
+    with_truth = WITH_TRUE_STATE in methods
     sets = rows.sets
     pooled = POOLED if len(sets) > 1 else sets[0]
     span = (min(cfg.factors), max(cfg.factors))
@@ -227,7 +228,7 @@ def _checks(cfg: RobustnessConfig, rows: _Rows) -> dict[str, Any]:
                         "no_harm_pooled" if s == POOLED else "no_harm", s, f, g, decide(rule["no_harm"], d),
                         f"particle {d.reference + d.mean:.4f}, open_loop {d.reference:.4f} ({d.relative:+.2%}, "
                         f"{d.n} pairs): "))
-            elif f in span:
+            elif f in span and with_truth:
                 for s in sets:
                     d_ol = rows.diff(PARTICLE, OPEN_LOOP, f, g, s)
                     d_ts = rows.diff(PARTICLE, WITH_TRUE_STATE, f, g, s)
