@@ -62,7 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--factors", type=float, nargs="+", default=[1.0])
     ap.add_argument("--rollouts", type=int, default=30)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--variants", type=int, nargs="+", default=None, metavar="I",
+                    help="only these variants, by their index in VARIANTS (0 .. 7; default every one)")
     args = ap.parse_args(argv)
+    variants = {name: o for i, (name, o) in enumerate(VARIANTS.items()) if args.variants is None or i in args.variants}
 
     base = yaml.safe_load(ROBUSTNESS.read_text())
     evaluation = args.evaluation or base["seeds"]
@@ -71,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     found: dict[tuple[str, str], list[dict]] = {}
     for split, seeds in (("design", args.design), ("evaluation", evaluation)):
         for i, (name, options) in enumerate(VARIANTS.items()):
+            if name not in variants:
+                continue
             folder = args.out / f"{split}-{i}"
             path = args.out / f"{split}-{i}.yaml"
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -88,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
         # the lower bound as a share of open loop's mean: bound = −no_harm · reference
         return min(t["lo"] / (t["bound"] / -no_harm) for t in found[(split, name)])
 
-    pick = max(VARIANTS, key=lambda n: worst("design", n))
-    ranks = sorted(VARIANTS, key=lambda n: -worst("evaluation", n))
+    pick = max(variants, key=lambda n: worst("design", n))
+    ranks = sorted(variants, key=lambda n: -worst("evaluation", n))
     held = all(t["met"] for t in found[("evaluation", pick)])
     summary = {"pick_on_design": pick, "design_worst_lower": worst("design", pick),
                "evaluation_worst_lower": worst("evaluation", pick), "evaluation_rank": ranks.index(pick) + 1,

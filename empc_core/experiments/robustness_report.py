@@ -310,7 +310,8 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
         for t in found:
             where = _set_name(t["seed_set"]) + ("" if "factor" not in t else f", f = {t['factor']:g}, "
                                                                            f"g_des = {t['g_des']:g}")
-            lines.append(f"- {where}: {t['text']} — {'met' if t['met'] else 'NOT met'}.")
+            verdict = "" if kind.startswith("no_harm") else f" — {'met' if t['met'] else 'NOT met'}"  # (said in the text)
+            lines.append(f"- {where}: {t['text']}{verdict}.")
         lines.append("")
 
     lines += ["## Paired differences of Satisfaction (first session)", "",
