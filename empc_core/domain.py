@@ -376,6 +376,14 @@ class Domain(ABC):
             return True
         return None if type(self).query_request is not Domain.query_request else False
 
+    def offers(self, interaction: InteractionType, step: TaskStep) -> bool:
+        """Whether ``interaction`` may be put to the person at ``step``: the policy decides
+        (and plans the steps after it) without the types offered nowhere now. For a question
+        that makes no sense at this point of the plan, e.g. "Which one next?" with one item
+        left. The default offers every type at every step (and the session then asks nothing
+        of the domain)."""
+        return True
+
     @abstractmethod
     def execute(self, attempt: Attempt, answer: Answer | None, rng: np.random.Generator) -> AttemptResult:
         """Run the attempt; ``answer`` is the user's task-assistive answer when one was given."""

@@ -11,7 +11,9 @@ own thread and in order, at the checkpoint that follows it: a ``stop`` and a ``c
 with who pressed (``source``), the wall-clock time of the press (``at``, seconds since the
 epoch), why when the stopper said so (``reason``, e.g. a watchdog's "the tablet's link was
 lost") and where the run was held (``before``), so a Stop pressed and withdrawn while a
-question was open is logged too.
+question was open is logged too. Whoever watches the run may also :meth:`~RunControl.note`
+an event of its own for the session to log in the same way and order (the tablet notes each
+``link_drop``: a connection that dropped, and for how long).
 
 Sources used by the framework: ``"tablet"`` (the participant), ``"monitor"`` (the operator),
 ``"watchdog"`` (nobody could press Stop: no tablet connected, or its link was lost; see
@@ -110,6 +112,12 @@ class RunControl:
         self._tell(listeners, "stop", source)
         return True
 
+    def note(self, event: dict[str, Any]) -> None:
+        """Have the session log ``event`` (a dict with its ``"event"`` name) at its next
+        checkpoint, in order with the presses, with ``t``, ``attempt`` and ``before`` added."""
+        with self._cond:
+            self._presses.append(dict(event))
+
     def resume(self, source: str) -> bool:
         """Let a stopped run go on; False when it was not stopped or a guard refused (then
         :attr:`refused` says why, in words)."""
@@ -142,18 +150,20 @@ class RunControl:
         """Called by the session before a decision (``before="decision"``) or a motion
         (``"motion"``) of attempt ``attempt`` of step ``t``: logs the presses since the last
         checkpoint through ``emit`` and, while the run is stopped (and ``hold``), waits for
-        Continue. The session's last call, before ``session_end``, only logs."""
+        Continue. The session's last call, before ``session_end``, only logs. A run closed
+        meanwhile raises :class:`RunStopped` once what was pressed is logged."""
         if not self._presses and self.stopped_by is None and not self._closed:
             return
         while True:
             with self._cond:
-                if self._closed:
-                    raise RunStopped("the run was closed")
+                closed = self._closed
                 presses, self._presses = self._presses, []
                 held = hold and self.stopped_by is not None
             if emit is not None:
                 for press in presses:
                     emit({**press, "t": t, "attempt": attempt, "before": before})
+            if closed:
+                raise RunStopped("the run was closed")
             if not held:
                 return
             with self._cond:

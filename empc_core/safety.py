@@ -11,7 +11,12 @@ reason in words, logged as a ``stop`` event) whenever
 * a stop device's link is lost: its heartbeats stopped arriving for ``link_timeout_s`` (the
   Wi-Fi went away without closing the connection; :class:`~empc_core.tablet.TabletOptions`).
 
-Leaving a watchdog hold needs a deliberate Continue (Start), never a timer; a Continue is
+When a tablet connects again after its link dropped (a reload, a screen unlocked, a second of
+Wi-Fi lost), the hold stays but is restated as :data:`RECONNECTED_REASON`: the person finds
+their open question again and may answer it; the robot moves again only at their own "Go on"
+(a Continue), never at the reconnection itself.
+
+Leaving a watchdog hold needs a deliberate Continue (Start, Go on), never a timer; a Continue is
 refused while no stop device is connected, from the tablet and from the operator's monitor
 alike (:meth:`~empc_core.run_control.RunControl.add_guard`). Every hold is said at once on the
 operator's terminal (standard error) and shown by the monitor and the tablet.
@@ -31,11 +36,16 @@ from pydantic import BaseModel, ConfigDict, Field
 if TYPE_CHECKING:
     from .run_control import RunControl
 
-__all__ = ["SafetyConfig", "StopWatchdog", "START_REASON", "NO_DEVICE_REASON", "LINK_LOST_REASON"]
+__all__ = ["SafetyConfig", "StopWatchdog", "START_REASON", "NO_DEVICE_REASON", "LINK_LOST_REASON",
+           "RECONNECTED_REASON", "LINK_REASONS"]
 
 START_REASON = "waiting for the person to press Start on the tablet"
 NO_DEVICE_REASON = "no tablet is connected, so nobody could press Stop"
 LINK_LOST_REASON = "the tablet's connection was lost, so its Stop could not reach the robot"
+RECONNECTED_REASON = ("the tablet's connection dropped and came back; the robot waits until the person "
+                      "presses Go on")
+#: The holds of a link that dropped (before and after the tablet came back).
+LINK_REASONS = (NO_DEVICE_REASON, LINK_LOST_REASON, RECONNECTED_REASON)
 
 
 class SafetyConfig(BaseModel):
@@ -138,8 +148,10 @@ class StopWatchdog:
             if control is not None and self._awaiting_start and control.restate(self.source, START_REASON):
                 self._say(f"safety: a tablet connected; the robot waits: {START_REASON}")
             elif control is not None and control.stopped_by == self.source:
+                if control.reason in LINK_REASONS:
+                    control.restate(self.source, RECONNECTED_REASON)
                 self._say(f"safety: a tablet connected ({self.devices} now); the robot stays held until the person "
-                          "presses Continue on it")
+                          "presses Go on (Continue) on it")
 
     def _hold(self, reason: str, where: str = "", quiet: bool = False) -> None:
         control = self._control
@@ -148,6 +160,8 @@ class StopWatchdog:
         held = control.stop(self.source, reason)
         if held:
             self.holds += 1
+        elif control.stopped_by == self.source and control.reason == RECONNECTED_REASON:
+            control.restate(self.source, reason)  # came back, then dropped again: say so
         if held and quiet:
             self._say(f"safety: the robot waits: {reason}{where}")
         elif held or control.stopped:

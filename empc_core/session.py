@@ -26,7 +26,7 @@ import numpy as np
 from . import contract
 from .control.policy import Decision, DecisionState, Policy
 from .control.targets import UnreadTarget, targets_read
-from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, TaskPlan, TaskStep
+from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, QuerySet, TaskPlan, TaskStep
 from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
@@ -164,6 +164,7 @@ class _Run:
     estimates: list[Any] = field(default_factory=list)
     retry_counts: RetryCounts = field(default_factory=dict)
     planned_queries: dict[tuple, Any] = field(default_factory=dict)
+    offered_queries: dict[tuple, Any] = field(default_factory=dict)  # (set, offered names) -> (set, QuerySet)
     resume: ResumePoint | None = None
     cut_t: int | None = None
 
@@ -234,6 +235,8 @@ class Session:
         estimator_state: dict[str, Any] | None = None,
     ):
         self.domain = domain
+        # whether the domain may leave an interaction type out at a step (Domain.offers)
+        self._offers_some = isinstance(domain, Domain) and type(domain).offers is not Domain.offers
         self.policy = policy
         self.responder = responder
         self.task = task
@@ -486,7 +489,7 @@ class Session:
         world = self._world.stream(self.seed, t, r)
         attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
         confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
-        state = self._decision_state(run, t, r, confidence)
+        state = self._decision_state(run, t, r, confidence, step)
         if replayed is not None:  # answered before the cut: taken from the log, never asked again
             decision, answer = self._replayed(replayed, step)
             query = decision.query
@@ -512,9 +515,23 @@ class Session:
             s.success = True
         return result.success
 
-    def _decision_state(self, run: "_Run", t: int, r: int, confidence: float) -> DecisionState:
+    def _offered(self, run: "_Run", queries: QuerySet, step: TaskStep) -> QuerySet:
+        """``queries`` without the interaction types the domain does not offer at ``step``; the
+        same object while it offers them all (a policy remembers what it computed per set)."""
+        kept = tuple(q for q in queries if self.domain.offers(q, step))
+        if len(kept) == len(queries):
+            return queries
+        key = (id(queries), tuple(q.name for q in kept))
+        known = run.offered_queries.get(key)
+        if known is None or known[0] is not queries:
+            known = run.offered_queries[key] = (queries, QuerySet(kept))
+        return known[1]
+
+    def _decision_state(self, run: "_Run", t: int, r: int, confidence: float,
+                        step: TaskStep | None = None) -> DecisionState:
         """What the policy decides from: the engagement it plans with (the estimator's model,
-        with its impacts ``K(q)``, when it has one), the workload history and the targets."""
+        with its impacts ``K(q)``, when it has one), the interaction types the domain offers at
+        ``step`` (:meth:`~empc_core.domain.Domain.offers`), the workload history and the targets."""
         queries, eng_state, decay = self.queries, run.engagement.state, self.engagement_params.step_decay
         if run.planning is not None:  # the estimator's model: E-MPC plans with it
             model = run.planning()
@@ -524,6 +541,8 @@ class Session:
                 queries = run.planned_queries.get(key)
                 if queries is None:
                     queries = run.planned_queries[key] = self.queries.with_impacts(model.impacts)
+        if step is not None and self._offers_some:
+            queries = self._offered(run, queries, step)
         return DecisionState(
             t=t, T=len(run.plan), attempt=r, skills=run.skills, confidence=confidence,
             predicted_confidence=run.predicted[t:],

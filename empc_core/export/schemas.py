@@ -92,6 +92,14 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "continue": (("source",), {
         "source": _STR, "at": _NUM, "t": _INT, "attempt": _INT, "before": _STR,
         "held_s": _d(_NUM, "how long the run was held [s]")}),
+    "link_drop": (("at", "duration_s", "how"), {
+        "at": _d(_NUM, "wall-clock time the drop began: the last connection closed, or the last message heard "
+                       "on a link that fell silent [s since the epoch]"),
+        "duration_s": _d({"type": "number", "minimum": 0}, "how long no tablet was connected [s]"),
+        "how": _d({"type": "string", "enum": ["closed", "lost"]},
+                  "closed: the page closed its connection (reload, screen locked); lost: it fell silent"),
+        "question": _d({"type": ["integer", "null"]}, "the tablet question open when it dropped, if any"),
+        "t": _INT, "attempt": _INT, "before": _d(_STR, "decision, motion or end: where the session logged it")}),
     "self_report": (("t", "value"), {"t": _T, "value": _d(_NUM, "self-reported engagement")}),
     "step_end": (("t", "skill", "success", "engagement", "workload", "g_des", "tau_w"), {
         "t": _T, "skill": _STR, "target": _STR, "attempts": _INT, "success": _BOOL, "queries": _STRINGS,

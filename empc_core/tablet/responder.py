@@ -13,6 +13,13 @@ and by ``--ui``), the tablet also observes the session: it shows what the robot 
 plain words (:mod:`.words`), carries the Stop button (the session's
 :class:`~empc_core.run_control.RunControl`), and the desired-engagement control ("How
 involved do you want to be?"), whose choice applies from the next decision.
+
+A *drop* is the time from the moment no page could press Stop (the last connection closed, or
+one fell silent: then from the last message heard) until a page connects again. Each is kept in
+:attr:`TabletResponder.drops`, shown by the operator's monitor and logged (a ``link_drop``
+event, noted on the session's control). While the safety watchdog holds the run for a drop the
+tablet came back from (:data:`~empc_core.safety.RECONNECTED_REASON`), the open question is
+shown again and may be answered; the robot moves again at the person's "Go on".
 """
 
 from __future__ import annotations
@@ -26,12 +33,12 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..errors import RunStopped
-from ..safety import LINK_LOST_REASON, START_REASON, StopWatchdog
+from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
 from .question import Question, check_value, summarize
 from .switches import STOP_KEY, ScanOptions
-from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words, plain_name
+from .words import ENGAGEMENT_LEVELS, StatusWords, engagement_words, plain_name, to_the_person
 
 if TYPE_CHECKING:
     from ..run_control import RunControl
@@ -103,6 +110,8 @@ class TabletResponder:
         self.token = load_or_make_token(self.options.token_file) if self.options.token_file else new_token()
         self.watchdog = StopWatchdog()
         self.lost_links = 0
+        self.drops: list[dict[str, Any]] = []  # the link_drop events, in order
+        self._drop: dict[str, Any] | None = None  # the drop going on now
         self.instance = new_token()[:8]  # tells a reconnecting page that this is another server
         self._hold_for_start = False
         self.server: "TabletServer | None" = None
@@ -248,16 +257,41 @@ class TabletResponder:
         if server is not None:
             server.stop()
 
-    def connections_changed(self, count: int, lost: bool = False) -> None:
+    def connections_changed(self, count: int, lost: bool = False, silent_s: float = 0.0) -> None:
         """The server's live connections are now ``count``; ``lost``: one of them stopped
-        sending heartbeats (its link died without closing)."""
+        sending heartbeats (its link died without closing) ``silent_s`` seconds ago. A drop
+        begins (none connected, or one lost) or ends (one connected again: it is logged)."""
+        now, wall = time.monotonic(), time.time()
+        ended = None
         with self._lock:
-            self.connections = count
+            before, self.connections = self.connections, count
             if lost:
                 self.lost_links += 1
+            if (lost or (count == 0 and before > 0)) and self._drop is None:
+                question = self.current if self.current is not None and not self.current.outcome else self.form
+                self._drop = {"began": now - silent_s, "at": round(wall - silent_s, 3),
+                              "how": "lost" if lost else "closed",
+                              "question": question.number if question is not None and not question.outcome else None}
+            elif count > before and self._drop is not None:
+                drop, self._drop = self._drop, None
+                ended = {"event": "link_drop", "at": drop["at"], "duration_s": round(now - drop["began"], 3),
+                         "how": drop["how"], "question": drop["question"]}
+                self.drops.append(ended)
+            control = self._control
             where = f" (step {self._step[0]} of {self._step[1]})" if self._session is not None and self._step[1] else ""
+        if ended is not None:
+            log.warning("tablet: the connection dropped for %.1f s (%s)", ended["duration_s"], ended["how"])
+            if control is not None and self._session is not None:
+                control.note(ended)
         self.watchdog.devices_changed(count, lost=lost, where=where)
         self._changed()
+
+    def _held_for_link(self) -> bool:
+        """Whether the watchdog holds the run for a drop the tablet came back from (the
+        person may answer; their "Go on" lets the robot move again)."""
+        control = self._control
+        return (control is not None and control.stopped_by == StopWatchdog.source
+                and control.reason == RECONNECTED_REASON)
 
     def _changed(self) -> None:
         server = self.server
@@ -314,6 +348,8 @@ class TabletResponder:
         with self._lock:
             if self.current is question:
                 self.current = None
+            if question.outcome == "answered":  # no longer "Waiting for your answer"
+                self._status = ("answered", self._words.say("answered"))
         self._changed()
         details = {"tablet_question": question.number,
                    **({"labelled_engagement_only": True} if question.labelled else {}),
@@ -329,11 +365,12 @@ class TabletResponder:
     def submit(self, connection: int, number: Any, value: Any) -> str:
         """An answer from page ``connection`` to question ``number``: ``"accepted"`` for the
         first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
-        lapsed, replaced); ``"stopped"`` while the run is stopped; ``"invalid: why"``."""
+        lapsed, replaced); ``"stopped"`` while the run is stopped (but for a drop the tablet came
+        back from: the person answers, then presses Go on); ``"invalid: why"``."""
         with self._lock:
             form = self.form
             if form is not None and form.number == number and not form.outcome:
-                if self._control is not None and self._control.stopped:
+                if self._control is not None and self._control.stopped and not self._held_for_link():
                     return "stopped"
                 problem = form.check(value)
                 if problem:
@@ -351,7 +388,7 @@ class TabletResponder:
             question = self.current
             if question is None or question.number != number or question.outcome:
                 return "stale"
-            if self._control is not None and self._control.stopped:
+            if self._control is not None and self._control.stopped and not self._held_for_link():
                 return "stopped"
             problem = check_value(question.request, value)
             if problem:
@@ -512,10 +549,14 @@ class TabletResponder:
             form = self.form
             last = self.last
             finished = self._finished or self._ended is not None
+            # held for a drop the tablet came back from: the open question stays on screen
+            back = self._held_for_link()
+            held = stopped_by and not back
             if form is not None:
-                phase = "stopped" if stopped_by else "form"
+                phase = "stopped" if held else "form"
             else:
-                phase = "done" if finished else "stopped" if stopped_by else "question" if question else "status"
+                phase = ("done" if finished else "question" if question and back else "stopped" if stopped_by
+                         else "question" if question else "status")
             last_view = None
             if last is not None and last.outcome:
                 last_view = {"number": last.number, "outcome": last.outcome, "by": last.answered_by,
@@ -524,15 +565,25 @@ class TabletResponder:
             g_des = self.g_des
             reason = control.reason if control is not None and stopped_by else ""
             start = stopped_by == StopWatchdog.source and reason == START_REASON
+            drop = self.drops[-1] if back and self.drops else None
+            answered = (drop is not None and drop["question"] is not None and last is not None
+                        and last.number == drop["question"] and last.outcome == "answered")
             return {
                 "instance": self.instance,
                 "phase": phase,
                 "status": {"kind": "stopped" if stopped_by else self._status[0],
-                           "text": ("Waiting for your Start" if start else "Stopped") if stopped_by else self._status[1]},
+                           "text": self._held_status(start, back) if stopped_by else self._status[1]},
                 "stopped_by": stopped_by,
                 "stop_reason": reason,
-                "stop_text": self._stop_text(stopped_by, reason) if stopped_by else "",
+                "stop_title": "Ready when you are" if start else self._back_title(answered) if back else "Stopped",
+                "stop_text": (self._back_text(drop, answered) if back else self._stop_text(stopped_by, reason))
+                if stopped_by else "",
+                "continue_label": "Start" if start else "Go on" if back else "Continue",
                 "start": start,
+                "back": None if drop is None else {
+                    "duration_s": drop["duration_s"], "question": drop["question"],
+                    "line": f"The connection dropped for {drop['duration_s']:.1f} s, so the robot waited. "
+                            "Answer when you are ready, then press Go on."},
                 "watchdog": self.watchdog.watching,
                 "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
                 "lock_ms": self.options.lock_ms,
@@ -556,12 +607,13 @@ class TabletResponder:
 
     def _plan_view(self) -> dict[str, Any]:
         """What comes next, as the run follows the plan: ``now`` and ``next`` (the items in plain
-        words, None where there is none) and ``revised`` (why the plan changed, this step)."""
+        words, None where there is none) and ``revised`` (why the plan changed, this step, said
+        to the person: "you chose the turkey next")."""
         t, plan = self._step[0], self._plan
         now = plan[t - 1] if 1 <= t <= len(plan) else None
         after = plan[t] if 0 <= t < len(plan) else None
         return {"now": plain_name(now) if now else None, "next": plain_name(after) if after else None,
-                "revised": self._revised}
+                "revised": to_the_person(self._revised)}
 
     def _access_view(self) -> dict[str, Any]:
         """How the page is worked (JSON): the Stop key, switch scanning, the time given, and the
@@ -572,10 +624,30 @@ class TabletResponder:
                 "display": {"text_size": o.text_size, "high_contrast": o.high_contrast, "read_aloud": o.read_aloud}}
 
     @staticmethod
+    def _held_status(start: bool, back: bool) -> str:
+        """The status line while the run is held."""
+        return "Not started yet" if start else "The robot is waiting for you" if back else "Stopped"
+
+    @staticmethod
+    def _back_title(answered: bool) -> str:
+        return "Thank you. Your answer is in" if answered else "The connection dropped"
+
+    @staticmethod
+    def _back_text(drop: dict[str, Any] | None, answered: bool) -> str:
+        """What the person reads, and what to press, after the tablet came back from a drop."""
+        how_long = f" for {drop['duration_s']:.1f} s" if drop is not None else ""
+        if answered:
+            return (f"The connection dropped{how_long}, so the robot waited. It moves again when you press "
+                    "Go on.")
+        return (f"This tablet lost its connection{how_long}, so the robot waited. Nothing moved. "
+                "Press Go on when you are ready for it to carry on.")
+
+    @staticmethod
     def _stop_text(source: str, reason: str = "") -> str:
         if source == StopWatchdog.source:
             if reason == START_REASON:
-                return "The robot will not move until you press Start. You can press Stop at any time."
+                return ("Nothing will move until you press Start. Once it has started, the Stop button at the "
+                        "bottom of the screen stops the robot at any time.")
             if reason == LINK_LOST_REASON:
                 return ("The robot was held because this tablet lost its connection. "
                         "It will not move until you press Continue.")

@@ -139,7 +139,8 @@ class TabletServer:
         self.port = sock.getsockname()[1]
         timeout = tablet.options.link_timeout_s
         config = uvicorn.Config(self._app(), log_level="warning", ws="websockets-sansio" if _has_sansio() else "auto",
-                                lifespan="off", access_log=False, ws_ping_interval=max(0.5, timeout / 2),
+                                lifespan="off", access_log=False, timeout_graceful_shutdown=1.0,
+                                ws_ping_interval=max(0.5, timeout / 2),
                                 ws_ping_timeout=timeout)
         self._server = uvicorn.Server(config)  # it installs no signal handlers off the main thread
         self._thread = threading.Thread(target=self._serve, name="empc-tablet", daemon=True)
@@ -243,7 +244,7 @@ class TabletServer:
                     silent = loop.time() - heard[0]
                     if silent > options.link_timeout_s:
                         log.warning("tablet: connection %d lost: nothing heard for %.1f s", conn, silent)
-                        self._drop(conn, lost=True)
+                        self._drop(conn, lost=True, silent_s=silent)
                         with contextlib.suppress(Exception):
                             await asyncio.wait_for(websocket.close(code=4000, reason="link lost"), 1.0)
                         receiving.cancel()
@@ -276,13 +277,14 @@ class TabletServer:
                   Route("/image/{number}/{which}.png", image), WebSocketRoute("/ws", ws)]
         return _Guard(Starlette(routes=routes), tablet.token)
 
-    def _drop(self, conn: int, lost: bool = False) -> None:
-        """Connection ``conn`` no longer counts as a stop device (closed, or ``lost``)."""
+    def _drop(self, conn: int, lost: bool = False, silent_s: float = 0.0) -> None:
+        """Connection ``conn`` no longer counts as a stop device (closed, or ``lost`` after
+        ``silent_s`` seconds with nothing heard)."""
         if conn not in self._live:
             return
         self._live.discard(conn)
         self.connections = len(self._live)
-        self.tablet.connections_changed(self.connections, lost=lost)
+        self.tablet.connections_changed(self.connections, lost=lost, silent_s=silent_s)
 
     def _handle(self, conn: int, text: str) -> dict[str, Any] | None:
         """One message from a page; the reply to send back, if any."""

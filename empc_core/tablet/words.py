@@ -1,7 +1,7 @@
 """What the person sees the robot doing, in plain words, from session events.
 
 A domain may override any phrase with an optional ``status_words`` attribute: a mapping from a
-phase (``"starting"``, ``"thinking"``, ``"waiting"``, ``"retrying"``, ``"done"``) or a skill
+phase (``"starting"``, ``"thinking"``, ``"waiting"``, ``"answered"``, ``"retrying"``, ``"done"``) or a skill
 name (what the robot is doing during that skill's motion) to a phrase, where ``{target}``
 stands for the step's item in plain words. For example the feeding domain says
 ``{"skewer": "Picking up the {target}"}``.
@@ -12,12 +12,13 @@ from __future__ import annotations
 import re
 from typing import Any, Mapping
 
-__all__ = ["DEFAULT_WORDS", "plain_name", "engagement_words", "ENGAGEMENT_LEVELS", "StatusWords"]
+__all__ = ["DEFAULT_WORDS", "plain_name", "engagement_words", "ENGAGEMENT_LEVELS", "StatusWords", "to_the_person"]
 
 DEFAULT_WORDS: dict[str, str] = {
     "starting": "Getting ready",
     "thinking": "Thinking about the next step",
     "waiting": "Waiting for your answer",
+    "answered": "Thank you for your answer",
     "moving": "Working on the {target}",
     "retrying": "That did not work. Trying the {target} again",
     "done": "All done. Thank you!",
@@ -38,6 +39,21 @@ def plain_name(name: str) -> str:
     text = re.sub(r"[_\-]+", " ", str(name)).strip()
     text = re.sub(r"\s+\d+$", "", text)
     return text or "item"
+
+
+_PERSON = re.compile(r"\b([Tt])he (?:person|user|participant)('s)?(?=\W|$)")
+
+
+def to_the_person(text: str) -> str:
+    """Words written about the person (a plan revision's reason, as the log and the operator
+    read it) said to them: ``"the person chose the turkey next"`` → ``"you chose the turkey
+    next"``, ``"the person's choice"`` → ``"your choice"``. Reasons are written in the past
+    tense ("chose", "asked for"), which reads the same in both persons."""
+    def say(match: re.Match) -> str:
+        word = "your" if match.group(2) else "you"
+        return word.capitalize() if match.group(1) == "T" else word
+
+    return _PERSON.sub(say, str(text))
 
 
 def engagement_words(g_des: float) -> str:

@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from ..tablet import TabletResponder
     from .arm import ArmView
 
-__all__ = ["MonitorOptions", "MonitorObserver", "chart_series", "add_scene_object"]
+__all__ = ["MonitorOptions", "MonitorObserver", "chart_series", "add_scene_object", "drops_line"]
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +60,17 @@ class MonitorOptions(BaseModel):
     window_steps: int = Field(100, ge=1, description="the chart shows the last this many steps")
     speed: float = Field(0.0, ge=0, description="run speed limit [steps/s]; 0: none")
     robot: str | None = Field(None, description="registered robot to draw; default: the domain's `robot`")
+
+
+def drops_line(drops: Sequence[dict[str, Any]]) -> str:
+    """The tablet's dropped connections for the operator (the tablet's ``link_drop`` records):
+    how many, and how long each of the last three lasted [s]; ``""`` with none."""
+    if not drops:
+        return ""
+    last = ", ".join(f"{d['duration_s']:.1f} s" + (f" (question {d['question']} open)" if d.get("question") else "")
+                     for d in drops[-3:])
+    lead = "the last three" if len(drops) > 3 else "lasting"
+    return f"\n\n{len(drops)} connection drop{'s' if len(drops) != 1 else ''}, {lead}: {last}"
 
 
 def chart_series(query_names: Sequence[str]) -> tuple[dict[str, Any], ...]:
@@ -466,7 +477,8 @@ class MonitorObserver:
             return
         n = tablet.connections
         lost = f" ({tablet.lost_links} link{'s' if tablet.lost_links != 1 else ''} lost so far)" if tablet.lost_links else ""
-        text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + lost + f"\n\n`{tablet.url}`"
+        text = (f"**Tablet: {n} connected**" if n else "**Tablet: not connected**") + lost + drops_line(tablet.drops)
+        text += f"\n\n`{tablet.url}`"
         if self._tablet_text.content != text:
             self._tablet_text.content = text
         if tablet.last is not None and tablet.last.outcome and tablet.last.number != self._answer_shown:

@@ -75,7 +75,7 @@ def test_which_one_next_on_the_page_then_the_page_says_what_comes_next(device, t
             chosen = options[-1]
             page.get_by_role("button", name=chosen[:1].upper() + chosen[1:], exact=True).first.tap()  # (capitalised)
             wait_for(hold.revised.is_set, what="the plan's revision")
-            line = f"Next: the {chosen} (the person chose the {chosen} next)"
+            line = f"Next: the {chosen} (you chose the {chosen} next)"
             page.get_by_text(line).first.wait_for(timeout=15_000)
             assert hold.event["targets"][2].rsplit("_", 1)[0].replace("_", " ") == chosen
             page.screenshot(path=str(tmp_path / f"next_{device}.png"))

@@ -7,7 +7,15 @@
 // Liveness: the page pings every `heartbeat_s`; when it hears nothing for `link_timeout_s`
 // the link is lost: the page says so, shows no Stop that looks active, and reconnects with
 // backoff (the server, hearing nothing, holds the robot). A reconnection re-syncs the whole
-// view; a server that restarted (another `instance`) starts the page afresh.
+// view; a server that restarted (another `instance`) starts the page afresh. A page that is
+// hidden (the screen locked, another app in front) cannot offer Stop: it closes its connection
+// at once (the robot is held) and connects again the moment it is shown.
+//
+// Coming back: what the person has drawn on the open question is kept on this device
+// (sessionStorage, by the server's instance and the question's number), so a reload, a locked
+// screen or a dropped link brings the same question back with their drawing. While the robot
+// waits after such a drop, the question says so in one line; the person answers, then presses
+// "Go on" (the server lets the robot move only then).
 //
 // Access: every screen works with Tab / Shift-Tab / Enter / Space and the arrow keys; the
 // focus goes to each new screen's first control and never drops to the page; Escape stops the
@@ -26,7 +34,6 @@
   };
   const CONTINUE_LOCK_MS = 1000;
   const ANGLE_STEP = Math.PI / 12;  // 15 degrees per press of Turn
-  const NOTICE_KEEP_MS = 2000;      // a notice about the last screen stays this long on the next one
   const CURSOR_STEP = 0.04;         // an arrow key moves the drawing cursor by this share of the picture
   const CURSOR_FINE = 0.01;         // ... with Shift held
   const prefs = window.TabletPrefs.create(token);
@@ -70,6 +77,8 @@
   let screenKey = "";        // which screen is up (a change restarts the scan)
   let scan = window.TabletScan.create({ mode: "off" });
   let scanConfig = "";
+  let asleep = false;        // the page is hidden: no connection until it is shown again
+  const DRAFT = "empc-draft:"; // sessionStorage key prefix of a question's drawing
 
   // -- the connection ----------------------------------------------------------------------
   function connect() {
@@ -83,14 +92,29 @@
     ws.onmessage = (event) => { if (socket === ws) { lastHeard = Date.now(); handle(JSON.parse(event.data)); } };
     ws.onclose = () => { if (socket === ws) drop(ws); };
   }
+  let retryTimer = null;
   function drop(ws) {
     // the link is gone (closed, or silent for too long): forget this socket and try again
     ws.onopen = ws.onmessage = ws.onclose = null;
     try { ws.close(); } catch (e) { /* already closing */ }
     if (socket === ws) socket = null;
     linkDown();
-    setTimeout(connect, retryMs);
+    clearTimeout(retryTimer);
+    if (asleep) return;  // shown again: connected at once
+    retryTimer = setTimeout(connect, retryMs);
     retryMs = Math.min(retryMs * 2, RETRY_MAX_MS);
+  }
+  function visibility() {
+    // hidden: nobody can press Stop here, so the robot must not count on it; shown: back at once
+    if (document.hidden) {
+      asleep = true;
+      if (socket) drop(socket);
+    } else if (asleep) {
+      asleep = false;
+      clearTimeout(retryTimer);
+      retryMs = 250;
+      if (!socket) connect();
+    }
   }
   function heartbeat() {
     if (socket && socket.readyState === WebSocket.OPEN) socket.send('{"type":"ping"}');
@@ -117,6 +141,10 @@
       retryMs = 250;
       linkUp = true;
       everConnected = true;
+      // an answer sent just before the link went may never have arrived: the view now says
+      // whether its question is still open, and then it can be sent again (once)
+      sent = null;
+      updateLock();
       return;
     }
     if (message.type === "view") { render(message); return; }
@@ -129,9 +157,11 @@
     $("q-spots").replaceChildren();
     $("f-controls").replaceChildren();
   }
+  let cameBack = false;      // the link went since the question was drawn: it locks again when back
   function linkDown() {
     const wasUp = linkUp;
     linkUp = false;
+    cameBack = true;
     clearInterval(pingTimer);
     if (finished()) {  // finished: nothing to stop, nothing to worry about
       setStatus(view.status.text);
@@ -165,13 +195,6 @@
     clearTimeout(noticeTimer);
     notice.textContent = text;
     notice.classList.toggle("warn", !!warn);
-  }
-  function expireNotice() {
-    // a notice about the screen before stays a moment on a new one, then goes: never stale
-    clearTimeout(noticeTimer);
-    const text = $("notice").textContent;
-    if (!text) return;
-    noticeTimer = setTimeout(() => { if ($("notice").textContent === text) setNotice("", false); }, NOTICE_KEEP_MS);
   }
   function announce(text) { $("announce").textContent = text; }
   function show(id, visible) { $(id).hidden = !visible; }
@@ -222,6 +245,7 @@
     if (view.phase === "form") { if (view.form.number !== shown) { buildForm(view.form); fresh = true; } }
     else if (view.phase === "question") fresh = renderQuestion(view.question);
     else if (view.phase !== "stopped") stopCountdown();
+    if (view.phase !== "question") cameBack = false;
     settle(currentScreen(), fresh);
   }
 
@@ -239,22 +263,23 @@
   function renderStop() {
     const stop = $("stop");
     const stopped = view.phase === "stopped";
-    stop.textContent = view.phase === "done" ? "Finished" : stopped ? (view.start ? "Not started" : "Stopped") : "Stop";
+    // before Start the bar says nothing moves yet (the Start screen says what it does after)
+    stop.textContent = view.phase === "done" ? "Finished" : stopped ? (view.start ? "Nothing moves yet" : "Stopped") : "Stop";
     stop.disabled = stopped || !view.can_stop;
-    stop.setAttribute("aria-label", stopped ? (view.start ? "The robot has not started" : "The robot is stopped")
-      : view.phase === "done" ? "The robot has finished" : "Stop the robot");
-    const key = stopped ? `${view.stopped_by}|${view.stop_reason}` : "";
+    stop.setAttribute("aria-label", stopped ? (view.start ? "Nothing moves yet. After Start, this button stops the robot"
+      : "The robot is stopped") : view.phase === "done" ? "The robot has finished" : "Stop the robot");
+    const key = stopped ? `${view.stopped_by}|${view.stop_reason}|${view.stop_text}` : "";
     if (stopped && stoppedShownAt !== key) {
       stoppedShownAt = key;
       const go = $("continue");
       continueUntil = Date.now() + CONTINUE_LOCK_MS;
       setOff(go, true, "wait");  // a second before it takes a press; it keeps the focus meanwhile
       setTimeout(() => { if (Date.now() >= continueUntil) setOff(go, false); }, CONTINUE_LOCK_MS + 10);
-      $("stopped-title").textContent = view.start ? "Ready when you are" : "Stopped";
-      go.textContent = view.start ? "Start" : "Continue";
+      $("stopped-title").textContent = view.stop_title || "Stopped";
+      go.textContent = view.continue_label || "Continue";
       $("stopped-more").textContent = view.stop_text;
       setNotice("", false);
-      announce((view.start ? "Ready. " : "Stopped. ") + view.stop_text);
+      announce(`${$("stopped-title").textContent}. ${view.stop_text}`);
       prefs.speak(`${$("stopped-title").textContent}. ${view.stop_text}`);
     }
     if (!stopped) stoppedShownAt = "";
@@ -410,6 +435,13 @@
     const fresh = q.number !== shown;
     if (fresh) buildQuestion(q);  // (its countdown first: the picture leaves room for it)
     else startCountdown(q);
+    if (!fresh && cameBack) lock(q.lock_ms);  // back on screen after a drop: as for a new screen
+    cameBack = false;
+    const back = view.back && view.back.question === q.number ? view.back.line : "";
+    if (back && $("q-back").textContent !== back) announce(back);
+    $("q-back").textContent = back;
+    show("q-back", back !== "");
+    if (back && fresh) layout();
     return fresh;
   }
 
@@ -419,7 +451,7 @@
     marks = [];
     markSpots = [];
     cursor = null;
-    angle = q.angle ? Math.min(Math.max(0, q.angle.min), q.angle.max) : null;
+    angle = q.angle ? Math.min(Math.max(0, q.angle.min), q.angle.max) : null;  // (a kept drawing: restoreDraft)
     const title = `Question ${q.number}` + (q.subject ? ` · ${capital(plain(q.subject))}` : "");
     $("q-title").textContent = title;
     $("q-prompt").textContent = q.prompt;
@@ -427,7 +459,8 @@
     const options = q.kind === "choice" ? ` The answers: ${q.options.map(plain).join(", ")}.` : q.kind === "yes_no" ? " Yes or no." : "";
     announce(`New question. ${title}. ${q.prompt}` + (q.just_for_you ? " This one is just for you." : ""));
     prefs.speak(`${title}. ${q.prompt}${/[.?!]$/.test(q.prompt) ? "" : "."}${options}`);
-    expireNotice();
+    setNotice("", false);  // the last answer's receipt never sits over a new question
+    restoreDraft(q);
     const picture = $("q-picture");
     const img = $("q-img");
     picture.hidden = !q.image;
@@ -550,7 +583,7 @@
     }
     announce(`New question. ${f.progress || ""} ${f.prompt}`);
     prefs.speak(`${f.prompt} ${f.note || ""}`);
-    expireNotice();
+    setNotice("", false);
     lock(f.kind === "ready" ? Math.max(f.lock_ms, CONTINUE_LOCK_MS) : f.lock_ms);
     window.scrollTo(0, 0);
   }
@@ -636,14 +669,22 @@
       const dirs = el("div", { className: "dirs" });
       dirs.setAttribute("role", "group");
       dirs.setAttribute("aria-labelledby", "q-angle-words");
-      const turn = (symbol, label, delta) => {
-        const b = el("button", { type: "button", className: "quiet turn" }, symbol);
+      // the turns say what they do in words a person sees (the symbol only beside them)
+      const turn = (symbol, words, label, delta) => {
+        const b = el("button", { type: "button", className: "quiet turn" });
+        const mark = el("span", { className: "turn-mark" }, symbol);
+        mark.setAttribute("aria-hidden", "true");
+        b.append(mark, el("span", {}, words));
         b.setAttribute("aria-label", label);
         b.dataset.role = "turn";
         b.addEventListener("click", () => turnBy(delta));
         return b;
       };
-      dirs.appendChild(turn("⟲", "Turn the angle left by 15 degrees", ANGLE_STEP));
+      const turns = el("div", { className: "turns" });
+      turns.setAttribute("role", "group");
+      turns.setAttribute("aria-label", "Turn a little");
+      turns.append(turn("⟲", "Turn left 15°", "Turn left by 15 degrees", ANGLE_STEP),
+                   turn("⟳", "Turn right 15°", "Turn right by 15 degrees", -ANGLE_STEP));
       for (const d of q.angle.directions) {
         const b = el("button", { type: "button", className: "quiet dir" });
         b.dataset.role = "turn";
@@ -654,8 +695,8 @@
         b.addEventListener("click", () => setAngle(d.angle));
         dirs.appendChild(b);
       }
-      dirs.appendChild(turn("⟳", "Turn the angle right by 15 degrees", -ANGLE_STEP));
       parent.appendChild(dirs);
+      parent.appendChild(turns);
     }
     const many = !q.points || q.points > 2;  // Clear only where Undo would take many presses
     const edit = el("div", { className: many ? "edit" : "edit two" });
@@ -768,7 +809,40 @@
     return `Tap the picture to place points: ${n} placed.`;
   }
 
+  // -- the drawing kept on this device, by question, until its answer is accepted -------------
+  function draftKey(number) { return `${DRAFT}${instance}:${number}`; }
+  function saveDraft() {
+    const q = view && view.question;
+    if (!q || q.number !== shown || q.kind !== "points") return;
+    try {
+      sessionStorage.setItem(draftKey(q.number), JSON.stringify({ marks, markSpots, angle }));
+    } catch (e) { /* storage full or off: the drawing is only in memory */ }
+  }
+  function restoreDraft(q) {
+    // a drawing of this question kept from before a reload; drawings of other questions go
+    let kept = null;
+    try {
+      for (let i = sessionStorage.length - 1; i >= 0; i--) {
+        const key = sessionStorage.key(i);
+        if (key && key.startsWith(DRAFT) && key !== draftKey(q.number)) sessionStorage.removeItem(key);
+      }
+      kept = JSON.parse(sessionStorage.getItem(draftKey(q.number)) || "null");
+    } catch (e) { kept = null; }
+    if (!kept || q.kind !== "points" || !Array.isArray(kept.marks)) return;
+    const inside = (p) => Array.isArray(p) && p.length === 2 && p.every(Number.isFinite)
+      && p[0] >= 0 && p[1] >= 0 && p[0] <= q.size[0] && p[1] <= q.size[1];
+    if (!kept.marks.every(inside) || (q.points && kept.marks.length > q.points)) return;
+    marks = kept.marks;
+    markSpots = Array.isArray(kept.markSpots) && kept.markSpots.length === marks.length ? kept.markSpots
+      : marks.map(() => null);
+    if (q.angle && Number.isFinite(kept.angle)) angle = Math.min(Math.max(kept.angle, q.angle.min), q.angle.max);
+  }
+  function forgetDraft(number) {
+    try { sessionStorage.removeItem(draftKey(number)); } catch (e) { /* nothing kept */ }
+  }
+
   function redraw() {
+    saveDraft();
     const hint = $("q-hint");
     if (hint) hint.textContent = hintText();
     const words = $("q-angle-words");
@@ -903,7 +977,7 @@
     sent = q.number;
     updateLock();
     setNotice("Sending your answer…");
-    send({ type: "answer", number: q.number, value: value });
+    if (!send({ type: "answer", number: q.number, value: value })) { sent = null; updateLock(); }
   }
 
   function acknowledged(message) {
@@ -915,9 +989,13 @@
     if (message.for === "stop" || message.for === "continue" || message.for === "g_des") {
       if (typeof message.result === "string" && message.result.startsWith("invalid")) setNotice("That choice was not understood.", true);
       if (typeof message.result === "string" && message.result.startsWith("refused: ")) setNotice(capital(message.result.slice(9)) + ".", true);
+      if (message.for === "stop" && message.result === "already stopped" && view && view.back) {
+        setNotice("The robot is already waiting. It will not move until you press Go on.", true);
+      }
       return;
     }
     if (message.result === "accepted") {
+      forgetDraft(message.number);
       if (view && view.form && view.form.number === message.number) setNotice("✓ Saved. Thank you!");
       else if (told !== message.number) setNotice("✓ Answer received. Thank you!");
     } else if (message.result === "stale") {
@@ -1095,6 +1173,7 @@
     pointers.delete(e.pointerId);
     if (liftWait && pointers.size === 0) { liftWait = false; lock(lockMs); }
   };
+  document.addEventListener("visibilitychange", visibility);
   document.addEventListener("pointerup", lifted, true);
   document.addEventListener("pointercancel", lifted, true);
   connect();

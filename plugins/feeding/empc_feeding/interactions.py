@@ -3,7 +3,8 @@ told what comes next (issue 22; the paper's closing remark on transparency).
 
 * ``which_next`` (form ``choice``, effect ``plan``): "Which one next?", a choice among the items
   left on the plate after the current bite; the answer moves the first bite of the chosen item
-  to be the next step (the others keep their order).
+  to be the next step (the others keep their order). It is offered only while two items or
+  more are left (:meth:`TransparentInteractions.offers`).
 * ``bite_size`` (form ``choice``, effect ``parameter``): "A smaller or a bigger bite?"; the
   answer sets ``info["bite"]`` (``"smaller"``, ``"usual"`` or ``"bigger"``) of the current step,
   the acquisition about to run; ``execute`` passes it on with the motion.
@@ -75,6 +76,11 @@ class TransparentInteractions:
     def items_left(self, step: TaskStep) -> list[str]:
         """The distinct items of the steps after ``step``, in the order they come."""
         return list(dict.fromkeys(item_of(s) for s in self.steps_after(step)))
+
+    def offers(self, interaction: InteractionType, step: TaskStep) -> bool:
+        """``which_next`` only while there is a choice: two items or more left after ``step``
+        (with one left, "Which one next?" would ask the person nothing)."""
+        return interaction.name != "which_next" or len(self.items_left(step)) > 1
 
     @content("which_next")
     def _which_next(self, interaction: InteractionType, attempt: Attempt) -> QueryRequest:

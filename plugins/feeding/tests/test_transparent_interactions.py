@@ -236,9 +236,38 @@ def test_the_tablet_follows_the_revised_plan_and_says_what_comes_next():
     chosen = offered[-1]
     revised = [v["plan"] for v in seen if v["plan"]["revised"]]
     assert revised and revised[0] == {"now": revised[0]["now"], "next": chosen,
-                                      "revised": f"the person chose the {chosen} next"}
+                                      "revised": f"you chose the {chosen} next"}
     # the explanation is said on the screen, asked nothing (no question opened for it)
     assert any(v["said"].startswith("I'll pick up the ") for v in seen)
     assert tablet._number == 2
     # "just for you, it does not change what the robot does" only where that is true
     assert labelled == {"which_next": False, "shape_mcq": True}
+
+
+class AsksWhichNext(Policy):
+    """Asks "Which one next?" at every step where it is offered (the drawing when forced)."""
+
+    name = "AsksWhichNext"
+
+    def decide(self, state: DecisionState) -> Decision:
+        if state.forced:
+            return Decision(state.task_assistive()[0], forced=True)
+        return Decision(state.queries.get("which_next") if "which_next" in state.queries else None)
+
+
+@pytest.mark.parametrize("model", ["abstract", "embodied"])
+def test_which_one_next_is_not_offered_with_one_item_left(model):
+    session = _session(None, model=model, steps=12)
+    session.policy = AsksWhichNext()
+    chooser = session.responder
+    session.run()
+    asked = [r for r in chooser.asked if r.query.name == "which_next"]
+    plan = session.domain.plan
+    # asked at every step with a choice left, never with one item (or none) after it
+    expected = [s.index for s in plan if len(session.domain.items_left(s)) > 1]
+    assert [r.step.index for r in asked] == expected
+    assert asked and all(len(r.options) >= 2 for r in asked)
+    assert expected[-1] < plan[-1].index  # the last steps (one item left) were not asked
+    last = plan[-1]
+    assert session.domain.offers(session.domain.queries.get("which_next"), last) is False
+    assert session.domain.offers(session.domain.queries.get("bite_size"), last) is True
