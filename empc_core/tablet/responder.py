@@ -582,8 +582,7 @@ class TabletResponder:
                 "start": start,
                 "back": None if drop is None else {
                     "duration_s": drop["duration_s"], "question": drop["question"],
-                    "line": f"The connection dropped for {drop['duration_s']:.1f} s, so the robot waited. "
-                            "Answer when you are ready, then press Go on."},
+                    "line": f"The connection dropped for {drop['duration_s']:.1f}\u00a0s; the robot waited."},
                 "watchdog": self.watchdog.watching,
                 "link": {"heartbeat_s": self.options.heartbeat_s, "timeout_s": self.options.link_timeout_s},
                 "lock_ms": self.options.lock_ms,
@@ -635,7 +634,7 @@ class TabletResponder:
     @staticmethod
     def _back_text(drop: dict[str, Any] | None, answered: bool) -> str:
         """What the person reads, and what to press, after the tablet came back from a drop."""
-        how_long = f" for {drop['duration_s']:.1f} s" if drop is not None else ""
+        how_long = f" for {drop['duration_s']:.1f}\u00a0s" if drop is not None else ""
         if answered:
             return (f"The connection dropped{how_long}, so the robot waited. It moves again when you press "
                     "Go on.")

@@ -157,7 +157,8 @@
     $("q-spots").replaceChildren();
     $("f-controls").replaceChildren();
   }
-  let cameBack = false;      // the link went since the question was drawn: it locks again when back
+  let cameBack = false;
+  let backTold = "";         // the "connection dropped" line told over the open question      // the link went since the question was drawn: it locks again when back
   function linkDown() {
     const wasUp = linkUp;
     linkUp = false;
@@ -264,10 +265,14 @@
     const stop = $("stop");
     const stopped = view.phase === "stopped";
     // before Start the bar says nothing moves yet (the Start screen says what it does after)
-    stop.textContent = view.phase === "done" ? "Finished" : stopped ? (view.start ? "Nothing moves yet" : "Stopped") : "Stop";
+    // after a drop the bar says the robot waits for the person (nobody stopped it)
+    const waits = stopped && view.continue_label === "Go on";
+    stop.textContent = view.phase === "done" ? "Finished"
+      : stopped ? (view.start ? "Nothing moves yet" : waits ? "The robot is waiting" : "Stopped") : "Stop";
     stop.disabled = stopped || !view.can_stop;
     stop.setAttribute("aria-label", stopped ? (view.start ? "Nothing moves yet. After Start, this button stops the robot"
-      : "The robot is stopped") : view.phase === "done" ? "The robot has finished" : "Stop the robot");
+      : waits ? "The robot is waiting for you" : "The robot is stopped")
+      : view.phase === "done" ? "The robot has finished" : "Stop the robot");
     const key = stopped ? `${view.stopped_by}|${view.stop_reason}|${view.stop_text}` : "";
     if (stopped && stoppedShownAt !== key) {
       stoppedShownAt = key;
@@ -437,11 +442,13 @@
     else startCountdown(q);
     if (!fresh && cameBack) lock(q.lock_ms);  // back on screen after a drop: as for a new screen
     cameBack = false;
+    // back after a drop: one line on the notice (it takes no room from the question)
     const back = view.back && view.back.question === q.number ? view.back.line : "";
-    if (back && $("q-back").textContent !== back) announce(back);
-    $("q-back").textContent = back;
-    show("q-back", back !== "");
-    if (back && fresh) layout();
+    if (back && backTold !== `${q.number}|${back}`) {
+      backTold = `${q.number}|${back}`;
+      setNotice(back, true);
+      announce(back);
+    }
     return fresh;
   }
 
@@ -674,17 +681,15 @@
         const b = el("button", { type: "button", className: "quiet turn" });
         const mark = el("span", { className: "turn-mark" }, symbol);
         mark.setAttribute("aria-hidden", "true");
-        b.append(mark, el("span", {}, words));
+        const by = el("span", { className: "turn-by" });
+        by.append(mark, " 15°");
+        b.append(el("span", {}, words), by);
         b.setAttribute("aria-label", label);
         b.dataset.role = "turn";
         b.addEventListener("click", () => turnBy(delta));
         return b;
       };
-      const turns = el("div", { className: "turns" });
-      turns.setAttribute("role", "group");
-      turns.setAttribute("aria-label", "Turn a little");
-      turns.append(turn("⟲", "Turn left 15°", "Turn left by 15 degrees", ANGLE_STEP),
-                   turn("⟳", "Turn right 15°", "Turn right by 15 degrees", -ANGLE_STEP));
+
       for (const d of q.angle.directions) {
         const b = el("button", { type: "button", className: "quiet dir" });
         b.dataset.role = "turn";
@@ -695,8 +700,10 @@
         b.addEventListener("click", () => setAngle(d.angle));
         dirs.appendChild(b);
       }
+      // after the directions, in the same grid (each two columns wide): no row more on a phone
+      dirs.append(turn("⟲", "Turn left", "Turn left by 15 degrees", ANGLE_STEP),
+                  turn("⟳", "Turn right", "Turn right by 15 degrees", -ANGLE_STEP));
       parent.appendChild(dirs);
-      parent.appendChild(turns);
     }
     const many = !q.points || q.points > 2;  // Clear only where Undo would take many presses
     const edit = el("div", { className: many ? "edit" : "edit two" });
