@@ -180,7 +180,7 @@ def shoot_tablet(out: Path) -> list[Path]:
             snap("lost")
             proxy.restore()
             for page in pages.values():
-                page.get_by_role("heading", name="Stopped").wait_for(timeout=6000)
+                page.get_by_role("heading", name="The connection dropped").wait_for(timeout=6000)
             session.control.resume("tablet")
             tablet.on_event({"event": "session_end", "metrics": {}})
             snap("done")

@@ -96,6 +96,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         session.estimator_state = read_profile(args.estimator_state)
     reported: list[bool] = []
+    interrupted = False
 
     def report(result) -> None:
         """The metrics, and the estimator's state saved: as soon as the run ends (with --ui,
@@ -117,8 +118,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
                                  token_file=args.token_file, on_finished=report)
             if result is None:
-                print("interrupted before the run finished", file=sys.stderr)
-                return 130
+                print("interrupted before the run finished: the arm was held", file=sys.stderr)
+                interrupted = True
         else:
             result = session.run()
     except PluginContractError as exc:  # a plugin returned what the contract does not allow
@@ -135,6 +136,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for obs in session.observers:
             obs.close()
         session.driver.close()  # the robot's link (a real arm's heartbeat stopped with the run)
+    if interrupted:
+        # everything is written and closed: no thread of the views may keep Ctrl-C waiting
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
     if not reported:
         report(result)
     if args.ui:

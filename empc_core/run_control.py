@@ -169,6 +169,15 @@ class RunControl:
             with self._cond:
                 self._cond.wait_for(lambda: self._closed or self.stopped_by is None)
 
+    def log_pending(self, before: str, t: int, attempt: int, emit: Callable[[dict[str, Any]], None]) -> None:
+        """Log the presses and notes not logged yet, neither holding nor raising: the
+        session's last call when the run was ended from outside (:meth:`close`) while it was
+        not at a checkpoint (e.g. waiting for an answer)."""
+        with self._cond:
+            presses, self._presses = self._presses, []
+        for press in presses:
+            emit({**press, "t": t, "attempt": attempt, "before": before})
+
     @staticmethod
     def _tell(listeners: list[StopListener], kind: str, source: str) -> None:
         for listener in listeners:

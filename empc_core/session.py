@@ -31,6 +31,7 @@ from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
 from .estimators.base import AnswerSignal, EstimatorContext
+from .errors import RunStopped
 from .metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .resume import AnsweredAttempt, ResumePoint
@@ -330,8 +331,14 @@ class Session:
             self._resume(run, resume)
         self._follow_plan(run)
         self._announce(run, resume)
-        while len(run.records) < len(run.plan):  # (an answer may revise the steps still to come)
-            self._run_step(run, run.plan[len(run.records)])
+        try:
+            while len(run.records) < len(run.plan):  # (an answer may revise the steps still to come)
+                self._run_step(run, run.plan[len(run.records)])
+        except RunStopped:  # ended from outside: what was pressed until then is logged still
+            if run.emit:
+                t = run.plan[min(len(run.records), len(run.plan) - 1)].index
+                self.control.log_pending("end", t, 0, self._emit)
+            raise
         return self._finish(run)
 
     # -- the run's named steps ---------------------------------------------------------------

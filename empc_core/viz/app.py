@@ -121,13 +121,23 @@ class UiApp:
             raise self.error
         return self.result
 
-    def close(self) -> None:
+    def interrupt(self, reason: str = "Ctrl-C in the terminal") -> None:
+        """The operator ended the run from the terminal: the arm is held first (a ``stop``
+        by the ``"operator"``, heard at once by the domain and the driver), then the run and
+        both servers are closed; the session logs the stop before it ends. Within about a
+        second whatever the browsers are doing."""
+        self.session.control.stop("operator", reason)
+        self.session.control.close()
+        self._thread.join(timeout=0.5)  # (the session logs the stop at its checkpoint)
+        self.close(wait_s=0.5)
+
+    def close(self, wait_s: float = 5.0) -> None:
         """Stop the run if it is still going and stop both servers (the session's other
-        observers are the caller's to close)."""
+        observers are the caller's to close); the run's thread is waited for ``wait_s``."""
         self.session.control.close()
         self.tablet.close()
         self.monitor.close()
-        self._thread.join(timeout=5.0)
+        self._thread.join(timeout=wait_s)
 
 
 def run_with_ui(session: Session, host: str | None = None, port: int | None = None, speed: float = 1.0,
@@ -158,6 +168,7 @@ def run_with_ui(session: Session, host: str | None = None, port: int | None = No
         while True:
             time.sleep(0.5)
     except KeyboardInterrupt:
+        app.interrupt()
         return app.result
     finally:
-        app.close()
+        app.close(wait_s=0.5)

@@ -46,7 +46,7 @@ def motions_after(run: SafetyRun, at: float) -> list[dict]:
 
 
 @pytest.mark.parametrize("device", ["phone", "tablet"])
-def test_a_link_that_stops_forwarding_holds_the_run_and_only_continue_resumes(runs, chromium, device):
+def test_a_link_that_stops_forwarding_holds_the_run_and_only_the_persons_go_on_resumes(runs, chromium, device):
     run = runs(steps=2000, start=False)
     proxy = StallingProxy(run.tablet.server.port)
     try:
@@ -74,13 +74,14 @@ def test_a_link_that_stops_forwarding_holds_the_run_and_only_continue_resumes(ru
         # at most the motion under way when the link was lost ends after the hold
         assert len([m for m in motions_after(run, stop["at"] + 0.2)]) == 0
         proxy.restore()  # the Wi-Fi comes back: the page reconnects and re-syncs by itself
-        page.get_by_role("heading", name="Stopped").wait_for(timeout=5000)
+        page.get_by_role("heading", name="The connection dropped").wait_for(timeout=5000)
         assert "lost its connection" in page.locator("#stopped").inner_text()
+        assert "Press Go on" in page.locator("#stopped").inner_text()
         moved = len(run.events("motion"))
         page.wait_for_timeout(1500)  # no timer lets it go on
         assert len(run.events("motion")) == moved
-        page.get_by_role("button", name="Continue").tap()
-        wait_for(lambda: len(run.events("motion")) > moved, what="the run to go on after Continue")
+        page.get_by_role("button", name="Go on", exact=True).tap()
+        wait_for(lambda: len(run.events("motion")) > moved, what="the run to go on after Go on")
         assert run.events("continue")[-1]["source"] == "tablet"
     finally:
         proxy.close()
@@ -105,7 +106,7 @@ def test_a_tablet_run_nobody_opened_does_not_move(runs, chromium):
     time.sleep(6.0)
     assert run.events("motion") == [] and run.events("decision") == []
     page = tablet_page(chromium, run.tablet.local_url, "tablet")
-    page.get_by_text("The robot will not move until you press Start.").first.wait_for()
+    page.get_by_text("Nothing will move until you press Start.").first.wait_for()
     assert page.evaluate(LAYOUT_CHECK)["problems"] == [] and axe_violations(page) == []
     press_start(page)
     wait_for(lambda: run.events("motion"), what="the first motion after Start")

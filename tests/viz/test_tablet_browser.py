@@ -94,7 +94,7 @@ def test_every_state_is_large_plain_uncovered_and_passes_axe(served, chromium, d
     assert page.get_by_role("img", name="Picture for: What colour is the item?").is_visible()
     page.get_by_role("button", name="Green").tap()
     page.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
-    page.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
+    assert "Answer received" not in page.locator("#notice").inner_text()  # no receipt over a new question
     page.wait_for_timeout(1100)
     picture = page.locator("#q-picture").bounding_box()
     page.touchscreen.tap(picture["x"] + picture["width"] * 0.5, picture["y"] + picture["height"] * 0.5)
@@ -307,9 +307,10 @@ def test_reload_and_a_second_tablet_see_the_open_question_and_one_answer_counts(
     first.reload()
     first.get_by_text("What colour is the item?").first.wait_for()
     second.get_by_role("button", name="Green").tap()
-    second.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
-    first.get_by_text("Answered on another tablet.").first.wait_for()
-    first.get_by_text("Where should I poke it").first.wait_for()
+    for page in (first, second):  # the next question, with no receipt of the last one over it
+        page.get_by_text("Where should I poke it").first.wait_for()
+        page.wait_for_timeout(200)
+        assert page.locator("#notice").inner_text() == ""
     answers = s.events("answer")
     assert len(answers) == 1 and answers[0]["value"] == "green"
 

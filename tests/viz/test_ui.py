@@ -90,7 +90,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         tablet.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
         for _ in range(2):
-            tablet.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+            tablet.get_by_role("button", name="Turn left by 15 degrees").tap()
         tablet.get_by_text("Now: 30°, near up and to the right.").first.wait_for()
         # the involvement screen opens over the drawing and goes back to it, marks kept
         tablet.locator("#involve-open").tap()
