@@ -74,8 +74,8 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         samples = len(app.monitor.state.curves)
         tablet.wait_for_timeout(1100)
         tablet.get_by_role("button", name="Green").tap()  # step 1 shows a green item
-        tablet.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
         tablet.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
+        assert "Answer received" not in tablet.locator("#notice").inner_text()  # no receipt over a new question
         monitor.get_by_text("Step 2 / 4").first.wait_for()
         wait_for(lambda: len(app.monitor.state.curves) > samples, what="the chart to grow")
         monitor.get_by_text("forced").first.wait_for()
