@@ -173,3 +173,14 @@ def test_link_drop_has_a_schema_of_its_own_and_a_row_in_the_docs():
 ])
 def test_the_plan_line_is_said_to_the_person(said, to_them):
     assert to_the_person(said) == to_them
+
+
+def test_the_monitor_lists_each_drop_and_its_length():
+    pytest.importorskip("viser")
+    from empc_core.viz.monitor import drops_line
+
+    assert drops_line([]) == ""
+    one = [{"duration_s": 0.4, "question": 3}]
+    assert drops_line(one) == "\n\n1 connection drop, lasting: 0.4 s (question 3 open)"
+    five = [{"duration_s": d, "question": None} for d in (0.3, 1.0, 2.94, 0.5, 12.0)]
+    assert drops_line(five) == "\n\n5 connection drops, the last three: 2.9 s, 0.5 s, 12.0 s"
