@@ -382,7 +382,9 @@ def test_a_drawing_by_the_arrow_keys_reaches_the_log_as_the_right_answer(runs, c
     kb.screen("drawing")
     assert focused(page)["spot"] == "0"  # the first of the grid's spots
     # before a point there is no arrow, so no angle is spoken of
-    assert "°" not in page.locator("#question").inner_text() and "Now:" not in page.locator("#question").inner_text()
+    told = page.evaluate("""() => { const q = document.getElementById('question').cloneNode(true);
+        q.querySelectorAll('.turn').forEach((b) => b.remove()); return q.innerText || q.textContent; }""")
+    assert "°" not in told and "Now:" not in told  # (the turns say "15°": a step, not the angle)
     kb.tab_to(lambda f: f["id"] == "q-pad", "the drawing area")
     _, _, (cx, cy) = picture(2)  # the item's centre [px] on the 320 x 240 picture
     keys = []

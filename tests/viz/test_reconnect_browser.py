@@ -81,7 +81,7 @@ def start(page, shots: Path, device: str, axe: bool = True) -> None:
     bar = page.locator("#stop")
     # the Start screen and its Stop bar agree: nothing moves yet, and what Stop does once started
     assert "Nothing will move until you press Start" in text and "Stop button" in text
-    assert bar.inner_text() == "Nothing moves yet" and bar.is_disabled()
+    assert bar.inner_text() == "Not started" and bar.is_disabled()
     assert "You can press Stop at any time" not in text
     page.wait_for_timeout(1100)  # Start takes no tap for its first second
     if axe:
@@ -159,7 +159,7 @@ def test_the_person_finds_their_question_again_and_the_robot_waits_for_their_go_
         assert page.get_by_role("button", name="Go on").is_visible()
         assert "It moves again when you press Go on" in page.locator("#stopped").inner_text()
         assert page.locator("#status").inner_text() == "The robot is waiting for you"
-        assert page.locator("#stop").inner_text() == "The robot is waiting"
+        assert page.locator("#stop").inner_text() == "Waiting"
         if shoot:
             page.wait_for_timeout(1100)
             page.screenshot(path=str(shots / f"{device}_go_on.png"))

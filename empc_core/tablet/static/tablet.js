@@ -264,13 +264,13 @@
   function renderStop() {
     const stop = $("stop");
     const stopped = view.phase === "stopped";
-    // before Start the bar says nothing moves yet (the Start screen says what it does after)
+    // before Start the bar says the run has not started (the Start screen says what it will do)
     // after a drop the bar says the robot waits for the person (nobody stopped it)
     const waits = stopped && view.continue_label === "Go on";
     stop.textContent = view.phase === "done" ? "Finished"
-      : stopped ? (view.start ? "Nothing moves yet" : waits ? "The robot is waiting" : "Stopped") : "Stop";
+      : stopped ? (view.start ? "Not started" : waits ? "Waiting" : "Stopped") : "Stop";
     stop.disabled = stopped || !view.can_stop;
-    stop.setAttribute("aria-label", stopped ? (view.start ? "Nothing moves yet. After Start, this button stops the robot"
+    stop.setAttribute("aria-label", stopped ? (view.start ? "Not started: nothing moves yet. After Start, this button stops the robot"
       : waits ? "The robot is waiting for you" : "The robot is stopped")
       : view.phase === "done" ? "The robot has finished" : "Stop the robot");
     const key = stopped ? `${view.stopped_by}|${view.stop_reason}|${view.stop_text}` : "";
@@ -683,7 +683,10 @@
         mark.setAttribute("aria-hidden", "true");
         const by = el("span", { className: "turn-by" });
         by.append(mark, " 15°");
-        b.append(el("span", {}, words), by);
+        const said = el("span", { className: "turn-words" }, words);
+        said.dataset.wide = words;
+        said.dataset.narrow = words.replace(/^Turn l/, "L").replace(/^Turn r/, "R");
+        b.append(said, by);
         b.setAttribute("aria-label", label);
         b.dataset.role = "turn";
         b.addEventListener("click", () => turnBy(delta));
@@ -959,11 +962,24 @@
     }
   }
 
+  function fitTurns() {
+    // the turns take two columns each ("Turn left") unless that needs a row more than one
+    // column each ("Left"): the picture keeps the room
+    const dirs = $("q-controls").querySelector(".dirs");
+    if (!dirs) return;
+    const cols = getComputedStyle(dirs).gridTemplateColumns.split(" ").filter(Boolean).length || 1;
+    const n = dirs.querySelectorAll(".dir").length;
+    const wide = Math.ceil((n + 4) / cols) <= Math.ceil((n + 2) / cols);
+    dirs.classList.toggle("narrow", !wide);
+    for (const w of dirs.querySelectorAll(".turn-words")) w.textContent = wide ? w.dataset.wide : w.dataset.narrow;
+  }
+
   function layout() {
     // The picture fills the width it has and leaves room, under it (upright) or beside it
     // (sideways), for every control of the question above the Stop bar.
     const q = view && view.question;
     if (!q || !q.size || $("question").hidden) return;
+    fitTurns();
     const picture = $("q-picture");
     const landscape = window.innerWidth >= 900 && window.innerWidth > window.innerHeight;
     const main = $("main").clientWidth - 32;
