@@ -77,8 +77,8 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         samples = len(app.monitor.state.curves)
         unlocked(tablet)
         tablet.get_by_role("button", name="Green").tap()  # step 1 shows a green item
-        tablet.get_by_text("✓ Answer received: green. Thank you!").first.wait_for()
         tablet.get_by_text("Where should I poke it, and at what angle?").first.wait_for()
+        assert "Answer received" not in tablet.locator("#notice").inner_text()  # no receipt over a new question
         monitor.get_by_text("Step 2 / 4").first.wait_for()
         wait_for(lambda: len(app.monitor.state.curves) > samples, what="the chart to grow")
         monitor.get_by_text("forced").first.wait_for()
@@ -93,7 +93,7 @@ def test_a_run_answered_on_the_tablet_with_the_monitor_following(ui):
         tablet.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
         tablet.get_by_text("Point placed. Tap again to move it.").first.wait_for()
         for _ in range(2):
-            tablet.get_by_role("button", name="Turn the angle left by 15 degrees").tap()
+            tablet.get_by_role("button", name="Turn left by 15 degrees").tap()
         tablet.get_by_text("Now: 30°, near up and to the right.").first.wait_for()
         # the involvement screen opens over the drawing and goes back to it, marks kept
         tablet.locator("#involve-open").tap()
