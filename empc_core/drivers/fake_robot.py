@@ -43,6 +43,7 @@ import asyncio
 import ipaddress
 import json
 import logging
+import math
 import threading
 import time
 from collections import deque
