@@ -105,17 +105,18 @@ def test_empc_killed_mid_motion_the_watchdog_cancels_the_goal_within_half_a_seco
     assert requests(fake, SwitchRequest) == []  # the cancel was answered and the goal ended: no last resort
 
 
-def send_goal_without_heartbeat(fake, goal_id="rogue:1"):
-    """A client that sends a trajectory goal and never a heartbeat; the result it gets."""
+def send_goal_without_heartbeat(fake, goal_id="rogue:1", timeout=5.0):
+    """A client that sends a trajectory goal and never a heartbeat; the result it gets
+    (TimeoutError when none comes within ``timeout`` [s])."""
     from websockets.sync.client import connect
 
     with connect(fake.url) as ws:
         ws.send(json.dumps({"op": "send_action_goal", "id": goal_id, "action": TRAJ,
                             "action_type": "control_msgs/action/FollowJointTrajectory",
                             "args": follow_joint_trajectory_goal(trajectory(), GEN3), "feedback": False}))
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            message = json.loads(ws.recv(timeout=5))
+            message = json.loads(ws.recv(timeout=max(0.01, deadline - time.monotonic())))
             if message.get("op") == "action_result":
                 return message
     raise AssertionError("no result")
@@ -123,11 +124,12 @@ def send_goal_without_heartbeat(fake, goal_id="rogue:1"):
 
 @pytest.mark.realtime
 def test_a_goal_sent_while_the_heartbeat_is_silent_is_accepted_by_the_controller_and_cancelled(fake):
+    fake.options.speed = 1.0  # a goal of seconds: on a loaded machine one of 0.1 s could end before any check
     result = send_goal_without_heartbeat(fake)
     (record,) = fake.goals
     assert result["status"] == 5  # CANCELED
     assert record.status == "canceled" and record.reason == "canceled by the watchdog: no heartbeat yet"
-    assert record.ended_at - record.received_at < 0.2  # at the watchdog's next checks (every 0.02 s)
+    assert record.ended_at - record.received_at < 0.5  # at the watchdog's next checks (every 0.02 s; the issue's 0.5 s)
     assert any("accepted on " + TRAJ + " before any heartbeat: cancelling" in text for _, text in fake.log)
 
 
@@ -175,7 +177,10 @@ def test_cancels_that_fail_are_retried_then_the_controller_is_deactivated_and_re
         start = fake.positions.copy()
         refused = driver.execute(Motion("skewer", GEN3, (("approach", trajectory(offset=0.1, start=start)),)))
         assert refused.status == "stopped"
-        assert "Can't accept new action goals. Controller is not running." in refused.reason
+        record = fake.goals[-1]  # refused by the controller; rosbridge 2.1 (kortex mode) never answers a refusal
+        assert record.status == "rejected" and "Can't accept new action goals. Controller is not running." in \
+            record.reason and not record.answered
+        assert "did not answer" in refused.reason
         assert control.stopped
         fake.watchdog.reactivate()
         control.resume("tablet")
@@ -192,8 +197,9 @@ class _Announcing:
         self.options = FakeRobotOptions(port=0, watchdog_s=watchdog_s)
         self.heartbeats, self.goals, self.log, self.announced = [], [], [], []
 
-    def add_internal_subscriber(self, topic, node_name):
+    def add_internal_subscriber(self, topic, node_name, msg_type=None):
         self.announced.append((topic, node_name))
+        assert msg_type in (None, "std_msgs/msg/Header")
 
     def _note(self, text):
         self.log.append(text)
@@ -252,9 +258,16 @@ def test_options_the_watchdog_cannot_run_with_are_refused_and_a_watchdog_that_fa
         FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, heartbeat_topic="empc/heartbeat"))
     fake.options.heartbeat_topic = "empc/heartbeat"  # changed while it serves: its next check fails
     wait_for(lambda: fake.watchdog.failed, timeout=10, what="the watchdog to fail")
+    fake.options.like = "plain"  # a rosbridge that answers a refused goal (#1139): the refusal's words reach the client
     result = send_goal_without_heartbeat(fake)
     assert result["result"] is False and "the watchdog stopped working (ValueError: parameter heartbeat_topic" in \
         result["values"]
+    fake.options.like = "kortex"  # rosbridge 2.1: no reply, the refusal only in the robot's record
+    with pytest.raises(TimeoutError):
+        send_goal_without_heartbeat(fake, goal_id="rogue:2", timeout=0.5)
+    record = fake.goals[-1]
+    assert record.status == "rejected" and not record.answered
+    assert "the watchdog stopped working (ValueError: parameter heartbeat_topic" in record.reason
 
 
 @pytest.mark.realtime
