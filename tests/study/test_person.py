@@ -56,10 +56,18 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
             super().__init__(tablet)
 
     runs.TabletAgent = Spy
-    study = load_study(SHORT)
+    # A person's runs move the arm in real time (the tablet follows them live); this test is about
+    # the protocol, not the arm's pace, so the arm plays 50 times faster (the same motions, steps,
+    # answers and files: the speed only sets how long each motion is played for).
+    study_file = tmp_path / "short_study.yaml"
+    study_file.write_text(SHORT.read_text(encoding="utf-8").replace(
+        "run:\n", "run:\n  driver: {name: simulated, options: {speed: 50}}\n", 1), encoding="utf-8")
+    study = load_study(study_file)
+    assert study.base_run(str(study_file)).driver.options == {"speed": 50}
+    out_dir = tmp_path / "out"
     done = {}
     thread = threading.Thread(target=lambda: done.setdefault("info", run_person(
-        study, SHORT, tmp_path, "P01", port=0, out_stream=out, qr=False)), daemon=True)
+        study, study_file, out_dir, "P01", port=0, out_stream=out, qr=False)), daemon=True)
     try:
         thread.start()
         deadline = time.monotonic() + 20
@@ -97,7 +105,7 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
     assert "P01: part 1 of 8: calibration" in text and "P01: done" in text
     assert ("P01: enrolment number 0: WorkloadAware then E-MPC, domain.options.plate = thanksgiving; place 1 of 4 "
             "in complete block 1") in text  # the operator sees the assignment and the block
-    folder = tmp_path / "P01"
+    folder = out_dir / "P01"
     post = json.loads((folder / "post-paper_post_study.json").read_text())
     order = json.loads((folder / "participant.json").read_text())["order"]
     assert post["answers"] == {"preferred": order[1], "comments": "It was fine."}  # "Method 2" is the second tried
