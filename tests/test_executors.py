@@ -1,11 +1,12 @@
 """Executors: a registered kind; results in the items' order whatever finishes first; a failing
-task named with its index; BLAS pinned in workers; and `empc reproduce --rollouts 2` writing
-byte-identical CSVs with `serial`, `process` (1 and 2 workers) and `dask` (a local cluster of
-2 workers, started here)."""
+task named with its index; BLAS pinned in workers; and `empc reproduce --rollouts 2` (the paper's study on a
+smaller grid) writing byte-identical CSVs with `serial`, `process` (1 and 2 workers) and `dask`
+(a local cluster of 2 workers, started here)."""
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import time
 from pathlib import Path
@@ -119,6 +120,22 @@ def test_the_commands_refuse_a_scheduler_without_dask(tmp_path, capsys):
     assert "--scheduler tcp://127.0.0.1:1: only --executor dask joins a scheduler" in capsys.readouterr().err
 
 
+def small_study(tmp_path: Path) -> Path:
+    """The paper's simulation study on a 2 × 2 × 2 grid (Table I's condition and Fig. 3b's g_des
+    in it), two tuned values and two values of each appendix sweep: every table and figure is
+    still written, from 104 conditions (208 rollouts at 2 each) instead of the paper's 60 × 17."""
+    import yaml
+
+    study = yaml.safe_load((ROOT / "empc_core/defaults/paper_sim.yaml").read_text(encoding="utf-8"))
+    study["grid"] = {"g_des": [0.2, 0.8], "p_success": [0.8, 1.0], "tau_w": [0.5, 1.0]}
+    study["methods"]["WorkloadAware"]["tune"]["values"] = [0.0, 4.0]
+    study["appendix"]["query_impact"]["values"] = [0.5, 1.0]
+    study["appendix"]["lambda_g"]["values"] = study["appendix"]["lambda_g"]["values"][1:3]
+    path = tmp_path / "small_sim.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False), encoding="utf-8")
+    return path
+
+
 def digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.csv"))}
 
@@ -126,14 +143,20 @@ def digests(folder: Path) -> dict[str, str]:
 @pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
+    # 208 rollouts in shards of at most 30: 7 shards, so each of two workers runs several and
+    # their results come back out of order; the byte identity does not depend on the grid's size
+    study = small_study(tmp_path)
     runs = {"serial": ["--executor", "serial"], "process1": ["--executor", "process", "--workers", "1"],
-            "process2": ["--executor", "process", "--workers", "2", "--shard-size", "100"],
-            "dask2": ["--executor", "dask", "--scheduler", cluster]}
+            "process2": ["--executor", "process", "--workers", "2", "--shard-size", "30"],
+            "dask2": ["--executor", "dask", "--scheduler", cluster, "--shard-size", "30"]}
     outputs = {}
     for name, options in runs.items():
         out = tmp_path / name
-        assert main(["reproduce", "--out", str(out), "--rollouts", "2", "--no-progress", *options]) == 0
+        assert main(["reproduce", "--out", str(out), "--config", str(study), "--rollouts", "2", "--no-progress",
+                     *options]) == 0
         outputs[name] = digests(out)
+    shards = json.loads((tmp_path / "process2" / ".shards" / "RUN.json").read_text(encoding="utf-8"))["shards"]
+    assert shards >= 4, shards  # at least two shards per worker
     assert len(outputs["serial"]) == 9  # the eight tables and figures, and the tuning table
     for name, found in outputs.items():
         assert found == outputs["serial"], name
