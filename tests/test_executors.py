@@ -120,32 +120,16 @@ def test_the_commands_refuse_a_scheduler_without_dask(tmp_path, capsys):
     assert "--scheduler tcp://127.0.0.1:1: only --executor dask joins a scheduler" in capsys.readouterr().err
 
 
-def small_study(tmp_path: Path) -> Path:
-    """The paper's simulation study on a 2 × 2 × 2 grid (Table I's condition and Fig. 3b's g_des
-    in it), two tuned values and two values of each appendix sweep: every table and figure is
-    still written, from 104 conditions (208 rollouts at 2 each) instead of the paper's 60 × 17."""
-    import yaml
-
-    study = yaml.safe_load((ROOT / "empc_core/defaults/paper_sim.yaml").read_text(encoding="utf-8"))
-    study["grid"] = {"g_des": [0.2, 0.8], "p_success": [0.8, 1.0], "tau_w": [0.5, 1.0]}
-    study["methods"]["WorkloadAware"]["tune"]["values"] = [0.0, 4.0]
-    study["appendix"]["query_impact"]["values"] = [0.5, 1.0]
-    study["appendix"]["lambda_g"]["values"] = study["appendix"]["lambda_g"]["values"][1:3]
-    path = tmp_path / "small_sim.yaml"
-    path.write_text(yaml.safe_dump(study, sort_keys=False), encoding="utf-8")
-    return path
-
-
 def digests(folder: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.csv"))}
 
 
 @pytest.mark.timeout(600)
 @pytest.mark.subprocess
-def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster):
+def test_reproduce_writes_the_same_bytes_on_every_executor(tmp_path, cluster, small_paper_study):
     # 208 rollouts in shards of at most 30: 7 shards, so each of two workers runs several and
     # their results come back out of order; the byte identity does not depend on the grid's size
-    study = small_study(tmp_path)
+    study = small_paper_study
     runs = {"serial": ["--executor", "serial"], "process1": ["--executor", "process", "--workers", "1"],
             "process2": ["--executor", "process", "--workers", "2", "--shard-size", "30"],
             "dask2": ["--executor", "dask", "--scheduler", cluster, "--shard-size", "30"]}
