@@ -113,13 +113,16 @@ def test_compare_works_from_any_directory_with_the_packaged_study(tmp_path):
 
 
 @pytest.mark.subprocess
-def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path):
+def test_a_killed_reproduce_over_an_old_output_never_looks_complete(tmp_path, small_paper_study):
     import json
     import signal
     import time
 
+    # the paper's study on a small grid: every table, figure, report and manifest entry is still
+    # written, and what the kill may leave does not depend on how many conditions were run
     out = tmp_path / "study"
-    args = [sys.executable, "-m", "empc_core.cli", "reproduce", "--out", str(out), "--rollouts", "1", "--no-progress"]
+    args = [sys.executable, "-m", "empc_core.cli", "reproduce", "--out", str(out), "--config", str(small_paper_study),
+            "--rollouts", "1", "--no-progress"]
     assert subprocess.run(args, cwd=tmp_path, capture_output=True, timeout=600).returncode == 0
     manifest = json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))
     assert manifest["complete"] and "table1.csv" in manifest["files"] and "report.md" in manifest["files"]
