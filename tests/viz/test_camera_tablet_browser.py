@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
-from ui_harness import SessionRun, chromium_available, read_log, tablet_page, wait_for  # noqa: E402
+from ui_harness import SessionRun, chromium_available, read_log, tablet_page, unlocked, wait_for  # noqa: E402
 
 pytest.importorskip("starlette")
 pytest.importorskip("playwright")
@@ -29,7 +29,11 @@ def camera_session(log: Path):
     cfg = parse_run_config({
         "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
         "policy": {"name": "always_query"},
-        "responder": {"name": "tablet", "options": {"port": 0, "on_timeout": "proceed", "timeout_s": 300}},
+        # the arm plays 50 times faster than real time and the inputs do not lock (lock_ms 0): this
+        # test is about what the question shows and where the tap goes, not the pace or the lock
+        "driver": {"name": "simulated", "options": {"speed": 50}},
+        "responder": {"name": "tablet", "options": {"port": 0, "on_timeout": "proceed", "timeout_s": 300,
+                                                    "lock_ms": 0}},
         "perception": {"camera": {"name": "fake"},
                        "skill_estimator": {"name": "example", "options": {"across": ["skewer", "twirl"]}}},
         "task": {"steps": 2, "max_retries": 0}, "user": {"g_des": 0.9}, "seed": 3,
@@ -50,7 +54,7 @@ def test_the_drawing_question_shows_the_cameras_crop_and_the_tap_reaches_the_arm
             question = run.tablet.current
             request = question.request
             page.locator("#q-picture").wait_for()
-            page.wait_for_timeout(1100)  # the input lock
+            unlocked(page)  # the page's own sign that the question takes taps
             if request.fields.get("points"):
                 assert request.image.shape == (160, 160, 3)
                 page.screenshot(path=str(tmp_path / f"camera_question_{len(tapped)}.png"))
