@@ -44,10 +44,17 @@ def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_p
     cfg = _cfg()
     cfg = cfg.model_copy(update={"policy": cfg.policy.model_copy(update={"options": policy_options})})
     if domain_options is not None:
+        # 10 steps of seed 0: 6 forced retries in 72–75 lines, and the retry-aware prediction
+        # asks differently from step 5 on (checked below), so the restored retry counts matter
         cfg = cfg.model_copy(update={"domain": cfg.domain.model_copy(update={"options": domain_options}),
-                                     "task": cfg.task.model_copy(update={"steps": 20})})
+                                     "task": cfg.task.model_copy(update={"steps": 10}), "seed": 0})
     full = tmp_path / "full.jsonl"
     whole = build_session(cfg, extra_observers=[JsonlLog(JsonlLogOptions(path=full))]).run()
+    if policy_options.get("retries_in_prediction"):
+        plain = tmp_path / "plain.jsonl"
+        one_attempt = cfg.model_copy(update={"policy": cfg.policy.model_copy(update={"options": {}})})
+        build_session(one_attempt, extra_observers=[JsonlLog(JsonlLogOptions(path=plain))]).run()
+        assert _decisions(plain) != _decisions(full)
     lines = full.read_text().splitlines()
     tried = 0
     answered_whole = _answered(full)
@@ -68,6 +75,11 @@ def test_a_run_cut_anywhere_resumes_to_the_uninterrupted_steps_and_metrics(tmp_p
         starts = [json.loads(x) for x in part.read_text().splitlines()[cut:] if '"session_start"' in x]
         assert starts and starts[-1]["resumed_at_step"] == point.next_step
     assert tried >= 40
+
+
+def _decisions(path):
+    return [(e["t"], e["attempt"], e["query"]) for e in map(json.loads, Path(path).read_text().splitlines())
+            if e["event"] == "decision"]
 
 
 def _answered(path):
