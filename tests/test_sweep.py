@@ -235,9 +235,11 @@ def test_a_changed_sweep_starts_afresh_and_says_so(tmp_path, capsys):
 @pytest.mark.timeout(600)
 @pytest.mark.subprocess
 def test_a_killed_sweep_resumed_gives_exactly_the_uninterrupted_output(tmp_path, capsys):
-    # 30 points of 2 rollouts with 200 steps each: seconds of work, so the kill lands mid-way.
+    # 12 points of 2 rollouts with 200 steps each, a shard per point: the kill lands once 3
+    # shards are written, with most of the sweep still to run (each shard takes a good part of
+    # a second), so the resume has both kept and missing shards to deal with, as with any size.
     spec = {"rollouts": 2, "base": {**yaml.safe_load(Path(MEAL).read_text(encoding="utf-8")), "task": {"steps": 200}},
-            "sweep": {"user.g_des": [round(0.1 + 0.05 * i, 2) for i in range(15)], "policy.name": ["empc", "random"]}}
+            "sweep": {"user.g_des": [round(0.1 + 0.15 * i, 2) for i in range(6)], "policy.name": ["empc", "random"]}}
     path = write_sweep(tmp_path, **spec)
     out = tmp_path / "killed"
     args = ["sweep", str(path), "--shard-size", "2", "--no-progress"]
@@ -251,10 +253,10 @@ def test_a_killed_sweep_resumed_gives_exactly_the_uninterrupted_output(tmp_path,
     os.killpg(proc.pid, signal.SIGKILL)  # the command and its worker process
     proc.wait(30)
     kept = shard_files(out)
-    assert 3 <= len(kept) < 30 and not (out / "MANIFEST.json").exists()
+    assert 3 <= len(kept) < 12 and not (out / "MANIFEST.json").exists()
     capsys.readouterr()
     assert main([*args, "--out", str(out), "--executor", "serial"]) == 0  # shards do not depend on the executor
-    assert f"resuming: {len(kept)} of 30 shards" in capsys.readouterr().err
+    assert f"resuming: {len(kept)} of 12 shards" in capsys.readouterr().err
     assert {k: v for k, v in shard_files(out).items() if k in kept} == kept
     assert main([*args, "--out", str(tmp_path / "whole"), "--executor", "process", "--workers", "2"]) == 0
     assert digests(out) == digests(tmp_path / "whole")
