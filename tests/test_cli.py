@@ -102,13 +102,16 @@ def test_plugins_lists_builtins_and_feeding(capsys):
 @pytest.mark.timeout(600)
 @pytest.mark.slow
 def test_bench_small_has_no_mismatches(capsys):
-    assert main(["bench", "--json", "--instances", "20", "--large-instances", "1"]) == 0
+    # 5 instances at each small size: the bench's rows, sizes and its solver-against-enumeration
+    # count; the solver's exactness itself is pinned on 90 problems by tests/test_solver.py
+    assert main(["bench", "--json", "--instances", "5", "--large-instances", "1"]) == 0
     rows = json.loads(capsys.readouterr().out)
     sizes = {(r["actions"], r["horizon"], r["kernel"]) for r in rows}
     assert {(3, 5, "default"), (3, 10, "default"), (5, 8, "default"), (5, 10, "default"),
             (3, 5, "general"), (3, 10, "general")} == sizes
     assert all(r["mismatches"] == 0 for r in rows)
     assert all({"solver_ms_median", "enumeration_ms_median", "instances"} <= set(r) for r in rows)
+    assert {r["instances"] for r in rows if r["horizon"] == 5} == {5}
 
 
 @pytest.fixture(scope="module")
