@@ -124,6 +124,7 @@ def test_stop_cancels_the_goal_and_the_attempt_is_done_again_after_continue(fake
         time.sleep(0.1)
         session.control.stop("tablet")
         wait_for(lambda: "motion_stopped" in [e["event"] for e in events(session)], what="the stopped motion")
+        fake.options.speed = 20.0  # the rest of the run at the fixture's pace: only this goal had to be long
         time.sleep(0.3)
         session.control.resume("tablet")
 
