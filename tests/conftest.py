@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import logging
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -36,6 +39,81 @@ def small_paper_study(tmp_path):
     path = tmp_path / "small_paper_sim.yaml"
     path.write_text(yaml.safe_dump(study, sort_keys=False), encoding="utf-8")
     return path
+
+
+# One interpreter that imports the command line and runs a first command (so that every module
+# the commands need is loaded), then forks a process of its own for each command asked of it
+# on stdin (a JSON list of arguments) and prints the child's pid; an empty line then reaps the
+# child and prints its wait status, so a pid the test signals is always its command's, ended or
+# not. Each command runs in a fresh process, as with `python -m empc_core.cli`, without the
+# interpreter's start-up each time.
+FORKING_CLI = """
+import contextlib, io, json, os, sys
+from empc_core.cli import main
+
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    main(json.loads(sys.argv[1]))
+print("ready", flush=True)
+while line := sys.stdin.readline().strip():
+    sys.stdout.flush()
+    pid = os.fork()
+    if pid == 0:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        os._exit(main(json.loads(line)))
+    print(pid, flush=True)
+    sys.stdin.readline()
+    print(os.waitpid(pid, 0)[1], flush=True)
+"""
+
+
+class ForkedCommands:
+    """The forking interpreter above, warmed by running ``warm`` (command-line arguments)."""
+
+    def __init__(self, folder: Path, warm: list[str]):
+        script = folder / "forking_cli.py"
+        script.write_text(FORKING_CLI, encoding="utf-8")
+        self.proc = subprocess.Popen([sys.executable, str(script), json.dumps(warm)], cwd=ROOT, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout.readline() == "ready\n", "the forking interpreter did not start"
+
+    def start(self, args: list[str]) -> int:
+        """Starts ``empc ARGS`` in a process of its own; its pid."""
+        self.proc.stdin.write(json.dumps(args) + "\n")
+        self.proc.stdin.flush()
+        return int(self.proc.stdout.readline())
+
+    def status(self) -> int:
+        """The wait status of the command started last, once it has ended (0: it exited with 0;
+        9: SIGKILL ended it)."""
+        self.proc.stdin.write("\n")
+        self.proc.stdin.flush()
+        return int(self.proc.stdout.readline())
+
+    def run(self, args: list[str]) -> int:
+        """Runs ``empc ARGS`` to its end in a process of its own; its wait status."""
+        self.start(args)
+        return self.status()
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(60)
+
+
+@pytest.fixture
+def forked_cli(tmp_path):
+    """Makes :class:`ForkedCommands` (``make(warm)``) for the tests that kill commands at random
+    moments; closes them after the test."""
+    made = []
+
+    def make(warm: list[str]) -> ForkedCommands:
+        made.append(ForkedCommands(tmp_path, warm))
+        return made[-1]
+
+    yield make
+    for commands in made:
+        commands.close()
 
 
 @pytest.fixture
