@@ -42,9 +42,14 @@ def _lines(folder: Path) -> int:
 
 @pytest.mark.timeout(600)
 @pytest.mark.subprocess
-def test_sigkill_at_random_moments_then_resume(tmp_path):
+def test_sigkill_at_random_moments_then_resume(tmp_path, forked_cli):
+    # every command is a process of its own, forked from one interpreter that has imported the
+    # command line and run the study once (tests/conftest.py): the kills and resumes are as
+    # with `python -m empc_core.cli`, without the interpreter's start-up each time
+    args = CLI[3:]
+    commands = forked_cli(args + ["--out", str(tmp_path / "warm")])
     whole = tmp_path / "whole"
-    subprocess.run(CLI + ["--out", str(whole)], check=True, capture_output=True)
+    assert commands.run(args + ["--out", str(whole)]) == 0
     study = load_study(SHORT)
     total = _lines(whole)
     rng = random.Random(7)
@@ -54,22 +59,22 @@ def test_sigkill_at_random_moments_then_resume(tmp_path):
         # kill when the folder holds a random share of the lines the whole command writes: a moment
         # of the protocol, not of the clock, so a slow machine kills at the same places
         target = rng.randint(1, total - 1)
-        proc = subprocess.Popen(CLI + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        child = commands.start(args + ["--out", str(out)])
         deadline = time.monotonic() + 120
-        while proc.poll() is None and _lines(out) < target and time.monotonic() < deadline:
+        while _lines(out) < target and time.monotonic() < deadline:
             time.sleep(0.002)
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)
-            kills += 1
-        proc.wait()
+        os.kill(child, signal.SIGKILL)  # (its pid until reaped: ended or not, the kill reaches no other process)
+        status = commands.status()
+        assert status in (signal.SIGKILL, 0), status
+        kills += status == signal.SIGKILL
         before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} if out.exists() else {}
-        subprocess.run(CLI + ["--out", str(out)], check=True, capture_output=True)
+        assert commands.run(args + ["--out", str(out)]) == 0
         for path, data in before.items():  # what was written before the kill is still there, unchanged
             assert path.read_bytes().startswith(data), path
         for pid in ("sim-001", "sim-002"):
             _check_complete(out / pid, study, whole / pid)
             assert _answers_and_steps(out / pid) == _answers_and_steps(whole / pid)
-    assert kills >= 6  # (a trial whose process finished between two looks is not killed)
+    assert kills >= 6  # (a trial whose command finished between two looks is not killed)
 
 
 @pytest.mark.subprocess
