@@ -127,7 +127,10 @@ def test_mcap_and_pictures_need_the_log_and_a_new_file(tmp_path, capsys):
 
 @pytest.mark.subprocess
 def test_a_killed_recording_is_rebuilt_from_its_log_equal_to_the_uninterrupted_run(tmp_path, capsys):
-    config = feeding_config(tmp_path, steps=24)
+    # 12 steps: the kill comes after the fifth, with seven still to run (asserted below), and the
+    # same run left to finish is half as long as at 24; what the recording holds up to a kill
+    # does not depend on how many steps follow it
+    config = feeding_config(tmp_path, steps=12)
     log, live = tmp_path / "killed.jsonl", tmp_path / "killed.mcap"
     proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--log", str(log),
                              "--mcap", str(live), "--pictures", "--quiet"], cwd=tmp_path,
