@@ -189,18 +189,19 @@ def test_replay_splits_sessions_and_cuts_at_step_ends(tmp_path):
         read_sessions(tmp_path / "empty.jsonl", said.append)
 
 
-@pytest.mark.subprocess
-def test_replay_without_ui_prints_the_table_and_metrics(tmp_path):
+def test_replay_without_ui_prints_the_table_and_metrics(tmp_path, capsys):
+    # the commands in this process (their printing through the CLI's main, as `empc` runs it);
+    # tests/test_cli_input.py runs run and replay as processes of their own
+    from empc_core.cli import main
+
     log = tmp_path / "run.jsonl"
-    subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "configs/feeding.yaml", "--quiet", "--log",
-                    str(log), "--seed", "4"], cwd=ROOT, check=True, capture_output=True)
-    out = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log)], cwd=ROOT,
-                         capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.count("step end") == 10 and "Satisfaction" in out.stdout
-    bad = subprocess.run([sys.executable, "-m", "empc_core.cli", "replay", str(log), "--session", "2"], cwd=ROOT,
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and "the log holds sessions 1 to 1" in bad.stderr
+    assert main(["run", str(ROOT / "configs/feeding.yaml"), "--quiet", "--log", str(log), "--seed", "4"]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("step end") == 10 and "Satisfaction" in out
+    assert main(["replay", str(log), "--session", "2"]) == 2
+    assert "the log holds sessions 1 to 1" in capsys.readouterr().err
 
 
 def test_scene_objects_are_drawn_as_given_and_a_bad_one_is_refused():
