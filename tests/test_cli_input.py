@@ -21,7 +21,6 @@ def empc(*args, **kw):
                           timeout=120, **kw)
 
 
-@pytest.mark.subprocess
 @pytest.mark.parametrize("args, message", [
     (["run", "configs/feeding.yaml", "--seed", "-1"], "argument --seed: -1 is not allowed; give a whole number ≥ 0"),
     (["run", "configs/feeding.yaml", "--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
@@ -35,9 +34,19 @@ def empc(*args, **kw):
     (["replay", "run.jsonl", "--session", "0"], "argument --session: 0 is not allowed; give a whole number ≥ 1"),
     (["run", "configs/feeding.yaml", "--ui", "--port", "70000"], "argument --port: 70000 is not a port; give 0"),
 ])
-def test_bad_values_are_refused_before_anything_runs(args, message, tmp_path):
-    out = empc(*args)
-    assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
+def test_bad_values_are_refused_before_anything_runs(args, message, tmp_path, capsys, monkeypatch):
+    # through the CLI's main in this process, from the repository as `empc` would be run there
+    # (argparse's refusal is its SystemExit(2)); the commands as processes of their own are
+    # the other tests of this file
+    from empc_core.cli import main
+
+    monkeypatch.chdir(ROOT)
+    try:
+        code = main(list(args))
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err, err
     assert not (ROOT / "x").exists()
 
 
