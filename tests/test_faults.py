@@ -33,34 +33,27 @@ def test_sigkill_at_random_points_leaves_a_prefix_of_the_uninterrupted_log(tmp_p
     # 40 steps (about 270 lines, several per step and attempt): the kills land between and
     # inside lines all through a run; the property does not depend on how long the run is. Each
     # run is a process of its own, forked from one interpreter that has imported the command
-    # (tests/conftest.py), and each kill lands at a random moment of its writing, from the
-    # moment it opened its log.
+    # (tests/conftest.py). A kill comes once the log holds a random share of the whole run's
+    # bytes: a moment of the run, not of the clock, so a loaded machine kills at the same places.
     config = tmp_path / "long.yaml"
     config.write_text("domain: {name: feeding}\ntask: {steps: 40}\nseed: 3\n", encoding="utf-8")
     args = ["run", str(config), "--quiet", "--log"]
     runs = forked_cli(args + [str(tmp_path / "warm.jsonl")])
-
-    def start(log: Path) -> int:
-        pid = runs.start(args + [str(log)])
-        deadline = time.monotonic() + 60
-        while not log.exists() and time.monotonic() < deadline:
-            time.sleep(0.002)
-        return pid
-
     whole = tmp_path / "whole.jsonl"
-    start(whole)
-    begun = time.monotonic()
-    assert runs.status() == 0
-    writing = time.monotonic() - begun
+    assert runs.run(args + [str(whole)]) == 0
+    size = whole.stat().st_size
     reference, tail = _events(whole.read_bytes())
     assert tail == b"" and reference[-1]["event"] == "session_end"
     rng = random.Random(0)
     cut_short = 0
     for k in range(KILLS):
         log = tmp_path / f"killed{k}.jsonl"
-        pid = start(log)
-        time.sleep(rng.uniform(0.0, writing))
-        os.kill(pid, signal.SIGKILL)
+        target = rng.randint(1, size - 1)
+        pid = runs.start(args + [str(log)])
+        deadline = time.monotonic() + 60
+        while (not log.exists() or log.stat().st_size < target) and time.monotonic() < deadline:
+            time.sleep(0.001)
+        os.kill(pid, signal.SIGKILL)  # (its pid until reaped: ended or not, the kill reaches no other process)
         assert runs.status() in (signal.SIGKILL, 0), k  # killed, or it had ended already
         events, _ = _events(log.read_bytes()) if log.exists() else ([], b"")
         assert events == reference[: len(events)], k
