@@ -42,6 +42,7 @@ def _answer_for(view):
 @pytest.mark.timeout(600)
 @pytest.mark.realtime
 def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
+    from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
 
     from empc_core.study import runs
@@ -81,9 +82,15 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
             deadline = time.monotonic() + 120
             pinged = 0.0
             while time.monotonic() < deadline:
-                if time.monotonic() - pinged > 0.3:  # the page's heartbeat: a silent link is a lost one
-                    ws.send('{"type":"ping"}')
-                    pinged = time.monotonic()
+                # the page's heartbeat (a silent link is a lost one); once the protocol has ended
+                # it closes its tablet, maybe between two reads: its last view is then still to be
+                # read below, and a link closed before that view fails the test there
+                if pinged is not None and time.monotonic() - pinged > 0.3:
+                    try:
+                        ws.send('{"type":"ping"}')
+                        pinged = time.monotonic()
+                    except ConnectionClosed:
+                        pinged = None
                 try:
                     message = json.loads(ws.recv(timeout=0.3))
                 except TimeoutError:
