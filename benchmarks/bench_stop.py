@@ -8,7 +8,7 @@ into a motion, Continue 0.05 s after the stopped motion is logged.
   ``at`` to the ``motion_stopped`` event's ``at``, both rounded to the millisecond) and from the
   clocks (the press to the driver's ``MotionOutcome.ended_at``).
 * **ROS 2 driver on the fake robot** (issue 20): the ``ros2`` driver connected over loopback to
-  the fake robot (``empc_core.drivers.fake_robot``) in this process, in real time; *tap → cancel
+  the fake robot (``empc_core.rehearse.fake_robot``) in this process, in real time; *tap → cancel
   received by the fake robot* (the press to the fake robot's receipt of ``cancel_action_goal``,
   one monotonic clock) and *tap → motion stopped* (the press to the end of the driver's
   ``execute``, the cancel confirmed and the arm's stopped pose heard).
@@ -147,7 +147,7 @@ def simulated(presses: int) -> dict[str, Any]:
 
 
 def ros2(presses: int) -> dict[str, Any]:
-    from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions
+    from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions
     from empc_core.plugins import load_robot
 
     from empc_feeding.robot import HOME

@@ -35,7 +35,7 @@ if str(_ROOT) not in sys.path:  # runnable from a checkout without installing
 
 import numpy as np  # noqa: E402
 
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_watchdog import CancelRequest  # noqa: E402
 

@@ -252,7 +252,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_fake_robot(args: argparse.Namespace) -> int:
-    from .drivers.rehearsal import fake_robot_from, serve_fake_robot
+    from .rehearse.rehearsal import fake_robot_from, serve_fake_robot
 
     fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog,
                                  like=args.like, without=args.without or None, fault_topic_type=args.fault_type,

@@ -16,7 +16,7 @@ pytest.importorskip("roslibpy")
 pytest.importorskip("websockets")
 
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.joints import unwrap_near, wrap_to_pi  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions, goal_id  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402

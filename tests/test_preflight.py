@@ -14,7 +14,7 @@ import yaml
 pytest.importorskip("roslibpy")
 pytest.importorskip("websockets")
 
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.preflight import CHECKS, preflight  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_feeding.robot import HOME  # noqa: E402

@@ -22,7 +22,7 @@ pytest.importorskip("websockets")
 
 from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
@@ -290,7 +290,7 @@ def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
 def test_a_skill_mapped_to_an_action_of_its_own_is_one_goal_filled_from_its_template(fake):
     fake.options.skills = {"/AcquireFood": {"type": "ada_feeding_msgs/action/AcquireFood", "duration_s": 0.4,
                                             "result": {"success": True}}}
-    from empc_core.drivers.fake_robot import FakeSkill
+    from empc_core.rehearse.fake_robot import FakeSkill
 
     fake.options.skills = {k: FakeSkill(**v) for k, v in fake.options.skills.items()}
     skills = {"skewer": {"action": "/AcquireFood", "type": "ada_feeding_msgs/action/AcquireFood",

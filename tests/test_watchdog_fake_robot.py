@@ -24,10 +24,10 @@ pytest.importorskip("websockets")
 from empc_watchdog import CancelRequest, SwitchRequest  # noqa: E402
 
 from empc_core.drivers import DriverRun, Motion  # noqa: E402
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
-from empc_core.drivers.fake_watchdog import FakeWatchdog  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_watchdog import FakeWatchdog  # noqa: E402
 from empc_core.drivers.goals import follow_joint_trajectory_goal  # noqa: E402
-from empc_core.drivers.rehearsal import fake_robot_from  # noqa: E402
+from empc_core.rehearse.rehearsal import fake_robot_from  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
@@ -232,7 +232,7 @@ def test_the_fake_robot_takes_the_watchdogs_parameters_from_its_options():
 def test_the_fake_robots_terminal_reactivates_the_controller_after_the_last_resort():
     import io
 
-    from empc_core.drivers.rehearsal import _console
+    from empc_core.rehearse.rehearsal import _console
 
     fake, _ = fake_robot_from(None)
     fake.watchdog.controller_active = False  # as the last resort leaves it
@@ -259,7 +259,7 @@ def test_options_the_watchdog_cannot_run_with_are_refused_and_a_watchdog_that_fa
 
 @pytest.mark.realtime
 def test_a_skill_goal_is_cancelled_by_the_watchdog_too(fake):
-    from empc_core.drivers.fake_robot import FakeSkill
+    from empc_core.rehearse.fake_robot import FakeSkill
 
     fake.options.skills = {"/AcquireFood": FakeSkill(type="ada_feeding_msgs/action/AcquireFood", duration_s=30)}
     control = RunControl()

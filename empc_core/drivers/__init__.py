@@ -3,8 +3,8 @@
 A registered kind of its own (``empc_register_drivers``), picked by the run config's
 ``driver: {name, options}``; without one a run uses the ``simulated`` driver, which is today's
 simulation. ``ros2`` (:mod:`.ros2`, the optional extra ``ros``) drives a robot through
-rosbridge; :mod:`.fake_robot` (``empc fake-robot``) serves the rosbridge protocol on loopback to
-rehearse on. The contract: :mod:`.base`; what a driver is given: :mod:`.motion`.
+rosbridge; the fake robot to rehearse on (``empc fake-robot``) is not a driver and lives in
+:mod:`empc_core.rehearse`. The contract: :mod:`.base`; what a driver is given: :mod:`.motion`.
 """
 
 from .base import Driver, DriverError, DriverRun, StateListener

@@ -1,5 +1,5 @@
 """The fake robot's camera: a :class:`~.fake_camera.FakeCamera` published through the fake robot
-(:mod:`empc_core.drivers.fake_robot`) as a ROS 2 camera would publish it over rosbridge.
+(:mod:`empc_core.rehearse.fake_robot`) as a ROS 2 camera would publish it over rosbridge.
 
 Every ``1 / rate_hz`` [s] it renders the scene from the camera's pose (a callable: the arm's
 forward kinematics at the fake robot's joint positions, or a fixed pose) and publishes, stamped
@@ -59,7 +59,7 @@ def transform_msg(pose: np.ndarray, parent: str, child: str, stamp: float) -> di
 
 
 class FakeCameraPublisher:
-    """Publishes ``camera``'s frames through ``robot`` (a serving :class:`~empc_core.drivers.fake_robot.FakeRobot`).
+    """Publishes ``camera``'s frames through ``robot`` (a serving :class:`~empc_core.rehearse.fake_robot.FakeRobot`).
 
     Attributes:
         published: frames published so far.

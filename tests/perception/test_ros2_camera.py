@@ -99,7 +99,7 @@ def test_presets_fill_the_names_and_an_unknown_preset_is_refused():
 
 
 def _served():
-    from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions
+    from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions
     from empc_feeding.camera_scene import overhead_pose, plate_scene
     from empc_feeding.plugin import _feeding
     from empc_feeding.robot import HOME, kinova_gen3

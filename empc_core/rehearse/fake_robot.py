@@ -55,8 +55,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..errors import EmpcError
 from .fake_watchdog import DEFAULT_TIMEOUT_S, FakeWatchdog
-from .graph import ROSBRIDGE_NODE
-from .joints import wrap_to_pi
+from ..drivers.graph import ROSBRIDGE_NODE
+from ..drivers.joints import wrap_to_pi
 
 __all__ = ["FakeRobotOptions", "FakeSkill", "GoalRecord", "FakeRobot", "GOAL_STATUS", "PARTS"]
 

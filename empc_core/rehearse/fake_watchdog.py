@@ -36,7 +36,7 @@ _STATUS = {"executing": GoalStatus.EXECUTING, "succeeded": GoalStatus.SUCCEEDED,
 
 
 class FakeWatchdog:
-    """The watchdog of ``fake`` (a :class:`~empc_core.drivers.fake_robot.FakeRobot`).
+    """The watchdog of ``fake`` (a :class:`~empc_core.rehearse.fake_robot.FakeRobot`).
 
     Its parameters are the package's defaults but for what the fake robot's options say:
     ``watchdog_s`` (the heartbeat timeout; 0: no watchdog), the heartbeat topic, the trajectory
