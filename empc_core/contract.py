@@ -90,7 +90,7 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
     fields = request.fields
     if query.form == "points" and fields and ("candidates" in fields or "directions" in fields
                                                      or "angle_prompt" in fields):
-        from .tablet.aids import aid_problem
+        from .pictures.aids import aid_problem
 
         image = request.image
         size = (640, 480) if image is None else (int(image.shape[1]), int(image.shape[0]))  # the blank canvas

@@ -22,7 +22,7 @@ from empc_core.contract import check_request  # noqa: E402
 from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
 from empc_core.errors import PluginContractError  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
-from empc_core.tablet.aids import COMPASS, aid_problem, candidates, directions, grid_candidates  # noqa: E402
+from empc_core.pictures.aids import COMPASS, aid_problem, candidates, directions, grid_candidates  # noqa: E402
 from empc_core.tablet.question import Question  # noqa: E402
 from empc_core.tablet.switches import STOP_KEY, ScanOptions  # noqa: E402
 

@@ -271,7 +271,7 @@ class SessionConverter:
             return []
         from PIL import Image
 
-        from ..tablet.marks import blank_canvas, draw_marks
+        from ..pictures.marks import blank_canvas, draw_marks
         from ..tablet.question import png_bytes
 
         query_id = int(event.get("query_id", 0))

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from ..domain import Answer, QueryRequest
-from . import aids
-from .marks import blank_canvas
+from ..pictures import aids
+from ..pictures.marks import blank_canvas
 
 __all__ = ["Question", "summarize", "as_rgb", "png_bytes", "check_value"]
 

@@ -451,7 +451,7 @@ class MonitorObserver:
             self._set(self._tablet_answer, "content", "No answer yet.")
             self._set(self._tablet_image, "visible", False)
             return
-        from ..tablet.marks import blank_canvas, draw_marks
+        from ..pictures.marks import blank_canvas, draw_marks
         from ..tablet.question import summarize
 
         query, answer = answered[-1]
@@ -487,7 +487,7 @@ class MonitorObserver:
 
     def _show_answer(self, question: Any) -> None:
         """The last question's picture with what the user drew on it (or chose)."""
-        from ..tablet.marks import draw_marks
+        from ..pictures.marks import draw_marks
         from ..tablet.question import summarize
 
         image = question.image

@@ -18,7 +18,7 @@ from ui_harness import logged_run, read_log  # noqa: E402
 
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
-from empc_core.tablet.marks import blank_canvas, draw_marks  # noqa: E402
+from empc_core.pictures.marks import blank_canvas, draw_marks  # noqa: E402
 from empc_core.viz.pacing import Pacer, RunStopped  # noqa: E402
 from empc_core.viz.state import MonitorState, Trajectory  # noqa: E402
 
