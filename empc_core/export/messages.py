@@ -272,7 +272,7 @@ class SessionConverter:
         from PIL import Image
 
         from ..pictures.marks import blank_canvas, draw_marks
-        from ..tablet.question import png_bytes
+        from ..pictures.images import png_bytes
 
         query_id = int(event.get("query_id", 0))
         picture = self._pictures.get(query_id)

@@ -21,7 +21,7 @@ __all__ = ["PictureLog", "picture_events"]
 def picture_events(request: Any, query_event: dict[str, Any]) -> list[dict[str, Any]]:
     """The ``picture`` events of ``request`` (a :class:`~empc_core.domain.QueryRequest`) asked
     as ``query_event`` (its logged ``query`` event); none when it shows no picture."""
-    from ..tablet.question import as_rgb, png_bytes
+    from ..pictures.images import as_rgb, png_bytes
 
     out = []
     for which, image in (("image", request.image), ("context", request.context_image)):

@@ -452,7 +452,7 @@ class MonitorObserver:
             self._set(self._tablet_image, "visible", False)
             return
         from ..pictures.marks import blank_canvas, draw_marks
-        from ..tablet.question import summarize
+        from ..pictures.images import summarize
 
         query, answer = answered[-1]
         said = (f"{summarize(answer.get('value'))} ({answer.get('source', '?')})" if answer.get("answered")
@@ -488,7 +488,7 @@ class MonitorObserver:
     def _show_answer(self, question: Any) -> None:
         """The last question's picture with what the user drew on it (or chose)."""
         from ..pictures.marks import draw_marks
-        from ..tablet.question import summarize
+        from ..pictures.images import summarize
 
         image = question.image
         answer = question.answer
