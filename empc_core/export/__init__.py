@@ -11,7 +11,7 @@
 
 from .export import FORMATS, export_log
 from .live import LiveRecorder
-from .log import LoggedSession, read_log
+from ..logged import LoggedSession, read_log
 from .messages import Message, SessionConverter
 from .pictures import PictureLog
 

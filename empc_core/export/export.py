@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import ConfigError
-from .log import LoggedSession, read_log
+from ..logged import LoggedSession, read_log
 from .recording import Recording
 
 __all__ = ["FORMATS", "export_log", "output_paths"]

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Callable, TextIO
 
 from ..errors import ConfigError
-from .log import read_log
+from ..logged import read_log
 from .recording import Recording
 
 __all__ = ["LiveRecorder"]

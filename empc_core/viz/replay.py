@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import ConfigError
-from ..export.log import NOT_JSON, log_bytes, log_rows
+from ..logged import NOT_JSON, log_bytes, log_rows
 from .explain import status_markdown
 from .monitor import MonitorObserver, MonitorOptions
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from ..errors import ConfigError
+from .errors import ConfigError
 
 __all__ = ["LoggedSession", "read_log", "parse_line", "NOT_JSON", "log_bytes", "log_rows"]
 
