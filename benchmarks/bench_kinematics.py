@@ -31,7 +31,7 @@ for _path in (_ROOT, _ROOT / "plugins" / "feeding"):
         sys.path.insert(0, str(_path))
 
 from empc_core.robots.chain import KinematicChain, rpy_to_matrix  # noqa: E402
-from empc_feeding.robot import HOME, kinova_gen3  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME, kinova_gen3  # noqa: E402
 
 
 def _median_ms(fn, repeats: int) -> float:

@@ -25,7 +25,7 @@ _ROOT = Path(__file__).resolve().parents[1]
 if str(_ROOT) not in sys.path:  # runnable from a checkout without installing
     sys.path.insert(0, str(_ROOT))
 
-from empc_core.domain import QuerySet, QueryType  # noqa: E402
+from empc_core.domain import QuerySet, InteractionType  # noqa: E402
 from empc_core.estimators import AnswerSignal, EstimatorContext, ParticleEstimator, ParticleOptions  # noqa: E402
 from empc_core.models import EngagementParams  # noqa: E402
 
@@ -45,8 +45,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--updates", type=int, default=5000)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    hard = QueryType("draw_points", 2, 2, 1.0, frozenset({"skewer"}), "points")
-    easy = QueryType("shape_mcq", 1, 1, 0.5, frozenset(), "choice")
+    hard = InteractionType("draw_points", 2, 2, 1.0, frozenset({"skewer"}), "points")
+    easy = InteractionType("shape_mcq", 1, 1, 0.5, frozenset(), "choice")
     ctx = EstimatorContext(EngagementParams(1 / 60, 30.0, 0.1), QuerySet([hard, easy]), seed=0)
     pf = ParticleEstimator(ParticleOptions(particles=args.particles), ctx)
     rng = np.random.default_rng(0)

@@ -150,7 +150,7 @@ def ros2(presses: int) -> dict[str, Any]:
     from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions
     from empc_core.plugins import load_robot
 
-    from empc_feeding.robot import HOME
+    from empc_core.robots.kinova_gen3 import HOME
 
     fake = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0))
     fake.start()

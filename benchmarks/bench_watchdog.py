@@ -57,7 +57,7 @@ def _wait(predicate, timeout: float) -> bool:
 
 
 def one_kill(rng: random.Random, folder: Path) -> dict[str, float] | None:
-    from empc_feeding.robot import HOME
+    from empc_core.robots.kinova_gen3 import HOME
 
     fake = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=0.5))
     fake.start()

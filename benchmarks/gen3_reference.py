@@ -1,11 +1,11 @@
 """Reference forward kinematics of the Kinova Gen3 7-DoF, computed from Kinova's published arm
-description, for the feeding plugin's tests (plugins/feeding/tests/data/gen3_fk_reference.json).
+description, for the Gen3 model's tests (tests/data/gen3_fk_reference.json).
 
 Provenance: the URDF ``gen3_7dof.urdf`` that Kinova publishes in Kinovarobotics/ros_kortex
 (kortex_description/robots/gen3.xacro expanded at commit 6cd75d45f4d00413d73fe2af96f4d0c7d8f234be,
 arm=gen3 dof=7 vision=true, no gripper; mesh elements removed), kept read-only beside this
 checkout as ``../shared/data/kinova_gen3/gen3_7dof.urdf``. This script is independent of
-``empc_core.robots`` and of ``empc_feeding``: it parses the URDF with ``xml.etree`` and composes
+``empc_core.robots`` (and of its Gen3 model, ``kinova_gen3``): it parses the URDF with ``xml.etree`` and composes
 ``Trans(xyz)·Rz(yaw)·Ry(pitch)·Rx(roll)·Rot(axis, q)`` joint by joint in plain numpy (Rodrigues'
 formula for the axis, whatever it is). It writes the pose of every link of the file in
 ``base_link`` at a set of joint configurations, and the joint table (type, origin ``xyz`` and
@@ -37,7 +37,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_URDF = ROOT.parent / "shared" / "data" / "kinova_gen3" / "gen3_7dof.urdf"
-DEFAULT_OUT = ROOT / "plugins" / "feeding" / "tests" / "data" / "gen3_fk_reference.json"
+DEFAULT_OUT = ROOT / "tests" / "data" / "gen3_fk_reference.json"
 SEED = 20250107
 
 # ros_kortex gen3 MoveIt config (kinova_gen3_7dof_move_it_config, named states)

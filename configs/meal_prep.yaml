@@ -14,20 +14,20 @@ domain:
         q_rd: 2
         impact: 1.0
         assists: [cut]
-        answer_kind: points
+        form: points
         prompt: "Draw where to cut"
       confirm_done:             # easy, helps stirring and plating
         q_d: 1
         q_rd: 1
         impact: 0.5
         assists: [stir, plate]
-        answer_kind: yes_no
+        form: yes_no
         prompt: "Does this look done?"
       pick_spice:               # easy, engagement-only
         q_d: 1
         q_rd: 1
         impact: 0.5
-        answer_kind: choice
+        form: choice
         prompt: "Which spice should go in next?"
         options: [pepper, paprika, cumin, none]
     confidence: {model: noisy_binary, tpr: 0.9, fpr: 0.1}

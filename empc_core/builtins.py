@@ -16,7 +16,7 @@ from .control.baselines import (
 from .control.empc import EMPC, EMPCOptions
 from .drivers.ros2 import Ros2Driver, Ros2DriverOptions
 from .drivers.simulated import SimulatedDriver, SimulatedDriverOptions
-from .estimators import open_loop_estimator, oracle_estimator, particle_estimator, true_state_estimator
+from .estimators import open_loop_estimator, particle_estimator, true_state_estimator
 from .executors.dask_cluster import DaskExecutor
 from .executors.process import ProcessExecutor
 from .executors.serial import SerialExecutor
@@ -25,12 +25,13 @@ from .perception import (ClassicalSegmenter, ClassicalSegmenterOptions, ExampleE
                          FakeCamera, FakeCameraOptions, SimulatedEstimator, SimulatedEstimatorOptions)
 from .observers import JsonlLog, JsonlLogOptions, StepTable
 from .responders import SimulatedUser, SimulatedUserOptions, TerminalResponder
+from .robots.kinova_gen3 import kinova_gen3
 from .viz.monitor import MonitorObserver, MonitorOptions
 from .tablet import TabletOptions, TabletResponder
 from .yaml_domain import YamlDomain, YamlDomainOptions
 
 __all__ = ["empc_register_domains", "empc_register_policies", "empc_register_responders", "empc_register_observers",
-           "empc_register_executors", "empc_register_estimators", "empc_register_drivers", "empc_register_cameras",
+           "empc_register_robots", "empc_register_executors", "empc_register_estimators", "empc_register_drivers", "empc_register_cameras",
            "empc_register_segmenters", "empc_register_skill_estimators"]
 
 
@@ -87,6 +88,11 @@ def empc_register_observers(register):
 
 
 @hookimpl
+def empc_register_robots(register):
+    register("kinova_gen3", kinova_gen3)
+
+
+@hookimpl
 def empc_register_executors(register):
     register("serial", SerialExecutor)
     register("process", ProcessExecutor)
@@ -98,7 +104,6 @@ def empc_register_estimators(register):
     register("open_loop", open_loop_estimator)
     register("particle", particle_estimator)
     register("true_state", true_state_estimator)
-    register("oracle", oracle_estimator)  # deprecated: true_state's former name
 
 
 @hookimpl

@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from .deprecation import DeprecatedOption
+from .compat import removed_message
 from .errors import ConfigError, EmpcError, PluginContractError, WorkFailed
 
 __all__ = ["main"]
@@ -32,6 +32,18 @@ def _count(minimum: int):
 
 
 _POSITIVE, _NATURAL = _count(1), _count(0)
+
+
+class _RemovedOption(argparse.Action):
+    """A removed option's former name (listed in :data:`empc_core.compat.REMOVED`): hidden from
+    ``--help``, and refused naming the option to use instead."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs):
+        super().__init__(option_strings, argparse.SUPPRESS, nargs="?", default=argparse.SUPPRESS,
+                         help=argparse.SUPPRESS)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(removed_message(option_string, "option"))
 
 
 def _port(text: str) -> int:
@@ -377,8 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimator-state", type=Path, default=None, metavar="FILE",
                    help="the engagement estimator starts from the state it saved for this person (if the file "
                         "exists) and saves what it learned there after the run (written atomically; docs/model.md)")
-    p.add_argument("--user-profile", dest="estimator_state", type=Path, metavar="FILE", action=DeprecatedOption,
-                   new="--estimator-state")
+    p.add_argument("--user-profile", action=_RemovedOption)
     from .export.cli import add_export_parser, add_recording_options
 
     add_recording_options(p)
@@ -422,8 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--simulation-study", type=Path, default=None, metavar="FILE",
                    help="the methods and personas: a simulation study file (default: the paper's, "
                         "empc_core/defaults/paper_sim.yaml)")
-    p.add_argument("--study", dest="simulation_study", type=Path, metavar="FILE", action=DeprecatedOption,
-                   new="--simulation-study")
+    p.add_argument("--study", action=_RemovedOption)
     p.add_argument("--rollouts", type=_POSITIVE, default=30,
                    help="seeded rollouts per persona and tau_w (default 30: compare.md says where the intervals are "
                         "still wider than the margin)")

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .domain import Attempt, AttemptResult, Domain, QueryRequest, QueryType, TaskPlan
+from .domain import Attempt, AttemptResult, Domain, InteractionType, QueryRequest, TaskPlan
 from .errors import ConfigError, PluginContractError
 
 __all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
@@ -76,7 +76,7 @@ def _image(image: Any, who: str, field: str) -> None:
                                   "(H, W, 3) RGB, 0-255 (convert with (image * 255).astype(np.uint8))")
 
 
-def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
+def check_request(request: Any, query: InteractionType, who: str) -> QueryRequest:
     """The request for ``query``: a QueryRequest, its pictures uint8 (H, W, 3), options for a choice."""
     if not isinstance(request, QueryRequest):
         raise PluginContractError(f"{who}: query_request returned {type(request).__name__} for query "

@@ -7,27 +7,22 @@ The controller never sees a domain; the session translates between them.
 
 from __future__ import annotations
 
-import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
+from . import compat
+from .drivers.base import Driver, InstantDriver
 from .drivers.motion import Motion, MotionOutcome
 from .errors import ConfigError, PluginContractError
 from .interactions import (EFFECTS, FORMS, Effect, Form, InteractionType, PlanRevision, content,
                            content_names)
 
-if TYPE_CHECKING:
-    from .drivers.base import Driver
-
 __all__ = [
-    "ANSWER_KINDS",
-    "AnswerKind",
     "Skill",
     "SkillLibrary",
-    "QueryType",
     "InteractionType",
     "FORMS",
     "EFFECTS",
@@ -49,11 +44,6 @@ __all__ = [
     "Domain",
     "DomainContext",
 ]
-
-#: The old names of the forms (:data:`~empc_core.interactions.FORMS`, ``Form``).
-AnswerKind = Form
-ANSWER_KINDS: tuple[str, ...] = FORMS
-
 
 @dataclass(frozen=True)
 class Skill:
@@ -95,15 +85,11 @@ class SkillLibrary:
             raise ConfigError(f"unknown skill {name!r}; the skill library has {list(self._skills)}") from None
 
 
-#: The old name of :class:`~empc_core.interactions.InteractionType` (the same class).
-QueryType = InteractionType
-
-
 class QuerySet:
     """The query set ``Q`` (without the no-query action ``0``), in declaration order."""
 
-    def __init__(self, queries: Iterable[QueryType], skills: SkillLibrary | None = None):
-        self._queries: dict[str, QueryType] = {}
+    def __init__(self, queries: Iterable[InteractionType], skills: SkillLibrary | None = None):
+        self._queries: dict[str, InteractionType] = {}
         for q in queries:
             if q.name in self._queries:
                 raise ConfigError(f"query type {q.name!r} is declared twice")
@@ -128,13 +114,13 @@ class QuerySet:
     def names(self) -> tuple[str, ...]:
         return tuple(self._queries)
 
-    def get(self, name: str) -> QueryType:
+    def get(self, name: str) -> InteractionType:
         try:
             return self._queries[name]
         except KeyError:
             raise ConfigError(f"unknown query type {name!r}; the query set has {list(self._queries)}") from None
 
-    def task_assistive(self, skill: str) -> list[QueryType]:
+    def task_assistive(self, skill: str) -> list[InteractionType]:
         """``Q^{assist, φ}``: the queries task-assistive for ``skill``."""
         return [q for q in self._queries.values() if q.is_task_assistive(skill)]
 
@@ -203,7 +189,7 @@ class QueryRequest:
     ((H, W, 3) uint8, e.g. the whole plate with the item highlighted) shown beside ``image``,
     which stays the picture drawn on."""
 
-    query: QueryType
+    query: InteractionType
     step: TaskStep
     attempt: int
     prompt: str
@@ -336,7 +322,7 @@ class Domain(ABC):
         method = content_names(type(self)).get(name)
         return None if method is None else getattr(self, method)
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def query_request(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         """The content a responder is shown for ``query`` at ``attempt``: the domain's
         :func:`~empc_core.interactions.content` method for the type's name.
 
@@ -362,10 +348,8 @@ class Domain(ABC):
             return provider(interaction, attempt)
         if type(self).query_request is not Domain.query_request and type(self) not in _WARNED:
             _WARNED.add(type(self))
-            warnings.warn(f"{type(self).__name__}.query_request gives content for interaction type "
-                          f"{interaction.name!r}: overriding Domain.query_request is deprecated; mark one method "
-                          "per interaction type with @empc_core.domain.content(name)", FutureWarning,
-                          stacklevel=2)
+            compat.warn_old("Domain.query_request (overridden)", where=f"{type(self).__name__}.query_request gives "
+                            f"content for interaction type {interaction.name!r}")
         return self.query_request(interaction, attempt)
 
     def gives_content(self, name: str) -> bool | None:
@@ -429,15 +413,13 @@ class Domain(ABC):
         self.driver = driver
 
     def move(self, motion: Motion) -> MotionOutcome:
-        """Carry ``motion`` out through the run's driver (the instant simulation when the domain
-        runs without a session) and return how it ended. Call it from :meth:`execute` before
-        changing any state of the world: on a ``stopped`` outcome return
-        ``AttemptResult.stopped_motion(outcome)`` at once."""
+        """Carry ``motion`` out through the run's driver (played at once by an
+        :class:`~empc_core.drivers.base.InstantDriver` when the domain runs without a session) and
+        return how it ended. Call it from :meth:`execute` before changing any state of the world:
+        on a ``stopped`` outcome return ``AttemptResult.stopped_motion(outcome)`` at once."""
         driver = self.driver
         if driver is None:
-            from .drivers.simulated import SimulatedDriver
-
-            driver = self.driver = SimulatedDriver()
+            driver = self.driver = InstantDriver()
         return driver.run(motion)
 
     def safe_motion(self, attempt: Attempt, stopped: MotionOutcome) -> Motion | None:
@@ -446,3 +428,7 @@ class Domain(ABC):
         None when there is none to make (the default). The feeding domain lifts the utensil
         and goes back above the plate."""
         return None
+
+
+def __getattr__(name: str) -> Any:
+    return compat.old_attribute(__name__, name)  # the former names (InteractionType, ...): empc_core.compat

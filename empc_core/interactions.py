@@ -29,13 +29,13 @@ plugins' options read is :class:`InteractionSpec`.
 from __future__ import annotations
 
 import functools
-import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Literal, get_args
 
 import numpy as np
-from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from . import compat
 from .errors import ConfigError
 
 if TYPE_CHECKING:
@@ -76,8 +76,8 @@ class InteractionType:
 
     ``InteractionType(name, q_d, q_rd, impact, assists=frozenset(), form="choice", effect=None)``;
     ``effect`` defaults to ``"assist"`` when ``assists`` names skills, else ``"none"``.
-    ``QueryType`` is the same class under its old name; its keyword ``answer_kind=`` is the old
-    name of ``form`` (deprecated).
+    ``QueryType`` (of ``empc_core.domain``) is its former name and ``answer_kind=`` that of
+    ``form=``: both still work and warn (:mod:`empc_core.compat`).
 
     Attributes:
         name: identifier used in configs and logs.
@@ -101,8 +101,7 @@ class InteractionType:
     def __init__(self, name: str, q_d: float, q_rd: float, impact: float, assists: Any = frozenset(),
                  form: str = _UNSET, effect: str | None = None, *, answer_kind: str = _UNSET) -> None:
         if answer_kind is not _UNSET:
-            warnings.warn("QueryType(answer_kind=...) is deprecated: the keyword is form= (InteractionType)",
-                          FutureWarning, stacklevel=2)
+            compat.warn_old("InteractionType(answer_kind=...)")
             if form is not _UNSET and form != answer_kind:
                 raise ConfigError(f"interaction type {name!r}: form {form!r} and answer_kind {answer_kind!r} differ")
             form = answer_kind
@@ -136,8 +135,7 @@ class InteractionType:
     @property
     def answer_kind(self) -> str:
         """The old name of :attr:`form` (deprecated: read ``form``)."""
-        warnings.warn("QueryType.answer_kind is deprecated: read InteractionType.form", FutureWarning,
-                      stacklevel=2)
+        compat.warn_old("InteractionType.answer_kind")
         return self.form
 
     @property
@@ -182,19 +180,24 @@ class InteractionType:
 class InteractionSpec(BaseModel):
     """The one declaration of an interaction type's schema in configs (YAML domains, the
     plugins' options, ``empc plan``'s JSON state): ``q_d``, ``q_rd``, ``impact``, ``assists``,
-    ``form`` (also read under its old key ``answer_kind``) and ``effect``."""
+    ``form`` and ``effect``. (``answer_kind``, the former key of ``form``, still works and warns:
+    :mod:`empc_core.compat`.)"""
 
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    model_config = ConfigDict(extra="forbid")
 
     q_d: float = Field(ge=0, description="difficulty (workload side)")
     q_rd: float = Field(ge=0, description="response difficulty (engagement side)")
     impact: float = Field(ge=0, le=1, description="K(q) (a persona's user.impacts may override it)")
     assists: list[str] = Field(default_factory=list,
                                description="skills it is task-assistive for (empty: it assists none)")
-    form: Form = Field("choice", validation_alias=AliasChoices("form", "answer_kind"),
-                       description="choice, points, yes_no or explanation (old key: answer_kind)")
+    form: Form = Field("choice", description="choice, points, yes_no or explanation")
     effect: Effect | None = Field(None, description="assist, plan, parameter or none (default: assist when "
                                                     "assists names skills, else none)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _former_key(cls, data: Any) -> Any:
+        return compat.rename_old_keys(data)
 
     @model_validator(mode="after")
     def _consistent(self) -> "InteractionSpec":

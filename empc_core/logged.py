@@ -1,4 +1,5 @@
-"""A session log read for export: its sessions, each event with the line it came from.
+"""A session log read back: its sessions, each event with the line it came from; an attempt's
+logged joint trajectory (:class:`Trajectory`), as the export and the monitor both read it.
 
 The JSON Lines log (``empc run --log``, :class:`~empc_core.observers.JsonlLog`) is the crash-safe
 record: a kill can cut its last line, and a session cut short has no ``session_end``. Both are
@@ -14,9 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
+import numpy as np
+
 from .errors import ConfigError
 
-__all__ = ["LoggedSession", "read_log", "parse_line", "NOT_JSON", "log_bytes", "log_rows"]
+__all__ = ["LoggedSession", "read_log", "parse_line", "NOT_JSON", "log_bytes", "log_rows", "Trajectory"]
 
 NOT_JSON = "not a complete JSON event"
 """What :func:`parse_line` says of a line that is not JSON (e.g. the last one, cut by a kill)."""
@@ -123,3 +126,49 @@ def read_log(path: str | Path, warn: Callable[[str], None] | None = None) -> lis
             warn(f"{p}:{session.lines[0]}: session {session.index} has no session_start (the log's start is "
                  "missing); it is exported without the session's settings")
     return sessions
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A joint trajectory carried by an ``attempt`` event's ``info["trajectory"]``.
+
+    Attributes:
+        times: (K,) strictly increasing knot times [s].
+        positions: (K, n) joint positions [rad] at the knots.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+
+    @classmethod
+    def from_info(cls, info: Any) -> "Trajectory | None":
+        """The trajectory in ``info`` (``{"times": [...], "positions": [[...], ...]}``), or None
+        when there is none or it is malformed (a monitor never fails on a domain's payload)."""
+        if not isinstance(info, dict) or not isinstance(info.get("trajectory"), dict):
+            return None
+        spec = info["trajectory"]
+        try:
+            times = np.asarray(spec["times"], dtype=float).reshape(-1)
+            positions = np.asarray(spec["positions"], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            return None
+        if positions.ndim != 2 or len(times) != len(positions) or len(times) == 0:
+            return None
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))) or np.any(np.diff(times) <= 0):
+            return None
+        return cls(times - times[0], positions)
+
+    @property
+    def dof(self) -> int:
+        """Joints per knot."""
+        return int(self.positions.shape[1])
+
+    @property
+    def duration(self) -> float:
+        """Length of the trajectory [s]."""
+        return float(self.times[-1])
+
+    def at(self, elapsed: float) -> np.ndarray:
+        """Joint positions (n,) [rad] ``elapsed`` seconds in, linear between knots and held at
+        either end."""
+        return np.array([np.interp(elapsed, self.times, self.positions[:, j]) for j in range(self.positions.shape[1])])

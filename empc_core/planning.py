@@ -17,7 +17,7 @@ from .interactions import InteractionSpec
 from .errors import ConfigError
 from .models import EngagementParams, EngagementState, WorkloadModel
 from .plugins import get_registry
-from .runner import build_component
+from .components import build_component
 
 __all__ = ["PlanRequest", "plan_from_json", "plan", "MAX_SEQUENCES"]
 

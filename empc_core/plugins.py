@@ -8,6 +8,7 @@ the others still load.
 
 from __future__ import annotations
 
+import importlib
 import importlib.metadata as md
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -15,9 +16,11 @@ from typing import Any, Callable
 import pluggy
 
 from . import hookspecs
+from .compat import removed, removed_message
 from .errors import RegistryError
 
-__all__ = ["KINDS", "PLURAL", "Entry", "PluginInfo", "Registry", "get_registry", "reset_registry"]
+__all__ = ["KINDS", "PLURAL", "Entry", "PluginInfo", "Registry", "get_registry", "reset_registry", "load_robot",
+           "BUILTINS"]
 
 #: Registry kinds and the hook that fills each.
 KINDS = {
@@ -106,7 +109,9 @@ class Registry:
             known = ", ".join(self.names(kind)) or "none"
             broken = "".join(f"; plugin {p.name!r} failed to load ({p.error}), so nothing it registers is "
                              "available: fix it and check with `empc plugins`" for p in self.failures)
-            raise RegistryError(f"unknown {kind} {name!r}; registered {PLURAL[kind]}: {known}{broken}") from None
+            former = removed(name, "registered name")
+            renamed = f" ({removed_message(name, 'registered name')})" if former is not None else ""
+            raise RegistryError(f"unknown {kind} {name!r}{renamed}; registered {PLURAL[kind]}: {known}{broken}") from None
 
     def create(self, kind: str, name: str, options: Any = None, *args: Any) -> Any:
         """Build ``name`` of ``kind``: validate ``options`` with the factory's ``Options`` model
@@ -126,11 +131,14 @@ def _plugin_manager() -> pluggy.PluginManager:
     return pm
 
 
-def _load(registry: Registry, entry_points: list | None = None) -> None:
-    from . import builtins
+BUILTINS = "empc_core.builtins"
+"""The core's own plugin, loaded by name first, as an entry point's plugin is after it: the
+registry depends on no plugin, the core's own included (it sits above the whole core)."""
 
+
+def _load(registry: Registry, entry_points: list | None = None) -> None:
     pm = _plugin_manager()
-    pm.register(builtins, name="empc")
+    pm.register(importlib.import_module(BUILTINS), name="empc")
     version = md.version("empc") if _installed("empc") else "source"
     registry.plugins["empc"] = PluginInfo("empc", version, "built-in")
 

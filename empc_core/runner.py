@@ -8,37 +8,15 @@ from typing import Any
 from pydantic import ValidationError
 
 from . import contract
+from .components import build_component
 from .config import RunConfig, format_validation_error
-from .defaults import deep_merge, load_defaults
 from .domain import DomainContext
 from .errors import ConfigError, RegistryError
 from .models import EngagementParams, WorkloadModel
 from .plugins import Registry, get_registry
 from .session import Session, TaskSettings, UserTargets
 
-__all__ = ["build_component", "build_session"]
-
-
-def build_component(registry: Registry, kind: str, section: str, name: str, options: dict[str, Any],
-                    source: str, *args: Any) -> Any:
-    """Create a registered component, placing any error at ``source: section.options``."""
-    try:
-        entry = registry.get(kind, name)
-    except RegistryError as exc:
-        raise ConfigError(f"{source}: {section}.name: {exc}") from None
-    if kind == "policy":
-        options = deep_merge(load_defaults("policies.yaml").get(name, {}), options)
-    try:
-        return registry.create(kind, name, options, *args)
-    except ValidationError as exc:
-        from .defaults import DefaultedOptions
-
-        model = entry.options_model
-        packaged = isinstance(model, type) and issubclass(model, DefaultedOptions)
-        if packaged and all(err["type"] != "missing" and not _given(options, err["loc"]) for err in exc.errors()):
-            # every refused value came from the plugin's packaged defaults, none from the user
-            source = f"plugin {entry.plugin!r} (its packaged defaults, not your config: tell the plugin's authors)"
-        raise ConfigError(format_validation_error(exc, source, f"{section}.options.", entry.options_model)) from None
+__all__ = ["build_session"]
 
 
 def _estimator_factory(reg: Registry, cfg: RunConfig, responder: Any, source: str):
@@ -93,19 +71,6 @@ def _use_perception(reg: Registry, cfg: RunConfig, domain: Any, source: str, lab
     estimator = build_component(reg, "skill_estimator", "perception.skill_estimator", p.skill_estimator.name,
                                 p.skill_estimator.options, source)
     use(PerceptionSetup(camera, segmenter, estimator, p.passes, p.max_frame_age_s, p.wait_s, p.depth_search_px))
-
-
-def _given(options: Any, loc: tuple) -> bool:
-    """Whether the key path ``loc`` of a validation error is in the user's ``options``."""
-    node = options
-    for part in loc:
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
-            node = node[part]
-        else:
-            return False
-    return True
 
 
 def build_session(cfg: RunConfig, source: str = "<config>", registry: Registry | None = None,

@@ -34,7 +34,7 @@ from .domain import (
     DomainContext,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -189,7 +189,7 @@ class YamlDomain(Domain):
         p = self.options.success_probability(step.skill)
         return Attempt(step, index, latent={"would_succeed": bool(rng.random() < p)})
 
-    def _declared_content(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _declared_content(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         """The prompt and options the type's own declaration gives; the simulated truth of a
         choice cycles through its options with the step, a yes/no's is the attempt's outcome."""
         spec = self.options.queries[query.name]

@@ -238,7 +238,7 @@ def study_file(tmp_path: Path) -> Path:
     assisted one always; NeverQuery never asks, AlwaysQuery asks the hard assistive query."""
     base = {"domain": {"name": "yaml", "options": {
         "skills": {"a": ""},
-        "queries": {"help": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"], "answer_kind": "points"},
+        "queries": {"help": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"], "form": "points"},
                     "chat": {"q_d": 1, "q_rd": 1, "impact": 0.5, "options": ["x", "y"]}},
         "confidence": {"model": "oracle"}, "p_success": 1.0, "p_assisted": 1.0, "plan": ["a"]}},
         "task": {"steps": T}}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from empc_core.control.policy import DecisionState
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.models import WorkloadModel
 from empc_core.plugins import get_registry
 from empc_core.testing import decision_state
@@ -15,8 +15,8 @@ A = math.exp(-0.5)
 SKILLS = ("skewer", "scoop", "twirl")
 QUERIES = QuerySet(
     [
-        QueryType("shape_mcq", 1.0, 1.0, 0.5),
-        QueryType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),
+        InteractionType("shape_mcq", 1.0, 1.0, 0.5),
+        InteractionType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),
     ]
 )
 
@@ -55,8 +55,8 @@ def test_always_query_asks_the_assistive_query_at_every_attempt():
 def test_always_query_picks_the_cheapest_assistive_query():
     queries = QuerySet(
         [
-            QueryType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),
-            QueryType("yes_no_check", 0.5, 0.5, 0.2, frozenset({"skewer"}), "yes_no"),
+            InteractionType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),
+            InteractionType("yes_no_check", 0.5, 0.5, 0.2, frozenset({"skewer"}), "yes_no"),
         ]
     )
     p = policy("always_query")
@@ -201,8 +201,8 @@ def test_baseline_names():
 
 def test_the_cheapest_assistive_query_is_cheapest_at_lag_zero():
     # lag 0 weighs q_d only, lag 1 q_rd only: "push" [2, 0] adds 0.2 now, "nod" [0, 1] nothing
-    queries = QuerySet([QueryType("push", 2.0, 0.0, 1.0, frozenset(SKILLS), "points"),
-                        QueryType("nod", 0.0, 1.0, 0.5, frozenset(SKILLS), "yes_no")])
+    queries = QuerySet([InteractionType("push", 2.0, 0.0, 1.0, frozenset(SKILLS), "points"),
+                        InteractionType("nod", 0.0, 1.0, 0.5, frozenset(SKILLS), "yes_no")])
     model = WorkloadModel(np.array([[0.1, 0.0], [0.0, 0.1]] + [[0.0, 0.0]] * 8))
     s = state(queries=queries, workload=model)
     assert s.cheapest_assistive().name == "nod"

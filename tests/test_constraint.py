@@ -7,7 +7,7 @@ import pytest
 
 from empc_core.control.empc import EMPC
 from empc_core.control.policy import DecisionState
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.models import EngagementState
 from empc_core.plugins import get_registry
 from empc_core.testing import decision_state
@@ -16,8 +16,8 @@ A = math.exp(-0.5)
 SKILLS = ("skewer", "scoop", "twirl")
 QUERIES = QuerySet(
     [
-        QueryType("shape_mcq", 1.0, 1.0, 0.5),  # easy, engagement-only
-        QueryType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),  # hard, assistive
+        InteractionType("shape_mcq", 1.0, 1.0, 0.5),  # easy, engagement-only
+        InteractionType("draw_points", 2.0, 2.0, 1.0, frozenset(SKILLS), "points"),  # hard, assistive
     ]
 )
 OPTIONS = {"horizon": 5, "lambda_w": 100.0}

@@ -16,7 +16,7 @@ from empc_core.domain import (
     Domain,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -44,7 +44,7 @@ class Flawed(Domain):
 
     def __init__(self, options, context):
         self.skills = SkillLibrary([Skill("poke")])
-        self.queries = QuerySet([QueryType("which", 1, 1, 1.0, frozenset({"poke"}), "choice")], self.skills)
+        self.queries = QuerySet([InteractionType("which", 1, 1, 1.0, frozenset({"poke"}), "choice")], self.skills)
         self.confidence_model = Confidence()
         self.steps = context.steps
 

@@ -10,14 +10,14 @@ import pytest
 
 from empc_core.control import empc as empc_module
 from empc_core.control.policy import DecisionState
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.models import EngagementState
 from empc_core.plugins import get_registry
 from empc_core.testing import decision_state
 
-QUERIES = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
-                    QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
-                    QueryType("tell", 2.0, 2.0, 1.0, frozenset({"b"}), "points")])
+QUERIES = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5),
+                    InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
+                    InteractionType("tell", 2.0, 2.0, 1.0, frozenset({"b"}), "points")])
 
 
 def state(**kw) -> DecisionState:
@@ -114,7 +114,7 @@ def test_steps_of_different_skills_that_allow_the_same_queries_share_a_solution(
     """The skills enter the problem only through each step's feasible actions (docs/model.md):
     when the same query assists both skills, "a" and "b" allow the same actions and the two
     states make one problem (as in the paper's study, where the drawing assists every skill)."""
-    both = QuerySet([QueryType("chat", 1.0, 1.0, 0.5), QueryType("show", 2.0, 2.0, 1.0, frozenset({"a", "b"}), "points")])
+    both = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5), InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a", "b"}), "points")])
     p = policy()
     one = state(tau_r=2, skills=["a"] * 6, queries=both)
     two = state(tau_r=2, skills=["a", "b", "a", "b", "b", "a"], queries=both)

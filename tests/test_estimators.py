@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from empc_core.config import parse_run_config
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.errors import ConfigError
 from empc_core.estimators import (AnswerSignal, EstimatorContext, OpenLoopEstimator, ParticleEstimator, ParticleOptions,
                                   read_profile, write_profile)
@@ -20,8 +20,8 @@ from empc_core.runner import build_session
 from empc_core.session import Session
 
 PARAMS = EngagementParams(1 / 60, 30.0, 0.1)
-HARD = QueryType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
-EASY = QueryType("mcq", 1, 1, 0.5, frozenset(), "choice")
+HARD = InteractionType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
+EASY = InteractionType("mcq", 1, 1, 0.5, frozenset(), "choice")
 QUERIES = QuerySet([HARD, EASY])
 OBS = ObservationOptions()
 
@@ -237,7 +237,7 @@ def _config(**sections) -> dict:
 
 
 def test_the_true_state_is_refused_with_a_real_person():
-    for name in ("true_state", "oracle"):
+    for name in ("true_state",):
         cfg = parse_run_config(_config(estimator={"name": name}, responder={"name": "tablet"}), "run.yaml")
         with pytest.raises(ConfigError) as err:
             build_session(cfg, "run.yaml")
@@ -245,23 +245,17 @@ def test_the_true_state_is_refused_with_a_real_person():
         assert f"run.yaml: estimator.name: '{name}'" in msg and "'tablet'" in msg and msg.endswith("open_loop, particle")
 
 
-def test_oracle_is_the_deprecated_name_of_true_state():
+def test_the_true_state_estimator_saves_its_name():
     base = _config(domain={"name": "feeding", "options": {"p_success": 0.7}},
                    responder={"name": "simulated_user", "options": {"true_user": {"lambda_g_factor": 2.0}}})
     new = build_session(parse_run_config({**base, "estimator": {"name": "true_state"}})).run(seed=3)
-    with pytest.warns(FutureWarning, match="'oracle' is deprecated: it is 'true_state'"):
-        old = build_session(parse_run_config({**base, "estimator": {"name": "oracle"}})).run(seed=3)
-    assert [s.__dict__ for s in old.steps] == [s.__dict__ for s in new.steps]
     assert new.profile == {"estimator": "true_state"}
-    from empc_core.estimators import OracleEstimator, TrueStateEstimator
-
-    assert OracleEstimator is TrueStateEstimator
 
 
 def test_estimator_errors_name_the_file_key_value_and_what_is_allowed():
     cfg = parse_run_config(_config(estimator={"name": "kalman"}), "run.yaml")
     with pytest.raises(ConfigError, match=r"run.yaml: estimator.name: unknown estimator 'kalman'; registered estimators: "
-                                          r"open_loop, oracle, particle, true_state"):
+                                          r"open_loop, particle, true_state"):
         build_session(cfg, "run.yaml")
     cfg = parse_run_config(_config(estimator={"name": "particle", "options": {"particles": 3}}), "run.yaml")
     with pytest.raises(ConfigError, match=r"run.yaml: estimator.options.particles: .*10.*\(got 3\)"):

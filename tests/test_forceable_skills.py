@@ -19,7 +19,7 @@ from empc_core.domain import (
     Domain,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -63,8 +63,8 @@ class Waving(Domain):
     def __init__(self, options, context):
         self.skills = SkillLibrary([Skill("grip"), Skill("wave")])
         assisted = frozenset(options.get("point_assists", ["grip"]))
-        self.queries = QuerySet([QueryType("point", 2, 2, 1.0, assisted, "points"),
-                                 QueryType("chat", 1, 1, 0.5, frozenset(), "choice")], self.skills)
+        self.queries = QuerySet([InteractionType("point", 2, 2, 1.0, assisted, "points"),
+                                 InteractionType("chat", 1, 1, 0.5, frozenset(), "choice")], self.skills)
         self.confidence_model = NoFloor() if options.get("old_model") else WaveConfidence()
         self.steps = context.steps
 
@@ -169,7 +169,7 @@ def test_a_query_that_assists_the_skill_is_the_other_way_out(waving, tmp_path):
 def test_several_skills_are_named_together(tmp_path):
     cfg = parse_run_config({"domain": {"name": "yaml", "options": {
         "skills": {"a": "", "b": "", "c": ""},
-        "queries": {"ask": {"q_d": 1, "q_rd": 1, "impact": 0.5, "assists": ["b"], "answer_kind": "yes_no"}},
+        "queries": {"ask": {"q_d": 1, "q_rd": 1, "impact": 0.5, "assists": ["b"], "form": "yes_no"}},
         "confidence": {"model": "oracle"}, "p_success": 0.5, "p_assisted": 1.0, "plan": ["a", "b", "c"]}}})
     with pytest.raises(ConfigError) as info:
         build_session(cfg, "two.yaml")
@@ -204,7 +204,7 @@ def test_the_yaml_domain_floors_follow_its_confidence_models():
     def domain(confidence, p_success):
         cfg = parse_run_config({"domain": {"name": "yaml", "options": {
             "skills": {"a": "", "b": ""},
-            "queries": {"ask": {"q_d": 1, "q_rd": 1, "impact": 0.5, "assists": ["b"], "answer_kind": "yes_no"}},
+            "queries": {"ask": {"q_d": 1, "q_rd": 1, "impact": 0.5, "assists": ["b"], "form": "yes_no"}},
             "confidence": confidence, "p_success": p_success, "p_assisted": 1.0, "plan": ["a", "b"]}}})
         return cfg, build_session(cfg, "y.yaml").domain if not _refused(cfg) else None
 

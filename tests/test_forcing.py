@@ -13,7 +13,7 @@ from empc_core.config import parse_run_config
 from empc_core.control.empc import EMPC
 from empc_core.control.policy import DecisionState
 from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, QueryRequest, QuerySet,
-                              QueryType, Skill, SkillLibrary, TaskPlan, TaskStep)
+                              InteractionType, Skill, SkillLibrary, TaskPlan, TaskStep)
 from empc_core.plugins import get_registry
 from empc_core.runner import build_session
 from empc_core.testing import decision_state
@@ -21,8 +21,8 @@ from empc_core.testing import decision_state
 TAU_C = 0.5
 BELOW, ABOVE = math.nextafter(TAU_C, 0.0), math.nextafter(TAU_C, 1.0)
 QUERIES = QuerySet([
-    QueryType("chat", 1.0, 1.0, 0.5),                                    # engagement-only
-    QueryType("show", 2.0, 2.0, 1.0, frozenset({"a", "b"}), "points"),  # assists every skill
+    InteractionType("chat", 1.0, 1.0, 0.5),                                    # engagement-only
+    InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a", "b"}), "points"),  # assists every skill
 ])
 
 
@@ -92,7 +92,7 @@ def test_no_prediction_never_forces_a_future_step():
 def test_a_forced_future_step_with_no_assistive_query_is_infeasible():
     from empc_core.errors import InfeasibleProblemError
 
-    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5), QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points")])
+    queries = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5), InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points")])
     with pytest.raises(InfeasibleProblemError, match="step 2: skill 'b'"):
         empc().problem(state(queries=queries, predicted_confidence=[0.0, None, None], tau_r=0))
 
@@ -200,9 +200,9 @@ def test_a_predicted_low_confidence_is_planned_for_from_the_steps_before(tau_r, 
 
 def test_each_future_step_offers_what_its_own_skill_allows():
     # "show" assists only a; "tell" only b: at a b step "show" is not feasible, and the reverse
-    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5),
-                        QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
-                        QueryType("tell", 1.0, 1.0, 0.5, frozenset({"b"}), "yes_no")])
+    queries = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5),
+                        InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points"),
+                        InteractionType("tell", 1.0, 1.0, 0.5, frozenset({"b"}), "yes_no")])
     s = state(t=2, T=6, skills=["a", "a", "b", "b", "a", "b"], queries=queries, predicted_confidence=[None] * 4)
     problem, actions = empc().problem(s)
     assert [None if q is None else q.name for q in actions] == [None, "chat", "show", "tell"]
@@ -218,7 +218,7 @@ def test_each_future_step_offers_what_its_own_skill_allows():
 
 
 def test_feasible_is_for_the_skill_asked_about():
-    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5), QueryType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points")])
+    queries = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5), InteractionType("show", 2.0, 2.0, 1.0, frozenset({"a"}), "points")])
     s = state(skills=["a", "b", "a", "b"], queries=queries)
     assert [q.name for q in s.feasible()] == ["chat", "show"]  # the current skill, a
     assert [q.name for q in s.feasible("b")] == ["chat"]

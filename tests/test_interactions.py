@@ -1,6 +1,6 @@
 """Interaction types (empc_core/interactions.py): form and effect, the one schema, content per
-type's name, the old query API kept working with its deprecation warnings, the checks of a plan
-revision and of a type with no content."""
+type's name, the checks of a plan revision and of a type with no content. (The former names:
+tests/test_compat.py.)"""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import pytest
 
 from empc_core.config import parse_run_config
 from empc_core.contract import check_revision
-from empc_core.domain import (ANSWER_KINDS, FORMS, Attempt, Domain, InteractionType, PlanRevision, QueryRequest,
-                              QueryType, Skill, SkillLibrary, TaskStep, content)
+from empc_core.domain import (FORMS, Attempt, Domain, InteractionType, PlanRevision, QueryRequest, Skill,
+                              SkillLibrary, TaskStep, content)
 from empc_core.errors import ConfigError, PluginContractError
 from empc_core.interactions import InteractionSpec
 from empc_core.runner import build_session
@@ -30,7 +30,7 @@ def test_the_effect_follows_from_assists_and_engagement_only_is_exactly_the_fake
     assert [q.unforced for q in (assist, fake, plan, said)] == [False, True, True, True]
     assert [q.changes_task for q in (assist, fake, plan, said)] == [False, False, True, False]
     assert not said.asks and fake.asks
-    assert QueryType is InteractionType and ANSWER_KINDS == FORMS == ("choice", "points", "yes_no", "explanation")
+    assert FORMS == ("choice", "points", "yes_no", "explanation")
     assert dataclasses.replace(plan, impact=0.3) == InteractionType("which", 1, 1, 0.3, form="choice", effect="plan")
 
 
@@ -46,16 +46,8 @@ def test_an_inconsistent_declaration_is_refused_naming_the_type(kwargs, message)
         InteractionType("x", 1, 1, 0.5, **kwargs)
 
 
-def test_the_old_keyword_and_attribute_work_and_warn():
-    with pytest.warns(FutureWarning, match=r"QueryType\(answer_kind=\.\.\.\) is deprecated: the keyword is form="):
-        q = QueryType("q", 1, 1, 0.5, answer_kind="yes_no")
-    assert q.form == "yes_no"
-    with pytest.warns(FutureWarning, match=r"QueryType.answer_kind is deprecated: read InteractionType.form"):
-        assert q.answer_kind == "yes_no"
-
-
-def test_the_one_schema_reads_the_old_key_and_the_new_one():
-    old = InteractionSpec.model_validate({"q_d": 1, "q_rd": 1, "impact": 0.5, "answer_kind": "points",
+def test_the_one_schema():
+    old = InteractionSpec.model_validate({"q_d": 1, "q_rd": 1, "impact": 0.5, "form": "points",
                                           "assists": ["poke"]})
     new = InteractionSpec.model_validate({"q_d": 1, "q_rd": 1, "impact": 0.5, "form": "explanation"})
     assert old.interaction("a") == InteractionType("a", 1, 1, 0.5, {"poke"}, "points", "assist")
@@ -107,7 +99,8 @@ def test_a_domain_that_overrides_query_request_still_works_and_is_warned_once():
             return QueryRequest(query, attempt.step, attempt.index, "old")
 
     d, attempt = Old(), Attempt(TaskStep(1, "poke"), 0)
-    with pytest.warns(FutureWarning, match="overriding Domain.query_request is deprecated"):
+    with pytest.warns(FutureWarning, match=r"Old.query_request gives content for interaction type 'other': "
+                                           r"Domain.query_request \(overridden\) is deprecated"):
         assert d.interaction_request(InteractionType("other", 1, 1, 0.5), attempt).prompt == "old"
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -25,7 +25,7 @@ from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
 from empc_core.testing import EventRecorder  # noqa: E402
-from empc_feeding.robot import HOME  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
 
 pytestmark = [pytest.mark.realtime]
 

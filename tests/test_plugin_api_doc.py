@@ -48,3 +48,70 @@ def test_the_domain_methods_are_documented():
     text = section("Domain")
     for method in ("task_plan", "prepare_attempt", "query_request", "execute", "on_stop", "on_continue"):
         assert f"`{method}(" in text, method
+
+
+def _api_table() -> dict[str, set[str] | None]:
+    """The table of § "What a plugin may import and override": module → its names, or None for
+    a module marked *all* (its whole ``__all__``)."""
+    body = DOC.split("## What a plugin may import and override", 1)[1].split("\n## ", 1)[0]
+    rows = re.findall(r"^\| `(empc_core[\w.]*)` \| (.*) \|$", body, re.M)
+    assert rows, "the plugin API table is missing"
+    table = {}
+    for module, names in rows:
+        listed = set(re.findall(r"`(\w+)`", names))
+        table[module] = None if names.startswith("*all*") else listed
+    return table
+
+
+def test_the_plugin_api_table_names_what_each_module_exports():
+    import importlib
+
+    table = _api_table()
+    assert {"empc_core.domain", "empc_core.interactions", "empc_core.testing", "empc_core.hookspecs"} <= set(table)
+    for module, names in table.items():
+        exported = set(importlib.import_module(module).__all__)
+        if names is None:
+            listed = set(re.findall(r"`(\w+)`", re.search(rf"^\| `{re.escape(module)}` \| (.*) \|$", DOC,
+                                                             re.M).group(1)))
+            assert listed <= exported, (module, listed - exported)
+        else:
+            assert names <= exported, f"{module} does not export {sorted(names - exported)}"
+
+
+def _core_imports(tree) -> set[tuple[str, str]]:
+    import ast
+
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("empc_core") and not node.level:
+            found |= {(node.module, a.name) for a in node.names}
+    return found
+
+
+def _allowed(table, module: str, name: str) -> bool:
+    if module not in table:
+        return False
+    return table[module] is None or name in table[module]
+
+
+def test_the_examples_and_the_bundled_plugins_import_only_the_plugin_api():
+    import ast
+
+    table = _api_table()
+    outside = set()
+    for code in EXAMPLES:
+        outside |= {f"docs/plugin-api.md: {m}.{n}" for m, n in _core_imports(ast.parse(code))
+                    if not _allowed(table, m, n) and (m, n) not in {("empc_core", "compat"), ("empc_core.domain", "QueryType")}}
+    root = Path(__file__).resolve().parents[1]
+    plugins = sorted(root.glob("plugins/*/empc_*/**/*.py"))
+    assert len(plugins) > 30
+    for path in plugins:
+        outside |= {f"{path.relative_to(root)}: {m}.{n}" for m, n in _core_imports(ast.parse(path.read_text("utf-8")))
+                    if not _allowed(table, m, n)}
+    assert not outside, "\n".join(sorted(outside))
+
+
+def test_a_name_outside_the_table_is_caught():
+    table = _api_table()
+    assert _allowed(table, "empc_core.domain", "Domain") and _allowed(table, "empc_core.plugins", "load_robot")
+    assert not _allowed(table, "empc_core.plugins", "get_registry") and not _allowed(table, "empc_core.session", "Session")

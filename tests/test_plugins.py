@@ -93,13 +93,9 @@ def test_an_unknown_name_says_which_plugin_failed_to_load_and_why():
         "check with `empc plugins`")
 
 
-def test_robots_are_built_through_the_registry_and_the_old_alias_still_works():
-    import pytest
-
-    from empc_core.plugins import load_robot
+def test_robots_are_built_through_the_registry():
+    from empc_core.plugins import get_registry, load_robot
     from empc_core.robots import KinematicChain
-    from empc_core.robots import load_robot as old
 
     assert isinstance(load_robot("kinova_gen3"), KinematicChain)
-    with pytest.warns(DeprecationWarning, match="use empc_core.plugins.load_robot"):
-        assert old("kinova_gen3").dof == 7
+    assert get_registry().get("robot", "kinova_gen3").plugin == "empc"  # the core's: every domain may use it

@@ -17,7 +17,7 @@ pytest.importorskip("websockets")
 from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.preflight import CHECKS, preflight  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
-from empc_feeding.robot import HOME  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
 
 pytestmark = [pytest.mark.realtime]
 

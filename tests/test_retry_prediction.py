@@ -8,12 +8,12 @@ import pytest
 from empc_core.control import MPCProblem, branch_and_bound, enumerate_solve, evaluate
 from empc_core.control.empc import EMPC, EMPCOptions
 from empc_core.control.policy import DecisionState
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.models import EngagementState, WorkloadModel
 from empc_core.testing import decision_state
 
-HARD = QueryType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
-EASY = QueryType("mcq", 1, 1, 0.5, frozenset(), "choice")
+HARD = InteractionType("draw", 2, 2, 1.0, frozenset({"skewer"}), "points")
+EASY = InteractionType("mcq", 1, 1, 0.5, frozenset(), "choice")
 KERNEL = np.full((10, 2), 0.025)
 
 

@@ -106,16 +106,6 @@ def test_seed_sets_from_the_command_line_and_their_errors(tiny, tmp_path, capsys
     assert "--seed: seeds: the sets from 0 and 1 share seeds with 2 rollouts each" in capsys.readouterr().err
 
 
-def test_the_deprecated_names_still_load(tmp_path):
-    old = {**TINY, "estimators": ["open_loop", "particle", "oracle"],
-           "targets": {"oracle_share": 0.8, "alpha": 0.05, "no_harm": 0.01, "coverage": [0.85, 0.95]}}
-    path = tmp_path / "old.yaml"
-    path.write_text(yaml.safe_dump(old))
-    with pytest.warns(FutureWarning, match="oracle"):
-        cfg = load_robustness_config(path)
-    assert cfg.estimators == ["open_loop", "particle", "true_state"] and cfg.targets.true_state_share == 0.8
-
-
 def test_a_bad_robustness_config_names_the_file_and_key(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump({**TINY, "sessions": 0}))

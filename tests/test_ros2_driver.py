@@ -29,7 +29,7 @@ from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
 from empc_core.testing import EventRecorder, StopDuringMotion  # noqa: E402
-from empc_feeding.robot import HOME  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
 
 GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
 ROOT = Path(__file__).resolve().parents[1]

@@ -21,7 +21,7 @@ KEYS = {  # docs/cli.md, "Events"
 def session(policy="always_query", p_success=0.5, steps=6):
     return build_session(parse_run_config({"domain": {"name": "yaml", "options": {
         "skills": {"a": ""}, "queries": {"help": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"],
-                                                   "answer_kind": "points"},
+                                                   "form": "points"},
                                           "chat": {"q_d": 1, "q_rd": 1, "impact": 0.5, "options": ["x", "y"]}},
         "confidence": {"model": "oracle"}, "p_success": p_success, "p_assisted": 1.0, "plan": ["a"]}},
         "policy": {"name": policy}, "task": {"steps": steps}}), extra_observers=[Keep()])

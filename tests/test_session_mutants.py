@@ -22,7 +22,7 @@ from empc_core.domain import (
     NoAnswer,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -63,8 +63,8 @@ class Toy(Domain):
 
     def __init__(self):
         self.skills = SkillLibrary([Skill("a"), Skill("b")])
-        self.queries = QuerySet([QueryType("point", 2.0, 1.0, 1.0, frozenset({"a"}), "points"),
-                                 QueryType("chat", 1.0, 1.0, 0.5, frozenset(), "choice")], self.skills)
+        self.queries = QuerySet([InteractionType("point", 2.0, 1.0, 1.0, frozenset({"a"}), "points"),
+                                 InteractionType("chat", 1.0, 1.0, 0.5, frozenset(), "choice")], self.skills)
         self.confidence_model = Script()
         self.plan_draw = None
         self.world = {}

@@ -11,7 +11,7 @@ from empc_core.runner import build_session
 def session(**over):
     return build_session(parse_run_config({"domain": {"name": "yaml", "options": {
         "skills": {"a": ""}, "queries": {"help": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"],
-                                                   "answer_kind": "points"}},
+                                                   "form": "points"}},
         "confidence": {"model": "oracle"}, "p_success": 0.5, "p_assisted": 1.0, "plan": ["a"]}},
         "policy": {"name": "always_query"}, "task": {"steps": 5}, **over}))
 

@@ -13,7 +13,7 @@ import pytest
 from empc_core import contract
 from empc_core.config import parse_run_config
 from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, DomainContext, Motion,
-                              MotionOutcome, QueryRequest, QuerySet, QueryType, Skill, SkillLibrary, TaskPlan,
+                              MotionOutcome, QueryRequest, QuerySet, InteractionType, Skill, SkillLibrary, TaskPlan,
                               TaskStep)
 from empc_core.drivers import Driver, DriverRun, SimulatedDriver, SimulatedDriverOptions
 from empc_core.errors import PluginContractError
@@ -166,7 +166,7 @@ class Poke(Domain):
     def __init__(self, honest=True, steps=2):
         self.honest, self.steps = honest, steps
         self.skills = SkillLibrary([Skill("poke")])
-        self.queries = QuerySet([QueryType("where", 1, 1, 1.0, frozenset({"poke"}), "points")], self.skills)
+        self.queries = QuerySet([InteractionType("where", 1, 1, 1.0, frozenset({"poke"}), "points")], self.skills)
         self.confidence_model = _Sure()
         self.executed = 0
 

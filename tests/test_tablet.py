@@ -22,7 +22,7 @@ from ui_harness import picture_domain, picture_session, read_log, wait_for  # no
 pytest.importorskip("starlette")
 pytest.importorskip("uvicorn")
 
-from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
+from empc_core.domain import InteractionType, NoAnswer, QueryRequest, TaskStep  # noqa: E402
 from empc_core.errors import RunStopped  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
@@ -33,7 +33,7 @@ from empc_core.testing import EventRecorder as Recorder  # noqa: E402
 
 
 def request(kind="choice", assists=frozenset(), truth="red", fields=None, skill="poke"):
-    query = QueryType("q", 1, 1, 0.5, assists, kind)
+    query = InteractionType("q", 1, 1, 0.5, assists, kind)
     return QueryRequest(query, TaskStep(1, skill, "carrot_2"), 0, "Which?", options=["red", "blue"], truth=truth,
                         fields=fields or {}, subject="carrot")
 
@@ -451,15 +451,6 @@ def test_a_busy_port_is_an_error_not_a_silent_move(tablet):
     second = TabletResponder(TabletOptions(port=first.server.port))
     with pytest.raises(ConfigError, match=f"tablet: cannot listen on 127.0.0.1:{first.server.port}"):
         second.start()
-
-
-def test_the_old_import_path_still_works_and_says_where_the_tablet_moved():
-    import importlib
-
-    sys.modules.pop("empc_core.viz.tablet", None)
-    with pytest.warns(DeprecationWarning, match="import TabletResponder and TabletOptions from empc_core.tablet"):
-        old = importlib.import_module("empc_core.viz.tablet")
-    assert old.TabletResponder is TabletResponder and old.TabletOptions is TabletOptions
 
 
 def test_the_tablet_is_registered_as_the_responder_named_tablet():

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "viz"))
 from ui_harness import wait_for  # noqa: E402
 
 from empc_core.contract import check_request  # noqa: E402
-from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
+from empc_core.domain import NoAnswer, QueryRequest, InteractionType, TaskStep  # noqa: E402
 from empc_core.errors import PluginContractError  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
 from empc_core.pictures.aids import COMPASS, aid_problem, candidates, directions, grid_candidates  # noqa: E402
@@ -28,7 +28,7 @@ from empc_core.tablet.switches import STOP_KEY, ScanOptions  # noqa: E402
 
 
 def drawing(fields=None, image=True, kind="points"):
-    query = QueryType("draw", 2, 2, 1.0, frozenset({"poke"}), kind)
+    query = InteractionType("draw", 2, 2, 1.0, frozenset({"poke"}), kind)
     img = np.zeros((100, 200, 3), dtype=np.uint8) if image else None
     return QueryRequest(query, TaskStep(1, "poke", "carrot_1"), 0, "Tap where the fork should go in", image=img,
                         fields=fields if fields is not None else {"points": 1, "angle": True})
@@ -133,7 +133,7 @@ def test_candidates_on_a_drawing_without_a_picture_are_checked_against_the_blank
 
 
 def engagement_only():
-    query = QueryType("colour", 1, 1, 0.5, frozenset(), "choice")
+    query = InteractionType("colour", 1, 1, 0.5, frozenset(), "choice")
     return QueryRequest(query, TaskStep(1, "look", "item_1"), 0, "Which colour?", options=["red", "blue"], truth="red")
 
 

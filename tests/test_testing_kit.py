@@ -9,7 +9,7 @@ import threading
 import numpy as np
 
 from empc_core.config import parse_run_config
-from empc_core.domain import QuerySet, QueryType
+from empc_core.domain import InteractionType, QuerySet
 from empc_core.errors import RunStopped
 from empc_core.runner import build_session
 from empc_core.testing import SessionThread, decision_state
@@ -53,7 +53,7 @@ def test_a_held_run_ends_quietly_when_its_control_closes_and_an_error_is_kept():
 
 
 def test_a_decision_state_takes_its_length_from_the_skills_and_fields_over_the_defaults():
-    queries = QuerySet([QueryType("chat", 1.0, 1.0, 0.5)])
+    queries = QuerySet([InteractionType("chat", 1.0, 1.0, 0.5)])
     state = decision_state(queries, ["a", "b", "a"])
     assert (state.t, state.T, state.attempt, state.confidence) == (1, 3, 0, 1.0)
     assert list(state.predicted_confidence) == [None, None] and state.step_decay == math.exp(-0.5)

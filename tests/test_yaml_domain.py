@@ -21,7 +21,7 @@ MEAL = ROOT / "configs" / "meal_prep.yaml"
 def _options(**over):
     base = {
         "skills": {"a": "", "b": ""},
-        "queries": {"help_a": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"], "answer_kind": "points"},
+        "queries": {"help_a": {"q_d": 2, "q_rd": 2, "impact": 1.0, "assists": ["a"], "form": "points"},
                     "chat": {"q_d": 1, "q_rd": 1, "impact": 0.5, "options": ["x", "y"]}},
         "confidence": {"model": "oracle"},
         "p_success": {"a": 0.5, "b": 1.0},

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..domain import QueryType
+from ..domain import InteractionType
 from ..errors import InfeasibleProblemError
 from . import solve
 from .policy import Decision, DecisionState, Policy
@@ -91,7 +91,7 @@ class EMPC(Policy):
                            o.retry_prior_weight)
         # what depends on the query set alone, for the last query set seen (a run's is fixed)
         self._for_queries: object = None
-        self._actions: list[QueryType | None] = []
+        self._actions: list[InteractionType | None] = []
         self._queries_key = -1
         self._arrays: tuple[np.ndarray, np.ndarray] | None = None
         self._rows: dict[tuple[str, bool], tuple[bool, ...]] = {}
@@ -110,7 +110,7 @@ class EMPC(Policy):
         o = self.options
         return (state.g_des if o.engagement_cost else 0.0), (state.tau_w if o.workload_cost else 0.0)
 
-    def actions(self, state: DecisionState) -> list[QueryType | None]:
+    def actions(self, state: DecisionState) -> list[InteractionType | None]:
         """The action set ``Q' ∪ {0}``: the no-query action, then the query types this variant
         may ask: all of ``Q``; with ``fake_queries: false`` (NoFakeQueries) only the
         task-assistive ones (``q.assists`` not empty); with ``transparent: true`` all but the
@@ -227,7 +227,7 @@ class EMPC(Policy):
             rows.append(row)
         return rows
 
-    def problem(self, state: DecisionState) -> tuple[MPCProblem, list[QueryType | None]]:
+    def problem(self, state: DecisionState) -> tuple[MPCProblem, list[InteractionType | None]]:
         """The optimisation of eq. 7 at this decision, with the constraint of eq. 6 per step."""
         self._of_queries(state)
         actions = self._actions
@@ -302,7 +302,7 @@ class EMPC(Policy):
         return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))
 
     @staticmethod
-    def explain(problem: MPCProblem, actions: list[QueryType | None], sequence: tuple[int, ...]) -> dict:
+    def explain(problem: MPCProblem, actions: list[InteractionType | None], sequence: tuple[int, ...]) -> dict:
         """The planned sequence with its predicted ``g``, ``w`` and each cost term per step."""
         ev = evaluate(problem, np.array([sequence]))
         return {

@@ -8,7 +8,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..domain import QuerySet, QueryType
+from ..domain import InteractionType, QuerySet
 from ..models import EngagementState, WorkloadModel
 from .targets import TARGETS
 
@@ -78,17 +78,17 @@ class DecisionState:
         """``g_t`` if nothing more is asked now."""
         return self.engagement.at(self.t, self.step_decay)
 
-    def task_assistive(self, skill: str | None = None) -> list[QueryType]:
+    def task_assistive(self, skill: str | None = None) -> list[InteractionType]:
         """``Q^{assist, φ}`` for ``skill`` (default: the current one)."""
         return self.queries.task_assistive(self.skill if skill is None else skill)
 
-    def feasible(self, skill: str | None = None) -> list[QueryType]:
+    def feasible(self, skill: str | None = None) -> list[InteractionType]:
         """``Q^{feas, φ}``: the interactions that assist no skill (engagement-only queries among
         them) and those task-assistive for ``skill``."""
         s = self.skill if skill is None else skill
         return [q for q in self.queries if q.unforced or q.is_task_assistive(s)]
 
-    def cheapest_assistive(self) -> QueryType | None:
+    def cheapest_assistive(self) -> InteractionType | None:
         """The task-assistive query for the current skill that adds the least workload."""
         options = self.task_assistive()
         if not options:
@@ -102,7 +102,7 @@ class Decision:
     """A policy's choice: the query to ask (``None``: proceed without asking), whether the
     task-success constraint forced it, and an explanation for people and logs."""
 
-    query: QueryType | None
+    query: InteractionType | None
     forced: bool = False
     explanation: dict[str, Any] = field(default_factory=dict)
 

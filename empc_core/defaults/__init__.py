@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, model_validator
 
+from ..compat import rename_old_keys
 from ..errors import ConfigError
 
 __all__ = ["load_defaults", "deep_merge", "package_yaml", "fresh_copy", "DefaultedOptions"]
@@ -83,4 +84,8 @@ class DefaultedOptions(BaseModel):
     @model_validator(mode="before")
     @classmethod
     def _merge_defaults(cls, data: Any) -> Any:
-        return deep_merge(cls.defaults(), data) if isinstance(data, dict) else data
+        if not isinstance(data, dict):
+            return data
+        # a former key (answer_kind) on either side is read as its new name before the merge, so
+        # that the user's value replaces the packaged one whichever name each of them uses
+        return deep_merge(rename_old_keys(cls.defaults()), rename_old_keys(data))

@@ -37,7 +37,7 @@ from .motion import Motion, MotionOutcome
 if TYPE_CHECKING:
     from ..run_control import RunControl
 
-__all__ = ["Driver", "DriverRun", "DriverError", "StateListener"]
+__all__ = ["Driver", "DriverRun", "DriverError", "StateListener", "InstantDriver", "played_at_once"]
 
 log = logging.getLogger(__name__)
 
@@ -192,3 +192,26 @@ class Driver(ABC):
             except Exception:  # a view's failure must not stop the arm's driver
                 log.exception("driver %s: a joint-state listener failed", self.name)
 
+
+def played_at_once(motion: Motion) -> MotionOutcome:
+    """The outcome of ``motion`` played to its end in no time: ``done``, ``played_s`` its
+    duration [s], the positions [rad] and phase of its last knot (none for a motion without segments)."""
+    if not motion.segments:
+        return MotionOutcome("done", ended_at=time.time())
+    duration = motion.duration
+    phase, q = motion.at(duration)
+    return MotionOutcome("done", "", duration, tuple(q), phase, time.time())
+
+
+class InstantDriver(Driver):
+    """Plays every motion to its end at once (:func:`played_at_once`): the driver of a domain
+    that no session has handed one, e.g. a domain's own tests calling ``execute``."""
+
+    name = "instant"
+
+    @property
+    def interruptible(self) -> bool:
+        return False
+
+    def execute(self, motion: Motion) -> MotionOutcome:
+        return played_at_once(motion)

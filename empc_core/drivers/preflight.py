@@ -57,7 +57,7 @@ def _build(config: Path) -> tuple[Any, Any]:
     from ..config import load_run_config
     from ..domain import DomainContext
     from ..plugins import get_registry
-    from ..runner import build_component
+    from ..components import build_component
 
     cfg = load_run_config(config)
     if cfg.driver is None or cfg.driver.name != "ros2":

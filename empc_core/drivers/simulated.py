@@ -17,7 +17,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from .base import Driver, DriverRun
+from .base import Driver, DriverRun, played_at_once
 from .motion import Motion, MotionOutcome
 
 __all__ = ["SimulatedDriverOptions", "SimulatedDriver"]
@@ -66,10 +66,7 @@ class SimulatedDriver(Driver):
     def execute(self, motion: Motion) -> MotionOutcome:
         duration = motion.duration
         if not self._real_time or duration <= 0.0:
-            if not motion.segments:
-                return MotionOutcome("done", ended_at=time.time())
-            phase, q = motion.at(duration)
-            return MotionOutcome("done", "", duration, tuple(q), phase, time.time())
+            return played_at_once(motion)
         self._cancel.clear()  # a Stop from here on is caught: the control is read after this
         control, speed, tick = self.control, self.options.speed, self.options.tick_s
         names = motion.joint_names

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..domain import QuerySet, QueryType
+from ..domain import InteractionType, QuerySet
 from ..models import EngagementParams, EngagementState
 from ..models.true_user import TrueEngagement
 
@@ -34,7 +34,7 @@ class AnswerSignal:
     """
 
     t: int
-    query: QueryType
+    query: InteractionType
     answered: bool
     response_time_s: float | None = None
     correct: bool | None = None

@@ -8,18 +8,17 @@ model of the task is wrong.
 
 It reads :class:`~empc_core.models.true_user.TrueEngagement`, which only a simulated responder
 has; with a real person (the tablet, the terminal) there is none, and the run is refused.
-``oracle`` is its former name, kept as a deprecated alias (a :class:`FutureWarning`).
+(``oracle``, its former name, is refused with this one.)
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 
 from ..errors import ConfigError
 from .base import Estimate, EstimatorContext, PlanningModel
 
-__all__ = ["TrueStateEstimator", "true_state_estimator", "OracleEstimator", "oracle_estimator"]
+__all__ = ["TrueStateEstimator", "true_state_estimator"]
 
 
 class TrueStateEstimator:
@@ -62,17 +61,3 @@ def true_state_estimator(options, context: EstimatorContext) -> TrueStateEstimat
 
 
 true_state_estimator.needs_true_state = True  # build_session refuses it with a responder without one
-
-#: The former name of :class:`TrueStateEstimator` (deprecated).
-OracleEstimator = TrueStateEstimator
-
-
-def oracle_estimator(options, context: EstimatorContext) -> TrueStateEstimator:
-    """Registry factory of ``oracle``, the deprecated name of ``true_state``: the same estimator,
-    with a :class:`FutureWarning` that names the new one."""
-    warnings.warn("estimator 'oracle' is deprecated: it is 'true_state' (E-MPC with the simulated user's true "
-                  "state), the same estimator under its own name", FutureWarning, stacklevel=2)
-    return TrueStateEstimator(context)
-
-
-oracle_estimator.needs_true_state = True

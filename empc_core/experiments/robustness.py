@@ -14,14 +14,14 @@ skill outcomes meet every method (paired comparisons, :mod:`.paired`). The rollo
 from __future__ import annotations
 
 import copy
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import AliasChoices, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from ..compat import removed, removed_message
 from ..config import format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
@@ -35,7 +35,6 @@ _SESSION_SEED = 10000
 
 #: The estimator E-MPC plans with when it is given the simulated user's true state.
 TRUE_STATE = "true_state"
-_DEPRECATED_ESTIMATORS = {"oracle": TRUE_STATE}
 
 
 class _Strict(BaseModel):
@@ -45,12 +44,9 @@ class _Strict(BaseModel):
 class Targets(_Strict):
     """What the study asks of the particle filter (``docs/model.md``), each checked per seed set."""
 
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
-
     true_state_share: float = Field(
-        gt=0, le=1, validation_alias=AliasChoices("true_state_share", "oracle_share"),
-        description="at the smallest and largest f, particle's Satisfaction >= this share of E-MPC's with the "
-                    "true state (oracle_share: its deprecated name)")
+        gt=0, le=1, description="at the smallest and largest f, particle's Satisfaction >= this share of E-MPC's "
+                                "with the true state")
     alpha: float = Field(gt=0, lt=1, description="level of the rank test reported beside each verdict (the "
                                                  "verdicts are the 95 % intervals' alone, .decision)")
     no_harm: float = Field(ge=0, description="non-inferiority margin: at the no_harm_factors, the lower bound of the "
@@ -62,10 +58,9 @@ class Targets(_Strict):
 
     @model_validator(mode="before")
     @classmethod
-    def _deprecated_names(cls, data: Any) -> Any:
+    def _removed_names(cls, data: Any) -> Any:
         if isinstance(data, dict) and "oracle_share" in data:
-            warnings.warn("robustness config: targets.oracle_share is deprecated: it is targets.true_state_share "
-                          "(the share of E-MPC's Satisfaction with the true state)", FutureWarning, stacklevel=2)
+            raise ValueError(removed_message("targets.oracle_share", "config key"))
         return data
 
 
@@ -91,12 +86,11 @@ class RobustnessConfig(_Strict):
 
     @field_validator("estimators")
     @classmethod
-    def _renamed(cls, names: list[str]) -> list[str]:
-        for old, new in _DEPRECATED_ESTIMATORS.items():
-            if old in names:
-                warnings.warn(f"robustness config: estimators: {old!r} is deprecated: it is {new!r} (E-MPC with the "
-                              "simulated user's true state)", FutureWarning, stacklevel=2)
-        return [_DEPRECATED_ESTIMATORS.get(n, n) for n in names]
+    def _removed_names(cls, names: list[str]) -> list[str]:
+        for name in names:
+            if removed(name, "registered name") is not None:
+                raise ValueError(f"estimator {removed_message(name, 'registered name')}")
+        return names
 
     @field_validator("seeds")
     @classmethod

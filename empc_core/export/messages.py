@@ -45,7 +45,7 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-from ..viz.state import Trajectory
+from ..logged import Trajectory
 
 __all__ = ["Message", "JointSample", "Transform", "ImageData", "SessionConverter", "to_ns", "KINDS"]
 

@@ -41,7 +41,7 @@ def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequenc
     if config is not None:
         from ..config import load_run_config
         from ..domain import DomainContext
-        from ..runner import build_component
+        from ..components import build_component
 
         cfg = load_run_config(config)
         if cfg.driver is None or cfg.driver.name != "ros2":

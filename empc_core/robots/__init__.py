@@ -2,13 +2,14 @@
 
 Plugins register robots through the ``empc_register_robots`` hook;
 ``empc_core.plugins.load_robot(name)`` builds one by its registered name. This package knows no
-registry: it is a floor the registry builds on (``load_robot`` here is a deprecated alias).
+registry: it is a floor the registry builds on.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from .. import compat
 from .chain import Joint, KinematicChain
 from .ik import IKResult, solve_ik
 from .motion import MotionPlan
@@ -29,16 +30,8 @@ __all__ = [
     "plan_retreat",
     "retreat_from_stop",
     "from_where_the_arm_is",
-    "load_robot",
 ]
 
 
-def load_robot(name: str, **options: Any) -> KinematicChain:
-    """Deprecated alias of :func:`empc_core.plugins.load_robot` (kept working)."""
-    import warnings
-
-    warnings.warn("empc_core.robots.load_robot is deprecated: use empc_core.plugins.load_robot",
-                  DeprecationWarning, stacklevel=2)
-    from ..plugins import load_robot as load  # the registry is above this package; only this alias reaches up
-
-    return load(name, **options)
+def __getattr__(name: str) -> Any:
+    return compat.old_attribute(__name__, name)  # load_robot, a former name (empc_core.compat)

@@ -75,7 +75,7 @@ def _probe(kind: str, section: dict[str, Any], read: Callable[[Any], Any]) -> An
     key = (kind, canonical_json(section))
     if key not in _PROBED:
         from ..plugins import get_registry
-        from ..runner import build_component
+        from ..components import build_component
 
         built = build_component(get_registry(), kind, kind, section["name"], section.get("options") or {}, "shard")
         _PROBED[key] = read(built)

@@ -336,7 +336,7 @@ class _Runner:
             self._emit({"event": "run_resumed", "part": part.name, "at_step": resume.next_step})
         if isinstance(responder, dict):  # a simulated participant: answers keyed, so a resumed run goes on as it was
             from ..plugins import get_registry
-            from ..runner import build_component
+            from ..components import build_component
             from .simulated import KeyedAnswers
 
             responder = KeyedAnswers(build_component(get_registry(), "responder", "simulated.responder",

@@ -73,7 +73,7 @@ def run_person(study: StudyConfig, study_path: str | Path, out: str | Path, pid:
     part when run again."""
     from ..plugins import get_registry
     from ..run_control import RunControl
-    from ..runner import build_component
+    from ..components import build_component
     from ..tablet import TabletResponder
     from ..tablet.access import qr_text
     from .store import check_participant_id

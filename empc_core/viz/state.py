@@ -11,55 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from ..logged import Trajectory
 from .curves import CurveBuffer
 
-__all__ = ["Trajectory", "MonitorState"]
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """A joint trajectory carried by an ``attempt`` event's ``info["trajectory"]``.
-
-    Attributes:
-        times: (K,) strictly increasing knot times [s].
-        positions: (K, n) joint positions [rad] at the knots.
-    """
-
-    times: np.ndarray
-    positions: np.ndarray
-
-    @classmethod
-    def from_info(cls, info: Any) -> "Trajectory | None":
-        """The trajectory in ``info`` (``{"times": [...], "positions": [[...], ...]}``), or None
-        when there is none or it is malformed (a monitor never fails on a domain's payload)."""
-        if not isinstance(info, dict) or not isinstance(info.get("trajectory"), dict):
-            return None
-        spec = info["trajectory"]
-        try:
-            times = np.asarray(spec["times"], dtype=float).reshape(-1)
-            positions = np.asarray(spec["positions"], dtype=float)
-        except (KeyError, TypeError, ValueError):
-            return None
-        if positions.ndim != 2 or len(times) != len(positions) or len(times) == 0:
-            return None
-        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))) or np.any(np.diff(times) <= 0):
-            return None
-        return cls(times - times[0], positions)
-
-    @property
-    def dof(self) -> int:
-        """Joints per knot."""
-        return int(self.positions.shape[1])
-
-    @property
-    def duration(self) -> float:
-        """Length of the trajectory [s]."""
-        return float(self.times[-1])
-
-    def at(self, elapsed: float) -> np.ndarray:
-        """Joint positions (n,) [rad] ``elapsed`` seconds in, linear between knots and held at
-        either end."""
-        return np.array([np.interp(elapsed, self.times, self.positions[:, j]) for j in range(self.positions.shape[1])])
+__all__ = ["MonitorState"]
 
 
 @dataclass

@@ -102,7 +102,7 @@ def _served():
     from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions
     from empc_feeding.camera_scene import overhead_pose, plate_scene
     from empc_feeding.plugin import _feeding
-    from empc_feeding.robot import HOME, kinova_gen3
+    from empc_core.robots.kinova_gen3 import HOME, kinova_gen3
 
     o = _feeding.Options.model_validate({"model": "embodied", "plate": "thanksgiving"})
     robot = FakeRobot(kinova_gen3(), HOME, FakeRobotOptions(port=0, watchdog_s=0))

@@ -20,7 +20,8 @@ from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
 from empc_core.pictures.marks import blank_canvas, draw_marks  # noqa: E402
 from empc_core.viz.pacing import Pacer, RunStopped  # noqa: E402
-from empc_core.viz.state import MonitorState, Trajectory  # noqa: E402
+from empc_core.logged import Trajectory  # noqa: E402
+from empc_core.viz.state import MonitorState  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -240,7 +241,7 @@ def test_the_monitor_draws_the_arm_from_the_drivers_joint_states_and_replays_not
     from empc_core.robots import plan_joint_motion
     from empc_core.run_control import RunControl
     from empc_core.viz.monitor import MonitorObserver, MonitorOptions
-    from empc_feeding.robot import HOME
+    from empc_core.robots.kinova_gen3 import HOME
 
     chain = load_robot("kinova_gen3")
     monitor = MonitorObserver(MonitorOptions(port=0, robot="kinova_gen3", arm_hz=60.0))

@@ -30,7 +30,7 @@ from empc_core.domain import (
     DomainContext,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -86,8 +86,8 @@ class PictureDomain(Domain):
         self.steps = context.steps
         self.skills = SkillLibrary([Skill("look", "look at the item"), Skill("poke", "poke the item")])
         self.queries = QuerySet([
-            QueryType("color_mcq", 1, 1, 0.5, frozenset(), "choice"),
-            QueryType("draw_point", 2, 2, 1.0, frozenset({"poke"}), "points"),
+            InteractionType("color_mcq", 1, 1, 0.5, frozenset(), "choice"),
+            InteractionType("draw_point", 2, 2, 1.0, frozenset({"poke"}), "points"),
         ], self.skills)
         self.confidence_model = ByName()
 
@@ -98,7 +98,7 @@ class PictureDomain(Domain):
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
         return Attempt(step, index)
 
-    def query_request(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def query_request(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         image, color, centre = picture(attempt.step.index)
         if query.form == "choice":
             return QueryRequest(query, attempt.step, attempt.index, "What colour is the item?",

@@ -13,19 +13,19 @@ queries:
     q_rd: 2
     impact: 1.0
     assists: [pick, align, insert, fasten]
-    answer_kind: points
+    form: points
   confirm_alignment:         # easy, task-assistive for verify
     q_d: 1
     q_rd: 1
     impact: 0.5
     assists: [verify]
-    answer_kind: yes_no
+    form: yes_no
   choose_part:               # easy, engagement-only
     q_d: 1
     q_rd: 1
     impact: 0.5
     assists: []
-    answer_kind: choice
+    form: choice
 prompts:
   mark_alignment:
     pick: "Tap the centre of the part to grasp"

@@ -48,7 +48,7 @@ from empc_core.domain import (
     MotionOutcome,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -172,7 +172,7 @@ class AssemblyDomain(Domain):
         part = self.scene.part(step.info["part"])
         return self._target(step.skill, part, self.state.get(step.info["key"]))[0]
 
-    def _prompt(self, query: QueryType, attempt: Attempt) -> str:
+    def _prompt(self, query: InteractionType, attempt: Attempt) -> str:
         """The query's prompt for the step's skill, naming the part."""
         prompt = self.options.prompts.get(query.name, query.name)
         if isinstance(prompt, dict):
@@ -180,21 +180,21 @@ class AssemblyDomain(Domain):
         return f"{prompt} ({self.scene.part(attempt.step.info['part']).name})"
 
     @content("mark_alignment")
-    def _mark_alignment(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _mark_alignment(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         view = self._view(attempt)
         truth = {"points": view.to_px(self.point_truth(attempt)).tolist()}
         return QueryRequest(query, attempt.step, attempt.index, self._prompt(query, attempt), image=view.image,
                             fields={"points": 1}, truth=truth)
 
     @content("confirm_alignment")
-    def _confirm_alignment(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _confirm_alignment(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         truth = self.state.get(step.info["key"]).in_place(self.scene.part(step.info["part"]))
         return QueryRequest(query, step, attempt.index, self._prompt(query, attempt), image=self._view(attempt).image,
                             truth=bool(truth))
 
     @content("choose_part")
-    def _choose_part(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _choose_part(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         names = self.scene.part_names
         return QueryRequest(query, attempt.step, attempt.index, self._prompt(query, attempt), options=names,
                             image=self._view(attempt).image, fields={"options": names},

@@ -19,6 +19,7 @@ import numpy as np
 from empc_core.plugins import load_robot
 from empc_core.robots import IKResult, KinematicChain, TrajectoryError
 from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
+from empc_core.robots.kinova_gen3 import HOME as _GEN3_HOME
 
 from .options import ExecutionOptions
 
@@ -27,11 +28,7 @@ __all__ = ["ROBOT", "HOME", "Waypoint", "MotionPlan", "ArmPlanner", "arm_planner
 
 ROBOT = "kinova_gen3"
 
-try:  # the arm's rest pose, as the robot's plugin defines it
-    from empc_feeding.robot import HOME as _HOME
-except ImportError:  # pragma: no cover - empc-feeding is a dependency
-    _HOME = np.array([0.0, 0.26, 3.14, -2.27, 0.0, 0.96, 1.57])
-HOME: tuple[float, ...] = tuple(float(x) for x in _HOME)  # [rad]
+HOME: tuple[float, ...] = tuple(float(x) for x in _GEN3_HOME)  # [rad]: the arm's rest pose, the core's Gen3 model's
 
 
 

@@ -12,7 +12,6 @@ from empc_core.defaults import DefaultedOptions, package_yaml
 
 __all__ = [
     "RGB",
-    "QueryOptions",
     "PartKind",
     "PartOptions",
     "HoleOptions",
@@ -39,10 +38,6 @@ def assembly_defaults() -> dict[str, Any]:
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-#: The schema of an interaction type (the core's one declaration; kept under its old name).
-QueryOptions = InteractionSpec
 
 
 class PartKind(_Strict):
@@ -127,7 +122,7 @@ class AssemblyOptions(DefaultedOptions):
     part or hole out of reach gives failed attempts with the reason."""
 
     skills: dict[str, str]
-    queries: dict[str, QueryOptions]
+    queries: dict[str, InteractionSpec]
     prompts: dict[str, str | dict[str, str]] = Field(description="per query; a dict gives one prompt per skill")
     part_kinds: dict[str, PartKind] = Field(min_length=1)
     parts: list[PartOptions] = Field(min_length=1)

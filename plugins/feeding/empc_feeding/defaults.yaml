@@ -11,13 +11,13 @@ queries:
     q_rd: 1
     impact: 0.5
     assists: []
-    answer_kind: choice
+    form: choice
   draw_points:               # hard, task-assistive for every skill
     q_d: 2
     q_rd: 2
     impact: 1.0
     assists: [skewer, scoop, twirl]
-    answer_kind: points
+    form: points
 prompts:
   shape_mcq: "What shape is this food?"
   draw_points:

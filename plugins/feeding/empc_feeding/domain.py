@@ -29,7 +29,7 @@ from empc_core.domain import (
     DomainContext,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -60,10 +60,6 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-#: The schema of a feeding interaction type (the core's one declaration; kept under its old name).
-QueryOptions = InteractionSpec
-
-
 class ConfidenceOptions(_Strict):
     model: Literal["abstract"] = Field(description="abstract: noisy binary estimate of the true outcome")
     tpr: float = Field(ge=0, le=1, description="P(C = 1 | the attempt would succeed)")
@@ -88,7 +84,7 @@ class FeedingOptions(DefaultedOptions):
     """
 
     skills: dict[str, str]
-    queries: dict[str, QueryOptions]
+    queries: dict[str, InteractionSpec]
     prompts: dict[str, str | dict[str, str]]
     shapes: list[str] = Field(min_length=2)
     confidence: ConfidenceOptions
@@ -166,7 +162,7 @@ def feeding_library(options: FeedingOptions) -> tuple[SkillLibrary, QuerySet]:
     return skills, queries
 
 
-def feeding_prompt(options: FeedingOptions, query: QueryType, skill: str) -> str:
+def feeding_prompt(options: FeedingOptions, query: InteractionType, skill: str) -> str:
     """The prompt of ``query`` for ``skill`` (a per-skill prompt falls back to its first entry)."""
     prompt = options.prompts.get(query.name, query.name)
     if isinstance(prompt, dict):
@@ -219,12 +215,12 @@ class FeedingDomain(TransparentInteractions, Domain):
         return Attempt(step, index, observation=None, latent={"would_succeed": bool(rng.random() < self.options.p_success)})
 
     @content("shape_mcq")
-    def _shape_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _shape_question(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         return QueryRequest(query, attempt.step, attempt.index, feeding_prompt(self.options, query, attempt.step.skill),
                             options=list(self.options.shapes), truth=attempt.step.info.get("shape"))
 
     @content("draw_points")
-    def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _drawing(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         return QueryRequest(query, attempt.step, attempt.index, feeding_prompt(self.options, query, attempt.step.skill),
                             truth=None)
 

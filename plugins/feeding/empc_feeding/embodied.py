@@ -30,20 +30,20 @@ from empc_core.domain import (
     Motion,
     MotionOutcome,
     QueryRequest,
-    QueryType,
+    InteractionType,
     TaskPlan,
     TaskStep,
     content,
 )
 from empc_core.perception import NoDepth
 from empc_core.robots import from_where_the_arm_is, retreat_from_stop
+from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .candidates import ANGLE_PROMPT, LINE_DIRECTIONS, mask_candidates
 from .domain import FeedingOptions, feeding_library, feeding_prompt
 from .execution import ROBOT, arm_planner
 from .interactions import TransparentInteractions
-from .robot import HOME, UTENSIL_FRAME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
 from .render import render_crop, render_plate
@@ -201,7 +201,7 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         return {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
 
     @content("shape_mcq")
-    def _shape_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _shape_question(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
         shapes = list(self.options.shapes)
@@ -210,7 +210,7 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                             **self._shown(attempt))
 
     @content("draw_points")
-    def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _drawing(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
         crop = attempt.observation.crop  # the drawn crop, or the camera's

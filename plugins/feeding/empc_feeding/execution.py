@@ -25,10 +25,10 @@ from pydantic import BaseModel, ConfigDict, Field
 from empc_core.plugins import load_robot
 from empc_core.robots import IKResult, KinematicChain, TrajectoryError
 from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
+from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 
 from .acquisition import AcquisitionOptions, ideal_action
 from .plates import Plate
-from .robot import HOME, UTENSIL_FRAME
 
 __all__ = ["ROBOT", "ExecutionOptions", "MotionPlan", "ArmPlanner", "arm_planner", "utensil_pose", "placement_problems"]
 

@@ -6,9 +6,8 @@ from empc_core.domain import Domain, DomainContext
 
 from .domain import FeedingDomain, FeedingOptions
 from .embodied import EmbodiedFeedingDomain
-from .robot import kinova_gen3
 
-__all__ = ["empc_register_domains", "empc_register_robots"]
+__all__ = ["empc_register_domains"]
 
 
 def _feeding(options: FeedingOptions, context: DomainContext) -> Domain:
@@ -25,7 +24,3 @@ _feeding.Options = FeedingOptions
 def empc_register_domains(register):
     register("feeding", _feeding)
 
-
-@hookimpl
-def empc_register_robots(register):
-    register("kinova_gen3", kinova_gen3)

@@ -297,7 +297,7 @@ def test_a_question_names_its_item_and_shows_the_plate_for_the_tablet(thanksgivi
 
 def test_after_a_stop_in_the_food_the_utensil_rises_straight_out_then_the_arm_goes_home():
     from empc_core.domain import Attempt, MotionOutcome, TaskStep
-    from empc_feeding.robot import HOME, UTENSIL_FRAME
+    from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 
     domain = _safe_motion_domain()
     item = domain.plate.items[0]

@@ -7,7 +7,7 @@ import pytest
 
 from empc_feeding.acquisition import ideal_action
 from empc_feeding.execution import ROBOT, ArmPlanner, arm_planner, utensil_pose
-from empc_feeding.robot import HOME, UTENSIL_FRAME
+from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 
 
 @pytest.fixture(scope="module")

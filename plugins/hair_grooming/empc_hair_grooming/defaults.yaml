@@ -10,19 +10,19 @@ queries:
     q_rd: 2
     impact: 1.0
     assists: [comb]
-    answer_kind: points
+    form: points
   choose_section:            # easy, engagement-only: the plan fixes the order (see docs in domain.py)
     q_d: 1
     q_rd: 1
     impact: 0.5
     assists: []
-    answer_kind: choice
+    form: choice
   style_mcq:                 # easy, engagement-only
     q_d: 1
     q_rd: 1
     impact: 0.5
     assists: []
-    answer_kind: choice
+    form: choice
 prompts:
   draw_stroke: "Draw where the comb should start and end"
   choose_section: "Which section should I do next?"

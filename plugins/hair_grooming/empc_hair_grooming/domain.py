@@ -37,7 +37,7 @@ from empc_core.domain import (
     MotionOutcome,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -123,21 +123,21 @@ class HairGroomingDomain(Domain):
         return Attempt(step, index, observation=perception, latent={"tangle": level})
 
     @content("draw_stroke")
-    def _draw_stroke(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _draw_stroke(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step, section = attempt.step, attempt.step.info["section"]
         return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),
                             image=self.views[section].image, fields={"points": 2},
                             truth={"points": self.views[section].to_px(self.ideal[section]).tolist()})
 
     @content("choose_section")
-    def _choose_section(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _choose_section(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step, section = attempt.step, attempt.step.info["section"]
         names = list(self.head.sections)
         return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),
                             options=names, image=self.views[section].image, fields={"options": names}, truth=section)
 
     @content("style_mcq")
-    def _style_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _style_question(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step, section = attempt.step, attempt.step.info["section"]
         styles = list(self.options.styles)
         return QueryRequest(query, step, attempt.index, self.options.prompts.get(query.name, query.name),

@@ -24,8 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from empc_core.plugins import load_robot
 from empc_core.robots import KinematicChain, TrajectoryError
 from empc_core.robots import MotionPlan, plan_cartesian_path, plan_joint_motion
-
-from empc_feeding.robot import HOME as _FEEDING_HOME
+from empc_core.robots.kinova_gen3 import HOME as _GEN3_HOME
 
 from .head import Head
 
@@ -34,8 +33,8 @@ __all__ = ["ROBOT", "TOOL_FRAME", "HOME", "ExecutionOptions", "MotionPlan", "Gro
 
 ROBOT = "kinova_gen3"
 TOOL_FRAME = "utensil_tip"
-# The arm's home pose (7,) [rad], from the plugin that registers the arm.
-HOME = tuple(float(x) for x in _FEEDING_HOME)
+# The arm's home pose (7,) [rad], the core's Gen3 model's.
+HOME = tuple(float(x) for x in _GEN3_HOME)
 
 
 class ExecutionOptions(BaseModel):

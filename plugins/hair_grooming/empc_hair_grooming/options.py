@@ -32,10 +32,6 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-#: The schema of an interaction type (the core's one declaration; kept under its old name).
-QueryOptions = InteractionSpec
-
-
 class HeadOptions(_Strict):
     centre_m: tuple[float, float, float] = Field(description="sphere centre in base_link [m]")
     radius_m: float = Field(gt=0, description="sphere radius [m]")
@@ -54,7 +50,7 @@ class HairGroomingOptions(DefaultedOptions):
     """Options of the domain; defaults in ``empc_hair_grooming/defaults.yaml``."""
 
     skills: dict[str, str]
-    queries: dict[str, QueryOptions]
+    queries: dict[str, InteractionSpec]
     prompts: dict[str, str]
     styles: list[str] = Field(min_length=2)
     head: HeadOptions

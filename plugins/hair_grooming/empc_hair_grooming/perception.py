@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from empc_core.domain import Attempt, ConfidenceModel
 
@@ -44,8 +45,14 @@ class PerceptionOptions(BaseModel):
     tangle_gain: float = Field(ge=0, description="growth of the stroke noise per unit tangle")
     max_stroke_variance_m2: float = Field(gt=0, description="largest stroke variance with confidence 1 [m²]")
     max_comb_tangle: float = Field(ge=0, le=1, description="largest estimated tangle with confidence 1 for comb")
-    max_smooth_tangle: float | None = Field(None, ge=0, le=1, description="deprecated and ignored: smooth is "
-                                             "always confident, as no answer can prevent its snag")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _removed_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "max_smooth_tangle" in data:
+            raise ValueError("max_smooth_tangle was removed in 0.2.0: smooth is always confident (no answer can "
+                             "prevent its snag), so there is nothing to set; delete the key")
+        return data
 
 
 @dataclass(frozen=True, eq=False)

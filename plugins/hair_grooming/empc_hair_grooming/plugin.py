@@ -10,7 +10,7 @@ __all__ = ["empc_register_domains"]
 
 
 def _hair_grooming(options: HairGroomingOptions, context: DomainContext) -> Domain:
-    """The hair-grooming domain (the arm ``kinova_gen3`` comes from the feeding plugin)."""
+    """The hair-grooming domain (the arm ``kinova_gen3`` is the core's)."""
     return HairGroomingDomain(options, context)
 
 

@@ -1,4 +1,8 @@
-"""Kinematic description of the Kinova Gen3 7-DoF arm (with vision module) holding a fork.
+"""Kinematic description of the Kinova Gen3 7-DoF arm (with vision module) holding a utensil.
+
+Registered by the core as the robot ``kinova_gen3``, so that every domain plugin can use the arm
+without depending on another (feeding holds a fork, hair grooming a comb, assembly a tool, all at
+``utensil_tip``).
 
 The joint table is transcribed from Kinova's ``kortex_description`` (``arms/gen3/7dof``): joint
 origins (xyz [m], rpy [rad]), axes, position limits [rad] and velocity limits [rad/s]. The
@@ -14,7 +18,7 @@ import math
 
 import numpy as np
 
-from empc_core.robots.chain import Joint, KinematicChain, rpy_to_matrix
+from .chain import Joint, KinematicChain, rpy_to_matrix
 
 __all__ = ["kinova_gen3", "HOME", "RETRACT", "UTENSIL_FRAME", "DEFAULT_UTENSIL_OFFSET"]
 
@@ -63,9 +67,9 @@ def kinova_gen3(utensil_offset=DEFAULT_UTENSIL_OFFSET) -> KinematicChain:
     """The Gen3 7-DoF chain ``base_link → … → bracelet_link → end_effector_link`` (the flange).
 
     Frames beyond the links: the vision module's ``camera_link``, ``camera_depth_frame`` and
-    ``camera_color_frame``, and ``utensil_tip``, the fork tip.
+    ``camera_color_frame``, and ``utensil_tip``, the utensil's tip (feeding's fork).
 
-    The fork is assumed rigidly mounted on the flange and pointing along its z axis, so
+    The utensil is assumed rigidly mounted on the flange and pointing along its z axis, so
     ``utensil_tip`` is the flange frame translated by ``utensil_offset`` (3,) [m] expressed in
     ``end_effector_link``, with the flange's orientation. The default, 0.16 m straight out,
     is an assumed holder-plus-fork length, not a measured one: pass the measured offset of the

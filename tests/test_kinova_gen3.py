@@ -9,9 +9,9 @@ import pytest
 
 from empc_core.robots.chain import matrix_to_rotvec
 from empc_core.robots.trajectory import plan_cartesian_path, plan_joint_motion
-from empc_feeding.robot import DEFAULT_UTENSIL_OFFSET, HOME, RETRACT, UTENSIL_FRAME, kinova_gen3
+from empc_core.robots.kinova_gen3 import DEFAULT_UTENSIL_OFFSET, HOME, RETRACT, UTENSIL_FRAME, kinova_gen3
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 LINKS = (
     "base_link",
