@@ -529,7 +529,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_study_parser(sub, _POSITIVE, _port)
     add_export_parser(sub, _POSITIVE)
+    _add_plugin_commands(parser, sub)
     return parser
+
+
+def _add_plugin_commands(parser: argparse.ArgumentParser, sub: "argparse._SubParsersAction") -> None:
+    """The commands plugins register (``empc_register_commands``), after empc's own: a name of
+    one of those, or a factory that raises, is left out with a note on stderr naming the plugin."""
+    from .plugins import get_registry
+
+    registry = get_registry()
+    own = set(sub.choices)
+    for name in registry.names("command"):
+        entry = registry.get("command", name)
+        if name in own:
+            print(f"note: plugin {entry.plugin!r} registers the command {name!r}, which is empc's own: left out",
+                  file=sys.stderr)
+            continue
+        doc = (entry.factory.__doc__ or "").strip().splitlines()
+        p = sub.add_parser(name, help=getattr(entry.factory, "help", None) or (doc[0] if doc else None))
+        try:
+            run = entry.factory(p)
+            if not callable(run):
+                raise TypeError(f"it returned {type(run).__name__}, not the function that runs the command")
+        except Exception as exc:  # one plugin's command must not take the command line down
+            sub._name_parser_map.pop(name, None)
+            sub._choices_actions[:] = [a for a in sub._choices_actions if a.dest != name]
+            print(f"note: plugin {entry.plugin!r}: command {name!r} left out: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+            continue
+        p.set_defaults(func=run)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""The plugin contract of empc: eleven registration hooks.
+"""The plugin contract of empc: twelve registration hooks.
 
 A plugin is a module (or object) with functions marked ``@hookimpl`` whose names are the hooks
 below. It is found through the ``empc`` entry-point group; the built-ins register through the
@@ -81,3 +81,12 @@ class EmpcSpec:
         (``empc_core.perception``; the run config's ``perception.skill_estimator``; the core runs
         the passes and the paper's confidence rule). A factory with ``needs_truth = True`` reads
         what only a simulation knows."""
+
+    @hookspec
+    def empc_register_commands(self, register):
+        """Register commands of the ``empc`` command line. ``factory(parser: argparse.ArgumentParser)
+        -> Callable[[argparse.Namespace], int]``: the factory adds the command's arguments to its
+        own subparser and returns the function that runs it (its result is the exit status; an
+        ``EmpcError`` it raises is printed as ``error: …`` with status 2). The factory's ``help``
+        attribute, else its docstring's first line, is the command's line in ``empc --help``. A
+        name of one of empc's own commands is refused."""

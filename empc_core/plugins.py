@@ -35,12 +35,13 @@ KINDS = {
     "camera": "empc_register_cameras",
     "segmenter": "empc_register_segmenters",
     "skill_estimator": "empc_register_skill_estimators",
+    "command": "empc_register_commands",
 }
 
 PLURAL = {"domain": "domains", "policy": "policies", "responder": "responders", "observer": "observers",
           "robot": "robots", "executor": "executors", "estimator": "estimators",
           "driver": "drivers", "camera": "cameras", "segmenter": "segmenters",
-          "skill_estimator": "skill estimators"}
+          "skill_estimator": "skill estimators", "command": "commands"}
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ class PluginInfo:
 
 class Registry:
     """Every registered domain, policy, responder, observer, robot, executor, estimator, driver, camera,
-    segmenter and skill estimator."""
+    segmenter, skill estimator and command."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}

@@ -72,6 +72,7 @@ def test_a_misspelled_hook_is_reported_and_the_rest_of_the_plugin_still_register
     _load(reg, [FakeEntryPoint("typo", plugin)])
     assert reg.plugins["typo"].error == (
         "empc_register_domain is not an empc hook (misspelled?); the hooks are empc_register_cameras, "
+        "empc_register_commands, "
         "empc_register_domains, empc_register_drivers, empc_register_estimators, "
         "empc_register_executors, empc_register_observers, empc_register_policies, empc_register_responders, "
         "empc_register_robots, empc_register_segmenters, empc_register_skill_estimators")
