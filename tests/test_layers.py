@@ -27,7 +27,7 @@ PLUGINS = ROOT / "plugins"
 LAYERS: tuple[tuple[str, ...], ...] = (
     # words every module may use: errors, files written whole, YAML read safely, seeded streams
     ("errors",),
-    ("atomic", "safe_yaml", "streams", "compat"),
+    ("atomic", "safe_yaml", "streams", "compat", "tables"),
     # the paper's models and what is measured, declared once; the defaults as YAML; kinematics;
     # Stop/Continue; a log read back; a question's pictures; the plugin hooks and their registry
     ("models", "metrics", "defaults", "robots", "run_control", "logged", "pictures", "retries", "resume",

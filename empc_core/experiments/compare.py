@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..defaults import deep_merge
@@ -166,18 +167,17 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
              f"(superiority), *not worse* when above −{margin:.0%} of the method's mean (non-inferiority), *worse* "
              "when below 0, *undecided* when too wide for either; a *tie* when every pair is identical (E-MPC and "
              "the method took the same decisions in every run), which is neither a win nor a loss.", "",
-             "| g_des | method | " + " | ".join(metric(m).short for m in _MD_METRICS)
-             + " | Δ vs EMPC | p vs EMPC | E-MPC is |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             *tables.head(["g_des", "method", *(metric(m).short for m in _MD_METRICS), "Δ vs EMPC", "p vs EMPC",
+                           "E-MPC is"])]
     for r in rows:
         row = dict(zip(header, r))
         d = diffs.get((row["method"], row["g_des"]))
-        lines.append(f"| {row['g_des']} | {row['method']} | {row['satisfaction_mean']:.3f} ± {row['satisfaction_std']:.3f} | "
-                     f"{row['engagement_acc_mean']:.3f} | {row['workload_compliance_mean']:.3f} | "
-                     f"{row['skill_success_mean']:.3f} | "
-                     + ("" if d is None else f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]") + " | "
-                     + ("" if d is None else f"{d.p:.2g}") + " | "
-                     + ("" if d is None else verdicts[(row["method"], row["g_des"])][0]) + " |")
+        lines.append(tables.row([row["g_des"], row["method"], f"{row['satisfaction_mean']:.3f} ± {row['satisfaction_std']:.3f}",
+                                 f"{row['engagement_acc_mean']:.3f}", f"{row['workload_compliance_mean']:.3f}",
+                                 f"{row['skill_success_mean']:.3f}",
+                                 "" if d is None else f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]",
+                                 "" if d is None else f"{d.p:.2g}",
+                                 "" if d is None else verdicts[(row["method"], row["g_des"])][0]]))
     lines.append("")
     n_pairs = rollouts * len(tau_values)
     for g in g_values:

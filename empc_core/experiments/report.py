@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import tables
 from ..atomic import write_text_atomic
 from ..metrics import metric
 from .aggregate import METRIC_COLUMNS, TABLE1_METRICS, StudyResults
@@ -20,9 +21,7 @@ def _f(v, nd=3):
 
 
 def _md_table(header, rows, nd=3):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_f(v, nd) for v in r) + " |" for r in rows]
-    return "\n".join(lines)
+    return "\n".join(tables.table(header, ([_f(v, nd) for v in r] for r in rows)))
 
 
 def _p(v):

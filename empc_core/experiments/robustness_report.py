@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..shards import ExecutionSettings
 from ..metrics import METRIC_NAMES, metric
@@ -316,8 +317,7 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
 
     lines += ["## Paired differences of Satisfaction (first session)", "",
               "Δ [95 % interval] (p) of each pair, per seed set" + (" and pooled" if len(sets) > 1 else "") + ".", "",
-              "| f | g_des | method − reference | " + " | ".join(_set_name(s) for s in groups) + " |",
-              "|---|---|---|" + "---|" * len(groups)]
+              *tables.head(["f", "g_des", "method − reference", *(_set_name(s) for s in groups)])]
     pairs = [(PARTICLE, OPEN_LOOP), (WITH_TRUE_STATE, OPEN_LOOP), (PARTICLE, WITH_TRUE_STATE)]
     for f in cfg.factors:
         for g in cfg.g_des:
@@ -325,13 +325,13 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                 ds = [rows.diff(m, ref, f, g, s) for s in groups]
                 if any(d is None for d in ds):
                     continue
-                lines.append(f"| {f:g} | {g:g} | {m} − {ref} | " + " | ".join(
-                    f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds) + " |")
+                lines.append(tables.row([f"{f:g}", f"{g:g}", f"{m} − {ref}",
+                                         *(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds)]))
 
     lines += ["", "## Every cell (first session, the seed sets pooled)", "",
-              f"| f | g_des | method | {metric('satisfaction').short} | per seed set | "
-              + " | ".join(metric(m).short for m in ("engagement_acc", "workload_compliance", "skill_success"))
-              + " | g RMSE | coverage | P(calibration) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+              *tables.head(["f", "g_des", "method", metric("satisfaction").short, "per seed set",
+                            *(metric(m).short for m in ("engagement_acc", "workload_compliance", "skill_success")),
+                            "g RMSE", "coverage", "P(calibration)"])]
 
     def fmt(v, spec=".3f"):
         return "" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
@@ -345,19 +345,18 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                 rmse, cov = _errors(rs) if m.startswith("EMPC[") else (None, None)
                 per = ", ".join(f"{_sat(rows.get(m, f, g, s)).mean():.3f}" for s in sets)
                 shares = [r["calibration_share"] for r in rs if r.get("calibration_share") is not None]
-                lines.append(f"| {f:g} | {g:g} | {m} | {sat.mean():.3f} ± {sat.std():.3f} | {per} | "
-                             f"{np.mean([r['engagement_acc'] for r in rs]):.3f} | "
-                             f"{np.mean([r['workload_compliance'] for r in rs]):.3f} | "
-                             f"{np.mean([r['skill_success'] for r in rs]):.3f} | {fmt(rmse)} | {fmt(cov, '.2f')} | "
-                             f"{fmt(float(np.mean(shares)) if shares else None, '.2f')} |")
+                lines.append(tables.row([f"{f:g}", f"{g:g}", m, f"{sat.mean():.3f} ± {sat.std():.3f}", per,
+                                         f"{np.mean([r['engagement_acc'] for r in rs]):.3f}",
+                                         f"{np.mean([r['workload_compliance'] for r in rs]):.3f}",
+                                         f"{np.mean([r['skill_success'] for r in rs]):.3f}", fmt(rmse), fmt(cov, '.2f'),
+                                         fmt(float(np.mean(shares)) if shares else None, '.2f')]))
     lines += ["", "## Consecutive sessions (Satisfaction mean; g RMSE; the seed sets pooled)", "",
-              "| f | g_des | method | " + " | ".join(f"session {s}" for s in range(1, cfg.sessions + 1)) + " |",
-              "|---|---|---|" + "---|" * cfg.sessions]
+              *tables.head(["f", "g_des", "method", *(f"session {s}" for s in range(1, cfg.sessions + 1))])]
     by_cell: dict[tuple, list] = {}
     for f, g, m, s, mean, _sd, rmse, _cov in sess_rows:
         by_cell.setdefault((f, g, m), []).append(f"{mean:.3f}; {rmse:.3f}")
     for (f, g, m), cells in by_cell.items():
-        lines.append(f"| {f:g} | {g:g} | {m} | " + " | ".join(cells) + " |")
+        lines.append(tables.row([f"{f:g}", f"{g:g}", m, *cells]))
     lines += ["", "Files: " + ", ".join(f"`{name}`" for name in FILES) + "; `MANIFEST.json` is written last.", ""]
     return "\n".join(lines)
 

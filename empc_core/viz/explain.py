@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .. import tables
 from .state import MonitorState
 
 __all__ = ["status_markdown", "decision_markdown", "metrics_markdown"]
@@ -82,10 +83,9 @@ def decision_markdown(event: dict[str, Any] | None) -> str:
     w = explanation.get("predicted_workload", [])
     eg = explanation.get("engagement_cost", [])
     wc = explanation.get("workload_cost", [])
-    lines += ["", "| l | action | g | w | (g_des − g)² | λ_w·max(0, w − τ_w)² |", "|---|---|---|---|---|---|"]
-    for i, action in enumerate(planned):
-        cells = [_num(seq[i]) if i < len(seq) else "–" for seq in (g, w, eg, wc)]
-        lines.append(f"| {i} | {action or '–'} | " + " | ".join(cells) + " |")
+    lines += ["", *tables.table(["l", "action", "g", "w", "(g_des − g)²", "λ_w·max(0, w − τ_w)²"],
+                                ([i, action or "–", *(_num(seq[i]) if i < len(seq) else "–" for seq in (g, w, eg, wc))]
+                                 for i, action in enumerate(planned)))]
     lines += ["", f"total cost **{_num(explanation.get('cost'), 4)}** = Σ engagement "
               f"{_num(sum(eg), 4)} + Σ workload {_num(sum(wc), 4)}"]
     return "\n".join(lines)
@@ -97,5 +97,5 @@ def metrics_markdown(metrics: dict[str, float] | None) -> str:
         return ""
     from ..metrics import METRIC_LABELS
 
-    rows = [f"| {METRIC_LABELS.get(k, k)} | {float(v):.3f} |" for k, v in metrics.items() if isinstance(v, (int, float))]
-    return "\n".join(["| metric | value |", "|---|---|", *rows])
+    rows = [(METRIC_LABELS.get(k, k), f"{float(v):.3f}") for k, v in metrics.items() if isinstance(v, (int, float))]
+    return "\n".join(tables.table(["metric", "value"], rows))
