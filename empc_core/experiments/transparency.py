@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..config import parse_run_config, read_yaml
 from ..errors import ConfigError
@@ -182,11 +183,10 @@ def _method_cells(g: float, tau, m: str, v: np.ndarray, diffs: dict) -> tuple[li
     cells = [g, tau, m, *metric_row(v)]
     for d in diffs.values():
         cells += [None, None, None, None] if d is None else [d.p, d.mean, d.lo, d.hi]
-    line = (f"| {g} | " + ("" if tau == "all" else f"{tau} | ") + f"{m} | "
-            f"{float(_sat(v).mean()):.3f} ± {float(_sat(v).std()):.3f} | "
-            + " | ".join(f"{float(v[:, METRIC_NAMES.index(k)].mean()):.3f}"
-                         for k in ("engagement_acc", "workload_compliance", "skill_success"))
-            + " | " + " | ".join(" | ".join(_fmt_diff(d)) for d in diffs.values()) + " |")
+    line = tables.row([g, *([] if tau == "all" else [tau]), m, f"{float(_sat(v).mean()):.3f} ± {float(_sat(v).std()):.3f}",
+                       *(f"{float(v[:, METRIC_NAMES.index(k)].mean()):.3f}"
+                         for k in ("engagement_acc", "workload_compliance", "skill_success")),
+                       *(cell for d in diffs.values() for cell in _fmt_diff(d))])
     return (cells if tau != "all" else cells[:1] + cells[2:]), line
 
 
@@ -197,9 +197,9 @@ def _cost_cells(g: float, tau, a: np.ndarray, b: np.ndarray, margin: float) -> t
         d = by_metric[k] = paired_difference(a[:, i], b[:, i])
         rows.append([g, tau, k, float(a[:, i].mean()), float(b[:, i].mean()), d.mean, d.lo, d.hi, d.p,
                      _verdict(d, margin)])
-    line = (f"| {g} | {tau} | " + " | ".join(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
-                                           for d in (by_metric[k] for k in _METRIC_LABELS))
-            + f" | {_verdict(by_metric['satisfaction'], margin)} |")
+    line = tables.row([g, tau, *(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}], p {d.p:.2g}"
+                                 for d in (by_metric[k] for k in _METRIC_LABELS)),
+                       _verdict(by_metric["satisfaction"], margin)])
     return rows, line
 
 
@@ -249,8 +249,8 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
         [g, w, p, m, i, *[float(x) for x in row]]
         for g in g_values for w in results.tau_values for p in results.p_values for m in methods
         for i, row in enumerate(results.res.pooled(m, g, p, w))], full_precision=True)
-    cols = "| Satisfaction | Engagement Acc. | Compliance | Skill Success | Δ vs EMPC | p vs EMPC | " \
-           "Δ vs TransparentEMPC | p vs TransparentEMPC |"
+    cols = ["Satisfaction", "Engagement Acc.", "Compliance", "Skill Success", "Δ vs EMPC", "p vs EMPC",
+            "Δ vs TransparentEMPC", "p vs TransparentEMPC"]
     lines = [f"# {title}", "", f"`{command}`: {intro}", "",
              "## Where transparency costs Satisfaction", "",
              f"{TRANSPARENT_METHOD} − {REFERENCE}, paired by condition and seed: the mean difference with its 95 % "
@@ -259,8 +259,7 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
              f"\"gains\" where it lies below / above 0 (superiority), \"not worse\" where it lies above "
              f"−{margin:.0%} of {REFERENCE}'s mean (non-inferiority), \"tie\" where every pair is identical, "
              "\"undecided\" where it is too wide for either.", "",
-             "| g_des | tau_w | " + " | ".join(_METRIC_LABELS.values()) + " | verdict |",
-             "|---|---|---|---|---|---|---|", *t.cost_table, ""]
+             *tables.head(["g_des", "tau_w", *_METRIC_LABELS.values(), "verdict"]), *t.cost_table, ""]
     if "NoFakeQueries" in methods:
         same = _same_as(results, TRANSPARENT_METHOD, "NoFakeQueries", g_values)
         lines += [(f"{TRANSPARENT_METHOD} and NoFakeQueries gave the same metrics in every rollout: the query set "
@@ -268,8 +267,7 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
                    "over the same actions.") if same else
                   (f"{TRANSPARENT_METHOD} and NoFakeQueries differ: the query set offers transparent "
                    "interactions that NoFakeQueries never asks."), ""]
-    lines += ["## Per persona, every tau_w pooled", "", "| g_des | method " + cols,
-              "|---|---|---|---|---|---|---|---|---|---|", *t.pooled_table, ""]
+    lines += ["## Per persona, every tau_w pooled", "", *tables.head(["g_des", "method", *cols]), *t.pooled_table, ""]
     for g in g_values:
         sat = {m: float(_sat(results.values(m, g)).mean()) for m in methods}
         best = max(methods, key=sat.get)
@@ -283,8 +281,7 @@ def _write(out: Path, title: str, command: str, intro: str, results: _Results, m
             line += (f"; best other {best_other} {sat[best_other]:.3f} ({best_other} − {TRANSPARENT_METHOD} "
                      f"{e.mean:+.3f}, p = {e.p:.2g})")
         lines.append(line + f"; best overall {best}.")
-    lines += ["", "## Per persona and tau_w", "", "| g_des | tau_w | method " + cols,
-              "|---|---|---|---|---|---|---|---|---|---|---|", *t.table, ""]
+    lines += ["", "## Per persona and tau_w", "", *tables.head(["g_des", "tau_w", "method", *cols]), *t.table, ""]
     write_text_atomic(out / "transparent.md", "\n".join(lines) + "\n")
     finish_outputs(out, command, list(OUTPUT_FILES))
 
