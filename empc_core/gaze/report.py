@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..errors import ConfigError
 from .analysis import (CATEGORIES, FRAME_COLUMNS, GROUPS, PAPER_HEAD_POSE, PAPER_HITS, chi2_test, head_pose_table,
@@ -143,9 +144,9 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
         mine = [r for r in written if r["participant"] == p.pid]
         if mine:
             scopes[p.pid] = mine
-    tables = {scope: tables_from_frames(rows) for scope, rows in scopes.items()}
+    by_scope = {scope: tables_from_frames(rows) for scope, rows in scopes.items()}
     hits_rows, pose_rows, chi_rows = [], [], []
-    for scope, t in tables.items():
+    for scope, t in by_scope.items():
         for g in GROUPS:
             for c in CATEGORIES:
                 paper = PAPER_HITS[c][GROUPS.index(g)] if scope == "pooled" else None
@@ -170,27 +171,26 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
                      problems)
     from .figures import gaze_figure
 
-    pooled = tables["pooled"]
+    pooled = by_scope["pooled"]
     gaze_figure(out_dir / "fig_gaze.png", {g: {c: pooled["hits"][g]["rates"][c] or 0.0 for c in CATEGORIES}
                                            for g in GROUPS}, CATEGORIES,
                 [(r[10] if r[10] is not None else 0.0, r[13]) for r in step_rows])
-    write_text_atomic(out_dir / "gaze.md", _markdown(study.name, tables, threshold, problems, len(people)))
+    write_text_atomic(out_dir / "gaze.md", _markdown(study.name, by_scope, threshold, problems, len(people)))
     if write_manifest:
         finish_outputs(out_dir, command or f"empc study gaze {folder} --out {out} --threshold {threshold:g}", GAZE_FILES)
     return {"participants": len(people), "frames": len(written), "pooled": pooled, "problems": problems}
 
 
-def _markdown(name: str, tables: dict[str, Any], threshold: float, problems: list, people: int) -> str:
-    pooled = tables["pooled"]
+def _markdown(name: str, by_scope: dict[str, Any], threshold: float, problems: list, people: int) -> str:
+    pooled = by_scope["pooled"]
     h = pooled["hits"]
     lines = [f"# Gaze: {name}", "",
              f"{people} participants; frames put on the step of the session log at their time; close: "
              f"|g_t - g_des| <= {threshold:g}, deviated: above (the paper: 0.3). Rates over the frames with a face.", "",
              "## Gaze hit rates (pooled)", "",
-             f"| category | close (%) | deviated (%) | paper: close / deviated (%) |", "|---|---|---|---|"]
-    for c in CATEGORIES:
-        lines.append(f"| {c.replace('_', ' ')} | {_fmt(h['close']['rates'][c])} | {_fmt(h['deviated']['rates'][c])} | "
-                     f"{PAPER_HITS[c][0]:.2f} / {PAPER_HITS[c][1]:.2f} |")
+             *tables.table(["category", "close (%)", "deviated (%)", "paper: close / deviated (%)"],
+                           ([c.replace("_", " "), _fmt(h["close"]["rates"][c]), _fmt(h["deviated"]["rates"][c]),
+                             f"{PAPER_HITS[c][0]:.2f} / {PAPER_HITS[c][1]:.2f}"] for c in CATEGORIES))]
     lines.append(f"| frames with a face (no face) | {h['close']['frames']} ({h['close']['no_face']}) | "
                  f"{h['deviated']['frames']} ({h['deviated']['no_face']}) | |")
     c2 = pooled["chi2"]
@@ -199,27 +199,28 @@ def _markdown(name: str, tables: dict[str, Any], threshold: float, problems: lis
               + (f" (left out, no frame hit them: {', '.join(c2['left_out'])})" if c2["left_out"] else "")
               + "; the paper: p < 0.001.", "",
               "## Head pose (pooled; deg)", "",
-              "| angle | close mean | close std | deviated mean | deviated std | paper: close mean / std, deviated mean / std |",
-              "|---|---|---|---|---|---|"]
+              *tables.head(["angle", "close mean", "close std", "deviated mean", "deviated std",
+                            "paper: close mean / std, deviated mean / std"])]
     hp = pooled["head_pose"]
     for angle in ("pitch", "yaw", "roll"):
         (pc, sc), (pd, sd) = PAPER_HEAD_POSE[angle]
-        lines.append(f"| {angle} | {_fmt(hp['close'][angle][0])} | {_fmt(hp['close'][angle][1])} | "
-                     f"{_fmt(hp['deviated'][angle][0])} | {_fmt(hp['deviated'][angle][1])} | "
-                     f"{pc:.2f} / {sc:.2f}, {pd:.2f} / {sd:.2f} |")
+        lines.append(tables.row([angle, _fmt(hp["close"][angle][0]), _fmt(hp["close"][angle][1]),
+                                 _fmt(hp["deviated"][angle][0]), _fmt(hp["deviated"][angle][1]),
+                                 f"{pc:.2f} / {sc:.2f}, {pd:.2f} / {sd:.2f}"]))
     lines += ["", "The angles are relative to the camera (docs/study.md, Gaze); the paper's camera stood elsewhere, so "
               "its means are not comparable to a lab's, only the difference between the groups.", "",
-              "## Per participant", "", "| participant | frames close / deviated | robot close / dev. (%) | "
-              "plate | tablet | no hit | χ² p |", "|---|---|---|---|---|---|---|"]
-    for scope, t in tables.items():
+              "## Per participant", "",
+              *tables.head(["participant", "frames close / deviated", "robot close / dev. (%)", "plate", "tablet",
+                            "no hit", "χ² p"])]
+    for scope, t in by_scope.items():
         if scope == "pooled":
             continue
         hh = t["hits"]
-        cells = " | ".join(f"{_fmt(hh['close']['rates'][c], 1)} / {_fmt(hh['deviated']['rates'][c], 1)}"
-                           for c in CATEGORIES)
         p = t["chi2"]["p"]
-        lines.append(f"| {scope} | {hh['close']['frames']} / {hh['deviated']['frames']} | {cells} | "
-                     f"{'n/a' if p is None else f'{p:.3g}'} |")
+        lines.append(tables.row([scope, f"{hh['close']['frames']} / {hh['deviated']['frames']}",
+                                 *(f"{_fmt(hh['close']['rates'][c], 1)} / {_fmt(hh['deviated']['rates'][c], 1)}"
+                                   for c in CATEGORIES),
+                                 "n/a" if p is None else f"{p:.3g}"]))
     lines += ["", "## Problems", ""]
     lines += [f"- {r[0]}{f' run {r[1]} ({r[2]})' if r[1] else ''}: {r[3]}: {r[4]}" for r in problems] or ["None."]
     lines += ["", "Files: gaze_frames.csv (per frame; every table is computed from it), gaze_hits.csv, "

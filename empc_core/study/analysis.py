@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..errors import ConfigError
 from ..metrics import METRIC_NAMES, METRICS
@@ -457,11 +458,10 @@ def _gaze_section(gaze: dict[str, Any]) -> str:
     h = gaze["pooled"]["hits"]
     c2 = gaze["pooled"]["chi2"]
     lines = ["## Gaze (head pose; gaze.md has both tables, per participant and per step)", "",
-             "| category | close (%) | deviated (%) | paper: close / deviated (%) |", "|---|---|---|---|"]
-    for c in CATEGORIES:
-        rc, rd = h["close"]["rates"][c], h["deviated"]["rates"][c]
-        lines.append(f"| {c.replace('_', ' ')} | {_fmt(rc, 2) or 'n/a'} | {_fmt(rd, 2) or 'n/a'} | "
-                     f"{PAPER_HITS[c][0]:.2f} / {PAPER_HITS[c][1]:.2f} |")
+             *tables.table(["category", "close (%)", "deviated (%)", "paper: close / deviated (%)"],
+                           ([c.replace("_", " "), _fmt(h["close"]["rates"][c], 2) or "n/a",
+                             _fmt(h["deviated"]["rates"][c], 2) or "n/a",
+                             f"{PAPER_HITS[c][0]:.2f} / {PAPER_HITS[c][1]:.2f}"] for c in CATEGORIES))]
     lines += ["", (f"χ² = {c2['chi2']:.2f}, dof = {c2['dof']}, p = {c2['p']:.3g} over {c2['n']} frames"
                    if c2["p"] is not None else f"No χ² test: {c2['why']}") + " (the paper: p < 0.001).", ""]
     if gaze["problems"]:
@@ -533,8 +533,9 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
         for subject, problems in left.items():
             lines.append(f"- **{subject}**: " + "; ".join(f"{x.kind}: {x.path}: {x.text}" for x in problems))
         lines.append("")
-    lines += ["## Counterbalancing", "", f"{balance['design']}.", "", "| order | level | participants |", "|---|---|---|"]
-    lines += [f"| {order} | {level if level is not None else '-'} | {n} |" for order, level, n in balance["cells"]]
+    lines += ["## Counterbalancing", "", f"{balance['design']}.", "",
+              *tables.table(["order", "level", "participants"],
+                            ([order, level if level is not None else "-", n] for order, level, n in balance["cells"]))]
     lines += ["", f"Warning: {balance['warning']}." if balance["warning"] else "Every cell has as many participants.", ""]
     ids = [t[1] for t in tests if t[2] == conditions[0] and t[3] == conditions[1]] if len(conditions) > 1 else []
     label = lambda q, item: item if ids.count(item) <= 1 else f"{q}: {item}"  # noqa: E731
@@ -542,8 +543,8 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
         a, b = conditions
         lines += ["## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
                   "Holm-corrected across items)", "",
-                  f"| item | {a} | {b} | MWU p | MWU p (Holm) | Wilcoxon p | Wilcoxon p (Holm) | rank-biserial r (95 % CI, paired) | paper: {a} / {b} / p |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  *tables.head(["item", a, b, "MWU p", "MWU p (Holm)", "Wilcoxon p", "Wilcoxon p (Holm)",
+                                "rank-biserial r (95 % CI, paired)", f"paper: {a} / {b} / p"])]
         for t in tests:
             ra = next(r for r in table if r[:2] == t[:2] and r[3] == a)
             rb = next(r for r in table if r[:2] == t[:2] and r[3] == b)
@@ -551,7 +552,8 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
             paper = PAPER_TABLE.get(t[1]) if t[0] == "paper_post_method" else None
             paper_text = f"{paper[0][0]:.2f} ± {paper[0][1]:.2f} / {paper[1][0]:.2f} ± {paper[1][1]:.2f} / {paper[2]}" if paper else ""
             ci = f"{_fmt(t[16], 2)} [{_fmt(t[17], 2)}, {_fmt(t[18], 2)}]" if t[16] is not None else ""
-            lines.append(f"| {label(t[0], t[1])} | {cell(ra)} | {cell(rb)} | {_fmt(t[8])} | {_fmt(t[9])} | {_fmt(t[14])} | {_fmt(t[15])} | {ci} | {paper_text} |")
+            lines.append(tables.row([label(t[0], t[1]), cell(ra), cell(rb), _fmt(t[8]), _fmt(t[9]), _fmt(t[14]),
+                                     _fmt(t[15]), ci, paper_text]))
         lines.append("")
         lines.append("Yes/no items are scored 1 = yes, 0 = no. The rank-biserial r is positive when the second "
                      "condition is rated higher." + (" Instrument scores (NASA-TLX 0-100, higher: more workload; SUS "
@@ -565,16 +567,14 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
         lines.append(f"- no answer: {pref_missing}")
     if binom_p is not None:
         lines.append(f"- two-sided binomial test against an even split: p = {binom_p:.3f} (paper: 9 of 10 preferred E-MPC)")
-    lines += ["", "## Queries asked (from the run logs)", "", "| condition | runs | asked | engagement-only | share |",
-              "|---|---|---|---|---|"]
-    lines += [f"| {q[0]} | {q[1]} | {q[2]} | {q[3]} | {_fmt(q[4])} |" for q in queries]
+    lines += ["", "## Queries asked (from the run logs)", "",
+              *tables.table(["condition", "runs", "asked", "engagement-only", "share"],
+                            ([q[0], q[1], q[2], q[3], _fmt(q[4])] for q in queries))]
     lines += ["", "The paper: 51.65 % of the queries E-MPC asked were engagement-only.", "",
               "## Objective metrics per condition (mean ± sd over finished runs)", "",
-              "| condition | runs | " + " | ".join(m.label for m in METRICS) + " |",
-              "|---|---|" + "---|" * len(METRICS)]
-    for o in objective:
-        lines.append(f"| {o[0]} | {o[1]} | " + " | ".join(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}"
-                                                         for j in range(len(METRICS))) + " |")
+              *tables.table(["condition", "runs", *(m.label for m in METRICS)],
+                            ([o[0], o[1], *(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}"
+                                            for j in range(len(METRICS)))] for o in objective))]
     lines += ["", "## Missing answers", ""]
     lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
     lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "
