@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from .errors import ConfigError
+
 __all__ = ["write_text_atomic", "write_bytes_atomic", "write_csv_atomic", "MANIFEST", "begin_outputs",
            "finish_outputs"]
 
@@ -59,8 +61,6 @@ def begin_outputs(out: str | Path) -> Path:
     """Start writing a folder of results: create it and remove its ``MANIFEST.json``, so that
     until :func:`finish_outputs` the folder does not look complete (an older complete run's
     files may still be there, or a killed run's half)."""
-    from .errors import ConfigError
-
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)

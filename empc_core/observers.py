@@ -13,6 +13,8 @@ from typing import Any, Callable, TextIO
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from .errors import ConfigError, EmpcError
+
 __all__ = ["JsonlLogOptions", "JsonlLog", "StepTable", "to_json"]
 
 
@@ -51,14 +53,10 @@ class JsonlLog:
         if path.parent and not path.parent.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
         if path.is_dir():
-            from .errors import ConfigError
-
             raise ConfigError(f"{path}: is a directory; --log takes a file to append the session to")
         try:
             self._fh = open(path, "a+b")
         except OSError as exc:
-            from .errors import ConfigError
-
             raise ConfigError(f"{path}: cannot open the log to append to it: {exc.strerror}") from None
         self._fh.seek(0, os.SEEK_END)
         if self._fh.tell() > 0:  # a log cut mid-line (power loss, a full disk): start on a line of its own
@@ -83,8 +81,6 @@ class JsonlLog:
             self._fh.flush()
             os.fsync(self._fh.fileno())
         except OSError as exc:
-            from .errors import EmpcError
-
             self._failed = True
             raise EmpcError(f"{self.path}: cannot write the log: {exc.strerror}; the run stopped here, and every "
                             "line before this one is complete") from None

@@ -31,7 +31,7 @@ from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
 from .estimators.base import AnswerSignal, EstimatorContext
-from .errors import RunStopped
+from .errors import ConfigError, RunStopped
 from .metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .resume import AnsweredAttempt, ResumePoint
@@ -313,8 +313,6 @@ class Session:
         with its seed, engagement, workload history and ``g_des``. The driver is told of the
         run's start and of its end, however it ends."""
         if self.require_stop_device and not self.control.guarded:
-            from .errors import ConfigError
-
             raise ConfigError(f"{self.domain_label}: safety.require_stop_device is true, and no stop device watches "
                               "this run: serve the participant's tablet (responder: tablet, or --ui)")
         live = self.live if self.live is not None else any(

@@ -24,6 +24,7 @@ import numpy as np
 
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
+from .errors import RunStopped
 from .models import EngagementState, WorkloadModel
 
 __all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "SessionThread", "StoppedRun", "assistance_seen",
@@ -123,8 +124,6 @@ class SessionThread:
         self.thread = threading.Thread(target=self._run, args=args, kwargs=kwargs, daemon=True)
 
     def _run(self, *args: Any, **kwargs: Any) -> None:
-        from .errors import RunStopped
-
         try:
             self.result = self.session.run(*args, **kwargs)
         except RunStopped:

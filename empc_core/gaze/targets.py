@@ -20,6 +20,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..errors import ConfigError
+
 __all__ = ["TASK_TARGETS", "NO_HIT", "NO_FACE", "CALIBRATION_FILE", "Target", "Calibration", "direction",
            "angle_between", "calibrate", "save_calibration", "load_calibration"]
 
@@ -88,8 +90,6 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = "<calibration>") -> "Calibration":
-        from ..errors import ConfigError
-
         targets = []
         for name, t in (data.get("targets") or {}).items():
             try:

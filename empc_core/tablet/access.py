@@ -14,6 +14,9 @@ import re
 import secrets
 import socket
 from pathlib import Path
+
+from ..errors import ConfigError
+
 __all__ = ["new_token", "load_or_make_token", "token_ok", "origin_ok", "is_loopback", "exposure_warning", "shown_host",
            "qr_matrix", "qr_text"]
 
@@ -32,8 +35,6 @@ def load_or_make_token(path: str | Path) -> str:
 
     Raises :class:`~empc_core.errors.ConfigError` naming the file when it cannot be read or
     holds no token, or when others than its owner may read it."""
-    from ..errors import ConfigError
-
     path = Path(path)
     try:
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)

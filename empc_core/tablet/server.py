@@ -33,7 +33,7 @@ import threading
 from importlib import resources
 from typing import TYPE_CHECKING, Any, Callable
 
-from ..errors import UiUnavailableError
+from ..errors import ConfigError, UiUnavailableError
 from .access import origin_ok, token_ok
 
 if TYPE_CHECKING:
@@ -130,8 +130,6 @@ class TabletServer:
             sock.bind((host, port))
         except OSError as exc:
             sock.close()
-            from ..errors import ConfigError
-
             raise ConfigError(f"tablet: cannot listen on {host}:{port}: {exc.strerror}; "
                               "choose another port (0: any free port)") from None
         sock.listen(64)

@@ -29,6 +29,7 @@ from typing import Any, Callable
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from empc_core.errors import RunStopped
 from empc_core.perception import (EstimateRequest, Frame, NoDepth, Segment, drawn_angle_to_yaw, estimate,
                                   frame_problem, pixel_to_base)
 
@@ -238,8 +239,6 @@ class CameraPerception:
             # until Continue; the session's next checkpoint logs the presses (none are taken here)
             while control.stopped:
                 if control.closed:
-                    from empc_core.errors import RunStopped
-
                     raise RunStopped("the run was closed")
                 self.sleep(o.poll_s)
 
