@@ -12,19 +12,8 @@ import pytest
 from empc_core.cli import main
 from empc_core.config import load_run_config, parse_run_config, read_yaml
 from empc_core.contract import forceable_unassisted
-from empc_core.domain import (
-    Attempt,
-    AttemptResult,
-    ConfidenceModel,
-    Domain,
-    QueryRequest,
-    QuerySet,
-    InteractionType,
-    Skill,
-    SkillLibrary,
-    TaskPlan,
-    TaskStep,
-)
+from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, InteractionType, QueryRequest,
+                              QuerySet, Skill, SkillLibrary, TaskPlan, TaskStep, content)
 from empc_core.errors import ConfigError, PluginContractError
 from empc_core.plugins import get_registry, reset_registry
 from empc_core.runner import build_session
@@ -75,9 +64,12 @@ class Waving(Domain):
     def prepare_attempt(self, step, index, rng):
         return Attempt(step, index)
 
-    def query_request(self, query, attempt):
-        if query.form == "choice":
-            return QueryRequest(query, attempt.step, attempt.index, "Which?", options=["a", "b"], truth="a")
+    @content("chat")
+    def _which(self, query, attempt):
+        return QueryRequest(query, attempt.step, attempt.index, "Which?", options=["a", "b"], truth="a")
+
+    @content("point")
+    def _where(self, query, attempt):
         return QueryRequest(query, attempt.step, attempt.index, "Where?", fields={"points": 1},
                             truth={"points": [[1.0, 2.0]]})
 

@@ -12,8 +12,8 @@ import pytest
 from empc_core.config import parse_run_config
 from empc_core.control.empc import EMPC
 from empc_core.control.policy import DecisionState
-from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, QueryRequest, QuerySet,
-                              InteractionType, Skill, SkillLibrary, TaskPlan, TaskStep)
+from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, InteractionType, QueryRequest,
+                              QuerySet, Skill, SkillLibrary, TaskPlan, TaskStep, content)
 from empc_core.plugins import get_registry
 from empc_core.runner import build_session
 from empc_core.testing import decision_state
@@ -132,7 +132,8 @@ class Steps(Domain):
     def prepare_attempt(self, step, index, rng):
         return Attempt(step, index)
 
-    def query_request(self, query, attempt):
+    @content("chat", "show")
+    def _ask(self, query, attempt):
         return QueryRequest(query, attempt.step, attempt.index, "?", options=["x", "y"], truth="x")
 
     def execute(self, attempt, answer, rng):

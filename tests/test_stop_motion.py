@@ -12,9 +12,9 @@ import pytest
 
 from empc_core import contract
 from empc_core.config import parse_run_config
-from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, DomainContext, Motion,
-                              MotionOutcome, QueryRequest, QuerySet, InteractionType, Skill, SkillLibrary, TaskPlan,
-                              TaskStep)
+from empc_core.domain import (Attempt, AttemptResult, ConfidenceModel, Domain, DomainContext, InteractionType,
+                              Motion, MotionOutcome, QueryRequest, QuerySet, Skill, SkillLibrary, TaskPlan,
+                              TaskStep, content)
 from empc_core.drivers import Driver, DriverRun, SimulatedDriver, SimulatedDriverOptions
 from empc_core.errors import PluginContractError
 from empc_core.models import EngagementParams, WorkloadModel
@@ -176,7 +176,8 @@ class Poke(Domain):
     def prepare_attempt(self, step, index, rng):
         return Attempt(step, index)
 
-    def query_request(self, query, attempt):
+    @content("where")
+    def _where(self, query, attempt):
         return QueryRequest(query, attempt.step, attempt.index, "where?", truth={"points": [[1.0, 1.0]]})
 
     def execute(self, attempt, answer, rng):

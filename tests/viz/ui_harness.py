@@ -21,21 +21,9 @@ import numpy as np
 
 from empc_core.config import parse_run_config
 from empc_core.defaults import deep_merge
-from empc_core.domain import (
-    Answer,
-    Attempt,
-    AttemptResult,
-    ConfidenceModel,
-    Domain,
-    DomainContext,
-    QueryRequest,
-    QuerySet,
-    InteractionType,
-    Skill,
-    SkillLibrary,
-    TaskPlan,
-    TaskStep,
-)
+from empc_core.domain import (Answer, Attempt, AttemptResult, ConfidenceModel, Domain, DomainContext,
+                              InteractionType, QueryRequest, QuerySet, Skill, SkillLibrary, TaskPlan, TaskStep,
+                              content)
 from empc_core.observers import JsonlLog, JsonlLogOptions
 from empc_core.plugins import get_registry, reset_registry
 from empc_core.runner import build_session
@@ -98,11 +86,15 @@ class PictureDomain(Domain):
     def prepare_attempt(self, step: TaskStep, index: int, rng: np.random.Generator) -> Attempt:
         return Attempt(step, index)
 
-    def query_request(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
-        image, color, centre = picture(attempt.step.index)
-        if query.form == "choice":
-            return QueryRequest(query, attempt.step, attempt.index, "What colour is the item?",
-                                options=list(COLORS), image=image, truth=color)
+    @content("color_mcq")
+    def _colour(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
+        image, color, _ = picture(attempt.step.index)
+        return QueryRequest(query, attempt.step, attempt.index, "What colour is the item?",
+                            options=list(COLORS), image=image, truth=color)
+
+    @content("draw_point")
+    def _point(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
+        image, _, centre = picture(attempt.step.index)
         return QueryRequest(query, attempt.step, attempt.index, "Where should I poke it, and at what angle?",
                             image=image, fields={"points": 1, "angle": True},
                             truth={"points": [list(centre)], "angle": 0.0})
