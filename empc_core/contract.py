@@ -17,7 +17,7 @@ import numpy as np
 from .domain import Attempt, AttemptResult, Domain, QueryRequest, QueryType, TaskPlan
 from .errors import ConfigError, PluginContractError
 
-__all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
+__all__ = ["domain_label", "check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
            "check_result", "check_truth", "check_floor", "forceable_unassisted", "check_assistance",
            "check_content", "check_revision"]
 
@@ -54,6 +54,11 @@ def _returns(value: Any, cls: type, who: str, method: str, shape: str = "") -> A
         raise PluginContractError(f"{who}: {method} returned {type(value).__name__}; it must return "
                                   f"{'an' if cls.__name__[0] in 'AEIOU' else 'a'} {cls.__name__}{shape}")
     return value
+
+
+def domain_label(domain: Any) -> str:
+    """How errors name ``domain``: ``domain 'NAME'`` (its class's name when it has none)."""
+    return f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
 
 
 def check_plan(plan: Any, who: str) -> TaskPlan:

@@ -311,6 +311,11 @@ class Domain(ABC):
     confidence_model: ConfidenceModel
     driver: "Driver | None" = None
     plan: tuple[TaskStep, ...] = ()
+    #: the registered robot the domain's motions are for (its kinematic model, drawn by the
+    #: monitor and the export, handed to a driver of a real arm); None: no robot
+    robot: str | None = None
+    #: that robot's home joint positions [rad], shape (n,); None: its chain's zeros
+    robot_home: Sequence[float] | None = None
 
     @abstractmethod
     def task_plan(self, rng: np.random.Generator) -> TaskPlan:
@@ -356,7 +361,12 @@ class Domain(ABC):
 
     def interaction_request(self, interaction: InteractionType, attempt: Attempt) -> QueryRequest:
         """What the session shows for ``interaction`` at ``attempt``: the content the domain
-        gives for the type's name, else (the old path, deprecated) its own ``query_request``."""
+        gives for the type's name, else (the old path, deprecated) its own ``query_request``.
+        A ``query_request`` set on the domain object itself (a wrapper around the method) is
+        asked first: it is what whoever set it wants the session to show."""
+        own = self.__dict__.get("query_request")
+        if own is not None:
+            return own(interaction, attempt)
         provider = self._provider(interaction.name)
         if provider is not None:
             return provider(interaction, attempt)

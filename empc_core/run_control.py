@@ -30,6 +30,7 @@ import time
 from typing import Any, Callable
 
 from .errors import RunStopped
+from .events import CONTINUE, STOP
 
 __all__ = ["RunControl", "StopListener", "ResumeGuard"]
 
@@ -95,8 +96,8 @@ class RunControl:
             if self.stopped_by is not None or self._closed:
                 return False
             self.stopped_by, self.reason, self._stopped_at = source, reason, time.monotonic()
-            self._presses.append({"event": "stop", "source": source, "at": round(time.time(), 3),
-                                  **({"reason": reason} if reason else {})})
+            self._presses.append(STOP.make(source=source, at=round(time.time(), 3),
+                                           **({"reason": reason} if reason else {})))
             listeners = list(self._listeners)
         self._tell(listeners, "stop", source)
         return True
@@ -132,8 +133,8 @@ class RunControl:
                     return False
             self.refused = ""
             self.stopped_by, self.reason = None, ""
-            self._presses.append({"event": "continue", "source": source, "at": round(time.time(), 3),
-                                  "held_s": round(time.monotonic() - self._stopped_at, 3)})
+            self._presses.append(CONTINUE.make(source=source, at=round(time.time(), 3),
+                                               held_s=round(time.monotonic() - self._stopped_at, 3)))
             self._cond.notify_all()
             listeners = list(self._listeners)
         self._tell(listeners, "continue", source)

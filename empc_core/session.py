@@ -4,10 +4,15 @@ The session emits events to its observers; it never draws, prints or sleeps for 
 advances once per task step; a step takes up to ``1 + τ_r`` attempts and the policy decides
 before each. ``g_t`` and ``w_t`` are recorded at the end of each step.
 
-:meth:`Session.run` reads as its named steps: ``_begin`` (streams, plan, estimator),
-``_resume`` (what a cut-short run's log keeps), ``_announce``, then per task step
-``_run_step`` → ``_begin_step``, ``_attempt`` (``_decision_state``, ``_ask``, ``_move``) and
-``_end_step``, and ``_finish``. Each rule is written once: what an answer does to the person's
+:meth:`Session.run` reads as its named steps: ``_begin`` (streams, plan, estimator), the
+take-over of what a cut-short run's log keeps (:mod:`empc_core.resumed`), ``_announce``, then
+per task step ``_run_step`` → ``_attempt`` (``_decide``: ``_decision_state``, ``_ask``;
+``_move``) and ``_end_step``, and ``_finish``. How a step begins, how its decisions are made
+and what comes before a motion are the run's :class:`~empc_core.resumed.FreshRun` (a resumed
+run's :class:`~empc_core.resumed.ResumedRun`), never a branch in the step methods. The
+events are :mod:`empc_core.events`' records; the optional members of the estimator and the
+responder their declared defaults (:mod:`empc_core.estimators.base`,
+:mod:`empc_core.capabilities`). Each rule is written once: what an answer does to the person's
 state (``_take_answer``, for a run and a resumed run's replay), the retry counts
 (:mod:`empc_core.retries`), the ``g_des`` schedule (``_next_g_des``).
 """
@@ -24,17 +29,22 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from . import contract
+from .capabilities import DomainCalls, ResponderCalls, is_live
 from .control.policy import Decision, DecisionState, Policy
 from .control.targets import UnreadTarget, targets_read
 from .domain import Answer, Attempt, AttemptResult, Domain, NoAnswer, QueryRequest, QuerySet, TaskPlan, TaskStep
 from .drivers.base import Driver, DriverRun
 from .drivers.motion import MotionOutcome
 from .drivers.simulated import SimulatedDriver
-from .estimators.base import AnswerSignal, EstimatorContext
+from .estimators.base import AnswerSignal, EstimatorCalls, EstimatorContext
+from .events import (ANSWER, ARM_MEASURED, ATTEMPT, DECISION, G_DES_CHANGE, G_DES_SCHEDULE_SKIPPED, GAZE,
+                     MOTION, MOTION_STOPPED, PLAN_REVISION, QUERY, SAFE_MOTION, SELF_REPORT, SESSION_END,
+                     SESSION_START, STEP_END)
 from .errors import RunStopped
 from .metrics import Metrics, compute_metrics
 from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, WorkloadTracker
 from .resume import AnsweredAttempt, ResumePoint
+from .resumed import FreshRun, ResumedRun
 from .retries import RetryCounts, count_step, step_flags
 from .run_control import RunControl
 from .streams import KeyedStream
@@ -47,12 +57,9 @@ log = logging.getLogger(__name__)
 class Responder(Protocol):
     """Who answers queries: a simulated persona, a browser tablet, a terminal.
 
-    A responder with randomness of its own may also define ``reset(seed: int)``; the session
-    calls it at the start of every run so that a run depends on its seed alone. A simulated
-    responder may define ``true_engagement(params, queries)`` (the person's true engagement,
-    :class:`~empc_core.models.true_user.TrueEngagement`: the session records it as ``g_t`` and
-    updates it with every answer) and ``self_report(t)`` (a self-reported ``g_t`` or ``None``,
-    asked at the end of every step)."""
+    ``ask`` is all a responder must have. Its optional members (``reset(seed)``,
+    ``true_engagement(params, queries)``, ``self_report(t)``, ``gaze_share(t, g_des)``, ``live``,
+    ``needs_truth``) and their defaults are :class:`~empc_core.capabilities.ResponderBase`'s."""
 
     def ask(self, request: QueryRequest) -> Answer | NoAnswer | None:
         """The answer to ``request``; ``NoAnswer(reason)`` or ``None`` when none came (the
@@ -61,7 +68,10 @@ class Responder(Protocol):
 
 
 class Observer(Protocol):
-    """Receives every session event (a JSON-serialisable dict with an ``"event"`` key)."""
+    """Receives every session event (a JSON-serialisable dict with an ``"event"`` key, an
+    :class:`~empc_core.events.Event` whose types :mod:`empc_core.events` declares; a ``query``
+    event carries its :class:`~empc_core.domain.QueryRequest` as ``event.request``). An observer
+    that a person follows as the run happens declares ``live = True``."""
 
     def on_event(self, event: dict[str, Any]) -> None: ...
 
@@ -138,13 +148,19 @@ class SessionResult:
 class _Run:
     """What one run carries from step to step: its plan and predictions, the person's state
     (true engagement, the estimator of ``g_t``, the workload window), the targets in force, the
-    records so far and, of a resumed run, where the cut was."""
+    records so far and how its steps begin and its decisions are made
+    (:class:`~empc_core.resumed.FreshRun`, or :class:`~empc_core.resumed.ResumedRun`). ``engagement`` is the estimator itself (``state``, ``value``, ``observe``), ``estimator``
+    its optional members as the session calls them, ``responder`` the responder's."""
 
     plan: Any
     skills: list[str]
     predicted: list[float | None]
     truth: Any
     engagement: Any
+    estimator: EstimatorCalls
+    responder: ResponderCalls
+    gaze_share: Callable[[int, float], tuple[int, int] | None]
+    replay: FreshRun
     workload: WorkloadTracker
     g_des: float
     tau_w: float
@@ -153,14 +169,6 @@ class _Run:
     keep_world: bool  # a stopped attempt is done again with the same draws
     unread_g: UnreadTarget | None
     unread_w: UnreadTarget | None
-    needs_truth: bool
-    observe_answer: Callable[[AnswerSignal], None] | None
-    observe_report: Callable[[int, float], None] | None
-    planning: Callable[[], Any] | None
-    estimate: Callable[[int], Any] | None
-    self_report: Callable[[int], float | None] | None
-    gaze_share: Callable[[int, float], tuple[int, int] | None] | None = None
-    observe_gaze: Callable[[int, int, int, float], None] | None = None
     user_chose: bool = False
     query_id: int = 0
     records: list[StepRecord] = field(default_factory=list)
@@ -168,8 +176,6 @@ class _Run:
     retry_counts: RetryCounts = field(default_factory=dict)
     planned_queries: dict[tuple, Any] = field(default_factory=dict)
     offered_queries: dict[tuple, Any] = field(default_factory=dict)  # (set, offered names) -> (set, QuerySet)
-    resume: ResumePoint | None = None
-    cut_t: int | None = None
 
 
 @dataclass
@@ -274,7 +280,9 @@ class Session:
         # whether the run holds while nobody can press Stop (empc_core.safety); None: when the
         # responder is the participant's tablet. Whoever serves the stop device watches it.
         self.require_stop_device: bool | None = None
-        self.domain_label = f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
+        self.domain_label = contract.domain_label(domain)
+        # the domain's optional members (its own or Domain's defaults), made anew at every run
+        self._hooks = DomainCalls.of(domain)
 
     @property
     def user_profile(self) -> dict[str, Any] | None:
@@ -291,9 +299,7 @@ class Session:
         (self.driver.on_stop if kind == "stop" else self.driver.on_continue)(source)
 
     def _tell_domain(self, kind: str, source: str) -> None:
-        hook = getattr(self.domain, "on_stop" if kind == "stop" else "on_continue", None)
-        if hook is not None:
-            hook(source)
+        (self._hooks.on_stop if kind == "stop" else self._hooks.on_continue)(source)
 
     def request_g_des(self, g_des: float) -> None:
         """Change ``g_des`` from the next decision on (e.g. a slider on the tablet)."""
@@ -317,18 +323,16 @@ class Session:
 
             raise ConfigError(f"{self.domain_label}: safety.require_stop_device is true, and no stop device watches "
                               "this run: serve the participant's tablet (responder: tablet, or --ui)")
-        live = self.live if self.live is not None else any(
-            getattr(x, "live", False) for x in (self.responder, *self.observers))
-        robot = getattr(self.domain, "robot", None)
-        if robot and getattr(self.driver, "needs_robot", False):  # (a driver of a real arm: its model)
+        live = self.live if self.live is not None else any(is_live(x) for x in (self.responder, *self.observers))
+        hooks = self._hooks = DomainCalls.of(self.domain)
+        robot = hooks.robot
+        if robot and self.driver.needs_robot:  # (a driver of a real arm: its model)
             from .plugins import load_robot
 
-            self.driver.use_robot(load_robot(str(robot)), getattr(self.domain, "robot_home", None))
+            self.driver.use_robot(load_robot(str(robot)), hooks.robot_home)
         self.driver.begin_run(DriverRun(self.control, bool(live)))
         try:
-            use_driver = getattr(self.domain, "use_driver", None)
-            if use_driver is not None:
-                use_driver(self.driver)
+            hooks.use_driver(self.driver)
             return self._run(seed, resume)
         finally:
             self.driver.end_run()
@@ -337,8 +341,7 @@ class Session:
         """The run as its named steps: begin, resume what a cut left, announce, each task step,
         finish."""
         run = self._begin(seed, resume)
-        if resume is not None:
-            self._resume(run, resume)
+        run.replay.take_over(run)
         self._follow_plan(run)
         self._announce(run, resume)
         try:
@@ -364,58 +367,31 @@ class Session:
             self.seed = seed
         policy_rng = self._policy_stream.stream(self.seed)
         self.policy.reset(self.seed)
-        reset = getattr(self.responder, "reset", None)
-        if reset is not None:
-            reset(self._world.seed_for(self.seed, -1) >> 64)
+        responder = ResponderCalls.of(self.responder)
+        responder.reset(self._world.seed_for(self.seed, -1) >> 64)
         who = self.domain_label
         plan = contract.check_plan(self.domain.task_plan(self._plan_stream.stream(self.seed)), who)
         predicted = [contract.check_prediction(self.domain.confidence_model.predict(s), who, s.index) for s in plan]
-        make_truth = getattr(self.responder, "true_engagement", None)
-        truth = make_truth(self.engagement_params, self.queries) if make_truth is not None else None
+        truth = responder.true_engagement(self.engagement_params, self.queries)
         engagement = self._estimator(EstimatorContext(self.engagement_params, self.queries, truth,
                                                       self.estimator_state, self.seed))
         # a target the policy says it does not read reaches it as a value that refuses every use
         reads = targets_read(self.policy)
         return _Run(
             plan=plan, skills=[s.skill for s in plan], predicted=predicted, truth=truth, engagement=engagement,
+            estimator=EstimatorCalls.of(engagement), responder=responder,
+            gaze_share=self.gaze_share if self.gaze_share is not None else responder.gaze_share,
+            replay=FreshRun(self) if resume is None else ResumedRun(self, resume),
             workload=WorkloadTracker(self.workload_model), g_des=self.user.g_des, tau_w=self.user.tau_w,
             policy_rng=policy_rng, emit=bool(self.observers),
             keep_world=bool(self.observers) or self.driver.interruptible,
             unread_g=None if "g_des" in reads else UnreadTarget("g_des", self.policy.name, reads),
             unread_w=None if "tau_w" in reads else UnreadTarget("tau_w", self.policy.name, reads),
-            needs_truth=bool(getattr(self.responder, "needs_truth", False)),
-            observe_answer=getattr(engagement, "observe_answer", None),
-            observe_report=getattr(engagement, "observe_report", None),
-            planning=getattr(engagement, "planning", None), estimate=getattr(engagement, "estimate", None),
-            self_report=getattr(self.responder, "self_report", None),
-            gaze_share=self.gaze_share if self.gaze_share is not None else getattr(self.responder, "gaze_share", None),
-            observe_gaze=getattr(engagement, "observe_gaze", None),
         )
-
-    def _resume(self, run: "_Run", resume: "ResumePoint") -> None:
-        """Take over a cut-short run: its finished steps, every answer it logged (replayed into
-        the engagement, its estimator and the workload), its ``g_des``, query numbering and retry
-        counts, and the attempts of the step the cut interrupted."""
-        for revision in resume.revisions:  # the plan as the cut run followed it, then its records
-            steps = [_step_of(e) for e in revision["steps"]]
-            if [s.index for s in steps] != [s.index for s in run.plan[len(run.plan) - len(steps):]]:
-                raise ValueError(f"resume: the log revises steps {[s.index for s in steps]} of a plan of "
-                                 f"{len(run.plan)} steps: not the same run")
-            self._revise(run, steps)
-        run.records = self._restore(resume, run)
-        run.g_des, run.user_chose, run.query_id = resume.g_des, resume.user_chose, resume.query_id
-        for i in range(min(resume.next_step, len(run.plan))):
-            t = run.plan[i].index
-            count_step(run.retry_counts, run.plan[i].skill,
-                       *step_flags((d[1:] for d in resume.decisions if d[0] == t), self.task.tau_c))
-        if resume.next_step < len(run.plan):  # (all finished: only the session's end was lost)
-            run.resume, run.cut_t = resume, run.plan[resume.next_step].index
 
     def _follow_plan(self, run: "_Run") -> None:
         """Tell the domain the plan the run follows (``Domain.follow_plan``)."""
-        follow = getattr(self.domain, "follow_plan", None)
-        if follow is not None:
-            follow(tuple(run.plan))
+        self._hooks.follow_plan(tuple(run.plan))
 
     def _revise(self, run: "_Run", steps: Sequence[TaskStep]) -> None:
         """Follow a revision of the plan from step ``steps[0].index`` on: the steps, their skills
@@ -433,12 +409,9 @@ class Session:
         interaction of effect ``plan`` or ``parameter`` may) is logged as ``plan_revision``
         and followed from the current step on: the coming attempt runs with the current step
         as revised."""
-        hook = getattr(self.domain, "on_answer", None)
-        if hook is None:
-            return
         at = len(run.records)  # the current step's place in the plan
         remaining = tuple(run.plan[at:])
-        revision = contract.check_revision(hook(query, answer, attempt, remaining), query, remaining,
+        revision = contract.check_revision(self._hooks.on_answer(query, answer, attempt, remaining), query, remaining,
                                            self.domain.skills, self.domain_label)
         if revision is None:
             return
@@ -447,90 +420,55 @@ class Session:
         s.step = attempt.step = run.plan[at]
         self._follow_plan(run)
         if run.emit:
-            self._emit({"event": "plan_revision", "t": s.step.index, "attempt": r, "query": query.name,
-                        "query_id": query_id, "effect": query.effect, "reason": revision.reason,
-                        "steps": [_step_event(x) for x in steps],
-                        "targets": [x.target for x in run.plan],
-                        **({"details": revision.details} if revision.details else {})})
+            self._emit(PLAN_REVISION.make(t=s.step.index, attempt=r, query=query.name, query_id=query_id,
+                                          effect=query.effect, reason=revision.reason,
+                                          steps=[_step_event(x) for x in steps], targets=[x.target for x in run.plan],
+                                          **({"details": revision.details} if revision.details else {})))
 
     def _announce(self, run: "_Run", resume: "ResumePoint | None") -> None:
         """The ``session_start`` event: the plan, the targets and the query set."""
         if not run.emit:
             return
-        robot = getattr(self.domain, "robot", None)
-        home = getattr(self.domain, "robot_home", None)
-        self._emit({"event": "session_start", "seed": self.seed, "domain": self.domain.name,
-                    "policy": self.policy.name, "T": len(run.plan), "g_des": run.g_des, "tau_w": run.tau_w,
-                    "skills": run.skills, "targets": [s.target for s in run.plan],
-                    "queries": [q.name for q in self.queries],
-                    "engagement_only": [q.name for q in self.queries if q.engagement_only],
-                    "interactions": {q.name: {"form": q.form, "effect": q.effect} for q in self.queries},
-                    **({"robot": str(robot)} if robot else {}),
-                    **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
-                    **({"resumed_at_step": resume.next_step} if resume is not None else {})})
+        robot, home = self._hooks.robot, self._hooks.robot_home
+        self._emit(SESSION_START.make(
+            seed=self.seed, domain=self.domain.name, policy=self.policy.name, T=len(run.plan), g_des=run.g_des,
+            tau_w=run.tau_w, skills=run.skills, targets=[s.target for s in run.plan],
+            queries=[q.name for q in self.queries], engagement_only=[q.name for q in self.queries if q.engagement_only],
+            interactions={q.name: {"form": q.form, "effect": q.effect} for q in self.queries},
+            **({"robot": str(robot)} if robot else {}),
+            **({"robot_home": [float(x) for x in home]} if robot and home is not None else {}),
+            **({"resumed_at_step": resume.next_step} if resume is not None else {})))
 
     def _run_step(self, run: "_Run", step: TaskStep) -> None:
         """One task step: up to ``1 + τ_r`` attempts, each decided before it runs, until one
         succeeds; then the step's retry count and its record."""
-        s = self._begin_step(run, step)
+        s = _Step(step, **run.replay.cut_step(step))
         for r in range(s.first_r, s.first_r if s.success else self.task.max_retries + 1):
             if self._attempt(run, s, r):
                 break
         count_step(run.retry_counts, step.skill, *step_flags(s.decisions, self.task.tau_c))
         self._end_step(run, s)
 
-    def _begin_step(self, run: "_Run", step: TaskStep) -> "_Step":
-        """A step's state; for the step a cut interrupted, what the log says of it: its attempts
-        done (not run again), their decisions, the queries answered and the next attempt's
-        logged answer."""
-        t = step.index
-        if t != run.cut_t:
-            return _Step(step)
-        resume = run.resume
-        done = len(resume.cut_attempts)
-        return _Step(step, asked=[n for u, n in resume.answered if u == t], attempts=done, first_r=done,
-                     success=bool(resume.cut_attempts) and bool(resume.cut_attempts[-1]["success"]),
-                     replay=resume.cut_answer,
-                     decisions=[d[1:] for d in resume.decisions if d[0] == t and d[1] < done])
-
     def _attempt(self, run: "_Run", s: "_Step", r: int) -> bool:
-        """Attempt ``r`` of a step: hold while stopped, ``g_des`` for it, perceive, decide (or
-        take the decision a cut-short run logged), ask, move. True when it succeeded."""
+        """Attempt ``r`` of a step: hold while stopped, perceive, decide and ask (or take what a
+        cut-short run logged: ``run.replay``), move. True when it succeeded."""
         step, t, who, emit = s.step, s.step.index, self.domain_label, run.emit
-        replayed = s.replay if s.replay is not None and s.replay.attempt == r else None
         self.control.checkpoint("decision", t, r, self._emit if emit else None)
-        # (a replayed decision had its g_des already; nothing to change without a request or a
-        # scripted change at the step's first attempt)
-        if replayed is None and (self._g_des_request is not None or (r == 0 and t in self.user.g_des_schedule)):
-            run.g_des, run.user_chose = self._next_g_des(run.g_des, t, r, run.user_chose, emit)
         # Common random numbers: the world draws the same per (seed, step, attempt) whatever the
         # policy does, so methods are compared on equal footing.
         world = self._world.stream(self.seed, t, r)
         attempt = contract.check_attempt(self.domain.prepare_attempt(step, r, world), who)
         confidence = contract.check_confidence(self.domain.confidence_model.confidence(attempt, world), who)
-        state = self._decision_state(run, t, r, confidence, step)
-        if replayed is not None:  # answered before the cut: taken from the log, never asked again
-            decision, answer = self._replayed(replayed, step)
-            query = decision.query
-            if query.changes_task and not any(int(e["t"]) == t and int(e["attempt"]) == r
-                                               for e in run.resume.revisions):
-                # cut between the answer and its revision: the domain hears the answer again
-                self._on_answer(run, s, r, query, Answer(query.name, replayed.value, replayed.source,
-                                                         replayed.response_time_s or 0.0, replayed.correct),
-                                attempt, run.query_id)
-                step = s.step
-        else:
-            decision = self.policy.decide(state)
-            answer = self._ask(run, s, r, decision, state, attempt)
-            step = s.step  # (as an answer may have revised it)
+        decision, answer = run.replay.decide(run, s, r, attempt, confidence)
+        step = s.step  # (as an answer may have revised it)
         s.decisions.append((r, confidence, decision.forced, decision.query))
         result = self._move(run, s, r, attempt, answer, world)
         s.attempts = r + 1
         self._log_measured(t, r, emit)
         if emit:
-            self._emit({"event": "attempt", "t": t, "attempt": r, "skill": step.skill,
-                        "target": step.target, "success": result.success, "assisted": result.used_answer,
-                        "reason": result.reason, **({"info": result.info} if result.info else {})})
+            self._emit(ATTEMPT.make(t=t, attempt=r, skill=step.skill, target=step.target, success=result.success,
+                                    assisted=result.used_answer, reason=result.reason,
+                                    **({"info": result.info} if result.info else {})))
         if result.success:
             s.success = True
         return result.success
@@ -540,8 +478,8 @@ class Session:
         nothing with a driver that measures none (the simulated arm)."""
         names, samples = self.driver.take_measured()
         if emit and samples:
-            self._emit({"event": "arm_measured", "t": t, "attempt": r, "joint_names": list(names),
-                        "samples": [[round(float(at), 3), [round(float(x), 5) for x in q]] for at, q in samples]})
+            self._emit(ARM_MEASURED.make(t=t, attempt=r, joint_names=list(names), samples=[
+                [round(float(at), 3), [round(float(x), 5) for x in q]] for at, q in samples]))
 
     def _offered(self, run: "_Run", queries: QuerySet, step: TaskStep) -> QuerySet:
         """``queries`` without the interaction types the domain does not offer at ``step``; the
@@ -561,8 +499,8 @@ class Session:
         with its impacts ``K(q)``, when it has one), the interaction types the domain offers at
         ``step`` (:meth:`~empc_core.domain.Domain.offers`), the workload history and the targets."""
         queries, eng_state, decay = self.queries, run.engagement.state, self.engagement_params.step_decay
-        if run.planning is not None:  # the estimator's model: E-MPC plans with it
-            model = run.planning()
+        model = run.estimator.planning()
+        if model is not None:  # the estimator's model: E-MPC plans with it
             eng_state, decay = model.state, model.step_decay
             if model.impacts is not None:
                 key = tuple(sorted(model.impacts.items()))
@@ -582,14 +520,17 @@ class Session:
             retry_counts=run.retry_counts,
         )
 
-    def _replayed(self, replayed: "AnsweredAttempt", step: TaskStep) -> tuple[Decision, Answer | None]:
-        """The decision and the answer a cut-short run logged for this attempt."""
-        query = self.queries.get(replayed.query)
-        answer = None
-        if query.is_task_assistive(step.skill):
-            answer = Answer(query.name, replayed.value, replayed.source,
-                            response_time_s=replayed.response_time_s, correct=replayed.correct)
-        return Decision(query, forced=replayed.forced), answer
+    def _decide(self, run: "_Run", s: "_Step", r: int, attempt: Attempt,
+                confidence: float) -> tuple[Decision, Answer | None]:
+        """Attempt ``r``'s decision made now: ``g_des`` for it, the policy's decision, the
+        question asked; the decision and the task-assistive answer (or None)."""
+        t = s.step.index
+        # (nothing to change without a request or a scripted change at the step's first attempt)
+        if self._g_des_request is not None or (r == 0 and t in self.user.g_des_schedule):
+            run.g_des, run.user_chose = self._next_g_des(run.g_des, t, r, run.user_chose, run.emit)
+        state = self._decision_state(run, t, r, confidence, s.step)
+        decision = self.policy.decide(state)
+        return decision, self._ask(run, s, r, decision, state, attempt)
 
     def _ask(self, run: "_Run", s: "_Step", r: int, decision: Decision, state: DecisionState,
              attempt: Attempt) -> Answer | None:
@@ -598,45 +539,38 @@ class Session:
         the one the attempt uses, or None."""
         step, t, who, emit = s.step, s.step.index, self.domain_label, run.emit
         if emit:
-            self._emit({"event": "decision", "t": t, "attempt": r, "skill": step.skill,
-                        "confidence": state.confidence, "query": decision.query.name if decision.query else None,
-                        "forced": decision.forced, "g_des": run.g_des, "tau_w": run.tau_w,
-                        "engagement_before": state.g_now, "workload_before": state.workload_now,
-                        **({"explanation": decision.explanation} if decision.explanation else {})})
+            self._emit(DECISION.make(
+                t=t, attempt=r, skill=step.skill, confidence=state.confidence,
+                query=decision.query.name if decision.query else None, forced=decision.forced, g_des=run.g_des,
+                tau_w=run.tau_w, engagement_before=state.g_now, workload_before=state.workload_now,
+                **({"explanation": decision.explanation} if decision.explanation else {})))
         if decision.query is None:
             return None
         query = decision.query
         run.query_id += 1
-        # content by the type's name; a query_request set on the domain object itself (a wrapper)
-        # is what its setter wants the session to ask
-        own = vars(self.domain).get("query_request") if hasattr(self.domain, "__dict__") else None
-        ask_domain = own or getattr(self.domain, "interaction_request", None) or self.domain.query_request
-        request = contract.check_request(ask_domain(query, attempt), query, who)
-        if run.needs_truth:
+        request = contract.check_request(self._hooks.interaction_request(query, attempt), query, who)
+        if run.responder.needs_truth:
             contract.check_truth(request, who)
         if emit:
-            self._emit({"event": "query", "t": t, "attempt": r, "query": query.name,
-                        "query_id": run.query_id, "prompt": request.prompt,
-                        "form": query.form, "effect": query.effect, "answer_kind": query.form,
-                        "options": request.options,
-                        "task_assistive": query.is_task_assistive(step.skill),
-                        **({"image_size": [int(request.image.shape[1]), int(request.image.shape[0])]}
-                           if getattr(request.image, "shape", None) is not None
-                           and len(request.image.shape) >= 2 else {}),
-                        **({"subject": request.subject} if request.subject else {})})
+            image = request.image  # (None, or an (H, W[, 3]) array: contract.check_request)
+            self._emit(QUERY.make(
+                t=t, attempt=r, query=query.name, query_id=run.query_id, prompt=request.prompt, form=query.form,
+                effect=query.effect, answer_kind=query.form, options=request.options,
+                task_assistive=query.is_task_assistive(step.skill),
+                **({"image_size": [int(image.shape[1]), int(image.shape[0])]} if image is not None else {}),
+                **({"subject": request.subject} if request.subject else {}), request=request))
         reply = self.responder.ask(request)
-        details = getattr(reply, "details", None) or {}
+        details = (reply.details if reply is not None else None) or {}
         missed = reply.reason if isinstance(reply, NoAnswer) else None
         if missed is not None:
             reply = None
         if emit:
-            self._emit({"event": "answer", "t": t, "attempt": r, "query": query.name,
-                        "query_id": run.query_id, "answered": reply is not None,
-                        **({"reason": missed} if missed else {}),
-                        **({"source": reply.source, "value": reply.value,
-                            "response_time_s": reply.response_time_s, "correct": reply.correct}
-                           if reply is not None else {}),
-                        **({"details": details} if details else {})})
+            self._emit(ANSWER.make(
+                t=t, attempt=r, query=query.name, query_id=run.query_id, answered=reply is not None,
+                **({"reason": missed} if missed else {}),
+                **({"source": reply.source, "value": reply.value, "response_time_s": reply.response_time_s,
+                    "correct": reply.correct} if reply is not None else {}),
+                **({"details": details} if details else {})))
         self._take_answer(run, query, AnswerSignal(
             t=t, query=self.queries.get(query.name), answered=reply is not None,
             response_time_s=reply.response_time_s if reply is not None else None,
@@ -658,10 +592,7 @@ class Session:
             if run.truth is not None:
                 run.truth.observe(signal.t, query.name)
             run.workload.add((query.q_d, query.q_rd))
-        if run.observe_answer is not None:
-            run.observe_answer(signal)
-        elif signal.answered:
-            run.engagement.observe(signal.t, query.impact)
+        run.estimator.observe_answer(signal)
 
     def _move(self, run: "_Run", s: "_Step", r: int, attempt: Attempt, answer: Answer | None,
               world: Any) -> AttemptResult:
@@ -669,14 +600,9 @@ class Session:
         one); a stopped motion is held and done again (:meth:`_again_after_stop`)."""
         step, t, emit, driver = s.step, s.step.index, run.emit, self.driver
         self.control.checkpoint("motion", t, r, self._emit if emit else None)
-        resume = run.resume
-        if t == run.cut_t and r == s.first_r and resume.cut_stopped is not None:
-            # the log's run was cut while this attempt's motion was stopped: the arm goes to the
-            # domain's safe state before the attempt is done again
-            self._to_safe_state(attempt, step, t, r, MotionOutcome.from_event(resume.cut_stopped), emit)
+        run.replay.before_motion(run, s, r, attempt)  # (a resumed run: a motion held at the cut)
         if emit:
-            self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
-                        "assisted": answer is not None})
+            self._emit(MOTION.make(t=t, attempt=r, skill=step.skill, target=step.target, assisted=answer is not None))
         world_state = world.bit_generator.state if run.keep_world else None
         stops = driver.stops
         result = contract.check_result(self.domain.execute(attempt, answer, world), self.domain_label)
@@ -688,19 +614,17 @@ class Session:
         """A step's end: the self-report, the estimator's ``g_t``, the step's record (``g_t``:
         the true engagement when the responder has one) and the next step's workload window."""
         t = s.step.index
-        report = run.self_report(t) if run.self_report is not None else None
+        report = run.responder.self_report(t)
         if report is not None:
             if run.emit:
-                self._emit({"event": "self_report", "t": t, "value": report})
-            if run.observe_report is not None:
-                run.observe_report(t, report)
-        seen = run.gaze_share(t, run.g_des) if run.gaze_share is not None else None
+                self._emit(SELF_REPORT.make(t=t, value=report))
+            run.estimator.observe_report(t, report)
+        seen = run.gaze_share(t, run.g_des)
         if seen is not None:  # where the person looked during the step: (frames on a task target, frames)
             if run.emit:
-                self._emit({"event": "gaze", "t": t, "on_target": int(seen[0]), "frames": int(seen[1])})
-            if run.observe_gaze is not None:
-                run.observe_gaze(t, int(seen[0]), int(seen[1]), run.g_des)
-        est = run.estimate(t) if run.estimate is not None else None
+                self._emit(GAZE.make(t=t, on_target=int(seen[0]), frames=int(seen[1])))
+            run.estimator.observe_gaze(t, int(seen[0]), int(seen[1]), run.g_des)
+        est = run.estimator.estimate(t)
         record = StepRecord(
             t=t, skill=s.step.skill, target=s.step.target, attempts=s.attempts, success=s.success,
             queries=tuple(s.asked),
@@ -711,25 +635,24 @@ class Session:
         if est is not None:
             run.estimates.append(est)
         if run.emit:
-            self._emit({"event": "step_end", **record.__dict__, "queries": list(record.queries),
-                        **({} if est is None else {"estimate": est.mean, "estimate_sd": est.sd,
-                                                   "estimate_lo": est.lo, "estimate_hi": est.hi})})
+            self._emit(STEP_END.make(record.__dict__, queries=list(record.queries),
+                                     **({} if est is None else {"estimate": est.mean, "estimate_sd": est.sd,
+                                                                "estimate_lo": est.lo, "estimate_hi": est.hi})))
         run.workload.advance()
 
     def _finish(self, run: "_Run") -> SessionResult:
         """The run's metrics over its records, what the estimator learned, ``session_end``."""
         records = run.records
-        profile = getattr(run.engagement, "profile", None)
         result = SessionResult(records, compute_metrics(
             engagement=np.array([s.engagement for s in records]),
             workload=np.array([s.workload for s in records]),
             g_des=np.array([s.g_des for s in records]),
             tau_w=np.array([s.tau_w for s in records]),
             success=np.array([s.success for s in records]),
-        ), profile() if profile is not None else None, run.estimates)
+        ), run.estimator.profile(), run.estimates)
         if run.emit:
             self.control.checkpoint("end", len(run.plan), 0, self._emit, hold=False)
-            self._emit({"event": "session_end", "metrics": result.metrics.as_dict()})
+            self._emit(SESSION_END.make(metrics=result.metrics.as_dict()))
         return result
 
     def _again_after_stop(self, result: AttemptResult, attempt: Attempt, answer: Answer | None, world: Any,
@@ -750,9 +673,8 @@ class Session:
                 control.stop("robot", outcome.reason or "the motion was stopped")
             if emit:
                 control.checkpoint("motion", t, r, self._emit, hold=False)  # the press, then what it stopped
-                self._emit({"event": "motion_stopped", "t": t, "attempt": r, "skill": step.skill,
-                            "target": step.target, "source": control.stopped_by, "reason": outcome.reason,
-                            **outcome.as_event()})
+                self._emit(MOTION_STOPPED.make(t=t, attempt=r, skill=step.skill, target=step.target,
+                                               source=control.stopped_by, reason=outcome.reason, **outcome.as_event()))
             control.checkpoint("motion", t, r, self._emit if emit else None)  # held until Continue
             again = self._to_safe_state(attempt, step, t, r, outcome, emit)
             if again is not None:  # stopped on the way to the safe state: hold again, from where it is now
@@ -761,8 +683,8 @@ class Session:
             if world_state is not None:
                 world.bit_generator.state = world_state
             if emit:
-                self._emit({"event": "motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
-                            "assisted": answer is not None, "again": True})
+                self._emit(MOTION.make(t=t, attempt=r, skill=step.skill, target=step.target,
+                                       assisted=answer is not None, again=True))
             stops = driver.stops
             result = contract.check_result(self.domain.execute(attempt, answer, world), who)
             if not (result.stopped or driver.stops != stops):
@@ -773,18 +695,15 @@ class Session:
         """Move to the domain's safe state (``Domain.safe_motion``) from where ``stopped`` left
         the arm; the outcome when that motion was stopped in turn, else None. A safe motion the
         arm could not make holds the run until Continue."""
-        safe = getattr(self.domain, "safe_motion", None)
-        if safe is None:
-            return None
         here = self.driver.live_positions(stopped.joint_names) if stopped.joint_names else None
         if here is not None:  # where the arm is now (it may have moved since it stopped: a drop, a hand)
             stopped = dataclasses.replace(stopped, positions=here)
-        motion = safe(attempt, stopped)
+        motion = self._hooks.safe_motion(attempt, stopped)
         if motion is None:
             return None
         if emit:
-            self._emit({"event": "safe_motion", "t": t, "attempt": r, "skill": step.skill, "target": step.target,
-                        "duration_s": round(motion.duration, 3)})
+            self._emit(SAFE_MOTION.make(t=t, attempt=r, skill=step.skill, target=step.target,
+                                        duration_s=round(motion.duration, 3)))
         back = self.driver.run(motion)
         if back.stopped:
             return back
@@ -793,32 +712,6 @@ class Session:
                                        "home pose, then press Continue")
             self.control.checkpoint("motion", t, r, self._emit if emit else None)
         return None
-
-    def _restore(self, resume: "ResumePoint", run: "_Run") -> list[StepRecord]:
-        """Replay a cut-short run's answered queries (as answers without signals: an estimator's
-        process model only), in the log's order, each finished step advancing the workload
-        window, and return its finished steps."""
-        plan = run.plan
-        by_name = {q.name: q for q in self.queries}
-        records = []
-        answered = list(resume.answered)
-        for i in range(min(resume.next_step + 1, len(plan))):
-            t = plan[i].index
-            for _, name in [a for a in answered if a[0] == t]:
-                if name not in by_name:
-                    raise ValueError(f"resume: the log answers query {name!r}, which this domain does not have")
-                self._take_answer(run, by_name[name], AnswerSignal(t=t, query=by_name[name], answered=True))
-            if i < resume.next_step:
-                e = resume.steps[i]
-                if (int(e["t"]), e["skill"], e["target"]) != (t, plan[i].skill, plan[i].target):
-                    raise ValueError(f"resume: finished step {e['t']} of the log is {e['skill']} {e['target']!r}, the "
-                                     f"plan's step {t} is {plan[i].skill} {plan[i].target!r}: not the same run")
-                records.append(StepRecord(t=t, skill=e["skill"], target=e["target"], attempts=int(e["attempts"]),
-                                          success=bool(e["success"]), queries=tuple(e["queries"]),
-                                          engagement=float(e["engagement"]), workload=float(e["workload"]),
-                                          g_des=float(e["g_des"]), tau_w=float(e["tau_w"])))
-                run.workload.advance()
-        return records
 
     def _next_g_des(self, g_des: float, t: int, r: int, user_chose: bool, emit: bool) -> tuple[float, bool]:
         """``g_des`` for the decision before attempt ``r`` of step ``t``, and whether the user
@@ -835,9 +728,9 @@ class Session:
         if scheduled is not None:
             if user_chose or requested is not None:
                 if emit:
-                    self._emit({"event": "g_des_schedule_skipped", "t": t, "g_des": scheduled,
-                                "kept": requested if requested is not None else g_des,
-                                "reason": "the user's own choice wins (user.schedule_overrides_user: false)"})
+                    self._emit(G_DES_SCHEDULE_SKIPPED.make(
+                        t=t, g_des=scheduled, kept=requested if requested is not None else g_des,
+                        reason="the user's own choice wins (user.schedule_overrides_user: false)"))
             else:
                 g_des = self._set_g_des(scheduled, t, "schedule", emit)
         if requested is not None:
@@ -846,7 +739,7 @@ class Session:
 
     def _set_g_des(self, value: float, t: int, source: str, emit: bool) -> float:
         if emit:
-            self._emit({"event": "g_des_change", "t": t, "g_des": value, "source": source})
+            self._emit(G_DES_CHANGE.make(t=t, g_des=value, source=source))
         return value
 
 
@@ -862,7 +755,3 @@ def _step_event(step: TaskStep) -> dict[str, Any]:
     """A step as a ``plan_revision`` event lists it (JSON)."""
     return {"t": step.index, "skill": step.skill, "target": step.target, "info": dict(step.info)}
 
-
-def _step_of(event: dict[str, Any]) -> TaskStep:
-    """The step a ``plan_revision`` event lists."""
-    return TaskStep(int(event["t"]), str(event["skill"]), str(event.get("target", "")), dict(event.get("info") or {}))

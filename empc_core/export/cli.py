@@ -76,7 +76,6 @@ def attach_recording(args: argparse.Namespace, session: Any) -> None:
         from .pictures import PictureLog
 
         pictures = PictureLog(log)
-        pictures.attach(session.domain)
         session.observers.append(pictures)
     if args.mcap is not None:
         from .live import LiveRecorder

@@ -45,6 +45,7 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
+from ..events import ANSWER, ARM_CLOCK, ARM_MEASURED, ATTEMPT, MOTION, PICTURE, QUERY, SESSION_START, STEP_END, event_topic
 from ..viz.state import Trajectory
 
 __all__ = ["Message", "JointSample", "Transform", "ImageData", "SessionConverter", "to_ns", "KINDS"]
@@ -136,22 +137,22 @@ class SessionConverter:
         kind = str(event["event"])
         stamp = to_ns(event["logged_at"])
         self.run_id = str(event.get("run_id", self.run_id))
-        out = [Message(f"/events/{kind}", "event", stamp, {**event, "session": self.session})]
-        if kind == "session_start":
+        out = [Message(event_topic(kind), "event", stamp, {**event, "session": self.session})]
+        if kind == SESSION_START.name:
             out += self._start(event, stamp)
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             out += self._numbers(event, stamp)
-        elif kind == "motion":
+        elif kind == MOTION.name:
             self._motion_ns[(int(event["t"]), int(event["attempt"]))] = stamp
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             out += self._trajectory(event, stamp)
-        elif kind == "arm_measured":
+        elif kind == ARM_MEASURED.name:
             out += self._measured(event)
-        elif kind == "query" and "query_id" in event:
+        elif kind == QUERY.name and "query_id" in event:
             self._queries[int(event["query_id"])] = event
-        elif kind == "picture":
+        elif kind == PICTURE.name:
             out += self._picture(event, stamp)
-        elif kind == "answer":
+        elif kind == ANSWER.name:
             out += self._marks(event, stamp)
         return out
 
@@ -183,7 +184,7 @@ class SessionConverter:
         start = max(logged, self._arm_free_ns + 1_000_000) if self._arm_free_ns >= 0 else logged
         times = start + np.round(trajectory.times * 1e9).astype(np.int64)
         self._arm_free_ns = int(times[-1])
-        clock = {"event": "arm_clock", "session": self.session, "run_id": self.run_id, "t": int(event["t"]),
+        clock = {"event": ARM_CLOCK.name, "session": self.session, "run_id": self.run_id, "t": int(event["t"]),
                  "attempt": int(event["attempt"]), "clock": "log" if start == logged else "model",
                  "shift_s": round((start - logged) * 1e-9, 3), "logged_at": round(start * 1e-9, 3)}
         return [Message("/arm/clock", "event", start, clock)] + self._joints(trajectory.positions, times)

@@ -1,10 +1,10 @@
 """The question pictures in the session log, for an export to show them (``empc run --pictures``).
 
 The session logs a question's picture by its size only (``query``'s ``image_size``): the pixels
-live in the domain's :class:`~empc_core.domain.QueryRequest`, which reaches the responder and no
-observer. :class:`PictureLog` takes each request as the domain makes it and, once the session
-has logged the question (its ``query`` event, with the ``query_id``), appends its pictures to
-the same log as ``picture`` events: ``t``, ``attempt``, ``query``, ``query_id``, ``which``
+live in the domain's :class:`~empc_core.domain.QueryRequest`, which the session hands every
+observer with the question (the ``query`` event's ``request``, :class:`~empc_core.events.Event`).
+:class:`PictureLog` takes it from there and, right after the log has written the question (its
+``query`` event, with the ``query_id``), appends its pictures to the same log as ``picture`` events: ``t``, ``attempt``, ``query``, ``query_id``, ``which``
 (``image``: the picture drawn on; ``context``: the wider one beside it), ``format`` (``png``),
 ``size`` [W, H] [px] and ``data`` (base64). Readers of the log that do not know ``picture``
 events skip them (replay, resume).
@@ -13,7 +13,10 @@ events skip them (replay, resume).
 from __future__ import annotations
 
 import base64
+import warnings
 from typing import Any
+
+from ..events import PICTURE, QUERY
 
 __all__ = ["PictureLog", "picture_events"]
 
@@ -28,10 +31,10 @@ def picture_events(request: Any, query_event: dict[str, Any]) -> list[dict[str, 
         rgb = as_rgb(image)
         if rgb is None or rgb.ndim != 3 or rgb.shape[0] == 0 or rgb.shape[1] == 0:
             continue
-        out.append({"event": "picture", "t": query_event.get("t"), "attempt": query_event.get("attempt"),
-                    "query": query_event.get("query"), "query_id": query_event.get("query_id"), "which": which,
-                    "format": "png", "size": [int(rgb.shape[1]), int(rgb.shape[0])],
-                    "data": base64.b64encode(png_bytes(rgb)).decode("ascii")})
+        out.append(PICTURE.make(t=query_event.get("t"), attempt=query_event.get("attempt"),
+                                query=query_event.get("query"), query_id=query_event.get("query_id"), which=which,
+                                format="png", size=[int(rgb.shape[1]), int(rgb.shape[0])],
+                                data=base64.b64encode(png_bytes(rgb)).decode("ascii")))
     return out
 
 
@@ -39,34 +42,23 @@ class PictureLog:
     """An observer that appends each question's pictures to ``log`` (a
     :class:`~empc_core.observers.JsonlLog`) right after its ``query`` line.
 
-    :meth:`attach` wraps the domain's ``interaction_request`` (on the domain object only) so that the
-    request the session is about to log is seen; list this observer after the log."""
+    The pictures come from the request the ``query`` event carries (``event.request``); a
+    ``query`` event without one (read back from a log) has none to add. List this observer
+    after the log."""
 
     def __init__(self, log: Any):
         self._log = log
-        self._pending: Any = None
 
     def attach(self, domain: Any) -> None:
-        # the session asks interaction_request (content by the type's name), the older
-        # query_request when a domain has no such method
-        which = "interaction_request" if hasattr(domain, "interaction_request") else "query_request"
-        make = getattr(domain, which)
-
-        def request_seen(query: Any, attempt: Any) -> Any:
-            request = make(query, attempt)
-            self._pending = request
-            return request
-
-        request_seen.__doc__ = make.__doc__
-        setattr(domain, which, request_seen)
+        """Deprecated, and does nothing: the session hands the request over with its ``query``
+        event, so nothing wraps the domain any more."""
+        warnings.warn("PictureLog.attach is deprecated and does nothing: the pictures come with the query event "
+                      "(event.request)", DeprecationWarning, stacklevel=2)
 
     def on_event(self, event: dict[str, Any]) -> None:
-        if event.get("event") != "query" or self._pending is None:
+        request = getattr(event, "request", None)  # (an Event of the session's; a plain dict has none)
+        if not QUERY.is_(event) or request is None:
             return
-        request, self._pending = self._pending, None
-        made = (getattr(request.query, "name", None), getattr(request.step, "index", None), request.attempt)
-        if made != (event.get("query"), event.get("t"), event.get("attempt")):
-            return  # not the request this question was made from (a domain that asks twice)
         for picture in picture_events(request, event):
             self._log.on_event(picture)
 

@@ -3,8 +3,8 @@ per-step numbers (``empc.Engagement``, ``empc.Workload``) and the standard messa
 draws (``foxglove.CompressedImage``, ``foxglove.FrameTransforms``, and ``sensor_msgs/msg/JointState``
 written as JSON with ROS 2's field names).
 
-An event's schema lists the fields ``docs/cli.md`` documents for it, each with its type and
-meaning; plugins and newer versions may add fields (``additionalProperties`` stays open). An
+An event's schema is made from its declaration in :mod:`empc_core.events` (the fields, their
+types, units and meanings; ``docs/cli.md``'s table is checked against the same); plugins and newer versions may add fields (``additionalProperties`` stays open). An
 event type this module does not know (a study's ``part_start``, a plugin's own) gets the
 generic ``empc.event`` schema.
 """
@@ -13,18 +13,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..interactions import EFFECTS, FORMS
-
 __all__ = ["EVENT_FIELDS", "event_schema", "ENGAGEMENT_SCHEMA", "WORKLOAD_SCHEMA", "JOINT_STATE_SCHEMA",
            "COMPRESSED_IMAGE_SCHEMA", "FRAME_TRANSFORMS_SCHEMA"]
 
+from ..events import COMMON_FIELDS, EVENT_TYPES, event_type
+
 _NUM = {"type": "number"}
-_INT = {"type": "integer"}
 _STR = {"type": "string"}
-_BOOL = {"type": "boolean"}
 _FRACTION = {"type": "number", "minimum": 0, "maximum": 1}
-_NULLABLE_NUM = {"type": ["number", "null"]}
-_NULLABLE_STR = {"type": ["string", "null"]}
 _STRINGS = {"type": "array", "items": _STR}
 
 
@@ -32,96 +28,21 @@ def _d(schema: dict[str, Any], description: str) -> dict[str, Any]:
     return {**schema, "description": description}
 
 
-_COMMON = {
-    "event": _d(_STR, "the event type"),
-    "run_id": _d(_STR, "the session's id in the log (new at every session_start)"),
-    "logged_at": _d(_NUM, "wall-clock time the log wrote the event [s since the epoch]"),
-    "session": _d({"type": "integer", "minimum": 1}, "the session's place in the log, from 1 (empc replay --session)"),
-}
-
+_COMMON = {f.name: f.schema() for f in COMMON_FIELDS}
 _T = _d({"type": "integer", "minimum": 0}, "task step t")
-_ATTEMPT = _d({"type": "integer", "minimum": 0}, "attempt within the step, from 0")
 
-# event type -> (required fields, {field: schema}); the fields of docs/cli.md's event table
+# event type -> (required fields, {field: schema}), from the one declaration of the events
+# (empc_core.events), which docs/cli.md's event table is checked against
 EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
-    "session_start": (("seed", "domain", "policy", "T", "g_des", "tau_w"), {
-        "seed": _d(_INT, "the run's seed"), "domain": _STR, "policy": _STR,
-        "T": _d(_INT, "number of task steps"), "g_des": _d(_FRACTION, "desired engagement g_des"),
-        "tau_w": _d(_FRACTION, "workload limit tau_w"), "skills": _STRINGS, "targets": _STRINGS,
-        "queries": _STRINGS, "engagement_only": _d(_STRINGS, "questions whose answer changes nothing (fake queries)"),
-        "interactions": _d({"type": "object"}, "{name: {form, effect}} of every interaction type"),
-        "robot": _d(_STR, "the robot the domain names"),
-        "robot_home": _d({"type": "array", "items": _NUM}, "the robot's home joint positions [rad]"),
-        "resumed_at_step": _INT}),
-    "g_des_change": (("t", "g_des", "source"), {
-        "t": _T, "g_des": _d(_FRACTION, "the new desired engagement"),
-        "source": _d(_STR, "schedule or user")}),
-    "g_des_schedule_skipped": (("t", "g_des"), {
-        "t": _T, "g_des": _d(_FRACTION, "the scripted value"), "kept": _d(_FRACTION, "the user's value"),
-        "reason": _STR}),
-    "decision": (("t", "attempt", "skill", "query", "forced"), {
-        "t": _T, "attempt": _ATTEMPT, "skill": _STR, "confidence": _d(_NUM, "the skill's confidence"),
-        "query": _d(_NULLABLE_STR, "the query asked, or null"),
-        "forced": _d(_BOOL, "the task-success constraint forced a task-assistive query"),
-        "g_des": _FRACTION, "tau_w": _FRACTION, "engagement_before": _d(_NUM, "g_t before the decision"),
-        "workload_before": _d(_NUM, "w_t before the decision"), "explanation": {"type": "object"}}),
-    "query": (("t", "attempt", "query", "query_id"), {
-        "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _d(_INT, "1, 2, ... per run"),
-        "prompt": _STR, "form": _d({"type": "string", "enum": list(FORMS)}, "how it was put to the person"),
-        "effect": _d({"type": "string", "enum": list(EFFECTS)}, "what its answer does"), "answer_kind": _d(_STR, "the old name of form"),
-        "options": {"type": ["array", "null"], "items": _STR}, "task_assistive": _BOOL,
-        "image_size": _d({"type": "array", "items": _INT, "minItems": 2, "maxItems": 2}, "[W, H] of the picture [px]"),
-        "subject": _STR}),
-    "answer": (("t", "attempt", "query", "query_id", "answered"), {
-        "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _INT, "answered": _BOOL,
-        "reason": _d(_STR, "why no answer came"), "source": _STR, "value": _d({}, "the answer"),
-        "response_time_s": _d(_NULLABLE_NUM, "time to answer [s]"), "correct": {"type": ["boolean", "null"]},
-        "details": {"type": "object"}}),
-    "plan_revision": (("t", "attempt", "query", "steps"), {
-        "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _INT, "effect": _STR, "reason": _STR,
-        "steps": _d({"type": "array", "items": {"type": "object"}}, "the steps from t on as revised"),
-        "targets": _STRINGS, "details": {"type": "object"}}),
-    "motion": (("t", "attempt", "skill"), {
-        "t": _T, "attempt": _ATTEMPT, "skill": _STR, "target": _STR, "assisted": _BOOL}),
-    "attempt": (("t", "attempt", "skill", "success"), {
-        "t": _T, "attempt": _ATTEMPT, "skill": _STR, "target": _STR, "success": _BOOL, "assisted": _BOOL,
-        "reason": _NULLABLE_STR, "info": _d({"type": "object"}, "the domain's details; trajectory: {times [s], positions [rad]}")}),
-    "stop": (("source",), {
-        "source": _STR, "at": _d(_NUM, "wall-clock time of the press [s since the epoch]"), "t": _INT,
-        "attempt": _INT, "before": _d(_STR, "decision, motion or end")}),
-    "continue": (("source",), {
-        "source": _STR, "at": _NUM, "t": _INT, "attempt": _INT, "before": _STR,
-        "held_s": _d(_NUM, "how long the run was held [s]")}),
-    "link_drop": (("at", "duration_s", "how"), {
-        "at": _d(_NUM, "wall-clock time the drop began: the last connection closed, or the last message heard "
-                       "on a link that fell silent [s since the epoch]"),
-        "duration_s": _d({"type": "number", "minimum": 0}, "how long no tablet was connected [s]"),
-        "how": _d({"type": "string", "enum": ["closed", "lost"]},
-                  "closed: the page closed its connection (reload, screen locked); lost: it fell silent"),
-        "question": _d({"type": ["integer", "null"]}, "the tablet question open when it dropped, if any"),
-        "t": _INT, "attempt": _INT, "before": _d(_STR, "decision, motion or end: where the session logged it")}),
-    "self_report": (("t", "value"), {"t": _T, "value": _d(_NUM, "self-reported engagement")}),
-    "step_end": (("t", "skill", "success", "engagement", "workload", "g_des", "tau_w"), {
-        "t": _T, "skill": _STR, "target": _STR, "attempts": _INT, "success": _BOOL, "queries": _STRINGS,
-        "engagement": _d(_NUM, "g_t at the step's end"), "workload": _d(_FRACTION, "w_t at the step's end"),
-        "g_des": _FRACTION, "tau_w": _FRACTION, "estimate": _d(_NUM, "the estimator's mean of g_t"),
-        "estimate_sd": _NUM, "estimate_lo": _d(_NUM, "lower end of the 90 % interval"),
-        "estimate_hi": _d(_NUM, "upper end of the 90 % interval")}),
-    "session_end": (("metrics",), {"metrics": _d({"type": "object", "additionalProperties": _NUM},
-                                                 "the four metrics, fractions in [0, 1]")}),
-    "picture": (("query_id", "which", "format", "data"), {
-        "t": _T, "attempt": _ATTEMPT, "query": _STR, "query_id": _INT,
-        "which": _d(_STR, "image (the picture drawn on) or context (the wider picture beside it)"),
-        "format": _d(_STR, "png"), "size": _d({"type": "array", "items": _INT}, "[W, H] [px]"),
-        "data": _d({"type": "string", "contentEncoding": "base64"}, "the picture's bytes")}),
-}
+    e.name: (e.required, {f.name: f.schema() for f in e.fields}) for e in EVENT_TYPES}
 
 
 def event_schema(kind: str) -> tuple[str, dict[str, Any]]:
     """The schema name and JSON Schema of events of type ``kind`` (the generic ``empc.event``
     for a type without one of its own)."""
+    declared = event_type(kind)
     required, fields = EVENT_FIELDS.get(kind, ((), {}))
-    name = f"empc.{kind}" if kind in EVENT_FIELDS else "empc.event"
+    name = f"empc.{kind}" if declared is not None else "empc.event"
     schema = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": name,
@@ -129,7 +50,7 @@ def event_schema(kind: str) -> tuple[str, dict[str, Any]]:
         else "a session log event of a type without a schema of its own, as logged, with its session",
         "type": "object",
         "properties": {**_COMMON, **fields},
-        "required": ["event", "run_id", "logged_at", "session", *required],
+        "required": [*(f.name for f in COMMON_FIELDS if f.required), *required],
     }
     return name, schema
 

@@ -33,6 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..errors import RunStopped
+from ..events import LINK_DROP
 from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
@@ -274,8 +275,8 @@ class TabletResponder:
                               "question": question.number if question is not None and not question.outcome else None}
             elif count > before and self._drop is not None:
                 drop, self._drop = self._drop, None
-                ended = {"event": "link_drop", "at": drop["at"], "duration_s": round(now - drop["began"], 3),
-                         "how": drop["how"], "question": drop["question"]}
+                ended = LINK_DROP.make(at=drop["at"], duration_s=round(now - drop["began"], 3), how=drop["how"],
+                                       question=drop["question"])
                 self.drops.append(ended)
             control = self._control
             where = f" (step {self._step[0]} of {self._step[1]})" if self._session is not None and self._step[1] else ""

@@ -66,7 +66,8 @@ def test_each_question_is_followed_by_its_picture_and_the_export_shows_it(tmp_pa
         np.testing.assert_array_equal(image[:4, :4], original[:4, :4])
 
 
-def test_a_request_that_is_not_the_logged_question_gives_no_picture(tmp_path):
+def test_only_a_query_event_carrying_its_request_gives_pictures_and_the_domain_is_left_alone():
+    from empc_core.events import ANSWER, QUERY
     from empc_core.export.pictures import PictureLog
 
     written = []
@@ -75,27 +76,25 @@ def test_a_request_that_is_not_the_logged_question_gives_no_picture(tmp_path):
         def on_event(self, event):
             written.append(event)
 
+    class Request:
+        image = np.zeros((4, 6, 3), dtype=np.uint8)
+        context_image = None
+
     class Domain:
         def query_request(self, query, attempt):
             return Request()
 
-    class Query:
-        name = "draw_point"
-
-    class Step:
-        index = 2
-
-    class Request:
-        query, step, attempt = Query(), Step(), 0
-        image = np.zeros((4, 6, 3), dtype=np.uint8)
-        context_image = None
-
     pictures = PictureLog(Log())
     domain = Domain()
-    pictures.attach(domain)
-    domain.query_request(Query(), None)
-    pictures.on_event({"event": "query", "t": 3, "attempt": 0, "query": "draw_point", "query_id": 5})
-    assert written == []  # step 3 was logged, the request was made for step 2
-    domain.query_request(Query(), None)
-    pictures.on_event({"event": "query", "t": 2, "attempt": 0, "query": "draw_point", "query_id": 6})
-    assert [(e["query_id"], e["size"]) for e in written] == [(6, [6, 4])]
+    with pytest.warns(DeprecationWarning, match="does nothing"):
+        pictures.attach(domain)
+    assert vars(domain) == {}  # nothing wraps the domain
+    # a query read back from a log (a plain dict) carries no request: no picture to add
+    pictures.on_event({"event": "query", "t": 2, "attempt": 0, "query": "draw_point", "query_id": 5})
+    # another event type, even with a request, adds none
+    pictures.on_event(ANSWER.make(t=2, attempt=0, query="draw_point", query_id=5, answered=False,
+                                  request=Request()))
+    assert written == []
+    pictures.on_event(QUERY.make(t=2, attempt=0, query="draw_point", query_id=6, request=Request()))
+    assert [(e["event"], e["query_id"], e["t"], e["which"], e["size"]) for e in written] == [
+        ("picture", 6, 2, "image", [6, 4])]
