@@ -11,6 +11,7 @@ from pathlib import Path
 
 from .deprecation import DeprecatedOption
 from .errors import ConfigError, EmpcError, PluginContractError, WorkFailed
+from .events import SESSION_END
 
 __all__ = ["main"]
 
@@ -194,7 +195,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     table = StepTable()
     for event in events:
         table.on_event(event)
-        if event["event"] == "session_end":
+        if event["event"] == SESSION_END.name:
             _print_metrics(event["metrics"])
     table.close()
     return 0

@@ -12,6 +12,7 @@ from typing import Any, Callable, TextIO
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
+from .events import ATTEMPT, DECISION, G_DES_CHANGE, MOTION_STOPPED, PLAN_REVISION, SESSION_START, STEP_END
 
 __all__ = ["JsonlLogOptions", "JsonlLog", "StepTable", "to_json"]
 
@@ -75,7 +76,7 @@ class JsonlLog:
     def on_event(self, event: dict[str, Any]) -> None:
         """Append ``event`` with the run's id (new at every ``session_start``) and the time it
         was written (``logged_at``, seconds since the epoch)."""
-        if event.get("event") == "session_start" or not self.run_id:
+        if event.get("event") == SESSION_START.name or not self.run_id:
             self.run_id = uuid.uuid4().hex[:12]
         line = to_json({**event, "run_id": self.run_id, "logged_at": round(time.time(), 3)})
         try:
@@ -116,28 +117,28 @@ class StepTable:
 
     def on_event(self, event: dict[str, Any]) -> None:
         kind = event["event"]
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             print(f"domain {event['domain']}, policy {event['policy']}, T={event['T']}, "
                   f"g_des={event['g_des']}, tau_w={event['tau_w']}", file=self.stream)
             print(self.HEADER, file=self.stream)
-        elif kind == "decision":
+        elif kind == DECISION.name:
             self._pending = event
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             d = self._pending
             print(f"{event['t']:>3} {event['attempt']:>3} {_fit(event['skill'], 10)} {d.get('confidence', float('nan')):>5.2f} "
                   f"{_fit(d.get('query') or '-', 14)} {'yes' if d.get('forced') else 'no':<6} "
                   f"{'yes' if event['success'] else 'no':<3}"
                   + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
-        elif kind == "motion_stopped":
+        elif kind == MOTION_STOPPED.name:
             print(f"{event['t']:>3} {event['attempt']:>3} {_fit(event['skill'], 10)} motion stopped by the "
                   f"{event.get('source', '?')} after {float(event.get('played_s', 0.0)):.1f} s; held, done again after "
                   "Continue" + (f"  ({event['reason']})" if event.get("reason") else ""), file=self.stream)
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             print(f"{'':>3} {'':>3} {'step end':<10} {'':>5} {'':<14} {'':<6} {'':<3} {event['engagement']:>6.3f} "
                   f"{event['g_des']:>5.2f} {event['workload']:>6.3f} {event['tau_w']:>5.2f}", file=self.stream)
-        elif kind == "g_des_change":
+        elif kind == G_DES_CHANGE.name:
             print(f"{event['t']:>3}     g_des -> {event['g_des']} ({event['source']})", file=self.stream)
-        elif kind == "plan_revision":
+        elif kind == PLAN_REVISION.name:
             rest = ", ".join(event.get("targets", [])[int(event["t"]):int(event["t"]) + 3])
             print(f"{event['t']:>3}     plan revised ({event.get('reason') or event['query']})"
                   + (f"; next: {rest}" if rest else ""), file=self.stream)

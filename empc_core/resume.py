@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable
 
 from .errors import ConfigError
+from .events import (ANSWER, ATTEMPT, DECISION, G_DES_CHANGE, MOTION, MOTION_STOPPED, PLAN_REVISION, SESSION_END,
+                     SESSION_START, STEP_END)
 
 __all__ = ["ResumePoint", "AnsweredAttempt"]
 
@@ -100,23 +102,23 @@ class ResumePoint:
         for event in events:
             count += 1
             kind = event.get("event")
-            if kind == "session_start":
+            if kind == SESSION_START.name:
                 if seed is None:
                     seed, policy, domain = event.get("seed"), event.get("policy"), event.get("domain")
                     g_des = event.get("g_des")
                 elif (event.get("seed"), event.get("policy"), event.get("domain")) != (seed, policy, domain):
                     raise ConfigError(f"{source}: holds runs of different seeds, policies or domains; "
                                       "a log resumes one run")
-            elif kind == "session_end":
+            elif kind == SESSION_END.name:
                 raise ConfigError(f"{source}: the run finished; there is nothing to resume")
-            elif kind == "step_end":
+            elif kind == STEP_END.name:
                 if steps and int(event["t"]) != int(steps[-1]["t"]) + 1:
                     raise ConfigError(f"{source}: step {event['t']} ends after {len(steps)} finished steps; "
                                       "the log is not one run")
                 steps.append(event)
-            elif kind == "answer" and event.get("answered"):
+            elif kind == ANSWER.name and event.get("answered"):
                 answered.append((int(event["t"]), str(event["query"])))
-            elif kind == "g_des_change":
+            elif kind == G_DES_CHANGE.name:
                 g_des = float(event["g_des"])
                 user_chose = user_chose or event.get("source") == "user"
             if "query_id" in event:
@@ -125,8 +127,8 @@ class ResumePoint:
             raise ConfigError(f"{source}: no session_start; there is no run to resume")
         cut_attempts, cut_answer = _cut_step(events_list, steps)
         decisions = tuple((int(e["t"]), int(e["attempt"]), float(e.get("confidence", 1.0)), bool(e.get("forced")),
-                           e.get("query")) for e in events_list if e.get("event") == "decision")
-        revisions = tuple(e for e in events_list if e.get("event") == "plan_revision")
+                           e.get("query")) for e in events_list if e.get("event") == DECISION.name)
+        revisions = tuple(e for e in events_list if e.get("event") == PLAN_REVISION.name)
         for e in revisions:
             if not isinstance(e.get("steps"), list) or not e["steps"] or not all(
                     isinstance(x, dict) and "t" in x and "skill" in x for x in e["steps"]):
@@ -141,15 +143,15 @@ def _cut_step(events: list[dict[str, Any]], steps: list[dict[str, Any]]):
     """The attempts done of the step after the last finished one, and its next attempt's logged
     answer (when its question was answered)."""
     last = int(steps[-1]["t"]) if steps else None
-    after = [e for e in events if e.get("event") in ("decision", "answer", "attempt")
+    after = [e for e in events if e.get("event") in (DECISION.name, ANSWER.name, ATTEMPT.name)
              and (last is None or int(e.get("t", -1)) > last)]
     if not after:
         return (), None
     t = int(after[0]["t"])
-    done = tuple(e for e in after if e["event"] == "attempt" and int(e["t"]) == t)
+    done = tuple(e for e in after if e["event"] == ATTEMPT.name and int(e["t"]) == t)
     r = len(done)
-    decisions = [e for e in after if e["event"] == "decision" and int(e["t"]) == t and int(e["attempt"]) == r]
-    answers = [e for e in after if e["event"] == "answer" and int(e["t"]) == t and int(e["attempt"]) == r
+    decisions = [e for e in after if e["event"] == DECISION.name and int(e["t"]) == t and int(e["attempt"]) == r]
+    answers = [e for e in after if e["event"] == ANSWER.name and int(e["t"]) == t and int(e["attempt"]) == r
                and e.get("answered")]
     if not decisions or not answers or decisions[-1].get("query") != answers[-1]["query"]:
         return done, None
@@ -165,8 +167,8 @@ def _held_motion(events: list[dict[str, Any]], steps: list[dict[str, Any]], done
     held = None
     for e in events:
         kind = e.get("event")
-        if kind not in ("motion", "motion_stopped") or (last is not None and int(e.get("t", -1)) <= last):
+        if kind not in (MOTION.name, MOTION_STOPPED.name) or (last is not None and int(e.get("t", -1)) <= last):
             continue
         if int(e.get("attempt", -1)) == done:  # (only the cut step has events after the last finished one)
-            held = e if kind == "motion_stopped" else None
+            held = e if kind == MOTION_STOPPED.name else None
     return held

@@ -25,6 +25,7 @@ import numpy as np
 from .control.policy import Decision, DecisionState, Policy
 from .domain import Answer
 from .models import EngagementState, WorkloadModel
+from .events import MOTION, MOTION_STOPPED, STOP
 
 __all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "SessionThread", "StoppedRun", "assistance_seen",
            "check_records", "decision_state", "simulated_session", "run_stopped"]
@@ -75,7 +76,7 @@ class StopDuringMotion:
 
     def on_event(self, event: dict[str, Any]) -> None:
         kind = event.get("event")
-        if kind == "motion" and self._left > 0:
+        if kind == MOTION.name and self._left > 0:
             self._left -= 1
             driver = self.session.driver
             if self._heard is not driver:  # (the session's driver, as it is when the motions come)
@@ -83,10 +84,10 @@ class StopDuringMotion:
                 driver.add_state_listener(self._on_state)
             self._moving.clear()
             threading.Thread(target=self._press, daemon=True).start()
-        elif kind == "motion_stopped":
+        elif kind == MOTION_STOPPED.name:
             self.stopped.append(event)
             threading.Thread(target=self._continue, daemon=True).start()
-        elif kind == "stop" and event.get("source") == self.source and event.get("before") == "decision":
+        elif kind == STOP.name and event.get("source") == self.source and event.get("before") == "decision":
             threading.Thread(target=self._continue, daemon=True).start()  # the motion ended before the press
 
     def _press(self) -> None:

@@ -21,6 +21,7 @@ from typing import Any, Callable, TextIO
 from ..errors import ConfigError
 from .log import read_log
 from .recording import Recording
+from ..events import SESSION_END, SESSION_START, STEP_END
 
 __all__ = ["LiveRecorder"]
 
@@ -70,11 +71,11 @@ class LiveRecorder:
             return
         try:
             event = json.loads(line)
-            if event.get("event") == "session_start" or not self.recording.sessions:
+            if event.get("event") == SESSION_START.name or not self.recording.sessions:
                 self._sessions += 1
                 self.recording.begin(self._sessions)
             self.recording.feed(event)
-            if event.get("event") in ("step_end", "session_end"):
+            if event.get("event") in (STEP_END.name, SESSION_END.name):
                 self.recording.sink.flush()
                 self._fh.flush()
                 os.fsync(self._fh.fileno())

@@ -45,7 +45,8 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-from ..events import ANSWER, ARM_CLOCK, ARM_MEASURED, ATTEMPT, MOTION, PICTURE, QUERY, SESSION_START, STEP_END, event_topic
+from ..events import (ANSWER, ARM_CLOCK, ARM_MEASURED, ATTEMPT, MOTION, PICTURE, QUERY, SESSION_START, STEP_END,
+                      event_topic)
 from ..viz.state import Trajectory
 
 __all__ = ["Message", "JointSample", "Transform", "ImageData", "SessionConverter", "to_ns", "KINDS"]

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any, Callable
 
 from .messages import SessionConverter
+from ..events import PICTURE, SESSION_END, SESSION_START, STEP_END
 
 __all__ = ["Recording", "PICTURES_LOGGED", "PICTURES_SIZES_ONLY"]
 
@@ -40,13 +41,13 @@ class Recording:
         converter = self._converter
         summary = self.sessions[converter.session]
         kind = event.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             summary.update(domain=event.get("domain", ""), policy=event.get("policy", ""), seed=event.get("seed", ""))
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             summary["steps"] += 1
-        elif kind == "session_end":
+        elif kind == SESSION_END.name:
             summary["finished"] = True
-        elif kind == "picture":
+        elif kind == PICTURE.name:
             self.pictures = True
         for message in converter.feed(event):
             self.sink.write(message)

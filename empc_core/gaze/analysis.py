@@ -24,6 +24,7 @@ import numpy as np
 
 from .frames import Frames
 from .targets import NO_FACE, NO_HIT, TASK_TARGETS, Calibration
+from ..events import SESSION_START, STEP_END
 
 __all__ = ["CATEGORIES", "GROUPS", "PAPER_HITS", "PAPER_HEAD_POSE", "FRAME_COLUMNS", "StepSpan", "step_spans",
            "label_frames", "hit_table", "head_pose_table", "chi2_test", "step_table"]
@@ -62,9 +63,9 @@ def step_spans(events: Sequence[dict[str, Any]]) -> list[StepSpan]:
     spans, start = [], None
     for e in events:
         kind = e.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             start = float(e["logged_at"])
-        elif kind == "step_end" and start is not None:
+        elif kind == STEP_END.name and start is not None:
             end = float(e["logged_at"])
             spans.append(StepSpan(int(e["t"]), start, end, float(e["engagement"]), float(e["g_des"]),
                                   tuple(e.get("queries") or ()), bool(e.get("success"))))

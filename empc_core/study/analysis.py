@@ -42,6 +42,7 @@ from ..metrics import METRIC_NAMES, METRICS
 from .instruments import SCORES, score_instrument
 from .register import Audit, audit
 from .store import read_events, study_digest
+from ..events import QUERY, SESSION_END, SESSION_START
 
 __all__ = ["load_responses", "analyze", "item_tests", "PAPER_TABLE"]
 
@@ -406,14 +407,14 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
             runs += 1
             only = set()
             for e in events:
-                if e.get("event") == "session_start":
+                if e.get("event") == SESSION_START.name:
                     only = set(e.get("engagement_only", []))
-                elif e.get("event") == "query":
+                elif e.get("event") == QUERY.name:
                     asked += 1
                     eo += e["query"] in only
-                elif e.get("event") == "session_end":
+                elif e.get("event") == SESSION_END.name:
                     metrics.append([float(e["metrics"][m]) for m in METRIC_NAMES])
-            finished += any(e.get("event") == "session_end" for e in events)
+            finished += any(e.get("event") == SESSION_END.name for e in events)
         queries.append([c, runs, asked, eo, eo / asked if asked else None])
         arr = np.array(metrics) if metrics else np.zeros((0, len(METRIC_NAMES)))
         objective.append([c, finished] + [v for j in range(len(METRIC_NAMES)) for v in

@@ -31,6 +31,7 @@ from .schema import StudyConfig, set_key
 from .simulated import SimulatedParticipant, experience_from_events
 from .store import ParticipantStore, enrol, read_events, study_digest
 from ..gaze.study import StudyGaze
+from ..events import ANSWER, SESSION_END, STEP_END
 
 __all__ = ["Part", "parts_of", "condition_config", "run_participant", "TabletAgent", "SimulatedAgent",
            "method_labels"]
@@ -328,10 +329,10 @@ class _Runner:
         resume = None
         events = [e for s in read_sessions(log_path, warn=lambda text: None) for e in s] if log_path.exists() \
             and log_path.stat().st_size else []
-        if any(e.get("event") == "session_end" for e in events):
+        if any(e.get("event") == SESSION_END.name for e in events):
             return {"log": log_name, "metrics": next(e["metrics"] for e in reversed(events)
-                                                     if e.get("event") == "session_end")}
-        if any(e.get("event") == "step_end" for e in events) or any(e.get("event") == "answer" for e in events):
+                                                     if e.get("event") == SESSION_END.name)}
+        if any(e.get("event") == STEP_END.name for e in events) or any(e.get("event") == ANSWER.name for e in events):
             resume = ResumePoint.from_events(events, str(log_path))
             self._emit({"event": "run_resumed", "part": part.name, "at_step": resume.next_step})
         if isinstance(responder, dict):  # a simulated participant: answers keyed, so a resumed run goes on as it was

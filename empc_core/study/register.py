@@ -38,6 +38,7 @@ from typing import Any
 from ..errors import ConfigError
 from .instruments import score_instrument
 from .store import read_events
+from ..events import SESSION_END
 
 __all__ = ["Problem", "Audit", "read_register", "audit", "REGISTER"]
 
@@ -258,7 +259,7 @@ def _parts(found: Audit, folder: Path, pid: str, study: Any, order: list[str], e
         if part.kind == "run":
             log = f"run-{part.k}-{part.condition}.jsonl"
             expected.add(log)
-            if name in done and not any(e.get("event") == "session_end" for e in read_events(folder / log)):
+            if name in done and not any(e.get("event") == SESSION_END.name for e in read_events(folder / log)):
                 add("missing file", folder / log, f"protocol.jsonl says {name} is done, but the run's log "
                     + ("is missing" if not (folder / log).exists() else "has no session_end"))
             continue

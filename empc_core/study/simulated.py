@@ -38,6 +38,7 @@ import numpy as np
 from ..models import EngagementParams, OpenLoopEngagement
 from .instruments import TLX_TITLES, Item
 from .schema import Population
+from ..events import ANSWER, STEP_END
 
 __all__ = ["SimulatedParticipant", "Experience", "experience_from_events", "KeyedAnswers"]
 
@@ -57,11 +58,11 @@ def experience_from_events(events: Sequence[dict[str, Any]], impacts: dict[str, 
     """Eq. 1 replayed over the answered queries of a run's events with the true ``impacts``."""
     ends = {}
     for e in events:
-        if e.get("event") == "step_end":
+        if e.get("event") == STEP_END.name:
             ends[int(e["t"])] = e
     answered: dict[int, list[str]] = {}
     for e in events:
-        if e.get("event") == "answer" and e.get("answered"):
+        if e.get("event") == ANSWER.name and e.get("answered"):
             answered.setdefault(int(e["t"]), []).append(str(e["query"]))
     model = OpenLoopEngagement(params)
     g, w, ok, asked = [], [], [], []

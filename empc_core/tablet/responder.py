@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..errors import RunStopped
-from ..events import LINK_DROP
+from ..events import ATTEMPT, DECISION, G_DES_CHANGE, LINK_DROP, PLAN_REVISION, SESSION_END, SESSION_START, STOP
 from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
@@ -230,7 +230,7 @@ class TabletResponder:
         with self._lock:
             question = self.current if control is self._control else None
             if question is not None and not question.outcome:
-                if kind == "stop":
+                if kind == STOP.name:
                     question.pause(time.monotonic())
                 else:
                     question.resume(time.monotonic())
@@ -508,35 +508,35 @@ class TabletResponder:
         """Follow the session (the tablet observes it once bound)."""
         kind = event.get("event")
         with self._lock:
-            if kind == "session_start":
+            if kind == SESSION_START.name:
                 self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
                 self._step = (0, int(event.get("T", 0)))
                 self._plan, self._revised, self._said = [str(x) for x in event.get("targets") or []], "", ""
                 if self._session is not None:
                     self._hold_for_start = True
-            elif kind == "plan_revision":
+            elif kind == PLAN_REVISION.name:
                 self._plan = [str(x) for x in event.get("targets") or self._plan]
                 self._revised = str(event.get("reason", ""))
-            elif kind == "g_des_change":
+            elif kind == G_DES_CHANGE.name:
                 self.g_des = float(event["g_des"])
                 if event.get("source") == "user":
                     self.g_des_requested = None
-            elif kind == "decision":
+            elif kind == DECISION.name:
                 if int(event["t"]) != self._step[0]:
                     self._revised = self._said = ""
                 self._step = (int(event["t"]), self._step[1])
                 self._retries_left = True
-            elif kind == "session_end":
+            elif kind == SESSION_END.name:
                 self._finished = True
-            if kind == "attempt" and self._session is not None:
+            if kind == ATTEMPT.name and self._session is not None:
                 self._retries_left = int(event.get("attempt", 0)) < self._session.task.max_retries
             said = self._words.for_event(event, self._retries_left)
             if said is not None:
                 self._status = said
-        if kind == "session_start" and getattr(self, "_hold_for_start", False):
+        if kind == SESSION_START.name and getattr(self, "_hold_for_start", False):
             self._hold_for_start = False
             self.watchdog.run_starting()  # nothing moves before the person pressed Start
-        if said is not None or kind in ("session_start", "g_des_change", "plan_revision"):
+        if said is not None or kind in (SESSION_START.name, G_DES_CHANGE.name, PLAN_REVISION.name):
             self._changed()
 
     # -- the view --------------------------------------------------------------------------

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 from typing import Any, Mapping
+from ..events import ATTEMPT, DECISION, MOTION, SESSION_END, SESSION_START
 
 __all__ = ["DEFAULT_WORDS", "plain_name", "engagement_words", "ENGAGEMENT_LEVELS", "StatusWords", "to_the_person"]
 
@@ -78,14 +79,14 @@ class StatusWords:
     def for_event(self, event: Mapping[str, Any], retries_left: bool = True) -> tuple[str, str] | None:
         """``(phase, text)`` the event puts on screen, or None when it changes nothing."""
         kind = event.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             return "starting", self.say("starting")
-        if kind == "decision":
+        if kind == DECISION.name:
             return "thinking", self.say("thinking", str(event.get("target", "")))
-        if kind == "motion":
+        if kind == MOTION.name:
             return "moving", self.say("moving", str(event.get("target", "")), str(event.get("skill", "")))
-        if kind == "attempt" and not event.get("success") and retries_left:
+        if kind == ATTEMPT.name and not event.get("success") and retries_left:
             return "retrying", self.say("retrying", str(event.get("target", "")))
-        if kind == "session_end":
+        if kind == SESSION_END.name:
             return "done", self.say("done")
         return None

@@ -17,6 +17,7 @@ import math
 from typing import Any
 
 import numpy as np
+from ..events import DECISION, QUERY, SESSION_START, STEP_END
 
 __all__ = ["decision_x", "STEP_END_X", "CurveBuffer"]
 
@@ -52,21 +53,21 @@ class CurveBuffer:
     def apply(self, event: dict[str, Any]) -> bool:
         """Add what ``event`` contributes; True when a sample or marker was added."""
         kind = event.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             self.clear(list(event.get("queries", [])))
             return True
-        if kind == "decision":
+        if kind == DECISION.name:
             self._append(decision_x(event["t"], event["attempt"]), event["engagement_before"],
                          event["g_des"], event["workload_before"], event["tau_w"])
             return True
-        if kind == "query" and self._x:
+        if kind == QUERY.name and self._x:
             name = event["query"]
             if name not in self._markers:
                 self.query_names.append(name)
                 self._markers[name] = [math.nan] * len(self._x)
             self._markers[name][-1] = self._lines["g_t"][-1]
             return True
-        if kind == "step_end":
+        if kind == STEP_END.name:
             self._append(event["t"] + STEP_END_X, event["engagement"], event["g_des"], event["workload"], event["tau_w"])
             return True
         return False

@@ -31,6 +31,7 @@ from .explain import decision_markdown, metrics_markdown, status_markdown
 from .pacing import Pacer
 from .server import server_url, start_server
 from .state import MonitorState
+from ..events import CONTINUE, DECISION, STEP_END, STOP
 
 if TYPE_CHECKING:
     import viser
@@ -210,9 +211,9 @@ class MonitorObserver:
         """Stop freezes the arm where it is, at once; Continue plays on from there."""
         now = time.monotonic()
         with self._cond:
-            if kind == "stop" and self._frozen is None:
+            if kind == STOP.name and self._frozen is None:
                 self._frozen = now - self._trajectory_start
-            elif kind == "continue" and self._frozen is not None:
+            elif kind == CONTINUE.name and self._frozen is not None:
                 self._trajectory_start = now - self._frozen
                 self._frozen = None
         self._wake()
@@ -243,9 +244,9 @@ class MonitorObserver:
             self._queue.append(event)
             self._cond.notify_all()
         kind = event.get("event")
-        if kind == "decision":
+        if kind == DECISION.name:
             self.pacer.before_decision()
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             self.pacer.after_step()
 
     def show(self, events: list[dict[str, Any]]) -> None:

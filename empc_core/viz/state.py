@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from .curves import CurveBuffer
+from ..events import (ANSWER, ATTEMPT, CONTINUE, DECISION, G_DES_CHANGE, MOTION_STOPPED, PLAN_REVISION, QUERY,
+                      SESSION_END, SESSION_START, STEP_END, STOP)
 
 __all__ = ["Trajectory", "MonitorState"]
 
@@ -108,7 +110,7 @@ class MonitorState:
         self.events += 1
         self.curves.apply(event)
         kind = event.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             self.domain, self.policy = str(event.get("domain", "")), str(event.get("policy", ""))
             self.steps = int(event.get("T", 0))
             self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
@@ -118,12 +120,12 @@ class MonitorState:
             self.stopped_by, self.last_query_event, self.answered = None, None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
             self.plan, self.revisions = [str(x) for x in event.get("targets") or []], []
-        elif kind == "plan_revision":
+        elif kind == PLAN_REVISION.name:
             self.plan = [str(x) for x in event.get("targets") or self.plan]
             self.revisions.append(event)
-        elif kind == "g_des_change":
+        elif kind == G_DES_CHANGE.name:
             self.g_des = event["g_des"]
-        elif kind == "decision":
+        elif kind == DECISION.name:
             if int(event["t"]) != self.t:
                 self.target = ""
             self.t, self.attempt = int(event["t"]), int(event["attempt"])
@@ -133,14 +135,14 @@ class MonitorState:
             self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
             self.engagement, self.workload = event.get("engagement_before"), event.get("workload_before")
             self.decision = event
-        elif kind == "query":
+        elif kind == QUERY.name:
             self.last_query, self.last_query_id = event.get("query"), event.get("query_id")
             self.last_query_event = event
-        elif kind == "answer":
+        elif kind == ANSWER.name:
             self.last_answer = event
             if self.last_query_event is not None:
                 self.answered.append((self.last_query_event, event))
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             self.target = str(event.get("target", ""))
             self.outcome = "success" if event.get("success") else (event.get("reason") or "failed")
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
@@ -148,16 +150,16 @@ class MonitorState:
             if trajectory is not None:
                 self.trajectory = trajectory
                 self.trajectory_serial += 1
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             self.engagement, self.workload = event.get("engagement"), event.get("workload")
-        elif kind == "motion_stopped":
+        elif kind == MOTION_STOPPED.name:
             self.outcome = (f"motion stopped by the {event.get('source', '?')} after {float(event.get('played_s', 0)):.1f} s"
                             " (done again after Continue)")
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
-        elif kind == "stop":
+        elif kind == STOP.name:
             self.stopped_by = str(event.get("source", "?"))
-        elif kind == "continue":
+        elif kind == CONTINUE.name:
             self.stopped_by = None
-        elif kind == "session_end":
+        elif kind == SESSION_END.name:
             self.metrics = event.get("metrics")
             self.finished = True
