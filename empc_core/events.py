@@ -191,7 +191,6 @@ QUERY = EventType("query", "session", "a question is put to the person", (
     _f("prompt", STRING, "the words shown or said"),
     _f("form", {"type": "string", "enum": list(FORMS)}, "how it was put to the person"),
     _f("effect", {"type": "string", "enum": list(EFFECTS)}, "what its answer does"),
-    _f("answer_kind", STRING, "the old name of form, kept for readers of older logs"),
     _f("options", {"type": ["array", "null"], "items": STRING}, "a choice's options"),
     _f("task_assistive", BOOLEAN, "its answer helps this step's skill"),
     _f("image_size", SIZE, "[W, H] of the picture", "px"),

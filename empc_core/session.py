@@ -555,7 +555,7 @@ class Session:
             image = request.image  # (None, or an (H, W[, 3]) array: contract.check_request)
             self._emit(QUERY.make(
                 t=t, attempt=r, query=query.name, query_id=run.query_id, prompt=request.prompt, form=query.form,
-                effect=query.effect, answer_kind=query.form, options=request.options,
+                effect=query.effect, options=request.options,
                 task_assistive=query.is_task_assistive(step.skill),
                 **({"image_size": [int(image.shape[1]), int(image.shape[0])]} if image is not None else {}),
                 **({"subject": request.subject} if request.subject else {}), request=request))

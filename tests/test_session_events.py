@@ -10,7 +10,7 @@ KEYS = {  # docs/cli.md, "Events"
     "session_start": {"seed", "domain", "policy", "T", "g_des", "tau_w", "skills", "queries"},
     "decision": {"t", "attempt", "skill", "confidence", "query", "forced", "g_des", "tau_w", "engagement_before",
                  "workload_before", "explanation"},
-    "query": {"t", "attempt", "query", "prompt", "answer_kind", "options"},
+    "query": {"t", "attempt", "query", "prompt", "form", "options"},
     "answer": {"t", "attempt", "query", "answered", "source", "value", "response_time_s", "correct"},
     "attempt": {"t", "attempt", "skill", "target", "success", "assisted", "reason"},
     "step_end": {"t", "skill", "target", "attempts", "success", "queries", "engagement", "workload", "g_des", "tau_w"},

@@ -90,7 +90,7 @@ def test_a_plugins_own_interaction_shows_its_own_content_and_moves_the_fork(regi
 
     events, shown = _run(tmp_path, "A bit to the left")
     # the tablet shows the plugin's question, not another of the same form (the shapes)
-    assert shown["kind"] == "choice" and shown["options"] == list(NUDGES)
+    assert shown["form"] == "choice" and shown["options"] == list(NUDGES)
     assert shown["prompt"].startswith("Where should the fork go into the ") and shown["image"]
     query = next(e for e in events if e["event"] == "query")
     assert (query["query"], query["form"], query["effect"]) == ("nudge", "choice", "parameter")

@@ -141,7 +141,7 @@ def test_engagement_only_questions_are_labelled_when_asked_and_the_log_says_so(t
         try:
             wait_for(lambda: tab.current is not None, what="the first question")
             first = tab.view()["question"]
-            assert first["just_for_you"] is True and first["kind"] == "choice"  # color_mcq assists nothing
+            assert first["just_for_you"] is True and first["form"] == "choice"  # color_mcq assists nothing
             tab.submit(1, first["number"], "green")
             wait_for(lambda: tab.current is not None and tab.current.number == 2, what="the drawing question")
             second = tab.view()["question"]

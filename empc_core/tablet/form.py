@@ -50,5 +50,5 @@ class FormQuestion:
         demo = None
         if self.demo is not None:
             d = self.demo.view(token, 0)
-            demo = {key: d[key] for key in ("kind", "prompt", "options", "image", "size", "points", "angle")}
+            demo = {key: d[key] for key in ("form", "prompt", "options", "image", "size", "points", "angle")}
         return {"number": self.number, **self.spec, "demo": demo, "lock_ms": lock_ms}

@@ -176,7 +176,7 @@ class Question:
         remaining = self.left_s if self.deadline is None else max(0.0, self.deadline - time.monotonic())
         return {
             "number": self.number,
-            "kind": request.query.form,
+            "form": request.query.form,
             "prompt": request.prompt,
             "subject": request.subject,
             "options": list(request.options or []),

@@ -30,7 +30,7 @@ def small_session(t0: float = 1000.0, robot: bool = True, finished: bool = True)
         {"event": "decision", "t": 1, "attempt": 0, "skill": "poke", "confidence": 0.2, "query": "draw_point",
          "forced": True, "g_des": 0.5, "tau_w": 0.4, "logged_at": t0 + 0.010},
         {"event": "query", "t": 1, "attempt": 0, "query": "draw_point", "query_id": 1, "prompt": "Where?",
-         "answer_kind": "points", "options": None, "task_assistive": True, "image_size": [100, 80],
+         "form": "points", "options": None, "task_assistive": True, "image_size": [100, 80],
          "logged_at": t0 + 0.011},
         {"event": "answer", "t": 1, "attempt": 0, "query": "draw_point", "query_id": 1, "answered": True,
          "source": "tablet", "value": {"points": [[30.5, 40.5]], "angle": 0.0}, "response_time_s": 4.2,

@@ -27,9 +27,9 @@ def _answer_for(view):
         return f["number"], value
     if view["phase"] == "question":
         q = view["question"]
-        if q["kind"] == "choice":
+        if q["form"] == "choice":
             return q["number"], q["options"][0]
-        if q["kind"] == "yes_no":
+        if q["form"] == "yes_no":
             return q["number"], True
         w, h = q["size"]
         value = {"points": [[w / 2, h / 2]] * (q["points"] or 1)}

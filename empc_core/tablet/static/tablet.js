@@ -463,7 +463,7 @@
     $("q-title").textContent = title;
     $("q-prompt").textContent = q.prompt;
     show("q-just", q.just_for_you);
-    const options = q.kind === "choice" ? ` The answers: ${q.options.map(plain).join(", ")}.` : q.kind === "yes_no" ? " Yes or no." : "";
+    const options = q.form === "choice" ? ` The answers: ${q.options.map(plain).join(", ")}.` : q.form === "yes_no" ? " Yes or no." : "";
     announce(`New question. ${title}. ${q.prompt}` + (q.just_for_you ? " This one is just for you." : ""));
     prefs.speak(`${title}. ${q.prompt}${/[.?!]$/.test(q.prompt) ? "" : "."}${options}`);
     setNotice("", false);  // the last answer's receipt never sits over a new question
@@ -471,8 +471,8 @@
     const picture = $("q-picture");
     const img = $("q-img");
     picture.hidden = !q.image;
-    picture.classList.toggle("drawable", q.kind === "points");
-    show("q-pad", q.kind === "points");
+    picture.classList.toggle("drawable", q.form === "points");
+    show("q-pad", q.form === "points");
     if (q.image) {
       img.alt = `Picture for: ${q.prompt}`;
       img.src = q.image;
@@ -488,8 +488,8 @@
     const controls = $("q-controls");
     controls.replaceChildren();
     $("q-spots").replaceChildren();
-    if (q.kind === "choice") buildChoices(controls, q.options.map((o) => [capital(plain(o)), o]));
-    else if (q.kind === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
+    if (q.form === "choice") buildChoices(controls, q.options.map((o) => [capital(plain(o)), o]));
+    else if (q.form === "yes_no") buildChoices(controls, [["Yes", true], ["No", false]]);
     else buildDrawing(controls, q);
     liftWait = pointers.size > 0;  // a finger still down from the last screen: count from its lift
     lock(q.lock_ms);
@@ -826,7 +826,7 @@
   function draftKey(number) { return `${DRAFT}${instance}:${number}`; }
   function saveDraft() {
     const q = view && view.question;
-    if (!q || q.number !== shown || q.kind !== "points") return;
+    if (!q || q.number !== shown || q.form !== "points") return;
     try {
       sessionStorage.setItem(draftKey(q.number), JSON.stringify({ marks, markSpots, angle }));
     } catch (e) { /* storage full or off: the drawing is only in memory */ }
@@ -841,7 +841,7 @@
       }
       kept = JSON.parse(sessionStorage.getItem(draftKey(q.number)) || "null");
     } catch (e) { kept = null; }
-    if (!kept || q.kind !== "points" || !Array.isArray(kept.marks)) return;
+    if (!kept || q.form !== "points" || !Array.isArray(kept.marks)) return;
     const inside = (p) => Array.isArray(p) && p.length === 2 && p.every(Number.isFinite)
       && p[0] >= 0 && p[1] >= 0 && p[0] <= q.size[0] && p[1] <= q.size[1];
     if (!kept.marks.every(inside) || (q.points && kept.marks.length > q.points)) return;
@@ -888,7 +888,7 @@
     const ctx = canvas.getContext("2d");
     ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
     ctx.clearRect(0, 0, w, h);
-    if (!q || q.kind !== "points" || !q.size) return;
+    if (!q || q.form !== "points" || !q.size) return;
     const sx = w / q.size[0], sy = h / q.size[1];
     const screen = marks.map((p) => [p[0] * sx, p[1] * sy]);
     if (screen.length > 1) {
@@ -932,7 +932,7 @@
 
   function tap(event) {
     const q = view && view.question;
-    if (!q || q.kind !== "points" || locked()) return;
+    if (!q || q.form !== "points" || locked()) return;
     const img = $("q-img");
     const box = img.getBoundingClientRect();
     const x = (event.clientX - box.left) / box.width * q.size[0];
@@ -944,7 +944,7 @@
   function padKey(event) {
     // the arrow keys move the cursor over the picture; Enter or Space places the point there
     const q = view && view.question;
-    if (!q || q.kind !== "points") return;
+    if (!q || q.form !== "points") return;
     const moves = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
     if (!cursor) cursor = marks.length ? marks[marks.length - 1].slice() : [q.size[0] / 2, q.size[1] / 2];
     if (moves[event.key]) {
