@@ -20,7 +20,7 @@ from typing import Any, Callable, Sequence
 from .domain import Domain
 from .errors import PluginContractError
 
-__all__ = ["ResponderBase", "ResponderCalls", "DomainCalls", "is_live"]
+__all__ = ["ResponderBase", "ResponderCalls", "DomainCalls", "is_live", "simulates_person"]
 
 
 class ResponderBase:
@@ -32,10 +32,14 @@ class ResponderBase:
         needs_truth: the session refuses choice and yes/no questions whose
             ``QueryRequest.truth`` is missing (a simulated person answers from it). Default
             False.
+        simulated: a simulated person, whose :meth:`true_engagement` is a
+            :class:`~empc_core.models.true_user.TrueEngagement` (the ``true_state`` estimator
+            reads it). Default False: a real person, whose engagement is unknown.
     """
 
     live: bool = False
     needs_truth: bool = False
+    simulated: bool = False
 
     def reset(self, seed: int) -> None:
         """Called at the start of every run with a seed of the run's own, for a responder with
@@ -117,6 +121,15 @@ def _no_content(domain: Any, interaction: Any, attempt: Any) -> Any:
                               f"interaction type {getattr(interaction, 'name', interaction)!r}: it has neither "
                               "interaction_request nor query_request (inherit from empc_core.domain.Domain and mark "
                               "a method per type with @content(name))")
+
+
+def simulates_person(responder: Any) -> bool:
+    """Whether ``responder`` is a simulated person with a true engagement: its declared
+    ``simulated`` (:class:`ResponderBase`), else (a responder that does not inherit from it)
+    whether it has ``true_engagement``."""
+    if isinstance(responder, ResponderBase):
+        return bool(responder.simulated)
+    return hasattr(responder, "true_engagement")
 
 
 def is_live(component: Any) -> bool:

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from .capabilities import ResponderBase
 from .domain import Answer, NoAnswer, QueryRequest, QuerySet
 from .models import EngagementParams
 from .models.observation import ObservationOptions, median_response_time, p_correct, p_lapse
@@ -79,7 +80,7 @@ def _seeded(gen: Any, entropy: tuple[int, ...]) -> np.random.Generator:
     return fresh
 
 
-class SimulatedUser:
+class SimulatedUser(ResponderBase):
     """Answers from the request's ground truth (``QueryRequest.truth``) with configurable noise.
 
     Truth formats: a string for ``choice`` (the correct option), a bool for ``yes_no``, and for
@@ -93,6 +94,7 @@ class SimulatedUser:
 
     source = "simulated_user"
     needs_truth = True  # the session refuses a query without QueryRequest.truth, naming the domain
+    simulated = True  # true_engagement is the simulated person's (the true_state estimator reads it)
 
     def __init__(self, options: SimulatedUserOptions):
         self.options = options
@@ -216,7 +218,7 @@ class SimulatedUser:
                       correct=None if truth is None else correct)
 
 
-class TerminalResponder:
+class TerminalResponder(ResponderBase):
     """Asks on the terminal: options by number, yes/no, or points as ``x,y x,y [angle]``."""
 
     source = "terminal"

@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from . import contract
+from .capabilities import simulates_person
 from .config import RunConfig, format_validation_error
 from .defaults import deep_merge, load_defaults
 from .domain import DomainContext
@@ -58,7 +59,7 @@ def _estimator_factory(reg: Registry, cfg: RunConfig, responder: Any, source: st
             raise ConfigError(format_validation_error(exc, source, "estimator.options.", model)) from None
     elif options:
         raise ConfigError(f"{source}: estimator.options: estimator {name!r} takes no options (got {options!r})")
-    if getattr(entry.factory, "needs_true_state", False) and not hasattr(responder, "true_engagement"):
+    if getattr(entry.factory, "needs_true_state", False) and not simulates_person(responder):
         allowed = [n for n in reg.names("estimator") if not getattr(reg.get("estimator", n).factory,
                                                                      "needs_true_state", False)]
         raise ConfigError(

@@ -88,14 +88,16 @@ class EstimatorContext:
 class Estimator(Protocol):
     """What the session calls on every estimator of ``g_t`` (``docs/plugin-api.md``,
     ``empc_register_estimators``): its ``state`` (``g_{t_k}``, ``t_k``), its ``value(t)`` and
-    ``observe(t, impact)`` (an answered query of impact ``K(q)``). The optional members, and
-    what the session does without them, are :class:`EstimatorBase`'s methods."""
+    ``observe_answer(signal)`` (every query's outcome). An estimator that defines
+    ``observe(t, impact)`` instead (an answered query of impact ``K(q)``, the open-loop
+    interface) gets ``observe_answer`` from :class:`EstimatorBase`, as it gets every optional
+    member it does not define, with the default the session uses."""
 
     state: EngagementState
 
     def value(self, t: int) -> float: ...
 
-    def observe(self, t: int, impact: float | None) -> float: ...
+    def observe_answer(self, signal: AnswerSignal) -> None: ...
 
 
 class EstimatorBase:

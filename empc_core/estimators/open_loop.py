@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from ..models import OpenLoopEngagement
-from .base import Estimate, EstimatorContext
+from .base import Estimate, EstimatorBase, EstimatorContext
 
 __all__ = ["OpenLoopEstimator", "open_loop_estimator"]
 
 
-class OpenLoopEstimator(OpenLoopEngagement):
+class OpenLoopEstimator(OpenLoopEngagement, EstimatorBase):
     """:class:`~empc_core.models.OpenLoopEngagement` with the estimator's reporting: its ``g_t``
     is certain in its own eyes (sd 0, the interval a point)."""
 

@@ -51,7 +51,7 @@ from ..errors import ConfigError
 from ..models import EngagementState
 from ..models.observation import (ObservationOptions, log_lik_correct, log_lik_gaze, log_lik_lapse,
                                   log_lik_report, log_lik_response_time)
-from .base import AnswerSignal, Estimate, EstimatorContext, PlanningModel
+from .base import AnswerSignal, Estimate, EstimatorBase, EstimatorContext, PlanningModel
 
 __all__ = ["ParticleOptions", "ParticleEstimator", "particle_estimator"]
 
@@ -99,7 +99,7 @@ class ParticleOptions(BaseModel):
     seed: int = Field(0, description="seed of the filter's own randomness (mixed with the run's)")
 
 
-class ParticleEstimator:
+class ParticleEstimator(EstimatorBase):
     """The filter of the module docstring; arrays are shape (N,) and (N, Q)."""
 
     def __init__(self, options: ParticleOptions, context: EstimatorContext):

@@ -17,12 +17,12 @@ import math
 import warnings
 
 from ..errors import ConfigError
-from .base import Estimate, EstimatorContext, PlanningModel
+from .base import Estimate, EstimatorBase, EstimatorContext, PlanningModel
 
 __all__ = ["TrueStateEstimator", "true_state_estimator", "OracleEstimator", "oracle_estimator"]
 
 
-class TrueStateEstimator:
+class TrueStateEstimator(EstimatorBase):
     """Reports the true ``g_t`` and plans with the true ``λ_g`` and ``K(q)``; the session
     updates the truth itself, so :meth:`observe_answer` does nothing."""
 

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
+from ..capabilities import ResponderBase
 from ..errors import RunStopped
 from ..events import ATTEMPT, DECISION, G_DES_CHANGE, LINK_DROP, PLAN_REVISION, SESSION_END, SESSION_START, STOP
 from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
@@ -89,7 +90,7 @@ class TabletOptions(BaseModel):
                                                 "until the person chooses otherwise on their device")
 
 
-class TabletResponder:
+class TabletResponder(ResponderBase):
     """Responder answered on the participant's tablet (``source = "tablet"``).
 
     Attributes:
