@@ -537,42 +537,16 @@ class Session:
         """Log the decision and, when it asks, show the query, wait for the reply and take the
         answer into the engagement, its estimator and the workload; the task-assistive answer,
         the one the attempt uses, or None."""
-        step, t, who, emit = s.step, s.step.index, self.domain_label, run.emit
-        if emit:
-            self._emit(DECISION.make(
-                t=t, attempt=r, skill=step.skill, confidence=state.confidence,
-                query=decision.query.name if decision.query else None, forced=decision.forced, g_des=run.g_des,
-                tau_w=run.tau_w, engagement_before=state.g_now, workload_before=state.workload_now,
-                **({"explanation": decision.explanation} if decision.explanation else {})))
-        if decision.query is None:
-            return None
+        step = s.step
+        self._log_decision(run, s, r, decision, state)
         query = decision.query
+        if query is None:
+            return None
         run.query_id += 1
-        request = contract.check_request(self._hooks.interaction_request(query, attempt), query, who)
-        if run.responder.needs_truth:
-            contract.check_truth(request, who)
-        if emit:
-            image = request.image  # (None, or an (H, W[, 3]) array: contract.check_request)
-            self._emit(QUERY.make(
-                t=t, attempt=r, query=query.name, query_id=run.query_id, prompt=request.prompt, form=query.form,
-                effect=query.effect, options=request.options,
-                task_assistive=query.is_task_assistive(step.skill),
-                **({"image_size": [int(image.shape[1]), int(image.shape[0])]} if image is not None else {}),
-                **({"subject": request.subject} if request.subject else {}), request=request))
-        reply = self.responder.ask(request)
-        details = (reply.details if reply is not None else None) or {}
-        missed = reply.reason if isinstance(reply, NoAnswer) else None
-        if missed is not None:
-            reply = None
-        if emit:
-            self._emit(ANSWER.make(
-                t=t, attempt=r, query=query.name, query_id=run.query_id, answered=reply is not None,
-                **({"reason": missed} if missed else {}),
-                **({"source": reply.source, "value": reply.value, "response_time_s": reply.response_time_s,
-                    "correct": reply.correct} if reply is not None else {}),
-                **({"details": details} if details else {})))
+        request = self._request(run, s, r, query, attempt)
+        reply = self._reply(run, s, r, query, request)
         self._take_answer(run, query, AnswerSignal(
-            t=t, query=self.queries.get(query.name), answered=reply is not None,
+            t=step.index, query=self.queries.get(query.name), answered=reply is not None,
             response_time_s=reply.response_time_s if reply is not None else None,
             correct=reply.correct if reply is not None else None,
             n_options=len(request.options) if request.options else None,
@@ -582,6 +556,49 @@ class Session:
         s.asked.append(query.name)
         self._on_answer(run, s, r, query, reply, attempt, run.query_id)
         return reply if query.is_task_assistive(step.skill) else None
+
+    def _log_decision(self, run: "_Run", s: "_Step", r: int, decision: Decision, state: DecisionState) -> None:
+        """The ``decision`` event: what the policy decided from ``state`` and why."""
+        if run.emit:
+            self._emit(DECISION.make(
+                t=s.step.index, attempt=r, skill=s.step.skill, confidence=state.confidence,
+                query=decision.query.name if decision.query else None, forced=decision.forced, g_des=run.g_des,
+                tau_w=run.tau_w, engagement_before=state.g_now, workload_before=state.workload_now,
+                **({"explanation": decision.explanation} if decision.explanation else {})))
+
+    def _request(self, run: "_Run", s: "_Step", r: int, query: Any, attempt: Attempt) -> QueryRequest:
+        """The domain's content for ``query`` at ``attempt``, checked, and its ``query`` event
+        (which carries the request to the observers)."""
+        who = self.domain_label
+        request = contract.check_request(self._hooks.interaction_request(query, attempt), query, who)
+        if run.responder.needs_truth:
+            contract.check_truth(request, who)
+        if run.emit:
+            image = request.image  # (None, or an (H, W[, 3]) array: contract.check_request)
+            self._emit(QUERY.make(
+                t=s.step.index, attempt=r, query=query.name, query_id=run.query_id, prompt=request.prompt,
+                form=query.form, effect=query.effect, options=request.options,
+                task_assistive=query.is_task_assistive(s.step.skill),
+                **({"image_size": [int(image.shape[1]), int(image.shape[0])]} if image is not None else {}),
+                **({"subject": request.subject} if request.subject else {}), request=request))
+        return request
+
+    def _reply(self, run: "_Run", s: "_Step", r: int, query: Any, request: QueryRequest) -> Answer | None:
+        """The responder's answer to ``request`` (None when none came) and its ``answer``
+        event."""
+        reply = self.responder.ask(request)
+        details = (reply.details if reply is not None else None) or {}
+        missed = reply.reason if isinstance(reply, NoAnswer) else None
+        if missed is not None:
+            reply = None
+        if run.emit:
+            self._emit(ANSWER.make(
+                t=s.step.index, attempt=r, query=query.name, query_id=run.query_id, answered=reply is not None,
+                **({"reason": missed} if missed else {}),
+                **({"source": reply.source, "value": reply.value, "response_time_s": reply.response_time_s,
+                    "correct": reply.correct} if reply is not None else {}),
+                **({"details": details} if details else {})))
+        return reply
 
     def _take_answer(self, run: "_Run", query: Any, signal: AnswerSignal) -> None:
         """The one rule for what a query does to the person's state, in a run and in a resumed
