@@ -193,7 +193,7 @@ class Attempt:
 
 @dataclass
 class QueryRequest:
-    """What a responder is shown: the prompt, the answer kind and its content.
+    """What a responder is shown: the prompt, the interaction's form and its content.
 
     ``truth`` is the correct answer where the simulation knows it (a simulated user answers from
     it; a tablet never shows it).
