@@ -118,3 +118,15 @@ def test_a_duck_typed_domain_gets_the_domain_defaults_and_a_clear_error_without_
     assert calls.interaction_request(DRAW, None) == ("asked", "draw")
     calls.on_stop("monitor")
     assert asks.stopped == "monitor"
+
+
+def test_the_session_probes_no_plugin_for_its_members():
+    import ast
+    from pathlib import Path
+
+    import empc_core.session as session
+
+    tree = ast.parse(Path(session.__file__).read_text(encoding="utf-8"))
+    probes = [(node.lineno, node.func.id) for node in ast.walk(tree) if isinstance(node, ast.Call)
+              and isinstance(node.func, ast.Name) and node.func.id in ("getattr", "hasattr", "vars")]
+    assert probes == [], f"empc_core/session.py probes with {probes}: declare the member (empc_core.capabilities)"
