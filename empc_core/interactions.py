@@ -30,16 +30,13 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Literal, get_args
+from typing import Any, Callable, Literal, get_args
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from . import compat
 from .errors import ConfigError
-
-if TYPE_CHECKING:
-    from .domain import TaskStep
 
 __all__ = [
     "FORMS",
@@ -223,13 +220,14 @@ class InteractionSpec(BaseModel):
 class PlanRevision:
     """A domain's revision of the plan after an answer (``Domain.on_answer``).
 
-    ``steps`` are the steps from the current one (``t``) to the last (``T``), indices ``t..T``:
+    ``steps`` (:class:`~empc_core.domain.TaskStep` each, a layer above this module: annotated
+    ``Any``) are the steps from the current one (``t``) to the last (``T``), indices ``t..T``:
     the current step keeps its skill and target (its attempt is under way) and may change its
     ``info`` (a parameter of the coming attempt, which ``execute`` reads from
     ``attempt.step.info``); the later steps may be reordered or changed. ``reason`` says why,
     in plain words, for the log and the screens."""
 
-    steps: tuple["TaskStep", ...]
+    steps: tuple[Any, ...]
     reason: str = ""
     details: dict[str, Any] = field(default_factory=dict)
 

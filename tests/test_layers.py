@@ -25,23 +25,28 @@ PLUGINS = ROOT / "plugins"
 
 #: The core's layers, lowest first. A unit may import from the units of the layers before its own.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    # words every module may use: errors, files written whole, YAML read safely, seeded streams
+    # words every module may use: errors, files written whole, YAML read safely, seeded streams,
+    # the former names, Markdown tables
     ("errors",),
     ("atomic", "safe_yaml", "streams", "compat", "tables"),
+    # the interaction types, and the events of a session log that name their forms and effects
+    ("interactions",),
+    ("events",),
     # the paper's models and what is measured, declared once; the defaults as YAML; kinematics;
     # Stop/Continue; a log read back; a question's pictures; the plugin hooks and their registry
     ("models", "metrics", "defaults", "robots", "run_control", "logged", "pictures", "retries", "resume",
      "hookspecs"),
     ("safety", "plugins", "drivers.motion"),
-    # what a driver is handed and does; what a domain fills in
+    # what a driver is handed and does; what a domain fills in, and its optional members
     ("drivers.base",),
-    ("interactions", "domain"),
+    ("domain",),
+    ("capabilities",),
     # the kinds a plugin registers, each against that contract; the run config
     ("control", "estimators", "responders", "observers", "contract", "yaml_domain", "drivers", "perception",
      "executors", "config"),
     ("components",),
-    # one run, and a run built from its config
-    ("session",),
+    # one run (its fresh or resumed steps), and a run built from its config
+    ("session", "resumed"),
     ("runner",),
     ("testing",),
     # the participant's tablet; the fake robot to rehearse on; the commands on one run or one decision
@@ -58,7 +63,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 
 #: Units of one layer that form one piece (they import each other): a unit named here may import the others.
 ONE_PIECE: tuple[frozenset[str], ...] = (
-    frozenset({"interactions", "domain"}),   # the interaction types and the domain that names them
+    frozenset({"session", "resumed"}),        # a run, and how its steps begin when it resumes a cut one
     frozenset({"study", "gaze"}),             # the user study and the gaze it records
 )
 
