@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 __all__ = ["REMOVAL", "OldName", "Removed", "OLD_NAMES", "REMOVED", "old", "old_attribute", "warn_old",
-           "removed", "removed_message", "refuse_removed_modules", "OLD_KEYS", "rename_old_keys"]
+           "removed", "removed_message", "refuse_removed_modules", "OLD_KEYS", "has_old_keys",
+           "rename_old_keys"]
 
 REMOVAL = "1.0.0"
 """The release from which the names of :data:`OLD_NAMES` stop working."""
@@ -147,6 +148,15 @@ def old_attribute(module: str, name: str) -> Any:
 
 OLD_KEYS = {"answer_kind": "form"}
 """Former config keys of the plugin API (each an :data:`OLD_NAMES` entry of kind ``config key``)."""
+
+
+def has_old_keys(tree: Any) -> bool:
+    """Whether ``tree`` (parsed YAML or JSON) holds a former key of :data:`OLD_KEYS` anywhere."""
+    if isinstance(tree, dict):
+        return any(k in OLD_KEYS for k in tree) or any(has_old_keys(v) for v in tree.values())
+    if isinstance(tree, list):
+        return any(has_old_keys(v) for v in tree)
+    return False
 
 
 def rename_old_keys(tree: Any) -> Any:

@@ -208,3 +208,21 @@ def test_the_removed_robustness_keys_are_refused_naming_the_new_ones(tmp_path):
     path.write_text(yaml.safe_dump({**TINY, "estimators": ["open_loop", "oracle"]}))
     with pytest.raises(ConfigError, match=r"old.yaml: estimators.*estimator oracle was removed in 0.2.0: use true_state"):
         load_robustness_config(path)
+
+
+def test_a_packaged_former_key_is_replaced_by_a_users_new_one():
+    """A plugin whose packaged defaults still say ``answer_kind`` keeps working, and the user's
+    ``form`` replaces it."""
+    from empc_core.defaults import DefaultedOptions
+
+    class Options(DefaultedOptions):
+        queries: dict[str, InteractionSpec]
+
+        @classmethod
+        def defaults(cls):
+            return {"queries": {"q": {"q_d": 1, "q_rd": 1, "impact": 0.5, "answer_kind": "points", "assists": ["a"]}}}
+
+    with pytest.warns(FutureWarning, match="answer_kind"):
+        assert Options.model_validate({}).queries["q"].form == "points"
+    with pytest.warns(FutureWarning, match="answer_kind"):
+        assert Options.model_validate({"queries": {"q": {"form": "choice"}}}).queries["q"].form == "choice"

@@ -10,7 +10,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, model_validator
 
-from ..compat import rename_old_keys
+from ..compat import has_old_keys, rename_old_keys
 from ..errors import ConfigError
 
 __all__ = ["load_defaults", "deep_merge", "package_yaml", "fresh_copy", "DefaultedOptions"]
@@ -69,6 +69,11 @@ def package_yaml(package: str, name: str = "defaults.yaml") -> dict[str, Any]:
     return fresh_copy(_parsed_package(package, name))
 
 
+@lru_cache(maxsize=None)
+def _packaged_old_keys(cls: type) -> bool:
+    return has_old_keys(cls.defaults())
+
+
 class DefaultedOptions(BaseModel):
     """Base of a plugin's options model whose defaults are a YAML file of its package: the
     user's options are merged over :meth:`defaults` before validation, so every number lives in
@@ -87,5 +92,9 @@ class DefaultedOptions(BaseModel):
         if not isinstance(data, dict):
             return data
         # a former key (answer_kind) on either side is read as its new name before the merge, so
-        # that the user's value replaces the packaged one whichever name each of them uses
-        return deep_merge(rename_old_keys(cls.defaults()), rename_old_keys(data))
+        # that the user's value replaces the packaged one whichever name each of them uses (the
+        # packaged file is searched for one once per class)
+        packaged = cls.defaults()
+        if _packaged_old_keys(cls):
+            packaged = rename_old_keys(packaged)
+        return deep_merge(packaged, rename_old_keys(data))
