@@ -13,7 +13,6 @@ events skip them (replay, resume).
 from __future__ import annotations
 
 import base64
-import warnings
 from typing import Any
 
 from ..events import PICTURE, QUERY
@@ -48,12 +47,6 @@ class PictureLog:
 
     def __init__(self, log: Any):
         self._log = log
-
-    def attach(self, domain: Any) -> None:
-        """Deprecated, and does nothing: the session hands the request over with its ``query``
-        event, so nothing wraps the domain any more."""
-        warnings.warn("PictureLog.attach is deprecated and does nothing: the pictures come with the query event "
-                      "(event.request)", DeprecationWarning, stacklevel=2)
 
     def on_event(self, event: dict[str, Any]) -> None:
         request = getattr(event, "request", None)  # (an Event of the session's; a plain dict has none)

@@ -80,15 +80,7 @@ def test_only_a_query_event_carrying_its_request_gives_pictures_and_the_domain_i
         image = np.zeros((4, 6, 3), dtype=np.uint8)
         context_image = None
 
-    class Domain:
-        def query_request(self, query, attempt):
-            return Request()
-
     pictures = PictureLog(Log())
-    domain = Domain()
-    with pytest.warns(DeprecationWarning, match="does nothing"):
-        pictures.attach(domain)
-    assert vars(domain) == {}  # nothing wraps the domain
     # a query read back from a log (a plain dict) carries no request: no picture to add
     pictures.on_event({"event": "query", "t": 2, "attempt": 0, "query": "draw_point", "query_id": 5})
     # another event type, even with a request, adds none
