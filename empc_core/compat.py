@@ -113,6 +113,8 @@ REMOVED: tuple[Removed, ...] = (
     Removed("empc_core.export.log", "empc_core.logged", "module"),
     Removed("empc_core.tablet.aids", "empc_core.pictures.aids", "module"),
     Removed("empc_core.tablet.marks", "empc_core.pictures.marks", "module"),
+    Removed("empc_core.deprecation", "empc_core.compat (warn_moved, DeprecatedOption: the former names are listed "
+            "there)", "module"),
     Removed("--user-profile", "--estimator-state", "option"),
     Removed("--study", "--simulation-study", "option"),
     Removed("oracle", "true_state", "registered name"),
