@@ -18,6 +18,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from .errors import ConfigError
+from .events import SESSION_END, SESSION_START, STEP_END
 
 __all__ = ["LoggedSession", "read_log", "parse_line", "NOT_JSON", "log_bytes", "log_rows", "Trajectory"]
 
@@ -40,7 +41,7 @@ class LoggedSession:
 
     @property
     def finished(self) -> bool:
-        return bool(self.events) and self.events[-1].get("event") == "session_end"
+        return bool(self.events) and self.events[-1].get("event") == SESSION_END.name
 
     @property
     def run_id(self) -> str:
@@ -109,7 +110,7 @@ def read_log(path: str | Path, warn: Callable[[str], None] | None = None) -> lis
                  f"the event takes the time of the one before it")
             event = {**event, "logged_at": previous_time}
         previous_time = float(event["logged_at"])
-        if event["event"] == "session_start" or not sessions:
+        if event["event"] == SESSION_START.name or not sessions:
             sessions.append(LoggedSession(len(sessions) + 1))
         sessions[-1].events.append(event)
         sessions[-1].lines.append(number)
@@ -118,11 +119,11 @@ def read_log(path: str | Path, warn: Callable[[str], None] | None = None) -> lis
         raise ConfigError(f"{p}: {what}: there is nothing to export (no file written)")
     for session in sessions:
         if not session.finished:
-            steps = [e["t"] for e in session.events if e["event"] == "step_end"]
+            steps = [e["t"] for e in session.events if e["event"] == STEP_END.name]
             warn(f"{p}:{session.lines[-1]}: session {session.index} (from line {session.lines[0]}) is unfinished: "
                  f"it stops here, after step {steps[-1] if steps else 0}, without its session_end (the run did "
                  "not finish); it is exported as far as it goes and marked unfinished")
-        if session.events[0]["event"] != "session_start":
+        if session.events[0]["event"] != SESSION_START.name:
             warn(f"{p}:{session.lines[0]}: session {session.index} has no session_start (the log's start is "
                  "missing); it is exported without the session's settings")
     return sessions

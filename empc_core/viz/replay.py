@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import ConfigError
+from ..events import SESSION_END, SESSION_START, STEP_END
 from ..logged import NOT_JSON, log_bytes, log_rows
 from .explain import status_markdown
 from .monitor import MonitorObserver, MonitorOptions
@@ -26,14 +27,14 @@ __all__ = ["read_sessions", "step_cuts", "ReplayMonitor", "serve_replay", "REPLA
 _NUMBER, _WHOLE, _TEXT, _FLAG = "a number", "a whole number", "text", "true or false"
 
 REPLAYED_FIELDS: dict[str, dict[str, str]] = {
-    "session_start": {"domain": _TEXT, "policy": _TEXT, "T": _WHOLE, "g_des": _NUMBER, "tau_w": _NUMBER},
+    SESSION_START.name: {"domain": _TEXT, "policy": _TEXT, "T": _WHOLE, "g_des": _NUMBER, "tau_w": _NUMBER},
     "g_des_change": {"t": _WHOLE, "g_des": _NUMBER},
     "decision": {"t": _WHOLE, "attempt": _WHOLE, "g_des": _NUMBER, "tau_w": _NUMBER, "engagement_before": _NUMBER,
                  "workload_before": _NUMBER},
     "query": {"query": _TEXT},
     "attempt": {"t": _WHOLE, "attempt": _WHOLE, "skill": _TEXT, "success": _FLAG},
-    "step_end": {"t": _WHOLE, "engagement": _NUMBER, "g_des": _NUMBER, "workload": _NUMBER, "tau_w": _NUMBER},
-    "session_end": {"metrics": "a mapping of metric names to numbers"},
+    STEP_END.name: {"t": _WHOLE, "engagement": _NUMBER, "g_des": _NUMBER, "workload": _NUMBER, "tau_w": _NUMBER},
+    SESSION_END.name: {"metrics": "a mapping of metric names to numbers"},
 }
 """The fields a replay reads from each kind of event (docs/cli.md lists every field), and what
 each must be."""
@@ -82,14 +83,14 @@ def read_sessions(path: str | Path, warn: Callable[[str], None] | None = None,
         if problem:
             raise ConfigError(f"{p}:{number}: {problem}; the line was changed, or not written by `empc run --log` "
                               "(docs/cli.md lists every event's fields)")
-        if event["event"] == "session_start" or not sessions:
+        if event["event"] == SESSION_START.name or not sessions:
             sessions.append([])
         sessions[-1].append(event)
     if not sessions:
         raise ConfigError(f"{p}: the log holds no session")
     for index, events in enumerate(sessions, 1):
-        if events[-1]["event"] != "session_end":
-            steps = [e.get("t") for e in events if e["event"] == "step_end"]
+        if events[-1]["event"] != SESSION_END.name:
+            steps = [e.get("t") for e in events if e["event"] == STEP_END.name]
             warn(f"{p}: session {index} is incomplete: it stops after step {steps[-1] if steps else 0} "
                  "(no session_end; the run did not finish)")
     return sessions
@@ -99,7 +100,7 @@ def step_cuts(events: list[dict[str, Any]]) -> list[int]:
     """``cuts[k]``: how many of ``events`` make up the session at the end of step ``k``;
     ``cuts[0]`` covers what precedes the first decision and the last cut every event."""
     first = next((i for i, e in enumerate(events) if e["event"] == "decision"), len(events))
-    ends = [i + 1 for i, e in enumerate(events) if e["event"] == "step_end"]
+    ends = [i + 1 for i, e in enumerate(events) if e["event"] == STEP_END.name]
     if ends:
         ends[-1] = len(events)
     return [first, *ends]
@@ -115,7 +116,7 @@ class ReplayMonitor(MonitorObserver):
         from ..plugins import load_robot  # a replay is a command, above the registry
 
         self.robot_loader = load_robot
-        start = next((e for e in events if e.get("event") == "session_start"), {})
+        start = next((e for e in events if e.get("event") == SESSION_START.name), {})
         if self._robot_name is None and start.get("robot"):  # the log names the robot that ran
             self._robot_name = str(start["robot"])
             self._robot_home = start.get("robot_home")
