@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import logging
+import sys
+from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # robot_harness, beside this file
 
 
 @pytest.fixture(scope="module")

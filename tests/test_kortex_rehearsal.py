@@ -16,83 +16,24 @@ pytest.importorskip("roslibpy")
 pytest.importorskip("websockets")
 
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
-from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.joints import unwrap_near, wrap_to_pi  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions, goal_id  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
-from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
-from empc_core.testing import EventRecorder  # noqa: E402
 from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
+from robot_harness import GEN3, TRAJECTORY, events, feeding, feeding_config, finish, run_in_thread, simulated, start_fake_robot, wait_for  # noqa: E402
+from robot_harness import direct as harness_direct  # noqa: E402
 
 pytestmark = [pytest.mark.realtime]
 
-GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
-
-
-def wait_for(predicate, timeout=15.0, what="it"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
-
-
-def _config(steps, driver=None):
-    return parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        **({"driver": driver} if driver else {}),
-        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
-        "task": {"steps": steps}, "seed": 1})
-
-
-def feeding(fake, steps=2, **options):
-    cfg = _config(steps, {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5, **options}})
-    return build_session(cfg, "<test>", extra_observers=[EventRecorder()])
-
-
-def simulated(steps=2):
-    return build_session(_config(steps), "<test>").run()
-
-
-def events(session):
-    return next(o for o in session.observers if isinstance(o, EventRecorder)).events
-
-
-def run_in_thread(session):
-    out = {}
-
-    def go():
-        try:
-            out["result"] = session.run()
-        except BaseException as exc:  # re-raised by the test
-            out["error"] = exc
-
-    thread = threading.Thread(target=go, daemon=True)
-    thread.start()
-    return thread, out
-
-
-def finish(session, thread, out, timeout=60.0):
-    thread.join(timeout)
-    session.driver.close()
-    assert not thread.is_alive(), "the run did not finish"
-    if "error" in out:
-        raise out["error"]
-    return out["result"]
-
-TRAJECTORY = "/joint_trajectory_controller/follow_joint_trajectory"
 CONTINUOUS = np.array([True, False, True, False, True, False, True])
 PAST_PI = np.array(HOME) + [0, 0, 0.01, 0, 0, 0, 0]  # joint_3 at 3.15, reported as -3.1332
 
 
 def kortex(home=PAST_PI, **options):
-    options = {"port": 0, "speed": 20.0, "watchdog_s": 1.0, **options}
-    robot = FakeRobot(load_robot("kinova_gen3"), home, FakeRobotOptions(**options))
-    robot.start()
-    return robot
+    return start_fake_robot(home, **{"watchdog_s": 1.0, **options})
 
 
 @pytest.fixture
@@ -103,12 +44,7 @@ def fake():
 
 
 def direct(fake, **options):
-    control = RunControl()
-    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, **options))
-    driver.use_robot(load_robot("kinova_gen3"), HOME)
-    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
-    driver.begin_run(DriverRun(control))
-    return driver, control
+    return harness_direct(fake, chain=True, **options)
 
 
 def trajectory_goals(fake):
@@ -322,7 +258,7 @@ def test_a_run_under_the_driver_logs_the_measured_arm_and_its_export_only_goes_f
     from empc_core.observers import JsonlLog, JsonlLogOptions
 
     log = tmp_path / "run.jsonl"
-    cfg = _config(2, {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5}})
+    cfg = feeding_config(2, {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5}})
     session = build_session(cfg, "<test>", extra_observers=[JsonlLog(JsonlLogOptions(path=log))])
     session.run()
     session.driver.close()

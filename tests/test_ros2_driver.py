@@ -22,78 +22,23 @@ pytest.importorskip("websockets")
 
 from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
-from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
-from empc_core.testing import EventRecorder, StopDuringMotion  # noqa: E402
 from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
+from robot_harness import GEN3, direct, events, feeding, finish, run_in_thread, simulated, start_fake_robot, wait_for  # noqa: E402
 
-GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def wait_for(predicate, timeout=15.0, what="it"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
 
 
 @pytest.fixture
 def fake():
     # a watchdog of 1 s, not 0.5: a loaded test machine may hold a thread that long (the kill test uses 0.5)
-    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0, watchdog_s=1.0))
-    robot.start()
+    robot = start_fake_robot(watchdog_s=1.0)
     yield robot
     robot.stop()
-
-
-def feeding(fake, steps=2, **options):
-    cfg = parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        "driver": {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5, **options}},
-        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
-        "task": {"steps": steps}, "seed": 1})
-    return build_session(cfg, "<test>", extra_observers=[EventRecorder()])
-
-
-def simulated(steps=2):
-    cfg = parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
-        "task": {"steps": steps}, "seed": 1})
-    return build_session(cfg, "<test>").run()
-
-
-def events(session):
-    return next(o for o in session.observers if isinstance(o, EventRecorder)).events
-
-
-def run_in_thread(session):
-    out = {}
-
-    def go():
-        try:
-            out["result"] = session.run()
-        except BaseException as exc:  # re-raised by the test
-            out["error"] = exc
-
-    thread = threading.Thread(target=go, daemon=True)
-    thread.start()
-    return thread, out
-
-
-def finish(session, thread, out, timeout=60.0):
-    thread.join(timeout)
-    session.driver.close()
-    assert not thread.is_alive(), "the run did not finish"
-    if "error" in out:
-        raise out["error"]
-    return out["result"]
 
 
 @pytest.mark.realtime
@@ -235,14 +180,6 @@ def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_canc
 
 
 # ---------------------------------------------------------------- what the driver must not send
-
-
-def direct(fake, **options):
-    control = RunControl()
-    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, **options))
-    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
-    driver.begin_run(DriverRun(control))
-    return driver, control
 
 
 def move(start, offset=0.3, joint=0):

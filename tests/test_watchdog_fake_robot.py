@@ -33,24 +33,20 @@ from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
+from robot_harness import GEN3, TRAJECTORY, direct, start_fake_robot  # noqa: E402
+from robot_harness import wait_for as harness_wait_for  # noqa: E402
 
-GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
 ROOT = Path(__file__).resolve().parents[1]
-TRAJ = "/joint_trajectory_controller/follow_joint_trajectory"
+TRAJ = TRAJECTORY
 
 
 def wait_for(predicate, timeout=15.0, what="it"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.005)
+    harness_wait_for(predicate, timeout, what, poll=0.005)
 
 
 @pytest.fixture
 def fake():
-    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0))
-    robot.start()
+    robot = start_fake_robot()
     yield robot
     robot.stop()
 
@@ -134,11 +130,7 @@ def test_a_goal_sent_while_the_heartbeat_is_silent_is_accepted_by_the_controller
 
 
 def driver_for(fake):
-    control = RunControl()
-    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5))
-    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
-    driver.begin_run(DriverRun(control))
-    return driver, control
+    return direct(fake)
 
 
 @pytest.mark.realtime
