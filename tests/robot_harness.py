@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 from typing import Any, Callable
+
+import yaml
 
 from empc_core.config import parse_run_config
 from empc_core.drivers import DriverRun
@@ -18,7 +21,7 @@ from empc_core.run_control import RunControl
 from empc_core.runner import build_session
 from empc_core.testing import EventRecorder
 
-__all__ = ["GEN3", "TRAJECTORY", "wait_for", "start_fake_robot", "feeding_config", "feeding", "simulated", "events",
+__all__ = ["GEN3", "TRAJECTORY", "wait_for", "start_fake_robot", "feeding_config", "feeding_yaml", "feeding", "simulated", "events",
            "direct", "run_in_thread", "finish"]
 
 #: The Gen3's joints as ros2_kortex names them.
@@ -51,6 +54,16 @@ def feeding_config(steps: int, driver: dict[str, Any] | None = None):
         **({"driver": driver} if driver else {}),
         "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
         "task": {"steps": steps}, "seed": 1})
+
+
+def feeding_yaml(fake: FakeRobot, path: Path, steps: int = 3) -> Path:
+    """That run through the ros2 driver at ``fake`` as a config file at ``path`` (for ``empc run`` in a process of its own)."""
+    path.write_text(yaml.safe_dump({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        "driver": {"name": "ros2", "options": {"url": fake.url}},
+        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
+        "task": {"steps": steps}, "seed": 1}, sort_keys=False))
+    return path
 
 
 def feeding(fake: FakeRobot, steps: int = 2, **options: Any):

@@ -9,7 +9,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import threading
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
 from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
-from robot_harness import GEN3, direct, events, feeding, finish, run_in_thread, simulated, start_fake_robot, wait_for  # noqa: E402
+from robot_harness import GEN3, feeding_yaml, direct, events, feeding, finish, run_in_thread, simulated, start_fake_robot, wait_for  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -151,14 +150,7 @@ def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
 
 @pytest.mark.subprocess
 def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_cancels_the_goal(fake, tmp_path):
-    config = tmp_path / "feeding_ros2.yaml"
-    config.write_text(textwrap.dedent(f"""
-        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
-        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
-        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
-        task: {{steps: 3}}
-        seed: 1
-    """))
+    config = feeding_yaml(fake, tmp_path / "feeding_ros2.yaml", steps=3)
     fake.options.speed = 0.5  # a slow arm: the goal is still running when the run dies
     fake.options.watchdog_s = 0.5  # ADA's (the shipped watchdog's is 0.4: tests/test_watchdog_fake_robot.py)
     process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],

@@ -11,7 +11,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -33,7 +32,7 @@ from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
-from robot_harness import GEN3, TRAJECTORY, direct, start_fake_robot  # noqa: E402
+from robot_harness import GEN3, feeding_yaml, TRAJECTORY, direct, start_fake_robot  # noqa: E402
 from robot_harness import wait_for as harness_wait_for  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,14 +64,7 @@ def requests(fake, kind, after=0.0):
 @pytest.mark.subprocess
 def test_empc_killed_mid_motion_the_watchdog_cancels_the_goal_within_half_a_second(fake, tmp_path):
     assert fake.options.watchdog_s == 0.4  # the shipped watchdog's heartbeat_timeout_s
-    config = tmp_path / "feeding_ros2.yaml"
-    config.write_text(textwrap.dedent(f"""
-        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
-        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
-        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
-        task: {{steps: 3}}
-        seed: 1
-    """))
+    config = feeding_yaml(fake, tmp_path / "feeding_ros2.yaml", steps=3)
     fake.options.speed = 0.5  # a slow arm: the goal still runs when empc dies
     process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
