@@ -81,7 +81,7 @@ OLD_NAMES: tuple[OldName, ...] = (
     OldName("Domain.query_request (overridden)", "a @empc_core.domain.content(name) method per interaction type",
             "override"),
     OldName("answer_kind: (an interaction type's key in a domain's options or YAML)", "form:", "config key"),
-    # the session's former names (empc_core.session warns for them itself)
+    # the session's former names
     OldName("empc_core.session.UserProfile", "empc_core.session.UserTargets", "name"),
     OldName("Session(engagement_estimator=f)", "Session(estimator=f), f(EstimatorContext) (context.params)", "keyword"),
     OldName("Session(user_profile=...)", "Session(estimator_state=...)", "keyword"),
@@ -96,6 +96,7 @@ _NEW_OBJECTS = {
     "empc_core.domain.AnswerKind": ("empc_core.interactions", "Form"),
     "empc_core.domain.ANSWER_KINDS": ("empc_core.interactions", "FORMS"),
     "empc_core.robots.load_robot": ("empc_core.plugins", "load_robot"),
+    "empc_core.session.UserProfile": ("empc_core.session", "UserTargets"),
 }
 """Where the object of each former module attribute now lives (imported when it is asked for)."""
 

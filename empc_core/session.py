@@ -22,13 +22,12 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
-from . import contract
+from . import compat, contract
 from .capabilities import DomainCalls, ResponderCalls, is_live
 from .control.policy import Decision, DecisionState, Policy
 from .control.targets import UnreadTarget, targets_read
@@ -256,13 +255,12 @@ class Session:
         self.seed = seed
         self.queries = domain.queries.with_impacts(user.impacts)
         if estimator is None and engagement_estimator is not None:
-            warnings.warn("Session(engagement_estimator=...) is deprecated: pass estimator=, a factory of an "
-                          "EstimatorContext (context.params are the engagement parameters)", FutureWarning, stacklevel=2)
+            compat.warn_old("Session(engagement_estimator=f)")
             legacy = engagement_estimator
             estimator = lambda context: legacy(context.params)  # noqa: E731
         self._estimator: Callable[[EstimatorContext], Any] = estimator if estimator is not None else _open_loop
         if user_profile is not None:
-            warnings.warn("Session(user_profile=...) is deprecated: it is estimator_state=", FutureWarning, stacklevel=2)
+            compat.warn_old("Session(user_profile=...)")
             estimator_state = user_profile if estimator_state is None else estimator_state
         self.estimator_state = estimator_state
         self._g_des_request: float | None = None
@@ -287,12 +285,12 @@ class Session:
     @property
     def user_profile(self) -> dict[str, Any] | None:
         """Deprecated: :attr:`estimator_state`."""
-        warnings.warn("Session.user_profile is deprecated: it is Session.estimator_state", FutureWarning, stacklevel=2)
+        compat.warn_old("Session.user_profile")
         return self.estimator_state
 
     @user_profile.setter
     def user_profile(self, value: dict[str, Any] | None) -> None:
-        warnings.warn("Session.user_profile is deprecated: it is Session.estimator_state", FutureWarning, stacklevel=2)
+        compat.warn_old("Session.user_profile")
         self.estimator_state = value
 
     def _tell_driver(self, kind: str, source: str) -> None:
@@ -758,12 +756,8 @@ class Session:
         return value
 
 
-def __getattr__(name: str) -> Any:
-    if name == "UserProfile":  # the targets' former name, kept importable
-        warnings.warn("empc_core.session.UserProfile is deprecated: it is UserTargets (the user's stated targets)",
-                      FutureWarning, stacklevel=2)
-        return UserTargets
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+def __getattr__(name: str) -> Any:  # the former names of compat.OLD_NAMES (UserProfile)
+    return compat.old_attribute(__name__, name)
 
 
 def _step_event(step: TaskStep) -> dict[str, Any]:

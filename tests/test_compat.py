@@ -102,11 +102,8 @@ def test_a_former_name_of_the_plugin_api_works_and_warns(entry):
     with pytest.warns(FutureWarning) as caught:
         assert USES[entry.old]()
     said = [str(w.message) for w in caught if issubclass(w.category, FutureWarning)]
-    if entry.old.startswith(("empc_core.session", "Session")):  # the session warns in its own words
-        assert any("deprecated" in m for m in said), said
-    else:
-        assert any(entry.message in m for m in said), said
-        assert any(f"goes in {compat.REMOVAL}: use {entry.new}" in m for m in said)
+    assert any(entry.message in m for m in said), said
+    assert any(f"goes in {compat.REMOVAL}: use {entry.new}" in m for m in said)
 
 
 def test_the_new_names_do_not_warn():

@@ -271,7 +271,7 @@ def test_the_default_estimator_and_the_registered_open_loop_give_the_same_run():
     two = build_session(parse_run_config({**base, "estimator": {"name": "open_loop"}})).run(seed=4)
     assert [s.__dict__ for s in one.steps] == [s.__dict__ for s in two.steps]
     s = build_session(parse_run_config(base))
-    with pytest.warns(FutureWarning, match=r"engagement_estimator=\.\.\.\) is deprecated: pass estimator="):
+    with pytest.warns(FutureWarning, match=r"Session\(engagement_estimator=f\) is deprecated and goes in 1\.0\.0: use Session\(estimator=f\)"):
         legacy = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model,
                          engagement_estimator=OpenLoopEngagement)
     assert [r.__dict__ for r in legacy.run(seed=4).steps] == [r.__dict__ for r in one.steps]
@@ -333,13 +333,13 @@ def test_run_with_an_estimator_state_writes_it_and_starts_from_it(tmp_path, caps
 def test_the_former_names_of_the_targets_and_the_estimator_state_still_work_with_a_warning():
     import empc_core.session as session_module
 
-    with pytest.warns(FutureWarning, match="UserProfile is deprecated: it is UserTargets"):
+    with pytest.warns(FutureWarning, match="empc_core.session.UserProfile is deprecated and goes in 1.0.0: use empc_core.session.UserTargets"):
         assert session_module.UserProfile is session_module.UserTargets
     s = build_session(parse_run_config(_config(domain={"name": "feeding", "options": {"p_success": 0.7}})))
-    with pytest.warns(FutureWarning, match="Session.user_profile is deprecated: it is Session.estimator_state"):
+    with pytest.warns(FutureWarning, match="Session.user_profile is deprecated and goes in 1.0.0: use Session.estimator_state"):
         s.user_profile = {"estimator": "x"}
     assert s.estimator_state == {"estimator": "x"}
-    with pytest.warns(FutureWarning, match=r"Session\(user_profile=\.\.\.\) is deprecated: it is estimator_state="):
+    with pytest.warns(FutureWarning, match=r"Session\(user_profile=\.\.\.\) is deprecated and goes in 1\.0\.0: use Session\(estimator_state=\.\.\.\)"):
         old = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model,
                       user_profile={"estimator": "y"})
     assert old.estimator_state == {"estimator": "y"}
