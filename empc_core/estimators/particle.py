@@ -63,11 +63,14 @@ def _wsum(w: np.ndarray, x: np.ndarray) -> float:
     return float(np.sum(w * x))
 
 
-def _weighted_quantiles(x: np.ndarray, w: np.ndarray, qs: tuple[float, ...]) -> list[float]:
-    """The smallest ``x_i`` whose cumulative weight (in the order of ``x``) reaches each ``q``."""
-    order = np.argsort(x, kind="stable")
+def _weighted_quantiles(x: np.ndarray, w: np.ndarray, qs: tuple[float, ...],
+                        order: np.ndarray | None = None) -> list[float]:
+    """The smallest ``x_i`` whose cumulative weight (in the order of ``x``) reaches each ``q``.
+    ``order``: ``x``'s stable ``argsort``, when it is known already."""
+    if order is None:
+        order = np.argsort(x, kind="stable")
     cdf = np.cumsum(w[order])
-    return [float(x[order][min(x.size - 1, int(np.searchsorted(cdf, q)))]) for q in qs]
+    return [float(x[order[min(x.size - 1, int(np.searchsorted(cdf, q)))]]) for q in qs]
 
 
 class ParticleOptions(BaseModel):
@@ -105,6 +108,7 @@ class ParticleEstimator:
     def __init__(self, options: ParticleOptions, context: EstimatorContext):
         self.options = o = options
         self.params = context.params
+        self._memo: dict = {}  # what is derived from the particles (_derived)
         self.names = list(context.queries.names)
         self.rng = np.random.default_rng([o.seed, context.seed, 11])
         n = o.particles
@@ -136,15 +140,42 @@ class ParticleEstimator:
         return u * np.sqrt(self.rng.chisquare(d + 2, n))[:, None]
 
     # -- the state -----------------------------------------------------------------------
+    def _derived(self, name, source: np.ndarray, make):
+        """``make()``, remembered while ``source`` is the array it was derived from: every update
+        of the filter assigns new arrays (``g_tk``, ``log_lambda``, ``impacts``, ``log_w``) and
+        never writes into them, so a value derived from one stays valid as long as it is held.
+        The same operations on the same arrays: the same numbers as computing it anew."""
+        hit = self._memo.get(name)
+        if hit is not None and hit[0] is source:
+            return hit[1]
+        value = make()
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+        self._memo[name] = (source, value)
+        return value
+
     @property
     def weights(self) -> np.ndarray:
-        """Normalised weights, shape (N,), summing to 1."""
-        w = np.exp(self.log_w - self.log_w.max())
-        return w / w.sum()
+        """Normalised weights, shape (N,), summing to 1 (read-only)."""
+        def normalised():
+            w = np.exp(self.log_w - self.log_w.max())
+            return w / w.sum()
+        return self._derived("weights", self.log_w, normalised)
 
     def _decay(self, steps: int) -> np.ndarray:
-        """``a^i`` over ``steps`` task steps, shape (N,)."""
-        return np.exp(-np.exp(self.log_lambda) * self.params.seconds_per_step * steps)
+        """``a^i`` over ``steps`` task steps, shape (N,) (read-only)."""
+        table = self._derived("decays", self.log_lambda, dict)
+        a = table.get(steps)
+        if a is None:
+            rates = self._derived("rates", self.log_lambda,
+                                  lambda: -np.exp(self.log_lambda) * self.params.seconds_per_step)
+            a = table[steps] = np.exp(rates * steps)
+            a.setflags(write=False)
+        return a
+
+    def _order(self, name, source: np.ndarray, x) -> np.ndarray:
+        """The stable ``argsort`` of ``x()``, an array derived from ``source`` (remembered while it is held)."""
+        return self._derived(name, source, lambda: np.argsort(x(), kind="stable"))
 
     def particles_at(self, t: int) -> np.ndarray:
         """``g_t^i`` if nothing is answered until ``t``, shape (N,)."""
@@ -177,14 +208,17 @@ class ParticleEstimator:
         the default) or weighted mean over the particles."""
         w = self.weights
         if self.options.plan_with == "mean":
-            point = _wsum
-        else:
-            def point(weights, x):
-                return _weighted_quantiles(x, weights, (0.5,))[0]
+            def point(x, order):
+                return _wsum(w, x)
+        else:  # (the particles' orders change only when they do: remembered)
+            def point(x, order):
+                return _weighted_quantiles(x, w, (0.5,), order())[0]
         # exp(−λ·δ) is monotone in λ, so the median decay is the median λ's
-        decay = point(w, self._decay(1))
-        impacts = {name: float(np.clip(point(w, self.impacts[:, j]), 0.0, 1.0)) for j, name in enumerate(self.names)}
-        return PlanningModel(EngagementState(float(np.clip(point(w, self.g_tk), 0.0, 1.0)), self.t_k), decay, impacts)
+        decay = point(self._decay(1), lambda: self._order("decay", self.log_lambda, lambda: self._decay(1)))
+        impacts = {name: float(np.clip(point(self.impacts[:, j], lambda: self._order(
+            ("impact", j), self.impacts, lambda: self.impacts[:, j])), 0.0, 1.0)) for j, name in enumerate(self.names)}
+        g = point(self.g_tk, lambda: self._order("g_tk", self.g_tk, lambda: self.g_tk))
+        return PlanningModel(EngagementState(float(np.clip(g, 0.0, 1.0)), self.t_k), decay, impacts)
 
     # -- updates ---------------------------------------------------------------------------
     def observe(self, t: int, impact: float | None) -> float:

@@ -75,6 +75,7 @@ class _Rows:
         self.sets = sets
         self.first = {k: [r for r in v if r["session"] == 1] for k, v in by.items()}
         self.all = by
+        self._diffs: dict[tuple, PairedDifference | None] = {}  # (the tables, the checks and the report ask again)
 
     def get(self, method: str, f: float, g: float, s, session: int | None = 1) -> list[dict] | None:
         src = self.first if session == 1 else self.all
@@ -85,10 +86,14 @@ class _Rows:
         return rows if session in (1, None) else [r for r in rows if r["session"] == session]
 
     def diff(self, method: str, reference: str, f: float, g: float, s) -> PairedDifference | None:
-        a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
-        if a is None or b is None or method == reference:
-            return None
-        return paired_difference(_sat(a), _sat(b))
+        """The paired difference of first-session Satisfaction, ``method − reference`` (each
+        computed once: it is deterministic, its bootstrap seeded)."""
+        key = (method, reference, f, g, s)
+        if key not in self._diffs:
+            a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
+            self._diffs[key] = None if a is None or b is None or method == reference else paired_difference(
+                _sat(a), _sat(b))
+        return self._diffs[key]
 
 
 def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | None = None,
