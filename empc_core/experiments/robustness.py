@@ -198,9 +198,11 @@ def robustness_cells(cfg: RobustnessConfig, rollouts: int, chunk: int = 10,
 
 
 def run_cell(cell: Cell) -> list[dict[str, Any]]:
-    """The cell's rollouts: per rollout and session, the four metrics, per step the true ``g_t``,
-    the estimate and its 90 % interval, and a particle filter's posterior share of the
-    calibration at the end (module-level, for every executor)."""
+    """The cell's rollouts: per rollout and session, the four metrics, per step the estimate's
+    error ``ĝ_t − g_t`` (``error``; NaN without an estimate) and whether its 90 % interval
+    covers the true ``g_t`` (``covered``, within 1e-9), and a particle filter's posterior share
+    of the calibration at the end (module-level, for every executor). Only what the tables read
+    is kept: two arrays per session rather than four."""
     from ..runner import build_session
 
     session = build_session(parse_run_config(cell.run, "robustness"), "robustness")
@@ -219,7 +221,7 @@ def run_cell(cell: Cell) -> list[dict[str, Any]]:
             else:
                 mean = lo = hi = np.full(truth.shape, np.nan)
             rows.append({"seed_set": cell.seed_set, "rollout": i, "session": s, **result.metrics.as_dict(),
-                         "truth": truth, "estimate": mean, "lo": lo, "hi": hi,
+                         "error": mean - truth, "covered": (lo - 1e-9 <= truth) & (truth <= hi + 1e-9),
                          "calibration_share": _calibration_share(result.profile)})
             session.estimator_state = result.profile
     return rows

@@ -47,7 +47,7 @@ def _gather(cells: list[Cell], results: list[list[dict]]) -> dict[tuple, list[di
 
 def _errors(rows: list[dict]) -> tuple[float, float]:
     """RMSE of the estimate of ``g`` and the share of steps whose interval covers the true ``g``."""
-    err = np.concatenate([r["estimate"] - r["truth"] for r in rows])
+    err = np.concatenate([r["error"] for r in rows])
     cov = np.concatenate([_covered(r) for r in rows])
     if np.all(np.isnan(err)):
         return float("nan"), float("nan")
@@ -55,7 +55,8 @@ def _errors(rows: list[dict]) -> tuple[float, float]:
 
 
 def _covered(row: dict) -> np.ndarray:
-    return (row["lo"] - 1e-9 <= row["truth"]) & (row["truth"] <= row["hi"] + 1e-9)
+    """Per step, whether the interval covered the true ``g`` (within 1e-9; :func:`.run_cell`)."""
+    return row["covered"]
 
 
 def _sat(rows: list[dict]) -> np.ndarray:
@@ -159,7 +160,7 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
     for f in cfg.factors:
         for m in estimators:
             rs = [r for g in cfg.g_des for r in rows.get(m, f, g, POOLED if len(sets) > 1 else sets[0])]
-            err = np.stack([r["estimate"] - r["truth"] for r in rs])
+            err = np.stack([r["error"] for r in rs])
             cov = np.stack([_covered(r) for r in rs])
             for t in range(err.shape[1]):
                 err_rows.append([f, m, t + 1, float(np.mean(np.abs(err[:, t]))), float(np.mean(cov[:, t]))])
