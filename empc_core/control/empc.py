@@ -54,6 +54,23 @@ _PREFIXES: dict[tuple, int] = {}
 _PREFIX_NUMBERS = itertools.count()
 
 
+#: One object per distinct workload history (its bytes) and per distinct optimal sequence in the
+#: keys and values of ``_SOLUTIONS``: equal ones are shared, not held once per entry (the
+#: study's 200,000 entries repeat a few ten thousand histories and at most A^L sequences).
+#: Emptied at 65,536 histories (later entries then merely share less).
+_HISTORY_BYTES: dict[bytes, bytes] = {}
+_SEQUENCES: dict[tuple[int, ...], tuple[int, ...]] = {}
+
+
+def _shared(table: dict, value):
+    found = table.get(value)
+    if found is None:
+        if len(table) >= 1 << 16:
+            table.clear()
+        found = table[value] = value
+    return found
+
+
 #: The feasible-action rows of a query set under the options (``_prefix`` number -> ({(skill,
 #: forced): row}, {later skills: rows})): the same for every instance with that number, so the
 #: study's conditions share them.
@@ -268,7 +285,8 @@ class EMPC(Policy):
         workload = state.workload
         kernel = getattr(workload, "_kernel_bytes", None)
         engagement = state.engagement
-        problem = (engagement.g_tk, t - engagement.t_k, state.step_decay, state.history.tobytes(),
+        history = _shared(_HISTORY_BYTES, state.history.tobytes())
+        problem = (engagement.g_tk, t - engagement.t_k, state.step_decay, history,
                    workload.kernel.tobytes() if kernel is None else kernel, workload.bias, *self._targets(state))
         if not o.retries_in_prediction:
             # the skills and predicted confidences enter the problem only through the feasible
@@ -292,7 +310,7 @@ class EMPC(Policy):
             problem, actions = self.problem(state)
             sequence = solve(problem).sequence
             if key is not None:
-                _SOLUTIONS[key] = sequence
+                _SOLUTIONS[key] = sequence = _shared(_SEQUENCES, sequence)
                 if len(_SOLUTIONS) > self.options.cache_size:
                     _SOLUTIONS.popitem(last=False)
         if not state.explain:  # (the key or the problem has read this state's query set)
