@@ -113,27 +113,50 @@ def _engagement_coefficients(seqs: np.ndarray, n_actions: int, step_decay: float
     q = np.zeros((n, horizon, n_actions))
     cp = np.zeros((n, n_actions))  # coefficient of K in g_{t_k}
     cq = np.zeros((n, n_actions))  # coefficient of a^τ·K in g_{t_k}
+    for l, (steps, queried, onehot, seen, first) in enumerate(_coefficient_steps(seqs, n_actions)):
+        d = step_decay ** steps
+        new_cp = d[:, None] * cp
+        new_cq = d[:, None] * cq
+        new_cp += onehot * np.where(seen, 1.0 - d, 1.0)[:, None]
+        new_cq += np.where(first, onehot * d[:, None], 0.0)
+        p[:, l] = new_cp
+        q[:, l] = new_cq
+        cp = np.where(queried, new_cp, cp)
+        cq = np.where(queried, new_cq, cq)
+    return p, q
+
+
+#: What :func:`_engagement_coefficients` reads of the sequences alone, per prediction step, by
+#: the sequences' bytes (the same for every ``step_decay``; the particle filter's change at
+#: almost every decision).
+_COEFFICIENT_STEPS = _Memo(16 << 20)
+
+
+def _coefficient_steps(seqs: np.ndarray, n_actions: int) -> tuple:
+    """Per prediction step ``l``: the exponents of ``step_decay`` (steps since the last query,
+    ``l`` before the first, which adds ``τ``), whether step ``l`` queries (N, 1), its one-hot
+    action (zero where it does not query), whether a query came before, and whether this is the
+    first query (N, 1)."""
+    key = (seqs.shape, n_actions, seqs.tobytes())
+    found = _COEFFICIENT_STEPS.get(key)
+    if found is not None:
+        return tuple(found[i:i + 5] for i in range(0, len(found), 5))
+    n, horizon = seqs.shape
     age = np.zeros(n, dtype=np.intp)  # steps since the last query, excluding τ before the first
     seen = np.zeros(n, dtype=bool)
     rows = np.arange(n)
+    out = []
     for l in range(horizon):
         a_l = seqs[:, l]
         queried = a_l != 0
         steps = np.where(seen, age, l)  # before the first query the age is τ + l
-        d = step_decay ** steps
-        new_cp = d[:, None] * cp
-        new_cq = d[:, None] * cq
         onehot = np.zeros((n, n_actions))
         onehot[rows[queried], a_l[queried]] = 1.0
-        new_cp += np.where(queried[:, None], onehot, 0.0) * np.where(seen, 1.0 - d, 1.0)[:, None]
-        new_cq += np.where(queried[:, None] & ~seen[:, None], onehot * d[:, None], 0.0)
-        p[:, l] = new_cp
-        q[:, l] = new_cq
-        cp = np.where(queried[:, None], new_cp, cp)
-        cq = np.where(queried[:, None], new_cq, cq)
+        out.append((steps, queried[:, None], onehot, seen.copy(), queried[:, None] & ~seen[:, None]))
         age = np.where(queried, 1, age + 1)
         seen |= queried
-    return p, q
+    _COEFFICIENT_STEPS.put(key, tuple(a for step in out for a in step))
+    return tuple(out)
 
 
 def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution:

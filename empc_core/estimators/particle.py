@@ -205,7 +205,18 @@ class ParticleEstimator:
 
     def planning(self) -> PlanningModel:
         """The model E-MPC plans with: each quantity's weighted median (``plan_with: median``,
-        the default) or weighted mean over the particles."""
+        the default) or weighted mean over the particles. Between two observations (the steps
+        where nothing is asked or reported) it is the same: remembered, the same object."""
+        now = (self.log_w, self.g_tk, self.log_lambda, self.impacts)
+        hit = self._memo.get("planning")
+        if hit is not None and hit[1] == (self.t_k, self.options.plan_with) and all(
+                a is b for a, b in zip(hit[0], now)):
+            return hit[2]
+        model = self._planning()
+        self._memo["planning"] = (now, (self.t_k, self.options.plan_with), model)
+        return model
+
+    def _planning(self) -> PlanningModel:
         w = self.weights
         if self.options.plan_with == "mean":
             def point(x, order):
