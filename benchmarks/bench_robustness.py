@@ -20,9 +20,15 @@ import sys
 
 from before_after import before_after
 
-#: Rollouts per rollout seed of the packaged config: 5 factors × 2 personas × (3 estimators × 5
-#: sessions + 3 baselines), in each of its 3 seed sets.
-RUNS_PER_ROLLOUT = 5 * 2 * (3 * 5 + 3) * 3
+
+
+def runs_per_rollout() -> int:
+    """Session runs per rollout seed of the packaged config: factors × personas × (estimators ×
+    sessions + baselines) × seed sets (8 × 2 × (3 × 5 + 3) × 3 = 864 today)."""
+    from empc_core.experiments.robustness import load_robustness_config
+
+    cfg = load_robustness_config()
+    return len(cfg.factors) * len(cfg.g_des) * (len(cfg.estimators) * cfg.sessions + len(cfg.baselines)) * len(cfg.seeds)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,14 +38,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--after", help="a commit to time instead of the working tree")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each code, interleaved; the fastest is kept")
     parser.add_argument("--executor", default="process")
+    parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args(argv)
 
     def command(out) -> list[str]:
         return ["robustness", "--out", str(out), "--rollouts", str(args.rollouts), "--no-progress",
-                "--executor", args.executor]
+                "--executor", args.executor, "--workers", str(args.workers)]
 
     return before_after(f"robustness --rollouts {args.rollouts} --executor {args.executor}", command, args.before,
-                        args.repeat, per=(RUNS_PER_ROLLOUT * args.rollouts, "session run"), after=args.after)
+                        args.repeat, per=(runs_per_rollout() * args.rollouts, "session run"), after=args.after)
 
 
 if __name__ == "__main__":
