@@ -54,11 +54,13 @@ _PREFIXES: dict[tuple, int] = {}
 _PREFIX_NUMBERS = itertools.count()
 
 
-#: One object per distinct workload history (its bytes) and per distinct optimal sequence in the
-#: keys and values of ``_SOLUTIONS``: equal ones are shared, not held once per entry (the
-#: study's 200,000 entries repeat a few ten thousand histories and at most A^L sequences).
-#: Emptied at 65,536 histories (later entries then merely share less).
+#: One object per distinct workload history (its bytes), per distinct set of feasible-action
+#: rows and per distinct optimal sequence in the keys and values of ``_SOLUTIONS``: equal ones
+#: are shared, not held once per entry (the study's 200,000 entries repeat a few ten thousand
+#: histories, a few hundred row sets and at most A^L sequences). Each table is emptied at
+#: 65,536 objects (later entries then merely share less).
 _HISTORY_BYTES: dict[bytes, bytes] = {}
+_ROWS: dict[tuple, tuple] = {}
 _SEQUENCES: dict[tuple[int, ...], tuple[int, ...]] = {}
 
 
@@ -292,7 +294,7 @@ class EMPC(Policy):
             # the skills and predicted confidences enter the problem only through the feasible
             # actions of each step (their rows): steps of different skills with the same rows
             # make the same problem
-            return self._queries_key, tuple(self._allowed_rows(state, length)), *problem
+            return self._queries_key, _shared(_ROWS, tuple(self._allowed_rows(state, length))), *problem
         window = state.skills[t - 1: t - 1 + length]
         return (
             self._queries_key, tuple(window), tuple(state.predicted_confidence[: length - 1]),
