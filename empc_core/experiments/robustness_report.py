@@ -48,7 +48,7 @@ def _gather(cells: list[Cell], results: list[list[dict]]) -> dict[tuple, list[di
 
 def _errors(rows: list[dict]) -> tuple[float, float]:
     """RMSE of the estimate of ``g`` and the share of steps whose interval covers the true ``g``."""
-    err = np.concatenate([r["estimate"] - r["truth"] for r in rows])
+    err = np.concatenate([r["error"] for r in rows])
     cov = np.concatenate([_covered(r) for r in rows])
     if np.all(np.isnan(err)):
         return float("nan"), float("nan")
@@ -56,7 +56,8 @@ def _errors(rows: list[dict]) -> tuple[float, float]:
 
 
 def _covered(row: dict) -> np.ndarray:
-    return (row["lo"] - 1e-9 <= row["truth"]) & (row["truth"] <= row["hi"] + 1e-9)
+    """Per step, whether the interval covered the true ``g`` (within 1e-9; :func:`.run_cell`)."""
+    return row["covered"]
 
 
 def _sat(rows: list[dict]) -> np.ndarray:
@@ -76,6 +77,7 @@ class _Rows:
         self.sets = sets
         self.first = {k: [r for r in v if r["session"] == 1] for k, v in by.items()}
         self.all = by
+        self._diffs: dict[tuple, PairedDifference | None] = {}  # (the tables, the checks and the report ask again)
 
     def get(self, method: str, f: float, g: float, s, session: int | None = 1) -> list[dict] | None:
         src = self.first if session == 1 else self.all
@@ -86,10 +88,14 @@ class _Rows:
         return rows if session in (1, None) else [r for r in rows if r["session"] == session]
 
     def diff(self, method: str, reference: str, f: float, g: float, s) -> PairedDifference | None:
-        a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
-        if a is None or b is None or method == reference:
-            return None
-        return paired_difference(_sat(a), _sat(b))
+        """The paired difference of first-session Satisfaction, ``method − reference`` (each
+        computed once: it is deterministic, its bootstrap seeded)."""
+        key = (method, reference, f, g, s)
+        if key not in self._diffs:
+            a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
+            self._diffs[key] = None if a is None or b is None or method == reference else paired_difference(
+                _sat(a), _sat(b))
+        return self._diffs[key]
 
 
 def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | None = None,
@@ -155,7 +161,7 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
     for f in cfg.factors:
         for m in estimators:
             rs = [r for g in cfg.g_des for r in rows.get(m, f, g, POOLED if len(sets) > 1 else sets[0])]
-            err = np.stack([r["estimate"] - r["truth"] for r in rs])
+            err = np.stack([r["error"] for r in rs])
             cov = np.stack([_covered(r) for r in rs])
             for t in range(err.shape[1]):
                 err_rows.append([f, m, t + 1, float(np.mean(np.abs(err[:, t]))), float(np.mean(cov[:, t]))])
