@@ -83,6 +83,9 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
                                   f"{query.name!r}; it must return a QueryRequest")
     _image(request.image, who, "image")
     _image(request.context_image, who, "context_image")
+    if request.check is not None and not callable(request.check):
+        raise PluginContractError(f"{who}: query_request's check for {query.name!r} must be a function of the "
+                                  f"answer's value returning a reason or None, got {type(request.check).__name__}")
     if query.form == "choice" and request.options is not None and not all(
             isinstance(o, str) for o in request.options):
         raise PluginContractError(f"{who}: query_request's options for {query.name!r} must be strings, "

@@ -201,7 +201,15 @@ class QueryRequest:
     Optional, for a person's screen: ``subject``, the item's name in plain words (``"turkey"``;
     the tablet announces a new question with it), and ``context_image``, a wider picture
     ((H, W, 3) uint8, e.g. the whole plate with the item highlighted) shown beside ``image``,
-    which stays the picture drawn on."""
+    which stays the picture drawn on.
+
+    ``check``, optional: ``check(value) -> str | None``, why a well-formed answer ``value``
+    cannot be used (e.g. a drawn point where the camera measured no depth), said to the person
+    in the second person ("The camera could not measure ... Please tap again ..."), or None when
+    it can. A responder that lets the person answer again (the tablet) refuses such an answer,
+    shows the reason and keeps the question open; the answers it refused are in the ``answer``
+    event's ``details["asked_again"]``. Other responders ignore it, so ``execute`` must still
+    cope with an answer it cannot use."""
 
     query: QueryType
     step: TaskStep
@@ -213,6 +221,7 @@ class QueryRequest:
     truth: Any = None
     subject: str = ""
     context_image: np.ndarray | None = None
+    check: Callable[[Any], str | None] | None = None
 
 
 @dataclass

@@ -23,6 +23,8 @@ topic                     kind         from
 ``/query/context``        image        a ``picture`` event (``which: context``)
 ``/answer/marks``         image        an ``answer`` with drawn points: the marks on the picture
                                        (on a blank surface of its size when the log has no picture)
+``/camera/image``         image        a ``camera_frame`` event: the camera frame a decision used
+                                       (JPEG), at the frame's own stamp, in its optical frame
 ========================  ===========  ==========================================================
 
 Times are the events' wall-clock ``logged_at`` [s since the epoch] in integer nanoseconds. A
@@ -33,7 +35,8 @@ after the one before, whatever its planned duration) is laid out on the **model 
 a motion that would start before the one before it ended starts 1 ms after it, so that every
 channel's times only go forward; ``/arm/clock`` says which clock each motion used. The
 measured joint states of ``arm_measured`` keep their own times, and a sample older than the one
-before it on ``/arm/measured`` is left out.
+before it on ``/arm/measured`` is left out; so is a camera frame on ``/camera/image`` not
+newer than the one before it (the same frame used by two decisions is logged once).
 """
 
 from __future__ import annotations
@@ -88,8 +91,8 @@ class Transform(NamedTuple):
 
 @dataclass(frozen=True)
 class ImageData:
-    """A compressed picture: ``format`` (``png``), its bytes, ``frame_id`` (which question it
-    belongs to, e.g. ``query_3``)."""
+    """A compressed picture: ``format`` (``png`` or ``jpeg``), its bytes, ``frame_id`` (which
+    question it belongs to, e.g. ``query_3``; for a camera frame its optical frame)."""
 
     format: str
     data: bytes
@@ -127,6 +130,7 @@ class SessionConverter:
         self._motion_ns: dict[tuple[int, int], int] = {}
         self._arm_free_ns = -1  # when the last laid-out motion ends [ns]: the next starts after it
         self._measured_ns = -1
+        self._camera_ns = -1
         self._queries: dict[int, dict[str, Any]] = {}
         self._pictures: dict[int, bytes] = {}
         self._warned: set[str] = set()
@@ -151,6 +155,8 @@ class SessionConverter:
             self._queries[int(event["query_id"])] = event
         elif kind == "picture":
             out += self._picture(event, stamp)
+        elif kind == "camera_frame":
+            out += self._camera(event)
         elif kind == "answer":
             out += self._marks(event, stamp)
         return out
@@ -264,6 +270,19 @@ class SessionConverter:
             self._pictures[query_id] = data
         return [Message(f"/query/{which}", "image", stamp,
                         ImageData(str(event.get("format", "png")), data, f"query_{query_id}"))]
+
+    def _camera(self, event: dict[str, Any]) -> list[Message]:
+        try:
+            data = base64.b64decode(str(event["data"]), validate=True)
+            when = to_ns(float(event["stamp"]))
+        except (KeyError, TypeError, ValueError):
+            self._note(f"a camera frame of step {event.get('t')} has no stamp or no base64 data; left out")
+            return []
+        if when <= self._camera_ns:
+            return []
+        self._camera_ns = when
+        return [Message("/camera/image", "image", when,
+                        ImageData(str(event.get("format", "jpeg")), data, str(event.get("frame_id") or "camera")))]
 
     def _marks(self, event: dict[str, Any], stamp: int) -> list[Message]:
         value = event.get("value")

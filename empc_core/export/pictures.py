@@ -8,6 +8,15 @@ the same log as ``picture`` events: ``t``, ``attempt``, ``query``, ``query_id``,
 (``image``: the picture drawn on; ``context``: the wider one beside it), ``format`` (``png``),
 ``size`` [W, H] [px] and ``data`` (base64). Readers of the log that do not know ``picture``
 events skip them (replay, resume).
+
+It also logs the camera frame each decision used, when the attempt's observation names one (a
+``camera_frame`` attribute holding an :class:`empc_core.perception.Frame`, as the embodied
+feeding domain's does with ``perception:``): a ``camera_frame`` event right after the attempt's
+``decision``, with ``t``, ``attempt``, the frame's ``stamp`` [s since the epoch], ``digest`` (the
+same SHA-256 as the attempt's ``info["frame"]``), ``source``, ``frame_id`` (the optical frame),
+``size`` [W, H] [px], ``format`` (``jpeg``), ``data`` (base64) and, when the observation names
+it (``camera_box``), ``box``: the question's crop on the frame, ``[u0, v0, u1, v1]`` [px]. A frame
+two attempts used is logged once.
 """
 
 from __future__ import annotations
@@ -15,7 +24,10 @@ from __future__ import annotations
 import base64
 from typing import Any
 
-__all__ = ["PictureLog", "picture_events"]
+__all__ = ["PictureLog", "picture_events", "camera_frame_event"]
+
+#: JPEG quality of the logged camera frames (a 640×480 frame of the fake camera is about 40 kB)
+FRAME_JPEG_QUALITY = 90
 
 
 def picture_events(request: Any, query_event: dict[str, Any]) -> list[dict[str, Any]]:
@@ -35,16 +47,41 @@ def picture_events(request: Any, query_event: dict[str, Any]) -> list[dict[str, 
     return out
 
 
+def camera_frame_event(frame: Any, t: Any, attempt: Any, box: Any = None, digest: str | None = None) -> dict[str, Any]:
+    """The ``camera_frame`` event of ``frame`` (an :class:`empc_core.perception.Frame`) used by
+    attempt ``attempt`` of step ``t`` (module docstring); ``box`` ``(u0, v0, u1, v1)`` [px]."""
+    import io
+
+    from PIL import Image
+
+    from ..tablet.question import as_rgb
+
+    rgb = as_rgb(frame.colour)
+    buffer = io.BytesIO()
+    Image.fromarray(rgb, "RGB").save(buffer, format="JPEG", quality=FRAME_JPEG_QUALITY)
+    event = {"event": "camera_frame", "t": t, "attempt": attempt, "stamp": round(float(frame.stamp), 6),
+             "digest": digest or frame.digest(), "source": str(frame.source),
+             "frame_id": str(getattr(frame.info, "frame_id", "") or "camera"),
+             "size": [int(rgb.shape[1]), int(rgb.shape[0])], "format": "jpeg",
+             "data": base64.b64encode(buffer.getvalue()).decode("ascii")}
+    if box is not None:
+        event["box"] = [round(float(v), 2) for v in box]
+    return event
+
+
 class PictureLog:
     """An observer that appends each question's pictures to ``log`` (a
     :class:`~empc_core.observers.JsonlLog`) right after its ``query`` line.
 
     :meth:`attach` wraps the domain's ``interaction_request`` (on the domain object only) so that the
-    request the session is about to log is seen; list this observer after the log."""
+    request the session is about to log is seen, and its ``prepare_attempt`` so that the camera
+    frame an attempt looks at is seen; list this observer after the log."""
 
     def __init__(self, log: Any):
         self._log = log
         self._pending: Any = None
+        self._frames: dict[tuple[Any, Any], tuple[Any, Any]] = {}  # (t, attempt) -> (frame, box)
+        self._logged: set[str] = set()  # digests of the frames logged this session
 
     def attach(self, domain: Any) -> None:
         # the session asks interaction_request (content by the type's name), the older
@@ -59,9 +96,32 @@ class PictureLog:
 
         request_seen.__doc__ = make.__doc__
         setattr(domain, which, request_seen)
+        prepare = domain.prepare_attempt
+
+        def attempt_seen(step: Any, index: Any, rng: Any) -> Any:
+            attempt = prepare(step, index, rng)
+            frame = getattr(attempt.observation, "camera_frame", None)
+            if frame is not None:
+                self._frames[(getattr(step, "index", None), index)] = (
+                    frame, getattr(attempt.observation, "camera_box", None))
+            return attempt
+
+        attempt_seen.__doc__ = prepare.__doc__
+        domain.prepare_attempt = attempt_seen
 
     def on_event(self, event: dict[str, Any]) -> None:
-        if event.get("event") != "query" or self._pending is None:
+        kind = event.get("event")
+        if kind == "session_start":
+            self._logged.clear()
+        elif kind == "decision":
+            seen = self._frames.pop((event.get("t"), event.get("attempt")), None)
+            self._frames.clear()  # (an attempt prepared and never decided on is not logged)
+            digest = seen[0].digest() if seen is not None else None
+            if digest is not None and digest not in self._logged:
+                self._logged.add(digest)
+                self._log.on_event(camera_frame_event(seen[0], event.get("t"), event.get("attempt"), seen[1], digest))
+            return
+        if kind != "query" or self._pending is None:
             return
         request, self._pending = self._pending, None
         made = (getattr(request.query, "name", None), getattr(request.step, "index", None), request.attempt)

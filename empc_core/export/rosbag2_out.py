@@ -12,7 +12,7 @@ topic                                       type
 ``/arm/joint_states``                       ``sensor_msgs/msg/JointState``
 ``/tf``                                     ``tf2_msgs/msg/TFMessage``
 ``/query/image``, ``/query/context``,       ``sensor_msgs/msg/CompressedImage``
-``/answer/marks``
+``/answer/marks``, ``/camera/image``
 ==========================================  ===============================
 """
 

@@ -114,6 +114,14 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "which": _d(_STR, "image (the picture drawn on) or context (the wider picture beside it)"),
         "format": _d(_STR, "png"), "size": _d({"type": "array", "items": _INT}, "[W, H] [px]"),
         "data": _d({"type": "string", "contentEncoding": "base64"}, "the picture's bytes")}),
+    "camera_frame": (("t", "attempt", "stamp", "digest", "format", "data"), {
+        "t": _T, "attempt": _ATTEMPT,
+        "stamp": _d(_NUM, "when the camera took the frame [s since the epoch]"),
+        "digest": _d(_STR, "SHA-256 of the frame's colour and depth, as in the attempt's info.frame"),
+        "source": _d(_STR, "which camera"), "frame_id": _d(_STR, "the camera's optical frame"),
+        "size": _d({"type": "array", "items": _INT}, "[W, H] [px]"), "format": _d(_STR, "jpeg"),
+        "data": _d({"type": "string", "contentEncoding": "base64"}, "the frame's colour image"),
+        "box": _d({"type": "array", "items": _NUM}, "the question's crop on the frame, [u0, v0, u1, v1] [px]")}),
 }
 
 

@@ -95,6 +95,8 @@ class Question:
         outcome: ``""`` while open, then ``"answered"``, ``"lapsed"`` or ``"cancelled"``.
         answered_by: the connection whose answer counted.
         more_time: how often the person asked for more time (each adds the time limit again).
+        again: the answers the domain could not use (its request's ``check``), in order:
+            ``{"reason": ..., "value": ...}``; the page shows the last reason and asks again.
     """
 
     number: int
@@ -107,6 +109,7 @@ class Question:
     outcome: str = ""
     answered_by: int | None = None
     more_time: int = 0
+    again: list[dict[str, Any]] = field(default_factory=list)
     closed: threading.Event = field(default_factory=threading.Event)
     _png: dict[str, bytes] = field(default_factory=dict)
 
@@ -189,6 +192,7 @@ class Question:
             "remaining_s": None if remaining is None else round(remaining, 2),
             "paused": self.left_s is not None,
             "more_time": self.more_time,
+            "again": self.again[-1]["reason"] if self.again else None,
             "candidates": spots,
             "candidates_from": spots_from,
             "lock_ms": lock_ms,

@@ -88,6 +88,20 @@ class TabletOptions(BaseModel):
                                                 "until the person chooses otherwise on their device")
 
 
+def _domain_check(request: QueryRequest, value: Any) -> str | None:
+    """Why the domain cannot use ``value`` (its request's ``check``, said to the person), or None;
+    a check that fails is logged and the answer taken (the domain's ``execute`` still judges it)."""
+    check = getattr(request, "check", None)
+    if check is None:
+        return None
+    try:
+        reason = check(value)
+    except Exception:
+        log.exception("tablet: the domain's check of an answer to %r failed; the answer is taken", request.query.name)
+        return None
+    return str(reason) if reason else None
+
+
 class TabletResponder:
     """Responder answered on the participant's tablet (``source = "tablet"``).
 
@@ -352,6 +366,7 @@ class TabletResponder:
                 self._status = ("answered", self._words.say("answered"))
         self._changed()
         details = {"tablet_question": question.number,
+                   **({"asked_again": list(question.again)} if question.again else {}),
                    **({"labelled_engagement_only": True} if question.labelled else {}),
                    **({"more_time": question.more_time} if question.more_time else {})}
         if question.outcome == "cancelled":
@@ -366,7 +381,9 @@ class TabletResponder:
         """An answer from page ``connection`` to question ``number``: ``"accepted"`` for the
         first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
         lapsed, replaced); ``"stopped"`` while the run is stopped (but for a drop the tablet came
-        back from: the person answers, then presses Go on); ``"invalid: why"``."""
+        back from: the person answers, then presses Go on); ``"invalid: why"``; ``"again: why"``
+        for a well-formed answer the domain cannot use (its request's ``check``): the question
+        stays open, shows why and waits for another answer."""
         with self._lock:
             form = self.form
             if form is not None and form.number == number and not form.outcome:
@@ -394,15 +411,21 @@ class TabletResponder:
             if problem:
                 return f"invalid: {problem}"
             request = question.request
-            kind = request.query.form
-            correct = None if request.truth is None or kind == "points" else value == request.truth
-            question.answer = Answer(request.query.name, value, self.source,
-                                     response_time_s=round(time.monotonic() - question.asked_at, 4), correct=correct)
-            question.answered_by = connection
-            question.outcome = "answered"
-            question.closed.set()
+            again = _domain_check(request, value)
+            if again:  # well formed, but the domain cannot use it: the question stays open and says why
+                question.again.append({"reason": again, "value": value})
+                log.info("tablet: question %d asked again: %s", question.number, again)
+            else:
+                kind = request.query.form
+                correct = None if request.truth is None or kind == "points" else value == request.truth
+                question.answer = Answer(request.query.name, value, self.source,
+                                         response_time_s=round(time.monotonic() - question.asked_at, 4),
+                                         correct=correct)
+                question.answered_by = connection
+                question.outcome = "answered"
+                question.closed.set()
         self._changed()
-        return "accepted"
+        return f"again: {again}" if again else "accepted"
 
     def more_time(self, number: Any) -> str:
         """The person pressed "More time" on question ``number``: its limit is extended by

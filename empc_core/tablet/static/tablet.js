@@ -442,6 +442,7 @@
     else startCountdown(q);
     if (!fresh && cameBack) lock(q.lock_ms);  // back on screen after a drop: as for a new screen
     cameBack = false;
+    showAgain(q);
     // back after a drop: one line on the notice (it takes no room from the question)
     const back = view.back && view.back.question === q.number ? view.back.line : "";
     if (back && backTold !== `${q.number}|${back}`) {
@@ -450,6 +451,23 @@
       announce(back);
     }
     return fresh;
+  }
+
+  // the robot could not use the last answer (the domain's reason, said to the person): ask again
+  let againTold = "";
+  function showAgain(q) {
+    show("q-again", !!q.again);
+    $("q-again").textContent = q.again || "";
+    const key = q.again ? `${q.number}|${q.again}` : "";
+    if (key && key !== againTold) {
+      againTold = key;
+      marks = []; markSpots = []; cursor = null;
+      if (q.kind === "points") redraw();
+      if (sent === q.number) { sent = null; updateLock(); }
+      setNotice("", false);
+      announce(q.again);
+      prefs.speak(q.again);
+    }
   }
 
   function buildQuestion(q) {
@@ -1024,6 +1042,8 @@
       forgetDraft(message.number);
       if (view && view.form && view.form.number === message.number) setNotice("✓ Saved. Thank you!");
       else if (told !== message.number) setNotice("✓ Answer received. Thank you!");
+    } else if (typeof message.result === "string" && message.result.startsWith("again: ")) {
+      if (sent === message.number) { sent = null; updateLock(); }  // (the view shows why and asks again)
     } else if (message.result === "stale") {
       setNotice("That question had already closed. Nothing was changed.", true);
     } else if (message.result === "stopped") {

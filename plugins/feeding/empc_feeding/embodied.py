@@ -220,6 +220,8 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         pixels = crop.to_px(ideal.points).tolist()
         spots = {"candidates": self._candidates(item) if self.camera_view is None else
                  mask_candidates(crop.mask, self.options.render.crop_px / 6, at_least=2 if item.skill == "scoop" else 1)}
+        if self.camera_view is not None:  # a tap where the camera measured no depth is asked again
+            shown["check"] = lambda value, crop=crop, item=item: self._depth_problem(value, crop, item)
         if step.skill == "scoop":
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
                                 fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
@@ -227,6 +229,26 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                             fields={"points": 1, "angle": True, **spots, "directions": list(LINE_DIRECTIONS),
                                     "angle_prompt": ANGLE_PROMPT},
                             truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
+
+    def _depth_problem(self, value: Any, crop, item: FoodItem) -> str | None:
+        """Why a drawn answer on the camera's crop cannot be used, said to the person, or None:
+        a point (of the first one or two the skill needs) with no depth measured within
+        ``depth_search_px`` of it, or off the camera's picture (the question's ``check``; the
+        tablet asks again with it)."""
+        try:
+            pixels = np.asarray(value.get("points", []), dtype=float).reshape(-1, 2)
+        except (AttributeError, TypeError, ValueError):
+            return None  # (malformed answers are the tablet's to refuse)
+        needed = 2 if item.skill == "scoop" else 1
+        what = item.name.replace("_", " ")
+        for k, pixel in enumerate(pixels[:needed]):
+            try:
+                crop.to_base(pixel, crop.depth_search_px)
+            except NoDepth:
+                which = "" if needed == 1 else (" first", " second")[k]
+                return (f"The camera could not tell how far away the{which} spot you tapped is, so the robot "
+                        f"cannot reach for it. Please tap again, on the {what} itself.")
+        return None
 
     def _candidates(self, item: FoodItem) -> list[list[float]]:
         """Spots on ``item``'s crop a person can choose instead of pointing precisely (from its

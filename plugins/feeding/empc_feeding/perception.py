@@ -69,6 +69,20 @@ class Perception:
     angle_variance: float | None
     crop: Crop
 
+    @property
+    def camera_frame(self):
+        """The camera frame the crop was cut from (an :class:`empc_core.perception.Frame`), or
+        None for a drawn crop: ``run --pictures`` logs it (:mod:`empc_core.export.pictures`)."""
+        return getattr(self.crop, "frame", None)
+
+    @property
+    def camera_box(self) -> tuple[float, float, float, float] | None:
+        """The crop's square on the camera frame, ``(u0, v0, u1, v1)`` [px], or None."""
+        if self.camera_frame is None:
+            return None
+        (u0, v0), side = self.crop.origin, self.crop.scale * self.crop.image.shape[1]
+        return (u0, v0, u0 + side, v0 + side)
+
 
 class SkillEstimator:
     """Draws the estimator's passes for one attempt (see the module docstring): the core's
