@@ -16,7 +16,7 @@ feeding domain's does with ``perception:``): a ``camera_frame`` event right afte
 same SHA-256 as the attempt's ``info["frame"]``), ``source``, ``frame_id`` (the optical frame),
 ``size`` [W, H] [px], ``format`` (``jpeg``), ``data`` (base64) and, when the observation names
 it (``camera_box``), ``box``: the question's crop on the frame, ``[u0, v0, u1, v1]`` [px]. A frame
-two attempts used is logged once.
+(the same digest and stamp) two attempts used is logged once.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def camera_frame_event(frame: Any, t: Any, attempt: Any, box: Any = None, digest
     rgb = as_rgb(frame.colour)
     buffer = io.BytesIO()
     Image.fromarray(rgb, "RGB").save(buffer, format="JPEG", quality=FRAME_JPEG_QUALITY)
-    event = {"event": "camera_frame", "t": t, "attempt": attempt, "stamp": round(float(frame.stamp), 6),
+    event = {"event": "camera_frame", "t": t, "attempt": attempt, "stamp": float(frame.stamp),
              "digest": digest or frame.digest(), "source": str(frame.source),
              "frame_id": str(getattr(frame.info, "frame_id", "") or "camera"),
              "size": [int(rgb.shape[1]), int(rgb.shape[0])], "format": "jpeg",
@@ -81,7 +81,7 @@ class PictureLog:
         self._log = log
         self._pending: Any = None
         self._frames: dict[tuple[Any, Any], tuple[Any, Any]] = {}  # (t, attempt) -> (frame, box)
-        self._logged: set[str] = set()  # digests of the frames logged this session
+        self._logged: set[tuple[str, float]] = set()  # (digest, stamp) of the frames logged this session
 
     def attach(self, domain: Any) -> None:
         # the session asks interaction_request (content by the type's name), the older
@@ -117,8 +117,8 @@ class PictureLog:
             seen = self._frames.pop((event.get("t"), event.get("attempt")), None)
             self._frames.clear()  # (an attempt prepared and never decided on is not logged)
             digest = seen[0].digest() if seen is not None else None
-            if digest is not None and digest not in self._logged:
-                self._logged.add(digest)
+            if digest is not None and (digest, seen[0].stamp) not in self._logged:
+                self._logged.add((digest, seen[0].stamp))
                 self._log.on_event(camera_frame_event(seen[0], event.get("t"), event.get("attempt"), seen[1], digest))
             return
         if kind != "query" or self._pending is None:

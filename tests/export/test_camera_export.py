@@ -46,7 +46,7 @@ def camera_run(tmp_path: Path, steps: int = 3):
     def spy():
         frame = latest()
         if frame is not None:
-            seen.setdefault(frame.digest(), frame)
+            seen.setdefault((frame.digest(), frame.stamp), frame)
         return frame
 
     camera.latest = spy
@@ -65,13 +65,14 @@ def test_the_frames_a_feeding_run_used_are_logged_and_exported_on_their_own_chan
     assert used and all(set(f) == {"stamp", "width", "height", "digest", "source"} for f in used)
     frames = [e for e in events if e["event"] == "camera_frame"]
     # every frame a decision used, once each, in the order they were used
-    distinct = list(dict.fromkeys(f["digest"] for f in used))
-    assert [f["digest"] for f in frames] == distinct
+    distinct = list(dict.fromkeys((f["digest"], f["stamp"]) for f in used))
+    assert len(distinct) == len(used) > 1  # (a new frame after every motion)
+    assert [(f["digest"], f["stamp"]) for f in frames] == distinct
     for logged in frames:
         decision = events[events.index(logged) - 1]
         assert decision["event"] == "decision" and (decision["t"], decision["attempt"]) == (logged["t"],
                                                                                                 logged["attempt"])
-        frame = seen[logged["digest"]]
+        frame = seen[(logged["digest"], logged["stamp"])]
         assert logged["stamp"] == pytest.approx(frame.stamp, abs=1e-6)
         assert logged["size"] == [640, 480] and logged["format"] == "jpeg"
         assert logged["frame_id"] == frame.info.frame_id == "camera_color_optical_frame"
