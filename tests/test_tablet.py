@@ -96,6 +96,34 @@ def test_a_drawing_answer_is_checked_before_it_reaches_the_session(value, proble
     assert check_value(req, {"points": [[1.5, 2.0]], "angle": 0.3}) is None
 
 
+def test_an_answer_the_domain_cannot_use_is_asked_again_with_its_reason(tablet, caplog):
+    reason = "The camera could not tell how far away the spot you tapped is. Please tap again."
+    req = request("points", frozenset({"poke"}), truth=None, fields={"points": 1})
+    req.check = lambda value: reason if value["points"][0][0] < 10 else None
+    t = tablet()
+    thread, box = ask_in_thread(t, req)
+    number = t.current.number
+    assert t.view()["question"]["again"] is None
+    assert t.submit(1, number, {"points": [[3.0, 4.0]]}) == f"again: {reason}"
+    # still open, on every page, saying why; a malformed answer is still refused as before
+    assert t.current is not None and t.current.number == number and not t.current.outcome and thread.is_alive()
+    assert t.view()["question"]["again"] == reason
+    assert t.submit(1, number, {"points": []}).startswith("invalid: ")
+    assert t.submit(2, number, {"points": [[12.0, 4.0]]}) == "accepted"
+    thread.join(5)
+    answer = box["answer"]
+    assert answer.value == {"points": [[12.0, 4.0]]}
+    assert answer.details["asked_again"] == [{"reason": reason, "value": {"points": [[3.0, 4.0]]}}]
+    # a check that fails does not keep the person from answering (its answer is taken, and said)
+    req2 = request("points", frozenset({"poke"}), truth=None, fields={"points": 1})
+    req2.check = lambda value: 1 / 0
+    thread, box = ask_in_thread(t, req2)
+    with caplog.at_level("ERROR"):
+        assert t.submit(1, t.current.number, {"points": [[3.0, 4.0]]}) == "accepted"
+    thread.join(5)
+    assert "asked_again" not in box["answer"].details and "check of an answer" in caplog.text
+
+
 def test_an_engagement_only_question_lapses_with_proceed_and_shows_the_time_left(tablet, caplog):
     t = tablet(on_timeout="proceed", timeout_s=0.6)
     thread, box = ask_in_thread(t, request())
