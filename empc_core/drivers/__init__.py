@@ -7,9 +7,9 @@ rosbridge; :mod:`.fake_robot` (``empc fake-robot``) serves the rosbridge protoco
 rehearse on. The contract: :mod:`.base`; what a driver is given: :mod:`.motion`.
 """
 
-from .base import Driver, DriverError, DriverRun, StateListener
+from .base import Driver, DriverError, DriverRun, MotionListener, StateListener
 from .motion import MOTION_STATUSES, Motion, MotionOutcome, MotionStatus
 from .simulated import SimulatedDriver, SimulatedDriverOptions
 
-__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MOTION_STATUSES", "Motion", "MotionOutcome",
+__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MotionListener", "MOTION_STATUSES", "Motion", "MotionOutcome",
            "MotionStatus", "SimulatedDriver", "SimulatedDriverOptions"]

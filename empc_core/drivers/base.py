@@ -13,7 +13,10 @@ section, separate from the domain (which plans, perceives and asks) and from the
   while :meth:`Driver.execute` runs: they must be idempotent and quick (never wait for the
   robot) and make a running ``execute`` return promptly with a ``stopped`` outcome;
 * joint-state listeners (:meth:`Driver.add_state_listener`) are called from the driver's
-  thread, ``listener(joint_names, positions)``.
+  thread, ``listener(joint_names, positions)``; motion listeners
+  (:meth:`Driver.add_motion_listener`) from the session thread, ``listener(motion)``, as a
+  motion is handed to :meth:`Driver.execute` (the monitor draws the planned arm beside the
+  measured one from them).
 
 A driver that finds the robot unfit to go on (a fault, an e-stop, a lost link, a timeout)
 holds the run with :meth:`Driver.hold`, i.e. ``control.stop("robot", reason)``: the run then
@@ -37,13 +40,16 @@ from .motion import Motion, MotionOutcome
 if TYPE_CHECKING:
     from ..run_control import RunControl
 
-__all__ = ["Driver", "DriverRun", "DriverError", "StateListener"]
+__all__ = ["Driver", "DriverRun", "DriverError", "StateListener", "MotionListener"]
 
 log = logging.getLogger(__name__)
 
 StateListener = Callable[[Sequence[str], np.ndarray], None]
 """``listener(joint_names, positions)``: the arm's joint positions (n,) [rad] as the driver
 last heard or commanded them."""
+
+MotionListener = Callable[[Motion], None]
+"""``listener(motion)``: the :class:`Motion` the driver is about to carry out (its plan)."""
 
 
 class DriverError(EmpcError):
@@ -78,11 +84,16 @@ class Driver(ABC):
     needs_robot = False
     """Whether the session hands the driver the arm's model (:meth:`use_robot`) before a run."""
 
+    playback_speed = 1.0
+    """Seconds of a motion's plan played per second of the run (a real arm: 1; the simulated
+    arm: its ``speed``); the monitor plays the planned arm at this pace."""
+
     def __init__(self) -> None:
         self.stops = 0
         self.last_outcome: MotionOutcome | None = None
         self._run: DriverRun | None = None
         self._state_listeners: list[StateListener] = []
+        self._motion_listeners: list[MotionListener] = []
         self._last_names: tuple[str, ...] = ()
 
     # -- the session's calls ---------------------------------------------------------------
@@ -118,6 +129,11 @@ class Driver(ABC):
             outcome = MotionOutcome("stopped", self.stop_reason(), 0.0, self.positions(motion.joint_names), "",
                                     time.time())
         else:
+            for listener in list(getattr(self, "_motion_listeners", ())):
+                try:
+                    listener(motion)
+                except Exception:  # a view's failure must not stop the arm
+                    log.exception("driver %s: a motion listener failed", self.name)
             outcome = self.execute(motion)
             if not isinstance(outcome, MotionOutcome):
                 raise TypeError(f"driver {self.name!r}: execute returned {type(outcome).__name__}; it must return "
@@ -183,6 +199,13 @@ class Driver(ABC):
     def add_state_listener(self, listener: StateListener) -> None:
         """Call ``listener(joint_names, positions)`` with every joint state the driver has."""
         self._state_listeners.append(listener)
+
+    def add_motion_listener(self, listener: MotionListener) -> None:
+        """Call ``listener(motion)`` with every motion as it starts (the session thread, right
+        before :meth:`execute`; not for a motion asked for while the run is stopped)."""
+        if not hasattr(self, "_motion_listeners"):  # (a driver whose __init__ skipped the base's)
+            self._motion_listeners = []
+        self._motion_listeners.append(listener)
 
     def publish_state(self, joint_names: Sequence[str], positions: np.ndarray) -> None:
         """Tell the state listeners (drivers call this as joint states come)."""

@@ -55,6 +55,10 @@ class SimulatedDriver(Driver):
     def interruptible(self) -> bool:
         return self._real_time
 
+    @property
+    def playback_speed(self) -> float:
+        return float(self.options.speed)
+
     def begin_run(self, run: DriverRun) -> None:
         super().begin_run(run)
         timing = self.options.timing

@@ -11,7 +11,8 @@
   confidence rule (:mod:`.estimation`); built-ins ``simulated`` (today's simulation,
   :mod:`.simulated`) and ``example`` (:mod:`.example_estimator`, an example, not a model).
 
-:mod:`.projection` maps drawn pixels back into the robot's base frame. Without perception
+:mod:`.projection` maps drawn pixels back into the robot's base frame; a :class:`.sight.Sight` is
+what a decision saw, for the operator's monitor. Without perception
 configured, a domain keeps its own simulated perception.
 """
 
@@ -23,6 +24,7 @@ from .frames import Camera, CameraError, CameraInfo, Frame, frame_problem
 from .projection import BasePoint, NoDepth, back_project, drawn_angle_to_yaw, nearest_depth, pixel_to_base, project
 from .segmenter import ClassicalSegmenter, ClassicalSegmenterOptions, Segment, Segmenter, mask_iou
 from .setup import PerceptionSetup
+from .sight import Sight
 from .simulated import SimulatedEstimator, SimulatedEstimatorOptions, SimulatedTruth
 
 __all__ = ["Assessment", "Estimate", "EstimateRequest", "Prediction", "SkillEstimator", "assess", "circular_mean",
@@ -30,4 +32,4 @@ __all__ = ["Assessment", "Estimate", "EstimateRequest", "Prediction", "SkillEsti
            "Scene", "SceneItem", "look_at", "render", "Camera", "CameraError", "CameraInfo", "Frame", "frame_problem",
            "BasePoint", "NoDepth", "back_project", "drawn_angle_to_yaw", "nearest_depth", "pixel_to_base", "project",
            "ClassicalSegmenter", "ClassicalSegmenterOptions", "Segment", "Segmenter", "mask_iou",
-           "SimulatedEstimator", "SimulatedEstimatorOptions", "SimulatedTruth", "PerceptionSetup"]
+           "SimulatedEstimator", "SimulatedEstimatorOptions", "SimulatedTruth", "PerceptionSetup", "Sight"]

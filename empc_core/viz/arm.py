@@ -24,7 +24,7 @@ def link_poses(chain: KinematicChain, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 class ArmView:
-    """Draws ``chain`` under ``/robot`` in ``scene`` and re-poses it with :meth:`show`.
+    """Draws ``chain`` under ``prefix`` in ``scene`` and re-poses it with :meth:`show`.
 
     Each link is a frame node (its axes) with its bone to the next link's origin drawn inside
     it: in a serial chain the next origin is fixed in the link's own frame, so re-posing the arm
@@ -34,11 +34,16 @@ class ArmView:
         scene: a viser scene (``server.scene``).
         chain: the robot.
         q: the initial joint positions (n,) [rad].
+        prefix: the scene node it is drawn under (``/robot``; the planned arm's ``/planned``).
+        color: the bones' colour (r, g, b) 0-255.
+        show_axes: draw each link's axes (the planned arm beside the measured one has none).
     """
 
     LINK_COLOR = (90, 110, 140)
+    PLANNED_COLOR = (120, 200, 120)
 
-    def __init__(self, scene: "viser.SceneApi", chain: KinematicChain, q: Sequence[float]):
+    def __init__(self, scene: "viser.SceneApi", chain: KinematicChain, q: Sequence[float], prefix: str = "/robot",
+                 color: Sequence[int] | None = None, show_axes: bool = True):
         from viser import transforms
 
         self._so3 = transforms.SO3
@@ -47,13 +52,23 @@ class ArmView:
         positions, rotations = link_poses(chain, self.q)
         self._frames = []
         for k, name in enumerate(chain.link_names):
-            frame = scene.add_frame(f"/robot/{k}_{name}", axes_length=0.06, axes_radius=0.004,
+            frame = scene.add_frame(f"{prefix}/{k}_{name}", show_axes, axes_length=0.06, axes_radius=0.004,
                                     wxyz=self._so3.from_matrix(rotations[k]).wxyz, position=positions[k])
             if k + 1 < len(positions):
                 bone = rotations[k].T @ (positions[k + 1] - positions[k])  # the next origin, in this link's frame
-                scene.add_line_segments(f"/robot/{k}_{name}/bone", np.array([[[0.0, 0.0, 0.0], bone]], dtype=np.float32),
-                                        self.LINK_COLOR, thickness=0.03)
+                scene.add_line_segments(f"{prefix}/{k}_{name}/bone",
+                                        np.array([[[0.0, 0.0, 0.0], bone]], dtype=np.float32),
+                                        tuple(color or self.LINK_COLOR), thickness=0.03)
             self._frames.append(frame)
+
+    @property
+    def visible(self) -> bool:
+        return bool(self._frames) and self._frames[0].visible
+
+    @visible.setter
+    def visible(self, value: bool) -> None:
+        for frame in self._frames:
+            frame.visible = bool(value)
 
     def show(self, q: Sequence[float]) -> None:
         """Pose the arm at joint positions ``q`` (n,) [rad]."""

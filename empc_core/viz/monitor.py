@@ -13,7 +13,16 @@ the task-success constraint forced it); pause / resume and the run speed; and, w
 names a robot (its ``robot`` attribute, a registered robot name, with ``robot_home`` joint
 positions [rad]), the arm, animated along any ``info["trajectory"]`` an attempt reports, or,
 once the run's driver streams joint states (a real arm, or the simulated one moving in real
-time), posed from those as they come.
+time), posed from those as they come, with the planned arm beside it (green, no axes) playing
+each motion's plan as the driver starts it (:meth:`~empc_core.drivers.Driver.add_motion_listener`).
+
+What the robot sees: when an attempt's observation offers a ``sight`` (an
+:class:`empc_core.perception.Sight`, as the embodied feeding domain's does with a camera), the
+"Camera" folder shows the frame the decision used with the item's mask, the question's crop,
+the estimator's passes, mean and spread, and the person's drawn points (:mod:`.sight`), and the
+3D scene the camera's frustum with that picture at its pose. The contact points of each motion
+(its ``parameters["points_m"]``, or an attempt's ``info["points_m"]``, base frame [m]) are red
+spheres in the 3D scene.
 """
 
 from __future__ import annotations
@@ -30,7 +39,7 @@ from .curves import CurveBuffer
 from .explain import decision_markdown, metrics_markdown, status_markdown
 from .pacing import Pacer
 from .server import server_url, start_server
-from .state import MonitorState
+from .state import MonitorState, Trajectory
 
 if TYPE_CHECKING:
     import viser
@@ -44,6 +53,8 @@ __all__ = ["MonitorOptions", "MonitorObserver", "chart_series", "add_scene_objec
 
 log = logging.getLogger(__name__)
 
+CONTACT_COLOR = (230, 30, 30)
+CONTACT_RADIUS_M = 0.006
 _MARKER_COLORS = ("#2f9e44", "#ae3ec9", "#e03131", "#1098ad", "#f08c00", "#5c7cfa")
 
 
@@ -143,6 +154,22 @@ class MonitorObserver:
         self._detail_drawn = 0.0
         self._joint_state: tuple[tuple[str, ...], np.ndarray] | None = None  # the driver's latest
         self._joint_map: tuple[tuple[str, ...], np.ndarray | None] | None = None
+        # what the robot sees (module docstring): sights by (t, attempt) until their decision is drawn
+        self._sights: dict[tuple[Any, Any], Any] = {}
+        self._sight: tuple[Any, Any, Any] | None = None  # (Sight, t, attempt) of the last decision
+        self._drawn_px: np.ndarray | None = None
+        self._sight_serial = self._sight_shown = 0
+        self._camera_folder: Any = None
+        self._camera_image: Any = None
+        self._camera_text: Any = None
+        self._frustum: Any = None
+        self._contact: np.ndarray | None = None  # (P, 3) [m]
+        self._contact_serial = self._contact_shown = 0
+        self._contact_handles: list[Any] = []
+        self._planned_arm: "ArmView | None" = None
+        # (Trajectory, joint names, start [monotonic], plan seconds per second)
+        self._plan: tuple[Any, tuple[str, ...], float, float] | None = None
+        self._watched_domains: set[int] = set()
 
     def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None,
              driver: "Driver | None" = None) -> None:
@@ -176,6 +203,49 @@ class MonitorObserver:
         if driver is not None and getattr(self, "_driver", None) is not driver:
             self._driver = driver
             driver.add_state_listener(self._on_joint_state)
+            if hasattr(driver, "add_motion_listener"):
+                driver.add_motion_listener(self._on_motion)
+        if domain is not None:
+            self._watch_sights(domain)
+
+    def _watch_sights(self, domain: Any) -> None:
+        """See the ``sight`` of every attempt ``domain`` prepares (wrapping its
+        ``prepare_attempt`` on the domain object, once); it is shown when its decision is drawn."""
+        prepare = getattr(domain, "prepare_attempt", None)
+        if prepare is None or id(domain) in self._watched_domains:
+            return
+        self._watched_domains.add(id(domain))
+
+        def prepare_seen(step: Any, index: Any, rng: Any) -> Any:
+            attempt = prepare(step, index, rng)
+            try:
+                sight = getattr(attempt.observation, "sight", None)
+            except Exception:  # a domain's view must not end its run
+                log.exception("monitor: the attempt's sight could not be read")
+                sight = None
+            if sight is not None:
+                with self._cond:
+                    self._sights[(getattr(step, "index", None), index)] = sight
+            return attempt
+
+        prepare_seen.__doc__ = getattr(prepare, "__doc__", None)
+        domain.prepare_attempt = prepare_seen
+
+    def _on_motion(self, motion: Any) -> None:
+        """A motion the driver starts (session thread): its plan is drawn beside the measured
+        arm, its contact points in the scene."""
+        from ..robots.trajectory import display_payload
+
+        trajectory = Trajectory.from_info({"trajectory": display_payload(traj for _, traj in motion.segments)})
+        points = _points_m((motion.parameters or {}).get("points_m"))
+        with self._cond:
+            if trajectory is not None:
+                speed = float(getattr(getattr(self, "_driver", None), "playback_speed", 1.0) or 1.0)
+                self._plan = (trajectory, tuple(motion.joint_names), time.monotonic(), speed)
+            if points is not None:
+                self._contact, self._contact_serial = points, self._contact_serial + 1
+            self._dirty = True
+            self._cond.notify_all()
 
     def _on_joint_state(self, names: Sequence[str], positions: np.ndarray) -> None:
         """The driver's latest joint positions (its thread): drawn at the next frame."""
@@ -277,14 +347,23 @@ class MonitorObserver:
 
     # -- drawing thread --------------------------------------------------------------------
 
+    def _plan_playing(self) -> bool:
+        plan = self._plan
+        return (plan is not None and self._joint_state is not None
+                and (time.monotonic() - plan[2]) * plan[3] <= plan[0].duration + plan[3] / self.options.arm_hz)
+
     def _animating(self) -> bool:
+        if self._plan_playing():
+            return True
         traj = self.state.trajectory
         if self._arm is None or traj is None or traj.dof != self._arm.chain.dof:
             return False
         if self._frozen is not None:
             return self._trajectory_seen != self.state.trajectory_serial
+        measured = self.state.measured
+        longest = max(traj.duration, measured.duration if measured is not None else 0.0)
         return self._trajectory_seen != self.state.trajectory_serial or (
-            time.monotonic() - self._trajectory_start <= traj.duration)
+            time.monotonic() - self._trajectory_start <= longest)
 
     def _draw_loop(self) -> None:
         period = 1.0 / self.options.rate_hz
@@ -303,10 +382,14 @@ class MonitorObserver:
                 events, self._queue = self._queue, []
                 if self._restart:
                     self.state, self._restart = MonitorState(), False
+                    self._sight, self._drawn_px, self._contact = None, None, None
+                    self._sight_serial += 1
+                    self._contact_serial += 1
                 self._drawing, self._dirty = True, False
             try:
                 for event in events:
                     self.state.apply(event)
+                    self._follow(event)
                 with self.server.atomic():  # one frame reaches the browser as one update
                     self._draw()
                 self.server.flush()
@@ -318,6 +401,30 @@ class MonitorObserver:
                     self._cond.notify_all()
             self.frames += 1
             next_frame = time.monotonic() + period
+
+    def _follow(self, event: dict[str, Any]) -> None:
+        """What the robot saw and where it made contact, from one event (drawing thread)."""
+        kind = event.get("event")
+        if kind == "decision":
+            key = (event.get("t"), event.get("attempt"))
+            with self._cond:
+                sight = self._sights.pop(key, None)
+                self._sights = {k: v for k, v in self._sights.items() if k != key and _later(k, key)}
+            if sight is not None:
+                self._sight, self._drawn_px = (sight, key[0], key[1]), None
+                self._sight_serial += 1
+        elif kind == "answer" and self._sight is not None and (event.get("t"), event.get("attempt")) == self._sight[1:]:
+            value = event.get("value")
+            if isinstance(value, dict) and isinstance(value.get("points"), list) and value["points"]:
+                try:
+                    self._drawn_px = self._sight[0].to_frame(value["points"])
+                except (TypeError, ValueError):
+                    return
+                self._sight_serial += 1
+        elif kind == "attempt":
+            points = _points_m((event.get("info") or {}).get("points_m")) if isinstance(event.get("info"), dict) else None
+            if points is not None and (self._contact is None or not np.array_equal(points, self._contact)):
+                self._contact, self._contact_serial = points, self._contact_serial + 1
 
     @staticmethod
     def _set(handle: Any, name: str, value: Any) -> None:
@@ -348,6 +455,7 @@ class MonitorObserver:
             if now - self._arm_drawn >= 1.0 / self.options.arm_hz:
                 self._arm_drawn = now
                 self._arm.show(live)
+                self._draw_plan(now)
             else:
                 self._dirty = True  # (drawn at a later frame)
         elif self._arm is not None and state.trajectory is not None and state.trajectory.dof == self._arm.chain.dof:
@@ -362,9 +470,102 @@ class MonitorObserver:
                 # render of the whole 3D view, which would starve the text and the chart
                 self._arm_drawn = now
                 elapsed = self._frozen if self._frozen is not None else now - self._trajectory_start
-                self._arm.show(state.trajectory.at(elapsed))
+                measured = self._in_chain_order(state.measured, state.measured_names, elapsed)
+                if measured is not None:  # a logged real arm: as measured, and the plan beside it
+                    self._arm.show(measured)
+                    self._show_planned(state.trajectory.at(elapsed))
+                else:
+                    self._arm.show(state.trajectory.at(elapsed))
+                    if self._planned_arm is not None and self._plan is None:
+                        self._planned_arm.visible = False
         self._draw_controls()
         self._draw_tablet()
+        self._draw_sight()
+        self._draw_contact()
+
+    def _draw_plan(self, now: float) -> None:
+        """The planned arm beside the measured one, where the plan puts it ``now``."""
+        plan, arm = self._plan, self._arm
+        if plan is None or arm is None:
+            return
+        trajectory, names, start, speed = plan
+        q = self._in_chain_order(trajectory, names, (now - start) * speed)
+        if q is not None:
+            self._show_planned(q)
+
+    def _in_chain_order(self, trajectory: Trajectory | None, names: Sequence[str], elapsed: float) -> np.ndarray | None:
+        """``trajectory`` (its columns the joints ``names``) ``elapsed`` s in, in the drawn arm's
+        joint order; None without one, or when it does not name the arm's joints."""
+        arm = self._arm
+        if trajectory is None or arm is None or trajectory.dof != len(names):
+            return None
+        index = {n: i for i, n in enumerate(names)}
+        order = [index.get(n) for n in arm.chain.joint_names]
+        if None in order:
+            return None
+        return trajectory.at(elapsed)[np.array(order)]
+
+    def _show_planned(self, q: np.ndarray) -> None:
+        """The planned arm (green, no axes) at joint positions ``q`` [rad], beside the measured one."""
+        if self._planned_arm is None:
+            from .arm import ArmView
+
+            self._planned_arm = ArmView(self.server.scene, self._arm.chain, q, prefix="/planned",
+                                        color=ArmView.PLANNED_COLOR, show_axes=False)
+        else:
+            self._planned_arm.show(q)
+            if not self._planned_arm.visible:
+                self._planned_arm.visible = True
+
+    def _draw_sight(self) -> None:
+        """The last decision's camera frame with its mask, estimate and drawn points, and the
+        camera's frustum in the 3D scene."""
+        if self._camera_image is None or self._sight_serial == self._sight_shown:
+            return
+        self._sight_shown = self._sight_serial
+        if self._sight is None:
+            self._set(self._camera_folder, "visible", False)
+            if self._frustum is not None:
+                self._frustum.visible = False
+            return
+        from .sight import sight_image, sight_markdown
+
+        sight, t, attempt = self._sight
+        image = sight_image(sight, self._drawn_px)
+        self._camera_image.image = image
+        self._set(self._camera_text, "content", sight_markdown(sight, t, attempt, self._drawn_px))
+        self._set(self._camera_folder, "visible", True)
+        self._set(self._camera_image, "visible", True)
+        frame = sight.frame
+        pose = np.asarray(frame.pose, dtype=float)
+        width, height = frame.size
+        fov = 2.0 * float(np.arctan2(0.5 * height, float(frame.info.k[1, 1])))
+        from viser import transforms
+
+        wxyz = transforms.SO3.from_matrix(pose[:3, :3]).wxyz
+        if self._frustum is not None:
+            self._frustum.remove()
+        # viser's frustum looks along its +z with +y down, the optical frame's axes; a quarter of
+        # the picture's resolution is enough at its size
+        self._frustum = self.server.scene.add_camera_frustum(
+            "/camera", fov=fov, aspect=width / height, scale=0.08, color=(40, 40, 40), image=image[::4, ::4],
+            format="jpeg", wxyz=wxyz, position=pose[:3, 3])
+
+    def _draw_contact(self) -> None:
+        """A red sphere at each contact point of the last motion (base frame [m])."""
+        if self._contact_serial == self._contact_shown or self.server is None:
+            return
+        self._contact_shown = self._contact_serial
+        points = self._contact if self._contact is not None else np.zeros((0, 3))
+        while len(self._contact_handles) > len(points):
+            self._contact_handles.pop().remove()
+        for k, point in enumerate(points):
+            if k < len(self._contact_handles):
+                self._contact_handles[k].position = tuple(float(x) for x in point)
+            else:
+                self._contact_handles.append(self.server.scene.add_icosphere(
+                    f"/contact/{k}", radius=CONTACT_RADIUS_M, color=CONTACT_COLOR,
+                    position=tuple(float(x) for x in point)))
 
     def _draw_chart(self, curves: CurveBuffer) -> None:
         if not len(curves):
@@ -405,6 +606,12 @@ class MonitorObserver:
             self._build_tablet(gui)
         else:
             self._build_answers(gui)
+        self._camera_folder = gui.add_folder("Camera", visible=False)
+        with self._camera_folder:
+            self._camera_text = gui.add_markdown("")
+            self._camera_image = gui.add_image(np.zeros((8, 8, 3), dtype=np.uint8), label="what the robot sees",
+                                               format="jpeg", visible=False)
+        self._sight_shown = -1  # (drawn at the first frame)
 
     def set_protocol(self, text: str) -> None:
         """Where a study's protocol is (shown above the run's status), e.g. "P07: part 3 of 9"."""
@@ -557,6 +764,9 @@ class MonitorObserver:
                 self.pacer.set_speed(float(speed.value))
 
     def _build_scene(self, server: "viser.ViserServer") -> None:
+        # (a new scene: what was drawn in the last one is drawn again at the next frame)
+        self._contact_handles, self._planned_arm, self._frustum = [], None, None
+        self._contact_shown = self._sight_shown = -1
         server.scene.add_grid("/floor", width=1.5, height=1.5, cell_size=0.1)
         server.initial_camera.position = (1.2, -1.2, 0.9)
         server.initial_camera.look_at = (0.0, 0.0, 0.4)
@@ -579,6 +789,25 @@ class MonitorObserver:
             return
         home = np.zeros(chain.dof) if self._robot_home is None else np.asarray(self._robot_home, dtype=float)
         self._arm = ArmView(server.scene, chain, home)
+
+
+def _points_m(value: Any) -> np.ndarray | None:
+    """Contact points (P, 3) [m] from a domain's ``points_m``, or None when absent or malformed."""
+    if value is None:
+        return None
+    try:
+        points = np.asarray(value, dtype=float).reshape(-1, 3)
+    except (TypeError, ValueError):
+        return None
+    return points if len(points) and np.all(np.isfinite(points)) else None
+
+
+def _later(key: tuple[Any, Any], than: tuple[Any, Any]) -> bool:
+    """Whether attempt ``key`` (t, attempt) comes after ``than`` (sights of earlier ones are dropped)."""
+    try:
+        return (int(key[0]), int(key[1])) > (int(than[0]), int(than[1]))
+    except (TypeError, ValueError):
+        return False
 
 
 def add_scene_object(scene: "viser.SceneApi", name: str, obj: dict[str, Any]) -> None:

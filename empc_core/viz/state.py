@@ -95,6 +95,12 @@ class MonitorState:
     events: int = 0
     trajectory: Trajectory | None = None
     trajectory_serial: int = 0
+    #: the arm as the driver measured it during the attempt of :attr:`trajectory` (its
+    #: ``arm_measured`` samples, times from the first [s]), with the joints they name; None when
+    #: the log has none (the simulated arm)
+    measured: Trajectory | None = None
+    measured_names: tuple[str, ...] = ()
+    _measured_pending: tuple[Any, Trajectory, tuple[str, ...]] | None = None
     curves: CurveBuffer = field(default_factory=CurveBuffer)
     plan: list[str] = field(default_factory=list)
     revisions: list[dict[str, Any]] = field(default_factory=list)
@@ -118,6 +124,7 @@ class MonitorState:
             self.stopped_by, self.last_query_event, self.answered = None, None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
             self.plan, self.revisions = [str(x) for x in event.get("targets") or []], []
+            self.measured, self.measured_names, self._measured_pending = None, (), None
         elif kind == "plan_revision":
             self.plan = [str(x) for x in event.get("targets") or self.plan]
             self.revisions.append(event)
@@ -145,9 +152,23 @@ class MonitorState:
             self.outcome = "success" if event.get("success") else (event.get("reason") or "failed")
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
             trajectory = Trajectory.from_info(event.get("info"))
+            pending, self._measured_pending = self._measured_pending, None
             if trajectory is not None:
                 self.trajectory = trajectory
                 self.trajectory_serial += 1
+                same = pending is not None and pending[0] == (event.get("t"), event.get("attempt"))
+                self.measured, self.measured_names = (pending[1], pending[2]) if same else (None, ())
+        elif kind == "arm_measured":
+            samples = event.get("samples")
+            try:
+                times = [float(at) for at, _ in samples]
+                positions = [[float(x) for x in q] for _, q in samples]
+            except (TypeError, ValueError):
+                return
+            measured = Trajectory.from_info({"trajectory": {"times": times, "positions": positions}})
+            names = tuple(str(n) for n in event.get("joint_names") or ())
+            if measured is not None and len(names) == measured.dof:
+                self._measured_pending = ((event.get("t"), event.get("attempt")), measured, names)
         elif kind == "step_end":
             self.engagement, self.workload = event.get("engagement"), event.get("workload")
         elif kind == "motion_stopped":

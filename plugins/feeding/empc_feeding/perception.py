@@ -76,6 +76,21 @@ class Perception:
         return getattr(self.crop, "frame", None)
 
     @property
+    def sight(self):
+        """What the robot saw for this attempt, for the operator's monitor (an
+        :class:`empc_core.perception.Sight`: the frame, the item's mask on it, the estimator's
+        passes in frame pixels and the crop's place on it), or None for a drawn crop."""
+        frame = self.camera_frame
+        if frame is None:
+            return None
+        from empc_core.perception import Sight
+
+        crop = self.crop
+        passes = np.asarray(self.point_passes, dtype=float)  # (K, P, 2) on the crop [px] with a camera
+        return Sight(frame, crop.frame_mask, crop.to_frame(passes.reshape(-1, 2)).reshape(passes.shape),
+                     tuple(crop.origin), float(crop.scale), int(crop.image.shape[1]))
+
+    @property
     def camera_box(self) -> tuple[float, float, float, float] | None:
         """The crop's square on the camera frame, ``(u0, v0, u1, v1)`` [px], or None."""
         if self.camera_frame is None:
