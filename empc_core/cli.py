@@ -257,7 +257,18 @@ def _cmd_fake_robot(args: argparse.Namespace) -> int:
     fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog,
                                  like=args.like, without=args.without or None, fault_topic_type=args.fault_type,
                                  status_messages=args.status_messages or None, state_hz=args.state_hz)
-    serve_fake_robot(fake, what)
+    camera = None
+    if args.camera:
+        from .drivers.rehearsal import wrist_camera_from
+
+        camera = wrist_camera_from(args.config, fake, rate_hz=args.camera_hz)
+        what += f", with a wrist camera at {args.camera_hz:g} Hz on {camera.colour_topic}"
+        camera.start()
+    try:
+        serve_fake_robot(fake, what)
+    finally:
+        if camera is not None:
+            camera.close()
     return 0
 
 
@@ -505,6 +516,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="answer a type conflict with a rosbridge status message (rosbridge 2.1 only logs it)")
     p.add_argument("--state-hz", type=_number(1, 2000, what="a rate [Hz]"), default=None,
                    help="joint states per second (default 1000, the controller's rate)")
+    p.add_argument("--camera", action="store_true",
+                   help="also publish a wrist camera looking at the config's plate, drawn from the arm's "
+                        "camera_color_frame as it moves (the gen3_vision preset's topics; docs/perception.md)")
+    p.add_argument("--camera-hz", type=_number(0.1, 30, what="a rate [Hz]"), default=5.0,
+                   help="wrist camera frames per second (default 5)")
     p.set_defaults(func=_cmd_fake_robot)
 
     p = sub.add_parser("preflight", help="check the ros2 driver's robot before a session (docs/robots.md)")

@@ -7,6 +7,11 @@ otherwise ``--robot`` and ``--home``. While it serves, lines typed on its termin
 goes wrong: ``fault``, ``clear``, ``estop``, ``release``, ``drop [S]`` (cut the link for S
 seconds), ``silent [S]`` (stop answering without closing), ``reactivate`` (the trajectory
 controller activated again by hand after the watchdog's last resort), ``status``, ``quit``.
+
+With ``--camera`` (:func:`wrist_camera_from`) it also publishes a wrist camera looking at the
+config's domain (its ``camera_scene()``: the embodied feeding domain's plate), drawn from the
+arm's ``camera_color_frame`` at its joint positions as it moves, under the ``gen3_vision``
+preset's topics (:meth:`empc_core.perception.fake_camera_node.FakeCameraPublisher.on_arm`).
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from urllib.parse import urlparse
 from ..errors import ConfigError, EmpcError
 from .fake_robot import FakeRobot, FakeRobotOptions, FakeSkill
 
-__all__ = ["fake_robot_from", "serve_fake_robot", "COMMANDS"]
+__all__ = ["fake_robot_from", "serve_fake_robot", "wrist_camera_from", "COMMANDS"]
 
 COMMANDS = "fault, clear, estop, release, drop [S], silent [S], reactivate, status, quit"
 
@@ -70,6 +75,35 @@ def fake_robot_from(config: Path | None, robot: str | None = None, home: Sequenc
     fake = FakeRobot(chain, pose, FakeRobotOptions(**options))
     what = f"{name} ({chain.dof} joints) at " + ("its home pose" if pose is not None else "zero")
     return fake, what
+
+
+def wrist_camera_from(config: Path | None, fake: FakeRobot, frame: str = "camera_color_frame",
+                      rate_hz: float = 5.0) -> Any:
+    """The fake robot's wrist camera (a :class:`~empc_core.perception.fake_camera_node.FakeCameraPublisher`,
+    not started) looking at the scene of ``config``'s domain (its ``camera_scene()``), from the
+    arm's ``frame``; a :class:`~empc_core.errors.ConfigError` saying why when there is nothing to look at."""
+    from ..perception.fake_camera_node import FakeCameraPublisher
+
+    if config is None:
+        raise ConfigError("fake-robot --camera: the camera needs a run config whose domain it can look at "
+                          "(e.g. configs/feeding_ros2.yaml)")
+    from ..config import load_run_config
+    from ..domain import DomainContext
+    from ..plugins import get_registry
+    from ..runner import build_component
+
+    cfg = load_run_config(config)
+    domain = build_component(get_registry(), "domain", "domain", cfg.domain.name, cfg.domain.options, str(config),
+                             DomainContext(steps=cfg.task.steps))
+    scene = getattr(domain, "camera_scene", None)
+    if scene is None:
+        raise ConfigError(f"{config}: domain {cfg.domain.name!r} gives no camera_scene() for the fake robot's camera "
+                          "to look at (the embodied feeding domain does)")
+    try:
+        fake.chain.fk(fake.positions, frame)
+    except (KeyError, ValueError) as exc:
+        raise ConfigError(f"fake-robot --camera: the arm has no frame {frame!r} to hold the camera ({exc})") from None
+    return FakeCameraPublisher.on_arm(fake, scene(), frame, rate_hz)
 
 
 def serve_fake_robot(fake: FakeRobot, what: str, commands: TextIO | None = None, out: TextIO | None = None) -> None:

@@ -9,6 +9,15 @@ tests can compare pixels), the aligned depth as ``sensor_msgs/msg/Image`` 16UC1 
 the camera's optical frame; a real robot publishes its whole chain). Topic and frame names are
 the ``realsense`` preset's by default. :meth:`FakeCameraPublisher.stop_publishing` rehearses a
 camera that stops; ``depth_encoding`` another encoding, to rehearse one the run cannot read.
+
+:meth:`FakeCameraPublisher.on_arm` is the fake robot's wrist camera: the camera's pose is the
+forward kinematics of the arm's camera frame (the Gen3 vision module's ``camera_color_frame``,
+taken as an optical frame: z along the tool, as the module looks) at the fake robot's joint
+positions when each frame is drawn, so the picture follows the arm as it moves, and the
+``gen3_vision`` preset's names are used. A frame's stamp is when it was drawn; its pose, where
+the arm was when the drawing began (a frame takes 0.1-2 s to draw on a loaded machine: an arm
+moving meanwhile has moved on), and ``/tf`` carries that pose at that stamp, so the picture and
+its pose agree.
 """
 
 from __future__ import annotations
@@ -16,14 +25,14 @@ from __future__ import annotations
 import base64
 import threading
 import time
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
-from .fake_camera import FakeCamera
+from .fake_camera import FakeCamera, FakeCameraOptions
 from .ros2_camera import PRESETS
 
-__all__ = ["FakeCameraPublisher", "transform_msg", "header"]
+__all__ = ["FakeCameraPublisher", "transform_msg", "header", "arm_camera_pose"]
 
 
 def header(stamp: float, frame_id: str) -> dict[str, Any]:
@@ -58,6 +67,17 @@ def transform_msg(pose: np.ndarray, parent: str, child: str, stamp: float) -> di
                                           "rotation": _quaternion(pose[:3, :3])}}]}
 
 
+def arm_camera_pose(chain: Any, positions: Callable[[], Any], frame: str = "camera_color_frame") -> Callable[[], np.ndarray]:
+    """The pose (4, 4) in the chain's base frame of its camera frame ``frame`` at the joint
+    positions ``positions()`` (n,) [rad], read at each call: a wrist camera's pose as the arm moves."""
+    chain.fk(np.zeros(chain.dof), frame)  # (an unknown frame is refused here, not at the first picture)
+
+    def pose() -> np.ndarray:
+        return chain.fk(np.asarray(positions(), dtype=float), frame)
+
+    return pose
+
+
 class FakeCameraPublisher:
     """Publishes ``camera``'s frames through ``robot`` (a serving :class:`~empc_core.drivers.fake_robot.FakeRobot`).
 
@@ -78,6 +98,17 @@ class FakeCameraPublisher:
         self.publishing = True
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+
+    @classmethod
+    def on_arm(cls, robot: Any, scene: Any, frame: str = "camera_color_frame", rate_hz: float = 5.0,
+               options: FakeCameraOptions | None = None, **kwargs: Any) -> "FakeCameraPublisher":
+        """The wrist camera of ``robot`` (a :class:`~empc_core.drivers.fake_robot.FakeRobot`) looking
+        at ``scene``: rendered from its chain's ``frame`` at its joint positions (module docstring),
+        published under the ``gen3_vision`` preset's names (``preset`` in ``kwargs`` for others)."""
+        camera = FakeCamera(scene, arm_camera_pose(robot.chain, lambda: robot.positions, frame),
+                            options or FakeCameraOptions(frame_id=frame))
+        kwargs.setdefault("preset", "gen3_vision")
+        return cls(robot, camera, rate_hz, **kwargs)
 
     def start(self) -> None:
         if self._thread is None:

@@ -135,20 +135,27 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                                 "yaw": yaw, "position": centre.tolist(), "color": colour})
         return objects
 
+    def camera_scene(self):
+        """The plate and its items as a scene a fake camera draws
+        (:class:`empc_core.perception.Scene`, base frame): what the fake robot's wrist camera
+        looks at (``empc fake-robot --camera``)."""
+        from .camera_scene import plate_scene
+
+        o = self.options
+        return plate_scene(self.plate, o.food_types, o.render, o.geometry)
+
     camera_view = None  # the robot's own perception (camera_view.CameraPerception) when the run config has one
 
     def use_perception(self, setup) -> None:
         """The run config's ``perception:`` (an :class:`empc_core.perception.PerceptionSetup`): from
         now on each attempt looks at the camera's frame, not at the drawn plate
         (:mod:`.camera_view`). A fake camera without a scene is shown this plate from above."""
-        from .camera_scene import overhead_pose, plate_scene
+        from .camera_scene import overhead_pose
         from .camera_view import CameraPerception, CameraViewOptions
 
         camera = setup.camera
         if getattr(camera, "scene", "n/a") is None and hasattr(camera, "show"):
-            o = self.options
-            camera.show(plate_scene(self.plate, o.food_types, o.render, o.geometry),
-                        lambda: overhead_pose(self.plate))
+            camera.show(self.camera_scene(), lambda: overhead_pose(self.plate))
         options = CameraViewOptions(max_frame_age_s=setup.max_frame_age_s, wait_s=setup.wait_s,
                                     depth_search_px=setup.depth_search_px, passes=setup.passes,
                                     crop_px=self.options.render.crop_px)
