@@ -1,6 +1,7 @@
 """The tablet in chromium during a feeding run that looks through the fake camera: the drawing
 question shows the camera's crop, and the point tapped on it reaches the arm as the right 3-D
-contact point; the log names the frame each attempt used."""
+contact point; the log names the frame each attempt used. A tap where the camera has no depth
+is asked again on the page, saying why, and the next tap is the one used."""
 
 from __future__ import annotations
 
@@ -86,3 +87,97 @@ def test_the_drawing_question_shows_the_cameras_crop_and_the_tap_reaches_the_arm
         got = np.asarray(e["info"]["points_m"])
         # a tap lands within a screen pixel of the crop pixel: a fraction of a millimetre at the plate
         assert np.max(np.hypot(*(got[:, :2] - truth[:, :2]).T)) < 0.003, item.name
+
+
+def test_a_tap_where_the_camera_has_no_depth_is_asked_again_on_the_page_saying_why(chromium, tmp_path):
+    import dataclasses
+
+    from empc_core.perception import project
+    from empc_feeding.acquisition import ideal_action
+
+    run = SessionRun(camera_session(tmp_path / "run.jsonl"), tmp_path / "run.jsonl")
+    domain = run.session.domain
+    camera, plate, acquisition = domain.camera_view.camera, domain.plate, domain.options.acquisition
+    latest = camera.latest
+
+    def ideal_top(item):  # the ideal point on the item's top, base frame [m]
+        return plate.to_base(ideal_action(item, item.skill, acquisition).points) + [0, 0, 0.02]
+
+    def holed():  # no depth in a 6 px disc 14 px below each item's ideal point (a shiny spot)
+        frame = latest()
+        if frame is None:
+            return None
+        depth = np.array(frame.depth, dtype=float)
+        rows, cols = np.mgrid[0:depth.shape[0], 0:depth.shape[1]]
+        for item in plate.items:
+            (u, v), = project(ideal_top(item)[:1], frame.pose, frame.info.k)[0]
+            depth[(cols + 0.5 - u) ** 2 + (rows + 0.5 - v - 14) ** 2 <= 36] = np.nan
+        return dataclasses.replace(frame, depth=depth)
+
+    camera.latest = holed
+    crops = {}
+    made = domain.interaction_request
+
+    def spy(query, attempt):
+        crops[attempt.step.index, attempt.index] = attempt.observation.crop
+        return made(query, attempt)
+
+    domain.interaction_request = spy
+    said = []
+    try:
+        page = tablet_page(chromium, run.url, "tablet", shows="Waiting for the robot to start")
+        run.start()
+        while not run.events("session_end"):
+            wait_for(lambda: run.tablet.current is not None or run.events("session_end"), timeout=60,
+                     what="a question")
+            question = run.tablet.current
+            if question is None:
+                break
+            request = question.request
+            page.locator("#q-picture").wait_for()
+            page.wait_for_timeout(1100)  # the input lock
+            if not request.fields.get("points"):
+                page.get_by_role("button", name=request.options[0]).first.tap()
+                wait_for(lambda: run.tablet.current is not question, timeout=60, what="the answer to be taken")
+                continue
+            box = page.locator("#q-picture").bounding_box()
+            scale = box["width"] / request.image.shape[1]  # screen px per crop px
+            item = plate.item(request.step.info["item"])
+            crop = crops[request.step.index, request.attempt]
+            uv, _ = project(ideal_top(item), crop.frame.pose, crop.frame.info.k)
+            good = crop.to_crop(uv).tolist()
+            hole = crop.to_crop(uv[:1] + [0.0, 14.0]).tolist()[0]
+
+            def draw(points):
+                for u, v in points:
+                    page.touchscreen.tap(box["x"] + scale * u, box["y"] + scale * v)
+                    page.wait_for_timeout(150)
+                if request.fields.get("angle"):
+                    page.get_by_role("button", name="Up and down").first.tap()
+                page.get_by_role("button", name="Send my drawing").tap()
+
+            if said:  # (asked again once already: the later questions are answered on the item)
+                draw(good)
+                wait_for(lambda: run.tablet.current is not question, timeout=60, what="the answer to be taken")
+                continue
+            draw([hole] + good[1:])
+            reason = page.locator("#q-again")
+            reason.wait_for(state="visible")
+            said.append(reason.inner_text())
+            assert question.outcome == "" and run.tablet.current is question  # still open, asking again
+            page.get_by_text("Tap the picture to place the point").first.wait_for()  # the drawing was cleared
+            draw(good)
+            wait_for(lambda: run.tablet.current is not question, timeout=60, what="the second answer to be taken")
+            name = item.name.replace("_", " ")
+            which = " first" if item.skill == "scoop" else ""
+            assert said[0] == (f"The camera could not tell how far away the{which} spot you tapped is, so the robot "
+                               f"cannot reach for it. Please tap again, on the {name} itself.")
+        wait_for(lambda: run.events("session_end"), timeout=120, what="the run to end")
+    finally:
+        run.close()
+    assert said, "no drawing question was asked"
+    events = read_log(tmp_path / "run.jsonl")
+    answers = [e for e in events if e["event"] == "answer" and isinstance(e.get("value"), dict)]
+    assert answers and answers[0]["details"]["asked_again"][0]["reason"] == said[0]
+    drawn = [e for e in events if e["event"] == "attempt" and e["info"]["source"] == "drawn"]
+    assert drawn and "answer_note" not in drawn[0]["info"]
