@@ -15,8 +15,14 @@ feeding domain's does with ``perception:``): a ``camera_frame`` event right afte
 ``decision``, with ``t``, ``attempt``, the frame's ``stamp`` [s since the epoch], ``digest`` (the
 same SHA-256 as the attempt's ``info["frame"]``), ``source``, ``frame_id`` (the optical frame),
 ``size`` [W, H] [px], ``format`` (``jpeg``), ``data`` (base64) and, when the observation names
-it (``camera_box``), ``box``: the question's crop on the frame, ``[u0, v0, u1, v1]`` [px]. A frame
-(the same digest and stamp) two attempts used is logged once.
+it (``camera_box``), ``box``: the question's crop on the frame, ``[u0, v0, u1, v1]`` [px], and
+``k`` (the 3×3 intrinsics, row-major) and ``pose`` (the optical frame in the base frame, 4×4
+row-major [m]). A frame (the same digest and stamp) two attempts used is logged once. When the
+observation offers a ``sight`` (:class:`empc_core.perception.Sight`), a ``sight`` event follows
+for every decision: ``t``, ``attempt``, ``digest`` (the frame's), ``mask`` (the item's mask on
+the frame, a one-bit PNG, base64), ``passes_px`` (the estimator's passes, (K, P, 2) [frame px],
+rounded to 0.01 px), ``origin`` and ``scale`` (crop px ↦ frame px) and ``crop_px``: what the
+replayed monitor draws on the frame.
 """
 
 from __future__ import annotations
@@ -24,7 +30,9 @@ from __future__ import annotations
 import base64
 from typing import Any
 
-__all__ = ["PictureLog", "picture_events", "camera_frame_event"]
+import numpy as np
+
+__all__ = ["PictureLog", "picture_events", "camera_frame_event", "sight_event"]
 
 #: JPEG quality of the logged camera frames (a 640×480 frame of the fake camera is about 40 kB)
 FRAME_JPEG_QUALITY = 90
@@ -66,6 +74,29 @@ def camera_frame_event(frame: Any, t: Any, attempt: Any, box: Any = None, digest
              "data": base64.b64encode(buffer.getvalue()).decode("ascii")}
     if box is not None:
         event["box"] = [round(float(v), 2) for v in box]
+    k, pose = getattr(frame.info, "k", None), getattr(frame, "pose", None)
+    if k is not None and pose is not None:
+        event["k"] = [float(x) for x in np.asarray(k, dtype=float).ravel()]
+        event["pose"] = [float(x) for x in np.asarray(pose, dtype=float).ravel()]
+    return event
+
+
+def sight_event(sight: Any, t: Any, attempt: Any, digest: str) -> dict[str, Any]:
+    """The ``sight`` event of ``sight`` (an :class:`empc_core.perception.Sight`) for attempt
+    ``attempt`` of step ``t`` (module docstring)."""
+    import io
+
+    from PIL import Image
+
+    event: dict[str, Any] = {"event": "sight", "t": t, "attempt": attempt, "digest": digest,
+                             "origin": [round(float(v), 4) for v in sight.origin], "scale": float(sight.scale),
+                             "crop_px": int(sight.crop_px)}
+    if sight.mask is not None:
+        buffer = io.BytesIO()
+        Image.fromarray(np.asarray(sight.mask, dtype=bool)).save(buffer, format="PNG")
+        event["mask"] = base64.b64encode(buffer.getvalue()).decode("ascii")
+    if sight.passes_px is not None:
+        event["passes_px"] = np.round(np.asarray(sight.passes_px, dtype=float), 2).tolist()
     return event
 
 
@@ -96,14 +127,17 @@ class PictureLog:
 
         request_seen.__doc__ = make.__doc__
         setattr(domain, which, request_seen)
-        prepare = domain.prepare_attempt
+        prepare = getattr(domain, "prepare_attempt", None)
+        if prepare is None:  # (an object with questions and no attempts of its own: no camera frames)
+            return
 
         def attempt_seen(step: Any, index: Any, rng: Any) -> Any:
             attempt = prepare(step, index, rng)
             frame = getattr(attempt.observation, "camera_frame", None)
             if frame is not None:
                 self._frames[(getattr(step, "index", None), index)] = (
-                    frame, getattr(attempt.observation, "camera_box", None))
+                    frame, getattr(attempt.observation, "camera_box", None),
+                    getattr(attempt.observation, "sight", None))
             return attempt
 
         attempt_seen.__doc__ = prepare.__doc__
@@ -120,6 +154,8 @@ class PictureLog:
             if digest is not None and (digest, seen[0].stamp) not in self._logged:
                 self._logged.add((digest, seen[0].stamp))
                 self._log.on_event(camera_frame_event(seen[0], event.get("t"), event.get("attempt"), seen[1], digest))
+            if seen is not None and seen[2] is not None:
+                self._log.on_event(sight_event(seen[2], event.get("t"), event.get("attempt"), digest))
             return
         if kind != "query" or self._pending is None:
             return

@@ -121,7 +121,15 @@ EVENT_FIELDS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
         "source": _d(_STR, "which camera"), "frame_id": _d(_STR, "the camera's optical frame"),
         "size": _d({"type": "array", "items": _INT}, "[W, H] [px]"), "format": _d(_STR, "jpeg"),
         "data": _d({"type": "string", "contentEncoding": "base64"}, "the frame's colour image"),
-        "box": _d({"type": "array", "items": _NUM}, "the question's crop on the frame, [u0, v0, u1, v1] [px]")}),
+        "box": _d({"type": "array", "items": _NUM}, "the question's crop on the frame, [u0, v0, u1, v1] [px]"),
+        "k": _d({"type": "array", "items": _NUM}, "the 3x3 intrinsics, row-major [px]"),
+        "pose": _d({"type": "array", "items": _NUM}, "the optical frame in the base frame, 4x4 row-major [m]")}),
+    "sight": (("t", "attempt", "digest"), {
+        "t": _T, "attempt": _ATTEMPT, "digest": _d(_STR, "the camera_frame the decision used"),
+        "mask": _d({"type": "string", "contentEncoding": "base64"}, "the item's mask on the frame, a 1-bit PNG"),
+        "passes_px": _d({"type": "array"}, "the skill estimator's passes, (K, P, 2) [frame px]"),
+        "origin": _d({"type": "array", "items": _NUM}, "the crop's corner on the frame [px]"),
+        "scale": _d(_NUM, "frame px per crop px"), "crop_px": _d(_INT, "the crop's side [crop px]")}),
 }
 
 

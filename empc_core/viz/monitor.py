@@ -170,6 +170,7 @@ class MonitorObserver:
         # (Trajectory, joint names, start [monotonic], plan seconds per second)
         self._plan: tuple[Any, tuple[str, ...], float, float] | None = None
         self._watched_domains: set[int] = set()
+        self._logged_frames: dict[str, Any] = {}  # a replayed log's camera frames by digest (the last 8)
 
     def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None,
              driver: "Driver | None" = None) -> None:
@@ -413,6 +414,22 @@ class MonitorObserver:
             if sight is not None:
                 self._sight, self._drawn_px = (sight, key[0], key[1]), None
                 self._sight_serial += 1
+        elif kind == "camera_frame":  # (a replayed log, run with --pictures)
+            from .sight import logged_frame
+
+            frame = logged_frame(event)
+            if frame is not None:
+                if len(self._logged_frames) >= 8:
+                    self._logged_frames.pop(next(iter(self._logged_frames)))
+                self._logged_frames[str(event.get("digest"))] = frame
+        elif kind == "sight":
+            from .sight import logged_sight
+
+            frame = self._logged_frames.get(str(event.get("digest")))
+            sight = logged_sight(event, frame) if frame is not None else None
+            if sight is not None:
+                self._sight, self._drawn_px = (sight, event.get("t"), event.get("attempt")), None
+                self._sight_serial += 1
         elif kind == "answer" and self._sight is not None and (event.get("t"), event.get("attempt")) == self._sight[1:]:
             value = event.get("value")
             if isinstance(value, dict) and isinstance(value.get("points"), list) and value["points"]:
@@ -537,14 +554,17 @@ class MonitorObserver:
         self._set(self._camera_folder, "visible", True)
         self._set(self._camera_image, "visible", True)
         frame = sight.frame
+        if self._frustum is not None:
+            self._frustum.remove()
+            self._frustum = None
+        if frame.pose is None:  # (a log from before frames carried their pose)
+            return
         pose = np.asarray(frame.pose, dtype=float)
         width, height = frame.size
         fov = 2.0 * float(np.arctan2(0.5 * height, float(frame.info.k[1, 1])))
         from viser import transforms
 
         wxyz = transforms.SO3.from_matrix(pose[:3, :3]).wxyz
-        if self._frustum is not None:
-            self._frustum.remove()
         # viser's frustum looks along its +z with +y down, the optical frame's axes; a quarter of
         # the picture's resolution is enough at its size
         self._frustum = self.server.scene.add_camera_frustum(

@@ -11,6 +11,9 @@ Drawn with numpy alone, on the frame's own pixels (pixel (row i, column j) has i
 * the estimator: every pass a dot of radius 1.5 px, the mean a disc of radius 4 px, and a ring of
   radius ``s_p`` (the spread, at least 3 px) about it, all in :data:`ESTIMATE_COLOUR`;
 * the drawn point: a disc of radius 5 px in :data:`DRAWN_COLOUR`, drawn last.
+
+A replayed log gives the same picture from its ``camera_frame`` and ``sight`` events
+(:func:`logged_frame`, :func:`logged_sight`; ``run --pictures``), on the logged JPEG of the frame.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["MASK_COLOUR", "MASK_ALPHA", "BOX_COLOUR", "ESTIMATE_COLOUR", "DRAWN_COLOUR", "sight_image",
-           "sight_markdown"]
+           "sight_markdown", "logged_frame", "logged_sight"]
 
 MASK_COLOUR = (0, 190, 255)
 MASK_ALPHA = 0.45
@@ -118,3 +121,48 @@ def sight_markdown(sight: Any, t: Any, attempt: Any, drawn_px=None) -> str:
                      + " px")
     lines.append("mask: blue")
     return "\n\n".join(lines)
+
+
+def _decode(data: str) -> np.ndarray:
+    import base64
+    import io
+
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(data))))
+
+
+def logged_frame(event: dict[str, Any]) -> Any:
+    """The frame of a logged ``camera_frame`` event (an :class:`empc_core.perception.Frame`: the
+    logged JPEG's colour, no depth, its ``k`` and ``pose`` when logged), or None when it cannot
+    be read."""
+    from ..perception import CameraInfo, Frame
+
+    try:
+        colour = _decode(event["data"])[..., :3]
+        h, w = colour.shape[:2]
+        k = np.asarray(event["k"], dtype=float).reshape(3, 3) if "k" in event else np.array(
+            [[1.0, 0.0, w / 2], [0.0, 1.0, h / 2], [0.0, 0.0, 1.0]])
+        pose = np.asarray(event["pose"], dtype=float).reshape(4, 4) if "pose" in event else None
+    except (KeyError, TypeError, ValueError, OSError):
+        return None
+    return Frame(colour, np.zeros((h, w), dtype=np.float32), CameraInfo(w, h, k, str(event.get("frame_id", ""))),
+                 pose, float(event.get("stamp", 0.0)), str(event.get("source", "camera")))
+
+
+def logged_sight(event: dict[str, Any], frame: Any) -> Any:
+    """The :class:`empc_core.perception.Sight` of a logged ``sight`` event on ``frame`` (its
+    ``camera_frame``'s), or None when it cannot be read."""
+    from ..perception import Sight
+
+    try:
+        mask = _decode(event["mask"]).astype(bool) if "mask" in event else None
+        if mask is not None and mask.shape != frame.colour.shape[:2]:
+            mask = None
+        passes = np.asarray(event["passes_px"], dtype=float) if "passes_px" in event else None
+        if passes is not None and (passes.ndim != 3 or passes.shape[-1] != 2):
+            passes = None
+        origin = tuple(float(v) for v in event.get("origin", (0.0, 0.0)))[:2]
+        return Sight(frame, mask, passes, origin, float(event.get("scale", 1.0)), int(event.get("crop_px", 0)))
+    except (KeyError, TypeError, ValueError, OSError):
+        return None

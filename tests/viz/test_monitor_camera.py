@@ -293,3 +293,77 @@ def test_a_logged_attempt_replays_the_measured_arm_beside_the_planned_one():
         assert np.allclose(monitor._arm.q, home, atol=1e-9) and not monitor._planned_arm.visible
     finally:
         monitor.close()
+
+
+@pytest.mark.slow
+def test_a_replayed_log_shows_the_frame_each_decision_used_with_its_mask_estimate_and_drawn_point(tmp_path):
+    pytest.importorskip("cv2")
+    from empc_core.config import parse_run_config
+    from empc_core.export import PictureLog
+    from empc_core.observers import JsonlLog, JsonlLogOptions
+    from empc_core.runner import build_session
+    from empc_core.viz.monitor import MonitorOptions
+    from empc_core.viz.replay import ReplayMonitor, read_sessions
+    from empc_core.viz.sight import logged_frame
+
+    cfg = parse_run_config({
+        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+        "policy": {"name": "always_query"},
+        "responder": {"name": "simulated_user", "options": {"point_noise_px": 4.0, "angle_noise_rad": 0.0,
+                                                            "choice_error": 0.0}},
+        "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
+                                                                         "options": {"across": ["skewer", "twirl"]}}},
+        "task": {"steps": 2}, "seed": 3})
+    path = tmp_path / "run.jsonl"
+    log = JsonlLog(JsonlLogOptions(path=path))
+    session = build_session(cfg, extra_observers=[log])
+    pictures = PictureLog(log)
+    pictures.attach(session.domain)
+    session.observers.append(pictures)
+    seen = {}
+    prepare = session.domain.prepare_attempt
+
+    def spy(step, index, rng):
+        attempt = prepare(step, index, rng)
+        seen[step.index, index] = attempt.observation
+        return attempt
+
+    session.domain.prepare_attempt = spy
+    session.run()
+    log.close()
+    (events,) = read_sessions(path)
+    sights = [e for e in events if e["event"] == "sight"]
+    decisions = [e for e in events if e["event"] == "decision"]
+    assert [(e["t"], e["attempt"]) for e in sights] == [(e["t"], e["attempt"]) for e in decisions]
+    last = sights[-1]
+    live = seen[last["t"], last["attempt"]].sight
+    # the logged sight is the live one: the same mask, the passes to 0.01 px, the crop's place
+    frame_event = next(e for e in events if e["event"] == "camera_frame" and e["digest"] == last["digest"])
+    assert np.allclose(np.reshape(frame_event["pose"], (4, 4)), live.frame.pose)
+    assert np.allclose(np.reshape(frame_event["k"], (3, 3)), live.frame.info.k)
+    monitor = ReplayMonitor(events, MonitorOptions(port=0))
+    monitor.start()
+    try:
+        assert monitor.flush(10.0)
+        time.sleep(0.3)
+        assert monitor.flush(10.0)
+        sight, t, r = monitor._sight
+        assert (t, r) == (last["t"], last["attempt"])
+        assert np.array_equal(sight.mask, live.mask)
+        assert np.allclose(sight.passes_px, live.passes_px, atol=0.005)
+        assert np.allclose(sight.origin, live.origin, atol=1e-4) and sight.crop_px == live.crop_px
+        answer = next(e for e in events if e["event"] == "answer" and (e["t"], e["attempt"]) == (t, r))
+        assert np.allclose(monitor._drawn_px, live.to_frame(answer["value"]["points"]), atol=1e-3)
+        # the picture is drawn on the logged JPEG: the mask pixels clear of the markers are its blend
+        image = np.asarray(monitor._camera_image.image)
+        base = logged_frame(frame_event).colour
+        rows, cols = np.nonzero(live.mask)
+        markers = np.vstack([monitor._drawn_px, sight.passes_px.reshape(-1, 2)])
+        clear = np.min(np.hypot(cols[:, None] + 0.5 - markers[None, :, 0], rows[:, None] + 0.5 - markers[None, :, 1]),
+                       axis=1) > 4 + max(float(sight.spread_px.max()), 3.0) + 2
+        expected = np.rint((1 - MASK_ALPHA) * base[rows[clear], cols[clear]] + MASK_ALPHA * np.asarray(MASK_COLOUR))
+        assert clear.sum() > 100 and np.array_equal(image[rows[clear], cols[clear]], expected.astype(np.uint8))
+        assert np.allclose(monitor._frustum.position, live.frame.pose[:3, 3])
+    finally:
+        monitor.close()
+
