@@ -11,5 +11,5 @@ from .base import Driver, DriverError, DriverRun, MotionListener, StateListener
 from .motion import MOTION_STATUSES, Motion, MotionOutcome, MotionStatus
 from .simulated import SimulatedDriver, SimulatedDriverOptions
 
-__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MotionListener", "MOTION_STATUSES", "Motion", "MotionOutcome",
-           "MotionStatus", "SimulatedDriver", "SimulatedDriverOptions"]
+__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MotionListener", "MOTION_STATUSES", "Motion",
+           "MotionOutcome", "MotionStatus", "SimulatedDriver", "SimulatedDriverOptions"]

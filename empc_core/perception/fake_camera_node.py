@@ -67,7 +67,8 @@ def transform_msg(pose: np.ndarray, parent: str, child: str, stamp: float) -> di
                                           "rotation": _quaternion(pose[:3, :3])}}]}
 
 
-def arm_camera_pose(chain: Any, positions: Callable[[], Any], frame: str = "camera_color_frame") -> Callable[[], np.ndarray]:
+def arm_camera_pose(chain: Any, positions: Callable[[], Any],
+                    frame: str = "camera_color_frame") -> Callable[[], np.ndarray]:
     """The pose (4, 4) in the chain's base frame of its camera frame ``frame`` at the joint
     positions ``positions()`` (n,) [rad], read at each call: a wrist camera's pose as the arm moves."""
     chain.fk(np.zeros(chain.dof), frame)  # (an unknown frame is refused here, not at the first picture)

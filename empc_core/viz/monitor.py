@@ -439,7 +439,8 @@ class MonitorObserver:
                     return
                 self._sight_serial += 1
         elif kind == "attempt":
-            points = _points_m((event.get("info") or {}).get("points_m")) if isinstance(event.get("info"), dict) else None
+            info = event.get("info")
+            points = _points_m(info.get("points_m")) if isinstance(info, dict) else None
             if points is not None and (self._contact is None or not np.array_equal(points, self._contact)):
                 self._contact, self._contact_serial = points, self._contact_serial + 1
 

@@ -117,8 +117,8 @@ def sight_markdown(sight: Any, t: Any, attempt: Any, drawn_px=None) -> str:
         est = "; ".join(f"({u:.1f}, {v:.1f}) ± {s:.1f}" for (u, v), s in zip(sight.estimate_px, sight.spread_px))
         lines.append(f"estimate (orange, {len(sight.passes_px)} passes): {est} px")
     if drawn_px is not None:
-        lines.append("drawn (magenta): " + "; ".join(f"({u:.1f}, {v:.1f})" for u, v in np.asarray(drawn_px).reshape(-1, 2))
-                     + " px")
+        drawn = "; ".join(f"({u:.1f}, {v:.1f})" for u, v in np.asarray(drawn_px, dtype=float).reshape(-1, 2))
+        lines.append(f"drawn (magenta): {drawn} px")
     lines.append("mask: blue")
     return "\n\n".join(lines)
 
