@@ -16,8 +16,9 @@ once the run's driver streams joint states (a real arm, or the simulated one mov
 time), posed from those as they come, with the planned arm beside it (green, no axes) playing
 each motion's plan as the driver starts it (:meth:`~empc_core.drivers.Driver.add_motion_listener`).
 
-What the robot sees: when an attempt's observation offers a ``sight`` (an
-:class:`empc_core.perception.Sight`, as the embodied feeding domain's does with a camera), the
+What the robot sees: when an attempt's observation (which the ``decision`` event carries,
+:class:`empc_core.events.Event`) offers a ``sight`` (an :class:`empc_core.perception.Sight`, as
+the embodied feeding domain's does with a camera), the
 "Camera" folder shows the frame the decision used with the item's mask, the question's crop,
 the estimator's passes, mean and spread, and the person's drawn points (:mod:`.sight`), and the
 3D scene the camera's frustum with that picture at its pose. The contact points of each motion
@@ -40,6 +41,7 @@ from .explain import decision_markdown, metrics_markdown, status_markdown
 from .pacing import Pacer
 from .server import server_url, start_server
 from .state import MonitorState, Trajectory
+from ..events import ANSWER, ATTEMPT, CAMERA_FRAME, CONTINUE, DECISION, SIGHT, STEP_END, STOP
 
 if TYPE_CHECKING:
     import viser
@@ -133,6 +135,7 @@ class MonitorObserver:
         self._arm: "ArmView | None" = None
         self._trajectory_seen = 0
         self._trajectory_start = 0.0
+        self._arm_at_end = True  # the last drawn pose is the trajectory's end (its animation is done)
         self._drawing = False
         self._scene_objects: list[dict[str, Any]] = []
         self.control: "RunControl | None" = None
@@ -169,7 +172,6 @@ class MonitorObserver:
         self._planned_arm: "ArmView | None" = None
         # (Trajectory, joint names, start [monotonic], plan seconds per second)
         self._plan: tuple[Any, tuple[str, ...], float, float] | None = None
-        self._watched_domains: set[int] = set()
         self._logged_frames: dict[str, Any] = {}  # a replayed log's camera frames by digest (the last 8)
 
     def bind(self, domain: Any, control: "RunControl | None" = None, tablet: "TabletResponder | None" = None,
@@ -206,31 +208,22 @@ class MonitorObserver:
             driver.add_state_listener(self._on_joint_state)
             if hasattr(driver, "add_motion_listener"):
                 driver.add_motion_listener(self._on_motion)
-        if domain is not None:
-            self._watch_sights(domain)
 
-    def _watch_sights(self, domain: Any) -> None:
-        """See the ``sight`` of every attempt ``domain`` prepares (wrapping its
-        ``prepare_attempt`` on the domain object, once); it is shown when its decision is drawn."""
-        prepare = getattr(domain, "prepare_attempt", None)
-        if prepare is None or id(domain) in self._watched_domains:
+    def _see(self, decision: dict[str, Any]) -> None:
+        """Keep the ``sight`` of the attempt ``decision`` was made for (the observation the
+        session's ``decision`` event carries, read in the session's thread); it is shown when the
+        decision is drawn."""
+        observation = getattr(decision, "observation", None)  # (a plain dict, e.g. a replay's: none)
+        if observation is None:
             return
-        self._watched_domains.add(id(domain))
-
-        def prepare_seen(step: Any, index: Any, rng: Any) -> Any:
-            attempt = prepare(step, index, rng)
-            try:
-                sight = getattr(attempt.observation, "sight", None)
-            except Exception:  # a domain's view must not end its run
-                log.exception("monitor: the attempt's sight could not be read")
-                sight = None
-            if sight is not None:
-                with self._cond:
-                    self._sights[(getattr(step, "index", None), index)] = sight
-            return attempt
-
-        prepare_seen.__doc__ = getattr(prepare, "__doc__", None)
-        domain.prepare_attempt = prepare_seen
+        try:
+            sight = getattr(observation, "sight", None)
+        except Exception:  # a domain's view must not end its run
+            log.exception("monitor: the attempt's sight could not be read")
+            return
+        if sight is not None:
+            with self._cond:
+                self._sights[(decision.get("t"), decision.get("attempt"))] = sight
 
     def _on_motion(self, motion: Any) -> None:
         """A motion the driver starts (session thread): its plan is drawn beside the measured
@@ -281,9 +274,9 @@ class MonitorObserver:
         """Stop freezes the arm where it is, at once; Continue plays on from there."""
         now = time.monotonic()
         with self._cond:
-            if kind == "stop" and self._frozen is None:
+            if kind == STOP.name and self._frozen is None:
                 self._frozen = now - self._trajectory_start
-            elif kind == "continue" and self._frozen is not None:
+            elif kind == CONTINUE.name and self._frozen is not None:
                 self._trajectory_start = now - self._frozen
                 self._frozen = None
         self._wake()
@@ -310,13 +303,15 @@ class MonitorObserver:
     def on_event(self, event: dict[str, Any]) -> None:
         if self.server is None and not self._closing:
             print(f"monitor: {self.start()}", flush=True)
+        if DECISION.is_(event):
+            self._see(event)
         with self._cond:
             self._queue.append(event)
             self._cond.notify_all()
         kind = event.get("event")
-        if kind == "decision":
+        if kind == DECISION.name:
             self.pacer.before_decision()
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             self.pacer.after_step()
 
     def show(self, events: list[dict[str, Any]]) -> None:
@@ -361,10 +356,9 @@ class MonitorObserver:
             return False
         if self._frozen is not None:
             return self._trajectory_seen != self.state.trajectory_serial
-        measured = self.state.measured
-        longest = max(traj.duration, measured.duration if measured is not None else 0.0)
-        return self._trajectory_seen != self.state.trajectory_serial or (
-            time.monotonic() - self._trajectory_start <= longest)
+        # (until a drawn frame has posed the arm at the end: a frame throttled by arm_hz just before
+        # the end would otherwise leave the arm short of it)
+        return self._trajectory_seen != self.state.trajectory_serial or not self._arm_at_end
 
     def _draw_loop(self) -> None:
         period = 1.0 / self.options.rate_hz
@@ -406,7 +400,7 @@ class MonitorObserver:
     def _follow(self, event: dict[str, Any]) -> None:
         """What the robot saw and where it made contact, from one event (drawing thread)."""
         kind = event.get("event")
-        if kind == "decision":
+        if kind == DECISION.name:
             key = (event.get("t"), event.get("attempt"))
             with self._cond:
                 sight = self._sights.pop(key, None)
@@ -414,7 +408,7 @@ class MonitorObserver:
             if sight is not None:
                 self._sight, self._drawn_px = (sight, key[0], key[1]), None
                 self._sight_serial += 1
-        elif kind == "camera_frame":  # (a replayed log, run with --pictures)
+        elif kind == CAMERA_FRAME.name:  # (a replayed log, run with --pictures)
             from .sight import logged_frame
 
             frame = logged_frame(event)
@@ -422,7 +416,7 @@ class MonitorObserver:
                 if len(self._logged_frames) >= 8:
                     self._logged_frames.pop(next(iter(self._logged_frames)))
                 self._logged_frames[str(event.get("digest"))] = frame
-        elif kind == "sight":
+        elif kind == SIGHT.name:
             from .sight import logged_sight
 
             frame = self._logged_frames.get(str(event.get("digest")))
@@ -430,7 +424,7 @@ class MonitorObserver:
             if sight is not None:
                 self._sight, self._drawn_px = (sight, event.get("t"), event.get("attempt")), None
                 self._sight_serial += 1
-        elif kind == "answer" and self._sight is not None and (event.get("t"), event.get("attempt")) == self._sight[1:]:
+        elif kind == ANSWER.name and self._sight is not None and (event.get("t"), event.get("attempt")) == self._sight[1:]:
             value = event.get("value")
             if isinstance(value, dict) and isinstance(value.get("points"), list) and value["points"]:
                 try:
@@ -438,7 +432,7 @@ class MonitorObserver:
                 except (TypeError, ValueError):
                     return
                 self._sight_serial += 1
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             info = event.get("info")
             points = _points_m(info.get("points_m")) if isinstance(info, dict) else None
             if points is not None and (self._contact is None or not np.array_equal(points, self._contact)):
@@ -469,6 +463,7 @@ class MonitorObserver:
         live = self._live_q()
         if live is not None:  # the driver streams where the arm is: draw that, never a replay after it
             self._trajectory_seen = state.trajectory_serial
+            self._arm_at_end = True
             now = time.monotonic()
             if now - self._arm_drawn >= 1.0 / self.options.arm_hz:
                 self._arm_drawn = now
@@ -482,6 +477,7 @@ class MonitorObserver:
                 self._trajectory_start = time.monotonic()
                 if self._frozen is not None:
                     self._frozen = 0.0
+                self._arm_at_end = False
             now = time.monotonic()
             if now - self._arm_drawn >= 1.0 / self.options.arm_hz or self._frozen is not None:
                 # the arm is re-posed at most arm_hz times a second: each pose costs the browser a
@@ -489,6 +485,8 @@ class MonitorObserver:
                 self._arm_drawn = now
                 elapsed = self._frozen if self._frozen is not None else now - self._trajectory_start
                 measured = self._in_chain_order(state.measured, state.measured_names, elapsed)
+                self._arm_at_end = elapsed >= max(state.trajectory.duration,
+                                                  state.measured.duration if state.measured is not None else 0.0)
                 if measured is not None:  # a logged real arm: as measured, and the plan beside it
                     self._arm.show(measured)
                     self._show_planned(state.trajectory.at(elapsed))

@@ -37,7 +37,6 @@ def camera_run(tmp_path: Path, steps: int = 3):
     log = JsonlLog(JsonlLogOptions(path=log_path))
     session = build_session(parse_run_config(data), extra_observers=[log])
     pictures = PictureLog(log)
-    pictures.attach(session.domain)
     session.observers.append(pictures)
     camera = session.domain.camera_view.camera
     seen = {}
@@ -102,6 +101,13 @@ def test_the_frames_a_feeding_run_used_are_logged_and_exported_on_their_own_chan
     validator = Draft202012Validator(logged[0]["schema_data"])
     assert logged[0]["schema"] == "empc.camera_frame"
     assert not [e.message for m in logged for e in validator.iter_errors(m["data"])]
+    # and each decision's sight, after its frame, under the schema its declaration (SIGHT) gives
+    sights = [m for m in messages if m["topic"] == "/events/sight"]
+    assert len(sights) == len([e for e in events if e["event"] == "decision"])
+    assert {m["data"]["digest"] for m in sights} == {f["digest"] for f in frames}
+    validator = Draft202012Validator(sights[0]["schema_data"])
+    assert sights[0]["schema"] == "empc.sight"
+    assert not [e.message for m in sights for e in validator.iter_errors(m["data"])]
 
 
 def test_a_run_without_a_camera_logs_no_camera_frames(tmp_path):
@@ -114,7 +120,6 @@ def test_a_run_without_a_camera_logs_no_camera_frames(tmp_path):
     log = JsonlLog(JsonlLogOptions(path=log_path))
     session = build_session(parse_run_config(data), extra_observers=[log])
     pictures = _PictureLog(log)
-    pictures.attach(session.domain)
     session.observers.append(pictures)
     session.run()
     log.close()

@@ -318,7 +318,6 @@ def test_a_replayed_log_shows_the_frame_each_decision_used_with_its_mask_estimat
     log = JsonlLog(JsonlLogOptions(path=path))
     session = build_session(cfg, extra_observers=[log])
     pictures = PictureLog(log)
-    pictures.attach(session.domain)
     session.observers.append(pictures)
     seen = {}
     prepare = session.domain.prepare_attempt
