@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from empc_core.config import parse_run_config
-from empc_core.events import (ARM_CLOCK, ATTEMPT, EVENT_TYPES, LOGGED, QUERY, STEP_END, Event, event_topic,
-                              event_type)
+from empc_core.events import (ARM_CLOCK, ATTEMPT, DECISION, EVENT_TYPES, LOGGED, QUERY, STEP_END, Event,
+                              event_topic, event_type)
 from empc_core.export.messages import SessionConverter
 from empc_core.export.schemas import EVENT_FIELDS, event_schema
 from empc_core.runner import build_session
@@ -107,6 +107,14 @@ def test_a_query_event_carries_the_request_it_was_made_from(run_events):
         assert (e.request.query.name, e.request.step.index, e.request.attempt) == (e["query"], e["t"], e["attempt"])
         assert e.request.prompt == e["prompt"]
     assert all(e.request is None for e in run_events if not QUERY.is_(e) and isinstance(e, Event))
+
+
+def test_a_decision_event_carries_the_observation_of_its_attempt(run_events):
+    decisions = [e for e in run_events if DECISION.is_(e)]
+    assert decisions and all(isinstance(e, Event) and e.observation is not None for e in decisions)
+    # the feeding domain's perception, estimated for the skill the decision was made for
+    assert all(e.observation.skill == e["skill"] for e in decisions)
+    assert all(e.observation is None for e in run_events if not DECISION.is_(e) and isinstance(e, Event))
 
 
 def test_an_event_type_refuses_a_field_it_does_not_declare_and_a_missing_required_one():
