@@ -35,7 +35,7 @@ if str(_ROOT) not in sys.path:  # runnable from a checkout without installing
 
 import numpy as np  # noqa: E402
 
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_watchdog import CancelRequest  # noqa: E402
 
@@ -57,7 +57,7 @@ def _wait(predicate, timeout: float) -> bool:
 
 
 def one_kill(rng: random.Random, folder: Path) -> dict[str, float] | None:
-    from empc_feeding.robot import HOME
+    from empc_core.robots.kinova_gen3 import HOME
 
     fake = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=0.5))
     fake.start()

@@ -9,8 +9,9 @@ import os
 import sys
 from pathlib import Path
 
-from .deprecation import DeprecatedOption
+from .compat import removed_message
 from .errors import ConfigError, EmpcError, PluginContractError, WorkFailed
+from .events import SESSION_END
 
 __all__ = ["main"]
 
@@ -32,6 +33,18 @@ def _count(minimum: int):
 
 
 _POSITIVE, _NATURAL = _count(1), _count(0)
+
+
+class _RemovedOption(argparse.Action):
+    """A removed option's former name (listed in :data:`empc_core.compat.REMOVED`): hidden from
+    ``--help``, and refused naming the option to use instead."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs):
+        super().__init__(option_strings, argparse.SUPPRESS, nargs="?", default=argparse.SUPPRESS,
+                         help=argparse.SUPPRESS)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(removed_message(option_string, "option"))
 
 
 def _port(text: str) -> int:
@@ -194,7 +207,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     table = StepTable()
     for event in events:
         table.on_event(event)
-        if event["event"] == "session_end":
+        if event["event"] == SESSION_END.name:
             _print_metrics(event["metrics"])
     table.close()
     return 0
@@ -252,12 +265,23 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_fake_robot(args: argparse.Namespace) -> int:
-    from .drivers.rehearsal import fake_robot_from, serve_fake_robot
+    from .rehearse.rehearsal import fake_robot_from, serve_fake_robot
 
     fake, what = fake_robot_from(args.config, args.robot, args.home, args.host, args.port, args.speed, args.watchdog,
                                  like=args.like, without=args.without or None, fault_topic_type=args.fault_type,
                                  status_messages=args.status_messages or None, state_hz=args.state_hz)
-    serve_fake_robot(fake, what)
+    camera = None
+    if args.camera:
+        from .rehearse.rehearsal import wrist_camera_from
+
+        camera = wrist_camera_from(args.config, fake, rate_hz=args.camera_hz)
+        what += f", with a wrist camera at {args.camera_hz:g} Hz on {camera.colour_topic}"
+        camera.start()
+    try:
+        serve_fake_robot(fake, what)
+    finally:
+        if camera is not None:
+            camera.close()
     return 0
 
 
@@ -377,8 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimator-state", type=Path, default=None, metavar="FILE",
                    help="the engagement estimator starts from the state it saved for this person (if the file "
                         "exists) and saves what it learned there after the run (written atomically; docs/model.md)")
-    p.add_argument("--user-profile", dest="estimator_state", type=Path, metavar="FILE", action=DeprecatedOption,
-                   new="--estimator-state")
+    p.add_argument("--user-profile", action=_RemovedOption)
     from .export.cli import add_export_parser, add_recording_options
 
     add_recording_options(p)
@@ -422,8 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--simulation-study", type=Path, default=None, metavar="FILE",
                    help="the methods and personas: a simulation study file (default: the paper's, "
                         "empc_core/defaults/paper_sim.yaml)")
-    p.add_argument("--study", dest="simulation_study", type=Path, metavar="FILE", action=DeprecatedOption,
-                   new="--simulation-study")
+    p.add_argument("--study", action=_RemovedOption)
     p.add_argument("--rollouts", type=_POSITIVE, default=30,
                    help="seeded rollouts per persona and tau_w (default 30: compare.md says where the intervals are "
                         "still wider than the margin)")
@@ -505,6 +527,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="answer a type conflict with a rosbridge status message (rosbridge 2.1 only logs it)")
     p.add_argument("--state-hz", type=_number(1, 2000, what="a rate [Hz]"), default=None,
                    help="joint states per second (default 1000, the controller's rate)")
+    p.add_argument("--camera", action="store_true",
+                   help="also publish a wrist camera looking at the config's plate, drawn from the arm's "
+                        "camera_color_frame as it moves (the gen3_vision preset's topics; docs/perception.md)")
+    p.add_argument("--camera-hz", type=_number(0.1, 30, what="a rate [Hz]"), default=5.0,
+                   help="wrist camera frames per second (default 5)")
     p.set_defaults(func=_cmd_fake_robot)
 
     p = sub.add_parser("preflight", help="check the ros2 driver's robot before a session (docs/robots.md)")
@@ -519,7 +546,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_study_parser(sub, _POSITIVE, _port)
     add_export_parser(sub, _POSITIVE)
+    _add_plugin_commands(parser, sub)
     return parser
+
+
+def _add_plugin_commands(parser: argparse.ArgumentParser, sub: "argparse._SubParsersAction") -> None:
+    """The commands plugins register (``empc_register_commands``), after empc's own: a name of
+    one of those, or a factory that raises, is left out with a note on stderr naming the plugin."""
+    from .plugins import get_registry
+
+    registry = get_registry()
+    own = set(sub.choices)
+    for name in registry.names("command"):
+        entry = registry.get("command", name)
+        if name in own:
+            print(f"note: plugin {entry.plugin!r} registers the command {name!r}, which is empc's own: left out",
+                  file=sys.stderr)
+            continue
+        doc = (entry.factory.__doc__ or "").strip().splitlines()
+        p = sub.add_parser(name, help=getattr(entry.factory, "help", None) or (doc[0] if doc else None))
+        try:
+            run = entry.factory(p)
+            if not callable(run):
+                raise TypeError(f"it returned {type(run).__name__}, not the function that runs the command")
+        except Exception as exc:  # one plugin's command must not take the command line down
+            sub._name_parser_map.pop(name, None)
+            sub._choices_actions[:] = [a for a in sub._choices_actions if a.dest != name]
+            print(f"note: plugin {entry.plugin!r}: command {name!r} left out: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+            continue
+        p.set_defaults(func=run)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from .domain import Attempt, AttemptResult, Domain, QueryRequest, QueryType, TaskPlan
+from .domain import Attempt, AttemptResult, Domain, InteractionType, QueryRequest, TaskPlan
 from .errors import ConfigError, PluginContractError
 
-__all__ = ["check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
+__all__ = ["domain_label", "check_confidence", "check_prediction", "check_plan", "check_attempt", "check_request",
            "check_result", "check_truth", "check_floor", "forceable_unassisted", "check_assistance",
            "check_content", "check_revision"]
 
@@ -56,6 +56,11 @@ def _returns(value: Any, cls: type, who: str, method: str, shape: str = "") -> A
     return value
 
 
+def domain_label(domain: Any) -> str:
+    """How errors name ``domain``: ``domain 'NAME'`` (its class's name when it has none)."""
+    return f"domain {getattr(domain, 'name', type(domain).__name__)!r}"
+
+
 def check_plan(plan: Any, who: str) -> TaskPlan:
     return _returns(plan, TaskPlan, who, "task_plan")
 
@@ -76,13 +81,16 @@ def _image(image: Any, who: str, field: str) -> None:
                                   "(H, W, 3) RGB, 0-255 (convert with (image * 255).astype(np.uint8))")
 
 
-def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
+def check_request(request: Any, query: InteractionType, who: str) -> QueryRequest:
     """The request for ``query``: a QueryRequest, its pictures uint8 (H, W, 3), options for a choice."""
     if not isinstance(request, QueryRequest):
         raise PluginContractError(f"{who}: query_request returned {type(request).__name__} for query "
                                   f"{query.name!r}; it must return a QueryRequest")
     _image(request.image, who, "image")
     _image(request.context_image, who, "context_image")
+    if request.check is not None and not callable(request.check):
+        raise PluginContractError(f"{who}: query_request's check for {query.name!r} must be a function of the "
+                                  f"answer's value returning a reason or None, got {type(request.check).__name__}")
     if query.form == "choice" and request.options is not None and not all(
             isinstance(o, str) for o in request.options):
         raise PluginContractError(f"{who}: query_request's options for {query.name!r} must be strings, "
@@ -90,7 +98,7 @@ def check_request(request: Any, query: QueryType, who: str) -> QueryRequest:
     fields = request.fields
     if query.form == "points" and fields and ("candidates" in fields or "directions" in fields
                                                      or "angle_prompt" in fields):
-        from .tablet.aids import aid_problem
+        from .pictures.aids import aid_problem
 
         image = request.image
         size = (640, 480) if image is None else (int(image.shape[1]), int(image.shape[0]))  # the blank canvas

@@ -7,7 +7,7 @@ read, what it measures. Each is a fraction in [0, 1], higher is better.
 
 Every function takes arrays whose last axis is the task step ``t = 1..T`` and returns one value
 per rollout (the leading shape). The session computes them after every run, so they live in the
-core, below it; ``empc_core.experiments.metrics`` is their former place (it re-exports them)."""
+core, below it."""
 
 from __future__ import annotations
 

@@ -72,6 +72,7 @@ def test_a_misspelled_hook_is_reported_and_the_rest_of_the_plugin_still_register
     _load(reg, [FakeEntryPoint("typo", plugin)])
     assert reg.plugins["typo"].error == (
         "empc_register_domain is not an empc hook (misspelled?); the hooks are empc_register_cameras, "
+        "empc_register_commands, "
         "empc_register_domains, empc_register_drivers, empc_register_estimators, "
         "empc_register_executors, empc_register_observers, empc_register_policies, empc_register_responders, "
         "empc_register_robots, empc_register_segmenters, empc_register_skill_estimators")
@@ -93,13 +94,9 @@ def test_an_unknown_name_says_which_plugin_failed_to_load_and_why():
         "check with `empc plugins`")
 
 
-def test_robots_are_built_through_the_registry_and_the_old_alias_still_works():
-    import pytest
-
-    from empc_core.plugins import load_robot
+def test_robots_are_built_through_the_registry():
+    from empc_core.plugins import get_registry, load_robot
     from empc_core.robots import KinematicChain
-    from empc_core.robots import load_robot as old
 
     assert isinstance(load_robot("kinova_gen3"), KinematicChain)
-    with pytest.warns(DeprecationWarning, match="use empc_core.plugins.load_robot"):
-        assert old("kinova_gen3").dof == 7
+    assert get_registry().get("robot", "kinova_gen3").plugin == "empc"  # the core's: every domain may use it

@@ -9,7 +9,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import threading
 import time
 from pathlib import Path
@@ -22,78 +21,23 @@ pytest.importorskip("websockets")
 
 from empc_core.config import parse_run_config  # noqa: E402
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.runner import build_session  # noqa: E402
-from empc_core.testing import EventRecorder, StopDuringMotion  # noqa: E402
-from empc_feeding.robot import HOME  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
+from robot_harness import GEN3, feeding_yaml, direct, events, feeding, finish, run_in_thread, simulated, start_fake_robot, wait_for  # noqa: E402
 
-GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def wait_for(predicate, timeout=15.0, what="it"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
 
 
 @pytest.fixture
 def fake():
     # a watchdog of 1 s, not 0.5: a loaded test machine may hold a thread that long (the kill test uses 0.5)
-    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0, watchdog_s=1.0))
-    robot.start()
+    robot = start_fake_robot(watchdog_s=1.0)
     yield robot
     robot.stop()
-
-
-def feeding(fake, steps=2, **options):
-    cfg = parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        "driver": {"name": "ros2", "options": {"url": fake.url, "connect_timeout_s": 5, **options}},
-        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
-        "task": {"steps": steps}, "seed": 1})
-    return build_session(cfg, "<test>", extra_observers=[EventRecorder()])
-
-
-def simulated(steps=2):
-    cfg = parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
-        "task": {"steps": steps}, "seed": 1})
-    return build_session(cfg, "<test>").run()
-
-
-def events(session):
-    return next(o for o in session.observers if isinstance(o, EventRecorder)).events
-
-
-def run_in_thread(session):
-    out = {}
-
-    def go():
-        try:
-            out["result"] = session.run()
-        except BaseException as exc:  # re-raised by the test
-            out["error"] = exc
-
-    thread = threading.Thread(target=go, daemon=True)
-    thread.start()
-    return thread, out
-
-
-def finish(session, thread, out, timeout=60.0):
-    thread.join(timeout)
-    session.driver.close()
-    assert not thread.is_alive(), "the run did not finish"
-    if "error" in out:
-        raise out["error"]
-    return out["result"]
 
 
 @pytest.mark.realtime
@@ -207,14 +151,7 @@ def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
 
 @pytest.mark.subprocess
 def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_cancels_the_goal(fake, tmp_path):
-    config = tmp_path / "feeding_ros2.yaml"
-    config.write_text(textwrap.dedent(f"""
-        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
-        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
-        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
-        task: {{steps: 3}}
-        seed: 1
-    """))
+    config = feeding_yaml(fake, tmp_path / "feeding_ros2.yaml", steps=3)
     fake.options.speed = 0.5  # a slow arm: the goal is still running when the run dies
     fake.options.watchdog_s = 0.5  # ADA's (the shipped watchdog's is 0.4: tests/test_watchdog_fake_robot.py)
     process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
@@ -236,14 +173,6 @@ def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_canc
 
 
 # ---------------------------------------------------------------- what the driver must not send
-
-
-def direct(fake, **options):
-    control = RunControl()
-    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, **options))
-    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
-    driver.begin_run(DriverRun(control))
-    return driver, control
 
 
 def move(start, offset=0.3, joint=0):
@@ -291,7 +220,7 @@ def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
 def test_a_skill_mapped_to_an_action_of_its_own_is_one_goal_filled_from_its_template(fake):
     fake.options.skills = {"/AcquireFood": {"type": "ada_feeding_msgs/action/AcquireFood", "duration_s": 0.4,
                                             "result": {"success": True}}}
-    from empc_core.drivers.fake_robot import FakeSkill
+    from empc_core.rehearse.fake_robot import FakeSkill
 
     fake.options.skills = {k: FakeSkill(**v) for k, v in fake.options.skills.items()}
     skills = {"skewer": {"action": "/AcquireFood", "type": "ada_feeding_msgs/action/AcquireFood",

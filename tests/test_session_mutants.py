@@ -22,7 +22,7 @@ from empc_core.domain import (
     NoAnswer,
     QueryRequest,
     QuerySet,
-    QueryType,
+    InteractionType,
     Skill,
     SkillLibrary,
     TaskPlan,
@@ -63,8 +63,8 @@ class Toy(Domain):
 
     def __init__(self):
         self.skills = SkillLibrary([Skill("a"), Skill("b")])
-        self.queries = QuerySet([QueryType("point", 2.0, 1.0, 1.0, frozenset({"a"}), "points"),
-                                 QueryType("chat", 1.0, 1.0, 0.5, frozenset(), "choice")], self.skills)
+        self.queries = QuerySet([InteractionType("point", 2.0, 1.0, 1.0, frozenset({"a"}), "points"),
+                                 InteractionType("chat", 1.0, 1.0, 0.5, frozenset(), "choice")], self.skills)
         self.confidence_model = Script()
         self.plan_draw = None
         self.world = {}
@@ -198,14 +198,14 @@ EXPECTED = [
      "robot": "toy_arm", "robot_home": [0.0, 1.5]},
     _decision(1, 0, "a", 0.9, "point", False, 0.4, 0.1, 0.01),
     {"event": "query", "t": 1, "attempt": 0, "query": "point", "query_id": 1, "prompt": "Where?",
-     "form": "points", "effect": "assist", "answer_kind": "points", "options": None, "task_assistive": True, "image_size": [6, 4], "subject": "the apple"},
+     "form": "points", "effect": "assist", "options": None, "task_assistive": True, "image_size": [6, 4], "subject": "the apple"},
     {"event": "answer", "t": 1, "attempt": 0, "query": "point", "query_id": 1, "answered": True, "source": "sim",
      "value": {"points": [[1.0, 2.0]]}, "response_time_s": 2.0, "correct": True, "details": {"shown": "big"}},
     _motion(1, 0, "a", True),
     _attempt(1, 0, "a", False, True),
     _decision(1, 1, "a", 0.3, "chat", True, 0.4, 0.6, 0.09),
     {"event": "query", "t": 1, "attempt": 1, "query": "chat", "query_id": 2, "prompt": "Which?",
-     "form": "choice", "effect": "none", "answer_kind": "choice", "options": ["x", "y"], "task_assistive": False},
+     "form": "choice", "effect": "none", "options": ["x", "y"], "task_assistive": False},
     {"event": "answer", "t": 1, "attempt": 1, "query": "chat", "query_id": 2, "answered": False, "reason": "lapsed",
      "details": {"after_s": 5}},
     _motion(1, 1, "a", False),
@@ -213,7 +213,7 @@ EXPECTED = [
     _step(1, "a", 2, True, ["point"], 0.6, 0.09, 0.4),
     _decision(2, 0, "b", 0.5, "chat", False, 0.4, 0.3, 0.06, explanation={"why": "script"}),
     {"event": "query", "t": 2, "attempt": 0, "query": "chat", "query_id": 3, "prompt": "Which?",
-     "form": "choice", "effect": "none", "answer_kind": "choice", "options": ["x", "y"], "task_assistive": False},
+     "form": "choice", "effect": "none", "options": ["x", "y"], "task_assistive": False},
     {"event": "answer", "t": 2, "attempt": 0, "query": "chat", "query_id": 3, "answered": True, "source": "sim",
      "value": "x", "response_time_s": 1.0, "correct": True},
     {"event": "stop", "source": "tablet", "t": 2, "attempt": 0, "before": "motion"},
@@ -227,7 +227,7 @@ EXPECTED = [
     _attempt(3, 0, "a", False, False),
     _decision(3, 1, "a", 0.5, "point", True, 0.7, 0.3, 0.04),
     {"event": "query", "t": 3, "attempt": 1, "query": "point", "query_id": 4, "prompt": "Where?",
-     "form": "points", "effect": "assist", "answer_kind": "points", "options": None, "task_assistive": True, "image_size": [6, 4], "subject": "the apple"},
+     "form": "points", "effect": "assist", "options": None, "task_assistive": True, "image_size": [6, 4], "subject": "the apple"},
     {"event": "answer", "t": 3, "attempt": 1, "query": "point", "query_id": 4, "answered": False},
     _motion(3, 1, "a", False),
     _attempt(3, 1, "a", False, False),

@@ -22,7 +22,7 @@ from ui_harness import picture_domain, picture_session, read_log, wait_for  # no
 pytest.importorskip("starlette")
 pytest.importorskip("uvicorn")
 
-from empc_core.domain import NoAnswer, QueryRequest, QueryType, TaskStep  # noqa: E402
+from empc_core.domain import InteractionType, NoAnswer, QueryRequest, TaskStep  # noqa: E402
 from empc_core.errors import RunStopped  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
 from empc_core.tablet import TabletOptions, TabletResponder  # noqa: E402
@@ -33,7 +33,7 @@ from empc_core.testing import EventRecorder as Recorder  # noqa: E402
 
 
 def request(kind="choice", assists=frozenset(), truth="red", fields=None, skill="poke"):
-    query = QueryType("q", 1, 1, 0.5, assists, kind)
+    query = InteractionType("q", 1, 1, 0.5, assists, kind)
     return QueryRequest(query, TaskStep(1, skill, "carrot_2"), 0, "Which?", options=["red", "blue"], truth=truth,
                         fields=fields or {}, subject="carrot")
 
@@ -96,6 +96,34 @@ def test_a_drawing_answer_is_checked_before_it_reaches_the_session(value, proble
     assert check_value(req, {"points": [[1.5, 2.0]], "angle": 0.3}) is None
 
 
+def test_an_answer_the_domain_cannot_use_is_asked_again_with_its_reason(tablet, caplog):
+    reason = "The camera could not tell how far away the spot you tapped is. Please tap again."
+    req = request("points", frozenset({"poke"}), truth=None, fields={"points": 1})
+    req.check = lambda value: reason if value["points"][0][0] < 10 else None
+    t = tablet()
+    thread, box = ask_in_thread(t, req)
+    number = t.current.number
+    assert t.view()["question"]["again"] is None
+    assert t.submit(1, number, {"points": [[3.0, 4.0]]}) == f"again: {reason}"
+    # still open, on every page, saying why; a malformed answer is still refused as before
+    assert t.current is not None and t.current.number == number and not t.current.outcome and thread.is_alive()
+    assert t.view()["question"]["again"] == reason
+    assert t.submit(1, number, {"points": []}).startswith("invalid: ")
+    assert t.submit(2, number, {"points": [[12.0, 4.0]]}) == "accepted"
+    thread.join(5)
+    answer = box["answer"]
+    assert answer.value == {"points": [[12.0, 4.0]]}
+    assert answer.details["asked_again"] == [{"reason": reason, "value": {"points": [[3.0, 4.0]]}}]
+    # a check that fails does not keep the person from answering (its answer is taken, and said)
+    req2 = request("points", frozenset({"poke"}), truth=None, fields={"points": 1})
+    req2.check = lambda value: 1 / 0
+    thread, box = ask_in_thread(t, req2)
+    with caplog.at_level("ERROR"):
+        assert t.submit(1, t.current.number, {"points": [[3.0, 4.0]]}) == "accepted"
+    thread.join(5)
+    assert "asked_again" not in box["answer"].details and "check of an answer" in caplog.text
+
+
 def test_an_engagement_only_question_lapses_with_proceed_and_shows_the_time_left(tablet, caplog):
     t = tablet(on_timeout="proceed", timeout_s=0.6)
     thread, box = ask_in_thread(t, request())
@@ -141,7 +169,7 @@ def test_engagement_only_questions_are_labelled_when_asked_and_the_log_says_so(t
         try:
             wait_for(lambda: tab.current is not None, what="the first question")
             first = tab.view()["question"]
-            assert first["just_for_you"] is True and first["kind"] == "choice"  # color_mcq assists nothing
+            assert first["just_for_you"] is True and first["form"] == "choice"  # color_mcq assists nothing
             tab.submit(1, first["number"], "green")
             wait_for(lambda: tab.current is not None and tab.current.number == 2, what="the drawing question")
             second = tab.view()["question"]
@@ -451,15 +479,6 @@ def test_a_busy_port_is_an_error_not_a_silent_move(tablet):
     second = TabletResponder(TabletOptions(port=first.server.port))
     with pytest.raises(ConfigError, match=f"tablet: cannot listen on 127.0.0.1:{first.server.port}"):
         second.start()
-
-
-def test_the_old_import_path_still_works_and_says_where_the_tablet_moved():
-    import importlib
-
-    sys.modules.pop("empc_core.viz.tablet", None)
-    with pytest.warns(DeprecationWarning, match="import TabletResponder and TabletOptions from empc_core.tablet"):
-        old = importlib.import_module("empc_core.viz.tablet")
-    assert old.TabletResponder is TabletResponder and old.TabletOptions is TabletOptions
 
 
 def test_the_tablet_is_registered_as_the_responder_named_tablet():

@@ -11,7 +11,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -24,33 +23,29 @@ pytest.importorskip("websockets")
 from empc_watchdog import CancelRequest, SwitchRequest  # noqa: E402
 
 from empc_core.drivers import DriverRun, Motion  # noqa: E402
-from empc_core.drivers.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
-from empc_core.drivers.fake_watchdog import FakeWatchdog  # noqa: E402
+from empc_core.rehearse.fake_robot import FakeRobot, FakeRobotOptions  # noqa: E402
+from empc_core.rehearse.fake_watchdog import FakeWatchdog  # noqa: E402
 from empc_core.drivers.goals import follow_joint_trajectory_goal  # noqa: E402
-from empc_core.drivers.rehearsal import fake_robot_from  # noqa: E402
+from empc_core.rehearse.rehearsal import fake_robot_from  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
-from empc_feeding.robot import HOME  # noqa: E402
+from empc_core.robots.kinova_gen3 import HOME  # noqa: E402
+from robot_harness import GEN3, feeding_yaml, TRAJECTORY, direct, start_fake_robot  # noqa: E402
+from robot_harness import wait_for as harness_wait_for  # noqa: E402
 
-GEN3 = tuple(f"joint_{i}" for i in range(1, 8))
 ROOT = Path(__file__).resolve().parents[1]
-TRAJ = "/joint_trajectory_controller/follow_joint_trajectory"
+TRAJ = TRAJECTORY
 
 
 def wait_for(predicate, timeout=15.0, what="it"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.005)
+    harness_wait_for(predicate, timeout, what, poll=0.005)
 
 
 @pytest.fixture
 def fake():
-    robot = FakeRobot(load_robot("kinova_gen3"), HOME, FakeRobotOptions(port=0, speed=20.0))
-    robot.start()
+    robot = start_fake_robot()
     yield robot
     robot.stop()
 
@@ -69,14 +64,7 @@ def requests(fake, kind, after=0.0):
 @pytest.mark.subprocess
 def test_empc_killed_mid_motion_the_watchdog_cancels_the_goal_within_half_a_second(fake, tmp_path):
     assert fake.options.watchdog_s == 0.4  # the shipped watchdog's heartbeat_timeout_s
-    config = tmp_path / "feeding_ros2.yaml"
-    config.write_text(textwrap.dedent(f"""
-        domain: {{name: feeding, options: {{model: embodied, plate: thanksgiving}}}}
-        driver: {{name: ros2, options: {{url: "{fake.url}"}}}}
-        user: {{g_des: 0.5, tau_w: 0.5, impacts: {{draw_points: 1.0, shape_mcq: 0.5}}}}
-        task: {{steps: 3}}
-        seed: 1
-    """))
+    config = feeding_yaml(fake, tmp_path / "feeding_ros2.yaml", steps=3)
     fake.options.speed = 0.5  # a slow arm: the goal still runs when empc dies
     process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet"],
                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -134,11 +122,7 @@ def test_a_goal_sent_while_the_heartbeat_is_silent_is_accepted_by_the_controller
 
 
 def driver_for(fake):
-    control = RunControl()
-    driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5))
-    control.add_listener(lambda kind, source: driver.on_stop(source) if kind == "stop" else None)
-    driver.begin_run(DriverRun(control))
-    return driver, control
+    return direct(fake)
 
 
 @pytest.mark.realtime
@@ -238,7 +222,7 @@ def test_the_fake_robot_takes_the_watchdogs_parameters_from_its_options():
 def test_the_fake_robots_terminal_reactivates_the_controller_after_the_last_resort():
     import io
 
-    from empc_core.drivers.rehearsal import _console
+    from empc_core.rehearse.rehearsal import _console
 
     fake, _ = fake_robot_from(None)
     fake.watchdog.controller_active = False  # as the last resort leaves it
@@ -272,7 +256,7 @@ def test_options_the_watchdog_cannot_run_with_are_refused_and_a_watchdog_that_fa
 
 @pytest.mark.realtime
 def test_a_skill_goal_is_cancelled_by_the_watchdog_too(fake):
-    from empc_core.drivers.fake_robot import FakeSkill
+    from empc_core.rehearse.fake_robot import FakeSkill
 
     fake.options.skills = {"/AcquireFood": FakeSkill(type="ada_feeding_msgs/action/AcquireFood", duration_s=30)}
     control = RunControl()

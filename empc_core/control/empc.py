@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..domain import QueryType
+from ..domain import InteractionType
 from ..errors import InfeasibleProblemError
 from . import solve
 from .policy import Decision, DecisionState, Policy
@@ -54,6 +54,25 @@ _PREFIXES: dict[tuple, int] = {}
 _PREFIX_NUMBERS = itertools.count()
 
 
+#: One object per distinct workload history (its bytes), per distinct set of feasible-action
+#: rows and per distinct optimal sequence in the keys and values of ``_SOLUTIONS``: equal ones
+#: are shared, not held once per entry (the study's 200,000 entries repeat a few ten thousand
+#: histories, a few hundred row sets and at most A^L sequences). Each table is emptied at
+#: 65,536 objects (later entries then merely share less).
+_HISTORY_BYTES: dict[bytes, bytes] = {}
+_ROWS: dict[tuple, tuple] = {}
+_SEQUENCES: dict[tuple[int, ...], tuple[int, ...]] = {}
+
+
+def _shared(table: dict, value):
+    found = table.get(value)
+    if found is None:
+        if len(table) >= 1 << 16:
+            table.clear()
+        found = table[value] = value
+    return found
+
+
 #: The feasible-action rows of a query set under the options (``_prefix`` number -> ({(skill,
 #: forced): row}, {later skills: rows})): the same for every instance with that number, so the
 #: study's conditions share them.
@@ -91,7 +110,7 @@ class EMPC(Policy):
                            o.retry_prior_weight)
         # what depends on the query set alone, for the last query set seen (a run's is fixed)
         self._for_queries: object = None
-        self._actions: list[QueryType | None] = []
+        self._actions: list[InteractionType | None] = []
         self._queries_key = -1
         self._arrays: tuple[np.ndarray, np.ndarray] | None = None
         self._rows: dict[tuple[str, bool], tuple[bool, ...]] = {}
@@ -110,7 +129,7 @@ class EMPC(Policy):
         o = self.options
         return (state.g_des if o.engagement_cost else 0.0), (state.tau_w if o.workload_cost else 0.0)
 
-    def actions(self, state: DecisionState) -> list[QueryType | None]:
+    def actions(self, state: DecisionState) -> list[InteractionType | None]:
         """The action set ``Q' ∪ {0}``: the no-query action, then the query types this variant
         may ask: all of ``Q``; with ``fake_queries: false`` (NoFakeQueries) only the
         task-assistive ones (``q.assists`` not empty); with ``transparent: true`` all but the
@@ -227,7 +246,7 @@ class EMPC(Policy):
             rows.append(row)
         return rows
 
-    def problem(self, state: DecisionState) -> tuple[MPCProblem, list[QueryType | None]]:
+    def problem(self, state: DecisionState) -> tuple[MPCProblem, list[InteractionType | None]]:
         """The optimisation of eq. 7 at this decision, with the constraint of eq. 6 per step."""
         self._of_queries(state)
         actions = self._actions
@@ -268,13 +287,14 @@ class EMPC(Policy):
         workload = state.workload
         kernel = getattr(workload, "_kernel_bytes", None)
         engagement = state.engagement
-        problem = (engagement.g_tk, t - engagement.t_k, state.step_decay, state.history.tobytes(),
+        history = _shared(_HISTORY_BYTES, state.history.tobytes())
+        problem = (engagement.g_tk, t - engagement.t_k, state.step_decay, history,
                    workload.kernel.tobytes() if kernel is None else kernel, workload.bias, *self._targets(state))
         if not o.retries_in_prediction:
             # the skills and predicted confidences enter the problem only through the feasible
             # actions of each step (their rows): steps of different skills with the same rows
             # make the same problem
-            return self._queries_key, tuple(self._allowed_rows(state, length)), *problem
+            return self._queries_key, _shared(_ROWS, tuple(self._allowed_rows(state, length))), *problem
         window = state.skills[t - 1: t - 1 + length]
         return (
             self._queries_key, tuple(window), tuple(state.predicted_confidence[: length - 1]),
@@ -292,7 +312,7 @@ class EMPC(Policy):
             problem, actions = self.problem(state)
             sequence = solve(problem).sequence
             if key is not None:
-                _SOLUTIONS[key] = sequence
+                _SOLUTIONS[key] = sequence = _shared(_SEQUENCES, sequence)
                 if len(_SOLUTIONS) > self.options.cache_size:
                     _SOLUTIONS.popitem(last=False)
         if not state.explain:  # (the key or the problem has read this state's query set)
@@ -302,7 +322,7 @@ class EMPC(Policy):
         return Decision(actions[sequence[0]], forced=state.forced, explanation=self.explain(problem, actions, sequence))
 
     @staticmethod
-    def explain(problem: MPCProblem, actions: list[QueryType | None], sequence: tuple[int, ...]) -> dict:
+    def explain(problem: MPCProblem, actions: list[InteractionType | None], sequence: tuple[int, ...]) -> dict:
         """The planned sequence with its predicted ``g``, ``w`` and each cost term per step."""
         ev = evaluate(problem, np.array([sequence]))
         return {

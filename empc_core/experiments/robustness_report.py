@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
 from ..shards import ExecutionSettings
 from ..metrics import METRIC_NAMES, metric
@@ -47,7 +48,7 @@ def _gather(cells: list[Cell], results: list[list[dict]]) -> dict[tuple, list[di
 
 def _errors(rows: list[dict]) -> tuple[float, float]:
     """RMSE of the estimate of ``g`` and the share of steps whose interval covers the true ``g``."""
-    err = np.concatenate([r["estimate"] - r["truth"] for r in rows])
+    err = np.concatenate([r["error"] for r in rows])
     cov = np.concatenate([_covered(r) for r in rows])
     if np.all(np.isnan(err)):
         return float("nan"), float("nan")
@@ -55,7 +56,8 @@ def _errors(rows: list[dict]) -> tuple[float, float]:
 
 
 def _covered(row: dict) -> np.ndarray:
-    return (row["lo"] - 1e-9 <= row["truth"]) & (row["truth"] <= row["hi"] + 1e-9)
+    """Per step, whether the interval covered the true ``g`` (within 1e-9; :func:`.run_cell`)."""
+    return row["covered"]
 
 
 def _sat(rows: list[dict]) -> np.ndarray:
@@ -75,6 +77,7 @@ class _Rows:
         self.sets = sets
         self.first = {k: [r for r in v if r["session"] == 1] for k, v in by.items()}
         self.all = by
+        self._diffs: dict[tuple, PairedDifference | None] = {}  # (the tables, the checks and the report ask again)
 
     def get(self, method: str, f: float, g: float, s, session: int | None = 1) -> list[dict] | None:
         src = self.first if session == 1 else self.all
@@ -85,10 +88,14 @@ class _Rows:
         return rows if session in (1, None) else [r for r in rows if r["session"] == session]
 
     def diff(self, method: str, reference: str, f: float, g: float, s) -> PairedDifference | None:
-        a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
-        if a is None or b is None or method == reference:
-            return None
-        return paired_difference(_sat(a), _sat(b))
+        """The paired difference of first-session Satisfaction, ``method − reference`` (each
+        computed once: it is deterministic, its bootstrap seeded)."""
+        key = (method, reference, f, g, s)
+        if key not in self._diffs:
+            a, b = self.get(method, f, g, s), self.get(reference, f, g, s)
+            self._diffs[key] = None if a is None or b is None or method == reference else paired_difference(
+                _sat(a), _sat(b))
+        return self._diffs[key]
 
 
 def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | None = None,
@@ -154,7 +161,7 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
     for f in cfg.factors:
         for m in estimators:
             rs = [r for g in cfg.g_des for r in rows.get(m, f, g, POOLED if len(sets) > 1 else sets[0])]
-            err = np.stack([r["estimate"] - r["truth"] for r in rs])
+            err = np.stack([r["error"] for r in rs])
             cov = np.stack([_covered(r) for r in rs])
             for t in range(err.shape[1]):
                 err_rows.append([f, m, t + 1, float(np.mean(np.abs(err[:, t]))), float(np.mean(cov[:, t]))])
@@ -316,8 +323,7 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
 
     lines += ["## Paired differences of Satisfaction (first session)", "",
               "Δ [95 % interval] (p) of each pair, per seed set" + (" and pooled" if len(sets) > 1 else "") + ".", "",
-              "| f | g_des | method − reference | " + " | ".join(_set_name(s) for s in groups) + " |",
-              "|---|---|---|" + "---|" * len(groups)]
+              *tables.head(["f", "g_des", "method − reference", *(_set_name(s) for s in groups)])]
     pairs = [(PARTICLE, OPEN_LOOP), (WITH_TRUE_STATE, OPEN_LOOP), (PARTICLE, WITH_TRUE_STATE)]
     for f in cfg.factors:
         for g in cfg.g_des:
@@ -325,13 +331,13 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                 ds = [rows.diff(m, ref, f, g, s) for s in groups]
                 if any(d is None for d in ds):
                     continue
-                lines.append(f"| {f:g} | {g:g} | {m} − {ref} | " + " | ".join(
-                    f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds) + " |")
+                lines.append(tables.row([f"{f:g}", f"{g:g}", f"{m} − {ref}",
+                                         *(f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}] ({d.p:.2g})" for d in ds)]))
 
     lines += ["", "## Every cell (first session, the seed sets pooled)", "",
-              f"| f | g_des | method | {metric('satisfaction').short} | per seed set | "
-              + " | ".join(metric(m).short for m in ("engagement_acc", "workload_compliance", "skill_success"))
-              + " | g RMSE | coverage | P(calibration) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+              *tables.head(["f", "g_des", "method", metric("satisfaction").short, "per seed set",
+                            *(metric(m).short for m in ("engagement_acc", "workload_compliance", "skill_success")),
+                            "g RMSE", "coverage", "P(calibration)"])]
 
     def fmt(v, spec=".3f"):
         return "" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
@@ -345,19 +351,18 @@ def _report(cfg, n, command, elapsed, rows: _Rows, sess_rows, checks, methods) -
                 rmse, cov = _errors(rs) if m.startswith("EMPC[") else (None, None)
                 per = ", ".join(f"{_sat(rows.get(m, f, g, s)).mean():.3f}" for s in sets)
                 shares = [r["calibration_share"] for r in rs if r.get("calibration_share") is not None]
-                lines.append(f"| {f:g} | {g:g} | {m} | {sat.mean():.3f} ± {sat.std():.3f} | {per} | "
-                             f"{np.mean([r['engagement_acc'] for r in rs]):.3f} | "
-                             f"{np.mean([r['workload_compliance'] for r in rs]):.3f} | "
-                             f"{np.mean([r['skill_success'] for r in rs]):.3f} | {fmt(rmse)} | {fmt(cov, '.2f')} | "
-                             f"{fmt(float(np.mean(shares)) if shares else None, '.2f')} |")
+                lines.append(tables.row([f"{f:g}", f"{g:g}", m, f"{sat.mean():.3f} ± {sat.std():.3f}", per,
+                                         f"{np.mean([r['engagement_acc'] for r in rs]):.3f}",
+                                         f"{np.mean([r['workload_compliance'] for r in rs]):.3f}",
+                                         f"{np.mean([r['skill_success'] for r in rs]):.3f}", fmt(rmse), fmt(cov, '.2f'),
+                                         fmt(float(np.mean(shares)) if shares else None, '.2f')]))
     lines += ["", "## Consecutive sessions (Satisfaction mean; g RMSE; the seed sets pooled)", "",
-              "| f | g_des | method | " + " | ".join(f"session {s}" for s in range(1, cfg.sessions + 1)) + " |",
-              "|---|---|---|" + "---|" * cfg.sessions]
+              *tables.head(["f", "g_des", "method", *(f"session {s}" for s in range(1, cfg.sessions + 1))])]
     by_cell: dict[tuple, list] = {}
     for f, g, m, s, mean, _sd, rmse, _cov in sess_rows:
         by_cell.setdefault((f, g, m), []).append(f"{mean:.3f}; {rmse:.3f}")
     for (f, g, m), cells in by_cell.items():
-        lines.append(f"| {f:g} | {g:g} | {m} | " + " | ".join(cells) + " |")
+        lines.append(tables.row([f"{f:g}", f"{g:g}", m, *cells]))
     lines += ["", "Files: " + ", ".join(f"`{name}`" for name in FILES) + "; `MANIFEST.json` is written last.", ""]
     return "\n".join(lines)
 

@@ -23,6 +23,8 @@ topic                     kind         from
 ``/query/context``        image        a ``picture`` event (``which: context``)
 ``/answer/marks``         image        an ``answer`` with drawn points: the marks on the picture
                                        (on a blank surface of its size when the log has no picture)
+``/camera/image``         image        a ``camera_frame`` event: the camera frame a decision used
+                                       (JPEG), at the frame's own stamp, in its optical frame
 ========================  ===========  ==========================================================
 
 Times are the events' wall-clock ``logged_at`` [s since the epoch] in integer nanoseconds. A
@@ -33,7 +35,8 @@ after the one before, whatever its planned duration) is laid out on the **model 
 a motion that would start before the one before it ended starts 1 ms after it, so that every
 channel's times only go forward; ``/arm/clock`` says which clock each motion used. The
 measured joint states of ``arm_measured`` keep their own times, and a sample older than the one
-before it on ``/arm/measured`` is left out.
+before it on ``/arm/measured`` is left out; so is a camera frame on ``/camera/image`` not
+newer than the one before it (the same frame used by two decisions is logged once).
 """
 
 from __future__ import annotations
@@ -45,11 +48,16 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-from ..viz.state import Trajectory
+from ..events import (ANSWER, ARM_CLOCK, ARM_MEASURED, ATTEMPT, CAMERA_FRAME, MOTION, PICTURE, QUERY, SESSION_START,
+                      STEP_END, event_topic)
+from ..logged import Trajectory
 
 __all__ = ["Message", "JointSample", "Transform", "ImageData", "SessionConverter", "to_ns", "KINDS"]
 
 KINDS = ("event", "engagement", "workload", "joint_state", "transforms", "image")
+
+#: the camera frames' topic, as ``camera_frame`` declares it (:mod:`empc_core.events`)
+(CAMERA_IMAGE,) = CAMERA_FRAME.channels
 
 
 def to_ns(seconds: float) -> int:
@@ -88,8 +96,8 @@ class Transform(NamedTuple):
 
 @dataclass(frozen=True)
 class ImageData:
-    """A compressed picture: ``format`` (``png``), its bytes, ``frame_id`` (which question it
-    belongs to, e.g. ``query_3``)."""
+    """A compressed picture: ``format`` (``png`` or ``jpeg``), its bytes, ``frame_id`` (which
+    question it belongs to, e.g. ``query_3``; for a camera frame its optical frame)."""
 
     format: str
     data: bytes
@@ -127,6 +135,7 @@ class SessionConverter:
         self._motion_ns: dict[tuple[int, int], int] = {}
         self._arm_free_ns = -1  # when the last laid-out motion ends [ns]: the next starts after it
         self._measured_ns = -1
+        self._camera_ns = -1
         self._queries: dict[int, dict[str, Any]] = {}
         self._pictures: dict[int, bytes] = {}
         self._warned: set[str] = set()
@@ -136,22 +145,24 @@ class SessionConverter:
         kind = str(event["event"])
         stamp = to_ns(event["logged_at"])
         self.run_id = str(event.get("run_id", self.run_id))
-        out = [Message(f"/events/{kind}", "event", stamp, {**event, "session": self.session})]
-        if kind == "session_start":
+        out = [Message(event_topic(kind), "event", stamp, {**event, "session": self.session})]
+        if kind == SESSION_START.name:
             out += self._start(event, stamp)
-        elif kind == "step_end":
+        elif kind == STEP_END.name:
             out += self._numbers(event, stamp)
-        elif kind == "motion":
+        elif kind == MOTION.name:
             self._motion_ns[(int(event["t"]), int(event["attempt"]))] = stamp
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             out += self._trajectory(event, stamp)
-        elif kind == "arm_measured":
+        elif kind == ARM_MEASURED.name:
             out += self._measured(event)
-        elif kind == "query" and "query_id" in event:
+        elif kind == QUERY.name and "query_id" in event:
             self._queries[int(event["query_id"])] = event
-        elif kind == "picture":
+        elif kind == PICTURE.name:
             out += self._picture(event, stamp)
-        elif kind == "answer":
+        elif kind == CAMERA_FRAME.name:
+            out += self._camera(event)
+        elif kind == ANSWER.name:
             out += self._marks(event, stamp)
         return out
 
@@ -183,7 +194,7 @@ class SessionConverter:
         start = max(logged, self._arm_free_ns + 1_000_000) if self._arm_free_ns >= 0 else logged
         times = start + np.round(trajectory.times * 1e9).astype(np.int64)
         self._arm_free_ns = int(times[-1])
-        clock = {"event": "arm_clock", "session": self.session, "run_id": self.run_id, "t": int(event["t"]),
+        clock = {"event": ARM_CLOCK.name, "session": self.session, "run_id": self.run_id, "t": int(event["t"]),
                  "attempt": int(event["attempt"]), "clock": "log" if start == logged else "model",
                  "shift_s": round((start - logged) * 1e-9, 3), "logged_at": round(start * 1e-9, 3)}
         return [Message("/arm/clock", "event", start, clock)] + self._joints(trajectory.positions, times)
@@ -265,14 +276,27 @@ class SessionConverter:
         return [Message(f"/query/{which}", "image", stamp,
                         ImageData(str(event.get("format", "png")), data, f"query_{query_id}"))]
 
+    def _camera(self, event: dict[str, Any]) -> list[Message]:
+        try:
+            data = base64.b64decode(str(event["data"]), validate=True)
+            when = to_ns(float(event["stamp"]))
+        except (KeyError, TypeError, ValueError):
+            self._note(f"a camera frame of step {event.get('t')} has no stamp or no base64 data; left out")
+            return []
+        if when <= self._camera_ns:
+            return []
+        self._camera_ns = when
+        return [Message(CAMERA_IMAGE, "image", when,
+                        ImageData(str(event.get("format", "jpeg")), data, str(event.get("frame_id") or "camera")))]
+
     def _marks(self, event: dict[str, Any], stamp: int) -> list[Message]:
         value = event.get("value")
         if not event.get("answered") or not isinstance(value, dict) or not isinstance(value.get("points"), list):
             return []
         from PIL import Image
 
-        from ..tablet.marks import blank_canvas, draw_marks
-        from ..tablet.question import png_bytes
+        from ..pictures.marks import blank_canvas, draw_marks
+        from ..pictures.images import png_bytes
 
         query_id = int(event.get("query_id", 0))
         picture = self._pictures.get(query_id)

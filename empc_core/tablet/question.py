@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import math
 import threading
 import time
@@ -13,42 +12,11 @@ from typing import Any
 import numpy as np
 
 from ..domain import Answer, QueryRequest
-from . import aids
-from .marks import blank_canvas
+from ..pictures import aids
+from ..pictures.images import as_rgb, png_bytes, summarize
+from ..pictures.marks import blank_canvas
 
 __all__ = ["Question", "summarize", "as_rgb", "png_bytes", "check_value"]
-
-
-def summarize(value: Any) -> str:
-    """A short plain form of an answer value ("green", "yes", "2 points, angle 30°")."""
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, dict) and "points" in value:
-        n = len(value["points"])
-        text = f"{n} point{'s' if n != 1 else ''}"
-        if value.get("angle") is not None:
-            text += f", angle {math.degrees(value['angle']):.0f}°"
-        return text
-    return str(value)
-
-
-def as_rgb(image: Any) -> np.ndarray | None:
-    """``image`` as a contiguous (H, W, 3) uint8 array (grey is repeated, alpha dropped)."""
-    if image is None:
-        return None
-    array = np.asarray(image)
-    if array.ndim == 2:
-        array = np.repeat(array[:, :, None], 3, axis=2)
-    return np.ascontiguousarray(array[:, :, :3], dtype=np.uint8)
-
-
-def png_bytes(image: np.ndarray) -> bytes:
-    """``image`` (H, W, 3) uint8 as PNG."""
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(image, "RGB").save(buffer, format="PNG", compress_level=3)
-    return buffer.getvalue()
 
 
 def check_value(request: QueryRequest, value: Any) -> str | None:
@@ -95,6 +63,8 @@ class Question:
         outcome: ``""`` while open, then ``"answered"``, ``"lapsed"`` or ``"cancelled"``.
         answered_by: the connection whose answer counted.
         more_time: how often the person asked for more time (each adds the time limit again).
+        again: the answers the domain could not use (its request's ``check``), in order:
+            ``{"reason": ..., "value": ...}``; the page shows the last reason and asks again.
     """
 
     number: int
@@ -107,6 +77,7 @@ class Question:
     outcome: str = ""
     answered_by: int | None = None
     more_time: int = 0
+    again: list[dict[str, Any]] = field(default_factory=list)
     closed: threading.Event = field(default_factory=threading.Event)
     _png: dict[str, bytes] = field(default_factory=dict)
 
@@ -176,7 +147,7 @@ class Question:
         remaining = self.left_s if self.deadline is None else max(0.0, self.deadline - time.monotonic())
         return {
             "number": self.number,
-            "kind": request.query.form,
+            "form": request.query.form,
             "prompt": request.prompt,
             "subject": request.subject,
             "options": list(request.options or []),
@@ -189,6 +160,7 @@ class Question:
             "remaining_s": None if remaining is None else round(remaining, 2),
             "paused": self.left_s is not None,
             "more_time": self.more_time,
+            "again": self.again[-1]["reason"] if self.again else None,
             "candidates": spots,
             "candidates_from": spots_from,
             "lock_ms": lock_ms,

@@ -32,7 +32,9 @@ from typing import TYPE_CHECKING, Any, Callable, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..domain import Answer, NoAnswer, QueryRequest
+from ..capabilities import ResponderBase
 from ..errors import RunStopped
+from ..events import ATTEMPT, DECISION, G_DES_CHANGE, LINK_DROP, PLAN_REVISION, SESSION_END, SESSION_START, STOP
 from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
 from .form import FormQuestion
@@ -88,7 +90,21 @@ class TabletOptions(BaseModel):
                                                 "until the person chooses otherwise on their device")
 
 
-class TabletResponder:
+def _domain_check(request: QueryRequest, value: Any) -> str | None:
+    """Why the domain cannot use ``value`` (its request's ``check``, said to the person), or None;
+    a check that fails is logged and the answer taken (the domain's ``execute`` still judges it)."""
+    check = request.check
+    if check is None:
+        return None
+    try:
+        reason = check(value)
+    except Exception:
+        log.exception("tablet: the domain's check of an answer to %r failed; the answer is taken", request.query.name)
+        return None
+    return str(reason) if reason else None
+
+
+class TabletResponder(ResponderBase):
     """Responder answered on the participant's tablet (``source = "tablet"``).
 
     Attributes:
@@ -229,7 +245,7 @@ class TabletResponder:
         with self._lock:
             question = self.current if control is self._control else None
             if question is not None and not question.outcome:
-                if kind == "stop":
+                if kind == STOP.name:
                     question.pause(time.monotonic())
                 else:
                     question.resume(time.monotonic())
@@ -274,8 +290,8 @@ class TabletResponder:
                               "question": question.number if question is not None and not question.outcome else None}
             elif count > before and self._drop is not None:
                 drop, self._drop = self._drop, None
-                ended = {"event": "link_drop", "at": drop["at"], "duration_s": round(now - drop["began"], 3),
-                         "how": drop["how"], "question": drop["question"]}
+                ended = LINK_DROP.make(at=drop["at"], duration_s=round(now - drop["began"], 3), how=drop["how"],
+                                       question=drop["question"])
                 self.drops.append(ended)
             control = self._control
             where = f" (step {self._step[0]} of {self._step[1]})" if self._session is not None and self._step[1] else ""
@@ -352,6 +368,7 @@ class TabletResponder:
                 self._status = ("answered", self._words.say("answered"))
         self._changed()
         details = {"tablet_question": question.number,
+                   **({"asked_again": list(question.again)} if question.again else {}),
                    **({"labelled_engagement_only": True} if question.labelled else {}),
                    **({"more_time": question.more_time} if question.more_time else {})}
         if question.outcome == "cancelled":
@@ -366,7 +383,9 @@ class TabletResponder:
         """An answer from page ``connection`` to question ``number``: ``"accepted"`` for the
         first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
         lapsed, replaced); ``"stopped"`` while the run is stopped (but for a drop the tablet came
-        back from: the person answers, then presses Go on); ``"invalid: why"``."""
+        back from: the person answers, then presses Go on); ``"invalid: why"``; ``"again: why"``
+        for a well-formed answer the domain cannot use (its request's ``check``): the question
+        stays open, shows why and waits for another answer."""
         with self._lock:
             form = self.form
             if form is not None and form.number == number and not form.outcome:
@@ -394,15 +413,21 @@ class TabletResponder:
             if problem:
                 return f"invalid: {problem}"
             request = question.request
-            kind = request.query.form
-            correct = None if request.truth is None or kind == "points" else value == request.truth
-            question.answer = Answer(request.query.name, value, self.source,
-                                     response_time_s=round(time.monotonic() - question.asked_at, 4), correct=correct)
-            question.answered_by = connection
-            question.outcome = "answered"
-            question.closed.set()
+            again = _domain_check(request, value)
+            if again:  # well formed, but the domain cannot use it: the question stays open and says why
+                question.again.append({"reason": again, "value": value})
+                log.info("tablet: question %d asked again: %s", question.number, again)
+            else:
+                kind = request.query.form
+                correct = None if request.truth is None or kind == "points" else value == request.truth
+                question.answer = Answer(request.query.name, value, self.source,
+                                         response_time_s=round(time.monotonic() - question.asked_at, 4),
+                                         correct=correct)
+                question.answered_by = connection
+                question.outcome = "answered"
+                question.closed.set()
         self._changed()
-        return "accepted"
+        return f"again: {again}" if again else "accepted"
 
     def more_time(self, number: Any) -> str:
         """The person pressed "More time" on question ``number``: its limit is extended by
@@ -507,35 +532,35 @@ class TabletResponder:
         """Follow the session (the tablet observes it once bound)."""
         kind = event.get("event")
         with self._lock:
-            if kind == "session_start":
+            if kind == SESSION_START.name:
                 self.g_des, self.g_des_requested, self._finished = float(event["g_des"]), None, False
                 self._step = (0, int(event.get("T", 0)))
                 self._plan, self._revised, self._said = [str(x) for x in event.get("targets") or []], "", ""
                 if self._session is not None:
                     self._hold_for_start = True
-            elif kind == "plan_revision":
+            elif kind == PLAN_REVISION.name:
                 self._plan = [str(x) for x in event.get("targets") or self._plan]
                 self._revised = str(event.get("reason", ""))
-            elif kind == "g_des_change":
+            elif kind == G_DES_CHANGE.name:
                 self.g_des = float(event["g_des"])
                 if event.get("source") == "user":
                     self.g_des_requested = None
-            elif kind == "decision":
+            elif kind == DECISION.name:
                 if int(event["t"]) != self._step[0]:
                     self._revised = self._said = ""
                 self._step = (int(event["t"]), self._step[1])
                 self._retries_left = True
-            elif kind == "session_end":
+            elif kind == SESSION_END.name:
                 self._finished = True
-            if kind == "attempt" and self._session is not None:
+            if kind == ATTEMPT.name and self._session is not None:
                 self._retries_left = int(event.get("attempt", 0)) < self._session.task.max_retries
             said = self._words.for_event(event, self._retries_left)
             if said is not None:
                 self._status = said
-        if kind == "session_start" and getattr(self, "_hold_for_start", False):
+        if kind == SESSION_START.name and getattr(self, "_hold_for_start", False):
             self._hold_for_start = False
             self.watchdog.run_starting()  # nothing moves before the person pressed Start
-        if said is not None or kind in ("session_start", "g_des_change", "plan_revision"):
+        if said is not None or kind in (SESSION_START.name, G_DES_CHANGE.name, PLAN_REVISION.name):
             self._changed()
 
     # -- the view --------------------------------------------------------------------------

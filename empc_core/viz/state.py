@@ -11,55 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from ..logged import Trajectory
 from .curves import CurveBuffer
+from ..events import (ANSWER, ARM_MEASURED, ATTEMPT, CONTINUE, DECISION, G_DES_CHANGE, MOTION_STOPPED,
+                      PLAN_REVISION, QUERY, SESSION_END, SESSION_START, STEP_END, STOP)
 
-__all__ = ["Trajectory", "MonitorState"]
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """A joint trajectory carried by an ``attempt`` event's ``info["trajectory"]``.
-
-    Attributes:
-        times: (K,) strictly increasing knot times [s].
-        positions: (K, n) joint positions [rad] at the knots.
-    """
-
-    times: np.ndarray
-    positions: np.ndarray
-
-    @classmethod
-    def from_info(cls, info: Any) -> "Trajectory | None":
-        """The trajectory in ``info`` (``{"times": [...], "positions": [[...], ...]}``), or None
-        when there is none or it is malformed (a monitor never fails on a domain's payload)."""
-        if not isinstance(info, dict) or not isinstance(info.get("trajectory"), dict):
-            return None
-        spec = info["trajectory"]
-        try:
-            times = np.asarray(spec["times"], dtype=float).reshape(-1)
-            positions = np.asarray(spec["positions"], dtype=float)
-        except (KeyError, TypeError, ValueError):
-            return None
-        if positions.ndim != 2 or len(times) != len(positions) or len(times) == 0:
-            return None
-        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))) or np.any(np.diff(times) <= 0):
-            return None
-        return cls(times - times[0], positions)
-
-    @property
-    def dof(self) -> int:
-        """Joints per knot."""
-        return int(self.positions.shape[1])
-
-    @property
-    def duration(self) -> float:
-        """Length of the trajectory [s]."""
-        return float(self.times[-1])
-
-    def at(self, elapsed: float) -> np.ndarray:
-        """Joint positions (n,) [rad] ``elapsed`` seconds in, linear between knots and held at
-        either end."""
-        return np.array([np.interp(elapsed, self.times, self.positions[:, j]) for j in range(self.positions.shape[1])])
+__all__ = ["MonitorState"]
 
 
 @dataclass
@@ -95,6 +52,12 @@ class MonitorState:
     events: int = 0
     trajectory: Trajectory | None = None
     trajectory_serial: int = 0
+    #: the arm as the driver measured it during the attempt of :attr:`trajectory` (its
+    #: ``arm_measured`` samples, times from the first [s]), with the joints they name; None when
+    #: the log has none (the simulated arm)
+    measured: Trajectory | None = None
+    measured_names: tuple[str, ...] = ()
+    _measured_pending: tuple[Any, Trajectory, tuple[str, ...]] | None = None
     curves: CurveBuffer = field(default_factory=CurveBuffer)
     plan: list[str] = field(default_factory=list)
     revisions: list[dict[str, Any]] = field(default_factory=list)
@@ -108,7 +71,7 @@ class MonitorState:
         self.events += 1
         self.curves.apply(event)
         kind = event.get("event")
-        if kind == "session_start":
+        if kind == SESSION_START.name:
             self.domain, self.policy = str(event.get("domain", "")), str(event.get("policy", ""))
             self.steps = int(event.get("T", 0))
             self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
@@ -118,12 +81,13 @@ class MonitorState:
             self.stopped_by, self.last_query_event, self.answered = None, None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
             self.plan, self.revisions = [str(x) for x in event.get("targets") or []], []
-        elif kind == "plan_revision":
+            self.measured, self.measured_names, self._measured_pending = None, (), None
+        elif kind == PLAN_REVISION.name:
             self.plan = [str(x) for x in event.get("targets") or self.plan]
             self.revisions.append(event)
-        elif kind == "g_des_change":
+        elif kind == G_DES_CHANGE.name:
             self.g_des = event["g_des"]
-        elif kind == "decision":
+        elif kind == DECISION.name:
             if int(event["t"]) != self.t:
                 self.target = ""
             self.t, self.attempt = int(event["t"]), int(event["attempt"])
@@ -133,31 +97,45 @@ class MonitorState:
             self.g_des, self.tau_w = event.get("g_des"), event.get("tau_w")
             self.engagement, self.workload = event.get("engagement_before"), event.get("workload_before")
             self.decision = event
-        elif kind == "query":
+        elif kind == QUERY.name:
             self.last_query, self.last_query_id = event.get("query"), event.get("query_id")
             self.last_query_event = event
-        elif kind == "answer":
+        elif kind == ANSWER.name:
             self.last_answer = event
             if self.last_query_event is not None:
                 self.answered.append((self.last_query_event, event))
-        elif kind == "attempt":
+        elif kind == ATTEMPT.name:
             self.target = str(event.get("target", ""))
             self.outcome = "success" if event.get("success") else (event.get("reason") or "failed")
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
             trajectory = Trajectory.from_info(event.get("info"))
+            pending, self._measured_pending = self._measured_pending, None
             if trajectory is not None:
                 self.trajectory = trajectory
                 self.trajectory_serial += 1
-        elif kind == "step_end":
+                same = pending is not None and pending[0] == (event.get("t"), event.get("attempt"))
+                self.measured, self.measured_names = (pending[1], pending[2]) if same else (None, ())
+        elif kind == ARM_MEASURED.name:
+            samples = event.get("samples")
+            try:
+                times = [float(at) for at, _ in samples]
+                positions = [[float(x) for x in q] for _, q in samples]
+            except (TypeError, ValueError):
+                return
+            measured = Trajectory.from_info({"trajectory": {"times": times, "positions": positions}})
+            names = tuple(str(n) for n in event.get("joint_names") or ())
+            if measured is not None and len(names) == measured.dof:
+                self._measured_pending = ((event.get("t"), event.get("attempt")), measured, names)
+        elif kind == STEP_END.name:
             self.engagement, self.workload = event.get("engagement"), event.get("workload")
-        elif kind == "motion_stopped":
+        elif kind == MOTION_STOPPED.name:
             self.outcome = (f"motion stopped by the {event.get('source', '?')} after {float(event.get('played_s', 0)):.1f} s"
                             " (done again after Continue)")
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
-        elif kind == "stop":
+        elif kind == STOP.name:
             self.stopped_by = str(event.get("source", "?"))
-        elif kind == "continue":
+        elif kind == CONTINUE.name:
             self.stopped_by = None
-        elif kind == "session_end":
+        elif kind == SESSION_END.name:
             self.metrics = event.get("metrics")
             self.finished = True

@@ -30,20 +30,20 @@ from empc_core.domain import (
     Motion,
     MotionOutcome,
     QueryRequest,
-    QueryType,
+    InteractionType,
     TaskPlan,
     TaskStep,
     content,
 )
 from empc_core.perception import NoDepth
 from empc_core.robots import from_where_the_arm_is, retreat_from_stop
+from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 
 from .acquisition import Action, Judgement, ideal_action, judge
 from .candidates import ANGLE_PROMPT, LINE_DIRECTIONS, mask_candidates
 from .domain import FeedingOptions, feeding_library, feeding_prompt
 from .execution import ROBOT, arm_planner
 from .interactions import TransparentInteractions
-from .robot import HOME, UTENSIL_FRAME
 from .perception import EstimatorConfidence, Perception, SkillEstimator
 from .plates import FoodItem
 from .render import render_crop, render_plate
@@ -135,20 +135,27 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                                 "yaw": yaw, "position": centre.tolist(), "color": colour})
         return objects
 
+    def camera_scene(self):
+        """The plate and its items as a scene a fake camera draws
+        (:class:`empc_core.perception.Scene`, base frame): what the fake robot's wrist camera
+        looks at (``empc fake-robot --camera``)."""
+        from .camera_scene import plate_scene
+
+        o = self.options
+        return plate_scene(self.plate, o.food_types, o.render, o.geometry)
+
     camera_view = None  # the robot's own perception (camera_view.CameraPerception) when the run config has one
 
     def use_perception(self, setup) -> None:
         """The run config's ``perception:`` (an :class:`empc_core.perception.PerceptionSetup`): from
         now on each attempt looks at the camera's frame, not at the drawn plate
         (:mod:`.camera_view`). A fake camera without a scene is shown this plate from above."""
-        from .camera_scene import overhead_pose, plate_scene
+        from .camera_scene import overhead_pose
         from .camera_view import CameraPerception, CameraViewOptions
 
         camera = setup.camera
         if getattr(camera, "scene", "n/a") is None and hasattr(camera, "show"):
-            o = self.options
-            camera.show(plate_scene(self.plate, o.food_types, o.render, o.geometry),
-                        lambda: overhead_pose(self.plate))
+            camera.show(self.camera_scene(), lambda: overhead_pose(self.plate))
         options = CameraViewOptions(max_frame_age_s=setup.max_frame_age_s, wait_s=setup.wait_s,
                                     depth_search_px=setup.depth_search_px, passes=setup.passes,
                                     crop_px=self.options.render.crop_px)
@@ -201,7 +208,7 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         return {"subject": item.name.replace("_", " "), "context_image": self._plate_image(item)}
 
     @content("shape_mcq")
-    def _shape_question(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _shape_question(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
         shapes = list(self.options.shapes)
@@ -210,7 +217,7 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                             **self._shown(attempt))
 
     @content("draw_points")
-    def _drawing(self, query: QueryType, attempt: Attempt) -> QueryRequest:
+    def _drawing(self, query: InteractionType, attempt: Attempt) -> QueryRequest:
         step = attempt.step
         item = self.plate.item(step.info["item"])
         crop = attempt.observation.crop  # the drawn crop, or the camera's
@@ -220,6 +227,8 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         pixels = crop.to_px(ideal.points).tolist()
         spots = {"candidates": self._candidates(item) if self.camera_view is None else
                  mask_candidates(crop.mask, self.options.render.crop_px / 6, at_least=2 if item.skill == "scoop" else 1)}
+        if self.camera_view is not None:  # a tap where the camera measured no depth is asked again
+            shown["check"] = lambda value, crop=crop, item=item: self._depth_problem(value, crop, item)
         if step.skill == "scoop":
             return QueryRequest(query, step, attempt.index, prompt, image=crop.image,
                                 fields={"points": 2, **spots}, truth={"points": pixels}, **shown)
@@ -227,6 +236,26 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
                             fields={"points": 1, "angle": True, **spots, "directions": list(LINE_DIRECTIONS),
                                     "angle_prompt": ANGLE_PROMPT},
                             truth={"points": pixels, "angle": crop.angle_to_image(ideal.angle)}, **shown)
+
+    def _depth_problem(self, value: Any, crop, item: FoodItem) -> str | None:
+        """Why a drawn answer on the camera's crop cannot be used, said to the person, or None:
+        a point (of the first one or two the skill needs) with no depth measured within
+        ``depth_search_px`` of it, or off the camera's picture (the question's ``check``; the
+        tablet asks again with it)."""
+        try:
+            pixels = np.asarray(value.get("points", []), dtype=float).reshape(-1, 2)
+        except (AttributeError, TypeError, ValueError):
+            return None  # (malformed answers are the tablet's to refuse)
+        needed = 2 if item.skill == "scoop" else 1
+        what = item.name.replace("_", " ")
+        for k, pixel in enumerate(pixels[:needed]):
+            try:
+                crop.to_base(pixel, crop.depth_search_px)
+            except NoDepth:
+                which = "" if needed == 1 else (" first", " second")[k]
+                return (f"The camera could not tell how far away the{which} spot you tapped is, so the robot "
+                        f"cannot reach for it. Please tap again, on the {what} itself.")
+        return None
 
     def _candidates(self, item: FoodItem) -> list[list[float]]:
         """Spots on ``item``'s crop a person can choose instead of pointing precisely (from its
