@@ -117,7 +117,8 @@ def test_a_goal_sent_while_the_heartbeat_is_silent_is_accepted_by_the_controller
     (record,) = fake.goals
     assert result["status"] == 5  # CANCELED
     assert record.status == "canceled" and record.reason == "canceled by the watchdog: no heartbeat yet"
-    assert record.ended_at - record.received_at < 0.5  # at the watchdog's next checks (every 0.02 s; the 0.5 s)
+    notes = [(round(t - record.received_at, 3), text) for t, text in fake.log]
+    assert record.ended_at - record.received_at < 0.5, notes  # at the watchdog's next checks (every 0.02 s; the 0.5 s)
     assert any("accepted on " + TRAJ + " before any heartbeat: cancelling" in text for _, text in fake.log)
 
 

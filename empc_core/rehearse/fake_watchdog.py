@@ -106,8 +106,10 @@ class FakeWatchdog:
             self._heard = beats[-1]
             logic.on_heartbeat(beats[-1])
         for action in logic.params.actions:
+            # an action server's status array lists a goal once its goal handle exists (kortex: after
+            # accept_delay_s), as the real watchdog hears it on <action>/_action/status
             logic.on_status(action, {g.id: _STATUS[g.status] for g in self.fake.goals
-                                     if g.action == action and g.status in _STATUS}, now)
+                                     if g.action == action and g.status in _STATUS and g.accepted_at is not None}, now)
         for request in logic.tick(now):
             self.requests.append((now, request))
             self._serve(request, now)
