@@ -268,6 +268,40 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
     leaves out the participants and folders concerned and lists them (``left_out.csv``, the
     report). ``progress``: a bar on stderr over the tests."""
     root = Path(folder)
+    study_file, study, digest, found, people = _participants_to_analyse(root, study_path, allow_incomplete)
+    conditions = study.condition_names
+    measures, scored = _measures(study)
+    out_dir = begin_outputs(out)
+    _write_responses(out_dir, people, found)
+    values = _answer_values(people, scored)
+    table, missing = _write_table(out_dir, measures, values, people, conditions)
+    tests, omnibus = _write_tests(out_dir, measures, values, conditions, intervals, progress)
+    balance = _balance(study, people)
+    prefs, pref_missing, binom_p = _write_preference(out_dir, people, conditions)
+    queries, objective = _write_run_logs(out_dir, people, conditions)
+    _figure(out_dir / "fig_ratings.png", table, tests, conditions)
+    summary = {"participants": len(people), "enrolled": len(found.enrolled), "finished": _finished(study, people),
+               "preference": prefs, "preference_binom_p": binom_p, "missing_answers": len(missing),
+               "left_out": {subject: [str(x) for x in problems] for subject, problems in found.left_out.items()},
+               "balance": balance}
+    gaze = _gaze_tables(root, out_dir, study_file, study, people, allow_incomplete)
+    if gaze is not None:
+        summary["gaze"] = {"frames": gaze["frames"], "chi2_p": gaze["pooled"]["chi2"]["p"]}
+    report = _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions,
+                     found, balance, study_file, digest)
+    if gaze is not None:
+        report += _gaze_section(gaze)
+    write_text_atomic(out_dir / "report.md", report)
+    command = f"empc study analyze {folder} --out {out}" + (" --allow-incomplete" if allow_incomplete else "")
+    finish_outputs(out_dir, command, _report_files(omnibus, gaze))
+    return summary
+
+
+def _participants_to_analyse(root: Path, study_path: str | Path | None,
+                             allow_incomplete: bool) -> tuple[str, Any, str, Audit, list[Participant]]:
+    """The study file, the study, its SHA-256, the audit against the enrolment register and
+    the participants it clears; :class:`ConfigError` for a problem (unless
+    ``allow_incomplete``) or when nobody is left."""
     if not root.is_dir():
         raise ConfigError(f"{root}: not a folder; give the --out folder of `empc study run`")
     study_file, study, digest = _study_for(root, study_path)
@@ -279,12 +313,25 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
         raise ConfigError(f"{root}: no participant left to analyse: "
                           + ("; ".join(str(p) for p in found.problems) if found.problems else
                              f"the register {root / 'enrolment.jsonl'} lists nobody"))
+    return study_file, study, digest, found, people
+
+
+def _measures(study: Any) -> tuple[list[tuple[str, str, str]], dict[str, Any]]:
+    """What is analysed, as (instrument, item or score, kind), and the instruments scored from
+    their answers (NASA-TLX, SUS) with their scores."""
     conditions = study.condition_names
     items = {q.name: q.resolved(conditions) for q in study.questionnaires.after_condition}
     scored = {q.name: SCORES[q.name] for q in study.questionnaires.after_condition if q.items is None and q.name in SCORES}
-    out_dir = begin_outputs(out)
+    measures = []
+    for q, its in items.items():
+        measures += [(q, it.id, it.kind) for it in its if it.kind in ("rating", "yes_no", "level", "scale21")]
+        measures += [(q, name, "score") for name in scored.get(q, ())]
+    return measures, scored
 
-    # -- tidy responses ----------------------------------------------------------------------
+
+def _write_responses(out_dir: Path, people: list[Participant], found: Audit) -> None:
+    """The tidy responses (``responses.csv``: one row per participant × part × item) and
+    ``left_out.csv``."""
     rows = []
     for p in people:
         for e in p.answers:
@@ -300,28 +347,38 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
                 for subject, problems in found.left_out.items() for problem in problems]
     write_csv_atomic(out_dir / "left_out.csv", ["participant_or_folder", "problem", "path", "what"], left_out)
 
-    # -- per item (and instrument score) and condition ---------------------------------------------
+
+def _answer_values(people: list[Participant], scored: dict[str, Any]) -> dict[tuple[str, str, str], dict[str, float]]:
+    """The numeric answers after each condition, keyed (instrument, item or score, condition):
+    participant -> value; an instrument's scores computed from its answers as recorded."""
     values: dict[tuple[str, str, str], dict[str, float]] = {}
     for p in people:
-        by_part: dict[str, dict[str, Any]] = {}
-        for e in p.answers:
-            bits = str(e["part"]).split(":")
-            if bits[0] != "after":
-                continue
-            by_part.setdefault(e["part"], {})[e["item"]] = e["value"]
-            v = _numeric(e["value"])
-            if v is not None:
-                values.setdefault((bits[3], e["item"], bits[2]), {})[p.pid] = v
-        for part, answers in by_part.items():  # the scores from the answers as recorded
-            _, _, condition, instrument = part.split(":")
-            if instrument not in scored:
-                continue
-            for name, score in score_instrument(instrument, answers).items():
-                values.setdefault((instrument, name, condition), {})[p.pid] = float(score)
-    measures = []  # (instrument, item or score, kind)
-    for q, its in items.items():
-        measures += [(q, it.id, it.kind) for it in its if it.kind in ("rating", "yes_no", "level", "scale21")]
-        measures += [(q, name, "score") for name in scored.get(q, ())]
+        _add_person_values(p, scored, values)
+    return values
+
+
+def _add_person_values(p: Participant, scored: dict[str, Any], values: dict[tuple[str, str, str], dict[str, float]]) -> None:
+    by_part: dict[str, dict[str, Any]] = {}
+    for e in p.answers:
+        bits = str(e["part"]).split(":")
+        if bits[0] != "after":
+            continue
+        by_part.setdefault(e["part"], {})[e["item"]] = e["value"]
+        v = _numeric(e["value"])
+        if v is not None:
+            values.setdefault((bits[3], e["item"], bits[2]), {})[p.pid] = v
+    for part, answers in by_part.items():  # the scores from the answers as recorded
+        _, _, condition, instrument = part.split(":")
+        if instrument not in scored:
+            continue
+        for name, score in score_instrument(instrument, answers).items():
+            values.setdefault((instrument, name, condition), {})[p.pid] = float(score)
+
+
+def _write_table(out_dir: Path, measures: list, values: dict, people: list[Participant],
+                 conditions: list[str]) -> tuple[list[list[Any]], list[list[Any]]]:
+    """Per item (and instrument score) and condition: n, mean, sd, missing (``table.csv``), and
+    each missing answer with why (``missing.csv``)."""
     table, missing = [], []
     for q, item_id, kind in measures:
         for c in conditions:
@@ -330,17 +387,28 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
             arr = np.array(list(got.values()))
             table.append([q, item_id, kind, c, len(arr), float(arr.mean()) if len(arr) else None,
                           float(arr.std(ddof=1)) if len(arr) > 1 else None, len(absent)])
-            for person in absent:
-                k = person.info["order"].index(c) + 1
-                if f"after:{k}:{c}:{q}" not in person.done:
-                    why = "the questionnaire is not finished"
-                else:
-                    why = "an item was skipped, so no score" if kind == "score" else "skipped"
-                missing.append([person.pid, q, item_id, c, why])
+            missing += [[person.pid, q, item_id, c, _why_missing(person, q, c, kind)] for person in absent]
     write_csv_atomic(out_dir / "table.csv", ["instrument", "item", "kind", "condition", "n", "mean", "sd", "missing"], table)
     write_csv_atomic(out_dir / "missing.csv", ["participant", "instrument", "item", "condition", "why"], missing)
+    return table, missing
 
-    # -- tests -------------------------------------------------------------------------------------
+
+def _why_missing(person: Participant, q: str, c: str, kind: str) -> str:
+    k = person.info["order"].index(c) + 1
+    if f"after:{k}:{c}:{q}" not in person.done:
+        return "the questionnaire is not finished"
+    return "an item was skipped, so no score" if kind == "score" else "skipped"
+
+
+_TEST_HEADER = ["instrument", "item", "condition_a", "condition_b", "n_a", "n_b", "n_pairs", "mwu_u", "mwu_p",
+                "mwu_p_holm", "mwu_rank_biserial", "mwu_r_ci_low", "mwu_r_ci_high", "wilcoxon_w", "wilcoxon_p",
+                "wilcoxon_p_holm", "wilcoxon_rank_biserial", "wilcoxon_r_ci_low", "wilcoxon_r_ci_high"]
+
+
+def _write_tests(out_dir: Path, measures: list, values: dict, conditions: list[str], intervals: bool,
+                 progress: bool) -> tuple[list[list[Any]], list[list[Any]]]:
+    """The tests of every item for every pair of conditions (``tests.csv``) and, with three or
+    more conditions, the omnibus tests (``omnibus.csv``)."""
     tests = []
     pairs = list(combinations(conditions, 2))
     bar = None
@@ -350,36 +418,42 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
         bar = tqdm(total=len(pairs) * len(measures), desc="study analyze: tests", unit="test", file=sys.stderr)
     try:
         for ca, cb in pairs:
-            found_tests = []
-            for q, item_id, kind in measures:
-                ga, gb = values.get((q, item_id, ca), {}), values.get((q, item_id, cb), {})
-                both = sorted(set(ga) & set(gb))
-                res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
-                                 np.array([ga[x] for x in both]), np.array([gb[x] for x in both]), intervals=intervals)
-                found_tests.append((q, item_id, res))
-                if bar is not None:
-                    bar.update()
-            holm_m = _holm([r.get("mwu_p") for _, _, r in found_tests])
-            holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found_tests])
-            for (q, item_id, r), hm, hw in zip(found_tests, holm_m, holm_w):
-                tests.append([q, item_id, ca, cb, r["n_a"], r["n_b"], r["n_pairs"], r.get("mwu_u"), r.get("mwu_p"), hm,
-                              r.get("mwu_r"), r.get("mwu_r_low"), r.get("mwu_r_high"), r.get("wilcoxon_w"),
-                              r.get("wilcoxon_p"), hw, r.get("wilcoxon_r"), r.get("wilcoxon_r_low"),
-                              r.get("wilcoxon_r_high")])
+            tests += _pair_tests(measures, values, ca, cb, intervals, bar)
     finally:
         if bar is not None:
             bar.close()
-    test_header = ["instrument", "item", "condition_a", "condition_b", "n_a", "n_b", "n_pairs", "mwu_u", "mwu_p",
-                   "mwu_p_holm", "mwu_rank_biserial", "mwu_r_ci_low", "mwu_r_ci_high", "wilcoxon_w", "wilcoxon_p",
-                   "wilcoxon_p_holm", "wilcoxon_rank_biserial", "wilcoxon_r_ci_low", "wilcoxon_r_ci_high"]
-    write_csv_atomic(out_dir / "tests.csv", test_header, tests)
+    write_csv_atomic(out_dir / "tests.csv", _TEST_HEADER, tests)
     omnibus = _omnibus(measures, values, conditions)
     if omnibus:
         write_csv_atomic(out_dir / "omnibus.csv", ["instrument", "item", "n_complete", "friedman_chi2", "friedman_p",
                                                    "friedman_p_holm", "kruskal_h", "kruskal_p"], omnibus)
-    balance = _balance(study, people)
+    return tests, omnibus
 
-    # -- preference, queries, objective metrics ----------------------------------------------------------
+
+def _pair_tests(measures: list, values: dict, ca: str, cb: str, intervals: bool, bar: Any) -> list[list[Any]]:
+    """The rows of ``tests.csv`` for conditions ``ca`` and ``cb``: both tests of every item,
+    Holm-corrected across the items of each test."""
+    found_tests = []
+    for q, item_id, _ in measures:
+        ga, gb = values.get((q, item_id, ca), {}), values.get((q, item_id, cb), {})
+        both = sorted(set(ga) & set(gb))
+        res = item_tests(np.array(list(ga.values())), np.array(list(gb.values())),
+                         np.array([ga[x] for x in both]), np.array([gb[x] for x in both]), intervals=intervals)
+        found_tests.append((q, item_id, res))
+        if bar is not None:
+            bar.update()
+    holm_m = _holm([r.get("mwu_p") for _, _, r in found_tests])
+    holm_w = _holm([r.get("wilcoxon_p") for _, _, r in found_tests])
+    return [[q, item_id, ca, cb, r["n_a"], r["n_b"], r["n_pairs"], r.get("mwu_u"), r.get("mwu_p"), hm,
+             r.get("mwu_r"), r.get("mwu_r_low"), r.get("mwu_r_high"), r.get("wilcoxon_w"),
+             r.get("wilcoxon_p"), hw, r.get("wilcoxon_r"), r.get("wilcoxon_r_low"), r.get("wilcoxon_r_high")]
+            for (q, item_id, r), hm, hw in zip(found_tests, holm_m, holm_w)]
+
+
+def _write_preference(out_dir: Path, people: list[Participant],
+                      conditions: list[str]) -> tuple[dict[str, int], int, float | None]:
+    """The preferred method's counts, the participants who gave none, and (two conditions) the
+    two-sided binomial test against an even split; ``preference.csv``."""
     prefs = {c: 0 for c in conditions}
     pref_missing = 0
     for p in people:
@@ -396,7 +470,14 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
         binom_p = float(binomtest(prefs[conditions[1]], answered_pref, 0.5).pvalue)
     write_csv_atomic(out_dir / "preference.csv", ["condition", "preferred_by"],
                      [[c, n] for c, n in prefs.items()] + [["(no answer)", pref_missing]])
+    return prefs, pref_missing, binom_p
 
+
+def _write_run_logs(out_dir: Path, people: list[Participant],
+                    conditions: list[str]) -> tuple[list[list[Any]], list[list[Any]]]:
+    """From the run logs, per condition: the queries asked and the engagement-only ones
+    (``queries.csv``), and the objective metrics' mean and sd over finished runs
+    (``objective.csv``)."""
     queries, objective = [], []
     for c in conditions:
         asked = eo = runs = finished = 0
@@ -406,50 +487,68 @@ def analyze(folder: str | Path, out: str | Path, study_path: str | Path | None =
             if not events:
                 continue
             runs += 1
-            only = set()
-            for e in events:
-                if e.get("event") == SESSION_START.name:
-                    only = set(e.get("engagement_only", []))
-                elif e.get("event") == QUERY.name:
-                    asked += 1
-                    eo += e["query"] in only
-                elif e.get("event") == SESSION_END.name:
-                    metrics.append([float(e["metrics"][m]) for m in METRIC_NAMES])
+            run_asked, run_eo, run_metrics = _run_log(events)
+            asked += run_asked
+            eo += run_eo
+            metrics += run_metrics
             finished += any(e.get("event") == SESSION_END.name for e in events)
         queries.append([c, runs, asked, eo, eo / asked if asked else None])
-        arr = np.array(metrics) if metrics else np.zeros((0, len(METRIC_NAMES)))
-        objective.append([c, finished] + [v for j in range(len(METRIC_NAMES)) for v in
-                                          ((float(arr[:, j].mean()), float(arr[:, j].std(ddof=1)) if len(arr) > 1 else None)
-                                           if len(arr) else (None, None))])
+        objective.append([c, finished] + _mean_sd_columns(metrics))
     write_csv_atomic(out_dir / "queries.csv", ["condition", "runs", "asked", "engagement_only", "engagement_only_share"], queries)
     write_csv_atomic(out_dir / "objective.csv", ["condition", "finished_runs"] +
                      [f"{m}_{s}" for m in METRIC_NAMES for s in ("mean", "sd")], objective)
+    return queries, objective
 
-    _figure(out_dir / "fig_ratings.png", table, tests, conditions)
-    finished = (sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
-                if study.questionnaires.after_study else len(people))
-    summary = {"participants": len(people), "enrolled": len(found.enrolled), "finished": finished,
-               "preference": prefs, "preference_binom_p": binom_p, "missing_answers": len(missing),
-               "left_out": {subject: [str(x) for x in problems] for subject, problems in found.left_out.items()},
-               "balance": balance}
-    from ..gaze.report import GAZE_FILES, gaze_present, gaze_report
 
-    gaze = None
-    if gaze_present(root, people):  # the gaze tables too, when the study has head poses
-        gaze = gaze_report(root, out_dir, study_file, threshold=study.gaze.threshold if study.gaze else 0.3,
-                           allow_incomplete=allow_incomplete, write_manifest=False)
-        summary["gaze"] = {"frames": gaze["frames"], "chi2_p": gaze["pooled"]["chi2"]["p"]}
-    report = _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions,
-                     found, balance, study_file, digest)
-    if gaze is not None:
-        report += _gaze_section(gaze)
-    write_text_atomic(out_dir / "report.md", report)
-    files = ["responses.csv", "table.csv", "missing.csv", "left_out.csv", "tests.csv", "preference.csv", "queries.csv",
-             "objective.csv", "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else []) \
+def _run_log(events: list[dict[str, Any]]) -> tuple[int, int, list[list[float]]]:
+    """One run's log: the queries asked, how many of them engagement-only, and the metrics of
+    its end (none when it did not finish)."""
+    asked = eo = 0
+    metrics = []
+    only: set = set()
+    for e in events:
+        if e.get("event") == SESSION_START.name:
+            only = set(e.get("engagement_only", []))
+        elif e.get("event") == QUERY.name:
+            asked += 1
+            eo += e["query"] in only
+        elif e.get("event") == SESSION_END.name:
+            metrics.append([float(e["metrics"][m]) for m in METRIC_NAMES])
+    return asked, eo, metrics
+
+
+def _mean_sd_columns(metrics: list[list[float]]) -> list[float | None]:
+    """Each metric's mean and sd (ddof = 1; None for fewer than two runs), both None with no run."""
+    arr = np.array(metrics) if metrics else np.zeros((0, len(METRIC_NAMES)))
+    return [v for j in range(len(METRIC_NAMES)) for v in
+            ((float(arr[:, j].mean()), float(arr[:, j].std(ddof=1)) if len(arr) > 1 else None)
+             if len(arr) else (None, None))]
+
+
+def _finished(study: Any, people: list[Participant]) -> int:
+    """The participants who finished: answered the first after-study questionnaire (all, without one)."""
+    return (sum(1 for p in people if f"post:{study.questionnaires.after_study[0].name}" in p.done)
+            if study.questionnaires.after_study else len(people))
+
+
+def _gaze_tables(root: Path, out_dir: Path, study_file: str, study: Any, people: list[Participant],
+                 allow_incomplete: bool) -> dict[str, Any] | None:
+    """The gaze tables too, when the study has head poses (:func:`..gaze.report.gaze_report`);
+    None without."""
+    from ..gaze.report import gaze_present, gaze_report
+
+    if not gaze_present(root, people):
+        return None
+    return gaze_report(root, out_dir, study_file, threshold=study.gaze.threshold if study.gaze else 0.3,
+                       allow_incomplete=allow_incomplete, write_manifest=False)
+
+
+def _report_files(omnibus: list, gaze: dict[str, Any] | None) -> list[str]:
+    from ..gaze.report import GAZE_FILES
+
+    return ["responses.csv", "table.csv", "missing.csv", "left_out.csv", "tests.csv", "preference.csv", "queries.csv",
+            "objective.csv", "fig_ratings.png", "report.md"] + (["omnibus.csv"] if omnibus else []) \
         + (GAZE_FILES if gaze is not None else [])
-    command = f"empc study analyze {folder} --out {out}" + (" --allow-incomplete" if allow_incomplete else "")
-    finish_outputs(out_dir, command, files)
-    return summary
 
 
 def _gaze_section(gaze: dict[str, Any]) -> str:
