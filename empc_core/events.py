@@ -25,7 +25,8 @@ from .interactions import EFFECTS, FORMS
 __all__ = ["Field", "EventType", "Event", "EVENT_TYPES", "event_type", "event_topic", "LOGGED", "COMMON_FIELDS",
            "SESSION_START", "G_DES_CHANGE", "G_DES_SCHEDULE_SKIPPED", "DECISION", "QUERY", "ANSWER",
            "PLAN_REVISION", "MOTION", "MOTION_STOPPED", "SAFE_MOTION", "ARM_MEASURED", "ATTEMPT", "STOP",
-           "CONTINUE", "LINK_DROP", "SELF_REPORT", "GAZE", "STEP_END", "SESSION_END", "PICTURE", "ARM_CLOCK"]
+           "CONTINUE", "LINK_DROP", "SELF_REPORT", "GAZE", "STEP_END", "SESSION_END", "PICTURE", "CAMERA_FRAME",
+           "SIGHT", "ARM_CLOCK"]
 
 
 # -- JSON types ---------------------------------------------------------------------------
@@ -74,15 +75,19 @@ def _r(name: str, type_: Mapping[str, Any], description: str = "", unit: str = "
 
 class Event(dict):
     """One event as emitted: its JSON fields (a plain ``dict`` to every observer that only
-    logs it) and, for a ``query``, the :class:`~empc_core.domain.QueryRequest` it was made
-    from (:attr:`request`; ``None`` otherwise), for an observer that needs what the log keeps
-    only by its size, e.g. the question's pictures (:mod:`empc_core.export.pictures`)."""
+    logs it) and what the log keeps only by its size or digest, for an observer that needs it:
+    for a ``query``, the :class:`~empc_core.domain.QueryRequest` it was made from
+    (:attr:`request`), e.g. the question's pictures (:mod:`empc_core.export.pictures`); for a
+    ``decision``, the observation of the attempt it was made for (:attr:`observation`), e.g. the
+    camera frame and what the robot saw on it (its ``camera_frame``, ``camera_box`` and
+    ``sight``, when the domain offers them). Both are ``None`` otherwise."""
 
-    __slots__ = ("request",)
+    __slots__ = ("request", "observation")
 
-    def __init__(self, fields: Mapping[str, Any], request: Any = None):
+    def __init__(self, fields: Mapping[str, Any], request: Any = None, observation: Any = None):
         super().__init__(fields)
         self.request = request
+        self.observation = observation
 
 
 @dataclass(frozen=True)
@@ -120,9 +125,11 @@ class EventType:
         """The export's topic of every event of this type as logged."""
         return event_topic(self.name)
 
-    def make(self, values: Mapping[str, Any] | None = None, /, *, request: Any = None, **more: Any) -> Event:
-        """The event with ``values`` then ``more`` (in that order, as the log writes them); a
-        field this type does not declare, or a required one missing, raises ``ValueError``."""
+    def make(self, values: Mapping[str, Any] | None = None, /, *, request: Any = None, observation: Any = None,
+             **more: Any) -> Event:
+        """The event with ``values`` then ``more`` (in that order, as the log writes them),
+        carrying ``request`` and ``observation`` (:class:`Event`); a field this type does not
+        declare, or a required one missing, raises ``ValueError``."""
         fields = {**(values or {}), **more}
         unknown = [k for k in fields if k not in self._names]
         missing = [k for k in self.required if k not in fields]
@@ -130,7 +137,7 @@ class EventType:
             raise ValueError(f"event {self.name!r}: "
                              + (f"fields {unknown} are not declared (it has {list(self.field_names)})"
                                 if unknown else f"required fields {missing} are missing"))
-        return Event({"event": self.name, **fields}, request)
+        return Event({"event": self.name, **fields}, request, observation)
 
     def is_(self, event: Mapping[str, Any]) -> bool:
         """Whether ``event`` (a logged event) is of this type."""
@@ -286,6 +293,31 @@ PICTURE = EventType("picture", "picture log", "a question's picture (empc run --
     _r("data", {"type": "string", "contentEncoding": "base64"}, "the picture's bytes")),
     channels=("/query/image", "/query/context"))
 
+CAMERA_FRAME = EventType(
+    "camera_frame", "picture log",
+    "the camera frame a decision used (empc run --pictures, with a camera), right after its decision", (
+        _T, _ATTEMPT, _r("stamp", NUMBER, "when the camera took the frame", "s since the epoch"),
+        _r("digest", STRING, "SHA-256 of the frame's colour and depth, as in the attempt's info.frame"),
+        _f("source", STRING, "which camera"), _f("frame_id", STRING, "the camera's optical frame"),
+        _f("size", SIZE, "[W, H] of the frame", "px"), _r("format", STRING, "jpeg"),
+        _r("data", {"type": "string", "contentEncoding": "base64"}, "the frame's colour image"),
+        _f("box", {"type": "array", "items": NUMBER, "minItems": 4, "maxItems": 4},
+           "the question's crop on the frame, [u0, v0, u1, v1]", "px"),
+        _f("k", {"type": "array", "items": NUMBER, "minItems": 9, "maxItems": 9}, "the 3x3 intrinsics, row-major",
+           "px"),
+        _f("pose", {"type": "array", "items": NUMBER, "minItems": 16, "maxItems": 16},
+           "the optical frame in the base frame, 4x4 row-major", "m")),
+    channels=("/camera/image",))
+
+SIGHT = EventType(
+    "sight", "picture log", "what the robot saw on a decision's camera frame (empc run --pictures, with a camera)", (
+        _T, _ATTEMPT, _r("digest", STRING, "the camera_frame the decision used"),
+        _f("mask", {"type": "string", "contentEncoding": "base64"}, "the item's mask on the frame, a 1-bit PNG"),
+        _f("passes_px", {"type": "array"}, "the skill estimator's passes, (K, P, 2) on the frame", "px"),
+        _f("origin", {"type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2},
+           "the crop's corner on the frame", "px"),
+        _f("scale", NUMBER, "frame px per crop px"), _f("crop_px", INTEGER, "the crop's side", "crop px")))
+
 ARM_CLOCK = EventType("arm_clock", "export", "which clock laid an attempt's trajectory out", (
     _T, _ATTEMPT, _r("clock", {"type": "string", "enum": ["log", "model"]}, "log or model"),
     _r("shift_s", NUMBER, "how far its knots were shifted", "s")),
@@ -294,7 +326,7 @@ ARM_CLOCK = EventType("arm_clock", "export", "which clock laid an attempt's traj
 EVENT_TYPES: tuple[EventType, ...] = (
     SESSION_START, G_DES_CHANGE, G_DES_SCHEDULE_SKIPPED, DECISION, QUERY, ANSWER, PLAN_REVISION, MOTION,
     MOTION_STOPPED, SAFE_MOTION, ARM_MEASURED, ATTEMPT, STOP, CONTINUE, LINK_DROP, SELF_REPORT, GAZE, STEP_END,
-    SESSION_END, PICTURE, ARM_CLOCK)
+    SESSION_END, PICTURE, CAMERA_FRAME, SIGHT, ARM_CLOCK)
 
 LOGGED: tuple[EventType, ...] = tuple(e for e in EVENT_TYPES if e.logged)
 

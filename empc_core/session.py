@@ -534,7 +534,7 @@ class Session:
         answer into the engagement, its estimator and the workload; the task-assistive answer,
         the one the attempt uses, or None."""
         step = s.step
-        self._log_decision(run, s, r, decision, state)
+        self._log_decision(run, s, r, decision, state, attempt)
         query = decision.query
         if query is None:
             return None
@@ -553,14 +553,17 @@ class Session:
         self._on_answer(run, s, r, query, reply, attempt, run.query_id)
         return reply if query.is_task_assistive(step.skill) else None
 
-    def _log_decision(self, run: "_Run", s: "_Step", r: int, decision: Decision, state: DecisionState) -> None:
-        """The ``decision`` event: what the policy decided from ``state`` and why."""
+    def _log_decision(self, run: "_Run", s: "_Step", r: int, decision: Decision, state: DecisionState,
+                      attempt: Attempt) -> None:
+        """The ``decision`` event: what the policy decided from ``state`` and why (carrying
+        ``attempt``'s observation to the observers)."""
         if run.emit:
             self._emit(DECISION.make(
                 t=s.step.index, attempt=r, skill=s.step.skill, confidence=state.confidence,
                 query=decision.query.name if decision.query else None, forced=decision.forced, g_des=run.g_des,
                 tau_w=run.tau_w, engagement_before=state.g_now, workload_before=state.workload_now,
-                **({"explanation": decision.explanation} if decision.explanation else {})))
+                **({"explanation": decision.explanation} if decision.explanation else {}),
+                observation=attempt.observation))
 
     def _request(self, run: "_Run", s: "_Step", r: int, query: Any, attempt: Attempt) -> QueryRequest:
         """The domain's content for ``query`` at ``attempt``, checked, and its ``query`` event

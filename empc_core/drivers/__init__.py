@@ -7,9 +7,9 @@ rosbridge; the fake robot to rehearse on (``empc fake-robot``) is not a driver a
 :mod:`empc_core.rehearse`. The contract: :mod:`.base`; what a driver is given: :mod:`.motion`.
 """
 
-from .base import Driver, DriverError, DriverRun, StateListener
+from .base import Driver, DriverError, DriverRun, MotionListener, StateListener
 from .motion import MOTION_STATUSES, Motion, MotionOutcome, MotionStatus
 from .simulated import SimulatedDriver, SimulatedDriverOptions
 
-__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MOTION_STATUSES", "Motion", "MotionOutcome",
-           "MotionStatus", "SimulatedDriver", "SimulatedDriverOptions"]
+__all__ = ["Driver", "DriverError", "DriverRun", "StateListener", "MotionListener", "MOTION_STATUSES", "Motion",
+           "MotionOutcome", "MotionStatus", "SimulatedDriver", "SimulatedDriverOptions"]
