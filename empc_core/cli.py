@@ -390,9 +390,23 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """``empc``'s parser: its own commands (:data:`_COMMANDS`), ``study``, ``export``, then the
+    plugins' commands."""
     parser = argparse.ArgumentParser(prog="empc", description="Engagement-aware human-in-the-loop robotics (E-MPC).")
     sub = parser.add_subparsers(dest="command", required=True)
+    for add_parser in _COMMANDS:
+        add_parser(sub)
 
+    from .export.cli import add_export_parser
+    from .study.cli import add_study_parser
+
+    add_study_parser(sub, _POSITIVE, _port)
+    add_export_parser(sub, _POSITIVE)
+    _add_plugin_commands(parser, sub)
+    return parser
+
+
+def _add_run_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("run", help="run one YAML-configured task")
     p.add_argument("config", type=Path)
     p.add_argument("--seed", type=_NATURAL, default=None, help="override the config's seed (≥ 0)")
@@ -402,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the engagement estimator starts from the state it saved for this person (if the file "
                         "exists) and saves what it learned there after the run (written atomically; docs/model.md)")
     p.add_argument("--user-profile", action=_RemovedOption)
-    from .export.cli import add_export_parser, add_recording_options
+    from .export.cli import add_recording_options
 
     add_recording_options(p)
     p.add_argument("--ui", action="store_true",
@@ -419,6 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "reconnects when the run is started again (docs/ui.md, Safety)")
     p.set_defaults(func=_cmd_run)
 
+
+def _add_replay_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("replay", help="replay a JSON Lines session log (in the monitor with --ui)")
     p.add_argument("log", type=Path)
     p.add_argument("--session", type=_POSITIVE, default=None, help="which session of the log, from 1 (default: the last)")
@@ -427,6 +443,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=_port, default=None, help="monitor port with --ui (default 8080; 0: any free port)")
     p.set_defaults(func=_cmd_replay)
 
+
+def _add_reproduce_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("reproduce", help="the paper's simulation study: tables, figures, report")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--config", type=Path, default=None,
@@ -439,6 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_reproduce)
 
+
+def _add_compare_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("compare", help="E-MPC against the baselines on any run config's domain")
     p.add_argument("config", type=Path, help="run config (its domain, responder, task...)")
     p.add_argument("--out", required=True, help="output directory")
@@ -465,6 +485,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_compare)
 
+
+def _add_robustness_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("robustness", help="E-MPC when the calibration is wrong: estimators, CSVs, figure, report")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--rollouts", type=_POSITIVE, default=None, help="seeded rollouts per cell (default: the config's, 30)")
@@ -480,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_robustness)
 
+
+def _add_sweep_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("sweep", help="a grid or random sample over any run-config keys (docs/sweeps.md)")
     p.add_argument("sweep", type=Path, help="sweep file (base run config, swept key paths, rollouts)")
     p.add_argument("--out", required=True, help="output directory")
@@ -488,11 +512,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_sweep)
 
+
+def _add_plan_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("plan", help="one E-MPC decision from a JSON state (docs/cli.md)")
     p.add_argument("state", nargs="?", default="-", help="JSON file, or - for stdin")
     p.add_argument("--compact", action="store_true", help="one-line JSON")
     p.set_defaults(func=_cmd_plan)
 
+
+def _add_bench_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("bench", help="exact solver against vectorised enumeration")
     p.add_argument("--json", action="store_true")
     p.add_argument("--instances", type=_POSITIVE, default=1000, help="random instances at the two small sizes")
@@ -500,6 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_NATURAL, default=0)
     p.set_defaults(func=_cmd_bench)
 
+
+def _add_fake_robot_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("fake-robot", help="a fake robot on loopback to rehearse the ros2 driver on (not ROS; "
                                           "docs/robots.md)")
     p.add_argument("config", type=Path, nargs="?", default=None,
@@ -534,20 +564,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wrist camera frames per second (default 5)")
     p.set_defaults(func=_cmd_fake_robot)
 
+
+def _add_preflight_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("preflight", help="check the ros2 driver's robot before a session (docs/robots.md)")
     p.add_argument("config", type=Path, help="a run config with a ros2 driver")
     p.set_defaults(func=_cmd_preflight)
 
+
+def _add_plugins_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("plugins", help="installed plugins and what each registers")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_plugins)
 
-    from .study.cli import add_study_parser
 
-    add_study_parser(sub, _POSITIVE, _port)
-    add_export_parser(sub, _POSITIVE)
-    _add_plugin_commands(parser, sub)
-    return parser
+# empc's own commands, in the order `empc --help` lists them (then study, export and the plugins')
+_COMMANDS = (_add_run_parser, _add_replay_parser, _add_reproduce_parser, _add_compare_parser, _add_robustness_parser,
+             _add_sweep_parser, _add_plan_parser, _add_bench_parser, _add_fake_robot_parser, _add_preflight_parser,
+             _add_plugins_parser)
 
 
 def _add_plugin_commands(parser: argparse.ArgumentParser, sub: "argparse._SubParsersAction") -> None:
