@@ -73,12 +73,41 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
                 command: str | None = None) -> dict[str, Any]:
     """Write the gaze report of the study folder ``folder`` to ``out``; the pooled tables and
     counts as a dict. ``threshold``: |g_t − g_des| above it is *deviated* (the paper: 0.3)."""
-    from ..study.analysis import _problems_text, _study_for, load_responses
-    from ..study.register import audit
-
     if not 0.0 <= threshold <= 1.0:
         raise ConfigError(f"--threshold {threshold}: give |g_t - g_des| between 0 and 1 (the paper: 0.3)")
     root = Path(folder)
+    study, people = _participants_with_gaze(root, study_path, allow_incomplete)
+    out_dir = begin_outputs(out)
+    frame_rows: list[dict[str, Any]] = []
+    step_rows: list[list[Any]] = []
+    problems: list[list[Any]] = []
+    for p in people:
+        frames, steps, found = _participant_rows(root, p, threshold, max_gap_s)
+        frame_rows += frames
+        step_rows += steps
+        problems += found
+    written = _write_frames(out_dir, frame_rows)
+    by_scope = _tables_by_scope(written, people)
+    _write_tables(out_dir, by_scope, step_rows, problems)
+    from .figures import gaze_figure
+
+    pooled = by_scope["pooled"]
+    gaze_figure(out_dir / "fig_gaze.png", {g: {c: pooled["hits"][g]["rates"][c] or 0.0 for c in CATEGORIES}
+                                           for g in GROUPS}, CATEGORIES,
+                [(r[10] if r[10] is not None else 0.0, r[13]) for r in step_rows])
+    write_text_atomic(out_dir / "gaze.md", _markdown(study.name, by_scope, threshold, problems, len(people)))
+    if write_manifest:
+        finish_outputs(out_dir, command or f"empc study gaze {folder} --out {out} --threshold {threshold:g}", GAZE_FILES)
+    return {"participants": len(people), "frames": len(written), "pooled": pooled, "problems": problems}
+
+
+def _participants_with_gaze(root: Path, study_path: str | Path | None, allow_incomplete: bool) -> tuple[Any, list[Any]]:
+    """The study and the participants the enrolment register's audit clears
+    (:func:`..study.analysis.analyze` checks the same); :class:`ConfigError` when none has
+    per-frame head poses."""
+    from ..study.analysis import _problems_text, _study_for, load_responses
+    from ..study.register import audit
+
     if not root.is_dir():
         raise ConfigError(f"{root}: not a folder; give the --out folder of `empc study run`")
     _, study, digest = _study_for(root, study_path)
@@ -90,72 +119,97 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
         raise ConfigError(f"{root}: no participant has per-frame head poses (gaze-K-CONDITION.csv); record the camera "
                           "(gaze: in the study file), attach a video (empc study attach-video), or run --simulated "
                           "with gaze: in the study file")
-    out_dir = begin_outputs(out)
+    return study, people
+
+
+def _participant_rows(root: Path, p: Any, threshold: float,
+                      max_gap_s: float) -> tuple[list[dict[str, Any]], list[list[Any]], list[list[Any]]]:
+    """One participant's frame rows, step rows and problems, run by run."""
+    sub = root / p.pid
     frame_rows: list[dict[str, Any]] = []
     step_rows: list[list[Any]] = []
     problems: list[list[Any]] = []
-    for p in people:
-        sub = root / p.pid
-        calibration = load_calibration(sub / CALIBRATION_FILE)
-        if calibration is None:
-            problems.append([p.pid, "", "", "no_calibration", f"{sub / CALIBRATION_FILE}: no gaze calibration; every "
-                             "frame with a face counts as no hit"])
-        for k, condition in enumerate(p.info["order"], 1):
-            path = sub / frames_file(k, condition)
-            if not path.exists():
-                problems.append([p.pid, k, condition, "no_frames", f"{path}: not there (no camera, declined, or not "
-                                 "attached); this run is not in the gaze tables"])
-                continue
-            frames = read_frames_csv(path)
-            spans = step_spans(p.runs.get(condition, []))
-            labels = label_frames(frames, spans, calibration, threshold)
-            gap = frames.longest_gap_s()
-            if gap > max_gap_s:
-                problems.append([p.pid, k, condition, "face_lost", f"{path}: no face for {gap:.1f} s at a stretch "
-                                 f"(more than {max_gap_s:g} s); those frames are counted as no face"])
-            outside = int(np.sum(labels["group"] == "outside"))
-            if outside:
-                problems.append([p.pid, k, condition, "outside_run", f"{path}: {outside} of {len(frames)} frames lie "
-                                 "outside every step of the run's log; not analysed"])
-            for i in range(len(frames)):
-                face = bool(frames.face[i])
-                frame_rows.append({"participant": p.pid, "position": k, "condition": condition,
-                                   "time": float(frames.time[i]), "step": int(labels["step"][i]),
-                                   "g_t": labels["g_t"][i], "g_des": labels["g_des"][i],
-                                   "deviation": labels["deviation"][i], "group": labels["group"][i], "face": int(face),
-                                   "pitch": frames.pitch[i] if face else None, "yaw": frames.yaw[i] if face else None,
-                                   "roll": frames.roll[i] if face else None, "hit": labels["hit"][i]})
-            for r in step_table(labels, spans):
-                step_rows.append([p.pid, k, condition, r["step"], r["frames"], r["face"]] + [r[c] for c in CATEGORIES]
-                                 + [r["on_target"], r["g_t"], r["g_des"], r["deviation"],
-                                    "close" if r["deviation"] <= threshold + 1e-12 else "deviated", r["queries"],
-                                    r["success"]])
+    calibration = load_calibration(sub / CALIBRATION_FILE)
+    if calibration is None:
+        problems.append([p.pid, "", "", "no_calibration", f"{sub / CALIBRATION_FILE}: no gaze calibration; every "
+                         "frame with a face counts as no hit"])
+    for k, condition in enumerate(p.info["order"], 1):
+        path = sub / frames_file(k, condition)
+        if not path.exists():
+            problems.append([p.pid, k, condition, "no_frames", f"{path}: not there (no camera, declined, or not "
+                             "attached); this run is not in the gaze tables"])
+            continue
+        frames, steps, found = _run_rows(p, k, condition, path, calibration, threshold, max_gap_s)
+        frame_rows += frames
+        step_rows += steps
+        problems += found
+    return frame_rows, step_rows, problems
 
-    def cell(v: Any) -> Any:
-        return None if isinstance(v, float) and not math.isfinite(v) else v
 
+def _run_rows(p: Any, k: int, condition: str, path: Path, calibration: Any, threshold: float,
+              max_gap_s: float) -> tuple[list[dict[str, Any]], list[list[Any]], list[list[Any]]]:
+    """The ``k``-th run's frames, each put on the step of the session log at its time and
+    labelled; its steps; and its problems (a face lost too long, frames outside the run)."""
+    frames = read_frames_csv(path)
+    spans = step_spans(p.runs.get(condition, []))
+    labels = label_frames(frames, spans, calibration, threshold)
+    problems = []
+    gap = frames.longest_gap_s()
+    if gap > max_gap_s:
+        problems.append([p.pid, k, condition, "face_lost", f"{path}: no face for {gap:.1f} s at a stretch "
+                         f"(more than {max_gap_s:g} s); those frames are counted as no face"])
+    outside = int(np.sum(labels["group"] == "outside"))
+    if outside:
+        problems.append([p.pid, k, condition, "outside_run", f"{path}: {outside} of {len(frames)} frames lie "
+                         "outside every step of the run's log; not analysed"])
+    frame_rows = []
+    for i in range(len(frames)):
+        face = bool(frames.face[i])
+        frame_rows.append({"participant": p.pid, "position": k, "condition": condition,
+                           "time": float(frames.time[i]), "step": int(labels["step"][i]),
+                           "g_t": labels["g_t"][i], "g_des": labels["g_des"][i],
+                           "deviation": labels["deviation"][i], "group": labels["group"][i], "face": int(face),
+                           "pitch": frames.pitch[i] if face else None, "yaw": frames.yaw[i] if face else None,
+                           "roll": frames.roll[i] if face else None, "hit": labels["hit"][i]})
+    step_rows = [[p.pid, k, condition, r["step"], r["frames"], r["face"]] + [r[c] for c in CATEGORIES]
+                 + [r["on_target"], r["g_t"], r["g_des"], r["deviation"],
+                    "close" if r["deviation"] <= threshold + 1e-12 else "deviated", r["queries"], r["success"]]
+                 for r in step_table(labels, spans)]
+    return frame_rows, step_rows, problems
+
+
+def _cell(v: Any) -> Any:
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def _write_frames(out_dir: Path, frame_rows: list[dict[str, Any]]) -> list[dict[str, str]]:
+    """``gaze_frames.csv``, and its rows as read back: every table is computed from the file as
+    written, so that file alone reproduces them."""
     write_csv_atomic(out_dir / "gaze_frames.csv", FRAME_COLUMNS,
-                     [[cell(r[c]) for c in FRAME_COLUMNS] for r in frame_rows])
-    # every table from the per-frame file as written, so that file alone reproduces them
+                     [[_cell(r[c]) for c in FRAME_COLUMNS] for r in frame_rows])
     with open(out_dir / "gaze_frames.csv", newline="", encoding="utf-8") as fh:
-        written = list(csv.DictReader(fh))
+        return list(csv.DictReader(fh))
+
+
+def _tables_by_scope(written: list[dict[str, str]], people: list[Any]) -> dict[str, dict[str, Any]]:
+    """The tables pooled, then of each participant with frames."""
     scopes = {"pooled": written}
     for p in people:
         mine = [r for r in written if r["participant"] == p.pid]
         if mine:
             scopes[p.pid] = mine
-    by_scope = {scope: tables_from_frames(rows) for scope, rows in scopes.items()}
+    return {scope: tables_from_frames(rows) for scope, rows in scopes.items()}
+
+
+def _write_tables(out_dir: Path, by_scope: dict[str, dict[str, Any]], step_rows: list[list[Any]],
+                  problems: list[list[Any]]) -> None:
+    """``gaze_hits.csv``, ``gaze_head_pose.csv``, ``gaze_chi2.csv``, ``gaze_steps.csv`` and
+    ``gaze_problems.csv``."""
     hits_rows, pose_rows, chi_rows = [], [], []
     for scope, t in by_scope.items():
-        for g in GROUPS:
-            for c in CATEGORIES:
-                paper = PAPER_HITS[c][GROUPS.index(g)] if scope == "pooled" else None
-                hits_rows.append([scope, g, c, t["hits"][g]["counts"][c], t["hits"][g]["rates"][c], paper])
-            hits_rows.append([scope, g, "no_face", t["hits"][g]["no_face"], None, None])
-            for angle in ("pitch", "yaw", "roll"):
-                mean, std = t["head_pose"][g][angle]
-                paper = PAPER_HEAD_POSE[angle][GROUPS.index(g)] if scope == "pooled" else (None, None)
-                pose_rows.append([scope, g, angle, t["head_pose"][g]["n"], mean, std, paper[0], paper[1]])
+        hits, pose = _scope_rows(scope, t)
+        hits_rows += hits
+        pose_rows += pose
         c2 = t["chi2"]
         chi_rows.append([scope, c2["chi2"], c2["dof"], c2["p"], c2["n"], "+".join(c2["left_out"]), c2["why"]])
     write_csv_atomic(out_dir / "gaze_hits.csv", ["scope", "group", "category", "frames", "rate_percent",
@@ -169,16 +223,21 @@ def gaze_report(folder: str | Path, out: str | Path, study_path: str | Path | No
                                                   "queries", "success"], step_rows)
     write_csv_atomic(out_dir / "gaze_problems.csv", ["participant", "position", "condition", "problem", "what"],
                      problems)
-    from .figures import gaze_figure
 
-    pooled = by_scope["pooled"]
-    gaze_figure(out_dir / "fig_gaze.png", {g: {c: pooled["hits"][g]["rates"][c] or 0.0 for c in CATEGORIES}
-                                           for g in GROUPS}, CATEGORIES,
-                [(r[10] if r[10] is not None else 0.0, r[13]) for r in step_rows])
-    write_text_atomic(out_dir / "gaze.md", _markdown(study.name, by_scope, threshold, problems, len(people)))
-    if write_manifest:
-        finish_outputs(out_dir, command or f"empc study gaze {folder} --out {out} --threshold {threshold:g}", GAZE_FILES)
-    return {"participants": len(people), "frames": len(written), "pooled": pooled, "problems": problems}
+
+def _scope_rows(scope: str, t: dict[str, Any]) -> tuple[list[list[Any]], list[list[Any]]]:
+    """One scope's rows of the hit table and of the head-pose table, the paper's beside the pooled."""
+    hits_rows, pose_rows = [], []
+    for g in GROUPS:
+        for c in CATEGORIES:
+            paper = PAPER_HITS[c][GROUPS.index(g)] if scope == "pooled" else None
+            hits_rows.append([scope, g, c, t["hits"][g]["counts"][c], t["hits"][g]["rates"][c], paper])
+        hits_rows.append([scope, g, "no_face", t["hits"][g]["no_face"], None, None])
+        for angle in ("pitch", "yaw", "roll"):
+            mean, std = t["head_pose"][g][angle]
+            paper = PAPER_HEAD_POSE[angle][GROUPS.index(g)] if scope == "pooled" else (None, None)
+            pose_rows.append([scope, g, angle, t["head_pose"][g]["n"], mean, std, paper[0], paper[1]])
+    return hits_rows, pose_rows
 
 
 def _markdown(name: str, by_scope: dict[str, Any], threshold: float, problems: list, people: int) -> str:
