@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import time
+from itertools import product
 from pathlib import Path
 from typing import Any
 
@@ -75,14 +76,12 @@ def compare_jobs(run: dict[str, Any], study, g_values, tau_values, rollouts: int
     for name, method in study.methods.items():
         variants = [((name,), {})] if method.tune is None else [
             ((name, v), {method.tune.option: v}) for v in method.tune.values]
-        for label, options in variants:
-            for g in g_values:
-                for w in tau_values:
-                    cfg = deep_merge(copy.deepcopy(run), {
-                        "policy": {"name": method.policy, "options": {**method.options, **options,
-                                                                      **_retry_options(method.policy, retries)}},
-                        "user": {"g_des": g, "tau_w": w}})
-                    jobs.append(Job(key=(label, g, None, w), run=cfg, rollouts=rollouts))
+        for (label, options), g, w in product(variants, g_values, tau_values):
+            cfg = deep_merge(copy.deepcopy(run), {
+                "policy": {"name": method.policy, "options": {**method.options, **options,
+                                                              **_retry_options(method.policy, retries)}},
+                "user": {"g_des": g, "tau_w": w}})
+            jobs.append(Job(key=(label, g, None, w), run=cfg, rollouts=rollouts))
     return jobs
 
 
@@ -128,49 +127,82 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)
     methods = list(study.methods)
+    rows, diffs, verdicts = _compare_rows(res, methods, g_values, tau_values, margin)
+    begin_outputs(out)
+    write_csv_atomic(out / "compare.csv", _HEADER, rows, full_precision=True)
+    _write_rollouts(out, res, methods, g_values, tau_values)
+    domain = run.get("domain", {}).get("name", "?")
+    intro = (f"`empc compare {config} --out {out} --rollouts {rollouts}"
+             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag
+             + (f" --margin {margin:g}" if margin != DEFAULT_MARGIN else "") + f" {settings.describe()}`: "
+             f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
+             f"for every method, each persona's g_des for the whole task; {elapsed:.1f} s. ")
+    lines = (_md_head(domain, intro, margin) + _md_table(rows, diffs, verdicts) + [""]
+             + [_md_verdict(res, methods, g, diffs, verdicts, margin, rollouts * len(tau_values)) for g in g_values])
+    write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
+    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}",
+                   ["compare.csv", "compare_rollouts.csv", "compare.md"])
+    return rows
 
-    def paired_sat(m: str, g: float):
-        """Satisfaction of every rollout of ``m`` at ``g``, by ``τ_w`` then seed (pairs align)."""
-        return np.concatenate([res.satisfaction(m, g, tau_w=w) for w in tau_values])
 
-    header = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
-              "diff_hi_95", "verdict", "rule"]
+#: compare.csv: per persona and method, the metrics and E-MPC's verdict against the method.
+_HEADER = ["g_des", "method", *METRIC_COLUMNS, "p_value_vs_EMPC", "satisfaction_diff_vs_EMPC", "diff_lo_95",
+           "diff_hi_95", "verdict", "rule"]
+
+
+def _paired_sat(res: StudyResults, m: str, g: float, tau_values: list) -> np.ndarray:
+    """Satisfaction of every rollout of ``m`` at ``g``, by ``τ_w`` then seed (pairs align)."""
+    return np.concatenate([res.satisfaction(m, g, tau_w=w) for w in tau_values])
+
+
+def _compare_rows(res: StudyResults, methods: list[str], g_values, tau_values: list,
+                  margin: float) -> tuple[list[list], dict[tuple, Any], dict[tuple, tuple[str, str]]]:
+    """The rows of ``compare.csv``, and by ``(method, g_des)`` each method's paired difference
+    from E-MPC and E-MPC's verdict."""
     rows = []
     diffs: dict[tuple, Any] = {}
     verdicts: dict[tuple, tuple[str, str]] = {}
     for g in g_values:
-        ref = paired_sat("EMPC", g)
+        ref = _paired_sat(res, "EMPC", g, tau_values)
         for m in methods:
-            d = None if m == "EMPC" else diffs.setdefault((m, g), paired_difference(paired_sat(m, g), ref))
+            d = None if m == "EMPC" else diffs.setdefault((m, g), paired_difference(_paired_sat(res, m, g, tau_values),
+                                                                                    ref))
             v = None if d is None else verdicts.setdefault((m, g), cell_verdict(d, margin))
             rows.append([g, m, *metric_row(res.pooled(m, g)), None if d is None else d.p,
                          None if d is None else d.mean, None if d is None else d.lo, None if d is None else d.hi,
                          None if v is None else v[0], None if v is None else v[1]])
-    begin_outputs(out)
-    write_csv_atomic(out / "compare.csv", header, rows, full_precision=True)
+    return rows, diffs, verdicts
+
+
+def _write_rollouts(out: Path, res: StudyResults, methods: list[str], g_values, tau_values: list) -> None:
+    """``compare_rollouts.csv``: every rollout's metrics (:data:`ROLLOUT_HEADER`)."""
     from ..metrics import METRIC_NAMES
 
     write_csv_atomic(out / "compare_rollouts.csv", ROLLOUT_HEADER + list(METRIC_NAMES), [
         [g, w, m, i, *[float(x) for x in values]]
         for g in g_values for w in tau_values for m in methods
         for i, values in enumerate(res.pooled(m, g, tau_w=w))], full_precision=True)
-    domain = run.get("domain", {}).get("name", "?")
-    lines = [f"# E-MPC against the baselines on `{domain}`", "",
-             f"`empc compare {config} --out {out} --rollouts {rollouts}"
-             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_w else "") + flag
-             + (f" --margin {margin:g}" if margin != DEFAULT_MARGIN else "") + f" {settings.describe()}`: "
-             f"{rollouts} seeded rollouts per persona and tau_w ({', '.join(map(str, tau_values))}), the same seeds "
-             f"for every method, each persona's g_des for the whole task; {elapsed:.1f} s. Each method against EMPC "
-             "pair by pair (seed and tau_w): Δ = its mean Satisfaction minus EMPC's with the 95 % bootstrap interval, "
-             "p the two-sided Wilcoxon signed-rank test, reported beside the verdict, never deciding it. **Decision "
-             "rule** (stated before the data), on E-MPC − the method's interval alone: *better* when it lies above 0 "
-             f"(superiority), *not worse* when above −{margin:.0%} of the method's mean (non-inferiority), *worse* "
-             "when below 0, *undecided* when too wide for either; a *tie* when every pair is identical (E-MPC and "
-             "the method took the same decisions in every run), which is neither a win nor a loss.", "",
-             *tables.head(["g_des", "method", *(metric(m).short for m in _MD_METRICS), "Δ vs EMPC", "p vs EMPC",
-                           "E-MPC is"])]
+
+
+def _md_head(domain: str, intro: str, margin: float) -> list[str]:
+    """compare.md's title, what was run (``intro``), the decision rule and the table's header."""
+    return [f"# E-MPC against the baselines on `{domain}`", "",
+            intro + "Each method against EMPC "
+            "pair by pair (seed and tau_w): Δ = its mean Satisfaction minus EMPC's with the 95 % bootstrap interval, "
+            "p the two-sided Wilcoxon signed-rank test, reported beside the verdict, never deciding it. **Decision "
+            "rule** (stated before the data), on E-MPC − the method's interval alone: *better* when it lies above 0 "
+            f"(superiority), *not worse* when above −{margin:.0%} of the method's mean (non-inferiority), *worse* "
+            "when below 0, *undecided* when too wide for either; a *tie* when every pair is identical (E-MPC and "
+            "the method took the same decisions in every run), which is neither a win nor a loss.", "",
+            *tables.head(["g_des", "method", *(metric(m).short for m in _MD_METRICS), "Δ vs EMPC", "p vs EMPC",
+                          "E-MPC is"])]
+
+
+def _md_table(rows: list[list], diffs: dict[tuple, Any], verdicts: dict[tuple, tuple[str, str]]) -> list[str]:
+    """compare.md's table rows: per persona and method, the metrics and the difference from E-MPC."""
+    lines = []
     for r in rows:
-        row = dict(zip(header, r))
+        row = dict(zip(_HEADER, r))
         d = diffs.get((row["method"], row["g_des"]))
         lines.append(tables.row([row["g_des"], row["method"], f"{row['satisfaction_mean']:.3f} ± {row['satisfaction_std']:.3f}",
                                  f"{row['engagement_acc_mean']:.3f}", f"{row['workload_compliance_mean']:.3f}",
@@ -178,36 +210,41 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
                                  "" if d is None else f"{d.mean:+.3f} [{d.lo:+.3f}, {d.hi:+.3f}]",
                                  "" if d is None else f"{d.p:.2g}",
                                  "" if d is None else verdicts[(row["method"], row["g_des"])][0]]))
-    lines.append("")
-    n_pairs = rollouts * len(tau_values)
-    for g in g_values:
-        sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
-        others = [m for m in methods if m != "EMPC"]
-        by = {v: [m for m in others if verdicts[(m, g)][0] == v] for v in ("better", "not worse", "tie", "worse",
-                                                                            "undecided")}
-        if by["worse"]:
-            head = "E-MPC is below " + ", ".join(by["worse"])
-        elif by["undecided"]:
-            head = "undecided: E-MPC is not shown better or not worse than " + ", ".join(by["undecided"])
-        elif not by["not worse"] and not by["tie"]:
-            head = "E-MPC is better than every other method"
-        elif not by["not worse"]:
-            head = "E-MPC is better than every method it differs from, and tied with " + ", ".join(by["tie"])
-        else:
-            head = "E-MPC is not worse than every method (within the margin), better than " + (
-                ", ".join(by["better"]) or "none")
-        parts = [f"{k} {', '.join(v)}" for k, v in by.items() if v]
-        wide = []
-        for m in by["undecided"]:
-            d = diffs[(m, g)]
-            delta = margin * abs(d.reference + d.mean)
-            hw = (d.hi - d.lo) / 2
-            wide.append(f"{m}: half-width {hw:.4f} against a margin of {delta:.4f}, about "
-                        f"{int(np.ceil(n_pairs * (hw / delta) ** 2)) if delta else 'unbounded'} pairs needed")
-        lines.append(f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}; {head}. Per method: {'; '.join(parts)}."
-                     + (f" At {n_pairs} pairs the interval is too wide to decide against " + "; ".join(wide) + "."
-                        if wide else ""))
-    write_text_atomic(out / "compare.md", "\n".join(lines) + "\n")
-    finish_outputs(out, f"empc compare {config} --rollouts {rollouts}{flag}",
-                   ["compare.csv", "compare_rollouts.csv", "compare.md"])
-    return rows
+    return lines
+
+
+def _md_verdict(res: StudyResults, methods: list[str], g: float, diffs: dict[tuple, Any],
+                verdicts: dict[tuple, tuple[str, str]], margin: float, n_pairs: int) -> str:
+    """compare.md's line for persona ``g``: E-MPC's Satisfaction, the headline, each verdict, and
+    for an undecided method how many pairs would narrow its interval enough."""
+    sat = {m: float(res.satisfaction(m, g).mean()) for m in methods}
+    others = [m for m in methods if m != "EMPC"]
+    by = {v: [m for m in others if verdicts[(m, g)][0] == v] for v in ("better", "not worse", "tie", "worse",
+                                                                        "undecided")}
+    parts = [f"{k} {', '.join(v)}" for k, v in by.items() if v]
+    wide = [_too_wide(m, diffs[(m, g)], margin, n_pairs) for m in by["undecided"]]
+    return (f"- g_des = {g}: E-MPC {sat['EMPC']:.3f}; {_headline(by)}. Per method: {'; '.join(parts)}."
+            + (f" At {n_pairs} pairs the interval is too wide to decide against " + "; ".join(wide) + "."
+               if wide else ""))
+
+
+def _headline(by: dict[str, list[str]]) -> str:
+    """E-MPC against every other method at one persona, from the methods by verdict."""
+    if by["worse"]:
+        return "E-MPC is below " + ", ".join(by["worse"])
+    if by["undecided"]:
+        return "undecided: E-MPC is not shown better or not worse than " + ", ".join(by["undecided"])
+    if not by["not worse"] and not by["tie"]:
+        return "E-MPC is better than every other method"
+    if not by["not worse"]:
+        return "E-MPC is better than every method it differs from, and tied with " + ", ".join(by["tie"])
+    return "E-MPC is not worse than every method (within the margin), better than " + (", ".join(by["better"]) or "none")
+
+
+def _too_wide(m: str, d: PairedDifference, margin: float, n_pairs: int) -> str:
+    """Why method ``m`` is undecided: its interval's half-width against the margin, and the
+    pairs that would be needed (the half-width shrinking as 1/√n)."""
+    delta = margin * abs(d.reference + d.mean)
+    hw = (d.hi - d.lo) / 2
+    return (f"{m}: half-width {hw:.4f} against a margin of {delta:.4f}, about "
+            f"{int(np.ceil(n_pairs * (hw / delta) ** 2)) if delta else 'unbounded'} pairs needed")
