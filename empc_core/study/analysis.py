@@ -621,6 +621,18 @@ def _figure(path: Path, table: list, tests: list, conditions: list[str]) -> None
 
 def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, objective, missing, conditions,
             found: Audit, balance: dict[str, Any], study_file: str, digest: str) -> str:
+    lines = (_report_head(study, people, conditions, found, study_file, digest) + _report_balance(balance)
+             + _report_ratings(table, tests, conditions) + _report_preference(prefs, pref_missing, binom_p)
+             + _report_runs(queries, objective))
+    lines += ["", "## Missing answers", ""]
+    lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
+    lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "
+              "missing.csv, left_out.csv, fig_ratings.png.", ""]
+    return "\n".join(lines)
+
+
+def _report_head(study, people, conditions, found: Audit, study_file: str, digest: str) -> list[str]:
+    """The report's title, who was analysed of whom, the study file, and who was left out and why."""
     simulated = sum(bool(p.info.get("simulated")) for p in people)
     left = found.left_out
     lines = [f"# Study report: {study.name}", "",
@@ -633,50 +645,66 @@ def _report(study, people, table, tests, prefs, pref_missing, binom_p, queries, 
         for subject, problems in left.items():
             lines.append(f"- **{subject}**: " + "; ".join(f"{x.kind}: {x.path}: {x.text}" for x in problems))
         lines.append("")
-    lines += ["## Counterbalancing", "", f"{balance['design']}.", "",
-              *tables.table(["order", "level", "participants"],
-                            ([order, level if level is not None else "-", n] for order, level, n in balance["cells"]))]
-    lines += ["", f"Warning: {balance['warning']}." if balance["warning"] else "Every cell has as many participants.", ""]
-    ids = [t[1] for t in tests if t[2] == conditions[0] and t[3] == conditions[1]] if len(conditions) > 1 else []
+    return lines
+
+
+def _report_balance(balance: dict[str, Any]) -> list[str]:
+    """The counterbalancing: the design, the participants per (order, level) cell, any imbalance."""
+    return ["## Counterbalancing", "", f"{balance['design']}.", "",
+            *tables.table(["order", "level", "participants"],
+                          ([order, level if level is not None else "-", n] for order, level, n in balance["cells"])),
+            "", f"Warning: {balance['warning']}." if balance["warning"] else "Every cell has as many participants.", ""]
+
+
+def _report_ratings(table, tests, conditions) -> list[str]:
+    """With two conditions, the paper's table: each item's mean ± sd per condition, both tests
+    with Holm's correction, the paired effect size, and the paper's values beside."""
+    if len(conditions) != 2:
+        return []
+    ids = [t[1] for t in tests if t[2] == conditions[0] and t[3] == conditions[1]]
     label = lambda q, item: item if ids.count(item) <= 1 else f"{q}: {item}"  # noqa: E731
-    if len(conditions) == 2:
-        a, b = conditions
-        lines += ["## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
-                  "Holm-corrected across items)", "",
-                  *tables.head(["item", a, b, "MWU p", "MWU p (Holm)", "Wilcoxon p", "Wilcoxon p (Holm)",
-                                "rank-biserial r (95 % CI, paired)", f"paper: {a} / {b} / p"])]
-        for t in tests:
-            ra = next(r for r in table if r[:2] == t[:2] and r[3] == a)
-            rb = next(r for r in table if r[:2] == t[:2] and r[3] == b)
-            cell = lambda r: "n/a" if r[5] is None else f"{r[5]:.2f} ± {_fmt(r[6], 2) or '-'} (n={r[4]})"
-            paper = PAPER_TABLE.get(t[1]) if t[0] == "paper_post_method" else None
-            paper_text = f"{paper[0][0]:.2f} ± {paper[0][1]:.2f} / {paper[1][0]:.2f} ± {paper[1][1]:.2f} / {paper[2]}" if paper else ""
-            ci = f"{_fmt(t[16], 2)} [{_fmt(t[17], 2)}, {_fmt(t[18], 2)}]" if t[16] is not None else ""
-            lines.append(tables.row([label(t[0], t[1]), cell(ra), cell(rb), _fmt(t[8]), _fmt(t[9]), _fmt(t[14]),
-                                     _fmt(t[15]), ci, paper_text]))
-        lines.append("")
-        lines.append("Yes/no items are scored 1 = yes, 0 = no. The rank-biserial r is positive when the second "
-                     "condition is rated higher." + (" Instrument scores (NASA-TLX 0-100, higher: more workload; SUS "
-                                                     "0-100, higher: more usable) are tested like the items and in "
-                                                     "Holm's family with them." if any(r[2] == "score" for r in table)
-                                                     else ""))
-        lines.append("")
-    lines += ["## Preferred method", ""]
+    a, b = conditions
+    lines = ["## Ratings (mean ± sd; p: Mann-Whitney U two-sided as the paper, and Wilcoxon signed-rank, "
+             "Holm-corrected across items)", "",
+             *tables.head(["item", a, b, "MWU p", "MWU p (Holm)", "Wilcoxon p", "Wilcoxon p (Holm)",
+                           "rank-biserial r (95 % CI, paired)", f"paper: {a} / {b} / p"])]
+    for t in tests:
+        ra = next(r for r in table if r[:2] == t[:2] and r[3] == a)
+        rb = next(r for r in table if r[:2] == t[:2] and r[3] == b)
+        cell = lambda r: "n/a" if r[5] is None else f"{r[5]:.2f} ± {_fmt(r[6], 2) or '-'} (n={r[4]})"  # noqa: E731
+        paper = PAPER_TABLE.get(t[1]) if t[0] == "paper_post_method" else None
+        paper_text = f"{paper[0][0]:.2f} ± {paper[0][1]:.2f} / {paper[1][0]:.2f} ± {paper[1][1]:.2f} / {paper[2]}" if paper else ""
+        ci = f"{_fmt(t[16], 2)} [{_fmt(t[17], 2)}, {_fmt(t[18], 2)}]" if t[16] is not None else ""
+        lines.append(tables.row([label(t[0], t[1]), cell(ra), cell(rb), _fmt(t[8]), _fmt(t[9]), _fmt(t[14]),
+                                 _fmt(t[15]), ci, paper_text]))
+    lines.append("")
+    lines.append("Yes/no items are scored 1 = yes, 0 = no. The rank-biserial r is positive when the second "
+                 "condition is rated higher." + (" Instrument scores (NASA-TLX 0-100, higher: more workload; SUS "
+                                                 "0-100, higher: more usable) are tested like the items and in "
+                                                 "Holm's family with them." if any(r[2] == "score" for r in table)
+                                                 else ""))
+    lines.append("")
+    return lines
+
+
+def _report_preference(prefs, pref_missing, binom_p) -> list[str]:
+    """The preferred method's counts and the binomial test against an even split."""
+    lines = ["## Preferred method", ""]
     lines += [f"- {c}: {n}" for c, n in prefs.items()]
     if pref_missing:
         lines.append(f"- no answer: {pref_missing}")
     if binom_p is not None:
         lines.append(f"- two-sided binomial test against an even split: p = {binom_p:.3f} (paper: 9 of 10 preferred E-MPC)")
-    lines += ["", "## Queries asked (from the run logs)", "",
-              *tables.table(["condition", "runs", "asked", "engagement-only", "share"],
-                            ([q[0], q[1], q[2], q[3], _fmt(q[4])] for q in queries))]
-    lines += ["", "The paper: 51.65 % of the queries E-MPC asked were engagement-only.", "",
-              "## Objective metrics per condition (mean ± sd over finished runs)", "",
-              *tables.table(["condition", "runs", *(m.label for m in METRICS)],
-                            ([o[0], o[1], *(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}"
-                                            for j in range(len(METRICS)))] for o in objective))]
-    lines += ["", "## Missing answers", ""]
-    lines += ([f"{len(missing)} answers missing (listed in missing.csv)."] if missing else ["None."])
-    lines += ["", "Files: responses.csv (tidy), table.csv, tests.csv, preference.csv, queries.csv, objective.csv, "
-              "missing.csv, left_out.csv, fig_ratings.png.", ""]
-    return "\n".join(lines)
+    return lines
+
+
+def _report_runs(queries, objective) -> list[str]:
+    """From the run logs: the queries asked per condition, and the objective metrics."""
+    return ["", "## Queries asked (from the run logs)", "",
+            *tables.table(["condition", "runs", "asked", "engagement-only", "share"],
+                          ([q[0], q[1], q[2], q[3], _fmt(q[4])] for q in queries)),
+            "", "The paper: 51.65 % of the queries E-MPC asked were engagement-only.", "",
+            "## Objective metrics per condition (mean ± sd over finished runs)", "",
+            *tables.table(["condition", "runs", *(m.label for m in METRICS)],
+                          ([o[0], o[1], *(f"{_fmt(o[2 + 2 * j])} ± {_fmt(o[3 + 2 * j]) or '-'}"
+                                          for j in range(len(METRICS)))] for o in objective))]
