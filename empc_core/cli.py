@@ -78,50 +78,16 @@ _nonnegative_float = _number(0, 3600, what="a number of seconds")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .config import load_run_config
-    from .export.cli import attach_recording, check_recording_options
-    from .observers import JsonlLog, JsonlLogOptions, StepTable
-    from .runner import build_session
+    from .export.cli import check_recording_options
 
     check_recording_options(args)  # --mcap, --pictures (docs/cli.md)
 
-    cfg = load_run_config(args.config)
-    if args.seed is not None:
-        cfg = cfg.model_copy(update={"seed": args.seed})
-    if args.token_file is not None:
-        if cfg.responder.name != "tablet" and not args.ui:
-            raise ConfigError(f"--token-file: the run serves no tablet (responder {cfg.responder.name!r}); "
-                              "give responder: tablet, or --ui")
-        if cfg.responder.name == "tablet":
-            responder = cfg.responder.model_copy(update={"options": {**cfg.responder.options,
-                                                                      "token_file": str(args.token_file)}})
-            cfg = cfg.model_copy(update={"responder": responder})
-    if cfg.safety.require_stop_device and cfg.responder.name != "tablet" and not args.ui:
-        raise ConfigError(f"{args.config}: safety.require_stop_device: true needs the participant's tablet to press "
-                          "Stop, and this run serves none: give responder: tablet, or run with --ui")
-    extra = [] if args.quiet else [StepTable()]
-    if args.log:
-        extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
-    session = build_session(cfg, str(args.config), extra_observers=extra)
-    attach_recording(args, session)
-    if args.estimator_state is not None:
-        from .estimators import read_profile
-
-        session.estimator_state = read_profile(args.estimator_state)
+    session = _run_session(args, _run_config(args))
     reported: list[bool] = []
     interrupted = False
 
     def report(result) -> None:
-        """The metrics, and the estimator's state saved: as soon as the run ends (with --ui,
-        before the views are kept up until Ctrl-C)."""
-        sys.stdout.flush()
-        _print_metrics(result.metrics.as_dict())
-        if args.estimator_state is not None and result.profile is not None:
-            from .estimators import write_profile
-
-            write_profile(args.estimator_state, result.profile)
-            print(f"wrote the estimator's state ({result.profile.get('estimator')}) to {args.estimator_state}")
-        sys.stdout.flush()
+        _report_run(args, result)
         reported.append(True)
 
     try:
@@ -163,6 +129,61 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sys.stderr.flush()
         os._exit(0)
     return 0
+
+
+def _run_config(args: argparse.Namespace):
+    """The run config of ``empc run``, with ``--seed`` and ``--token-file`` applied; a
+    :class:`ConfigError` when ``--token-file`` or ``safety.require_stop_device`` asks for a
+    tablet the run does not serve."""
+    from .config import load_run_config
+
+    cfg = load_run_config(args.config)
+    if args.seed is not None:
+        cfg = cfg.model_copy(update={"seed": args.seed})
+    if args.token_file is not None:
+        if cfg.responder.name != "tablet" and not args.ui:
+            raise ConfigError(f"--token-file: the run serves no tablet (responder {cfg.responder.name!r}); "
+                              "give responder: tablet, or --ui")
+        if cfg.responder.name == "tablet":
+            responder = cfg.responder.model_copy(update={"options": {**cfg.responder.options,
+                                                                      "token_file": str(args.token_file)}})
+            cfg = cfg.model_copy(update={"responder": responder})
+    if cfg.safety.require_stop_device and cfg.responder.name != "tablet" and not args.ui:
+        raise ConfigError(f"{args.config}: safety.require_stop_device: true needs the participant's tablet to press "
+                          "Stop, and this run serves none: give responder: tablet, or run with --ui")
+    return cfg
+
+
+def _run_session(args: argparse.Namespace, cfg):
+    """The session of ``empc run``: the step table (unless ``--quiet``), the ``--log``, the
+    recording options and the estimator's saved state (``--estimator-state``)."""
+    from .export.cli import attach_recording
+    from .observers import JsonlLog, JsonlLogOptions, StepTable
+    from .runner import build_session
+
+    extra = [] if args.quiet else [StepTable()]
+    if args.log:
+        extra.append(JsonlLog(JsonlLogOptions(path=args.log)))
+    session = build_session(cfg, str(args.config), extra_observers=extra)
+    attach_recording(args, session)
+    if args.estimator_state is not None:
+        from .estimators import read_profile
+
+        session.estimator_state = read_profile(args.estimator_state)
+    return session
+
+
+def _report_run(args: argparse.Namespace, result) -> None:
+    """The metrics, and the estimator's state saved: as soon as the run ends (with --ui,
+    before the views are kept up until Ctrl-C)."""
+    sys.stdout.flush()
+    _print_metrics(result.metrics.as_dict())
+    if args.estimator_state is not None and result.profile is not None:
+        from .estimators import write_profile
+
+        write_profile(args.estimator_state, result.profile)
+        print(f"wrote the estimator's state ({result.profile.get('estimator')}) to {args.estimator_state}")
+    sys.stdout.flush()
 
 
 def _print_metrics(metrics: dict) -> None:
