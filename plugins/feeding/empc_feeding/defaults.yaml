@@ -80,6 +80,8 @@ execution:                   # arm motions, from the home pose
   dt_s: 0.02                 # trajectory sample spacing [s]
   max_step_m: 0.01           # Cartesian interpolation step [m]
   max_rot_step_rad: 0.1      # Cartesian interpolation step in orientation [rad]
+  home_rad: null             # the arm's home pose [rad]; null: the Gen3 model's HOME
+  end_at_home: false         # each attempt's motion ends back at the home pose
 render:                      # the tablet's crop of the plate image
   crop_px: 160               # side of the square crop [px]
   px_per_m: 1600             # image scale [px/m]: the crop spans 0.1 m

@@ -7,8 +7,10 @@ drawn points, given on the item's crop, are mapped back to the plate and replace
 then the arm's motion is planned and carried out by the run's driver (``Domain.move``: the
 simulated arm, or a real one), and the attempt succeeds when the arm can reach the action and
 the action acquires the item by its geometry (and the bite does not slip off). An attempt's
-motion starts at the home pose; when the last motion left the arm elsewhere (lifted above the
-last bite) a joint move back home comes first. A motion the
+motion starts at the home pose (``execution.home_rad``, by default the Gen3 model's ``HOME``);
+when the last motion left the arm elsewhere (lifted above the last bite) a joint move back home
+comes first, and with ``execution.end_at_home`` every motion ends back home, so that a wrist
+camera looks at the plate from there before the next attempt. A motion the
 driver stops makes the attempt stopped; after Continue the arm lifts the utensil out of the food
 and goes back to its home pose above the plate (:meth:`EmbodiedFeedingDomain.safe_motion`)
 before the attempt is done again.
@@ -85,8 +87,10 @@ def _read_only(image: np.ndarray) -> np.ndarray:
 class EmbodiedFeedingDomain(TransparentInteractions, Domain):
     """Bite acquisition from the options' plate with the Kinova Gen3.
 
-    ``robot`` and ``robot_home`` tell a monitor which registered arm to draw; each attempt's
-    ``info["trajectory"]`` carries its planned motion for the monitor to animate."""
+    ``robot`` and ``robot_home`` (the planner's home pose, ``execution.home_rad``) tell a monitor
+    which registered arm to draw, the ros2 driver where the arm rests and the fake robot where it
+    starts; each attempt's ``info["trajectory"]`` carries its planned motion for the monitor to
+    animate."""
 
     name = "feeding"
     robot = ROBOT
@@ -113,6 +117,7 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         self.estimator = SkillEstimator(options.perception)
         self.confidence_model = EstimatorConfidence(options.perception)
         self.planner = arm_planner(options.execution)
+        self.robot_home = [float(x) for x in self.planner.home]
         self.scene_objects = self._scene_objects()
 
     def _scene_objects(self) -> list[dict[str, Any]]:
@@ -162,6 +167,14 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         self.camera_view = CameraPerception(camera, setup.segmenter, setup.skill_estimator, self.plate, options,
                                             control=lambda: self.driver.control if self.driver is not None else None,
                                             moved_at=self._moved_at)
+
+    def use_driver(self, driver) -> None:
+        """The run's driver (kept in :attr:`driver`); with a camera, the camera's run begins too
+        (:meth:`empc_core.perception.Camera.begin_run`: the ``ros2`` camera connects to rosbridge
+        here, or raises :class:`~empc_core.perception.CameraError` saying why not)."""
+        super().use_driver(driver)
+        if self.camera_view is not None:
+            self.camera_view.camera.begin_run()
 
     def _moved_at(self) -> float | None:
         """When the arm's last motion ended [s, Unix time], or None."""

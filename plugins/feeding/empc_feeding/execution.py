@@ -1,6 +1,9 @@
 """Arm motions of the acquisition skills on the Kinova Gen3: approach, act, lift.
 
-Every attempt starts at the arm's home pose. The utensil points straight down (its z axis along
+Every attempt starts at the arm's home pose: the Gen3 model's ``HOME``, or the joint positions
+``home_rad`` of the options (a perception pose, e.g. the wrist camera looking down at the plate,
+:func:`perception_home`). With ``end_at_home`` every attempt's motion ends with a joint move
+back to it (``"home"``), so the next attempt looks at the plate from there. The utensil points straight down (its z axis along
 the base's −z) with its x axis at the action's roll angle in the table plane. The arm moves in
 joint space to the approach pose ``approach_height_m`` above the first point, then in straight
 Cartesian segments:
@@ -20,7 +23,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from empc_core.plugins import load_robot
 from empc_core.robots import IKResult, KinematicChain, TrajectoryError
@@ -30,7 +33,8 @@ from empc_core.robots.kinova_gen3 import HOME, UTENSIL_FRAME
 from .acquisition import AcquisitionOptions, ideal_action
 from .plates import Plate
 
-__all__ = ["ROBOT", "ExecutionOptions", "MotionPlan", "ArmPlanner", "arm_planner", "utensil_pose", "placement_problems"]
+__all__ = ["ROBOT", "ExecutionOptions", "MotionPlan", "ArmPlanner", "arm_planner", "utensil_pose", "placement_problems",
+           "perception_home"]
 
 ROBOT = "kinova_gen3"
 
@@ -47,6 +51,27 @@ class ExecutionOptions(BaseModel):
     dt_s: float = Field(gt=0, description="largest time between trajectory samples [s]")
     max_step_m: float = Field(gt=0, description="Cartesian interpolation step [m]")
     max_rot_step_rad: float = Field(gt=0, description="Cartesian interpolation step in orientation [rad]")
+    home_rad: tuple[float, ...] | None = Field(None, description="the arm's home pose q_home (n,) [rad], where "
+                                               "every attempt's motion starts and the arm returns after a Stop; "
+                                               "None: the arm model's HOME")
+    end_at_home: bool = Field(False, description="every attempt's motion ends with a joint move back to the home "
+                                                 "pose (a wrist camera looks at the plate from there)")
+
+    @field_validator("home_rad")
+    @classmethod
+    def _within_the_arm(cls, home):
+        if home is None:
+            return None
+        chain = load_robot(ROBOT)
+        q = np.asarray(home, dtype=float)
+        if q.shape != (chain.dof,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"home_rad must be {chain.dof} finite joint positions [rad] of {ROBOT} "
+                             f"({', '.join(chain.joint_names)}), got {list(home)!r}")
+        outside = [f"{name} = {x:g} (limits {low:g} .. {high:g})" for name, x, low, high
+                   in zip(chain.joint_names, q, chain.lower, chain.upper) if not low <= x <= high]
+        if outside:
+            raise ValueError(f"home_rad is outside {ROBOT}'s joint limits: {'; '.join(outside)}")
+        return tuple(float(x) for x in q)
 
 
 def utensil_pose(point, roll: float) -> np.ndarray:
@@ -65,7 +90,8 @@ class ArmPlanner:
     def __init__(self, options: ExecutionOptions):
         self.options = options
         self.chain: KinematicChain = load_robot(ROBOT)
-        self.home = np.array(HOME)
+        self.home = np.array(HOME if options.home_rad is None else options.home_rad, dtype=float)
+        self.home.setflags(write=False)
 
     def approach(self, point, roll: float) -> IKResult:
         """IK of the approach pose above ``point`` (3,) [m] with roll ``roll`` [rad], from home."""
@@ -97,7 +123,10 @@ class ArmPlanner:
                                       max_rot_step=o.max_rot_step_rad, **timing)
         except TrajectoryError as exc:
             return MotionPlan(False, f"{skill} motion failed: {exc}", ik.position_error, (("approach", approach),))
-        return MotionPlan(True, "", ik.position_error, (("approach", approach), ("act", act)))
+        segments = (("approach", approach), ("act", act))
+        if o.end_at_home:  # back to the home pose, to look at the plate from there
+            segments += (("home", plan_joint_motion(self.chain, act.positions[-1], self.home, **timing)),)
+        return MotionPlan(True, "", ik.position_error, segments)
 
 
 @lru_cache(maxsize=8)
@@ -123,3 +152,19 @@ def placement_problems(plate: Plate, acquisition: AcquisitionOptions, execution:
             problems.append(f"item {item.name!r} at {where} is not on plate {plate.name!r}: it reaches "
                             f"{plate.extent(item):.3f} m from the centre, the radius is {plate.radius} m")
     return problems
+
+
+def perception_home(plate: Plate, height_m: float = 0.35, frame: str = "camera_color_frame") -> np.ndarray:
+    """Joint positions q (n,) [rad] of :data:`ROBOT` that hold the camera frame ``frame`` (the
+    wrist camera's optical frame, z along the view) ``height_m`` [m] straight above the plate's
+    centre looking down, the image's up along the base's +x: the inverse kinematics of that pose
+    (:func:`.camera_scene.overhead_pose`) from the model's ``HOME``. Raises ``ValueError`` when
+    it has no solution."""
+    from .camera_scene import overhead_pose
+
+    chain = load_robot(ROBOT)
+    solved = chain.ik(overhead_pose(plate, height_m), q0=np.array(HOME), frame=frame)
+    if not solved.success:
+        raise ValueError(f"{ROBOT} cannot hold {frame} {height_m} m above plate {plate.name!r} looking down "
+                         f"(IK error {solved.position_error * 1e3:.1f} mm)")
+    return solved.q
