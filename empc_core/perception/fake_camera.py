@@ -10,8 +10,12 @@ item's true mask and each pixel's true surface point (:class:`Rendered`).
 
 :class:`FakeCamera` is a :class:`~.frames.Camera`: ``pose()`` says where its optical frame is (in
 a run: the arm's forward kinematics at the joint positions), and :meth:`FakeCamera.latest`
-renders the scene from there, stamped when drawn. :meth:`FakeCamera.stop` rehearses a camera that
-stops publishing: the newest frame then stays the last one rendered.
+renders the scene from there, stamped when drawn: a picture shows the scene as it is from its
+pose, and is stamped with the latest time it is known to be so, the end of the drawing, unless
+the pose changed while it was drawn (an arm moving the camera), when it is stamped with the time
+its pose was read (so a picture drawn while the arm moved is older than the end of that
+motion, and a run that needs one taken after the motion never uses it). :meth:`FakeCamera.stop`
+rehearses a camera that stops publishing: the newest frame then stays the last one rendered.
 """
 
 from __future__ import annotations
@@ -219,10 +223,12 @@ class FakeCamera(Camera):
         """Render a frame now (whether stopped or not)."""
         if self.scene is None or self.pose is None:
             raise ValueError("the fake camera has no scene to look at yet (FakeCamera.show)")
-        shot = render(self.scene, self.info, np.asarray(self.pose(), dtype=float), 0.0, self.options.depth_unit_m,
-                      self.name)
-        # stamped when drawn: the scene and the pose cannot change while this thread draws them
-        self.last = dataclasses.replace(shot, frame=dataclasses.replace(shot.frame, stamp=float(self.clock())))
+        began = float(self.clock())
+        pose = np.asarray(self.pose(), dtype=float)
+        shot = render(self.scene, self.info, pose, 0.0, self.options.depth_unit_m, self.name)
+        # stamped when drawn, or when its pose was read if the camera moved meanwhile (module docstring)
+        stamp = float(self.clock()) if np.array_equal(np.asarray(self.pose(), dtype=float), pose) else began
+        self.last = dataclasses.replace(shot, frame=dataclasses.replace(shot.frame, stamp=stamp))
         self.rendered += 1
         return self.last
 

@@ -78,3 +78,18 @@ def test_a_stopped_camera_keeps_its_last_frame_which_goes_stale():
         "the newest picture from the wrist camera is 5.0 s old (the limit is 1 s): is it running?")
     camera.stop(False)
     assert camera.latest().stamp == now[0]
+
+
+def test_a_picture_drawn_while_the_camera_moved_is_stamped_when_its_pose_was_read():
+    o = _options("thanksgiving")
+    scene = plate_scene(o.plate, o.food_types, o.render, o.geometry)
+    still, moved = overhead_pose(o.plate, 0.35), overhead_pose(o.plate, 0.35, (0.01, 0.0))
+    times = iter([10.0, 12.5, 20.0, 22.5])  # (the clock is read before the pose and after the drawing)
+    poses = iter([still, still, still, moved])  # (the pose is read before and after the drawing)
+    camera = FakeCamera(scene, lambda: next(poses), clock=lambda: next(times))
+    first = camera.capture()
+    assert first.frame.stamp == 12.5 and np.array_equal(first.frame.pose, still)  # still: when drawn
+    second = camera.capture()
+    assert second.frame.stamp == 20.0 and np.array_equal(second.frame.pose, still)  # moved: when its pose was read
+    # so a run that needs a picture taken after a motion that ended at 21 s refuses it
+    assert "before the arm's last motion ended" in frame_problem(second.frame, 22.6, 5.0, 21.0, "the camera")
