@@ -1,7 +1,9 @@
 """The flange path [m] of every goal segment of a simulated embodied feeding run, longest first:
 what the ``ros2`` driver's ``max_flange_path_m`` (default 1.0 m) must allow.
 
-Run from the repository root: ``python benchmarks/flange_paths.py [--steps N]``.
+Run from the repository root: ``python benchmarks/flange_paths.py [--steps N] [--config RUN.yaml]``
+(``--config``: that run config's domain options, e.g. its ``execution`` home pose; its driver and
+perception are not used, the estimate is the simulated one).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from empc_core.runner import build_session  # noqa: E402
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=12)
+    parser.add_argument("--config", type=Path, default=None, help="take the domain's options from this run config")
     args = parser.parse_args()
     chain = load_robot("kinova_gen3")
     lengths: list[tuple[float, str, str]] = []
@@ -34,7 +37,12 @@ def main() -> None:
                 lengths.append((flange_path_length(chain, trajectory.positions), motion.skill, phase))
             return super().execute(motion)
 
-    cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
+    domain = {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}}
+    if args.config is not None:
+        import yaml
+
+        domain = yaml.safe_load(args.config.read_text())["domain"]
+    cfg = parse_run_config({"domain": domain,
                             "user": {"g_des": 0.5, "tau_w": 0.5, "impacts": {"draw_points": 1.0, "shape_mcq": 0.5}},
                             "task": {"steps": args.steps}, "seed": 1})
     session = build_session(cfg, "<flange_paths>")
