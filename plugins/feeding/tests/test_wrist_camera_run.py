@@ -90,6 +90,7 @@ def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp
         session.run()
     finally:
         publisher.close()
+        domain.camera_view.camera.close()
         fake.stop()
     attempts = [e for e in rec.events if e["event"] == "attempt"]
     assert len(attempts) >= 3 and asked, [e.get("reason") for e in attempts]
