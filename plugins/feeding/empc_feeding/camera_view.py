@@ -231,16 +231,21 @@ class CameraPerception:
                 if self.clock() >= deadline:
                     break
                 self.sleep(o.poll_s)
-            self.holds.append(why)
-            control = self.control()
-            if control is None:
-                raise FrameUnavailable(why)
-            control.stop("camera", why)
-            # until Continue; the session's next checkpoint logs the presses (none are taken here)
-            while control.stopped:
-                if control.closed:
-                    raise RunStopped("the run was closed")
-                self.sleep(o.poll_s)
+            self._hold(why)
+
+    def _hold(self, why: str) -> None:
+        """Hold the run with ``why`` (``control.stop("camera", why)``) and wait for Continue;
+        :class:`FrameUnavailable` without a run to hold."""
+        self.holds.append(why)
+        control = self.control()
+        if control is None:
+            raise FrameUnavailable(why)
+        control.stop("camera", why)
+        # until Continue; the session's next checkpoint logs the presses (none are taken here)
+        while control.stopped:
+            if control.closed:
+                raise RunStopped("the run was closed")
+            self.sleep(self.options.poll_s)
 
     def locate(self, frame: Frame, item: FoodItem) -> Segment:
         """The segment of ``item``: nearest where the plate's layout puts it (module docstring)."""
@@ -262,9 +267,19 @@ class CameraPerception:
         return best
 
     def view(self, item: FoodItem, frame: Frame | None = None) -> CameraCrop:
-        """The crop of ``item`` on a usable frame (or on ``frame``)."""
-        frame = frame if frame is not None else self.frame()
-        return _crop(frame, self.locate(frame, item), self.options, self.plate)
+        """The crop of ``item`` on a usable frame (or on ``frame``). An item the segmenter does
+        not find where the plate's layout puts it holds the run with the reason, and after
+        Continue it is looked for again on a new frame (never acted on without being seen)."""
+        given = frame
+        while True:
+            frame = given if given is not None else self.frame()
+            try:
+                return _crop(frame, self.locate(frame, item), self.options, self.plate)
+            except LookupError as exc:
+                if given is not None:
+                    raise
+                name = getattr(self.camera, "name", "the camera")
+                self._hold(f"{name}: {exc}: check the plate and the camera, then press Continue")
 
     def estimate(self, crop: CameraCrop, skill: str, description: str, rng: np.random.Generator):
         """The estimator's passes on ``crop``: (estimate in crop px, action in the plate frame [m],

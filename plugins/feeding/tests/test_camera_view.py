@@ -141,6 +141,43 @@ def test_an_item_not_where_the_layout_says_is_said():
         view.view(moved, frame)
 
 
+def test_an_item_the_camera_cannot_find_holds_the_run_and_is_looked_for_again_after_continue():
+    o, camera, view, _ = setup()
+    moved = o.plate.items[0].model_copy(update={"pose": (-0.2, 0.2, 0.0)})
+    with pytest.raises(FrameUnavailable, match=r"the turkey is not where the plate's layout puts it .*: check the "
+                                               r"plate and the camera, then press Continue$"):
+        view.view(moved)  # (no run: nobody to hold for, and nothing is acted on)
+    said, looks = [], []
+
+    class Control:
+        closed = False
+        polls = 0
+
+        def stop(self, source, reason):
+            said.append((source, reason))
+
+        @property
+        def stopped(self):
+            self.polls += 1
+            return self.polls <= 3  # Continue pressed after a while
+
+    control = Control()
+    view.control = lambda: control
+    real_locate = view.locate
+
+    def locate(frame, item):
+        looks.append(frame.stamp)
+        return real_locate(frame, moved if len(looks) == 1 else item)  # the first look finds nothing there
+
+    view.locate = locate
+    original = o.plate.items[0]
+    crop = view.view(original)
+    assert len(said) == 1 and said[0][0] == "camera"
+    assert said[0][1].endswith("the turkey is not where the plate's layout puts it (nothing found within 3 cm): "
+                               "check the plate and the camera, then press Continue")
+    assert len(looks) == 2 and crop.mask.any()  # looked for again on a frame after Continue, and found
+
+
 def test_the_crop_answers_as_a_drawn_crop_does_in_plate_coordinates():
     o, camera, view, _ = setup()
     frame = view.frame()
