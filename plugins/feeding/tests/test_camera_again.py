@@ -66,6 +66,9 @@ def test_a_tap_without_depth_is_asked_again_with_the_reason_and_the_next_tap_is_
         "policy": {"name": "always_query"},
         "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
                                                                          "options": {"across": ["skewer", "twirl"]}}},
+        # a tablet run plays the arm in real time: 50 times faster here (the checks are of the
+        # questions, the answers and the points reaching the arm, not of how long a motion takes)
+        "driver": {"name": "simulated", "options": {"speed": 50}},
         "task": {"steps": 2}, "seed": 3,
         "safety": {"require_stop_device": False}})  # (no page connects: the person answers through submit)
     session = build_session(cfg, extra_observers=[rec := Recorder()], responder=tablet)
