@@ -14,6 +14,7 @@ import pytest
 
 from empc_core.perception import CameraInfo, Frame, Sight, estimate
 from empc_core.perception.estimation import EstimateRequest
+from ui_harness import monitor_on_simulated_driver
 from empc_core.viz.sight import (BOX_COLOUR, DRAWN_COLOUR, ESTIMATE_COLOUR, MASK_ALPHA, MASK_COLOUR, sight_image,
                                  sight_markdown)
 
@@ -206,21 +207,11 @@ def test_without_a_camera_the_monitor_shows_no_camera_picture():
 
 
 def test_the_planned_arm_plays_beside_the_measured_one():
-    from empc_core.drivers import DriverRun, Motion, SimulatedDriver, SimulatedDriverOptions
-    from empc_core.plugins import load_robot
+    from empc_core.drivers import Motion
     from empc_core.robots import plan_joint_motion
-    from empc_core.run_control import RunControl
-    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
     from empc_core.robots.kinova_gen3 import HOME
 
-    chain = load_robot("kinova_gen3")
-    monitor = MonitorObserver(MonitorOptions(port=0, robot="kinova_gen3", arm_hz=60.0))
-    monitor.robot_loader = load_robot
-    driver = SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=4.0))
-    monitor.bind(None, driver=driver)
-    monitor.start()
-    try:
-        driver.begin_run(DriverRun(RunControl(), live=True))
+    with monitor_on_simulated_driver() as (chain, monitor, driver):
         goal = np.array(HOME) + [0.4, 0, 0, 0, 0, 0, 0]
         # the plan names the joints in another order than the chain: the planned arm maps them
         order = list(reversed(range(chain.dof)))
@@ -253,8 +244,6 @@ def test_the_planned_arm_plays_beside_the_measured_one():
         assert [q for q in measured if HOME[0] + 0.01 < q < goal[0] - 0.01]
         assert monitor._planned_arm._frames[0].name.startswith("/planned/")
         assert np.allclose(monitor._contact_handles[0].position, contact[0])
-    finally:
-        monitor.close()
 
 
 def test_a_logged_attempt_replays_the_measured_arm_beside_the_planned_one():

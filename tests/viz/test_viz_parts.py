@@ -14,7 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
-from ui_harness import logged_run, read_log  # noqa: E402
+from ui_harness import logged_run, monitor_on_simulated_driver, read_log  # noqa: E402
 
 from empc_core.viz.curves import CurveBuffer, decision_x  # noqa: E402
 from empc_core.viz.explain import decision_markdown, status_markdown  # noqa: E402
@@ -237,21 +237,11 @@ def test_scene_objects_are_drawn_as_given_and_a_bad_one_is_refused():
 
 
 def test_the_monitor_draws_the_arm_from_the_drivers_joint_states_and_replays_nothing_after_them():
-    from empc_core.drivers import DriverRun, Motion, SimulatedDriver, SimulatedDriverOptions
-    from empc_core.plugins import load_robot
+    from empc_core.drivers import Motion
     from empc_core.robots import plan_joint_motion
-    from empc_core.run_control import RunControl
-    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
     from empc_core.robots.kinova_gen3 import HOME
 
-    chain = load_robot("kinova_gen3")
-    monitor = MonitorObserver(MonitorOptions(port=0, robot="kinova_gen3", arm_hz=60.0))
-    monitor.robot_loader = load_robot
-    driver = SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=4.0))
-    monitor.bind(None, driver=driver)
-    monitor.start()
-    try:
-        driver.begin_run(DriverRun(RunControl(), live=True))
+    with monitor_on_simulated_driver() as (chain, monitor, driver):
         goal = np.array(HOME) + [0.4, 0, 0, 0, 0, 0, 0]
         motion = Motion("poke", chain.joint_names, (("act", plan_joint_motion(chain, HOME, goal, dt=0.02)),))
         poses = []
@@ -277,5 +267,3 @@ def test_the_monitor_draws_the_arm_from_the_drivers_joint_states_and_replays_not
         assert monitor.flush(5.0)
         time.sleep(0.3)
         assert np.allclose(monitor._arm.q, goal, atol=1e-6)
-    finally:
-        monitor.close()

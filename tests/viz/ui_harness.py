@@ -560,3 +560,26 @@ def axe_violations(page: Any, impacts: tuple[str, ...] = ("serious", "critical")
     results = Axe().run(page)
     return [f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes']]}"
             for v in results.response["violations"] if v.get("impact") in impacts]
+
+
+@contextlib.contextmanager
+def monitor_on_simulated_driver(speed: float = 4.0) -> Iterator[tuple[Any, Any, Any]]:
+    """A started monitor (the Gen3 drawn at 60 Hz, on a free port) bound to a simulated driver
+    playing in real time ``speed`` times faster, with a live run begun: ``(chain, monitor,
+    driver)``; the monitor is closed on leaving."""
+    from empc_core.drivers import DriverRun, SimulatedDriver, SimulatedDriverOptions
+    from empc_core.plugins import load_robot
+    from empc_core.run_control import RunControl
+    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
+
+    chain = load_robot("kinova_gen3")
+    monitor = MonitorObserver(MonitorOptions(port=0, robot="kinova_gen3", arm_hz=60.0))
+    monitor.robot_loader = load_robot
+    driver = SimulatedDriver(SimulatedDriverOptions(timing="real_time", speed=speed))
+    monitor.bind(None, driver=driver)
+    monitor.start()
+    try:
+        driver.begin_run(DriverRun(RunControl(), live=True))
+        yield chain, monitor, driver
+    finally:
+        monitor.close()
