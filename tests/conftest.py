@@ -6,6 +6,7 @@ import json
 import logging
 import subprocess
 import sys
+from typing import Any
 from pathlib import Path
 
 import pytest
@@ -145,3 +146,12 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.browser)
         if "cluster" in names:
             item.add_marker(pytest.mark.subprocess)
+    # the files with slow tiers first (each file kept whole, in its own order), so that the two
+    # workers end on short tests instead of one waiting for the other's last browser run
+    slow = ("browser", "realtime", "subprocess", "slow")
+    first: dict[Any, int] = {}
+    for item in items:
+        tiered = any(item.get_closest_marker(m) for m in slow)
+        first[item.path] = min(first.get(item.path, 1), 0 if tiered else 1)
+    order = {id(item): k for k, item in enumerate(items)}
+    items.sort(key=lambda item: (first[item.path], order[id(item)]))
