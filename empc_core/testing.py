@@ -13,6 +13,8 @@ tests check that rule on the domain's own sessions::
 
 from __future__ import annotations
 
+import json
+
 import math
 import threading
 import time
@@ -33,13 +35,15 @@ __all__ = ["AskAlways", "EventRecorder", "StopDuringMotion", "SessionThread", "S
 
 
 class EventRecorder:
-    """An observer that keeps every session event (``events``; ``kinds()`` their names)."""
+    """An observer that keeps every session event (``events``; ``kinds()`` their names);
+    ``as_logged``: each as the log would read it back (a JSON copy: plain dicts and lists)."""
 
-    def __init__(self) -> None:
+    def __init__(self, as_logged: bool = False) -> None:
         self.events: list[dict[str, Any]] = []
+        self.as_logged = as_logged
 
     def on_event(self, event: dict[str, Any]) -> None:
-        self.events.append(event)
+        self.events.append(json.loads(json.dumps(event)) if self.as_logged else event)
 
     def kinds(self) -> list[str]:
         return [e["event"] for e in self.events]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from empc_core.testing import EventRecorder
 from empc_core.config import parse_run_config
 from empc_core.events import (ARM_CLOCK, ATTEMPT, DECISION, EVENT_TYPES, LOGGED, QUERY, STEP_END, Event,
                               event_topic, event_type)
@@ -17,17 +18,6 @@ from empc_core.runner import build_session
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI_MD = ROOT / "docs" / "cli.md"
-
-
-class Recorder:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(event)
-
-    def close(self):
-        pass
 
 
 def _valid(value, schema, where):
@@ -74,7 +64,7 @@ def _events_of_a_run():
         "estimator": {"name": "particle", "options": {"particles": 100}}, "task": {"steps": 6},
         "user": {"g_des_schedule": [{"step": 2, "g_des": 0.5}]},
         "responder": {"name": "simulated_user", "options": {"signals": {"report_every": 2, "gaze": True}}}}, "t")
-    session = build_session(cfg, "t", extra_observers=[recorder := Recorder()])
+    session = build_session(cfg, "t", extra_observers=[recorder := EventRecorder()])
     session.control.stop("monitor", "a look at the plate")  # held before the first decision ...
     session.control.resume("monitor")  # ... and let go at once: both logged at its checkpoint
     session.run(4)

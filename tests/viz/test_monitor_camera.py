@@ -4,7 +4,6 @@ contact point in the 3D scene, and the planned arm beside the measured one."""
 
 from __future__ import annotations
 
-import json
 import math
 import threading
 import time
@@ -12,6 +11,7 @@ import time
 import numpy as np
 import pytest
 
+from empc_core.testing import EventRecorder
 from empc_core.perception import CameraInfo, Frame, Sight, estimate
 from empc_core.perception.estimation import EstimateRequest
 from ui_harness import monitor_on_simulated_driver
@@ -95,17 +95,6 @@ def test_markers_off_the_frame_are_left_out():
 # ---------------------------------------------------------------- the monitor in a camera run
 
 
-class Recorder:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(json.loads(json.dumps(event)))
-
-    def close(self):
-        pass
-
-
 @pytest.mark.slow
 def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_point_of_a_run():
     pytest.importorskip("cv2")
@@ -124,7 +113,7 @@ def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_poin
         "task": {"steps": 2}, "seed": 3})
     monitor = MonitorObserver(MonitorOptions(port=0))
     monitor.live = False  # (the simulated arm need not move in real time here)
-    session = build_session(cfg, extra_observers=[monitor, rec := Recorder()])
+    session = build_session(cfg, extra_observers=[monitor, rec := EventRecorder(as_logged=True)])
     domain = session.domain
     seen = {}
     prepare = domain.prepare_attempt

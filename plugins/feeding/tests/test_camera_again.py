@@ -4,13 +4,13 @@ tablet, saying why to the person; a tap with depth near it reaches the arm."""
 from __future__ import annotations
 
 import dataclasses
-import json
 import threading
 import time
 
 import numpy as np
 import pytest
 
+from empc_core.testing import EventRecorder
 from empc_core.config import parse_run_config
 from empc_core.perception import project
 from empc_core.runner import build_session
@@ -21,17 +21,6 @@ pytest.importorskip("starlette")
 
 HOLE_PX = 6  # radius of the missing depth [px], twice the default depth_search_px
 BELOW_PX = 14  # the hole's centre, this far below the item's ideal point on the frame [px]
-
-
-class Recorder:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(json.loads(json.dumps(event)))
-
-    def close(self):
-        pass
 
 
 def with_holes(camera, plate, acquisition):
@@ -71,7 +60,7 @@ def test_a_tap_without_depth_is_asked_again_with_the_reason_and_the_next_tap_is_
         "driver": {"name": "simulated", "options": {"speed": 50}},
         "task": {"steps": 2}, "seed": 3,
         "safety": {"require_stop_device": False}})  # (no page connects: the person answers through submit)
-    session = build_session(cfg, extra_observers=[rec := Recorder()], responder=tablet)
+    session = build_session(cfg, extra_observers=[rec := EventRecorder(as_logged=True)], responder=tablet)
     domain = session.domain
     with_holes(domain.camera_view.camera, domain.plate, domain.options.acquisition)
     crops = {}

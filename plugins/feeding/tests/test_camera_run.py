@@ -4,12 +4,12 @@ carries the frame each decision used."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
+from empc_core.testing import EventRecorder
 from empc_core.config import parse_run_config
 from empc_core.errors import ConfigError
 from empc_core.runner import build_session
@@ -32,30 +32,19 @@ def config(policy="always_query", steps=4, **perception):
     })
 
 
-class Recorder:
-    def __init__(self):
-        self.events, self.requests = [], []
-
-    def on_event(self, event):
-        self.events.append(json.loads(json.dumps(event)))
-
-    def close(self):
-        pass
-
-
 @pytest.mark.slow
 def test_a_run_through_the_fake_camera_asks_about_its_crop_and_moves_to_the_drawn_point():
-    session = build_session(config(), extra_observers=[rec := Recorder()])
+    session = build_session(config(), extra_observers=[rec := EventRecorder(as_logged=True)])
     domain = session.domain
     asked = []
-    original = domain.query_request
+    original = domain.interaction_request
 
     def spy(query, attempt):
         request = original(query, attempt)
         asked.append((request, attempt.observation.crop))
         return request
 
-    domain.query_request = spy
+    domain.interaction_request = spy
     motions = []
     run = session.driver.run
 
@@ -114,7 +103,7 @@ def test_a_camera_that_stops_holds_the_run_with_the_reason_and_no_old_picture_is
     import threading
     import time
 
-    session = build_session(config(steps=3, wait_s=0.3), extra_observers=[rec := Recorder()])
+    session = build_session(config(steps=3, wait_s=0.3), extra_observers=[rec := EventRecorder(as_logged=True)])
     camera = session.domain.camera_view.camera
     run = session.driver.run
     held = {}

@@ -13,22 +13,13 @@ import numpy as np
 import pytest
 import yaml
 
+from empc_core.testing import EventRecorder
+
 pytest.importorskip("cv2")
 pytest.importorskip("roslibpy")
 
 ROOT = Path(__file__).resolve().parents[3]
 CONFIG = ROOT / "configs" / "feeding_ros2_camera.yaml"
-
-
-class Recorder:
-    def __init__(self):
-        self.events = []
-
-    def on_event(self, event):
-        self.events.append(json.loads(json.dumps(event)))
-
-    def close(self):
-        pass
 
 
 @pytest.mark.realtime
@@ -65,18 +56,18 @@ def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp
                                                                "choice_error": 0.0}}
     data["safety"] = {"require_stop_device": False}
     data["task"] = {"steps": 3}
-    session = build_session(parse_run_config(data), str(CONFIG), extra_observers=[rec := Recorder()])
+    session = build_session(parse_run_config(data), str(CONFIG), extra_observers=[rec := EventRecorder(as_logged=True)])
     domain = session.domain
     chain = domain.planner.chain
     asked = []
-    original = domain.query_request
+    original = domain.interaction_request
 
     def spy(query, attempt):
         request = original(query, attempt)
         asked.append((attempt.step.info["item"], attempt.observation.crop))
         return request
 
-    domain.query_request = spy
+    domain.interaction_request = spy
     motions = []
     run = session.driver.run
 
