@@ -58,7 +58,7 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in folder.iterdir()}
 
 
-def _check_complete(folder: Path, study, uninterrupted: Path):
+def _check_complete(folder: Path, study, uninterrupted: Path, kills_per_log: int = 0):
     events = read_events(folder / "protocol.jsonl")
     done = [e["part"] for e in events if e["event"] == "part_done"]
     info = json.loads((folder / "participant.json").read_text())
@@ -66,7 +66,12 @@ def _check_complete(folder: Path, study, uninterrupted: Path):
     answers = [(e["part"], e["item"]) for e in events if e["event"] == "answer"]
     assert len(answers) == len(set(answers))  # no question asked twice
     for k, name in enumerate(info["order"], 1):
-        log = [json.loads(x) for x in (folder / f"run-{k}-{name}.jsonl").read_text().splitlines() if x.strip()]
+        path = folder / f"run-{k}-{name}.jsonl"
+        log = read_events(path)
+        # a SIGKILL can cut a line longer than a page mid-write; the resumed run starts on a new line,
+        # the readers skip the cut one, and the step it belonged to is done again (counted below)
+        lines = [x for x in path.read_bytes().split(b"\n") if x.strip()]
+        assert len(lines) - len(log) <= kills_per_log, (path, len(lines) - len(log))
         ends = [e["t"] for e in log if e["event"] == "step_end"]
         assert ends == sorted(set(ends)) == list(range(1, study.base_run("x").task.steps + 1))  # each step once
     # and the answers and the runs' steps equal those of a run that was never interrupted

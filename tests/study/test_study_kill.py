@@ -72,7 +72,7 @@ def test_sigkill_at_random_moments_then_resume(tmp_path, forked_cli):
         for path, data in before.items():  # what was written before the kill is still there, unchanged
             assert path.read_bytes().startswith(data), path
         for pid in ("sim-001", "sim-002"):
-            _check_complete(out / pid, study, whole / pid)
+            _check_complete(out / pid, study, whole / pid, kills_per_log=1)
             assert _answers_and_steps(out / pid) == _answers_and_steps(whole / pid)
     assert kills >= 6  # (a trial whose command finished between two looks is not killed)
 

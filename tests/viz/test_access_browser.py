@@ -358,11 +358,13 @@ def test_a_switch_on_stop_stops_and_escape_stops_whatever_is_scanned(runs, chrom
     wait_for(lambda: run.session.control.stopped_by == "tablet", what="the switch's Stop")
     switch.choose(lambda f: f["id"] == "continue", "Continue")
     wait_for(lambda: not run.session.control.stopped, what="Continue")
+    # the page hears that the robot runs again a moment after the server does: Stop takes presses then
+    page.wait_for_function("() => !document.getElementById('stop').disabled")
     page.keyboard.press("1")
     page.keyboard.press("1")  # the highlight is past Stop now
     assert focused(page)["id"] != "stop"
     page.keyboard.press("Escape")
-    wait_for(lambda: len(presses) == 5, what="Escape's Stop")
+    wait_for(lambda: len(presses) >= 5, what="Escape's Stop")
     assert presses == [("stop", "watchdog"), ("continue", "tablet"), ("stop", "tablet"), ("continue", "tablet"),
                        ("stop", "tablet")]
 
