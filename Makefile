@@ -20,14 +20,20 @@ run: $(STAMP)
 # The whole suite on xdist workers (one chromium each); a test running past the `timeout` in
 # pyproject.toml fails naming itself. `make test-fast`, the edit loop, leaves out the tiers that
 # are slow by nature (docs/testing.md). TEST_WORKERS=0 runs in one process.
-TEST_WORKERS ?= 2
+# Four workers on two cores: about half of the suite's time is spent waiting (a page's own
+# timing, a robot's playback), and two more workers fill it. Bytecode is cached for the tests
+# even where PYTHONDONTWRITEBYTECODE is set: each worker and each command a test starts would
+# otherwise compile the project and rewrite every test's asserts anew (8.6 s -> 4.0 s for
+# collection alone, docs/testing.md).
+TEST_WORKERS ?= 4
 FAST := not browser and not realtime and not subprocess and not slow
+PYTEST := env -u PYTHONDONTWRITEBYTECODE $(VENV)/bin/python -m pytest
 
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
+	$(PYTEST) -q -n $(TEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
 
 test-fast: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup -m "$(FAST)" $(PYTEST_ARGS)
+	$(PYTEST) -q -n $(TEST_WORKERS) --dist loadgroup -m "$(FAST)" $(PYTEST_ARGS)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/empc reproduce --out out/paper_sim --rollouts 30
