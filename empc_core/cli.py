@@ -84,7 +84,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     session = _run_session(args, _run_config(args))
     reported: list[bool] = []
-    interrupted = False
+    interrupted = 0  # the exit code of the operator's signal (130 Ctrl-C, 143 SIGTERM)
 
     def report(result) -> None:
         _report_run(args, result)
@@ -92,13 +92,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     try:
         if args.ui:
+            from .operator_signals import OperatorSignal, operator_signals
             from .viz.app import run_with_ui
 
-            result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
-                                 token_file=args.token_file, on_finished=report)
+            heard: list[int] = []
+            with operator_signals():  # Ctrl-C and SIGTERM hold the arm, even if SIGINT came in ignored
+                try:
+                    result = run_with_ui(session, host=args.host, port=args.port, monitor_host=args.monitor_host,
+                                         token_file=args.token_file, on_finished=report,
+                                         on_signal=lambda exc: heard.append(getattr(exc, "exit_code", 130)))
+                except OperatorSignal as exc:  # a second signal while the views were closing
+                    result, heard = None, [exc.exit_code]
             if result is None:
                 print("interrupted before the run finished: the arm was held", file=sys.stderr)
-                interrupted = True
+                interrupted = heard[0] if heard else 130
         else:
             result = session.run()
     except PluginContractError as exc:  # a plugin returned what the contract does not allow
@@ -119,7 +126,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         # everything is written and closed: no thread of the views may keep Ctrl-C waiting
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(130)
+        os._exit(interrupted)
     if not reported:
         report(result)
     if args.ui:

@@ -143,13 +143,16 @@ class UiApp:
 def run_with_ui(session: Session, host: str | None = None, port: int | None = None, speed: float = 1.0,
                 out: Any = None, monitor_host: str | None = None, qr: bool = True,
                 token_file: Any = None,
-                on_finished: Callable[[SessionResult], None] | None = None) -> SessionResult | None:
+                on_finished: Callable[[SessionResult], None] | None = None,
+                on_signal: Callable[[BaseException], None] | None = None) -> SessionResult | None:
     """Run ``session`` with both views, print their addresses (the tablet's also as a QR code)
     and any exposure warning before the run starts, and keep serving after the run until
     Ctrl-C; the result, or None when interrupted before the run finished. ``on_finished(result)``
     is called as soon as the run ends, before the wait for Ctrl-C (``empc run --ui`` prints the
-    metrics there). ``speed`` is the initial run speed limit [steps/s] (0: none) unless the run
-    configures a monitor of its own."""
+    metrics there). ``on_signal(exc)`` is told of the Ctrl-C (``KeyboardInterrupt``, or an
+    :class:`~empc_core.operator_signals.OperatorSignal` for SIGTERM) that ended the wait. ``speed``
+    is the initial run speed limit [steps/s] (0: none) unless the run configures a monitor of
+    its own."""
     out = out or sys.stdout
     app = UiApp(session, host, port, speed, monitor_host=monitor_host, token_file=token_file).serve()
     print(f"monitor: {app.monitor_url}\ntablet:  {app.tablet_url}", file=out, flush=True)
@@ -167,8 +170,10 @@ def run_with_ui(session: Session, host: str | None = None, port: int | None = No
         print("run finished; the views stay up until Ctrl-C", file=out, flush=True)
         while True:
             time.sleep(0.5)
-    except KeyboardInterrupt:
-        app.interrupt()
+    except KeyboardInterrupt as exc:  # Ctrl-C, or an OperatorSignal (SIGTERM; empc_core.operator_signals)
+        app.interrupt(getattr(exc, "reason", "Ctrl-C in the terminal"))
+        if on_signal is not None:
+            on_signal(exc)
         return app.result
     finally:
         app.close(wait_s=0.5)

@@ -364,8 +364,11 @@ def test_a_switch_on_stop_stops_and_escape_stops_whatever_is_scanned(runs, chrom
     page.keyboard.press("1")  # the highlight is past Stop now
     assert focused(page)["id"] != "stop"
     page.keyboard.press("Escape")
-    wait_for(lambda: len(presses) >= 5, what="Escape's Stop")
-    assert presses == [("stop", "watchdog"), ("continue", "tablet"), ("stop", "tablet"), ("continue", "tablet"),
+    # (a hold said anew reaches the listener again: the watchdog's "no tablet" becomes "waiting for
+    # Start" when the page connects after the run began, which depends on which came first)
+    changes = lambda: [p for i, p in enumerate(presses) if i == 0 or p != presses[i - 1]]  # noqa: E731
+    wait_for(lambda: len(changes()) >= 5, what="Escape's Stop")
+    assert changes() == [("stop", "watchdog"), ("continue", "tablet"), ("stop", "tablet"), ("continue", "tablet"),
                        ("stop", "tablet")]
 
 

@@ -35,16 +35,19 @@ def test_ctrl_c_ends_run_ui_within_2_s_with_a_browser_connected(tmp_path, chromi
     config.write_text("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 400}\nseed: 1\n"
                       f"user: {{g_des: {g_des}}}\nresponder: {{name: tablet, options: {{lock_ms: 0}}}}\n")
     log = tmp_path / "run.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "empc_core.cli", "run", str(config), "--ui", "--port", "0",
                              "--log", str(log), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     lines: queue.Queue = queue.Queue()
     threading.Thread(target=lambda: [lines.put(line.rstrip("\n")) for line in proc.stdout], daemon=True).start()
+    said: list[str] = []  # stderr read as it comes: a full pipe would block the command's next warning
+    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
+    reader.start()
     try:
         url = None
         deadline = time.monotonic() + 60
         while url is None:
-            assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read() if proc.poll() else ""
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(said) if proc.poll() else ""
             try:
                 line = lines.get(timeout=1.0)
             except queue.Empty:
@@ -64,7 +67,11 @@ def test_ctrl_c_ends_run_ui_within_2_s_with_a_browser_connected(tmp_path, chromi
         try:
             code = proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            pytest.fail("empc run --ui did not end within 10 s of Ctrl-C")
+            # every thread's stack (faulthandler on SIGABRT), so a hang names where it waits
+            proc.send_signal(signal.SIGABRT)
+            proc.wait(timeout=10)
+            reader.join(5)
+            pytest.fail("empc run --ui did not end within 10 s of Ctrl-C; its threads:\n" + "".join(said)[-6000:])
         took = time.monotonic() - sent
         sigint_at = time.time() - took
     finally:
@@ -72,7 +79,8 @@ def test_ctrl_c_ends_run_ui_within_2_s_with_a_browser_connected(tmp_path, chromi
             proc.kill()
             proc.wait()
     assert took <= 2.0, f"Ctrl-C took {took:.2f} s"
-    assert code == 130, proc.stderr.read()
+    reader.join(5)
+    assert code == 130, "".join(said)
     text = _lines(log)
     assert text and all(line.endswith("\n") for line in text)  # closed cleanly: no half-written line
     events = [json.loads(line) for line in text]

@@ -1,0 +1,92 @@
+"""The operator's Ctrl-C and SIGTERM end ``empc run --ui`` with the arm held, even when the
+process was started with SIGINT ignored (a script's background job inherits it so, and Python
+then keeps ignoring it: the run went on, deaf to the operator)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from empc_core.operator_signals import REASONS, OperatorSignal, operator_signals
+
+
+def test_within_the_block_both_signals_raise_and_the_handlers_before_come_back():
+    before_term = signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a background job inherits it
+    try:
+        with operator_signals():
+            for signum, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+                with pytest.raises(OperatorSignal) as caught:
+                    os.kill(os.getpid(), signum)
+                    time.sleep(1.0)  # (the handler runs at the next bytecode; never reached)
+                assert (caught.value.signum, caught.value.exit_code) == (signum, code)
+                assert caught.value.reason == REASONS[signum]
+                assert isinstance(caught.value, KeyboardInterrupt)  # the path Ctrl-C takes
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) == before_term
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def test_off_the_main_thread_the_handlers_are_left_as_they_are():
+    seen = []
+
+    def body():
+        with operator_signals():
+            seen.append(signal.getsignal(signal.SIGTERM))
+
+    before = signal.getsignal(signal.SIGTERM)
+    worker = threading.Thread(target=body)
+    worker.start()
+    worker.join(5)
+    assert seen == [before]
+
+
+CONFIG = ("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 400}\nseed: 1\n"
+          "user: {g_des: 0.0}\nresponder: {name: tablet, options: {lock_ms: 0}}\n")
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_run_ui_started_with_sigint_ignored_still_ends_on_the_operators_signal(tmp_path, signum, code):
+    (tmp_path / "long.yaml").write_text(CONFIG)
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", "long.yaml", "--ui", "--port", "0",
+                             "--log", str(log), "--quiet"], cwd=tmp_path, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    said: list[str] = []
+    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
+    reader.start()
+    try:
+        for line in proc.stdout:  # the views are up once the tablet's address is printed
+            if line.startswith("tablet:"):
+                break
+        deadline = time.monotonic() + 30
+        while not (log.exists() and '"event": "stop"' in log.read_text()):  # the run began (held: no tablet)
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(said)
+            time.sleep(0.05)
+        proc.send_signal(signum)
+        try:
+            exit_code = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"empc run --ui did not end within 10 s of {signum.name} with SIGINT inherited ignored")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(5)
+    assert exit_code == code, "".join(said)
+    assert "interrupted before the run finished: the arm was held" in "".join(said)
+    lines = log.read_text().splitlines(keepends=True)
+    assert lines and all(line.endswith("\n") for line in lines)
+    events = [json.loads(line) for line in lines]
+    assert [e["source"] for e in events if e["event"] == "stop"] == ["watchdog"]  # held from the start
+    assert not [e for e in events if e["event"] == "motion"]
