@@ -222,11 +222,13 @@ def test_an_answer_to_a_question_that_has_closed_is_refused_and_the_page_says_so
         page.wait_for_timeout(50)
     assert s.tablet.timeouts >= 1, "question 1 did not lapse"
     page.get_by_role("button", name="Green").tap()
-    hold["on"] = False  # the server's reply (and the views held back) reach the page
+    # the server's reply is not a view, so it is not held back: the page says so while it still
+    # shows question 1 (released first, the views held back would bring the next question, which
+    # clears the notice, before the reply could be seen)
+    page.get_by_text("That question had already closed. Nothing was changed.").first.wait_for()
+    hold["on"] = False  # the views held back reach the page
     for message in hold["queued"]:
         hold["ws"].send(message)
-    page.get_by_text("That question had already closed. Nothing was changed.").or_(
-        page.get_by_text("No answer in time. The robot went on without it.")).first.wait_for()
     wait_for(lambda: len(s.events("answer")) >= 1, what="the lapse in the log")
     first = s.events("answer")[0]
     assert first["answered"] is False and first["reason"].startswith("timeout")
