@@ -487,3 +487,38 @@ def test_the_tablet_is_registered_as_the_responder_named_tablet():
     entry = get_registry().get("responder", "tablet")
     assert entry.options_model is TabletOptions
     assert TabletOptions().lock_ms == 1000 and TabletOptions().host == "127.0.0.1"
+
+
+def test_the_last_screen_reaches_the_page_before_the_tablet_stops_serving():
+    """A study's end says "That's everything" and stops serving at once: the page must get that
+    screen before its link closes (else the person ends on "Not connected"). Twenty times, since
+    what it guards against is a race between the last view and the shutdown."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    for _ in range(20):
+        t = TabletResponder(TabletOptions(port=0))
+        t.start()
+        port = t.server.port
+        try:
+            with connect(f"ws://127.0.0.1:{port}/ws?t={t.token}", origin=f"http://127.0.0.1:{port}",
+                         open_timeout=10) as ws:
+                assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+                assert json.loads(ws.recv(timeout=10))["type"] == "view"
+                # the server's loop busy for a moment (as on a loaded machine), so that the last view
+                # and the shutdown are both waiting for it when it runs again
+                t.server._loop.call_soon_threadsafe(time.sleep, 0.2)
+                t.say("That's everything. Thank you!", ended=True)
+                t.close()
+                views = []
+                try:
+                    while True:
+                        message = json.loads(ws.recv(timeout=10))
+                        if message["type"] == "view":
+                            views.append(message)
+                except ConnectionClosed:
+                    pass
+        finally:
+            t.close()
+        assert views and views[-1]["phase"] == "done"
+        assert views[-1]["status"]["text"] == "That's everything. Thank you!"

@@ -122,6 +122,8 @@ class TabletServer:
         self._live: set[int] = set()
         self._next_id = 0
         self._wakers: dict[int, asyncio.Event] = {}
+        self._serial = 0  # views asked for so far (loop thread), and the last each connection sent
+        self._sent: dict[int, int] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
         sock = socket.socket(family, socket.SOCK_STREAM)
@@ -167,11 +169,28 @@ class TabletServer:
             pass
 
     def _wake_all(self) -> None:
+        self._serial += 1
         for waker in self._wakers.values():
             waker.set()
 
-    def stop(self) -> None:
-        """Close every connection and stop serving. Idempotent."""
+    async def _flushed(self) -> None:
+        """Until every open connection has sent the view as it is now."""
+        self._wake_all()
+        target = self._serial
+        while any(self._sent.get(conn, -1) < target for conn in list(self._wakers)):
+            await asyncio.sleep(0.005)
+
+    def stop(self, flush_s: float = 0.5) -> None:
+        """Send every open connection the latest view (for at most ``flush_s`` [s]: the last
+        screen, "That's everything", must reach the person's page before the link closes), then
+        close every connection and stop serving. Idempotent."""
+        loop = self._loop
+        if flush_s > 0 and self._wakers and loop is not None and not loop.is_closed() and not self._server.should_exit:
+            future = asyncio.run_coroutine_threadsafe(self._flushed(), loop)
+            try:
+                future.result(timeout=flush_s)
+            except Exception:  # (a link that takes nothing more: closed below all the same)
+                future.cancel()
         self._server.should_exit = True
         self.notify()
         self._thread.join(timeout=5.0)
@@ -233,7 +252,9 @@ class TabletServer:
                 while True:
                     await waker.wait()
                     waker.clear()
+                    serial = self._serial
                     await websocket.send_text(json.dumps({"type": "view", **tablet.view()}))
+                    self._sent[conn] = serial
 
             async def watch():
                 # a link that stopped carrying anything (no heartbeat) is lost, not just quiet
@@ -269,6 +290,7 @@ class TabletServer:
                 task.cancel()
                 watcher.cancel()
                 self._wakers.pop(conn, None)
+                self._sent.pop(conn, None)
                 self._drop(conn)
 
         routes = [Route("/", page), Route("/static/{name}", static),
