@@ -28,3 +28,29 @@ def thanksgiving() -> EmbodiedFeedingDomain:
 @pytest.fixture(scope="session")
 def fruit_salad() -> EmbodiedFeedingDomain:
     return EmbodiedFeedingDomain(_embodied_options(plate="fruit_salad"), DomainContext(steps=7))
+
+
+def _watch(session, what):
+    """Spy on ``session``: ``what(request, attempt)`` of each question the domain gives content
+    for, and each motion the driver runs; the two lists, filled as the session runs."""
+    asked, motions = [], []
+    original, run = session.domain.interaction_request, session.driver.run
+
+    def spy(query, attempt):
+        request = original(query, attempt)
+        asked.append(what(request, attempt))
+        return request
+
+    def record(motion):
+        motions.append(motion)
+        return run(motion)
+
+    session.domain.interaction_request = spy
+    session.driver.run = record
+    return asked, motions
+
+
+@pytest.fixture
+def watch():
+    """:func:`_watch`: what a session asks and the motions it runs."""
+    return _watch

@@ -33,26 +33,10 @@ def config(policy="always_query", steps=4, **perception):
 
 
 @pytest.mark.slow
-def test_a_run_through_the_fake_camera_asks_about_its_crop_and_moves_to_the_drawn_point():
+def test_a_run_through_the_fake_camera_asks_about_its_crop_and_moves_to_the_drawn_point(watch):
     session = build_session(config(), extra_observers=[rec := EventRecorder(as_logged=True)])
     domain = session.domain
-    asked = []
-    original = domain.interaction_request
-
-    def spy(query, attempt):
-        request = original(query, attempt)
-        asked.append((request, attempt.observation.crop))
-        return request
-
-    domain.interaction_request = spy
-    motions = []
-    run = session.driver.run
-
-    def record(motion):
-        motions.append(motion)
-        return run(motion)
-
-    session.driver.run = record
+    asked, motions = watch(session, lambda request, attempt: (request, attempt.observation.crop))
     session.run()
     plate = domain.plate
     assert asked and all(isinstance(crop, CameraCrop) and request.image is crop.image for request, crop in asked)

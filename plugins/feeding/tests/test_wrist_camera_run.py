@@ -24,7 +24,7 @@ CONFIG = ROOT / "configs" / "feeding_ros2_camera.yaml"
 
 @pytest.mark.realtime
 @pytest.mark.slow
-def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp_path):
+def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp_path, watch):
     from empc_core.config import parse_run_config
     from empc_core.perception import mask_iou
     from empc_core.rehearse.rehearsal import fake_robot_from, wrist_camera_from
@@ -59,23 +59,7 @@ def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp
     session = build_session(parse_run_config(data), str(CONFIG), extra_observers=[rec := EventRecorder(as_logged=True)])
     domain = session.domain
     chain = domain.planner.chain
-    asked = []
-    original = domain.interaction_request
-
-    def spy(query, attempt):
-        request = original(query, attempt)
-        asked.append((attempt.step.info["item"], attempt.observation.crop))
-        return request
-
-    domain.interaction_request = spy
-    motions = []
-    run = session.driver.run
-
-    def record(motion):
-        motions.append(motion)
-        return run(motion)
-
-    session.driver.run = record
+    asked, motions = watch(session, lambda request, attempt: (attempt.step.info["item"], attempt.observation.crop))
     publisher.start()
     try:
         session.run()
