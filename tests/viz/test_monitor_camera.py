@@ -14,7 +14,7 @@ import pytest
 from empc_core.testing import EventRecorder
 from empc_core.perception import CameraInfo, Frame, Sight, estimate
 from empc_core.perception.estimation import EstimateRequest
-from ui_harness import monitor_on_simulated_driver
+from ui_harness import monitor_on_simulated_driver, monitored_run
 from empc_core.viz.sight import (BOX_COLOUR, DRAWN_COLOUR, ESTIMATE_COLOUR, MASK_ALPHA, MASK_COLOUR, sight_image,
                                  sight_markdown)
 
@@ -95,15 +95,12 @@ def test_markers_off_the_frame_are_left_out():
 # ---------------------------------------------------------------- the monitor in a camera run
 
 
-@pytest.mark.slow
-def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_point_of_a_run():
-    pytest.importorskip("cv2")
+def _camera_run_config():
+    """Two steps of the embodied plate through the fake camera and the example estimator, every
+    step asked, the drawn point 4 px off."""
     from empc_core.config import parse_run_config
-    from empc_core.perception import pixel_to_base
-    from empc_core.runner import build_session
-    from empc_core.viz.monitor import CONTACT_RADIUS_M, MonitorObserver, MonitorOptions
 
-    cfg = parse_run_config({
+    return parse_run_config({
         "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
         "policy": {"name": "always_query"},
         "responder": {"name": "simulated_user", "options": {"point_noise_px": 4.0, "angle_noise_rad": 0.0,
@@ -111,6 +108,16 @@ def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_poin
         "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
                                                                          "options": {"across": ["skewer", "twirl"]}}},
         "task": {"steps": 2}, "seed": 3})
+
+
+@pytest.mark.slow
+def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_point_of_a_run():
+    pytest.importorskip("cv2")
+    from empc_core.perception import pixel_to_base
+    from empc_core.runner import build_session
+    from empc_core.viz.monitor import CONTACT_RADIUS_M, MonitorObserver, MonitorOptions
+
+    cfg = _camera_run_config()
     monitor = MonitorObserver(MonitorOptions(port=0))
     monitor.live = False  # (the simulated arm need not move in real time here)
     session = build_session(cfg, extra_observers=[monitor, rec := EventRecorder(as_logged=True)])
@@ -176,23 +183,12 @@ def test_the_monitor_shows_the_camera_frame_the_drawn_point_and_the_contact_poin
 
 def test_without_a_camera_the_monitor_shows_no_camera_picture():
     from empc_core.config import parse_run_config
-    from empc_core.runner import build_session
-    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
 
     cfg = parse_run_config({"domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
                             "policy": {"name": "always_query"}, "task": {"steps": 1}, "seed": 3})
-    monitor = MonitorObserver(MonitorOptions(port=0))
-    monitor.live = False
-    session = build_session(cfg, extra_observers=[monitor])
-    monitor.bind(session.domain, driver=session.driver)
-    monitor.start()
-    try:
-        session.run()
-        assert monitor.flush(10.0)
+    with monitored_run(cfg) as monitor:
         assert monitor._sight is None and not monitor._camera_folder.visible and monitor._frustum is None
         assert len(monitor._contact_handles) == 1  # (the contact point needs no camera)
-    finally:
-        monitor.close()
 
 
 def test_the_planned_arm_plays_beside_the_measured_one():
@@ -276,7 +272,6 @@ def test_a_logged_attempt_replays_the_measured_arm_beside_the_planned_one():
 @pytest.mark.slow
 def test_a_replayed_log_shows_the_frame_each_decision_used_with_its_mask_estimate_and_drawn_point(tmp_path):
     pytest.importorskip("cv2")
-    from empc_core.config import parse_run_config
     from empc_core.export import PictureLog
     from empc_core.observers import JsonlLog, JsonlLogOptions
     from empc_core.runner import build_session
@@ -284,14 +279,7 @@ def test_a_replayed_log_shows_the_frame_each_decision_used_with_its_mask_estimat
     from empc_core.viz.replay import ReplayMonitor, read_sessions
     from empc_core.viz.sight import logged_frame
 
-    cfg = parse_run_config({
-        "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
-        "policy": {"name": "always_query"},
-        "responder": {"name": "simulated_user", "options": {"point_noise_px": 4.0, "angle_noise_rad": 0.0,
-                                                            "choice_error": 0.0}},
-        "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
-                                                                         "options": {"across": ["skewer", "twirl"]}}},
-        "task": {"steps": 2}, "seed": 3})
+    cfg = _camera_run_config()
     path = tmp_path / "run.jsonl"
     log = JsonlLog(JsonlLogOptions(path=path))
     session = build_session(cfg, extra_observers=[log])

@@ -10,7 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # ui_harness, beside this file
 
-from ui_harness import browser_mark, open_view, wait_for  # noqa: E402
+from ui_harness import browser_mark, monitored_run, open_view, wait_for  # noqa: E402
 
 pytestmark = [browser_mark(), pytest.mark.browser]
 
@@ -18,8 +18,6 @@ pytestmark = [browser_mark(), pytest.mark.browser]
 def test_the_monitor_page_shows_what_the_robot_saw(chromium):
     pytest.importorskip("cv2")
     from empc_core.config import parse_run_config
-    from empc_core.runner import build_session
-    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
 
     cfg = parse_run_config({
         "domain": {"name": "feeding", "options": {"model": "embodied", "plate": "thanksgiving"}},
@@ -27,14 +25,7 @@ def test_the_monitor_page_shows_what_the_robot_saw(chromium):
         "perception": {"camera": {"name": "fake"}, "skill_estimator": {"name": "example",
                                                                          "options": {"across": ["skewer", "twirl"]}}},
         "task": {"steps": 2}, "seed": 3})
-    monitor = MonitorObserver(MonitorOptions(port=0))
-    monitor.live = False
-    session = build_session(cfg, extra_observers=[monitor])
-    monitor.bind(session.domain, driver=session.driver)
-    monitor.start()
-    try:
-        session.run()
-        assert monitor.flush(10.0)
+    with monitored_run(cfg) as monitor:
         sight, t, r = monitor._sight
         page = open_view(chromium, monitor.url, f"step {t}, attempt {r}:")
         page.get_by_text("drawn (magenta)").first.wait_for()
@@ -44,5 +35,3 @@ def test_the_monitor_page_shows_what_the_robot_saw(chromium):
             "img", "els => els.map(e => [e.naturalWidth, e.naturalHeight])") if s == [width, height]],
             what="the camera picture on the page")
         assert sizes == [[width, height]]
-    finally:
-        monitor.close()

@@ -563,6 +563,26 @@ def axe_violations(page: Any, impacts: tuple[str, ...] = ("serious", "critical")
 
 
 @contextlib.contextmanager
+def monitored_run(cfg: Any) -> Iterator[Any]:
+    """The run of ``cfg`` played to its end under a started monitor (a free port; the simulated
+    arm not in real time) and every event drawn: the monitor, closed on leaving."""
+    from empc_core.runner import build_session
+    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
+
+    monitor = MonitorObserver(MonitorOptions(port=0))
+    monitor.live = False
+    session = build_session(cfg, extra_observers=[monitor])
+    monitor.bind(session.domain, driver=session.driver)
+    monitor.start()
+    try:
+        session.run()
+        assert monitor.flush(10.0)
+        yield monitor
+    finally:
+        monitor.close()
+
+
+@contextlib.contextmanager
 def monitor_on_simulated_driver(speed: float = 4.0) -> Iterator[tuple[Any, Any, Any]]:
     """A started monitor (the Gen3 drawn at 60 Hz, on a free port) bound to a simulated driver
     playing in real time ``speed`` times faster, with a live run begun: ``(chain, monitor,
