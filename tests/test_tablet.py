@@ -491,12 +491,13 @@ def test_the_tablet_is_registered_as_the_responder_named_tablet():
 
 def test_the_last_screen_reaches_the_page_before_the_tablet_stops_serving():
     """A study's end says "That's everything" and stops serving at once: the page must get that
-    screen before its link closes (else the person ends on "Not connected"). Twenty times, since
-    what it guards against is a race between the last view and the shutdown."""
+    screen before its link closes (else the person ends on "Not connected"). A few times, each
+    with the server's loop held up as on a loaded machine, since what it guards against is a race
+    between the last view and the shutdown (seen once in a whole-suite run)."""
     from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
 
-    for _ in range(20):
+    for _ in range(4):
         t = TabletResponder(TabletOptions(port=0))
         t.start()
         port = t.server.port
