@@ -104,6 +104,10 @@ class _Guard:
         await send({"type": "http.response.body", "body": body})
 
 
+_LAST_VIEW_GRACE_S = 0.15
+"""[s] between the last view sent and the close: time for a page to read it."""
+
+
 class TabletServer:
     """Serves ``tablet`` on ``host:port`` (``port`` 0: any free port) until :meth:`stop`.
 
@@ -124,6 +128,7 @@ class TabletServer:
         self._wakers: dict[int, asyncio.Event] = {}
         self._serial = 0  # views asked for so far (loop thread), and the last each connection sent
         self._sent: dict[int, int] = {}
+        self._sockets: dict[int, Any] = {}  # each open connection's WebSocket (loop thread)
         self._loop: asyncio.AbstractEventLoop | None = None
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
         sock = socket.socket(family, socket.SOCK_STREAM)
@@ -174,16 +179,26 @@ class TabletServer:
             waker.set()
 
     async def _flushed(self) -> None:
-        """Until every open connection has sent the view as it is now."""
+        """Every open connection sends the view as it is now, then is closed with a closing
+        handshake (1001, going away): the page reads that last view before its link ends. A
+        server's shutdown alone would close the sockets under messages the page had not read
+        yet, and a reset connection loses them."""
         self._wake_all()
         target = self._serial
         while any(self._sent.get(conn, -1) < target for conn in list(self._wakers)):
             await asyncio.sleep(0.005)
+        # a moment for the pages to read it: the socket closes soon after the close frame, and a
+        # reset connection drops what the other side had received but not yet read
+        await asyncio.sleep(_LAST_VIEW_GRACE_S)
+        await asyncio.gather(*(websocket.close(code=1001, reason="the tablet stopped serving")
+                               for websocket in list(self._sockets.values())), return_exceptions=True)
+        while self._wakers:  # (each connection's handler ends once the page has answered the close)
+            await asyncio.sleep(0.005)
 
     def stop(self, flush_s: float = 0.5) -> None:
-        """Send every open connection the latest view (for at most ``flush_s`` [s]: the last
-        screen, "That's everything", must reach the person's page before the link closes), then
-        close every connection and stop serving. Idempotent."""
+        """Send every open connection the latest view and close it (for at most ``flush_s`` [s]:
+        the last screen, "That's everything", must reach the person's page before its link
+        closes), then stop serving. Idempotent."""
         loop = self._loop
         if flush_s > 0 and self._wakers and loop is not None and not loop.is_closed() and not self._server.should_exit:
             future = asyncio.run_coroutine_threadsafe(self._flushed(), loop)
@@ -238,6 +253,7 @@ class TabletServer:
             conn = self._next_id
             waker = asyncio.Event()
             self._wakers[conn] = waker
+            self._sockets[conn] = websocket
             loop = asyncio.get_running_loop()
             heard = [loop.time()]
             self._live.add(conn)
@@ -253,7 +269,10 @@ class TabletServer:
                     await waker.wait()
                     waker.clear()
                     serial = self._serial
-                    await websocket.send_text(json.dumps({"type": "view", **tablet.view()}))
+                    try:
+                        await websocket.send_text(json.dumps({"type": "view", **tablet.view()}))
+                    except Exception:  # (closed meanwhile: the receiving loop below ends the connection)
+                        return
                     self._sent[conn] = serial
 
             async def watch():
@@ -291,6 +310,7 @@ class TabletServer:
                 watcher.cancel()
                 self._wakers.pop(conn, None)
                 self._sent.pop(conn, None)
+                self._sockets.pop(conn, None)
                 self._drop(conn)
 
         routes = [Route("/", page), Route("/static/{name}", static),

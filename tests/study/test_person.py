@@ -67,8 +67,14 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
     assert study.base_run(str(study_file)).driver.options == {"speed": 50}
     out_dir = tmp_path / "out"
     done = {}
-    thread = threading.Thread(target=lambda: done.setdefault("info", run_person(
-        study, study_file, out_dir, "P01", port=0, out_stream=out, qr=False)), daemon=True)
+    def protocol():
+        try:
+            done["info"] = run_person(study, study_file, out_dir, "P01", port=0, out_stream=out, qr=False)
+        except BaseException as exc:  # (named in the failure below)
+            done["error"] = exc
+            raise
+
+    thread = threading.Thread(target=protocol, daemon=True)
     try:
         thread.start()
         deadline = time.monotonic() + 20
@@ -81,6 +87,7 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
                      open_timeout=10) as ws:
             deadline = time.monotonic() + 120
             pinged = 0.0
+            last, seen = None, []
             while time.monotonic() < deadline:
                 # the page's heartbeat (a silent link is a lost one); once the protocol has ended
                 # it closes its tablet, maybe between two reads: its last view is then still to be
@@ -95,8 +102,15 @@ def test_a_person_runs_the_whole_protocol_over_the_tablet(tmp_path):
                     message = json.loads(ws.recv(timeout=0.3))
                 except TimeoutError:
                     continue
+                except ConnectionClosed as exc:  # before "That's everything": say where the protocol was
+                    thread.join(10)
+                    raise AssertionError(f"the tablet closed ({exc}) after the view {last!r}; the protocol "
+                                         f"{done.get('error')!r}; views {seen[-8:]!r}; answered {sorted(answered)}; it printed:\n{out.getvalue()[-1500:]}") from exc
                 if message.get("type") != "view":
                     continue
+                last = {k: message.get(k) for k in ("phase", "status", "form", "question")}
+                seen.append((message["phase"], (message.get("status") or {}).get("text"),
+                             (message.get("form") or {}).get("number")))
                 if message["phase"] == "done" and message["status"]["text"].startswith("That's everything"):
                     break
                 reply = _answer_for(message)
