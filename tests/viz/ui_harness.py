@@ -148,7 +148,10 @@ def logged_run(log: Path, **sections: Any) -> None:
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
-    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+    """The events of a log that may still be written: its complete lines (a line longer than
+    the writer's buffer reaches the file in pieces, so the last one may not have its end yet)."""
+    lines = path.read_bytes().split(b"\n")[:-1]  # (what follows the last newline is not complete)
+    return [json.loads(line) for line in lines if line.strip()]
 
 
 def chromium_available() -> bool:
