@@ -437,20 +437,21 @@ def test_steps_where_no_query_is_allowed_yet(solver):
 
 def test_enumeration_compiles_problems_of_at_most_4096_sequences(monkeypatch):
     calls = []
-    real = enumeration._compiled
+    for name in ("_compiled", "_screen_tensors"):
+        real = getattr(enumeration, name)
 
-    def spy(*args):
-        calls.append(args)
-        return real(*args)
+        def spy(*args, real=real):
+            calls.append(args)
+            return real(*args)
 
-    monkeypatch.setattr(enumeration, "_compiled", spy)
+        monkeypatch.setattr(enumeration, name, spy)
     rng = np.random.default_rng(4)
     exactly = random_problem(rng, n_actions=4, horizon=6)  # 4^6 = 4096
     above = random_problem(rng, n_actions=5, horizon=6)    # 5^6 = 15625
     for problem, compiled in ((exactly, 1), (above, 0)):
         calls.clear()
         sol = enumeration.enumerate_solve(problem)
-        assert len(calls) == compiled
+        assert bool(calls) == bool(compiled)
         calls.clear()
         assert enumeration.enumerate_solve(problem, compile_small=False).sequence == sol.sequence
         assert calls == []  # compile_small=False never compiles
@@ -494,7 +495,7 @@ def _reference_choice(problem):
     seqs, p, q, s = enumeration._compiled(*compiled)
     costs = enumeration._compiled_cost(problem, p, q, s, seqs, compiled)
     i = enumeration.select_best(problem, seqs, costs)
-    return tuple(seqs[i].tolist()), float(costs[i]), compiled, (seqs, p, q, s)
+    return tuple(seqs[i].tolist()), float(costs[i]), compiled[:3]
 
 
 def test_the_fused_screen_chooses_what_the_compiled_costs_choose_or_leaves_it_to_them():
@@ -504,8 +505,8 @@ def test_the_fused_screen_chooses_what_the_compiled_costs_choose_or_leaves_it_to
         problem = random_problem(rng)
         if problem.n_actions**problem.horizon > 4096:
             continue
-        sequence, cost, compiled, arrays = _reference_choice(problem)
-        clear = enumeration._clear_optimum(problem, compiled, *arrays)
+        sequence, cost, compiled = _reference_choice(problem)
+        clear = enumeration._clear_optimum(problem, compiled)
         if clear is not None:
             screened += 1
             assert clear.sequence == sequence
@@ -515,22 +516,41 @@ def test_the_fused_screen_chooses_what_the_compiled_costs_choose_or_leaves_it_to
     assert screened > 200  # most optima are clear
 
 
+@pytest.mark.parametrize("n_actions, horizon", [(3, 1), (3, 5), (2, 12), (4, 6), (5, 3)])
+def test_the_screens_polynomials_are_the_engagement_coefficients(n_actions, horizon):
+    # P and Q of the recurrence (eq. 1 on coefficients), read back from the screen's integer
+    # exponent counts at several decays, with some steps forced and some never querying
+    rng = np.random.default_rng(n_actions * 100 + horizon)
+    allowed = np.ones((horizon, n_actions), dtype=bool)
+    allowed[0, 0] = False  # a forced first step
+    if horizon > 2:
+        allowed[2, 1:] = False  # a step where only "no query" is allowed
+    seqs, _, m = enumeration._screen_tensors(n_actions, allowed.tobytes(), horizon)
+    n, exponents = seqs.shape[0], m.shape[1] // n_actions
+    assert np.array_equal(m, np.round(m)) and exponents <= 2 * horizon + 1
+    for a in (1.0, 0.97, 0.5, float(rng.uniform(0.01, 1.0))):
+        p, q = enumeration._engagement_coefficients(seqs, n_actions, a)
+        poly = (m.reshape(2, n, horizon, n_actions, exponents) * a ** np.arange(exponents)).sum(axis=-1)
+        np.testing.assert_allclose(poly[0], p, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(poly[1], q, rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize("horizon", [1, 3, 5])
 def test_ties_and_near_ties_are_left_to_the_tie_rule(horizon):
     # every sequence costs 0: a tie the screen must not decide
     problem = tie_problem(np.ones((horizon, 3)))
-    _, _, compiled, arrays = _reference_choice(problem)
-    assert enumeration._clear_optimum(problem, compiled, *arrays) is None
+    _, _, compiled = _reference_choice(problem)
+    assert enumeration._clear_optimum(problem, compiled) is None
     # twin query types: each optimum has a twin of the same cost
     twins = tie_problem(np.ones((horizon, 3)), loads=((0, 0), (1, 1), (1, 1)), impacts=(0.0, 0.7, 0.7),
                         w_engagement=1.0, g_des=0.9)
-    _, _, compiled, arrays = _reference_choice(twins)
-    assert enumeration._clear_optimum(twins, compiled, *arrays) is None
+    _, _, compiled = _reference_choice(twins)
+    assert enumeration._clear_optimum(twins, compiled) is None
     # a twin whose impact is larger by 1e-13: closer than the screen's gap, so the reference decides
     near = tie_problem(np.ones((horizon, 3)), loads=((0, 0), (1, 1), (1, 1)), impacts=(0.0, 0.7, 0.7 + 1e-13),
                        w_engagement=1.0, g_des=0.9)
-    sequence, _, compiled, arrays = _reference_choice(near)
-    assert enumeration._clear_optimum(near, compiled, *arrays) is None
+    sequence, _, compiled = _reference_choice(near)
+    assert enumeration._clear_optimum(near, compiled) is None
     assert enumeration.enumerate_solve(near).sequence == sequence
 
 
@@ -538,8 +558,8 @@ def test_a_clear_optimum_is_the_brute_force_one():
     rng = np.random.default_rng(5)
     for _ in range(60):
         problem = random_problem(rng, horizon=int(rng.integers(1, 5)))
-        _, _, compiled, arrays = _reference_choice(problem)
-        clear = enumeration._clear_optimum(problem, compiled, *arrays)
+        _, _, compiled = _reference_choice(problem)
+        clear = enumeration._clear_optimum(problem, compiled)
         if clear is None:
             continue
         costs = brute_force(problem)

@@ -167,12 +167,13 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
     thousand); otherwise every call enumerates afresh."""
     total = problem.n_actions**problem.horizon
     if compile_small and total <= _SMALL:
-        compiled = (problem.n_actions, problem.allowed.tobytes(), problem.horizon, problem.step_decay)
-        seqs, p, q, s = _compiled(*compiled)
+        structure = (problem.n_actions, problem.allowed.tobytes(), problem.horizon)
         if problem.expected_loads is None:
-            clear = _clear_optimum(problem, compiled, seqs, p, q, s)
+            clear = _clear_optimum(problem, structure)
             if clear is not None:
                 return clear
+        compiled = (*structure, problem.step_decay)
+        seqs, p, q, s = _compiled(*compiled)
         costs = _compiled_cost(problem, p, q, s, seqs, compiled)
         i = select_best(problem, seqs, costs)
         return Solution(tuple(seqs[i].tolist()), float(costs[i]), int(total))
@@ -199,35 +200,91 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
 #: about 10⁴ times the rounding error of either computation (a few ulps of each of ``2L`` terms,
 #: the workload terms ``λ_w·w²`` up to ~10³) and 10³ times the tie rule's 1e-12.
 _CLEAR_GAP = 1e-9
-_FUSED = _Memo(16 << 20)
+
+#: The clear-optimum screen's tensors per structure (:func:`_screen_tensors`) and its lag
+#: products ``S·C`` per structure and lag contributions, each bounded in bytes.
+_SCREENS = _Memo(64 << 20)
+_SCREEN_LAGS = _Memo(8 << 20)
 
 
-def _clear_optimum(problem: MPCProblem, compiled: tuple, seqs: np.ndarray, p: np.ndarray, q: np.ndarray,
-                   s: np.ndarray) -> Solution | None:
+def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The feasible sequences (N, L), ``S`` as (N·L, L·A) and ``M``, shape (2·N·L, A·E): the
+    engagement coefficients ``P`` and ``Q`` of :func:`_compiled` as polynomials in the step
+    decay ``a``, ``P[n, l, k] = Σ_e M[n·L + l, k·E + e]·a^e`` (``Q`` in the rows from ``N·L``
+    on), exponents ``e = 0..E−1``. The integer counts come from running the recurrence of
+    :func:`_engagement_coefficients` on polynomials (a factor ``a^m`` shifts the exponents by
+    ``m``), so one product with ``K ⊗ (a^e)`` gives ``P·K`` and ``Q·K`` for any decay: nothing
+    is recomputed when an estimator's decay changes at every decision. Read-only, remembered
+    (:data:`_SCREENS`)."""
+    structure = (n_actions, allowed_bytes, horizon)
+    found = _SCREENS.get(structure)
+    if found is not None:
+        return found
+    known = _STRUCTURES.get(structure)
+    seqs, s = known if known is not None else _STRUCTURES.put(structure, _structure(*structure))
+    n = seqs.shape[0]
+    # exponents stay below 2L + 1: a gap and the decay after it are each at most L − 1 steps
+    e_max = 2 * horizon + 1
+    cp = np.zeros((n, n_actions, e_max), dtype=np.int64)
+    cq = np.zeros((n, n_actions, e_max), dtype=np.int64)
+    m_p = np.zeros((n, horizon, n_actions, e_max), dtype=np.int64)
+    m_q = np.zeros((n, horizon, n_actions, e_max), dtype=np.int64)
+    rows = np.arange(n)
+    exponents = np.arange(e_max)
+
+    def shifted(c: np.ndarray, by: np.ndarray) -> np.ndarray:  # c·a^by, per sequence
+        out = np.zeros_like(c)
+        src = exponents[None, :] - by[:, None]  # out[n, :, e] = c[n, :, e − by[n]]
+        ok = src >= 0
+        nn, ee = np.nonzero(ok)
+        out[nn, :, ee] = c[nn, :, src[nn, ee]]
+        return out
+
+    for l, (steps, queried, onehot, seen, first) in enumerate(_coefficient_steps(seqs, n_actions)):
+        new_cp = shifted(cp, steps)
+        new_cq = shifted(cq, steps)
+        hot = onehot.astype(np.int64)
+        new_cp[:, :, 0] += hot  # K, and −a^gap·K after an earlier query
+        later = seen & queried[:, 0]
+        new_cp[rows[later], :, steps[later]] -= hot[later]
+        firsts = first[:, 0]
+        new_cq[rows[firsts], :, steps[firsts]] += hot[firsts]  # the first query's a^l·K
+        m_p[:, l] = new_cp
+        m_q[:, l] = new_cq
+        cp = np.where(queried[:, :, None], new_cp, cp)
+        cq = np.where(queried[:, :, None], new_cq, cq)
+    used = np.nonzero(m_p.any(axis=(0, 1, 2)) | m_q.any(axis=(0, 1, 2)))[0]
+    e = max(horizon, int(used.max(initial=0)) + 1)
+    m = np.concatenate((m_p[..., :e].reshape(n * horizon, -1), m_q[..., :e].reshape(n * horizon, -1))).astype(float)
+    return _SCREENS.put(structure, (seqs, s.reshape(n * horizon, -1), m))
+
+
+def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
     """The optimum of a compiled problem when it is clear, else ``None``.
 
-    The costs are those of :func:`_compiled_cost` in fewer, fused operations (``P`` and ``Q``
-    stacked into one product with ``K``, the squares summed by ``einsum``), so they can differ
-    from them by rounding. The sequence is returned only when every other feasible sequence
-    costs more by a relative :data:`_CLEAR_GAP` (far beyond that rounding), so that
-    :func:`_compiled_cost` and its tie rule would choose the same one; otherwise (a tie or a
-    near-tie) the caller decides by :func:`_compiled_cost`. The returned cost is this
-    computation's (equal to the reference's within rounding). Without ``expected_loads`` only."""
+    The costs are those of :func:`_compiled_cost` by other operations (the engagement
+    coefficients as polynomials in the decay, :func:`_screen_tensors`; ``P·K`` and ``Q·K`` in
+    one product; the squares summed by ``einsum``), so they can differ from them by rounding.
+    The sequence is returned only when every other feasible sequence costs more by a relative
+    :data:`_CLEAR_GAP` (far beyond that rounding), so that :func:`_compiled_cost` and its tie
+    rule would choose the same one; otherwise (a tie or a near-tie) the caller decides by
+    :func:`_compiled_cost`. The returned cost is this computation's (equal to the reference's
+    within rounding). Without ``expected_loads`` only. ``structure``: ``(A, allowed bytes, L)``."""
+    seqs, s2d, m = _screen_tensors(*structure)
     n, horizon = seqs.shape
-    fused = _FUSED.get(compiled)
-    if fused is None:
-        a = problem.n_actions
-        pows = problem.step_decay ** np.arange(horizon)
-        fused = _FUSED.put(compiled, (np.concatenate((p.reshape(-1, a), q.reshape(-1, a))),
-                                      s.reshape(n * horizon, -1), pows))
-    pq, s2d, pows = fused
+    a = problem.n_actions
+    pows = problem.step_decay ** np.arange(m.shape[1] // a)
     a_tau = problem.step_decay**problem.age
-    x = pq @ problem.impacts
+    x = m @ (problem.impacts[:, None] * pows[None, :]).ravel()
     nl = n * horizon
     e = x[:nl].reshape(n, horizon) - a_tau * x[nl:].reshape(n, horizon)
-    e += (a_tau * problem.g_tk) * pows - problem.g_des  # g − g_des
-    v = (s2d @ problem.lag_contributions().ravel()).reshape(n, horizon)
-    v += problem.history_workload() - problem.tau_w  # w − τ_w
+    e += (a_tau * problem.g_tk) * pows[:horizon] - problem.g_des  # g − g_des
+    lag = problem.lag_contributions()
+    lag_key = (structure, lag.tobytes())
+    sc = _SCREEN_LAGS.get(lag_key)
+    if sc is None:
+        sc = _SCREEN_LAGS.put(lag_key, ((s2d @ lag.ravel()).reshape(n, horizon),))
+    v = sc[0] + (problem.history_workload() - problem.tau_w)  # w − τ_w
     np.maximum(v, 0.0, out=v)
     cost = problem.w_engagement * np.einsum("ij,ij->i", e, e) + problem.lambda_w * np.einsum("ij,ij->i", v, v)
     i = int(cost.argmin())
