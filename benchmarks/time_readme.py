@@ -87,19 +87,26 @@ def _run(argv: list[str], ui: bool) -> dict:
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
+
+    def reaped(block: bool):  # (os.wait4 reaps the process and gives its CPU time and peak memory)
+        pid, status, usage = os.wait4(proc.pid, 0 if block else os.WNOHANG)
+        return (status, usage) if pid else None
+
+    ended = None
     if ui:
-        while not done_at and proc.poll() is None:
-            time.sleep(0.05)
+        while not done_at and ended is None:
+            ended = reaped(False) or time.sleep(0.05)
         deadline = time.perf_counter() + 30
-        while proc.poll() is None and time.perf_counter() < deadline:
-            time.sleep(0.05)
-        if proc.poll() is None:
+        while ended is None and time.perf_counter() < deadline:
+            ended = reaped(False) or time.sleep(0.05)
+        if ended is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    _, status, usage = os.wait4(proc.pid, 0)
+    status, usage = ended or reaped(True)
+    proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.perf_counter() - t0
     reader.join(5)
     return {"wall": wall, "done": done_at[0] if done_at else None, "cpu": usage.ru_utime + usage.ru_stime,
-            "rss_mb": usage.ru_maxrss / 1024, "load": load, "code": os.waitstatus_to_exitcode(status), "tail": tail}
+            "rss_mb": usage.ru_maxrss / 1024, "load": load, "code": proc.returncode, "tail": tail}
 
 
 def main(argv: list[str] | None = None) -> int:
