@@ -219,17 +219,35 @@ class ParticleEstimator(EstimatorBase):
     def _planning(self) -> PlanningModel:
         w = self.weights
         if self.options.plan_with == "mean":
-            def point(x, order):
-                return _wsum(w, x)
-        else:  # (the particles' orders change only when they do: remembered)
-            def point(x, order):
-                return _weighted_quantiles(x, w, (0.5,), order())[0]
-        # exp(−λ·δ) is monotone in λ, so the median decay is the median λ's
-        decay = point(self._decay(1), lambda: self._order("decay", self.log_lambda, lambda: self._decay(1)))
-        impacts = {name: float(np.clip(point(self.impacts[:, j], lambda: self._order(
-            ("impact", j), self.impacts, lambda: self.impacts[:, j])), 0.0, 1.0)) for j, name in enumerate(self.names)}
-        g = point(self.g_tk, lambda: self._order("g_tk", self.g_tk, lambda: self.g_tk))
+            decay = _wsum(w, self._decay(1))
+            impacts = {name: float(np.clip(_wsum(w, self.impacts[:, j]), 0.0, 1.0)) for j, name in enumerate(self.names)}
+            g = _wsum(w, self.g_tk)
+        else:
+            decay, *ks, g = self._medians(w)
+            impacts = {name: float(np.clip(k, 0.0, 1.0)) for name, k in zip(self.names, ks)}
         return PlanningModel(EngagementState(float(np.clip(g, 0.0, 1.0)), self.t_k), decay, impacts)
+
+    def _medians(self, w: np.ndarray) -> list[float]:
+        """The weighted medians (:func:`_weighted_quantiles` at 0.5) of ``exp(−λ_g·δ)``, of each
+        ``K(q)`` and of ``g_{t_k}``, in one pass over the stacked quantities: the same numbers
+        (each row's cumulative sum runs in the order of that quantity, as ``np.cumsum`` of the
+        row alone does; the count of sums below 0.5 is ``searchsorted``'s index in a
+        nondecreasing row). ``exp(−λ·δ)`` is monotone in ``λ``, so the median decay is the median
+        ``λ``'s; the orders change only when the particles do (remembered)."""
+        decay = self._decay(1)
+        parts = (self._order("decay", self.log_lambda, lambda: decay),
+                 *[self._order(("impact", j), self.impacts, lambda j=j: self.impacts[:, j])
+                   for j in range(len(self.names))],
+                 self._order("g_tk", self.g_tk, lambda: self.g_tk))
+        hit = self._memo.get("median_orders")
+        if hit is None or not all(a is b for a, b in zip(hit[0], parts)):
+            values = np.vstack((decay, self.impacts.T, self.g_tk))
+            rows = np.arange(values.shape[0])
+            hit = self._memo["median_orders"] = (parts, np.stack(parts), values, rows)
+        _, orders, values, rows = hit
+        cdf = np.cumsum(w[orders], axis=1)
+        at = np.minimum(np.count_nonzero(cdf < 0.5, axis=1), w.size - 1)
+        return values[rows, orders[rows, at]].tolist()
 
     # -- updates ---------------------------------------------------------------------------
     def observe(self, t: int, impact: float | None) -> float:
