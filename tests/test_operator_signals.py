@@ -90,3 +90,47 @@ def test_run_ui_started_with_sigint_ignored_still_ends_on_the_operators_signal(t
     events = [json.loads(line) for line in lines]
     assert [e["source"] for e in events if e["event"] == "stop"] == ["watchdog"]  # held from the start
     assert not [e for e in events if e["event"] == "motion"]
+
+
+
+def _a_logged_run(tmp_path) -> list[str]:
+    (tmp_path / "short.yaml").write_text("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 3}\n")
+    subprocess.run([sys.executable, "-m", "empc_core.cli", "run", "short.yaml", "--log", "run.jsonl", "--quiet"],
+                   cwd=tmp_path, check=True, capture_output=True)
+    return ["replay", "run.jsonl", "--ui", "--port", "0"]
+
+
+def _the_fake_robot(tmp_path) -> list[str]:
+    from pathlib import Path
+
+    return ["fake-robot", str(Path(__file__).resolve().parents[1] / "configs" / "feeding_ros2.yaml"), "--port", "0"]
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("command, ready", [(_a_logged_run, "replay: http"), (_the_fake_robot, "fake robot")],
+                         ids=["replay --ui", "fake-robot"])
+def test_a_command_that_serves_until_ctrl_c_hears_it_with_sigint_inherited_ignored(tmp_path, command, ready, signum):
+    # (found by timing the README's commands from a script: the replay served on after Ctrl-C)
+    argv = command(tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", *argv], cwd=tmp_path, text=True,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    said: list[str] = []
+    try:
+        for line in proc.stdout:
+            said.append(line)
+            if line.startswith(ready):
+                break
+        assert proc.poll() is None, "".join(said)
+        proc.send_signal(signum)
+        try:
+            exit_code = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"empc {argv[0]} did not end within 10 s of {signum.name} with SIGINT "
+                        "inherited ignored")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert exit_code == 0, "".join(said)

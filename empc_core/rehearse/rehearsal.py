@@ -23,6 +23,7 @@ from typing import Any, Sequence, TextIO
 from urllib.parse import urlparse
 
 from ..errors import ConfigError, EmpcError
+from ..operator_signals import operator_signals
 from .fake_robot import FakeRobot, FakeRobotOptions, FakeSkill
 
 __all__ = ["fake_robot_from", "serve_fake_robot", "wrist_camera_from", "COMMANDS"]
@@ -123,7 +124,8 @@ def serve_fake_robot(fake: FakeRobot, what: str, commands: TextIO | None = None,
                          daemon=True).start()
 
     try:
-        fake.serve(on_ready=ready)
+        with operator_signals():  # (Ctrl-C and SIGTERM end it even as a script's background job)
+            fake.serve(on_ready=ready)
     except KeyboardInterrupt:
         pass
 

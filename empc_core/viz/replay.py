@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Callable
 from ..errors import ConfigError
 from ..events import SESSION_END, SESSION_START, STEP_END
 from ..logged import NOT_JSON, log_bytes, log_rows
+from ..operator_signals import operator_signals
 from .explain import status_markdown
 from .monitor import MonitorObserver, MonitorOptions
 
@@ -141,13 +142,16 @@ class ReplayMonitor(MonitorObserver):
 
 
 def serve_replay(events: list[dict[str, Any]], host: str = "127.0.0.1", port: int = 8080, out: Any = None) -> None:
-    """Serve ``events`` in a :class:`ReplayMonitor`, print its address, and serve until Ctrl-C."""
+    """Serve ``events`` in a :class:`ReplayMonitor`, print its address, and serve until Ctrl-C
+    or SIGTERM (heard even when the process inherited SIGINT ignored, as a script's background
+    job does: :func:`~empc_core.operator_signals.operator_signals`)."""
     out = out or sys.stdout
     monitor = ReplayMonitor(events, MonitorOptions(host=host, port=port))
-    print(f"replay: {monitor.start()}", file=out, flush=True)
     try:
-        while True:
-            time.sleep(0.5)
+        with operator_signals():
+            print(f"replay: {monitor.start()}", file=out, flush=True)
+            while True:
+                time.sleep(0.5)
     except KeyboardInterrupt:
         pass
     finally:
