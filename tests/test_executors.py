@@ -102,6 +102,23 @@ def test_process_workers_run_with_one_blas_thread():
         assert set(env.values()) == {"1"}
 
 
+def gc_threshold(_: int) -> tuple[int, int, int]:
+    import gc
+
+    return gc.get_threshold()
+
+
+@pytest.mark.subprocess
+def test_process_workers_collect_garbage_as_a_batch_does_and_the_caller_is_left_alone():
+    import gc
+
+    from empc_core.executors.process import WORKER_GC_THRESHOLD
+
+    here = gc.get_threshold()
+    assert [t[0] for t in map_ordered(gc_threshold, [0, 1], "process", workers=1)] == [WORKER_GC_THRESHOLD] * 2
+    assert gc.get_threshold() == here
+
+
 @pytest.mark.subprocess
 def test_dask_workers_run_with_one_blas_thread(cluster):
     for env in map_ordered(blas_environment, [0, 1], "dask", scheduler=cluster):

@@ -25,6 +25,8 @@ __all__ = ["MPCProblem", "Evaluation", "evaluate"]
 _MEMO_SIZE = 1 << 14
 _LAG_CONTRIBUTIONS: dict[tuple, np.ndarray] = {}
 _HISTORY_WORKLOADS: dict[tuple, np.ndarray] = {}
+#: The contents of (loads, impacts, allowed, kernel) that passed :class:`MPCProblem`'s checks.
+_CHECKED_ARRAYS: set[tuple] = set()
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,18 +79,24 @@ class MPCProblem:
         kernel = np.asarray(self.kernel, dtype=float)
         history = np.asarray(self.history, dtype=float)
         a = loads.shape[0]
-        # (the arrays' own .any(): the same tests as np.any at a third of the cost, which counts
-        # over the study's tens of thousands of problems)
-        if loads.shape != (a, 2) or a < 1 or (loads[0] != 0).any():
-            raise ConfigError(f"loads must have shape (A, 2) with row 0 = [0, 0], got {loads.shape}")
-        if (loads < 0).any():
-            raise ConfigError("loads q_d, q_rd must be ≥ 0")
-        if impacts.shape != (a,) or ((impacts < 0) | (impacts > 1)).any():
-            raise ConfigError(f"impacts must have shape ({a},) with values in [0, 1]")
-        if allowed.ndim != 2 or allowed.shape[1] != a or allowed.shape[0] < 1:
-            raise ConfigError(f"allowed must have shape (L, {a}), got {allowed.shape}")
-        if kernel.ndim != 2 or kernel.shape[1] != 2 or (kernel < 0).any():
-            raise ConfigError("kernel must have shape (H, 2) with weights ≥ 0")
+        # The arrays' checks, remembered by their contents: a controller builds thousands of
+        # problems from the same loads, impacts, feasible rows and kernel (the scalars and the
+        # history are checked every time).
+        key = (loads.shape, loads.tobytes(), impacts.shape, impacts.tobytes(), allowed.shape, allowed.tobytes(),
+               kernel.shape, kernel.tobytes())
+        checked = key in _CHECKED_ARRAYS
+        if not checked:
+            # (the arrays' own .any(): the same tests as np.any at a third of the cost)
+            if loads.shape != (a, 2) or a < 1 or (loads[0] != 0).any():
+                raise ConfigError(f"loads must have shape (A, 2) with row 0 = [0, 0], got {loads.shape}")
+            if (loads < 0).any():
+                raise ConfigError("loads q_d, q_rd must be ≥ 0")
+            if impacts.shape != (a,) or ((impacts < 0) | (impacts > 1)).any():
+                raise ConfigError(f"impacts must have shape ({a},) with values in [0, 1]")
+            if allowed.ndim != 2 or allowed.shape[1] != a or allowed.shape[0] < 1:
+                raise ConfigError(f"allowed must have shape (L, {a}), got {allowed.shape}")
+            if kernel.ndim != 2 or kernel.shape[1] != 2 or (kernel < 0).any():
+                raise ConfigError("kernel must have shape (H, 2) with weights ≥ 0")
         if history.shape != kernel.shape:
             raise ConfigError(f"history must have the kernel's shape {kernel.shape}, got {history.shape}")
         if not 0.0 <= self.g_tk <= 1.0 or not 0.0 <= self.g_des <= 1.0:
@@ -97,9 +105,13 @@ class MPCProblem:
             raise ConfigError(f"cost weights must be ≥ 0, got w_engagement={self.w_engagement}, lambda_w={self.lambda_w}")
         if self.age < 0 or not 0.0 < self.step_decay <= 1.0:
             raise ConfigError("age must be ≥ 0 and step_decay in (0, 1]")
-        if not allowed.any(axis=1).all():
-            bad = int(np.flatnonzero(~allowed.any(axis=1))[0])
-            raise InfeasibleProblemError(f"no feasible action at prediction step {bad}")
+        if not checked:
+            if not allowed.any(axis=1).all():
+                bad = int(np.flatnonzero(~allowed.any(axis=1))[0])
+                raise InfeasibleProblemError(f"no feasible action at prediction step {bad}")
+            if len(_CHECKED_ARRAYS) >= _MEMO_SIZE:
+                _CHECKED_ARRAYS.clear()
+            _CHECKED_ARRAYS.add(key)
         extra = None
         if self.expected_loads is not None:
             extra = np.asarray(self.expected_loads, dtype=float)

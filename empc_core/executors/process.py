@@ -6,6 +6,7 @@ is gone (the command was killed) exits within a second instead of waiting for wo
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import threading
@@ -18,12 +19,25 @@ from .base import ExecutorOptions, call_guarded
 from .blas import pin_blas_threads
 from .futures import drain
 
-__all__ = ["ProcessExecutor", "start_worker"]
+__all__ = ["ProcessExecutor", "start_worker", "WORKER_GC_THRESHOLD"]
+
+
+#: The worker's youngest-generation threshold of the cyclic garbage collector (Python's default
+#: is 700). A worker runs thousands of rollouts and holds their results and the solvers' caches
+#: (E-MPC's 200,000 solutions): at the default, every 70,000 allocations a full collection walks
+#: all of them (`empc robustness`, one seed set of 30 rollouts: 30 full collections, 2.7 of its
+#: 70 s). At this threshold a full collection comes 30 times more rarely; garbage in cycles
+#: waits a little longer (the rollouts make almost none).
+WORKER_GC_THRESHOLD = 20_000
 
 
 def start_worker(parent: int) -> None:
-    """What every worker does first: BLAS on one thread, and a watch on ``parent`` (its pid)."""
+    """What every worker does first: BLAS on one thread, a batch's garbage collector (what is
+    loaded now is frozen, never walked again; :data:`WORKER_GC_THRESHOLD`), and a watch on
+    ``parent`` (its pid)."""
     pin_blas_threads()
+    gc.freeze()
+    gc.set_threshold(WORKER_GC_THRESHOLD, *gc.get_threshold()[1:])
 
     def watch() -> None:
         while os.getppid() == parent:
