@@ -200,7 +200,9 @@ class ParticleEstimator(EstimatorBase):
         g = self.particles_at(t)
         mean = _wsum(w, g)
         sd = float(np.sqrt(max(0.0, _wsum(w, (g - mean) ** 2))))
-        lo, hi = _weighted_quantiles(g, w, (0.05, 0.95))
+        # at the step of the last answer g_t is g_{t_k} (times a^0 = 1 exactly): its order is known
+        order = self._order("g_tk", self.g_tk, lambda: self.g_tk) if t == self.t_k else None
+        lo, hi = _weighted_quantiles(g, w, (0.05, 0.95), order)
         return Estimate(mean, sd, lo, hi)
 
     def planning(self) -> PlanningModel:
