@@ -231,25 +231,26 @@ class ParticleEstimator(EstimatorBase):
 
     def _medians(self, w: np.ndarray) -> list[float]:
         """The weighted medians (:func:`_weighted_quantiles` at 0.5) of ``exp(−λ_g·δ)``, of each
-        ``K(q)`` and of ``g_{t_k}``, in one pass over the stacked quantities: the same numbers
-        (each row's cumulative sum runs in the order of that quantity, as ``np.cumsum`` of the
-        row alone does; the count of sums below 0.5 is ``searchsorted``'s index in a
-        nondecreasing row). ``exp(−λ·δ)`` is monotone in ``λ``, so the median decay is the median
-        ``λ``'s; the orders change only when the particles do (remembered)."""
+        ``K(q)`` and of ``g_{t_k}``. The parameters' in one pass over them stacked: the same
+        numbers (each row's cumulative sum runs in the order of that quantity, as ``np.cumsum``
+        of the row alone does; the count of sums below 0.5 is ``searchsorted``'s index in a
+        nondecreasing row); they change only at a resampling, ``g_{t_k}`` at every answer, so it
+        is not stacked with them. ``exp(−λ·δ)`` is monotone in ``λ``, so the median decay is
+        the median ``λ``'s; the orders change only when the particles do (remembered)."""
         decay = self._decay(1)
         parts = (self._order("decay", self.log_lambda, lambda: decay),
                  *[self._order(("impact", j), self.impacts, lambda j=j: self.impacts[:, j])
-                   for j in range(len(self.names))],
-                 self._order("g_tk", self.g_tk, lambda: self.g_tk))
+                   for j in range(len(self.names))])
         hit = self._memo.get("median_orders")
         if hit is None or not all(a is b for a, b in zip(hit[0], parts)):
-            values = np.vstack((decay, self.impacts.T, self.g_tk))
+            values = np.vstack((decay, self.impacts.T))
             rows = np.arange(values.shape[0])
             hit = self._memo["median_orders"] = (parts, np.stack(parts), values, rows)
         _, orders, values, rows = hit
         cdf = np.cumsum(w[orders], axis=1)
         at = np.minimum(np.count_nonzero(cdf < 0.5, axis=1), w.size - 1)
-        return values[rows, orders[rows, at]].tolist()
+        g = _weighted_quantiles(self.g_tk, w, (0.5,), self._order("g_tk", self.g_tk, lambda: self.g_tk))[0]
+        return [*values[rows, orders[rows, at]].tolist(), g]
 
     # -- updates ---------------------------------------------------------------------------
     def observe(self, t: int, impact: float | None) -> float:
