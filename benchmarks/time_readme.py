@@ -13,7 +13,8 @@ sent SIGINT, and the time to its exit is given too (it must exit by itself withi
 command that needs a LAN address or a person (``--host`` other than loopback, ``--participant``)
 is listed as not run: this script never sends anything beyond the loopback interface. The
 commands' own outputs go where the README says (``out/``, ignored by git); at the end the
-script says whether ``git status`` is still clean. Exits 1 if a command failed.
+script says whether ``git status`` is still clean. Each command's output (stdout and stderr) is kept in ``out/readme_times/NN.log``. Exits 1 if a
+command failed.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def _why_not(argv: list[str]) -> str | None:
     return None
 
 
-def _run(argv: list[str], ui: bool) -> dict:
+def _run(argv: list[str], ui: bool, log: Path | None = None) -> dict:
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -77,13 +78,19 @@ def _run(argv: list[str], ui: bool) -> dict:
     tail: list[str] = []
 
     def read() -> None:
+        sink = log.open("w", encoding="utf-8") if log is not None else None
         for line in proc.stdout:
+            if sink is not None:
+                sink.write(line)
+                sink.flush()
             tail.append(line.rstrip("\n"))
             del tail[:-20]
             found = _DONE.match(line) if ui and not done_at else None
             if found:
                 done_at.append((time.perf_counter() - t0, found.group(1)))
                 os.kill(proc.pid, signal.SIGINT)
+        if sink is not None:
+            sink.close()
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
@@ -113,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, help="also write the table there (Markdown)")
     parser.add_argument("--only", type=int, nargs="*", help="the rows to run (1-based; default all)")
+    parser.add_argument("--logs", type=Path, default=ROOT / "out" / "readme_times",
+                        help="each command's output goes to NN.log there (default out/readme_times/)")
     args = parser.parse_args(argv)
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
@@ -128,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             print(rows[-1], flush=True)
             continue
         ui = "--ui" in argv_
-        r = _run(argv_, ui)
+        args.logs.mkdir(parents=True, exist_ok=True)
+        r = _run(argv_, ui, args.logs / f"{i:02d}.log")
         ok = r["code"] in ((0, 130) if ui else (0,))  # (Ctrl-C after the work: either is the operator's)
         if not ok:
             failed += 1
