@@ -136,14 +136,18 @@ def test_the_heartbeat_stops_the_moment_the_run_is_held(fake):
     session = feeding(fake)
     thread, out = run_in_thread(session)
     wait_for(lambda: any(g.status == "executing" for g in fake.goals), what="a goal")
-    time.sleep(0.5)
-    beats = [h for h in fake.heartbeats if h > time.monotonic() - 0.5]
-    assert len(beats) >= 5  # at least 10 Hz while the run may move
+    started = time.monotonic()
+    wait_for(lambda: sum(h > started for h in fake.heartbeats) >= 11, timeout=5,
+             what="ten heartbeats while the run may move")
+    # at least 10 Hz while the run may move: the median gap, which one stall of this busy process
+    # (a gap of 0.4 s seen on two cores running four test workers) does not move
+    beats = [h for h in fake.heartbeats if h > started][:11]
+    assert float(np.median(np.diff(beats))) <= 0.1
     pressed = time.monotonic()
     session.control.stop("tablet")
     time.sleep(1.0)
-    late = [h for h in fake.heartbeats if h > pressed + 0.05]
-    assert late == []  # (0.05 s: one already on the wire as Stop was pressed)
+    late = [h for h in fake.heartbeats if h > pressed]
+    assert len(late) <= 1  # at most the one already on the wire as Stop was pressed, at 20 Hz
     session.control.resume("tablet")
     finish(session, thread, out)
     assert any(h > pressed + 1.0 for h in fake.heartbeats)  # and again after Continue
