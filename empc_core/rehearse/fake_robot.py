@@ -368,6 +368,7 @@ class FakeRobot:
                             f"{exc.strerror}") from None
         self._server = server
         self.port = server.sockets[0].getsockname()[1]
+        self.watchdog.announce()  # (in the graph before anyone is told the robot serves)
         self._note(f"serving the rosbridge protocol on {self.url}")
         self._ready.set()
         on_ready = getattr(self, "_on_ready", None)

@@ -77,12 +77,18 @@ class FakeWatchdog:
 
     # -- the loop (the fake robot's) -------------------------------------------------------
 
+    def announce(self) -> None:
+        """Join the robot's graph: rosapi then lists the watchdog as a subscriber of the heartbeat.
+        The fake robot calls it before it says it is serving (the node is up with the robot),
+        so a client never asks the graph before the watchdog is in it."""
+        params = self.params()
+        if params is not None:
+            self.fake.add_internal_subscriber(params.heartbeat_topic, "/" + NODE_NAME, "std_msgs/msg/Header")
+
     async def run(self) -> None:
         """Check every ``check_period_s`` until cancelled."""
         try:
-            params = self.params()
-            if params is not None:  # rosapi then lists the watchdog as a subscriber of the heartbeat
-                self.fake.add_internal_subscriber(params.heartbeat_topic, "/" + NODE_NAME, "std_msgs/msg/Header")
+            self.announce()
             while True:
                 self.step(time.monotonic())
                 await asyncio.sleep(self.logic.params.check_period_s if self.logic is not None else 0.02)
