@@ -74,7 +74,7 @@ def _run(argv: list[str], ui: bool, log: Path | None = None) -> dict:
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             bufsize=1, start_new_session=True)
-    done_at: list[float] = []
+    done_at: list[tuple[float, str]] = []  # (when, the line that said the work was done)
     tail: list[str] = []
 
     def read() -> None:

@@ -343,3 +343,30 @@ def test_the_former_names_of_the_targets_and_the_estimator_state_still_work_with
         old = Session(s.domain, s.policy, s.responder, s.task, s.user, s.engagement_params, s.workload_model,
                       user_profile={"estimator": "y"})
     assert old.estimator_state == {"estimator": "y"}
+
+
+def test_the_planning_medians_and_the_estimates_quantiles_are_each_quantitys_own():
+    # the stacked medians, and the estimate that reuses g_{t_k}'s order at the step of an answer,
+    # give the very numbers of a weighted quantile of each quantity alone, through answers,
+    # reports and resamplings
+    from empc_core.estimators.particle import _weighted_quantiles
+
+    pf = _filter(particles=300)
+    signals = [AnswerSignal(1, HARD, True, 9.0, True), AnswerSignal(2, EASY, True, 2.0, False, 4, True),
+               AnswerSignal(4, EASY, False, could_lapse=True), AnswerSignal(6, HARD, True, 30.0, False)]
+    checked = 0
+    for t in range(1, 12):
+        for s in signals:
+            if s.t == t:
+                pf.observe_answer(s)
+        if t % 2:
+            pf.observe_report(t, 0.2 + 0.05 * t)
+        w = pf.weights
+        own = [_weighted_quantiles(x, w, (0.5,))[0] for x in (pf._decay(1), *pf.impacts.T, pf.g_tk)]
+        model = pf.planning()
+        assert [model.step_decay, *model.impacts.values(), model.state.g_tk] == [
+            own[0], *[min(1.0, max(0.0, k)) for k in own[1:-1]], min(1.0, max(0.0, own[-1]))]
+        est = pf.estimate(t)
+        assert (est.lo, est.hi) == tuple(_weighted_quantiles(pf.particles_at(t), w, (0.05, 0.95)))
+        checked += t == pf.t_k
+    assert checked >= 3  # (steps where the estimate reused the order)

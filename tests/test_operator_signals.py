@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -101,8 +102,6 @@ def _a_logged_run(tmp_path) -> list[str]:
 
 
 def _the_fake_robot(tmp_path) -> list[str]:
-    from pathlib import Path
-
     return ["fake-robot", str(Path(__file__).resolve().parents[1] / "configs" / "feeding_ros2.yaml"), "--port", "0"]
 
 

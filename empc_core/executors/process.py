@@ -26,8 +26,9 @@ __all__ = ["ProcessExecutor", "start_worker", "WORKER_GC_THRESHOLD"]
 #: is 700). A worker runs thousands of rollouts and holds their results and the solvers' caches
 #: (E-MPC's 200,000 solutions): at the default, every 70,000 allocations a full collection walks
 #: all of them (`empc robustness`, one seed set of 30 rollouts: 30 full collections, 2.7 of its
-#: 70 s). At this threshold a full collection comes 30 times more rarely; garbage in cycles
-#: waits a little longer (the rollouts make almost none).
+#: 70 s). At this threshold a full collection comes about 30 times more rarely, and garbage in
+#: cycles waits longer for it (`empc robustness --rollouts 30`'s peak: 247 MB with this and the
+#: other changes of its round, 237 MB before them).
 WORKER_GC_THRESHOLD = 20_000
 
 
