@@ -516,23 +516,58 @@ def test_the_fused_screen_chooses_what_the_compiled_costs_choose_or_leaves_it_to
     assert screened > 200  # most optima are clear
 
 
-@pytest.mark.parametrize("n_actions, horizon", [(3, 1), (3, 5), (2, 12), (4, 6), (5, 3)])
-def test_the_screens_polynomials_are_the_engagement_coefficients(n_actions, horizon):
-    # P and Q of the recurrence (eq. 1 on coefficients), read back from the screen's integer
-    # exponent counts at several decays, with some steps forced and some never querying
-    rng = np.random.default_rng(n_actions * 100 + horizon)
+def _screen_case(n_actions, horizon):
     allowed = np.ones((horizon, n_actions), dtype=bool)
     allowed[0, 0] = False  # a forced first step
     if horizon > 2:
         allowed[2, 1:] = False  # a step where only "no query" is allowed
-    seqs, _, m = enumeration._screen_tensors(n_actions, allowed.tobytes(), horizon)
-    n, exponents = seqs.shape[0], m.shape[1] // n_actions
-    assert np.array_equal(m, np.round(m)) and exponents <= 2 * horizon + 1
+    return allowed, enumeration._screen_tensors(n_actions, allowed.tobytes(), horizon)
+
+
+@pytest.mark.parametrize("n_actions, horizon", [(3, 1), (3, 5), (2, 12), (4, 6), (5, 3)])
+def test_the_screens_polynomials_are_the_engagement_coefficients(n_actions, horizon):
+    # P and Q of the recurrence (eq. 1 on coefficients) at every (sequence, step), read back
+    # from the screen's integer exponent counts at that sequence's node at several decays, with
+    # some steps forced and some never querying
+    rng = np.random.default_rng(n_actions * 100 + horizon)
+    _, screen = _screen_case(n_actions, horizon)
+    seqs, c = screen.seqs, screen.columns.size
+    nodes = screen.m.shape[0]
+    m = screen.m
+    assert np.array_equal(m, np.round(m)) and screen.exponent.max() <= 2 * horizon
+    action, power = screen.factor_index[:c], screen.exponent[:c]
+    assert np.array_equal(action, screen.factor_index[c:2 * c] - n_actions)  # Q's columns: −K's
+    assert np.all(action > 0)  # the no-query action's impact never enters
     for a in (1.0, 0.97, 0.5, float(rng.uniform(0.01, 1.0))):
         p, q = enumeration._engagement_coefficients(seqs, n_actions, a)
-        poly = (m.reshape(2, n, horizon, n_actions, exponents) * a ** np.arange(exponents)).sum(axis=-1)
-        np.testing.assert_allclose(poly[0], p, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(poly[1], q, rtol=0, atol=1e-12)
+        for part, reference in ((m[:, :c], p), (m[:, c:2 * c], q)):
+            poly = np.zeros((nodes, n_actions))
+            np.add.at(poly.T, action, (part * a ** power).T)  # Σ_e M[v, k·E + e]·a^e per action k
+            np.testing.assert_allclose(poly[screen.chain[:horizon].T], reference, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("n_actions, horizon", [(3, 1), (3, 5), (2, 12), (4, 6), (5, 3)])
+def test_the_screens_tree_holds_every_prefix_once(n_actions, horizon):
+    # a node per distinct feasible prefix, numbered level by level; each sequence's chain runs
+    # through the nodes of its own prefixes; S and the step's one-hot per node are the
+    # (sequence, step) ones
+    allowed, screen = _screen_case(n_actions, horizon)
+    seqs, chain = screen.seqs, screen.chain[:horizon]
+    nodes = screen.m.shape[0]
+    prefixes = {tuple(seqs[n, :l + 1]) for n in range(seqs.shape[0]) for l in range(horizon)}
+    assert nodes == len(prefixes) == int(sum(np.prod(allowed.sum(axis=1)[:l + 1]) for l in range(horizon)))
+    assert np.array_equal(screen.chain[horizon:], chain + nodes)
+    node_of = {}
+    for n in range(seqs.shape[0]):
+        for l in range(horizon):
+            assert node_of.setdefault(chain[l, n], tuple(seqs[n, :l + 1])) == tuple(seqs[n, :l + 1])
+    levels = np.argmax(screen.m[:, -horizon:], axis=1)
+    assert np.array_equal(screen.m[:, -horizon:].sum(axis=1), np.ones(nodes))
+    assert np.all(np.diff(levels) >= 0) and all(levels[v] == len(node_of[v]) - 1 for v in node_of)
+    _, s = enumeration._structure(n_actions, allowed.tobytes(), horizon)
+    assert np.array_equal(screen.s[:, -horizon:], screen.m[:, -horizon:])
+    for l in range(horizon):
+        np.testing.assert_array_equal(screen.s[chain[l], :-horizon], s[:, l])
 
 
 @pytest.mark.parametrize("horizon", [1, 3, 5])

@@ -4,6 +4,7 @@ against (tests and ``empc bench``). Cost grows as ``A^L``; keep it for small pro
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import NamedTuple
 
 import numpy as np
 
@@ -201,21 +202,38 @@ def enumerate_solve(problem: MPCProblem, compile_small: bool = True) -> Solution
 #: the workload terms ``λ_w·w²`` up to ~10³) and 10³ times the tie rule's 1e-12.
 _CLEAR_GAP = 1e-9
 
-#: The clear-optimum screen's tensors per structure (:func:`_screen_tensors`) and its lag
-#: products ``S·C`` per structure and lag contributions, each bounded in bytes.
+#: The clear-optimum screen's tensors per structure (:func:`_screen_tensors`), bounded in bytes.
 _SCREENS = _Memo(64 << 20)
-_SCREEN_LAGS = _Memo(8 << 20)
 
 
-def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The feasible sequences (N, L), ``S`` as (N·L, L·A) and ``M``, shape (2·N·L, A·E): the
-    engagement coefficients ``P`` and ``Q`` of :func:`_compiled` as polynomials in the step
-    decay ``a``, ``P[n, l, k] = Σ_e M[n·L + l, k·E + e]·a^e`` (``Q`` in the rows from ``N·L``
-    on), exponents ``e = 0..E−1``. The integer counts come from running the recurrence of
-    :func:`_engagement_coefficients` on polynomials (a factor ``a^m`` shifts the exponents by
-    ``m``), so one product with ``K ⊗ (a^e)`` gives ``P·K`` and ``Q·K`` for any decay: nothing
-    is recomputed when an estimator's decay changes at every decision. Read-only, remembered
-    (:data:`_SCREENS`)."""
+class _Screen(NamedTuple):
+    """The clear-optimum screen's tensors of one structure (:func:`_screen_tensors`), on the
+    tree of the feasible sequences' prefixes: the engagement and the workload at prediction step
+    ``l`` depend on the actions up to ``l`` alone, so they are computed once per *node* (a
+    feasible prefix of length ``l + 1``; 363 nodes for the 243 sequences of 3 actions over 5
+    steps, against 1,215 (sequence, step) pairs) and each sequence's cost sums its ``L`` nodes'.
+
+    With ``V`` nodes, ``C`` used columns of ``K ⊗ (a^e)`` (``e = 0..E−1``) and ``A`` actions:"""
+
+    seqs: np.ndarray         # (N, L) the feasible sequences, lexicographic
+    chain: np.ndarray        # (2·L, N) sequence n's node at step l (row l) and V + that node (row L + l)
+    m: np.ndarray            # (V, 2·C + L) [P | Q | onehot(l)]: P, Q as integer polynomials in the decay
+    s: np.ndarray            # (V, L·A + L) [S | onehot(l)]: S of :func:`_compiled` per node
+    columns: np.ndarray      # (C,) which of the A·E columns of K ⊗ (a^e) the C columns of P and Q are
+    factor_index: np.ndarray  # (2·C + L,) each column's factor in [K, −K, g_{t_k}] (length 2·A + 1)
+    exponent: np.ndarray     # (2·C + L,) each column's power of the decay at age τ = 0 ...
+    exponent_age: np.ndarray  # (2·C + L,) ... and how many τ it adds (0 for P, 1 for Q and onehot(l))
+
+
+def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> _Screen:
+    """The screen's tensors (:class:`_Screen`): the engagement coefficients ``P`` and ``Q`` of
+    :func:`_compiled` as polynomials in the step decay ``a``, per node ``v`` of the prefix tree,
+    ``P[v, k] = Σ_e M[v, k·E + e]·a^e`` (``Q`` in the rows from ``V`` on; only the columns some
+    node uses are kept, the no-query action's never are). The integer counts come from running
+    the recurrence of :func:`_engagement_coefficients` on polynomials (a factor ``a^m`` shifts
+    the exponents by ``m``), so one product with ``K ⊗ (a^e)`` gives ``P·K`` and ``Q·K`` for any
+    decay: nothing is recomputed when an estimator's decay changes at every decision.
+    Read-only, remembered (:data:`_SCREENS`)."""
     structure = (n_actions, allowed_bytes, horizon)
     found = _SCREENS.get(structure)
     if found is not None:
@@ -255,43 +273,70 @@ def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> tuple
         cq = np.where(queried[:, :, None], new_cq, cq)
     used = np.nonzero(m_p.any(axis=(0, 1, 2)) | m_q.any(axis=(0, 1, 2)))[0]
     e = max(horizon, int(used.max(initial=0)) + 1)
-    m = np.concatenate((m_p[..., :e].reshape(n * horizon, -1), m_q[..., :e].reshape(n * horizon, -1))).astype(float)
-    return _SCREENS.put(structure, (seqs, s.reshape(n * horizon, -1), m))
+    # the prefix tree: a node per distinct prefix seqs[:, :l + 1], numbered level by level
+    chain = np.empty((n, horizon), dtype=np.intp)
+    firsts, levels, offset, code = [], [], 0, np.zeros(n, dtype=np.int64)
+    for l in range(horizon):
+        code = code * n_actions + seqs[:, l]
+        _, first_row, inverse = np.unique(code, return_index=True, return_inverse=True)
+        chain[:, l] = offset + inverse.ravel()
+        firsts.append(first_row)
+        levels.append(np.full(first_row.size, l, dtype=np.intp))
+        offset += first_row.size
+    node_rows = np.concatenate(firsts)
+    level = np.concatenate(levels)
+    m_p = m_p[node_rows, level, :, :e].reshape(offset, -1)
+    m_q = m_q[node_rows, level, :, :e].reshape(offset, -1)
+    columns = np.nonzero(m_p.any(axis=0) | m_q.any(axis=0))[0]
+    onehot = level[:, None] == np.arange(horizon)[None, :]
+    action, power = np.divmod(columns, e)
+    c = columns.size
+    return _SCREENS.put(structure, _Screen(
+        seqs=seqs, chain=np.vstack((chain.T, chain.T + offset)),
+        m=np.hstack((m_p[:, columns], m_q[:, columns], onehot)).astype(float),
+        s=np.hstack((s[node_rows, level], onehot)).astype(float), columns=columns,
+        factor_index=np.concatenate((action, n_actions + action, np.full(horizon, 2 * n_actions))),
+        exponent=np.concatenate((power, power, np.arange(horizon))),
+        exponent_age=np.r_[np.zeros(c, dtype=np.intp), np.ones(c + horizon, dtype=np.intp)]))
 
 
 def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
     """The optimum of a compiled problem when it is clear, else ``None``.
 
-    The costs are those of :func:`_compiled_cost` by other operations (the engagement
-    coefficients as polynomials in the decay, :func:`_screen_tensors`; ``P·K`` and ``Q·K`` in
-    one product; the squares summed by ``einsum``), so they can differ from them by rounding.
-    The sequence is returned only when every other feasible sequence costs more by a relative
-    :data:`_CLEAR_GAP` (far beyond that rounding), so that :func:`_compiled_cost` and its tie
-    rule would choose the same one; otherwise (a tie or a near-tie) the caller decides by
-    :func:`_compiled_cost`. The returned cost is this computation's (equal to the reference's
-    within rounding). Without ``expected_loads`` only. ``structure``: ``(A, allowed bytes, L)``."""
-    seqs, s2d, m = _screen_tensors(*structure)
-    n, horizon = seqs.shape
-    a = problem.n_actions
-    pows = problem.step_decay ** np.arange(m.shape[1] // a)
-    a_tau = problem.step_decay**problem.age
-    x = m @ (problem.impacts[:, None] * pows[None, :]).ravel()
-    nl = n * horizon
-    e = x[:nl].reshape(n, horizon) - a_tau * x[nl:].reshape(n, horizon)
-    e += (a_tau * problem.g_tk) * pows[:horizon] - problem.g_des  # g − g_des
-    lag = problem.lag_contributions()
-    lag_key = (structure, lag.tobytes())
-    sc = _SCREEN_LAGS.get(lag_key)
-    if sc is None:
-        sc = _SCREEN_LAGS.put(lag_key, ((s2d @ lag.ravel()).reshape(n, horizon),))
-    v = sc[0] + (problem.history_workload() - problem.tau_w)  # w − τ_w
-    np.maximum(v, 0.0, out=v)
-    cost = problem.w_engagement * np.einsum("ij,ij->i", e, e) + problem.lambda_w * np.einsum("ij,ij->i", v, v)
+    The costs are those of :func:`_compiled_cost` by other operations, so they can differ from
+    them by rounding: per node of the prefix tree (:func:`_screen_tensors`), ``√w_e·(g − g_des)``
+    in one product of ``[P | Q | onehot(l)]`` with ``√w_e·[K ⊗ a^e, −a^τ·K ⊗ a^e,
+    a^{τ+l}·g_{t_k} − g_des]`` and ``√λ_w·(w − τ_w)`` in one of ``[S | onehot(l)]`` with
+    ``√λ_w·[C, hist_w − τ_w]``; the positive part of the second, both squared, and each
+    sequence's cost the sum of its nodes'. The sequence is returned only when every other
+    feasible sequence costs more by a relative :data:`_CLEAR_GAP` (far beyond that rounding),
+    so that :func:`_compiled_cost` and its tie rule would choose the same one; otherwise (a tie
+    or a near-tie) the caller decides by :func:`_compiled_cost`. The returned cost is this
+    computation's (equal to the reference's within rounding). Without ``expected_loads`` only.
+    ``structure``: ``(A, allowed bytes, L)``."""
+    screen = _screen_tensors(*structure)
+    nodes, horizon = screen.m.shape[0], problem.horizon
+    k = problem.impacts
+    x = np.concatenate((k, -k, (problem.g_tk,)))[screen.factor_index]
+    x *= problem.step_decay ** (screen.exponent + problem.age * screen.exponent_age)
+    x[-horizon:] -= problem.g_des
+    if problem.w_engagement != 1.0:
+        x *= np.sqrt(problem.w_engagement)
+    y = np.concatenate((problem.lag_contributions().ravel(), problem.history_workload() - problem.tau_w))
+    if problem.lambda_w != 1.0:
+        y *= np.sqrt(problem.lambda_w)
+    terms = np.empty(2 * nodes)
+    np.matmul(screen.m, x, out=terms[:nodes])
+    w = terms[nodes:]
+    np.matmul(screen.s, y, out=w)
+    np.maximum(w, 0.0, out=w)
+    terms *= terms
+    cost = np.add.reduce(np.take(terms, screen.chain), axis=0)  # each sequence's 2·L node terms
     i = int(cost.argmin())
     best = float(cost[i])
     if np.count_nonzero(cost <= best + _CLEAR_GAP * max(1.0, abs(best))) > 1:
         return None
-    return Solution(tuple(seqs[i].tolist()), best, int(problem.n_actions**horizon))
+    return Solution(tuple(screen.seqs[i].tolist()), best, int(problem.n_actions**horizon))
 
 
 def _products(compiled: tuple | None, p: np.ndarray, q: np.ndarray, s: np.ndarray, impacts: np.ndarray,
