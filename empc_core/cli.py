@@ -107,7 +107,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 print("interrupted before the run finished: the arm was held", file=sys.stderr)
                 interrupted = heard[0] if heard else 130
         else:
-            result = session.run()
+            from .operator_signals import operator_signals
+
+            try:
+                with operator_signals():  # Ctrl-C and SIGTERM hold the arm, even if SIGINT came in ignored
+                    result = session.run()
+            except KeyboardInterrupt as exc:  # the run was held before it ended (Session._hold_after)
+                print("interrupted before the run finished: the arm was held", file=sys.stderr)
+                interrupted = getattr(exc, "exit_code", 130)
     except PluginContractError as exc:  # a plugin returned what the contract does not allow
         print(f"error: the run stopped: {exc}" + (f"; the session up to here is in {args.log}" if args.log else ""),
               file=sys.stderr)

@@ -17,7 +17,8 @@ an event of its own for the session to log in the same way and order (the tablet
 
 Sources used by the framework: ``"tablet"`` (the participant), ``"monitor"`` (the operator),
 ``"watchdog"`` (nobody could press Stop: no tablet connected, or its link was lost; see
-:mod:`empc_core.safety`) and ``"robot"`` (a driver's fault or e-stop).
+:mod:`empc_core.safety`), ``"robot"`` (a driver's fault or e-stop) and ``"operator"`` (Ctrl-C or
+SIGTERM at the operator's terminal, ``empc run --ui``).
 
 A run nobody stops pays one attribute read per checkpoint.
 """

@@ -45,6 +45,7 @@ from .models import EngagementParams, OpenLoopEngagement, WorkloadModel, Workloa
 from .resume import AnsweredAttempt, ResumePoint
 from .resumed import FreshRun, ResumedRun
 from .retries import RetryCounts, count_step, step_flags
+from .operator_signals import OperatorSignal
 from .run_control import RunControl
 from .streams import KeyedStream
 
@@ -326,10 +327,14 @@ class Session:
             from .plugins import load_robot
 
             self.driver.use_robot(load_robot(str(robot)), hooks.robot_home)
+        self.driver.ended_by = ""
         self.driver.begin_run(DriverRun(self.control, bool(live)))
         try:
             hooks.use_driver(self.driver)
             return self._run(seed, resume)
+        except BaseException as exc:  # the driver hears why before the end: nothing then moves by itself
+            self.driver.ended_by = _ended_by(exc)
+            raise
         finally:
             self.driver.end_run()
 
@@ -761,6 +766,19 @@ class Session:
 
 def __getattr__(name: str) -> Any:  # the former names of compat.OLD_NAMES (UserProfile)
     return compat.old_attribute(__name__, name)
+
+
+def _ended_by(exc: BaseException) -> str:
+    """Why a run ended before its last step, in words (:attr:`Driver.ended_by
+    <empc_core.drivers.base.Driver.ended_by>`): the operator's signal (Ctrl-C, SIGTERM:
+    :mod:`empc_core.operator_signals`), the run closed from outside, or an exception."""
+    if isinstance(exc, OperatorSignal):
+        return exc.reason
+    if isinstance(exc, KeyboardInterrupt):
+        return "Ctrl-C in the terminal"
+    if isinstance(exc, RunStopped):
+        return "the run was ended from outside"
+    return f"an error: {type(exc).__name__}: {exc}"
 
 
 def _step_event(step: TaskStep) -> dict[str, Any]:

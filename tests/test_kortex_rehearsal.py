@@ -6,6 +6,7 @@ dropped, rosapi's view of the graph."""
 from __future__ import annotations
 
 import math
+import signal
 import threading
 import time
 
@@ -18,6 +19,7 @@ pytest.importorskip("websockets")
 from empc_core.drivers import DriverError, DriverRun, Motion  # noqa: E402
 from empc_core.drivers.joints import unwrap_near, wrap_to_pi  # noqa: E402
 from empc_core.drivers.ros2 import Ros2Driver, Ros2DriverOptions, goal_id  # noqa: E402
+from empc_core.operator_signals import OperatorSignal  # noqa: E402
 from empc_core.plugins import load_robot  # noqa: E402
 from empc_core.robots import plan_joint_motion  # noqa: E402
 from empc_core.run_control import RunControl  # noqa: E402
@@ -307,3 +309,35 @@ def test_after_a_reconnection_the_graph_is_checked_again_and_no_motion_starts_wi
     driver._recheck_graph()  # (what a reconnection runs; here by hand, the link stayed up)
     assert driver._graph_problem == ""
     driver.close()
+
+
+@pytest.mark.parametrize("interruption, reason", [
+    (KeyboardInterrupt(), "Ctrl-C in the terminal"),
+    (OperatorSignal(signal.SIGTERM), "SIGTERM: the system asked the run to end"),
+    (RuntimeError("a plugin's bug"), "an error: RuntimeError: a plugin's bug")],
+    ids=["Ctrl-C", "SIGTERM", "a plugin's bug"])
+def test_a_run_that_ends_by_an_interruption_leaves_the_arm_where_it_is(fake, interruption, reason, caplog):
+    # Ctrl-C in the terminal (or SIGTERM, empc_core.operator_signals) or an exception ending the
+    # run between two motions: the arm stays where it is, never driven home by itself (until
+    # this was fixed, return_home drove it home after a Ctrl-C)
+    fake.options.speed = 20.0
+    session = feeding(fake, steps=3)
+    real = session.domain.prepare_attempt
+    calls, raised = [], []
+
+    def prepare(step, r, world):
+        calls.append(step.index)
+        if len(calls) == 2:  # after the first step's motions, before the second step's
+            raised.append(time.monotonic())
+            raise interruption
+        return real(step, r, world)
+
+    session.domain.prepare_attempt = prepare
+    with pytest.raises(type(interruption)):
+        session.run()
+    time.sleep(0.3)
+    session.driver.close()
+    assert trajectory_goals(fake), "the first step moved the arm"
+    after = [g for g in fake.goals if g.received_at > raised[0]]
+    assert after == [], f"the arm was sent a goal after the run was interrupted: {after}"
+    assert f"the run ended early ({reason}); the arm stays where it is" in caplog.text

@@ -55,12 +55,15 @@ CONFIG = ("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 40
 
 
 @pytest.mark.subprocess
+@pytest.mark.parametrize("ui", [True, False], ids=["--ui", "headless"])
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
-def test_run_ui_started_with_sigint_ignored_still_ends_on_the_operators_signal(tmp_path, signum, code):
-    (tmp_path / "long.yaml").write_text(CONFIG)
+def test_run_started_with_sigint_ignored_still_ends_on_the_operators_signal(tmp_path, signum, code, ui):
+    # with the views, and without them (the tablet served by the responder itself)
+    (tmp_path / "long.yaml").write_text(CONFIG if ui else CONFIG.replace("lock_ms: 0}", "lock_ms: 0, port: 0}"))
     log = tmp_path / "run.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", "long.yaml", "--ui", "--port", "0",
-                             "--log", str(log), "--quiet"], cwd=tmp_path, text=True,
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", "long.yaml",
+                             *(["--ui", "--port", "0"] if ui else []), "--log", str(log), "--quiet"],
+                            cwd=tmp_path, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     said: list[str] = []
@@ -133,3 +136,52 @@ def test_a_command_that_serves_until_ctrl_c_hears_it_with_sigint_inherited_ignor
             proc.kill()
             proc.wait()
     assert exit_code == 0, "".join(said)
+
+
+STUDY = """name: signal_study
+run:
+  domain: {name: feeding, options: {model: abstract}}
+  responder: {name: tablet, options: {on_timeout: wait, lock_ms: 0, port: 0}}
+  task: {steps: 50}
+  seed: 1
+conditions:
+  - {name: Autonomous, policy: {name: never_query}}
+"""
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("signum, code, words", [(signal.SIGINT, 130, "Ctrl-C in the terminal"),
+                                                 (signal.SIGTERM, 143, "SIGTERM: the system asked the run to end")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_participants_study_started_with_sigint_ignored_ends_on_the_operators_signal(tmp_path, signum, code, words):
+    # the protocol waits on the participant's tablet; the operator's signal ends it with a word
+    # on what was kept and how to go on, whatever the process inherited
+    (tmp_path / "study.yaml").write_text(STUDY)
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "study", "run", "study.yaml", "--participant",
+                             "P01", "--out", "out", "--port", "0"], cwd=tmp_path, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    said: list[str] = []
+    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
+    reader.start()
+    try:
+        for line in proc.stdout:  # the protocol's first part waits on the tablet
+            if line.startswith("P01: part 1 of"):
+                break
+        assert proc.poll() is None, "".join(said)
+        proc.send_signal(signum)
+        try:
+            exit_code = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"empc study run did not end within 10 s of {signum.name} with SIGINT inherited ignored")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(5)
+    assert exit_code == code, "".join(said)
+    assert (f"P01: interrupted ({words}): the robot was held where it is and will not move by itself; what was "
+            f"done is in {Path('out') / 'P01'}/; run the same command again to go on from there") in "".join(said)
+    assert "Traceback" not in "".join(said)
+    lines = (tmp_path / "out" / "P01" / "protocol.jsonl").read_text().splitlines(keepends=True)
+    assert lines and all(line.endswith("\n") for line in lines)  # every line whole

@@ -1,6 +1,7 @@
 """A full session with the feeding domain (paper-notes §5): the loop and what it records."""
 
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ import pytest
 from empc_core.config import parse_run_config
 from empc_core.defaults import deep_merge
 from empc_core.runner import build_session
+from empc_core.operator_signals import OperatorSignal
 from empc_core.session import Session
 
 K = {"shape_mcq": 0.5, "draw_points": 1.0}  # the feeding defaults
@@ -285,3 +287,30 @@ def test_a_missed_answer_is_logged_with_its_reason_and_the_attempt_runs_unassist
     assert answers and all(a["answered"] is False and a["reason"] == "timeout: no answer within 30 s" for a in answers)
     assert all(not e["assisted"] for e in events if e["event"] == "attempt")
     assert all(s.queries == () and s.workload == 0.0 for s in result.steps)  # nothing counts as asked
+
+
+@pytest.mark.parametrize("interruption, words", [
+    (KeyboardInterrupt(), "Ctrl-C in the terminal"),
+    (OperatorSignal(signal.SIGTERM), "SIGTERM: the system asked the run to end"),
+    (ValueError("bad plate"), "an error: ValueError: bad plate")], ids=["Ctrl-C", "SIGTERM", "error"])
+def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, words):
+    # a driver that moves at a run's end (the ros2 driver's return_home) reads it and leaves the
+    # arm where it is (tests/test_kortex_rehearsal.py); the next run of the session starts anew
+    s = session(task={"steps": 4})
+    heard = []
+    real_end = s.driver.end_run
+    s.driver.end_run = lambda: (heard.append(s.driver.ended_by), real_end())
+    real = s.domain.execute
+
+    def execute(attempt, answer, world):
+        if attempt.step.index == 2:
+            raise interruption
+        return real(attempt, answer, world)
+
+    s.domain.execute = execute
+    with pytest.raises(type(interruption)):
+        s.run()
+    s.domain.execute = real
+    result = s.run()
+    assert heard == [words, ""]
+    assert len(result.steps) == 4 and not s.control.stopped

@@ -416,9 +416,10 @@ class Ros2Driver(Driver):
             goal.event.set()
 
     def end_run(self) -> None:
-        """The run ended: when it was not held, the arm goes back to the domain's safe pose
-        (``return_home``) through the same checks as every goal. A held or abandoned run leaves
-        the arm where it is: only a person decides to move it then."""
+        """The run ended: when it was not held and went to its end, the arm goes back to the
+        domain's safe pose (``return_home``) through the same checks as every goal. A held run,
+        or one that ended early (:attr:`ended_by`: Ctrl-C, SIGTERM, an error), leaves the arm
+        where it is: only a person decides to move it then."""
         try:
             self._return_home()
         finally:
@@ -429,6 +430,10 @@ class Ros2Driver(Driver):
         if not self.options.return_home or control is None or chain is None or home is None or not self.connected:
             return
         names = tuple(chain.joint_names)
+        if self.ended_by:
+            log.warning("driver ros2: the run ended early (%s); the arm stays where it is, not at its safe pose: "
+                        "bring it there yourself once it is safe", self.ended_by)
+            return
         if control.stopped or control.closed:
             log.warning("driver ros2: the run ended held; the arm stays where it is, not at its safe pose: bring it "
                         "there yourself once it is safe")

@@ -112,10 +112,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ConfigError("--executor, --workers and --scheduler are for --simulated participants")
     if args.monitor_host and not args.ui:
         raise ConfigError("--monitor-host needs --ui")
+    from ..operator_signals import operator_signals
     from .runs import run_person
 
-    run_person(study, args.study, args.out, args.participant, host=args.host, port=args.port, ui=args.ui,
-               monitor_host=args.monitor_host, redo_gaze=args.redo_gaze_calibration)
+    try:
+        with operator_signals():  # Ctrl-C and SIGTERM end it, even started from a script with SIGINT ignored
+            run_person(study, args.study, args.out, args.participant, host=args.host, port=args.port, ui=args.ui,
+                       monitor_host=args.monitor_host, redo_gaze=args.redo_gaze_calibration)
+    except KeyboardInterrupt as exc:  # (an OperatorSignal for SIGTERM) a run in progress was held first
+        reason = getattr(exc, "reason", "") or "Ctrl-C in the terminal"
+        print(f"{args.participant}: interrupted ({reason}): the robot was held where it is and will not move by "
+              f"itself; what was done is in {Path(args.out) / args.participant}/; run the same command again to "
+              "go on from there", file=sys.stderr, flush=True)
+        return getattr(exc, "exit_code", 130)
     return 0
 
 

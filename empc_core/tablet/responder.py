@@ -678,5 +678,7 @@ class TabletResponder(ResponderBase):
             return "The robot was held because no tablet was connected. It will not move until you press Continue."
         if source == "robot":
             return f"The robot stopped itself{': ' + reason if reason else ''}. Ask the experimenter before you press Continue."
+        if source == "operator":  # Ctrl-C or SIGTERM at the experimenter's computer (run --ui)
+            return "The experimenter ended the run. The robot stays where it is and will not move by itself."
         who = "you" if source == "tablet" else "the operator" if source == "monitor" else source
         return f"Stopped by {who}. The robot will not move until you press Continue."
