@@ -3,9 +3,12 @@ problems, in the same run. Figures are printed, never asserted by timed tests.
 
 The solver timed is :func:`~empc_core.control.solve`, the exact decision E-MPC takes (the
 compiled enumeration up to 2048 sequences, branch and bound beyond); branch and bound alone is
-timed beside it. Each problem's derived arrays (its lag contributions and history workload,
-computed once per problem) are computed before either is timed, so that neither pays them for
-the other."""
+timed beside it. Each method runs over every problem of a size in turn, a tight loop as a
+controller calls it decision after decision, and ``solve`` once more right after each problem's
+branch and bound (``solver_ms_median_after_search``: with the caches as another search leaves
+them; until this was split, every figure was taken that way, one method after the other per
+problem). Each problem's derived arrays (its lag contributions and history workload, computed
+once per problem) are computed before any is timed, so that none pays them for another."""
 
 from __future__ import annotations
 
@@ -58,28 +61,46 @@ def random_problem(rng: np.random.Generator, actions: int, horizon: int, kernel:
 
 def _row(actions: int, horizon: int, kernel: str, instances: int, rng: np.random.Generator,
          tick: Any = None) -> dict[str, Any]:
-    solver_ms, bnb_ms, enum_ms, mismatches = [], [], [], 0
+    problems = []
     for _ in range(instances):
         problem = random_problem(rng, actions, horizon, kernel)
         problem.lag_contributions(), problem.history_workload()
+        problems.append(problem)
+    # each method over every problem in turn (a tight loop, as a controller calls it decision
+    # after decision); then solve once more right after each problem's branch and bound, with the
+    # caches as another search leaves them
+    solved, solver_ms = _timed(solve, problems, tick)
+    enumerated, enum_ms = _timed(lambda p: enumerate_solve(p, compile_small=False), problems, tick)
+    searched, bnb_ms, after_ms = [], [], []
+    for problem in problems:
         t0 = time.perf_counter()
-        s = solve(problem)
+        searched.append(branch_and_bound(problem))
         t1 = time.perf_counter()
-        e = enumerate_solve(problem, compile_small=False)
+        solve(problem)
         t2 = time.perf_counter()
-        b = branch_and_bound(problem)
-        t3 = time.perf_counter()
-        solver_ms.append((t1 - t0) * 1e3)
-        enum_ms.append((t2 - t1) * 1e3)
-        bnb_ms.append((t3 - t2) * 1e3)
-        if any(abs(x.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)) for x in (s, b)):
-            mismatches += 1
+        bnb_ms.append((t1 - t0) * 1e3)
+        after_ms.append((t2 - t1) * 1e3)
         if tick is not None:
             tick()
+    mismatches = sum(any(abs(x.cost - e.cost) > 1e-9 * max(1.0, abs(e.cost)) for x in (s, b))
+                     for s, e, b in zip(solved, enumerated, searched))
     sm, em = float(np.median(solver_ms)), float(np.median(enum_ms))
     return {"actions": actions, "horizon": horizon, "kernel": kernel, "instances": instances,
-            "mismatches": mismatches, "solver_ms_median": round(sm, 4), "enumeration_ms_median": round(em, 4),
-            "speedup": round(em / sm, 2), "branch_and_bound_ms_median": round(float(np.median(bnb_ms)), 4)}
+            "mismatches": int(mismatches), "solver_ms_median": round(sm, 4), "enumeration_ms_median": round(em, 4),
+            "speedup": round(em / sm, 2), "branch_and_bound_ms_median": round(float(np.median(bnb_ms)), 4),
+            "solver_ms_median_after_search": round(float(np.median(after_ms)), 4)}
+
+
+def _timed(method: Any, problems: list[MPCProblem], tick: Any = None) -> tuple[list, list[float]]:
+    """``method`` of every problem in turn: the results and each call's wall time [ms]."""
+    results, ms = [], []
+    for problem in problems:
+        t0 = time.perf_counter()
+        results.append(method(problem))
+        ms.append((time.perf_counter() - t0) * 1e3)
+        if tick is not None:
+            tick()
+    return results, ms
 
 
 def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, progress: bool = False) -> list[dict]:
@@ -94,7 +115,7 @@ def run_bench(instances: int = 1000, large_instances: int = 10, seed: int = 0, p
     if progress:  # on stderr, so that --json output stays clean; outside the timed calls
         from tqdm import tqdm
 
-        bar = tqdm(total=sum(n for *_, n in plan), desc="bench", unit="instance", file=sys.stderr)
+        bar = tqdm(total=3 * sum(n for *_, n in plan), desc="bench", unit="call", file=sys.stderr)
     try:
         for a, l, kernel, n in plan:
             if bar is not None:

@@ -110,7 +110,8 @@ def test_bench_small_has_no_mismatches(capsys):
     assert {(3, 5, "default"), (3, 10, "default"), (5, 8, "default"), (5, 10, "default"),
             (3, 5, "general"), (3, 10, "general")} == sizes
     assert all(r["mismatches"] == 0 for r in rows)
-    assert all({"solver_ms_median", "enumeration_ms_median", "instances"} <= set(r) for r in rows)
+    assert all({"solver_ms_median", "enumeration_ms_median", "instances", "solver_ms_median_after_search"} <= set(r)
+               for r in rows)
     assert {r["instances"] for r in rows if r["horizon"] == 5} == {5}
 
 

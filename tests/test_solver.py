@@ -8,6 +8,7 @@ import pytest
 
 from empc_core.control import MPCProblem, branch_and_bound, enumerate_solve, evaluate, solve
 from empc_core.control import enumeration
+from empc_core.control import solver as solver_module
 from empc_core.errors import ConfigError, InfeasibleProblemError
 
 A = math.exp(-0.5)
@@ -543,7 +544,7 @@ def test_the_screens_polynomials_are_the_engagement_coefficients(n_actions, hori
         for part, reference in ((m[:, :c], p), (m[:, c:2 * c], q)):
             poly = np.zeros((nodes, n_actions))
             np.add.at(poly.T, action, (part * a ** power).T)  # Σ_e M[v, k·E + e]·a^e per action k
-            np.testing.assert_allclose(poly[screen.chain[:horizon].T], reference, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(poly[screen.chain.T], reference, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("n_actions, horizon", [(3, 1), (3, 5), (2, 12), (4, 6), (5, 3)])
@@ -552,11 +553,10 @@ def test_the_screens_tree_holds_every_prefix_once(n_actions, horizon):
     # through the nodes of its own prefixes; S and the step's one-hot per node are the
     # (sequence, step) ones
     allowed, screen = _screen_case(n_actions, horizon)
-    seqs, chain = screen.seqs, screen.chain[:horizon]
+    seqs, chain = screen.seqs, screen.chain
     nodes = screen.m.shape[0]
     prefixes = {tuple(seqs[n, :l + 1]) for n in range(seqs.shape[0]) for l in range(horizon)}
     assert nodes == len(prefixes) == int(sum(np.prod(allowed.sum(axis=1)[:l + 1]) for l in range(horizon)))
-    assert np.array_equal(screen.chain[horizon:], chain + nodes)
     node_of = {}
     for n in range(seqs.shape[0]):
         for l in range(horizon):
@@ -601,3 +601,35 @@ def test_a_clear_optimum_is_the_brute_force_one():
         best = min(costs.values())
         assert costs[clear.sequence] == pytest.approx(best, rel=1e-12, abs=1e-13)
         assert all(c > best + 1e-10 for seq, c in costs.items() if seq != clear.sequence)
+
+
+# ---------------------------------------------------------------- branch and bound's parts
+
+
+def test_the_row_groups_are_uniques_partition():
+    rng = np.random.default_rng(8)
+    for shape in ((1, 1), (40, 1), (200, 3), (500, 6)):
+        key = rng.integers(0, 3, size=shape).astype(float) * 1e9  # many equal rows, as rounded workloads
+        key[rng.random(shape) < 0.05] = -0.0  # −0.0 and 0.0 are the same value
+        labels = solver_module._row_groups(key)
+        _, inverse = np.unique(key, axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        same = labels[:, None] == labels[None, :]
+        assert np.array_equal(same, inverse[:, None] == inverse[None, :])
+
+
+def test_the_greedy_upper_bound_is_the_cost_of_the_sequence_it_completes():
+    # branch and bound's upper bound is the sum of the greedy tail's stage costs: it must be the
+    # cost evaluate gives that whole sequence (with and without retry-aware expected loads)
+    rng = np.random.default_rng(9)
+    for i in range(60):
+        p = random_problem(rng)
+        if i % 3 == 0:
+            p = MPCProblem(**{f: getattr(p, f) for f in (
+                "loads", "impacts", "allowed", "g_tk", "age", "step_decay", "kernel", "bias", "history", "g_des",
+                "tau_w", "w_engagement", "lambda_w")}, expected_loads=rng.uniform(0, 0.5, (p.horizon, 2)))
+        tails, added = solver_module._greedy_completion(
+            p, -1, np.array([p.g_tk]), np.array([-p.age]), np.zeros((1, p.horizon)), p.history_workload(),
+            p.lag_contributions(), p.retry_contributions())
+        assert tails.shape == (1, p.horizon) and p.allowed[np.arange(p.horizon), tails[0]].all()
+        assert added[0] == pytest.approx(float(evaluate(p, tails).cost[0]), rel=1e-12, abs=1e-13)

@@ -3,6 +3,7 @@ against (tests and ``empc bench``). Cost grows as ``A^L``; keep it for small pro
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from typing import NamedTuple
 
@@ -216,13 +217,13 @@ class _Screen(NamedTuple):
     With ``V`` nodes, ``C`` used columns of ``K ⊗ (a^e)`` (``e = 0..E−1``) and ``A`` actions:"""
 
     seqs: np.ndarray         # (N, L) the feasible sequences, lexicographic
-    chain: np.ndarray        # (2·L, N) sequence n's node at step l (row l) and V + that node (row L + l)
+    chain: np.ndarray        # (L, N) sequence n's node at step l
     m: np.ndarray            # (V, 2·C + L) [P | Q | onehot(l)]: P, Q as integer polynomials in the decay
     s: np.ndarray            # (V, L·A + L) [S | onehot(l)]: S of :func:`_compiled` per node
     columns: np.ndarray      # (C,) which of the A·E columns of K ⊗ (a^e) the C columns of P and Q are
     factor_index: np.ndarray  # (2·C + L,) each column's factor in [K, −K, g_{t_k}] (length 2·A + 1)
-    exponent: np.ndarray     # (2·C + L,) each column's power of the decay at age τ = 0 ...
-    exponent_age: np.ndarray  # (2·C + L,) ... and how many τ it adds (0 for P, 1 for Q and onehot(l))
+    exponent: np.ndarray     # (2·C + L,) each column's power of the decay before the age τ (Q's and
+    #                          onehot(l)'s columns, from C on, are multiplied by a^τ too)
 
 
 def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> _Screen:
@@ -290,14 +291,12 @@ def _screen_tensors(n_actions: int, allowed_bytes: bytes, horizon: int) -> _Scre
     columns = np.nonzero(m_p.any(axis=0) | m_q.any(axis=0))[0]
     onehot = level[:, None] == np.arange(horizon)[None, :]
     action, power = np.divmod(columns, e)
-    c = columns.size
     return _SCREENS.put(structure, _Screen(
-        seqs=seqs, chain=np.vstack((chain.T, chain.T + offset)),
+        seqs=seqs, chain=np.ascontiguousarray(chain.T),
         m=np.hstack((m_p[:, columns], m_q[:, columns], onehot)).astype(float),
         s=np.hstack((s[node_rows, level], onehot)).astype(float), columns=columns,
         factor_index=np.concatenate((action, n_actions + action, np.full(horizon, 2 * n_actions))),
-        exponent=np.concatenate((power, power, np.arange(horizon))),
-        exponent_age=np.r_[np.zeros(c, dtype=np.intp), np.ones(c + horizon, dtype=np.intp)]))
+        exponent=np.concatenate((power, power, np.arange(horizon))).astype(float)))
 
 
 def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
@@ -315,23 +314,25 @@ def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
     computation's (equal to the reference's within rounding). Without ``expected_loads`` only.
     ``structure``: ``(A, allowed bytes, L)``."""
     screen = _screen_tensors(*structure)
-    nodes, horizon = screen.m.shape[0], problem.horizon
-    k = problem.impacts
+    nodes, horizon, c = screen.m.shape[0], problem.horizon, screen.columns.size
+    a, k = problem.step_decay, problem.impacts
     x = np.concatenate((k, -k, (problem.g_tk,)))[screen.factor_index]
-    x *= problem.step_decay ** (screen.exponent + problem.age * screen.exponent_age)
+    x *= a**screen.exponent
+    x[c:] *= a**problem.age
     x[-horizon:] -= problem.g_des
     if problem.w_engagement != 1.0:
-        x *= np.sqrt(problem.w_engagement)
+        x *= math.sqrt(problem.w_engagement)
     y = np.concatenate((problem.lag_contributions().ravel(), problem.history_workload() - problem.tau_w))
     if problem.lambda_w != 1.0:
-        y *= np.sqrt(problem.lambda_w)
+        y *= math.sqrt(problem.lambda_w)
     terms = np.empty(2 * nodes)
-    np.matmul(screen.m, x, out=terms[:nodes])
-    w = terms[nodes:]
+    e, w = terms[:nodes], terms[nodes:]
+    np.matmul(screen.m, x, out=e)
     np.matmul(screen.s, y, out=w)
     np.maximum(w, 0.0, out=w)
     terms *= terms
-    cost = np.add.reduce(np.take(terms, screen.chain), axis=0)  # each sequence's 2·L node terms
+    e += w
+    cost = np.add.reduce(np.take(e, screen.chain), axis=0)  # each sequence's L nodes
     i = int(cost.argmin())
     best = float(cost[i])
     if np.count_nonzero(cost <= best + _CLEAR_GAP * max(1.0, abs(best))) > 1:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import MPCProblem, evaluate
+from .problem import MPCProblem
 
 __all__ = ["Solution", "branch_and_bound", "select_best"]
 
@@ -64,14 +64,17 @@ def select_best(problem: MPCProblem, sequences: np.ndarray, costs: np.ndarray) -
     return int(tied[order[0]])
 
 
-def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w, contrib, retry) -> np.ndarray:
+def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w, contrib,
+                       retry) -> tuple[np.ndarray, np.ndarray]:
     """Complete partial sequences (state after step ``l``) greedily, each step taking the
-    feasible action of least stage cost; returns the completed tails, shape (K, L − l − 1).
-    Any feasible completion gives an upper bound; a greedy one gives a tight one cheaply."""
+    feasible action of least stage cost; returns the completed tails, shape (K, L − l − 1), and
+    the cost they add (the sum of their stage costs, shape (K,)). Any feasible completion gives
+    an upper bound; a greedy one gives a tight one cheaply."""
     n_l = problem.horizon
     k = g_tk.size
     g_tk, last, future_w = g_tk.copy(), last.copy(), future_w.copy()
     tails = np.empty((k, n_l - l - 1), dtype=np.intp)
+    added = np.zeros(k)
     rows = np.arange(k)
     for m in range(l + 1, n_l):
         acts = np.flatnonzero(problem.allowed[m])
@@ -81,13 +84,28 @@ def _greedy_completion(problem: MPCProblem, l: int, g_tk, last, future_w, hist_w
         w = hist_w[m] + future_w[:, m, None] + contrib[0, acts][None, :] + retry[m, 0, acts][None, :]
         stage = problem.w_engagement * (problem.g_des - g) ** 2 + problem.lambda_w * np.maximum(0.0, w - problem.tau_w) ** 2
         pick = np.argmin(stage, axis=1)
+        added += stage[rows, pick]
         a = acts[pick]
         tails[:, m - l - 1] = a
         q = a != 0
         g_tk = np.where(q, g[rows, pick], g_tk)
         last = np.where(q, m, last)
         future_w[:, m:] += contrib[: n_l - m, a].T + retry[m][: n_l - m, a].T
-    return tails
+    return tails, added
+
+
+def _row_groups(key: np.ndarray) -> np.ndarray:
+    """A label per row of ``key`` (K, D), equal for equal rows and only for them (the partition
+    ``np.unique(key, axis=0, return_inverse=True)`` gives, several times cheaper: one
+    ``lexsort`` of the columns and a comparison of neighbours)."""
+    order = np.lexsort(key.T[::-1])
+    ordered = key[order]
+    starts = np.empty(order.size, dtype=bool)
+    starts[0] = True
+    np.any(ordered[1:] != ordered[:-1], axis=1, out=starts[1:])
+    labels = np.empty(order.size, dtype=np.intp)
+    labels[order] = np.cumsum(starts) - 1
+    return labels
 
 
 def branch_and_bound(problem: MPCProblem) -> Solution:
@@ -139,10 +157,11 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
         w_rest = np.maximum(0.0, hist_w[None, l + 1 :] + future_w[:, l + 1 :] - tw)
         bound = cost + wg * (gap**2).sum(axis=1) + lw * (w_rest**2).sum(axis=1)
 
-        probe = np.argsort(bound)[:_UB_PROBES]
-        tails = _greedy_completion(problem, l, g_tk[probe], last[probe], future_w[probe], hist_w, contrib, retry)
-        full = np.concatenate([seqs[probe], tails], axis=1)
-        upper = min(upper, float(evaluate(problem, full).cost.min()))
+        # the most promising nodes (which of them, not their order, matters: any feasible
+        # completion bounds the optimum from above)
+        probe = np.argpartition(bound, _UB_PROBES)[:_UB_PROBES] if bound.size > _UB_PROBES else np.arange(bound.size)
+        _, added = _greedy_completion(problem, l, g_tk[probe], last[probe], future_w[probe], hist_w, contrib, retry)
+        upper = min(upper, float((cost[probe] + added).min()))  # the cost of a feasible sequence
         keep = bound <= upper + _REL_TOL * max(1.0, upper)
         bounded += int(keep.size - np.count_nonzero(keep))
 
@@ -151,8 +170,7 @@ def branch_and_bound(problem: MPCProblem) -> Solution:
             key = np.round(future_w[idx, l + 1 :] * 1e9)
             if wg > 0:  # without the engagement term g_{t_k} and t_k do not matter
                 key = np.concatenate([last[idx, None], key], axis=1)
-            _, group = np.unique(key, axis=0, return_inverse=True)
-            group = group.ravel()
+            group = _row_groups(key)
             order = np.lexsort((cost[idx], group))
             starts = np.flatnonzero(np.r_[True, group[order][1:] != group[order][:-1]])
             best_of = idx[order[starts]][group]
