@@ -56,3 +56,33 @@ def test_unpaired_or_empty_samples_are_refused():
         paired_difference([1.0, 2.0], [1.0])
     with pytest.raises(ValueError, match="no pairs"):
         paired_difference([], [])
+
+
+def test_the_signed_rank_p_is_scipys_bit_for_bit_with_ties_and_zeros_among_few_pairs():
+    # the vectorised permutation test (at most 13 pairs with ties or zeros) and every other case
+    # give exactly scipy.stats.wilcoxon's p (Pratt's zeros, two-sided)
+    import warnings
+
+    from scipy import stats
+
+    from empc_core.experiments.paired import _wilcoxon
+
+    rng = np.random.default_rng(3)
+    cases = [np.array([0.0, 1.0]), np.array([0.0, 0.0, 2.0, -2.0]), np.array([1.0, 1.0, 1.0, -1.0, 0.0]),
+             np.array([1.0, -1.0, 2.0, 3.0, -4.5, 6.0, 7.0, 8.0])]  # (the last: tied only in |d|)
+    for n in (*range(1, 11), 14, 16):
+        for decimals in (0, 1, 3):
+            cases.append(np.round(rng.normal(size=n), decimals))
+        zeros = np.round(rng.normal(size=n), 1)
+        zeros[: n // 2] = 0.0
+        cases.append(zeros)
+    compared = 0
+    for d in cases:
+        if np.all(d == d[0]):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reference = float(stats.wilcoxon(d, zero_method="pratt", alternative="two-sided").pvalue)
+        assert _wilcoxon(d, stats) == reference, d
+        compared += 1
+    assert compared >= 40

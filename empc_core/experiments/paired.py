@@ -92,10 +92,33 @@ def paired_difference(a, b, confidence: float = 0.95) -> PairedDifference:
     return PairedDifference(int(d.size), mean, lo, hi, float(b.mean()), _wilcoxon(d, stats), confidence)
 
 
+#: At most this many pairs with ties or zero differences, ``scipy.stats.wilcoxon`` (``method="auto"``)
+#: takes its p from a permutation test over all ``2^n`` sign flips (scipy's ``_wilcoxon_nd``).
+_PERMUTATION_PAIRS = 13
+
+
 def _wilcoxon(d: np.ndarray, stats) -> float:
+    """The two-sided Wilcoxon signed-rank p of ``d`` (Pratt's zeros): ``scipy.stats.wilcoxon``'s.
+
+    With ties or zeros among at most 13 pairs scipy computes it by ``permutation_test`` over
+    every sign flip with a statistic it does not vectorise (185 ms at 10 pairs, 1.5 s at 13: a
+    comparison at 10 rollouts spent a sixth of its time there); that case is the same
+    ``permutation_test`` of the same statistic (the sum of the ranks of ``|d|`` where ``d > 0``)
+    vectorised: the same null distribution (sums of half-integer ranks, exact in any order),
+    hence the same p (``tests/test_paired.py`` checks it bit for bit)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # (the normal approximation with ties says so)
+        if d.size <= _PERMUTATION_PAIRS and (np.any(d == 0) or np.unique(np.abs(d)).size < d.size):
+            return float(stats.permutation_test((d,), _rank_sum_above_zero, vectorized=True, n_resamples=9999,
+                                                permutation_type="samples", alternative="two-sided").pvalue)
         return float(stats.wilcoxon(d, zero_method="pratt", alternative="two-sided").pvalue)
+
+
+def _rank_sum_above_zero(d: np.ndarray, axis: int = -1) -> np.ndarray:
+    """``r_+``: the sum of the average ranks of ``|d|`` (zeros ranked too) where ``d > 0``, along ``axis``."""
+    from scipy import stats
+
+    return np.sum((d > 0) * stats.rankdata(np.abs(d), axis=axis), axis=axis)
 
 
 def _interval(d: np.ndarray, confidence: float, stats) -> tuple[float, float]:
