@@ -58,31 +58,34 @@ def test_unpaired_or_empty_samples_are_refused():
         paired_difference([], [])
 
 
-def test_the_signed_rank_p_is_scipys_bit_for_bit_with_ties_and_zeros_among_few_pairs():
+@pytest.mark.parametrize("zero_method", ["pratt", "wilcox"])
+def test_the_signed_rank_test_is_scipys_bit_for_bit_with_ties_and_zeros_among_few_pairs(zero_method):
     # the vectorised permutation test (at most 13 pairs with ties or zeros) and every other case
-    # give exactly scipy.stats.wilcoxon's p (Pratt's zeros, two-sided)
+    # give exactly scipy.stats.wilcoxon's statistic and p (two-sided), for differences and for
+    # pairs of Likert answers
     import warnings
 
-    from scipy import stats
-
-    from empc_core.experiments.paired import _wilcoxon
+    from empc_core.experiments.paired import signed_rank_test
 
     rng = np.random.default_rng(3)
-    cases = [np.array([0.0, 1.0]), np.array([0.0, 0.0, 2.0, -2.0]), np.array([1.0, 1.0, 1.0, -1.0, 0.0]),
-             np.array([1.0, -1.0, 2.0, 3.0, -4.5, 6.0, 7.0, 8.0])]  # (the last: tied only in |d|)
+    cases = [(np.array([0.0, 1.0]), None), (np.array([0.0, 0.0, 2.0, -2.0]), None),
+             (np.array([1.0, 1.0, 1.0, -1.0, 0.0]), None),
+             (np.array([1.0, -1.0, 2.0, 3.0, -4.5, 6.0, 7.0, 8.0]), None)]  # (the last: tied only in |d|)
     for n in (*range(1, 11), 14, 16):
         for decimals in (0, 1, 3):
-            cases.append(np.round(rng.normal(size=n), decimals))
+            cases.append((np.round(rng.normal(size=n), decimals), None))
         zeros = np.round(rng.normal(size=n), 1)
         zeros[: n // 2] = 0.0
-        cases.append(zeros)
+        cases.append((zeros, None))
+        cases.append((rng.integers(1, 8, size=n), rng.integers(1, 8, size=n)))  # 7-point answers, paired
     compared = 0
-    for d in cases:
-        if np.all(d == d[0]):
+    for x, y in cases:
+        d = x if y is None else x - y
+        if np.all(d == d[0]) or (zero_method == "wilcox" and not np.any(d)):
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            reference = float(stats.wilcoxon(d, zero_method="pratt", alternative="two-sided").pvalue)
-        assert _wilcoxon(d, stats) == reference, d
+            reference = stats.wilcoxon(x, y, zero_method=zero_method, alternative="two-sided")
+        assert signed_rank_test(x, y, zero_method) == (float(reference.statistic), float(reference.pvalue)), (x, y)
         compared += 1
-    assert compared >= 40
+    assert compared >= 50

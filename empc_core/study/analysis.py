@@ -183,7 +183,9 @@ def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, see
     """Both tests of one item: ``a``, ``b`` every answer of each condition (unpaired); ``pa``,
     ``pb`` the answers of the participants who answered both, in the same order (paired);
     ``intervals``: the effect sizes' bootstrap intervals too."""
-    from scipy.stats import mannwhitneyu, wilcoxon
+    from scipy.stats import mannwhitneyu
+
+    from ..experiments.paired import signed_rank_test
 
     out: dict[str, Any] = {"n_a": len(a), "n_b": len(b), "n_pairs": len(pa)}
     if len(a) and len(b):
@@ -193,9 +195,8 @@ def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, see
             low, high = _ci(_rank_biserial_u, (a, b), False, seed)
             out.update(mwu_r_low=low, mwu_r_high=high)
     if len(pa) and np.any(pa != pb):
-        res = wilcoxon(pa, pb, alternative="two-sided")
-        out.update(wilcoxon_w=_finite(res.statistic), wilcoxon_p=_finite(res.pvalue),
-                   wilcoxon_r=_rank_biserial_paired(pa, pb))
+        w, p = signed_rank_test(pa, pb, zero_method="wilcox")  # scipy's wilcoxon(pa, pb), bit for bit
+        out.update(wilcoxon_w=_finite(w), wilcoxon_p=_finite(p), wilcoxon_r=_rank_biserial_paired(pa, pb))
         if intervals:
             low, high = _ci(_rank_biserial_paired, (pa, pb), True, seed)
             out.update(wilcoxon_r_low=low, wilcoxon_r_high=high)
