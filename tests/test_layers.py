@@ -26,9 +26,9 @@ PLUGINS = ROOT / "plugins"
 #: The core's layers, lowest first. A unit may import from the units of the layers before its own.
 LAYERS: tuple[tuple[str, ...], ...] = (
     # words every module may use: errors, files written whole, YAML read safely, seeded streams,
-    # the former names, Markdown tables, the operator's signals
+    # the former names, Markdown tables, the operator's signals, a rank test
     ("errors",),
-    ("atomic", "safe_yaml", "streams", "compat", "tables", "operator_signals"),
+    ("atomic", "safe_yaml", "streams", "compat", "tables", "operator_signals", "signed_rank"),
     # the interaction types, and the events of a session log that name their forms and effects
     ("interactions",),
     ("events",),

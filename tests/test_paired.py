@@ -65,7 +65,7 @@ def test_the_signed_rank_test_is_scipys_bit_for_bit_with_ties_and_zeros_among_fe
     # pairs of Likert answers
     import warnings
 
-    from empc_core.experiments.paired import signed_rank_test
+    from empc_core.signed_rank import signed_rank_test
 
     rng = np.random.default_rng(3)
     cases = [(np.array([0.0, 1.0]), None), (np.array([0.0, 0.0, 2.0, -2.0]), None),

@@ -185,7 +185,7 @@ def item_tests(a: np.ndarray, b: np.ndarray, pa: np.ndarray, pb: np.ndarray, see
     ``intervals``: the effect sizes' bootstrap intervals too."""
     from scipy.stats import mannwhitneyu
 
-    from ..experiments.paired import signed_rank_test
+    from ..signed_rank import signed_rank_test
 
     out: dict[str, Any] = {"n_a": len(a), "n_b": len(b), "n_pairs": len(pa)}
     if len(a) and len(b):
