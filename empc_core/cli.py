@@ -104,7 +104,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 except OperatorSignal as exc:  # a second signal while the views were closing
                     result, heard = None, [exc.exit_code]
             if result is None:
-                print("interrupted before the run finished: the arm was held", file=sys.stderr)
+                print(_INTERRUPTED, file=sys.stderr)
                 interrupted = heard[0] if heard else 130
         else:
             from .operator_signals import operator_signals
@@ -112,8 +112,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             try:
                 with operator_signals():  # Ctrl-C and SIGTERM hold the arm, even if SIGINT came in ignored
                     result = session.run()
-            except KeyboardInterrupt as exc:  # the run was held before it ended (Session._hold_after)
-                print("interrupted before the run finished: the arm was held", file=sys.stderr)
+            except KeyboardInterrupt as exc:  # the run was stopped before it ended (Session._end_early)
+                print(_INTERRUPTED, file=sys.stderr)
                 interrupted = getattr(exc, "exit_code", 130)
     except PluginContractError as exc:  # a plugin returned what the contract does not allow
         print(f"error: the run stopped: {exc}" + (f"; the session up to here is in {args.log}" if args.log else ""),
@@ -208,6 +208,11 @@ def _print_metrics(metrics: dict) -> None:
     for key, value in metrics.items():
         m = metric(key) if key in METRIC_NAMES else None
         print(f"  {m.label if m else key:<20} {float(value):.3f}   {m.meaning if m else ''}")
+
+
+_INTERRUPTED = ("interrupted before the run finished: the arm was stopped where it is and will not move by itself "
+                "(it may not be at its safe pose: bring it there once it is safe)")
+"""What ``empc run`` says after Ctrl-C or SIGTERM (exit 130 or 143)."""
 
 
 def _culprit(exc: BaseException) -> str:

@@ -18,7 +18,9 @@ an event of its own for the session to log in the same way and order (the tablet
 Sources used by the framework: ``"tablet"`` (the participant), ``"monitor"`` (the operator),
 ``"watchdog"`` (nobody could press Stop: no tablet connected, or its link was lost; see
 :mod:`empc_core.safety`), ``"robot"`` (a driver's fault or e-stop) and ``"operator"`` (Ctrl-C or
-SIGTERM at the operator's terminal, ``empc run --ui``).
+SIGTERM at the operator's terminal) and ``"error"`` (the run ended on an exception): the session
+stops the run itself when it ends before its last step, so that a motion in progress is stopped
+where it is and everyone watching hears it (:meth:`Session.run <empc_core.session.Session.run>`).
 
 A run nobody stops pays one attribute read per checkpoint.
 """
@@ -139,6 +141,20 @@ class RunControl:
             self._cond.notify_all()
             listeners = list(self._listeners)
         self._tell(listeners, "continue", source)
+        return True
+
+    def release(self, source: str) -> bool:
+        """Forget the stop by ``source`` once the run it held has ended (the session's own stop
+        at a run's early end): a next run on this control starts unheld. Nothing is logged and
+        no listener is told (no ``continue``: nothing moved on); the presses not logged yet are
+        dropped with it (they belonged to the run that ended). False when the run is not
+        stopped by ``source``."""
+        with self._cond:
+            if self.stopped_by != source:
+                return False
+            self.stopped_by, self.reason = None, ""
+            self._presses = []
+            self._cond.notify_all()
         return True
 
     def close(self) -> None:

@@ -276,6 +276,7 @@ class Session:
         self.control = RunControl()
         self.control.add_listener(self._tell_driver)  # the arm first: it stops before anyone else hears
         self.control.add_listener(self._tell_domain)
+        self._early_stop = ""  # the source of the stop the session made at a run's early end (_end_early)
         # whether the run holds while nobody can press Stop (empc_core.safety); None: when the
         # responder is the participant's tablet. Whoever serves the stop device watches it.
         self.require_stop_device: bool | None = None
@@ -329,14 +330,22 @@ class Session:
             self.driver.use_robot(load_robot(str(robot)), hooks.robot_home)
         self.driver.ended_by = ""
         self.driver.begin_run(DriverRun(self.control, bool(live)))
+        self.driver.ended_by = _UNFINISHED  # until the run reaches its end: an end before it moves nothing
         try:
             hooks.use_driver(self.driver)
-            return self._run(seed, resume)
-        except BaseException as exc:  # the driver hears why before the end: nothing then moves by itself
-            self.driver.ended_by = _ended_by(exc)
+            result = self._run(seed, resume)
+            self.driver.ended_by = ""
+            return result
+        except BaseException as exc:  # the arm is held, and the driver hears why before the end
+            self.driver.ended_by = self._end_early(exc)
             raise
         finally:
-            self.driver.end_run()
+            try:
+                self.driver.end_run()
+            finally:
+                if self._early_stop:  # that stop held the run that ended; a next run starts unheld
+                    self.control.release(self._early_stop)
+                    self._early_stop = ""
 
     def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
         """The run as its named steps: begin, resume what a cut left, announce, each task step,
@@ -353,7 +362,33 @@ class Session:
                 t = run.plan[min(len(run.records), len(run.plan) - 1)].index
                 self.control.log_pending("end", t, 0, self._emit)
             raise
+        except BaseException as exc:  # Ctrl-C, SIGTERM, an error: the arm is held first, then it is logged
+            self._end_early(exc)
+            if run.emit:
+                t = run.plan[min(len(run.records), len(run.plan) - 1)].index
+                try:
+                    self.control.log_pending("end", t, 0, self._emit)
+                except Exception:  # (the log itself may be what failed): the first exception is the one raised
+                    log.exception("session: the stop at the run's early end could not be logged")
+            raise
         return self._finish(run)
+
+    def _end_early(self, exc: BaseException) -> str:
+        """The run ends before its last step by ``exc``: it is stopped (a motion in progress is
+        stopped where it is, and the driver, the domain, the tablet and the monitor hear it, as
+        at a Stop) unless it was ended from outside (:class:`RunStopped`: whoever closed it held
+        it); returns why, in words (:attr:`Driver.ended_by`)."""
+        try:
+            why = _ended_by(exc)
+            if isinstance(exc, RunStopped) and self.control.stopped_by == "operator" and self.control.reason:
+                why = self.control.reason  # (run --ui: the views closed it on Ctrl-C or SIGTERM)
+        except Exception:  # (an exception that cannot say what it is)
+            why = f"an error: {type(exc).__name__}"
+        if not isinstance(exc, RunStopped):
+            source = "operator" if isinstance(exc, KeyboardInterrupt) else "error"
+            if self.control.stop(source, why):
+                self._early_stop = source
+        return why
 
     # -- the run's named steps ---------------------------------------------------------------
 
@@ -766,6 +801,10 @@ class Session:
 
 def __getattr__(name: str) -> Any:  # the former names of compat.OLD_NAMES (UserProfile)
     return compat.old_attribute(__name__, name)
+
+
+_UNFINISHED = "the run did not reach its end"
+""":attr:`Driver.ended_by <empc_core.drivers.base.Driver.ended_by>` while a run is in progress."""
 
 
 def _ended_by(exc: BaseException) -> str:

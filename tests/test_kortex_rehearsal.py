@@ -341,3 +341,71 @@ def test_a_run_that_ends_by_an_interruption_leaves_the_arm_where_it_is(fake, int
     after = [g for g in fake.goals if g.received_at > raised[0]]
     assert after == [], f"the arm was sent a goal after the run was interrupted: {after}"
     assert f"the run ended early ({reason}); the arm stays where it is" in caplog.text
+
+
+def interrupt_the_next_goal(fake, driver, interruption) -> list[float]:
+    """Make the driver's wait for its next goal raise ``interruption`` once the goal plays on the
+    robot: where Ctrl-C or SIGTERM (or an exception) comes out during a motion of a run in the
+    terminal's thread (``empc run`` without ``--ui``). Returns the list the moment goes in."""
+    real_await, raised = driver._await, []
+
+    def interrupted(goal, *args, **kwargs):
+        driver._await = real_await  # (once)
+        wait_for(lambda: any(g.id == goal.id and g.status == "executing" and g.accepted_at for g in fake.goals),
+                 what="the goal playing on the robot")
+        raised.append(time.monotonic())
+        raise interruption
+
+    driver._await = interrupted
+    return raised
+
+
+@pytest.mark.parametrize("interruption, source, reason", [
+    (KeyboardInterrupt(), "operator", "Ctrl-C in the terminal"),
+    (OperatorSignal(signal.SIGTERM), "operator", "SIGTERM: the system asked the run to end"),
+    (RuntimeError("a plugin's bug"), "error", "an error: RuntimeError: a plugin's bug")],
+    ids=["Ctrl-C", "SIGTERM", "a plugin's bug"])
+def test_an_interruption_in_the_middle_of_a_motion_cancels_it_before_the_run_ends(fake, interruption, source,
+                                                                                    reason, caplog):
+    # until this was fixed nothing cancelled the goal: it played on to its end, toward the
+    # person's mouth in feeding, unless the robot's watchdog missed the heartbeat first (the
+    # driver's heartbeat goes on until the driver is closed, as here)
+    fake.options.speed = 1.0  # (the goal is still playing when the interruption comes)
+    session = feeding(fake, steps=2)
+    raised = interrupt_the_next_goal(fake, session.driver, interruption)
+    with pytest.raises(type(interruption)):
+        session.run()
+    ended = time.monotonic()
+    time.sleep(0.3)
+    session.driver.close()
+    cut = [g for g in fake.goals if g.received_at < raised[0] and g.cancel_received_at is not None]
+    assert len(cut) == 1, "the goal playing when the run was interrupted was cancelled"
+    assert cut[0].status == "canceled" and raised[0] < cut[0].cancel_received_at < cut[0].ended_at < ended
+    assert [g for g in fake.goals if g.received_at > raised[0]] == [], "nothing was sent after the interruption"
+    stops = [e for e in events(session) if e["event"] == "stop"]
+    assert [(e["source"], e["reason"]) for e in stops] == [(source, reason)]
+    assert f"the run ended early ({reason}); the arm stays where it is" in caplog.text
+
+
+def test_an_interruption_on_the_way_home_cancels_the_way_home(fake, caplog):
+    # the run went to its end and the arm goes back to its safe pose; Ctrl-C on the way stops it
+    # where it is (until this was fixed the way home played on)
+    session = feeding(fake, steps=2)
+    driver = session.driver
+    real_home = driver._return_home
+
+    def going_home():
+        fake.options.speed = 1.0  # the way home in real time, caught in the middle
+        interrupt_the_next_goal(fake, driver, KeyboardInterrupt())
+        real_home()
+
+    driver._return_home = going_home
+    with pytest.raises(KeyboardInterrupt):
+        session.run()
+    ended = time.monotonic()
+    driver.close()
+    home = fake.goals[-1]
+    assert home.received_at < ended and home.cancel_received_at is not None
+    assert home.status == "canceled" and home.ended_at < ended
+    assert "the way to the safe pose was interrupted during a motion; it was cancelled" in caplog.text
+    assert "the run ended early" not in caplog.text  # it had gone to its end

@@ -5,6 +5,7 @@ the goals the driver must not send."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -174,6 +175,43 @@ def test_when_the_run_is_killed_the_heartbeat_stops_and_the_robots_watchdog_canc
     assert goal.reason.startswith("canceled by the watchdog: no heartbeat")
     assert not any(h > killed + 0.05 for h in fake.heartbeats)
     assert goal.ended_at - fake.heartbeats[-1] <= fake.options.watchdog_s + 0.1
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_of_a_run_in_the_terminal_during_a_motion_cancels_it_at_once(fake, tmp_path, signum, code):
+    # empc run without --ui: the signal comes out of the driver's wait for its goal in the
+    # terminal's thread; the session stops the run (the goal is cancelled and the cancel
+    # awaited) before the process ends, long before the robot's watchdog would miss the heartbeat,
+    # and nothing is sent after it (no way home: the run ended early)
+    config = feeding_yaml(fake, tmp_path / "feeding_ros2.yaml", steps=3)
+    fake.options.speed = 0.5  # a slow arm: the goal is still running when the signal comes
+    fake.options.watchdog_s = 30.0  # (not the robot's watchdog: the run's own cancel)
+    log = tmp_path / "run.jsonl"
+    process = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", str(config), "--quiet", "--log", str(log)],
+                               cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in fake.goals), timeout=60,
+                 what="a goal")
+        time.sleep(0.3)
+        goal = next(g for g in fake.goals if g.status == "executing")
+        process.send_signal(signum)
+        sent = time.monotonic()
+        exit_code = process.wait(20)
+        exited = time.monotonic()
+        said = process.stderr.read()
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert exit_code == code, said
+    assert goal.status == "canceled" and sent < goal.cancel_received_at < goal.ended_at < exited
+    assert goal.ended_at - sent < 2.0, "cancelled at once, not by the robot's watchdog"
+    assert [g for g in fake.goals if g.received_at > sent] == [], "nothing was sent after the signal"
+    assert "the arm was stopped where it is and will not move by itself" in said
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    stops = [e for e in events if e["event"] == "stop"]
+    assert [(e["source"], e["before"]) for e in stops] == [("operator", "end")]
 
 
 # ---------------------------------------------------------------- what the driver must not send

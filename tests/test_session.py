@@ -295,11 +295,17 @@ def test_a_missed_answer_is_logged_with_its_reason_and_the_attempt_runs_unassist
     (ValueError("bad plate"), "an error: ValueError: bad plate")], ids=["Ctrl-C", "SIGTERM", "error"])
 def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, words):
     # a driver that moves at a run's end (the ros2 driver's return_home) reads it and leaves the
-    # arm where it is (tests/test_kortex_rehearsal.py); the next run of the session starts anew
-    s = session(task={"steps": 4})
-    heard = []
-    real_end = s.driver.end_run
+    # arm where it is (tests/test_kortex_rehearsal.py); first the session stops the run itself,
+    # so the driver's on_stop stops a motion in progress and the stop is logged with why; the
+    # next run of the session starts anew, unheld
+    from empc_core.testing import EventRecorder
+
+    recorder = EventRecorder()
+    s = session(task={"steps": 4}, observers=[recorder])
+    heard, during = [], []
+    real_end, real_stop = s.driver.end_run, s.driver.on_stop
     s.driver.end_run = lambda: (heard.append(s.driver.ended_by), real_end())
+    s.driver.on_stop = lambda source: (heard.append(f"on_stop {source}"), real_stop(source))
     real = s.domain.execute
 
     def execute(attempt, answer, world):
@@ -307,10 +313,22 @@ def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, wor
             raise interruption
         return real(attempt, answer, world)
 
-    s.domain.execute = execute
+    def prepare(step, r, world):  # the driver's word while the run is in progress
+        during.append(s.driver.ended_by)
+        return real_prepare(step, r, world)
+
+    real_prepare = s.domain.prepare_attempt
+    s.domain.execute, s.domain.prepare_attempt = execute, prepare
     with pytest.raises(type(interruption)):
         s.run()
+    source = "error" if words.startswith("an error") else "operator"
+    stops = [e for e in recorder.events if e["event"] == "stop"]
+    assert [(e["source"], e["reason"], e["before"], e["t"]) for e in stops] == [(source, words, "end", 2)]
+    assert recorder.kinds()[-1] == "stop"  # logged last: the run ended there
+    assert not s.control.stopped  # released once the run ended
     s.domain.execute = real
     result = s.run()
-    assert heard == [words, ""]
+    assert heard == [f"on_stop {source}", words, ""]
+    assert set(during) == {"the run did not reach its end"}
     assert len(result.steps) == 4 and not s.control.stopped
+    assert [e["event"] for e in recorder.events].count("stop") == 1  # nothing of the first run in the second

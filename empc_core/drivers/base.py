@@ -85,10 +85,12 @@ class Driver(ABC):
     """Whether the session hands the driver the arm's model (:meth:`use_robot`) before a run."""
     ended_by = ""
     """Why the run ends before its last step, in words (Ctrl-C or SIGTERM at the terminal, the
-    run closed from outside, an exception), set by the session just before :meth:`end_run`;
-    ``""`` for a run that went to its end (and from :meth:`begin_run` on). A driver that moves
-    the arm at the end of a run (the ros2 driver's ``return_home``) moves only when it is
-    ``""``: after an interruption nothing moves by itself."""
+    run closed from outside, an exception), set by the session: ``"the run did not reach its
+    end"`` from just after :meth:`begin_run` while the run is in progress, ``""`` once it went to
+    its end, else why it ended, before :meth:`end_run`. A driver that moves the arm at the end
+    of a run (the ros2 driver's ``return_home``) moves only when it is ``""``: after an
+    interruption nothing moves by itself. (The session has also stopped the run by then, with
+    source ``"operator"`` or ``"error"``, so :meth:`on_stop` stopped a motion in progress.)"""
 
     playback_speed = 1.0
     """Seconds of a motion's plan played per second of the run (a real arm: 1; the simulated

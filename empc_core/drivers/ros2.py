@@ -419,11 +419,36 @@ class Ros2Driver(Driver):
         """The run ended: when it was not held and went to its end, the arm goes back to the
         domain's safe pose (``return_home``) through the same checks as every goal. A held run,
         or one that ended early (:attr:`ended_by`: Ctrl-C, SIGTERM, an error), leaves the arm
-        where it is: only a person decides to move it then."""
+        where it is: only a person decides to move it then. A goal still running (the run ended
+        in the middle of a motion, or an interruption cut the way home) is cancelled first, and
+        the cancel awaited: nothing moves after the run."""
         try:
+            self._cancel_running("the run ended")
             self._return_home()
         finally:
-            super().end_run()
+            try:
+                self._cancel_running("the way to the safe pose was interrupted")
+            finally:
+                super().end_run()
+
+    def _cancel_running(self, why: str) -> None:
+        """Cancel the goal still running, if any, and wait for the robot to confirm it (up to
+        ``cancel_timeout_s``, the cancel sent again every ``cancel_repeat_s``)."""
+        with self._lock:
+            goal = self._goal
+        if goal is None or goal.done.is_set():
+            return
+        if not goal.stop_requested:
+            goal.stop_requested = True
+            goal.event.set()
+            self._cancel(goal)
+        ended = self._confirm_cancel(goal)
+        with self._lock:
+            if self._goal is goal:
+                self._goal = None
+        log.warning("driver ros2: %s during a motion; it was cancelled%s: the arm stays where it stopped, not at "
+                    "its safe pose", why, "" if ended else
+                    f" (the robot did not confirm the cancel within {self.options.cancel_timeout_s:g} s: check the arm)")
 
     def _return_home(self) -> None:
         control, chain, home = self.control, self._chain, self._safe_pose

@@ -360,6 +360,7 @@ class _Runner:
                     obs.close()
             if not simulated_responder and hasattr(responder, "unbind"):
                 responder.unbind()
+            session.driver.close()  # each part's own link to the robot (a real arm's), as `empc run` closes its own
         if self.gaze is not None:
             self.gaze.after_run(part)
         self.agent.say("Thank you. A few questions about it next.")

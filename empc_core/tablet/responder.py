@@ -678,7 +678,10 @@ class TabletResponder(ResponderBase):
             return "The robot was held because no tablet was connected. It will not move until you press Continue."
         if source == "robot":
             return f"The robot stopped itself{': ' + reason if reason else ''}. Ask the experimenter before you press Continue."
-        if source == "operator":  # Ctrl-C or SIGTERM at the experimenter's computer (run --ui)
+        if source == "operator":  # Ctrl-C or SIGTERM at the experimenter's computer
             return "The experimenter ended the run. The robot stays where it is and will not move by itself."
+        if source == "error":  # the run ended on an exception (empc_core.session)
+            return ("The run stopped because of an error. The robot stays where it is and will not move by itself. "
+                    "Please tell the experimenter.")
         who = "you" if source == "tablet" else "the operator" if source == "monitor" else source
         return f"Stopped by {who}. The robot will not move until you press Continue."
