@@ -32,15 +32,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--after", help="a commit to time instead of the working tree")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each code, interleaved; the fastest is kept")
     parser.add_argument("--executor", default="process")
+    parser.add_argument("--transparent", action="store_true", help="time compare --transparent (no per-rollout figure)")
     args = parser.parse_args(argv)
     config = str((ROOT / args.config).resolve())
 
     def command(out) -> list[str]:
-        return ["compare", config, "--out", str(out), "--rollouts", str(args.rollouts), "--no-progress",
-                "--executor", args.executor]
+        return ["compare", config, *(["--transparent"] if args.transparent else []), "--out", str(out),
+                "--rollouts", str(args.rollouts), "--no-progress", "--executor", args.executor]
 
-    return before_after(f"compare {args.config} --rollouts {args.rollouts} --executor {args.executor}", command,
-                        args.before, args.repeat, per=(CONDITIONS * args.rollouts, "rollout"), after=args.after)
+    return before_after(f"compare {args.config}{' --transparent' if args.transparent else ''} --rollouts "
+                        f"{args.rollouts} --executor {args.executor}", command, args.before, args.repeat,
+                        per=None if args.transparent else (CONDITIONS * args.rollouts, "rollout"), after=args.after)
 
 
 if __name__ == "__main__":

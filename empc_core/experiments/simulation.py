@@ -193,10 +193,11 @@ def job_label(key: tuple) -> str:
 
 
 def run_jobs(jobs: list[Job], out: str | Path, kind: str, command: str, settings: ExecutionSettings | None = None,
-             progress: str | None = None) -> dict[tuple, np.ndarray]:
+             progress: str | None = None, seeds_together: bool = False) -> dict[tuple, np.ndarray]:
     """Metrics of every rollout of every job, ``key -> array (rollouts, 4)`` in ``METRIC_NAMES``
     order, run as shards on ``settings``' executor (resuming what ``out/.shards`` holds of the
-    same command); ``progress`` labels a bar (on stderr) counting rollouts.
+    same command); ``progress`` labels a bar (on stderr) counting rollouts; ``seeds_together``:
+    see :func:`~empc_core.shards.run.run_conditions`.
 
     Jobs whose run configs are the same once merged over the defaults (a sweep value equal to
     the base, e.g. λ_g = 1/60) run once and share their rows."""
@@ -211,7 +212,8 @@ def run_jobs(jobs: list[Job], out: str | Path, kind: str, command: str, settings
             conditions.append(Condition(resolved, job.rollouts, job_label(job.key)))
         which.append(index[key])
     rows = run_conditions(conditions, out, kind, command, settings,
-                          progress=None if progress is None else f"{progress} ({len(conditions)} distinct)")
+                          progress=None if progress is None else f"{progress} ({len(conditions)} distinct)",
+                          seeds_together=seeds_together)
     return {job.key: rows[i][:, :len(METRIC_NAMES)] for job, i in zip(jobs, which)}
 
 

@@ -305,8 +305,9 @@ def run_transparent_compare(config: str | Path, out: Path, study_path: str | Pat
     settings = settings or ExecutionSettings()
     command = compare_command(config, study_path, rollouts, tau_values if tau_w else None, retries, transparent=True)
     t0 = time.perf_counter()
-    raw = run_jobs(jobs, out, "compare-transparent", command, settings,
-                   progress=f"compare --transparent: {len(jobs)} conditions × {rollouts}" if progress else None)
+    raw = run_jobs(jobs, out, "compare-transparent", command, settings,  # (as compare: the same seeds together)
+                   progress=f"compare --transparent: {len(jobs)} conditions × {rollouts}" if progress else None,
+                   seeds_together=True)
     elapsed = time.perf_counter() - t0
     res = StudyResults.from_jobs(raw, {m: s.tune.values for m, s in methods.items() if s.tune is not None})
     domain = run.get("domain", {}).get("name", "?")

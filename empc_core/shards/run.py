@@ -69,9 +69,13 @@ def shard_versions() -> dict[str, str]:
 
 def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, command: str,
                    settings: ExecutionSettings | None = None, progress: str | None = None,
-                   say: Callable[[str], None] | None = None) -> list[np.ndarray]:
+                   say: Callable[[str], None] | None = None, seeds_together: bool = False) -> list[np.ndarray]:
     """Rows of every rollout of every condition: ``result[i]`` has shape
     (conditions[i].rollouts, len(ROLLOUT_COLUMNS)), row ``k`` the rollout with seed ``k``.
+
+    ``seeds_together``: every shard holds the same few seeds of every condition
+    (:func:`~.units.cut_shards` with ``piece`` = shard size // conditions), for conditions
+    whose runs repeat work per seed across conditions (an embodied domain's planned motions).
 
     Shards already in ``out/.shards`` from the same command are reused (a note says how many);
     shards of another command or configuration are removed first (a note says so). ``say``
@@ -83,7 +87,8 @@ def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, 
     """
     settings = settings or ExecutionSettings()
     say = say or (lambda text: print(text, file=sys.stderr))
-    shards = cut_shards(conditions, settings.shard_size, shard_versions())
+    piece = max(1, settings.shard_size // max(1, len(conditions))) if seeds_together else None
+    shards = cut_shards(conditions, settings.shard_size, shard_versions(), piece=piece)
     store = ShardStore(out, kind, shards, command)
     note = store.open(fresh=settings.fresh)
     if note:
@@ -129,12 +134,13 @@ def run_conditions(conditions: Sequence[Condition], out: str | Path, kind: str, 
         finally:
             if notes_dir is not None:
                 shutil.rmtree(notes_dir, ignore_errors=True)
-    per_condition: list[list[np.ndarray]] = [[] for _ in conditions]
+    per_condition: list[list[tuple[int, np.ndarray]]] = [[] for _ in conditions]
     for shard, result in zip(shards, rows):
         for unit, part in zip(shard.units, result):
-            per_condition[unit.condition].append(part)
+            per_condition[unit.condition].append((unit.start, part))
     width = len(ROLLOUT_COLUMNS)
-    return [np.concatenate(parts) if parts else np.empty((0, width)) for parts in per_condition]
+    return [np.concatenate([part for _, part in sorted(parts, key=lambda p: p[0])]) if parts
+            else np.empty((0, width)) for parts in per_condition]
 
 
 def _run_noted(item: tuple) -> list[np.ndarray]:

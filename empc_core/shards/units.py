@@ -92,16 +92,32 @@ class Shard:
 
 
 def cut_shards(conditions: Sequence[Condition], shard_size: int = DEFAULT_SHARD_SIZE,
-               versions: dict[str, str] | None = None) -> list[Shard]:
+               versions: dict[str, str] | None = None, piece: int | None = None) -> list[Shard]:
     """Cut each condition into ranges of at most ``shard_size`` rollouts and pack them, in the
     conditions' order, into shards of at most ``shard_size`` rollouts (a range that does not fit
-    starts the next shard). ``versions`` (package -> version) enter every name."""
+    starts the next shard). ``versions`` (package -> version) enter every name.
+
+    ``piece``: cut every condition into ranges of at most ``piece`` rollouts instead, and pack
+    them seeds first (rollouts ``0 .. piece - 1`` of every condition, then the next ``piece``
+    of every condition, …), so that the conditions meeting the same seeds run in the same
+    shard, one after the other: what a worker remembers of one seed's runs (the planned motions
+    of an embodied domain, :mod:`empc_core.robots.memo`) is used by every condition before it
+    is forgotten. No number depends on the cut."""
     if shard_size < 1:
         raise ValueError(f"shard_size must be ≥ 1, got {shard_size}")
+    if piece is not None and piece < 1:
+        raise ValueError(f"piece must be ≥ 1, got {piece}")
     pieces: list[Unit] = []
-    for i, cond in enumerate(conditions):
-        for start in range(0, cond.rollouts, shard_size):
-            pieces.append(Unit(i, start, min(cond.rollouts, start + shard_size)))
+    if piece is None:
+        for i, cond in enumerate(conditions):
+            for start in range(0, cond.rollouts, shard_size):
+                pieces.append(Unit(i, start, min(cond.rollouts, start + shard_size)))
+    else:
+        size = min(piece, shard_size)
+        for start in range(0, max((c.rollouts for c in conditions), default=0), size):
+            for i, cond in enumerate(conditions):
+                if start < cond.rollouts:
+                    pieces.append(Unit(i, start, min(cond.rollouts, start + size)))
     groups: list[list[Unit]] = []
     filled = shard_size
     for unit in pieces:
