@@ -210,8 +210,8 @@ def _print_metrics(metrics: dict) -> None:
         print(f"  {m.label if m else key:<20} {float(value):.3f}   {m.meaning if m else ''}")
 
 
-_INTERRUPTED = ("interrupted before the run finished: the arm was stopped where it is and will not move by itself "
-                "(it may not be at its safe pose: bring it there once it is safe)")
+_INTERRUPTED = ("interrupted: the arm was told to stop where it is and will not move by itself; check where it is "
+                "(it may not be at its safe pose) before you move it")
 """What ``empc run`` says after Ctrl-C or SIGTERM (exit 130 or 143)."""
 
 

@@ -67,6 +67,8 @@ class RunControl:
         self._listeners: list[StopListener] = []
         self._guards: list[ResumeGuard] = []
         self.refused = ""
+        self._final = False  # the stop holds a run that has ended (stop(final=True)): no Continue
+        self._after_final: tuple[str, str] | None = None  # the last stop asked for while it held
 
     @property
     def stopped(self) -> bool:
@@ -92,13 +94,20 @@ class RunControl:
         with self._cond:
             self._guards.append(guard)
 
-    def stop(self, source: str, reason: str = "") -> bool:
+    def stop(self, source: str, reason: str = "", final: bool = False) -> bool:
         """Hold the run before its next decision or motion; False when it was already stopped.
-        ``reason`` (words) is logged with the stop and shown to the person and the operator."""
+        ``reason`` (words) is logged with the stop and shown to the person and the operator.
+
+        ``final``: the run is ending early (the session's own stop at Ctrl-C, SIGTERM or an
+        error): the hold refuses every Continue ("the run has ended") until :meth:`release`;
+        a stop asked for meanwhile is kept and holds the next run on this control."""
         with self._cond:
             if self.stopped_by is not None or self._closed:
+                if self._final and not self._closed:
+                    self._after_final = (source, reason)
                 return False
             self.stopped_by, self.reason, self._stopped_at = source, reason, time.monotonic()
+            self._final = final
             self._presses.append(STOP.make(source=source, at=round(time.time(), 3),
                                            **({"reason": reason} if reason else {})))
             listeners = list(self._listeners)
@@ -129,6 +138,10 @@ class RunControl:
             if self.stopped_by is None:
                 self.refused = ""
                 return False
+            if self._final:
+                self.refused = ("the run has ended; nothing moves until a new run starts (check where the arm is "
+                                "first)")
+                return False
             for guard in self._guards:
                 why = guard(source)
                 if why:
@@ -144,16 +157,22 @@ class RunControl:
         return True
 
     def release(self, source: str) -> bool:
-        """Forget the stop by ``source`` once the run it held has ended (the session's own stop
-        at a run's early end): a next run on this control starts unheld. Nothing is logged and
-        no listener is told (no ``continue``: nothing moved on); the presses not logged yet are
-        dropped with it (they belonged to the run that ended). False when the run is not
-        stopped by ``source``."""
+        """A new run starts on this control after the final stop by ``source`` (the session's
+        own, :meth:`stop` with ``final``) held the one that ended early: the presses of that run
+        not logged yet are dropped, and the new run starts unheld, or held by the last stop
+        asked for while the final one held (a fault, an e-stop, a Stop: its ``stop`` is logged
+        at the new run's first checkpoint). No listener is told of the release itself. False
+        when the control is not held by a final stop of ``source``."""
         with self._cond:
-            if self.stopped_by != source:
+            if self.stopped_by != source or not self._final:
                 return False
-            self.stopped_by, self.reason = None, ""
+            after, self._after_final, self._final = self._after_final, None, False
             self._presses = []
+            self.stopped_by, self.reason = None, ""
+            if after is not None:
+                self.stopped_by, self.reason, self._stopped_at = after[0], after[1], time.monotonic()
+                self._presses.append(STOP.make(source=after[0], at=round(time.time(), 3),
+                                               **({"reason": after[1]} if after[1] else {})))
             self._cond.notify_all()
         return True
 

@@ -328,6 +328,9 @@ class Session:
             from .plugins import load_robot
 
             self.driver.use_robot(load_robot(str(robot)), hooks.robot_home)
+        if self._early_stop:  # the last run ended early, held by the session's final stop: this one starts anew
+            self.control.release(self._early_stop)
+            self._early_stop = ""
         self.driver.ended_by = ""
         self.driver.begin_run(DriverRun(self.control, bool(live)))
         self.driver.ended_by = _UNFINISHED  # until the run reaches its end: an end before it moves nothing
@@ -340,27 +343,26 @@ class Session:
             self.driver.ended_by = self._end_early(exc)
             raise
         finally:
-            try:
-                self.driver.end_run()
-            finally:
-                if self._early_stop:  # that stop held the run that ended; a next run starts unheld
-                    self.control.release(self._early_stop)
-                    self._early_stop = ""
+            self.driver.end_run()
 
     def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
         """The run as its named steps: begin, resume what a cut left, announce, each task step,
         finish."""
         run = self._begin(seed, resume)
-        run.replay.take_over(run)
-        self._follow_plan(run)
-        self._announce(run, resume)
         try:
-            while len(run.records) < len(run.plan):  # (an answer may revise the steps still to come)
-                self._run_step(run, run.plan[len(run.records)])
-        except RunStopped:  # ended from outside: what was pressed until then is logged still
-            if run.emit:
-                t = run.plan[min(len(run.records), len(run.plan) - 1)].index
-                self.control.log_pending("end", t, 0, self._emit)
+            run.replay.take_over(run)
+            self._follow_plan(run)
+            self._announce(run, resume)
+            try:
+                while len(run.records) < len(run.plan):  # (an answer may revise the steps still to come)
+                    self._run_step(run, run.plan[len(run.records)])
+            except RunStopped:  # ended from outside: what was pressed until then is logged still
+                if run.emit:
+                    t = run.plan[min(len(run.records), len(run.plan) - 1)].index
+                    self.control.log_pending("end", t, 0, self._emit)
+                raise
+            return self._finish(run)
+        except RunStopped:
             raise
         except BaseException as exc:  # Ctrl-C, SIGTERM, an error: the arm is held first, then it is logged
             self._end_early(exc)
@@ -371,23 +373,25 @@ class Session:
                 except Exception:  # (the log itself may be what failed): the first exception is the one raised
                     log.exception("session: the stop at the run's early end could not be logged")
             raise
-        return self._finish(run)
 
     def _end_early(self, exc: BaseException) -> str:
         """The run ends before its last step by ``exc``: it is stopped (a motion in progress is
         stopped where it is, and the driver, the domain, the tablet and the monitor hear it, as
         at a Stop) unless it was ended from outside (:class:`RunStopped`: whoever closed it held
-        it); returns why, in words (:attr:`Driver.ended_by`)."""
+        it). The stop is final: no Continue takes it back, and it holds until this session's
+        next run starts (:meth:`RunControl.release`). Returns why, in words
+        (:attr:`Driver.ended_by`)."""
         try:
             why = _ended_by(exc)
             if isinstance(exc, RunStopped) and self.control.stopped_by == "operator" and self.control.reason:
                 why = self.control.reason  # (run --ui: the views closed it on Ctrl-C or SIGTERM)
         except Exception:  # (an exception that cannot say what it is)
             why = f"an error: {type(exc).__name__}"
-        if not isinstance(exc, RunStopped):
+        if not isinstance(exc, RunStopped) and not self._early_stop:
             source = "operator" if isinstance(exc, KeyboardInterrupt) else "error"
-            if self.control.stop(source, why):
-                self._early_stop = source
+            self._early_stop = source  # (before the listeners run: a second Ctrl-C among them changes nothing)
+            if not self.control.stop(source, why, final=True):
+                self._early_stop = ""  # (held already, by someone else: their hold stays)
         return why
 
     # -- the run's named steps ---------------------------------------------------------------

@@ -409,3 +409,38 @@ def test_an_interruption_on_the_way_home_cancels_the_way_home(fake, caplog):
     assert home.status == "canceled" and home.ended_at < ended
     assert "the way to the safe pose was interrupted during a motion; it was cancelled" in caplog.text
     assert "the run ended early" not in caplog.text  # it had gone to its end
+
+
+def test_ctrl_c_while_a_stop_awaits_the_robots_confirmation_cancels_again_at_the_end(caplog):
+    # Stop was pressed, the robot does not confirm the cancel (here: it ignores cancels), and the
+    # operator presses Ctrl-C while the driver waits: the run's end cancels the goal again, waits
+    # again and says the robot did not confirm (before, the goal was forgotten: nothing more was
+    # sent and nothing said)
+    robot = kortex(without=["cancel"], speed=1.0)
+    try:
+        session = feeding(robot, steps=2, cancel_timeout_s=0.5)
+        driver = session.driver
+        real_confirm, cancels = driver._confirm_cancel, []
+
+        def interrupted(goal):
+            cancels.append(goal.cancels)
+            driver._confirm_cancel = real_confirm  # (once: the run's end waits for real)
+            raise KeyboardInterrupt
+
+        driver._confirm_cancel = interrupted
+
+        def press():
+            wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in robot.goals), what="a goal")
+            session.control.stop("tablet")
+
+        threading.Thread(target=press, daemon=True).start()
+        with pytest.raises(KeyboardInterrupt):
+            session.run()
+        goal = next(g for g in robot.goals if g.accepted_at)
+        driver.close()
+    finally:
+        robot.stop()
+    assert cancels == [1]  # Ctrl-C came while the first cancel awaited its confirmation
+    assert "the run ended during a motion; its cancel was sent " in caplog.text
+    assert "the robot did not confirm it within 0.5 s: check the arm, it may still be moving" in caplog.text
+    assert goal.status != "canceled"  # (this robot ignores cancels: the warning is what tells the operator)

@@ -88,7 +88,7 @@ def test_run_started_with_sigint_ignored_still_ends_on_the_operators_signal(tmp_
             proc.wait()
     reader.join(5)
     assert exit_code == code, "".join(said)
-    assert "interrupted before the run finished: the arm was stopped where it is and will not move" in "".join(said)
+    assert "interrupted: the arm was told to stop where it is and will not move by itself" in "".join(said)
     lines = log.read_text().splitlines(keepends=True)
     assert lines and all(line.endswith("\n") for line in lines)
     events = [json.loads(line) for line in lines]

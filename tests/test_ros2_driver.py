@@ -208,7 +208,7 @@ def test_ctrl_c_of_a_run_in_the_terminal_during_a_motion_cancels_it_at_once(fake
     assert goal.status == "canceled" and sent < goal.cancel_received_at < goal.ended_at < exited
     assert goal.ended_at - sent < 2.0, "cancelled at once, not by the robot's watchdog"
     assert [g for g in fake.goals if g.received_at > sent] == [], "nothing was sent after the signal"
-    assert "the arm was stopped where it is and will not move by itself" in said
+    assert "interrupted: the arm was told to stop where it is and will not move by itself" in said
     events = [json.loads(line) for line in log.read_text().splitlines()]
     stops = [e for e in events if e["event"] == "stop"]
     assert [(e["source"], e["before"]) for e in stops] == [("operator", "end")]

@@ -325,7 +325,8 @@ def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, wor
     stops = [e for e in recorder.events if e["event"] == "stop"]
     assert [(e["source"], e["reason"], e["before"], e["t"]) for e in stops] == [(source, words, "end", 2)]
     assert recorder.kinds()[-1] == "stop"  # logged last: the run ended there
-    assert not s.control.stopped  # released once the run ended
+    assert s.control.stopped_by == source  # held until the next run: the views keep saying so
+    assert not s.control.resume("tablet") and s.control.refused.startswith("the run has ended")
     s.domain.execute = real
     result = s.run()
     assert heard == [f"on_stop {source}", words, ""]

@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -200,7 +201,11 @@ def test_the_fake_robots_watchdog_is_announced_as_the_heartbeats_subscriber_only
         await asyncio.sleep(0.05)
         task.cancel()
 
-    asyncio.run(briefly())
+    # on a thread of its own, as the fake robot runs its loop: a browser test before this one in
+    # the same worker leaves Playwright's loop running in the main thread, where asyncio.run refuses
+    runner = threading.Thread(target=lambda: asyncio.run(briefly()))
+    runner.start()
+    runner.join(10)
     assert robot.announced == announced
     assert watchdog.requests == []  # no goal, no heartbeat: nothing to cancel
     assert (watchdog.logic is None) == (watchdog_s == 0)

@@ -436,7 +436,7 @@ class Ros2Driver(Driver):
         ``cancel_timeout_s``, the cancel sent again every ``cancel_repeat_s``)."""
         with self._lock:
             goal = self._goal
-        if goal is None or goal.done.is_set():
+        if goal is None or goal.done.is_set() or goal.unsent:
             return
         if not goal.stop_requested:
             goal.stop_requested = True
@@ -446,9 +446,13 @@ class Ros2Driver(Driver):
         with self._lock:
             if self._goal is goal:
                 self._goal = None
-        log.warning("driver ros2: %s during a motion; it was cancelled%s: the arm stays where it stopped, not at "
-                    "its safe pose", why, "" if ended else
-                    f" (the robot did not confirm the cancel within {self.options.cancel_timeout_s:g} s: check the arm)")
+        if ended:
+            log.warning("driver ros2: %s during a motion; it was cancelled: the arm stays where it stopped, not at its "
+                        "safe pose", why)
+        else:
+            log.warning("driver ros2: %s during a motion; its cancel was sent %d times and the robot did not confirm it "
+                        "within %g s: check the arm, it may still be moving", why, goal.cancels,
+                        self.options.cancel_timeout_s)
 
     def _return_home(self) -> None:
         control, chain, home = self.control, self._chain, self._safe_pose
@@ -844,8 +848,8 @@ class Ros2Driver(Driver):
             self.hold(reason)
             return self._stopped(reason, played + elapsed, phase, motion)
         finally:
-            with self._lock:
-                if self._goal is goal:
+            with self._lock:  # a goal the robot has not ended stays known (end_run cancels it again)
+                if self._goal is goal and (goal.done.is_set() or goal.unsent):
                     self._goal = None
 
     def _confirm_cancel(self, goal: _Goal) -> bool:

@@ -1041,7 +1041,10 @@
     if (message.result === "accepted") {
       forgetDraft(message.number);
       if (view && view.form && view.form.number === message.number) setNotice("✓ Saved. Thank you!");
-      else if (told !== message.number) setNotice("✓ Answer received. Thank you!");
+      // (an ack that comes after the next question is drawn says nothing over it: the view told the outcome)
+      else if (told !== message.number && !(view && view.phase === "question" && view.question.number !== message.number)) {
+        setNotice("✓ Answer received. Thank you!");
+      }
     } else if (typeof message.result === "string" && message.result.startsWith("again: ")) {
       if (sent === message.number) { sent = null; updateLock(); }  // (the view shows why and asks again)
     } else if (message.result === "stale") {
