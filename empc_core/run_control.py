@@ -79,6 +79,12 @@ class RunControl:
         """Whether the run was ended from outside (:meth:`close`)."""
         return self._closed
 
+    @property
+    def final(self) -> bool:
+        """Whether the hold is a final stop (:meth:`stop` with ``final``): the run has ended and
+        no Continue takes it back."""
+        return self._final
+
     def add_listener(self, listener: StopListener) -> None:
         """Call ``listener(kind, source)`` at every stop and continue, from the caller's thread."""
         with self._cond:

@@ -50,6 +50,44 @@ def test_off_the_main_thread_the_handlers_are_left_as_they_are():
     assert seen == [before]
 
 
+def _signalled(argv: list[str], cwd: Path, ready: str, signum: int, started=lambda: True) -> tuple[int, str]:
+    """``empc ARGV`` started with SIGINT inherited ignored (as a script's background job starts
+    it), sent ``signum`` once a line it prints starts with ``ready`` and ``started()`` holds;
+    its exit code and all it printed (stdout and stderr, read as it comes: a full pipe would
+    block the command). Fails the test if it does not end within 10 s of the signal."""
+    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", *argv], cwd=cwd, text=True,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    said: list[str] = []
+    seen = threading.Event()
+
+    def read() -> None:
+        for line in proc.stdout:
+            said.append(line)
+            if line.startswith(ready):
+                seen.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 60
+        while not (seen.is_set() and started()):
+            assert time.monotonic() < deadline and proc.poll() is None, "".join(said)
+            time.sleep(0.05)
+        proc.send_signal(signum)
+        try:
+            exit_code = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"empc {argv[0]} did not end within 10 s of {signal.Signals(signum).name} with SIGINT "
+                        "inherited ignored")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(5)
+    return exit_code, "".join(said)
+
+
 CONFIG = ("domain: {name: feeding, options: {model: abstract}}\ntask: {steps: 400}\nseed: 1\n"
           "user: {g_des: 0.0}\nresponder: {name: tablet, options: {lock_ms: 0}}\n")
 
@@ -61,34 +99,12 @@ def test_run_started_with_sigint_ignored_still_ends_on_the_operators_signal(tmp_
     # with the views, and without them (the tablet served by the responder itself)
     (tmp_path / "long.yaml").write_text(CONFIG if ui else CONFIG.replace("lock_ms: 0}", "lock_ms: 0, port: 0}"))
     log = tmp_path / "run.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "run", "long.yaml",
-                             *(["--ui", "--port", "0"] if ui else []), "--log", str(log), "--quiet"],
-                            cwd=tmp_path, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    said: list[str] = []
-    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
-    reader.start()
-    try:
-        for line in proc.stdout:  # the views are up once the tablet's address is printed
-            if line.startswith("tablet:"):
-                break
-        deadline = time.monotonic() + 30
-        while not (log.exists() and '"event": "stop"' in log.read_text()):  # the run began (held: no tablet)
-            assert time.monotonic() < deadline and proc.poll() is None, "".join(said)
-            time.sleep(0.05)
-        proc.send_signal(signum)
-        try:
-            exit_code = proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f"empc run --ui did not end within 10 s of {signum.name} with SIGINT inherited ignored")
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    reader.join(5)
-    assert exit_code == code, "".join(said)
-    assert "interrupted: the arm was told to stop where it is and will not move by itself" in "".join(said)
+    # the views are up once the tablet's address is printed; the run began once it was held (no tablet)
+    exit_code, said = _signalled(["run", "long.yaml", *(["--ui", "--port", "0"] if ui else []), "--log", str(log),
+                                  "--quiet"], tmp_path, "tablet:", signum,
+                                 started=lambda: log.exists() and '"event": "stop"' in log.read_text())
+    assert exit_code == code, said
+    assert "interrupted: the arm was told to stop where it is and will not move by itself" in said
     lines = log.read_text().splitlines(keepends=True)
     assert lines and all(line.endswith("\n") for line in lines)
     events = [json.loads(line) for line in lines]
@@ -114,28 +130,8 @@ def _the_fake_robot(tmp_path) -> list[str]:
                          ids=["replay --ui", "fake-robot"])
 def test_a_command_that_serves_until_ctrl_c_hears_it_with_sigint_inherited_ignored(tmp_path, command, ready, signum):
     # (found by timing the README's commands from a script: the replay served on after Ctrl-C)
-    argv = command(tmp_path)
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", *argv], cwd=tmp_path, text=True,
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    said: list[str] = []
-    try:
-        for line in proc.stdout:
-            said.append(line)
-            if line.startswith(ready):
-                break
-        assert proc.poll() is None, "".join(said)
-        proc.send_signal(signum)
-        try:
-            exit_code = proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f"empc {argv[0]} did not end within 10 s of {signum.name} with SIGINT "
-                        "inherited ignored")
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert exit_code == 0, "".join(said)
+    exit_code, said = _signalled(command(tmp_path), tmp_path, ready, signum)
+    assert exit_code == 0, said
 
 
 STUDY = """name: signal_study
@@ -157,31 +153,11 @@ def test_a_participants_study_started_with_sigint_ignored_ends_on_the_operators_
     # the protocol waits on the participant's tablet; the operator's signal ends it with a word
     # on what was kept and how to go on, whatever the process inherited
     (tmp_path / "study.yaml").write_text(STUDY)
-    proc = subprocess.Popen([sys.executable, "-m", "empc_core.cli", "study", "run", "study.yaml", "--participant",
-                             "P01", "--out", "out", "--port", "0"], cwd=tmp_path, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    said: list[str] = []
-    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
-    reader.start()
-    try:
-        for line in proc.stdout:  # the protocol's first part waits on the tablet
-            if line.startswith("P01: part 1 of"):
-                break
-        assert proc.poll() is None, "".join(said)
-        proc.send_signal(signum)
-        try:
-            exit_code = proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f"empc study run did not end within 10 s of {signum.name} with SIGINT inherited ignored")
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    reader.join(5)
-    assert exit_code == code, "".join(said)
+    exit_code, said = _signalled(["study", "run", "study.yaml", "--participant", "P01", "--out", "out", "--port", "0"],
+                                 tmp_path, "P01: part 1 of", signum)  # (the protocol's first part waits on the tablet)
+    assert exit_code == code, said
     assert (f"P01: interrupted ({words}): the robot was held where it is and will not move by itself; what was "
-            f"done is in {Path('out') / 'P01'}/; run the same command again to go on from there") in "".join(said)
-    assert "Traceback" not in "".join(said)
+            f"done is in {Path('out') / 'P01'}/; run the same command again to go on from there") in said
+    assert "Traceback" not in said
     lines = (tmp_path / "out" / "P01" / "protocol.jsonl").read_text().splitlines(keepends=True)
     assert lines and all(line.endswith("\n") for line in lines)  # every line whole

@@ -523,3 +523,23 @@ def test_the_last_screen_reaches_the_page_before_the_tablet_stops_serving():
             t.close()
         assert views and views[-1]["phase"] == "done"
         assert views[-1]["status"]["text"] == "That's everything. Thank you!"
+
+
+def test_the_tablet_offers_no_continue_over_the_stop_of_a_run_that_ended_early():
+    # the session's own stop at Ctrl-C, SIGTERM or an error is final: the page hides Continue
+    # (tablet.js) and a Continue sent anyway changes nothing
+    with picture_domain():
+        session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
+    tab = session.responder
+    tab.bind(session)
+    try:
+        assert tab.view()["can_continue"] is True
+        session.control.stop("error", "an error: RuntimeError: the plate camera stopped", final=True)
+        view = tab.view()
+        assert view["phase"] == "stopped" and view["can_continue"] is False
+        assert view["stop_text"] == ("The run stopped because of an error. The robot stays where it is and will not "
+                                     "move by itself. Please tell the experimenter.")
+        tab.press_continue()
+        assert session.control.stopped_by == "error"
+    finally:
+        tab.close()

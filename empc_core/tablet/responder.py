@@ -604,6 +604,7 @@ class TabletResponder(ResponderBase):
                 "stop_text": (self._back_text(drop, answered) if back else self._stop_text(stopped_by, reason))
                 if stopped_by else "",
                 "continue_label": "Start" if start else "Go on" if back else "Continue",
+                "can_continue": not (control is not None and stopped_by and control.final),  # (the run has ended)
                 "start": start,
                 "back": None if drop is None else {
                     "duration_s": drop["duration_s"], "question": drop["question"],

@@ -288,6 +288,7 @@
       prefs.speak(`${$("stopped-title").textContent}. ${view.stop_text}`);
     }
     if (!stopped) stoppedShownAt = "";
+    $("continue").hidden = stopped && view.can_continue === false;  // the run has ended: nothing to go on with
   }
 
   function renderOpeners() {
@@ -1112,7 +1113,7 @@
       if (first && first.tagName === "TEXTAREA" && lastInput !== "key") return $("f-prompt");
       return first || $("f-prompt");
     }
-    if (id === "stopped") return $("continue");
+    if (id === "stopped") return $("continue").hidden ? $("stopped-title") : $("continue");
     if (id === "involve") return $("levels").querySelector('[aria-pressed="true"]') || $("levels").firstElementChild;
     if (id === "settings") return $("size-choices").querySelector('[aria-pressed="true"]') || $("settings-done");
     return $(`${id}-title`);
