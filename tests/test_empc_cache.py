@@ -146,3 +146,17 @@ def test_the_remembered_rows_are_the_rows_of_the_window_of_skills():
             p._of_queries(s)
             length = min(5, 6 - t + 1)
             assert list(p._allowed_rows(s, length)) == p._rows_by_step(s, length), (skills, t)
+
+
+def test_forget_empties_every_memory_and_the_next_decision_is_the_same(solves):
+    from empc_core.control import enumeration, forget, problem
+
+    p = policy()
+    first = p.decide(state(explain=True))
+    assert len(empc_module._SOLUTIONS) == 1 and empc_module._HISTORY_BYTES and enumeration._SCREENS.items
+    forget()
+    assert not empc_module._SOLUTIONS and not empc_module._HISTORY_BYTES and not empc_module._ROWS
+    assert not enumeration._SCREENS.items and not enumeration._STRUCTURES.items and enumeration._SCREENS.size == 0
+    assert not problem._LAG_CONTRIBUTIONS and not problem._CHECKED_ARRAYS
+    again = p.decide(state(explain=True))  # solved anew (the instance's own tables stay valid)
+    assert len(solves) == 2 and again.explanation == first.explanation

@@ -15,6 +15,7 @@ __all__ = [
     "branch_and_bound",
     "enumerate_solve",
     "evaluate",
+    "forget",
     "solve",
 ]
 
@@ -28,3 +29,14 @@ def solve(problem: MPCProblem) -> Solution:
     if problem.n_actions**problem.horizon <= ENUMERATION_LIMIT:
         return enumerate_solve(problem)
     return branch_and_bound(problem)
+
+
+def forget() -> None:
+    """Empty every memory the controller keeps in this process: solved problems (E-MPC's
+    ``cache_size``), compiled enumerations and the arrays problems share. Nothing a decision
+    returns depends on them, only how long it takes; a long command calls this between its
+    phases so that the next one can reuse the memory (``empc robustness`` before its report)."""
+    from . import empc, enumeration, problem
+
+    for module in (empc, enumeration, problem):
+        module.forget()

@@ -64,6 +64,12 @@ _ROWS: dict[tuple, tuple] = {}
 _SEQUENCES: dict[tuple[int, ...], tuple[int, ...]] = {}
 
 
+def forget() -> None:
+    """Empty the solutions memory and the tables its keys share (results never depend on them)."""
+    for table in (_SOLUTIONS, _HISTORY_BYTES, _ROWS, _SEQUENCES):
+        table.clear()
+
+
 def _shared(table: dict, value):
     found = table.get(value)
     if found is None:

@@ -207,6 +207,12 @@ _CLEAR_GAP = 1e-9
 _SCREENS = _Memo(64 << 20)
 
 
+def forget() -> None:
+    """Empty this module's memories of compiled problems (results never depend on them)."""
+    for memo in (_STRUCTURES, _COEFFICIENTS, _COEFFICIENT_STEPS, _SCREENS, _IMPACT_PRODUCTS, _LAG_PRODUCTS):
+        memo.clear()
+
+
 class _Screen(NamedTuple):
     """The clear-optimum screen's tensors of one structure (:func:`_screen_tensors`), on the
     tree of the feasible sequences' prefixes: the engagement and the workload at prediction step

@@ -29,6 +29,12 @@ _HISTORY_WORKLOADS: dict[tuple, np.ndarray] = {}
 _CHECKED_ARRAYS: set[tuple] = set()
 
 
+def forget() -> None:
+    """Empty this module's memories (results never depend on them)."""
+    for memo in (_LAG_CONTRIBUTIONS, _HISTORY_WORKLOADS, _CHECKED_ARRAYS):
+        memo.clear()
+
+
 @dataclass(frozen=True, eq=False)
 class MPCProblem:
     """One E-MPC optimisation.

@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import tables
 from ..atomic import begin_outputs, finish_outputs, write_csv_atomic, write_text_atomic
+from ..control import forget
 from ..shards import ExecutionSettings
 from ..metrics import METRIC_NAMES, metric
 from .decision import Rule, Verdict, decide
@@ -117,6 +118,7 @@ def run_robustness(out: Path, rollouts: int | None = None, config: str | Path | 
     t0 = time.perf_counter()
     results = run_cells(cells, settings.executor, settings.workers, settings.scheduler, progress)
     elapsed = time.perf_counter() - t0
+    forget()  # (the rollouts' solved problems: in one process, the report reuses their memory)
     rows = _Rows(_gather(cells, results), sets)
     methods = list(dict.fromkeys(c.method for c in cells))
     estimators = [m for m in methods if m.startswith("EMPC[")]
