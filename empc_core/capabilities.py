@@ -82,7 +82,7 @@ class ResponderCalls:
                    *(getattr(responder, name, None) or getattr(_DEFAULTS, name) for name in _METHODS))
 
 
-_DOMAIN_HOOKS = ("follow_plan", "on_answer", "on_stop", "on_continue", "use_driver", "safe_motion")
+_DOMAIN_HOOKS = ("follow_plan", "on_answer", "on_stop", "on_continue", "use_driver", "safe_motion", "end_run")
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,7 @@ class DomainCalls:
     on_continue: Callable[[str], None]
     use_driver: Callable[[Any], None]
     safe_motion: Callable[[Any, Any], Any]
+    end_run: Callable[[], None]
 
     @classmethod
     def of(cls, domain: Any) -> "DomainCalls":

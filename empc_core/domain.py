@@ -431,6 +431,11 @@ class Domain(ABC):
         :attr:`driver`)."""
         self.driver = driver
 
+    def end_run(self) -> None:
+        """The run ended, however it ended (after the driver's ``end_run``): end what the run
+        used, e.g. a camera's run (:meth:`empc_core.perception.Camera.end_run`), so that nothing
+        of it goes on after. The default does nothing."""
+
     def move(self, motion: Motion) -> MotionOutcome:
         """Carry ``motion`` out through the run's driver (played at once by an
         :class:`~empc_core.drivers.base.InstantDriver` when the domain runs without a session) and

@@ -317,7 +317,7 @@ class Session:
         ``resume`` (:class:`~empc_core.resume.ResumePoint`, read from the log of a run that was
         cut short) keeps that run's finished steps and goes on from its first unfinished one,
         with its seed, engagement, workload history and ``g_des``. The driver is told of the
-        run's start and of its end, however it ends."""
+        run's start and of its end, however it ends, and then the domain (``Domain.end_run``)."""
         if self.require_stop_device and not self.control.guarded:
             raise ConfigError(f"{self.domain_label}: safety.require_stop_device is true, and no stop device watches "
                               "this run: serve the participant's tablet (responder: tablet, or --ui)")
@@ -343,7 +343,10 @@ class Session:
             self.driver.ended_by = self._end_early(exc)
             raise
         finally:
-            self.driver.end_run()
+            try:
+                self.driver.end_run()
+            finally:
+                hooks.end_run()  # (after the arm's end: e.g. the camera's run ends, nothing of it goes on)
 
     def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
         """The run as its named steps: begin, resume what a cut left, announce, each task step,

@@ -306,6 +306,7 @@ def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, wor
     real_end, real_stop = s.driver.end_run, s.driver.on_stop
     s.driver.end_run = lambda: (heard.append(s.driver.ended_by), real_end())
     s.driver.on_stop = lambda source: (heard.append(f"on_stop {source}"), real_stop(source))
+    s.domain.end_run = lambda: heard.append("the domain's end_run")  # (after the driver's, however the run ended)
     real = s.domain.execute
 
     def execute(attempt, answer, world):
@@ -329,7 +330,7 @@ def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, wor
     assert not s.control.resume("tablet") and s.control.refused.startswith("the run has ended")
     s.domain.execute = real
     result = s.run()
-    assert heard == [f"on_stop {source}", words, ""]
+    assert heard == [f"on_stop {source}", words, "the domain's end_run", "", "the domain's end_run"]
     assert set(during) == {"the run did not reach its end"}
     assert len(result.steps) == 4 and not s.control.stopped
     assert [e["event"] for e in recorder.events].count("stop") == 1  # nothing of the first run in the second

@@ -360,11 +360,38 @@ class Ros2Camera(Camera):
         self.problem = ""
         return frame
 
+    def end_run(self) -> None:
+        """The run ended: unsubscribe and disconnect (:meth:`close`); the next run connects again."""
+        self.close()
+
     def close(self) -> None:
+        """Unsubscribe from every topic, wait until a message being read has been read, then
+        disconnect; idempotent. Nothing is decoded after it returns: an image decoded in
+        roslibpy's thread while the interpreter exits aborts the process ("terminate called
+        without an active exception": OpenCV's C++ frames meet the thread's exit)."""
         ros, self._ros = self._ros, None
-        if ros is not None:
-            ros.factory._stop = True
+        if ros is None:
+            return
+        topics, self._topics = self._topics, []
+        for topic in topics:
             try:
-                ros.close(timeout=2)
-            except Exception:  # already gone
+                topic.unsubscribe()
+            except Exception:  # the link already gone
                 pass
+        loop = getattr(getattr(ros.factory, "manager", None), "loop", None)  # (roslibpy's asyncio transport)
+        drained = threading.Event()
+        if loop is not None and loop.is_running() and threading.current_thread() is not getattr(
+                ros.factory.manager, "_thread", None):
+            ros.call_later(0, drained.set)  # (runs on roslibpy's thread after the message it may be reading)
+        else:
+            drained.set()
+        if not drained.wait(5.0):
+            log.warning("ros2 camera: roslibpy's thread did not finish reading a message within 5 s of the run's end")
+        ros.factory._stop = True
+        try:
+            ros.close(timeout=2)
+        except Exception:  # already gone
+            pass
+        with self._lock:
+            self._colour = self._depth = self._frame = None
+        self.problem = "not connected (the run ended)"

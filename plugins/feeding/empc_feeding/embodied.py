@@ -176,6 +176,12 @@ class EmbodiedFeedingDomain(TransparentInteractions, Domain):
         if self.camera_view is not None:
             self.camera_view.camera.begin_run()
 
+    def end_run(self) -> None:
+        """The run ended: so does the camera's (the ``ros2`` camera unsubscribes and disconnects;
+        the next run connects again)."""
+        if self.camera_view is not None:
+            self.camera_view.camera.end_run()
+
     def _moved_at(self) -> float | None:
         """When the arm's last motion ended [s, Unix time], or None."""
         outcome = self.driver.last_outcome if self.driver is not None else None

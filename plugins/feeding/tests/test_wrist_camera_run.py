@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +64,10 @@ def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp
     publisher.start()
     try:
         session.run()
+        camera = domain.camera_view.camera  # the run's end ended the camera's run: nothing more is read
+        heard = dict(camera.received)
+        time.sleep(0.6)  # (three pictures at 5 Hz)
+        assert camera.received == heard and camera.latest() is None and "the run ended" in camera.problem
     finally:
         publisher.close()
         domain.camera_view.camera.close()
