@@ -643,8 +643,10 @@ class MonitorObserver:
         if control is not None and control.stopped_by and not self.state.finished:
             why = f": {control.reason}" if control.reason else ""
             refused = f"\n\nContinue refused: {control.refused}" if control.refused else ""
+            then = ("the run has ended; nothing moves until a new run starts" if control.final
+                    else "Continue resumes")
             return where + status_markdown(self.state, f"**stopped** by the {control.stopped_by}{why} "
-                                                       f"(Continue resumes){refused}")
+                                                       f"({then}){refused}")
         return where + status_markdown(self.state, "paused" if self.pacer.paused else "running")
 
     def _draw_controls(self) -> None:
@@ -656,6 +658,9 @@ class MonitorObserver:
             button.label = label
             button.icon = "player-play" if control.stopped else "player-stop"
             button.color = "green" if control.stopped else "red"
+        ended = bool(control.stopped and control.final)  # the run has ended early: nothing to go on with
+        if button.disabled != ended:
+            button.disabled = ended
 
     def _build_answers(self, gui: "viser.GuiApi") -> None:
         """Without a live tablet (a replay, a monitor of its own): the last answer from the log."""

@@ -153,6 +153,41 @@ def test_monitor_queues_events_and_redraws_at_most_at_its_rate():
     assert monitor.frames <= elapsed * 10.0 + 2
 
 
+def test_the_monitor_offers_no_continue_over_the_final_stop_of_a_run_that_ended_early():
+    from empc_core.run_control import RunControl
+    from empc_core.viz.monitor import MonitorObserver, MonitorOptions
+
+    control = RunControl()
+    monitor = MonitorObserver(MonitorOptions(port=0, rate_hz=50.0))
+    monitor.bind(None, control=control)
+    monitor.start()
+
+    def drawn(label, disabled):  # (a press reaches the drawing thread as a wake, not as a queued event)
+        deadline = time.monotonic() + 5.0
+        while (button.label, button.disabled) != (label, disabled) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return button.label, button.disabled
+
+    try:
+        monitor.on_event({"event": "session_start", "T": 3, "queries": ["mcq"], "g_des": 0.5, "tau_w": 0.5,
+                          "domain": "d", "policy": "p"})
+        button = monitor._stop_button
+        control.stop("tablet")  # an ordinary Stop: Continue resumes
+        assert drawn("Continue", False) == ("Continue", False)
+        assert "(Continue resumes)" in monitor._status_text()
+        control.resume("monitor")
+        assert drawn("Stop", False) == ("Stop", False)
+        control.stop("error", "an error: ValueError: bad", final=True)  # the session's stop at an early end
+        assert drawn("Continue", True) == ("Continue", True)
+        assert "stopped** by the error: an error: ValueError: bad (the run has ended; nothing moves until a new " \
+               "run starts)" in monitor._status_text()
+        control.release("error")  # the session's next run starts: no listener hears it, the next frame draws it
+        monitor._wake()
+        assert drawn("Stop", False) == ("Stop", False)
+    finally:
+        monitor.close()
+
+
 @pytest.mark.subprocess
 def test_the_core_imports_without_viser():
     code = ("import sys; sys.modules['viser'] = None\n"
