@@ -223,8 +223,17 @@ class RunControl:
 
     @staticmethod
     def _tell(listeners: list[StopListener], kind: str, source: str) -> None:
+        """Tell every listener, in order (the arm's first). One listener's failure must not keep
+        the others from hearing: an exception is logged; a Ctrl-C or SIGTERM that arrives while
+        one listens (a second one at an early end, say) is raised once all have heard."""
+        interrupted: BaseException | None = None
         for listener in listeners:
             try:
                 listener(kind, source)
-            except Exception:  # one listener's failure must not keep the others from hearing
+            except Exception:
                 log.exception("run control: a %s listener failed", kind)
+            except BaseException as exc:  # (KeyboardInterrupt, SystemExit, an operator's signal)
+                if interrupted is None:
+                    interrupted = exc
+        if interrupted is not None:
+            raise interrupted

@@ -44,3 +44,27 @@ def test_an_ordinary_stop_is_not_released():
     control.stop("tablet")
     assert not control.release("tablet")
     assert control.stopped_by == "tablet"
+
+
+def test_a_second_ctrl_c_while_one_listener_hears_the_stop_reaches_the_others_first():
+    # (at an early end, Ctrl-C again while the arm's listener cancels its goal: the tablet and the
+    # monitor still hear the stop, then the Ctrl-C goes on up)
+    import pytest
+
+    control, heard = RunControl(), []
+
+    def arm(kind, source):
+        heard.append(("arm", kind))
+        raise KeyboardInterrupt
+
+    def broken(kind, source):
+        raise ValueError("a listener's bug")
+
+    control.add_listener(arm)
+    control.add_listener(broken)
+    control.add_listener(lambda kind, source: heard.append(("tablet", kind)))
+    control.add_listener(lambda kind, source: heard.append(("monitor", kind)))
+    with pytest.raises(KeyboardInterrupt):
+        control.stop("operator", "Ctrl-C in the terminal", final=True)
+    assert heard == [("arm", "stop"), ("tablet", "stop"), ("monitor", "stop")]
+    assert control.stopped_by == "operator" and control.final

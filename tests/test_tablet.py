@@ -543,3 +543,25 @@ def test_the_tablet_offers_no_continue_over_the_stop_of_a_run_that_ended_early()
         assert session.control.stopped_by == "error"
     finally:
         tab.close()
+
+
+def test_the_tablet_says_who_ended_the_run_a_person_at_ctrl_c_the_computer_at_sigterm():
+    # SIGTERM comes from the system (a shutdown, a service manager, a kill): nobody may have
+    # pressed anything, so the person is not told that the experimenter did
+    from empc_core.operator_signals import REASONS
+    import signal
+
+    words = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        with picture_domain():
+            session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
+        tab = session.responder
+        tab.bind(session)
+        try:
+            session.control.stop("operator", REASONS[signum], final=True)
+            words[signum] = tab.view()["stop_text"]
+        finally:
+            tab.close()
+    assert words[signal.SIGINT] == "The experimenter ended the run. The robot stays where it is and will not move by itself."
+    assert words[signal.SIGTERM] == ("The computer running the robot ended the run. The robot stays where it is and will "
+                                     "not move by itself. Please tell the experimenter.")

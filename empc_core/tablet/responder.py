@@ -25,6 +25,7 @@ shown again and may be answered; the robot moves again at the person's "Go on".
 from __future__ import annotations
 
 import logging
+import signal
 import threading
 import time
 from typing import TYPE_CHECKING, Any, Callable, Literal
@@ -34,6 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..domain import Answer, NoAnswer, QueryRequest
 from ..capabilities import ResponderBase
 from ..errors import RunStopped
+from ..operator_signals import REASONS
 from ..events import ATTEMPT, DECISION, G_DES_CHANGE, LINK_DROP, PLAN_REVISION, SESSION_END, SESSION_START, STOP
 from ..safety import LINK_LOST_REASON, RECONNECTED_REASON, START_REASON, StopWatchdog
 from .access import exposure_warning, load_or_make_token, new_token, shown_host
@@ -679,7 +681,10 @@ class TabletResponder(ResponderBase):
             return "The robot was held because no tablet was connected. It will not move until you press Continue."
         if source == "robot":
             return f"The robot stopped itself{': ' + reason if reason else ''}. Ask the experimenter before you press Continue."
-        if source == "operator":  # Ctrl-C or SIGTERM at the experimenter's computer
+        if source == "operator":  # Ctrl-C at the experimenter's computer, or SIGTERM from its system
+            if reason == REASONS[signal.SIGTERM]:  # (nobody may have pressed anything)
+                return ("The computer running the robot ended the run. The robot stays where it is and will not "
+                        "move by itself. Please tell the experimenter.")
             return "The experimenter ended the run. The robot stays where it is and will not move by itself."
         if source == "error":  # the run ended on an exception (empc_core.session)
             return ("The run stopped because of an error. The robot stays where it is and will not move by itself. "
