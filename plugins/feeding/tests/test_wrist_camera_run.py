@@ -68,6 +68,10 @@ def test_a_run_through_the_wrist_camera_asks_about_crops_that_show_each_item(tmp
         heard = dict(camera.received)
         time.sleep(0.6)  # (three pictures at 5 Hz)
         assert camera.received == heard and camera.latest() is None and "the run ended" in camera.problem
+        first = len(asked)
+        session.run()  # the session's next run (a study's next part) connects again and sees through it
+        colour = camera.options.colour_topic
+        assert camera.received[colour] > heard[colour] and len(asked) > first
     finally:
         publisher.close()
         domain.camera_view.camera.close()
