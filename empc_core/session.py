@@ -334,10 +334,12 @@ class Session:
         self.driver.ended_by = ""
         self.driver.begin_run(DriverRun(self.control, bool(live)))
         self.driver.ended_by = _UNFINISHED  # until the run reaches its end: an end before it moves nothing
+        ended_well = False
         try:
             hooks.use_driver(self.driver)
             result = self._run(seed, resume)
             self.driver.ended_by = ""
+            ended_well = True
             return result
         except BaseException as exc:  # the arm is held, and the driver hears why before the end
             self.driver.ended_by = self._end_early(exc)
@@ -346,7 +348,7 @@ class Session:
             try:
                 self.driver.end_run()
             finally:
-                hooks.end_run()  # (after the arm's end: e.g. the camera's run ends, nothing of it goes on)
+                self._end_domain_run(hooks, ended_well)
 
     def _run(self, seed: int | None, resume: "ResumePoint | None") -> SessionResult:
         """The run as its named steps: begin, resume what a cut left, announce, each task step,
@@ -368,14 +370,28 @@ class Session:
         except RunStopped:
             raise
         except BaseException as exc:  # Ctrl-C, SIGTERM, an error: the arm is held first, then it is logged
-            self._end_early(exc)
-            if run.emit:
-                t = run.plan[min(len(run.records), len(run.plan) - 1)].index
-                try:
-                    self.control.log_pending("end", t, 0, self._emit)
-                except Exception:  # (the log itself may be what failed): the first exception is the one raised
-                    log.exception("session: the stop at the run's early end could not be logged")
+            try:
+                self._end_early(exc)
+            finally:  # (logged even when a second Ctrl-C reaches a listener of that stop)
+                if run.emit:
+                    t = run.plan[min(len(run.records), len(run.plan) - 1)].index
+                    try:
+                        self.control.log_pending("end", t, 0, self._emit)
+                    except Exception:  # (the log itself may be what failed): the first exception is the one raised
+                        log.exception("session: the stop at the run's early end could not be logged")
             raise
+
+    def _end_domain_run(self, hooks: DomainCalls, ended_well: bool) -> None:
+        """The domain's ``end_run``, after the driver's (e.g. the camera's run ends: nothing of
+        the run goes on). A plugin's error there is the run's error after a run that ended well;
+        after one that ended early it is logged, and what ended the run (a Ctrl-C with its exit
+        status, say) is the one raised."""
+        try:
+            hooks.end_run()
+        except Exception:
+            if ended_well:
+                raise
+            log.exception("session: %s's end_run failed after the run ended early", self.domain_label)
 
     def _end_early(self, exc: BaseException) -> str:
         """The run ends before its last step by ``exc``: it is stopped (a motion in progress is

@@ -155,8 +155,11 @@ def test_forget_empties_every_memory_and_the_next_decision_is_the_same(solves):
     first = p.decide(state(explain=True))
     assert len(empc_module._SOLUTIONS) == 1 and empc_module._HISTORY_BYTES and enumeration._SCREENS.items
     forget()
-    assert not empc_module._SOLUTIONS and not empc_module._HISTORY_BYTES and not empc_module._ROWS
-    assert not enumeration._SCREENS.items and not enumeration._STRUCTURES.items and enumeration._SCREENS.size == 0
-    assert not problem._LAG_CONTRIBUTIONS and not problem._CHECKED_ARRAYS
+    for table in ("_SOLUTIONS", "_HISTORY_BYTES", "_ROWS", "_SEQUENCES", "_PREFIXES", "_ROW_TABLES"):
+        assert not getattr(empc_module, table), table
+    for memo in ("_SCREENS", "_STRUCTURES", "_COEFFICIENTS", "_COEFFICIENT_STEPS"):
+        assert not getattr(enumeration, memo).items and getattr(enumeration, memo).size == 0, memo
+    assert not enumeration._IMPACT_PRODUCTS and not enumeration._LAG_PRODUCTS
+    assert not problem._LAG_CONTRIBUTIONS and not problem._HISTORY_WORKLOADS and not problem._CHECKED_ARRAYS
     again = p.decide(state(explain=True))  # solved anew (the instance's own tables stay valid)
     assert len(solves) == 2 and again.explanation == first.explanation

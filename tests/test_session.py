@@ -334,3 +334,50 @@ def test_the_driver_hears_why_a_run_ended_early_before_its_end(interruption, wor
     assert set(during) == {"the run did not reach its end"}
     assert len(result.steps) == 4 and not s.control.stopped
     assert [e["event"] for e in recorder.events].count("stop") == 1  # nothing of the first run in the second
+
+
+def test_a_second_ctrl_c_among_the_early_ends_listeners_still_logs_the_stop_and_tells_the_rest():
+    from empc_core.testing import EventRecorder
+
+    recorder = EventRecorder()
+    s = session(task={"steps": 4}, observers=[recorder])
+    heard = []
+
+    def arm(kind, source):  # Ctrl-C again while the arm's listener stops the motion
+        heard.append(("arm", kind, source))
+        if source == "operator":
+            raise KeyboardInterrupt
+
+    s.control.add_listener(arm)
+    s.control.add_listener(lambda kind, source: heard.append(("tablet", kind, source)))
+    real = s.domain.execute
+
+    def execute(attempt, answer, world):
+        if attempt.step.index == 2:
+            raise KeyboardInterrupt
+        return real(attempt, answer, world)
+
+    s.domain.execute = execute
+    with pytest.raises(KeyboardInterrupt):
+        s.run()
+    assert heard == [("arm", "stop", "operator"), ("tablet", "stop", "operator")]
+    stops = [e for e in recorder.events if e["event"] == "stop"]
+    assert [(e["source"], e["reason"], e["t"]) for e in stops] == [("operator", "Ctrl-C in the terminal", 2)]
+    assert s.driver.ended_by == "Ctrl-C in the terminal" and s.control.final
+
+
+def test_a_domains_end_run_error_is_the_runs_after_a_good_run_and_only_logged_after_an_early_end(caplog):
+    s = session(task={"steps": 2})
+
+    def broken():
+        raise RuntimeError("the camera would not let go")
+
+    s.domain.end_run = broken
+    with pytest.raises(RuntimeError, match="the camera would not let go"):
+        s.run()  # a run that went to its end: the plugin's error is the run's
+    real = s.domain.execute
+    s.domain.execute = lambda attempt, answer, world: (_ for _ in ()).throw(KeyboardInterrupt())
+    with pytest.raises(KeyboardInterrupt):
+        s.run()  # ended early by Ctrl-C: that is what is raised (its exit status), the plugin's error logged
+    assert "end_run failed after the run ended early" in caplog.text and "would not let go" in caplog.text
+    s.domain.execute = real

@@ -65,8 +65,10 @@ _SEQUENCES: dict[tuple[int, ...], tuple[int, ...]] = {}
 
 
 def forget() -> None:
-    """Empty the solutions memory and the tables its keys share (results never depend on them)."""
-    for table in (_SOLUTIONS, _HISTORY_BYTES, _ROWS, _SEQUENCES):
+    """Empty the solutions memory, the tables its keys share and the feasible-action rows per
+    query set (results never depend on them: a query set met again gets a new number, never an
+    old one, and an instance keeps the rows it holds)."""
+    for table in (_SOLUTIONS, _HISTORY_BYTES, _ROWS, _SEQUENCES, _PREFIXES, _ROW_TABLES):
         table.clear()
 
 

@@ -365,33 +365,29 @@ class Ros2Camera(Camera):
         self.close()
 
     def close(self) -> None:
-        """Unsubscribe from every topic, wait until a message being read has been read, then
-        disconnect; idempotent. Nothing is decoded after it returns: an image decoded in
-        roslibpy's thread while the interpreter exits aborts the process ("terminate called
-        without an active exception": OpenCV's C++ frames meet the thread's exit)."""
-        ros, self._ros = self._ros, None
+        """Unsubscribe from every topic, then disconnect; idempotent. Nothing is read after it
+        returns: roslibpy calls a topic's subscribers holding its emitter's lock, and
+        unsubscribing takes that lock, so a message being read is read first
+        (``roslibpy/event_emitter.py``). (An image still being decoded in roslibpy's daemon thread
+        when the interpreter exits aborts the process: "terminate called without an active
+        exception", OpenCV's C++ frames meeting the thread's exit.) The connection is closed
+        even when a Ctrl-C interrupts the unsubscribing."""
+        ros, topics = self._ros, self._topics
         if ros is None:
             return
-        topics, self._topics = self._topics, []
-        for topic in topics:
-            try:
-                topic.unsubscribe()
-            except Exception:  # the link already gone
-                pass
-        loop = getattr(getattr(ros.factory, "manager", None), "loop", None)  # (roslibpy's asyncio transport)
-        drained = threading.Event()
-        if loop is not None and loop.is_running() and threading.current_thread() is not getattr(
-                ros.factory.manager, "_thread", None):
-            ros.call_later(0, drained.set)  # (runs on roslibpy's thread after the message it may be reading)
-        else:
-            drained.set()
-        if not drained.wait(5.0):
-            log.warning("ros2 camera: roslibpy's thread did not finish reading a message within 5 s of the run's end")
-        ros.factory._stop = True
         try:
-            ros.close(timeout=2)
-        except Exception:  # already gone
-            pass
-        with self._lock:
-            self._colour = self._depth = self._frame = None
-        self.problem = "not connected (the run ended)"
+            while topics:
+                try:
+                    topics.pop().unsubscribe()
+                except Exception:  # the link already gone
+                    pass
+        finally:
+            self._ros, self._topics = None, []  # (what was left subscribed goes with the connection)
+            ros.factory._stop = True  # (roslibpy would reconnect otherwise: no public way to stop it)
+            try:
+                ros.close(timeout=2)
+            except Exception:  # already gone
+                pass
+            with self._lock:
+                self._colour = self._depth = self._frame = None
+            self.problem = "not connected (the run ended)"

@@ -122,6 +122,37 @@ def _wait(fn, limit=15.0):
     return fn()
 
 
+def test_a_ctrl_c_while_the_camera_unsubscribes_still_closes_its_connection():
+    # (the interpreter's exit after it must find no subscription reading images: empc study
+    # returns normally after a second Ctrl-C)
+    class Factory:
+        _stop = False
+
+    class Ros:
+        factory, closed = Factory(), 0
+
+        def close(self, timeout):
+            self.closed += 1
+
+    class Topic:
+        def __init__(self, raises):
+            self.raises, self.unsubscribed = raises, False
+
+        def unsubscribe(self):
+            self.unsubscribed = True
+            if self.raises:
+                raise KeyboardInterrupt
+
+    camera, ros = Ros2Camera(), Ros()
+    camera._ros, camera._topics = ros, [Topic(False), Topic(True), Topic(False)]
+    with pytest.raises(KeyboardInterrupt):
+        camera.close()
+    assert ros.closed == 1 and ros.factory._stop and camera._ros is None and camera._topics == []
+    assert "the run ended" in camera.problem
+    camera.close()  # idempotent
+    assert ros.closed == 1
+
+
 @pytest.mark.realtime
 def test_the_fake_robots_camera_over_rosbridge_arrives_as_rendered():
     robot, camera, url = _served()
