@@ -7,7 +7,9 @@ session run and the share of the time; then the set's total, three times it (the
 config's three seed sets), the time spent in the garbage collector (``gc.callbacks``), and the
 floor of the per-rollout session design: every E-MPC session at the cost of ``open_loop``'s,
 whose decisions are nearly all found in the solutions memory, so that its cost is the session's
-own loop (``docs/results.md``).
+own loop (``docs/results.md``). The collector runs at this process's thresholds (Python's
+defaults, unless set before :func:`main`); the default executor's worker raises them
+(``empc_core.executors.process.WORKER_GC_THRESHOLD``).
 
 Run from the repository root::
 
