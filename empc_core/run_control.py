@@ -35,13 +35,17 @@ from typing import Any, Callable
 from .errors import RunStopped
 from .events import CONTINUE, STOP
 
-__all__ = ["RunControl", "StopListener", "ResumeGuard"]
+__all__ = ["RunControl", "StopListener", "ResumeGuard", "RUN_ENDED"]
 
 log = logging.getLogger(__name__)
 
 StopListener = Callable[[str, str], None]
 """``listener(kind, source)`` with ``kind`` ``"stop"`` or ``"continue"`` and ``source`` who
 pressed it (``"tablet"``, ``"monitor"``, ...)."""
+
+RUN_ENDED = "the run has ended; nothing moves until a new run starts"
+"""What the views say of a final stop (:meth:`RunControl.stop` with ``final``), and why its
+Continue is refused."""
 
 ResumeGuard = Callable[[str], "str | None"]
 """``guard(source)``: why a Continue from ``source`` must be refused now (words), or None to
@@ -145,8 +149,7 @@ class RunControl:
                 self.refused = ""
                 return False
             if self._final:
-                self.refused = ("the run has ended; nothing moves until a new run starts (check where the arm is "
-                                "first)")
+                self.refused = f"{RUN_ENDED} (check where the arm is first)"
                 return False
             for guard in self._guards:
                 why = guard(source)

@@ -42,6 +42,7 @@ from .pacing import Pacer
 from .server import server_url, start_server
 from .state import MonitorState, Trajectory
 from ..events import ANSWER, ATTEMPT, CAMERA_FRAME, CONTINUE, DECISION, SIGHT, STEP_END, STOP
+from ..run_control import RUN_ENDED
 
 if TYPE_CHECKING:
     import viser
@@ -643,8 +644,7 @@ class MonitorObserver:
         if control is not None and control.stopped_by and not self.state.finished:
             why = f": {control.reason}" if control.reason else ""
             refused = f"\n\nContinue refused: {control.refused}" if control.refused else ""
-            then = ("the run has ended; nothing moves until a new run starts" if control.final
-                    else "Continue resumes")
+            then = RUN_ENDED if control.final else "Continue resumes"
             return where + status_markdown(self.state, f"**stopped** by the {control.stopped_by}{why} "
                                                        f"({then}){refused}")
         return where + status_markdown(self.state, "paused" if self.pacer.paused else "running")
