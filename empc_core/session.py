@@ -557,9 +557,11 @@ class Session:
         """What the policy decides from: the engagement it plans with (the estimator's model,
         with its impacts ``K(q)``, when it has one), the interaction types the domain offers at
         ``step`` (:meth:`~empc_core.domain.Domain.offers`), the workload history and the targets."""
-        queries, eng_state, decay = self.queries, run.engagement.state, self.engagement_params.step_decay
+        queries, decay = self.queries, self.engagement_params.step_decay
         model = run.estimator.planning()
-        if model is not None:  # the estimator's model: E-MPC plans with it
+        if model is None:
+            eng_state = run.engagement.state
+        else:  # the estimator's model: E-MPC plans with it (the estimator's state is not read)
             eng_state, decay = model.state, model.step_decay
             if model.impacts is not None:
                 key = tuple(sorted(model.impacts.items()))

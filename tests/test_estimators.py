@@ -370,3 +370,40 @@ def test_the_planning_medians_and_the_estimates_quantiles_are_each_quantitys_own
         assert (est.lo, est.hi) == tuple(_weighted_quantiles(pf.particles_at(t), w, (0.05, 0.95)))
         checked += t == pf.t_k
     assert checked >= 3  # (steps where the estimate reused the order)
+
+
+def test_the_weighted_quantile_is_the_first_particle_whose_running_weight_reaches_q():
+    # the definition, one particle at a time in the stable order of x (ties by their index),
+    # against the vectorised one, with ties (clipped values) and a q beyond the total by rounding
+    from empc_core.estimators.particle import _weighted_quantiles
+
+    def by_hand(x, w, q):
+        total = 0.0
+        ranked = sorted(range(len(x)), key=lambda i: (x[i], i))
+        for i in ranked:
+            total += w[i]
+            if total >= q:
+                return x[i]
+        return x[ranked[-1]]
+
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 7, 300):
+        for _ in range(20):
+            x = np.clip(rng.normal(0.5, 0.4, n), 0.0, 1.0)
+            w = rng.random(n) ** 3
+            w /= w.sum()
+            qs = np.array([0.0, 0.05, 0.5, 0.95, 1.0, 1.5])
+            assert _weighted_quantiles(x, w, qs) == [by_hand(x.tolist(), w.tolist(), q) for q in qs]
+
+
+
+def test_the_planning_models_clip_to_the_unit_interval_is_numpys():
+    # np.clip keeps -0.0 and NaN as they are (its maximum and minimum keep their first operand
+    # when the two are equal or it is NaN): the planning model's numbers are numpy's exactly
+    from empc_core.estimators.particle import _clip01
+
+    for x in (-0.0, 0.0, -1e-300, 5e-324, 0.5, 1.0, float(np.nextafter(1.0, 2.0)), 2.0, -3.0, math.inf, -math.inf,
+              math.nan):
+        want, got = float(np.clip(x, 0.0, 1.0)), _clip01(x)
+        assert (math.isnan(want) and math.isnan(got)) or (
+            want == got and math.copysign(1.0, want) == math.copysign(1.0, got)), x

@@ -205,11 +205,18 @@ _CLEAR_GAP = 1e-9
 
 #: The clear-optimum screen's tensors per structure (:func:`_screen_tensors`), bounded in bytes.
 _SCREENS = _Memo(64 << 20)
+#: The screen's squared workload terms per node, by structure and what they are computed from
+#: (the lag contributions, the history's workload, ``τ_w`` and ``λ_w``): they do not depend on the
+#: engagement, and decisions of many states share a workload history (:func:`_screen_workload`).
+_SCREEN_WORKLOADS = _Memo(16 << 20)
+#: ``a^e`` of the screen's columns (:attr:`_Screen.exponent`), by structure and step decay ``a``.
+_SCREEN_POWERS = _Memo(16 << 20)
 
 
 def forget() -> None:
     """Empty this module's memories of compiled problems (results never depend on them)."""
-    for memo in (_STRUCTURES, _COEFFICIENTS, _COEFFICIENT_STEPS, _SCREENS, _IMPACT_PRODUCTS, _LAG_PRODUCTS):
+    for memo in (_STRUCTURES, _COEFFICIENTS, _COEFFICIENT_STEPS, _SCREENS, _SCREEN_WORKLOADS, _SCREEN_POWERS,
+                 _IMPACT_PRODUCTS, _LAG_PRODUCTS):
         memo.clear()
 
 
@@ -320,30 +327,45 @@ def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
     computation's (equal to the reference's within rounding). Without ``expected_loads`` only.
     ``structure``: ``(A, allowed bytes, L)``."""
     screen = _screen_tensors(*structure)
-    nodes, horizon, c = screen.m.shape[0], problem.horizon, screen.columns.size
+    horizon, c = problem.horizon, screen.columns.size
     a, k = problem.step_decay, problem.impacts
+    powers = _SCREEN_POWERS.get((structure, a))
+    if powers is None:
+        powers = _SCREEN_POWERS.put((structure, a), (a**screen.exponent,))
     x = np.concatenate((k, -k, (problem.g_tk,)))[screen.factor_index]
-    x *= a**screen.exponent
+    x *= powers[0]
     x[c:] *= a**problem.age
     x[-horizon:] -= problem.g_des
     if problem.w_engagement != 1.0:
         x *= math.sqrt(problem.w_engagement)
-    y = np.concatenate((problem.lag_contributions().ravel(), problem.history_workload() - problem.tau_w))
-    if problem.lambda_w != 1.0:
-        y *= math.sqrt(problem.lambda_w)
-    terms = np.empty(2 * nodes)
-    e, w = terms[:nodes], terms[nodes:]
-    np.matmul(screen.m, x, out=e)
-    np.matmul(screen.s, y, out=w)
-    np.maximum(w, 0.0, out=w)
-    terms *= terms
-    e += w
+    e = screen.m @ x
+    e *= e
+    e += _screen_workload(problem, structure, screen)
     cost = np.add.reduce(np.take(e, screen.chain), axis=0)  # each sequence's L nodes
     i = int(cost.argmin())
     best = float(cost[i])
     if np.count_nonzero(cost <= best + _CLEAR_GAP * max(1.0, abs(best))) > 1:
         return None
     return Solution(tuple(screen.seqs[i].tolist()), best, int(problem.n_actions**horizon))
+
+
+def _screen_workload(problem: MPCProblem, structure: tuple, screen: _Screen) -> np.ndarray:
+    """``(√λ_w·(w − τ_w))₊²`` per node of the screen (:func:`_clear_optimum`), shape (V,),
+    read-only: ``[S | onehot(l)]`` times ``√λ_w·[C, hist_w − τ_w]``, its positive part squared;
+    remembered by what it is computed from (:data:`_SCREEN_WORKLOADS`), so that the same
+    operations give it once for every decision with the same workload history."""
+    lag, history = problem.lag_contributions(), problem.history_workload()
+    key = (structure, lag.tobytes(), history.tobytes(), problem.tau_w, problem.lambda_w)
+    found = _SCREEN_WORKLOADS.get(key)
+    if found is not None:
+        return found[0]
+    y = np.concatenate((lag.ravel(), history - problem.tau_w))
+    if problem.lambda_w != 1.0:
+        y *= math.sqrt(problem.lambda_w)
+    w = screen.s @ y
+    np.maximum(w, 0.0, out=w)
+    w *= w
+    return _SCREEN_WORKLOADS.put(key, (w,))[0]
 
 
 def _products(compiled: tuple | None, p: np.ndarray, q: np.ndarray, s: np.ndarray, impacts: np.ndarray,

@@ -42,8 +42,10 @@ not BLAS dot products, so that no number depends on the machine's BLAS threads.
 
 from __future__ import annotations
 
-import numpy as np
+import math
 from typing import Literal
+
+import numpy as np
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -56,21 +58,38 @@ from .base import AnswerSignal, Estimate, EstimatorBase, EstimatorContext, Plann
 __all__ = ["ParticleOptions", "ParticleEstimator", "particle_estimator"]
 
 
+_sum = np.add.reduce  # (what np.sum calls, without its argument handling)
+
+
 def _wsum(w: np.ndarray, x: np.ndarray) -> float:
     """``Σ_i w_i·x_i`` by numpy's pairwise summation, not a BLAS dot product: the same number
     whatever BLAS library or thread count the machine has (a dot product's sum may be split
     differently), so that a run's decisions do not depend on the machine."""
-    return float(np.sum(w * x))
+    return float(_sum(w * x))
 
 
-def _weighted_quantiles(x: np.ndarray, w: np.ndarray, qs: tuple[float, ...],
-                        order: np.ndarray | None = None) -> list[float]:
-    """The smallest ``x_i`` whose cumulative weight (in the order of ``x``) reaches each ``q``.
+def _weighted_quantiles(x: np.ndarray, w: np.ndarray, qs, order: np.ndarray | None = None) -> list[float]:
+    """The smallest ``x_i`` whose cumulative weight (in the order of ``x``) reaches each of
+    ``qs`` (a sequence or an array of probabilities; the last ``x_i`` for one beyond the total).
     ``order``: ``x``'s stable ``argsort``, when it is known already."""
     if order is None:
-        order = np.argsort(x, kind="stable")
-    cdf = np.cumsum(w[order])
-    return [float(x[order[min(x.size - 1, int(np.searchsorted(cdf, q)))]]) for q in qs]
+        order = x.argsort(kind="stable")
+    at = w[order].cumsum().searchsorted(qs)
+    np.minimum(at, x.size - 1, out=at)
+    return x[order[at]].tolist()
+
+
+def _clip01(x: float) -> float:
+    """``float(np.clip(x, 0.0, 1.0))`` of a float without numpy's call: its ``maximum``, then its
+    ``minimum``, each keeping the first operand when the two are equal or it is NaN (so −0.0 and
+    NaN come back as numpy gives them)."""
+    x = x if x >= 0.0 or x != x else 0.0
+    return x if x <= 1.0 or x != x else 1.0
+
+
+#: The estimate's interval (the 5 % and 95 % weighted quantiles) and the weighted median.
+_INTERVAL = np.array([0.05, 0.95])
+_MEDIAN = np.array([0.5])
 
 
 class ParticleOptions(BaseModel):
@@ -199,10 +218,10 @@ class ParticleEstimator(EstimatorBase):
         w = self.weights
         g = self.particles_at(t)
         mean = _wsum(w, g)
-        sd = float(np.sqrt(max(0.0, _wsum(w, (g - mean) ** 2))))
+        sd = math.sqrt(max(0.0, _wsum(w, (g - mean) ** 2)))  # (correctly rounded, as np.sqrt)
         # at the step of the last answer g_t is g_{t_k} (times a^0 = 1 exactly): its order is known
         order = self._order("g_tk", self.g_tk, lambda: self.g_tk) if t == self.t_k else None
-        lo, hi = _weighted_quantiles(g, w, (0.05, 0.95), order)
+        lo, hi = _weighted_quantiles(g, w, _INTERVAL, order)
         return Estimate(mean, sd, lo, hi)
 
     def planning(self) -> PlanningModel:
@@ -222,12 +241,12 @@ class ParticleEstimator(EstimatorBase):
         w = self.weights
         if self.options.plan_with == "mean":
             decay = _wsum(w, self._decay(1))
-            impacts = {name: float(np.clip(_wsum(w, self.impacts[:, j]), 0.0, 1.0)) for j, name in enumerate(self.names)}
+            impacts = {name: _clip01(_wsum(w, self.impacts[:, j])) for j, name in enumerate(self.names)}
             g = _wsum(w, self.g_tk)
         else:
             decay, *ks, g = self._medians(w)
-            impacts = {name: float(np.clip(k, 0.0, 1.0)) for name, k in zip(self.names, ks)}
-        return PlanningModel(EngagementState(float(np.clip(g, 0.0, 1.0)), self.t_k), decay, impacts)
+            impacts = {name: _clip01(k) for name, k in zip(self.names, ks)}
+        return PlanningModel(EngagementState(_clip01(g), self.t_k), decay, impacts)
 
     def _medians(self, w: np.ndarray) -> list[float]:
         """The weighted medians (:func:`_weighted_quantiles` at 0.5) of ``exp(−λ_g·δ)``, of each
@@ -247,9 +266,9 @@ class ParticleEstimator(EstimatorBase):
             rows = np.arange(values.shape[0])
             hit = self._memo["median_orders"] = (parts, np.stack(parts), values, rows)
         _, orders, values, rows = hit
-        cdf = np.cumsum(w[orders], axis=1)
-        at = np.minimum(np.count_nonzero(cdf < 0.5, axis=1), w.size - 1)
-        g = _weighted_quantiles(self.g_tk, w, (0.5,), self._order("g_tk", self.g_tk, lambda: self.g_tk))[0]
+        at = np.count_nonzero(w[orders].cumsum(axis=1) < 0.5, axis=1)
+        np.minimum(at, w.size - 1, out=at)
+        g = _weighted_quantiles(self.g_tk, w, _MEDIAN, self._order("g_tk", self.g_tk, lambda: self.g_tk))[0]
         return [*values[rows, orders[rows, at]].tolist(), g]
 
     # -- updates ---------------------------------------------------------------------------
@@ -291,18 +310,18 @@ class ParticleEstimator(EstimatorBase):
             raise ConfigError(f"estimator 'particle': query {query!r} is not in the query set {self.names}")
         a = self._decay(t - self.t_k)
         noise = self.options.process_sd * self.rng.standard_normal(a.size) if t > self.t_k else 0.0
-        self.g_tk = np.clip(a * self.g_tk + (1.0 - a) * self.impacts[:, j] + noise, 0.0, 1.0)
+        self.g_tk = (a * self.g_tk + (1.0 - a) * self.impacts[:, j] + noise).clip(0.0, 1.0)
         self.t_k = t
 
     def _weigh(self, log_lik: np.ndarray) -> None:
         """Multiply the weights by the likelihood; an observation no particle can explain
         (every likelihood 0 or not finite) is ignored rather than emptying the filter."""
         log_w = self.log_w + np.where(np.isnan(log_lik), -np.inf, log_lik)
-        top = log_w.max()
-        if not np.isfinite(top):
+        top = float(log_w.max())
+        if not math.isfinite(top):
             return
         log_w -= top
-        log_w -= np.log(np.exp(log_w).sum())
+        log_w -= np.log(_sum(np.exp(log_w)))
         self.log_w = log_w
         w = np.exp(log_w)
         if 1.0 / _wsum(w, w) < self.options.ess_fraction * w.size:

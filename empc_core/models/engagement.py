@@ -79,6 +79,10 @@ class EngagementState:
 _POWERS: dict[tuple[float, int], float] = {}
 
 
+#: The impacts :meth:`OpenLoopEngagement.observe` updates by scalar arithmetic.
+_SCALARS = (float, int, np.float64)
+
+
 def _decay_power(step_decay: float, age: int) -> float:
     key = (step_decay, age)
     a = _POWERS.get(key)
@@ -113,10 +117,11 @@ class OpenLoopEngagement:
         if impact is None:
             return self.value(t)
         age = t - self.state.t_k
-        if type(age) is int and type(impact) in (float, int):
-            # engagement_step for one scalar query, the same floating-point operations
+        if type(age) is int and type(impact) in _SCALARS:
+            # engagement_step for one scalar query, the same floating-point operations (a numpy
+            # float64, e.g. a simulated person's K(q) times their factor, as the float it holds)
             a = _decay_power(self._step_decay(), age)
-            g = a * self.state.g_tk + (1.0 - a) * impact
+            g = a * self.state.g_tk + (1.0 - a) * float(impact)
         else:
             g = float(engagement_step(self.state.g_tk, age, impact, True, self._step_decay()))
         self.state = EngagementState(g, t)
