@@ -154,10 +154,11 @@ def test_forget_empties_every_memory_and_the_next_decision_is_the_same(solves):
     p = policy()
     first = p.decide(state(explain=True))
     assert len(empc_module._SOLUTIONS) == 1 and empc_module._HISTORY_BYTES and enumeration._SCREENS.items
+    assert enumeration._SCREEN_WORKLOADS.items
     forget()
     for table in ("_SOLUTIONS", "_HISTORY_BYTES", "_ROWS", "_SEQUENCES", "_PREFIXES", "_ROW_TABLES"):
         assert not getattr(empc_module, table), table
-    for memo in ("_SCREENS", "_STRUCTURES", "_COEFFICIENTS", "_COEFFICIENT_STEPS"):
+    for memo in ("_SCREENS", "_SCREEN_WORKLOADS", "_STRUCTURES", "_COEFFICIENTS", "_COEFFICIENT_STEPS"):
         assert not getattr(enumeration, memo).items and getattr(enumeration, memo).size == 0, memo
     assert not enumeration._IMPACT_PRODUCTS and not enumeration._LAG_PRODUCTS
     assert not problem._LAG_CONTRIBUTIONS and not problem._HISTORY_WORKLOADS and not problem._CHECKED_ARRAYS

@@ -208,15 +208,13 @@ _SCREENS = _Memo(64 << 20)
 #: The screen's squared workload terms per node, by structure and what they are computed from
 #: (the lag contributions, the history's workload, ``τ_w`` and ``λ_w``): they do not depend on the
 #: engagement, and decisions of many states share a workload history (:func:`_screen_workload`).
-_SCREEN_WORKLOADS = _Memo(16 << 20)
-#: ``a^e`` of the screen's columns (:attr:`_Screen.exponent`), by structure and step decay ``a``.
-_SCREEN_POWERS = _Memo(16 << 20)
+_SCREEN_WORKLOADS = _Memo(4 << 20)
 
 
 def forget() -> None:
     """Empty this module's memories of compiled problems (results never depend on them)."""
-    for memo in (_STRUCTURES, _COEFFICIENTS, _COEFFICIENT_STEPS, _SCREENS, _SCREEN_WORKLOADS, _SCREEN_POWERS,
-                 _IMPACT_PRODUCTS, _LAG_PRODUCTS):
+    for memo in (_STRUCTURES, _COEFFICIENTS, _COEFFICIENT_STEPS, _SCREENS, _SCREEN_WORKLOADS, _IMPACT_PRODUCTS,
+                 _LAG_PRODUCTS):
         memo.clear()
 
 
@@ -329,11 +327,8 @@ def _clear_optimum(problem: MPCProblem, structure: tuple) -> Solution | None:
     screen = _screen_tensors(*structure)
     horizon, c = problem.horizon, screen.columns.size
     a, k = problem.step_decay, problem.impacts
-    powers = _SCREEN_POWERS.get((structure, a))
-    if powers is None:
-        powers = _SCREEN_POWERS.put((structure, a), (a**screen.exponent,))
     x = np.concatenate((k, -k, (problem.g_tk,)))[screen.factor_index]
-    x *= powers[0]
+    x *= a**screen.exponent
     x[c:] *= a**problem.age
     x[-horizon:] -= problem.g_des
     if problem.w_engagement != 1.0:
