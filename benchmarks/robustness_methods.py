@@ -60,12 +60,14 @@ def timed_parts(spent: dict[str, float]):
         return [c for m in modules for c in vars(m).values()
                 if isinstance(c, type) and issubclass(c, kind) and c.__module__ == m.__name__]
 
+    # (each class's own __init__ and state, or the inherited ones: OpenLoopEstimator's __init__ is
+    # OpenLoopEngagement's)
     members = [(c, n, "estimator") for c in own((open_loop, particle, true_state), base.EstimatorBase)
-               for n in ("__init__", "state") if n in c.__dict__]
+               for n in ("__init__", "state") if any(n in k.__dict__ for k in c.__mro__[:-1])]
     members += [(c, "decide", "decision") for c in own((empc, baselines), policy.Policy) if "decide" in c.__dict__]
-    saved = [(c, n, c.__dict__[n]) for c, n, _ in members]
+    saved = [(c, n, c.__dict__.get(n)) for c, n, _ in members]
     for c, n, part in members:
-        m = c.__dict__[n]
+        m = next(k.__dict__[n] for k in c.__mro__ if n in k.__dict__)
         setattr(c, n, property(timed(part, m.fget)) if isinstance(m, property) else timed(part, m))
     of = base.EstimatorCalls.__dict__["of"]
 
@@ -79,7 +81,10 @@ def timed_parts(spent: dict[str, float]):
     finally:
         base.EstimatorCalls.of = of
         for c, n, m in saved:
-            setattr(c, n, m)
+            if m is None:
+                delattr(c, n)
+            else:
+                setattr(c, n, m)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -105,6 +105,23 @@ def test_open_loop_trace_matches_engagement_step():
         assert 0.0 <= g <= 1.0
 
 
+def test_an_impact_of_any_scalar_type_updates_by_the_very_numbers_of_engagement_step():
+    # a simulated person's K(q) is a numpy float (the calibration times their factor): the
+    # scalar update gives the bits of eq. 1's vectorised form, as a Python float, as for a float
+    rng = np.random.default_rng(4)
+    for cast in (float, np.float64, int):
+        est = OpenLoopEngagement(EngagementParams(1 / 60, 30.0, 0.1))
+        g_tk, t_k = 0.1, 0
+        for t in range(1, 16):
+            if rng.random() < 0.5:
+                continue
+            impact = cast(1) if cast is int else cast(rng.uniform(0.0, 1.0))
+            g = est.observe(t, impact)
+            assert type(g) is float and type(est.state.g_tk) is float
+            assert g == float(engagement_step(g_tk, t - t_k, impact, True, A)), (cast, t)
+            g_tk, t_k = g, t
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [

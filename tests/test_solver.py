@@ -633,3 +633,32 @@ def test_the_greedy_upper_bound_is_the_cost_of_the_sequence_it_completes():
             p.lag_contributions(), p.retry_contributions())
         assert tails.shape == (1, p.horizon) and p.allowed[np.arange(p.horizon), tails[0]].all()
         assert added[0] == pytest.approx(float(evaluate(p, tails).cost[0]), rel=1e-12, abs=1e-13)
+
+
+def test_the_screens_remembered_workload_terms_are_those_computed_afresh():
+    # problems that share a workload history but differ in one thing the workload terms are
+    # computed from (τ_w, λ_w, the bias, the kernel, the loads, the history) each screen to the
+    # very result of an empty memory; a key that missed one of them would hand back another's
+    rng = np.random.default_rng(17)
+    base = random_problem(rng, n_actions=3, horizon=5)
+    fields = {name: getattr(base, name) for name in ("loads", "impacts", "allowed", "g_tk", "age", "step_decay",
+                                                       "kernel", "bias", "history", "g_des")}
+    fields.update(tau_w=0.3, w_engagement=1.0, lambda_w=100.0)  # (a workload over τ_w: its terms count)
+    variants = [{}, {"tau_w": 0.35}, {"lambda_w": 7.0}, {"bias": fields["bias"] + 0.05},
+                {"kernel": np.full(base.kernel.shape, 0.15)},
+                {"loads": np.vstack([[0.0, 0.0], fields["loads"][1:] + 0.5])},
+                {"history": np.full(base.history.shape, 3.0)}, {"g_tk": 0.1, "g_des": 0.9}]
+    structure = (base.n_actions, base.allowed.tobytes(), base.horizon)
+    fresh = []
+    for change in variants:
+        enumeration.forget()
+        fresh.append(enumeration._clear_optimum(MPCProblem(**{**fields, **change}), structure))
+    enumeration.forget()
+    for _ in range(2):  # the memory filled by every variant, then read back by each
+        for change, alone in zip(variants, fresh):
+            shared = enumeration._clear_optimum(MPCProblem(**{**fields, **change}), structure)
+            assert (shared is None) == (alone is None), change
+            if alone is not None:
+                assert shared.sequence == alone.sequence and shared.cost == alone.cost, change
+    clear = [s for s in fresh if s is not None]
+    assert len(clear) >= 6 and len({s.cost for s in clear}) == len(clear)  # (each a problem of its own)

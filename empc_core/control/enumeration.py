@@ -350,7 +350,7 @@ def _screen_workload(problem: MPCProblem, structure: tuple, screen: _Screen) -> 
     remembered by what it is computed from (:data:`_SCREEN_WORKLOADS`), so that the same
     operations give it once for every decision with the same workload history."""
     lag, history = problem.lag_contributions(), problem.history_workload()
-    key = (structure, lag.tobytes(), history.tobytes(), problem.tau_w, problem.lambda_w)
+    key = (structure, lag.tobytes(), history.tobytes(), float(problem.tau_w), float(problem.lambda_w))
     found = _SCREEN_WORKLOADS.get(key)
     if found is not None:
         return found[0]

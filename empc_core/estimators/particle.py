@@ -42,6 +42,7 @@ not BLAS dot products, so that no number depends on the machine's BLAS threads.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Literal
 
@@ -58,7 +59,7 @@ from .base import AnswerSignal, Estimate, EstimatorBase, EstimatorContext, Plann
 __all__ = ["ParticleOptions", "ParticleEstimator", "particle_estimator"]
 
 
-_sum = np.add.reduce  # (what np.sum calls, without its argument handling)
+_sum = functools.partial(np.add.reduce, axis=None)  # (what np.sum calls, without its argument handling)
 
 
 def _wsum(w: np.ndarray, x: np.ndarray) -> float:
@@ -90,6 +91,8 @@ def _clip01(x: float) -> float:
 #: The estimate's interval (the 5 % and 95 % weighted quantiles) and the weighted median.
 _INTERVAL = np.array([0.05, 0.95])
 _MEDIAN = np.array([0.5])
+_INTERVAL.setflags(write=False)
+_MEDIAN.setflags(write=False)
 
 
 class ParticleOptions(BaseModel):
