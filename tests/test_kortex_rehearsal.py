@@ -133,6 +133,97 @@ def test_a_goal_the_arm_did_not_carry_out_is_not_a_success(fake):
     assert outcome.stopped and control.stopped_by == "robot"
     assert control.reason.startswith("the robot reports the skewer approach motion succeeded, yet the arm is 0.300 "
                                      "rad from where it ends (joint_1; at most 0.05 rad): it did not make the motion")
+    # the controller went on commanding the motion's end; a goal to where the arm is made its command the arm's own
+    # position, so clearing the fault (ros2_kortex sends the command at once) moves nothing
+    anchor = fake.goals[-1]
+    assert anchor.status == "succeeded" and anchor.positions.shape == (1, 7)
+    np.testing.assert_allclose(anchor.positions[0], fake.reading(), atol=1e-9)
+    assert "The controller now holds the arm where it is, so clearing a fault does not move it." in control.reason
+    before = fake.positions.copy()
+    fake.clear_fault()
+    assert fake.jumps == []
+    np.testing.assert_array_equal(fake.positions, before)
+
+
+def _short_motion(fake, dq):
+    here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
+    return Motion("skewer", GEN3, (("approach", plan_joint_motion(load_robot("kinova_gen3"), here, here + dq,
+                                                                  dt=0.02)),))
+
+
+def test_clearing_a_fault_moves_the_arm_to_a_goal_the_controller_reported_succeeded_like_kortex():
+    # (the fake as ros2_kortex is: the trajectory controller holds a succeeded goal's last point as its command,
+    # and the hardware sends it to the actuators once the fault is reset; a driver that checks nothing after the
+    # goal, here one without joint states, leaves that command in place; at HOME no joint reads wrapped)
+    fake = kortex(home=HOME)
+    try:
+        _jump_after_an_unchecked_goal(fake)
+    finally:
+        fake.stop()
+
+
+def _jump_after_an_unchecked_goal(fake):
+    driver, control = direct(fake, fault_topic=None, joint_states_topic=None)
+    fake.inject_fault()
+    before = fake.positions.copy()
+    outcome = driver.run(_short_motion(fake, [0.3, 0, 0, 0, 0, 0, 0]))
+    driver.close()
+    assert outcome.done and fake.goals[-1].status == "succeeded"
+    np.testing.assert_array_equal(fake.positions, before)  # the fault stopped it
+    fake.clear_fault()
+    assert len(fake.jumps) == 1
+    _, was, now = fake.jumps[0]
+    np.testing.assert_allclose(now - was, [0.3, 0, 0, 0, 0, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(fake.positions, before + [0.3, 0, 0, 0, 0, 0, 0], atol=1e-9)
+    assert any("the arm moved 0.300 rad at once" in line for _, line in fake.log)
+
+
+def test_a_cancel_leaves_the_controller_holding_the_arm_where_it_stopped(fake):
+    driver, control = direct(fake, fault_topic=None)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.options.speed = 1.0
+    motion = _short_motion(fake, [0.3, 0, 0, 0, 0, 0, 0])
+    thread = threading.Thread(target=lambda: driver.run(motion), daemon=True)
+    thread.start()
+    wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in trajectory_goals(fake)), what="a goal")
+    fake.inject_fault()
+    control.stop("tablet", "Stop")
+    thread.join(10)
+    driver.close()
+    assert trajectory_goals(fake)[-1].status == "canceled"
+    before = fake.positions.copy()
+    fake.clear_fault()
+    assert fake.jumps == []
+    np.testing.assert_array_equal(fake.positions, before)
+
+
+def test_a_stop_whose_cancel_the_robot_drops_still_leaves_the_arm_held_where_it_is():
+    # Stop pressed during a goal a fault has stopped; every cancel of the client is lost, so the goal runs out
+    # and the controller reports it succeeded with the arm short of its end: the driver holds it where it is
+    robot = kortex(without=["cancel"], watchdog_s=0.0)
+    try:
+        robot.options.speed = 1.0
+        driver, control = direct(robot, fault_topic=None, cancel_timeout_s=3.0, require_watchdog=False)
+        wait_for(lambda: driver._state is not None, what="a joint state")
+        motion = _short_motion(robot, [0.1, 0, 0, 0, 0, 0, 0])
+        out = {}
+        thread = threading.Thread(target=lambda: out.update(outcome=driver.run(motion)), daemon=True)
+        thread.start()
+        wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in trajectory_goals(robot)),
+                 what="a goal")
+        robot.inject_fault()
+        control.stop("tablet", "Stop")
+        thread.join(10)
+        driver.close()
+        goals = trajectory_goals(robot)
+        assert out["outcome"].stopped and goals[-2].status == "succeeded" and goals[-2].positions.shape[0] > 1
+        assert goals[-1].status == "succeeded" and goals[-1].positions.shape == (1, 7)  # the goal that holds it
+        before = robot.positions.copy()
+        robot.clear_fault()
+        assert robot.jumps == []
+        np.testing.assert_array_equal(robot.positions, before)
+    finally:
+        robot.stop()
 
 
 def test_a_wrongly_typed_or_missing_topic_refuses_the_start_naming_it():

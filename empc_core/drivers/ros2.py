@@ -60,6 +60,7 @@ from .goals import TemplateError, fill_template, follow_joint_trajectory_goal, h
 from .graph import ROSAPI, action_problems, listener_problem, listeners, topic_problems
 from .joints import check_goal, continuous_mask, unwrap_near
 from .motion import Motion, MotionOutcome
+from ..robots.trajectory import JointTrajectory
 
 __all__ = ["SkillAction", "Ros2DriverOptions", "Ros2Driver", "GEN3_JOINTS", "goal_id"]
 
@@ -67,6 +68,8 @@ log = logging.getLogger(__name__)
 
 GEN3_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
 _SUCCEEDED, _CANCELED, _ABORTED = 4, 5, 6
+#: The duration [s] of the goal that holds the arm where it is (:meth:`Ros2Driver._anchor`).
+_ANCHOR_S = 0.2
 _STATUS_WORDS = {0: "unknown", 1: "accepted", 2: "executing", 3: "canceling", 4: "succeeded", 5: "canceled",
                  6: "aborted"}
 
@@ -166,13 +169,19 @@ class _Goal:
         self.heard = False  # feedback or a result came: the action server answered
         self.cancels = 0
         self.sent_at = time.monotonic()
+        self.last: np.ndarray | None = None  # a trajectory goal's last point, as planned (n,) [rad]
+
+
+def _status(goal: _Goal) -> int | None:
+    """The ``action_msgs/msg/GoalStatus`` the robot reported ``goal`` ended with (None: no result)."""
+    kind, payload = goal.result if goal.result is not None else ("", None)
+    status = payload.get("status") if kind == "result" and hasattr(payload, "get") else None
+    return getattr(status, "value", status)
 
 
 def _cancelled(goal: _Goal) -> bool:
     """Whether the robot reported ``goal`` cancelled (status 5, not aborted or succeeded)."""
-    kind, payload = goal.result if goal.result is not None else ("", None)
-    status = payload.get("status") if kind == "result" and hasattr(payload, "get") else None
-    return getattr(status, "value", status) == _CANCELED
+    return _status(goal) == _CANCELED
 
 
 def goal_id(action: str) -> str:
@@ -595,7 +604,9 @@ class Ros2Driver(Driver):
 
         ros.factory.on_ready(send)  # queued across a drop on purpose: the goal may still be running
 
-    def _send_goal(self, action: str, action_type: str, args: dict[str, Any]) -> _Goal:
+    def _send_goal(self, action: str, action_type: str, args: dict[str, Any], held: bool = False) -> _Goal:
+        """Send a goal (``held``: also while the run is held, for a goal that moves nothing:
+        :meth:`_anchor`)."""
         ros = self._ros
         goal = _Goal(goal_id(action), action)
         message = self._roslibpy.Message({"op": "send_action_goal", "id": goal.id, "action": action,
@@ -615,7 +626,7 @@ class Ros2Driver(Driver):
             control = self.control
             with self._lock:
                 wanted = self._goal is goal and not goal.stop_requested and not goal.lost
-            if wanted and control is not None and control.stopped:  # Stop came as it was going out
+            if wanted and not held and control is not None and control.stopped:  # Stop came as it was going out
                 goal.stop_requested = goal.unsent = True
                 goal.done.set()
                 goal.event.set()
@@ -732,6 +743,7 @@ class Ros2Driver(Driver):
             self._beat_now()  # a heartbeat just before the goal: the robot's watchdog has heard one
             goal = self._send_goal(o.trajectory_action, o.trajectory_action_type,
                                    follow_joint_trajectory_goal(sent, names))
+            goal.last = np.array(trajectory.positions[-1], dtype=float)
             limit = trajectory.duration * o.goal_timeout_factor + o.goal_timeout_margin_s
             ended = self._await(goal, limit, what, played, trajectory.duration, phase, motion)
             self._expected = (names, np.array(trajectory.positions[-1], dtype=float))
@@ -793,9 +805,57 @@ class Ros2Driver(Driver):
                 return None
             reason = (f"the robot reports the {what} motion succeeded, yet the arm is {offsets[worst]:.3f} rad from "
                       f"where it ends ({names[worst]}; at most {o.arrival_tolerance_rad:g} rad): it did not make the "
-                      "motion. Check the arm (a fault?), then press Continue")
+                      "motion. " + self._anchor(names, what) + "Check the arm (a fault?), then press Continue")
         self.hold(reason)
         return self._stopped(reason, played, phase, motion)
+
+    def _short_of(self, goal: _Goal, motion: Motion) -> bool:
+        """Whether the arm is farther than ``arrival_tolerance_rad`` from the last point of the
+        trajectory ``goal`` the robot reports succeeded (False for a skill's goal, or without a
+        joint state)."""
+        if goal.last is None or not self.options.joint_states_topic:
+            return False
+        q = self._unwrapped(self._fresh_state(), self._robot_names(motion), near=goal.last)
+        return q is not None and float(np.max(np.abs(np.array(q) - goal.last))) > self.options.arrival_tolerance_rad
+
+    def _anchor(self, names: tuple[str, ...], what: str) -> str:
+        """After a goal the robot reports succeeded with the arm short of its end: make the
+        trajectory controller's command where the arm is, and say so (a sentence for the hold's
+        reason).
+
+        The controller goes on commanding a succeeded goal's last point wherever the arm is
+        (ros2_controllers' ``set_success_trajectory_point``), and ros2_kortex sends that command
+        to the actuators the moment a fault is reset (``hardware_interface.cpp``, ``reset_fault``
+        then ``write()``): the arm would jump to the end of the motion it did not make. A goal
+        of one point where the arm stands, sent even while the run is held, moves nothing and
+        leaves that point as the command (a cancel of it, by Stop or the robot's watchdog, does
+        the same: the controller then holds the measured position)."""
+        o = self.options
+        state = self._fresh_state()
+        if state is None or not all(n in state for n in names):
+            log.error("driver ros2: after the %s motion, no joint state to hold the arm where it is: the trajectory "
+                      "controller may still command the motion's end, and clearing a fault would move the arm there",
+                      what)
+            return ("The controller may still command the motion's end: clearing a fault on the robot would move "
+                    "the arm there. Keep clear of the arm. ")
+        reading = np.array([state[n] for n in names], dtype=float)  # (as reported: the controller starts there)
+        hold = JointTrajectory(np.array([0.0, _ANCHOR_S]), np.vstack([reading, reading]), np.zeros((2, reading.size)))
+        goal = self._send_goal(o.trajectory_action, o.trajectory_action_type,
+                               follow_joint_trajectory_goal(hold, names), held=True)
+        ended = goal.done.wait(_ANCHOR_S * o.goal_timeout_factor + o.goal_timeout_margin_s)
+        with self._lock:
+            if self._goal is goal:
+                self._goal = None
+        status = _status(goal) if ended else None
+        if status in (_SUCCEEDED, _CANCELED):
+            log.warning("driver ros2: after the %s motion the trajectory controller holds the arm where it is "
+                        "(a goal to its measured position, %s)", what, _STATUS_WORDS[status])
+            return "The controller now holds the arm where it is, so clearing a fault does not move it. "
+        log.error("driver ros2: after the %s motion, the goal holding the arm where it is did not succeed (%s): the "
+                  "trajectory controller may still command the motion's end, and clearing a fault would move the arm "
+                  "there", what, goal.result if ended else "no answer")
+        return ("The controller may still command the motion's end: clearing a fault on the robot would move the "
+                "arm there. Keep clear of the arm. ")
 
     def _await(self, goal: _Goal, limit: float, what: str, played: float, duration: float, phase: str,
                motion: Motion) -> MotionOutcome | None:
@@ -821,6 +881,8 @@ class Ros2Driver(Driver):
                         self._cancel(goal)
                 ended = self._confirm_cancel(goal)
                 self.cancel_confirmed, self.cancels_sent = goal.unsent or _cancelled(goal), goal.cancels
+                if ended and _status(goal) == _SUCCEEDED and self._short_of(goal, motion):  # (its cancel came too late)
+                    self._anchor(self._robot_names(motion), what)
                 if not ended:
                     log.warning("driver ros2: the robot did not confirm the cancel of the %s motion within %g s "
                                 "(%d cancels sent); check the arm", what, o.cancel_timeout_s, goal.cancels)
@@ -837,6 +899,8 @@ class Ros2Driver(Driver):
             values = payload.get("values") if isinstance(payload.get("values"), dict) else {}
             if status == _SUCCEEDED and int(values.get("error_code", 0) or 0) == 0:
                 if goal.stop_requested:  # it ended before the cancel took: held all the same
+                    if self._short_of(goal, motion):  # (stopped short by a fault the cancel came too late for)
+                        self._anchor(self._robot_names(motion), what)
                     return self._stopped(self.stop_reason(), played + elapsed, phase, motion)
                 return None
             if goal.stop_requested:

@@ -218,6 +218,15 @@ class FakeRobot:
             raise EmpcError(f"fake robot: home must be {n} finite joint positions [rad] within the limits of "
                             f"{', '.join(self.joint_names)}; got {home!r}")
         self.positions = q.copy()
+        #: The trajectory controller's command (n,) [rad]: what the hardware sends the actuators
+        #: while it is not in fault (ros2_kortex's ``write()``): the goal's point of the moment
+        #: while one plays, its last point after it succeeded (ros2_controllers'
+        #: ``set_success_trajectory_point``), the arm's measured position after a cancel or an
+        #: abort (``set_hold_position``).
+        self.command = q.copy()
+        #: ``(monotonic time, from (n,), to (n,))`` of every move of the arm to :attr:`command`
+        #: when a fault was cleared with the arm away from it (:meth:`clear_fault`).
+        self.jumps: list[tuple[float, np.ndarray, np.ndarray]] = []
         self.goals: list[GoalRecord] = []
         self.heartbeats: deque[float] = deque(maxlen=100_000)
         self.fault = False
@@ -598,8 +607,10 @@ class FakeRobot:
         next_feedback = 0.0
         while self._goal is goal:
             elapsed = time.monotonic() - goal.started
-            if knots_t is not None and not (self.kortex and self.fault):  # faulted, kortex sends no commands
-                self.positions = np.array([np.interp(elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
+            if knots_t is not None:
+                self.command = np.array([np.interp(elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
+                if not (self.kortex and self.fault):  # faulted, kortex sends no commands: the arm stays
+                    self.positions = self.command.copy()
             if elapsed >= goal.duration:
                 self._end_goal("succeeded", "")
                 return
@@ -633,6 +644,11 @@ class FakeRobot:
         self._goal = None
         record = goal.record
         record.status, record.reason, record.ended_at = status, reason, time.monotonic()
+        if status == "succeeded" and record.positions.size:
+            # (the controller goes on commanding the goal's last point, wherever the arm is)
+            self.command = np.array(record.positions[-1], dtype=float)
+        else:  # canceled or aborted: the controller holds the arm where it is measured
+            self.command = self.positions.copy()
         if goal.task is not None and goal.task is not asyncio.current_task():
             goal.task.cancel()
         self._note(f"goal {record.id} {status}" + (f": {reason}" if reason else ""))
@@ -754,9 +770,25 @@ class FakeRobot:
         self._call(fault)
 
     def clear_fault(self) -> None:
+        """The fault reset (ros2_kortex's ``reset_fault``: ``ClearFaults``, then low-level
+        servoing again): the hardware sends the trajectory controller's :attr:`command` to the
+        actuators at once. An arm that a fault stopped short of a goal the controller then
+        reported succeeded moves to that goal's last point, at the actuators' speed (recorded in
+        :attr:`jumps`); after a cancel the command is where the arm is, and nothing moves."""
+
         async def clear() -> None:
             self.fault = False
-            self._note("fault cleared")
+            # (kortex sends every command wrapped to one turn: a whole turn apart is the same angle)
+            delta = wrap_to_pi(self.command - self.positions)
+            away = float(np.max(np.abs(delta))) if delta.size else 0.0
+            if away > 1e-9:
+                moved = self.positions + delta
+                self.jumps.append((time.monotonic(), self.positions.copy(), moved))
+                self._note(f"fault cleared: the arm moved {away:.3f} rad at once, to the trajectory controller's "
+                           "command (a goal it reported succeeded while the arm was stopped)")
+                self.positions = moved
+            else:
+                self._note("fault cleared")
             await self._announce(self.options.fault_topic, False)
 
         self._call(clear)
