@@ -64,7 +64,9 @@ def test_a_goal_that_goes_more_than_pi_from_the_start_in_small_steps_is_refused(
 
 
 class _Line:
-    """A chain whose flange sits at (q_0, 0, 0) [m]: path lengths by hand."""
+    """A chain whose flange sits at (q_0, 0, 0) [m]: path lengths by hand (one continuous joint)."""
+
+    lower, upper, velocity_limits = (-math.inf,), (math.inf,), (1.0,)
 
     def fk(self, q, frame=None):
         q = np.atleast_2d(q)
@@ -101,3 +103,33 @@ def test_the_way_home_planned_from_a_wrapped_reading_is_refused_twice_over():
     here = unwrap_near(reading, home, continuous_mask(GEN3, ("joint_1", "joint_3", "joint_5", "joint_7")))
     short = plan_joint_motion(chain, here, home)
     assert check_goal(here, short.positions[1:], GEN3, chain=chain, max_path_m=1.0) == ""
+
+
+def test_a_goal_outside_the_limits_or_faster_than_them_is_refused_naming_the_joint_and_the_numbers():
+    # the trajectory controller checks neither (ros2_controllers' validate_trajectory_msg), so the driver does
+    from empc_core.plugins import load_robot
+
+    chain = load_robot("kinova_gen3")
+    home = np.array([0.0, 0.26, 3.14, -2.27, 0.0, 0.96, 1.57])
+    # joint_2's limits are about +-2.24 rad: 2.3 is outside at the second point
+    points = np.vstack([home + [0, 0.5, 0, 0, 0, 0, 0], home + [0, 2.04, 0, 0, 0, 0, 0]])
+    problem = check_goal(home, points, GEN3, what="the test motion", chain=chain)
+    low, high = chain.lower[1], chain.upper[1]
+    assert problem == (f"the test motion would take joint_2 to 2.300 rad at point 2, outside its limits "
+                       f"[{low:.3f}, {high:.3f}] rad, so it was not sent")
+    # joint_1 (limit 1.3963 rad/s, 1.536 with the margin of 1.1): 0.3 rad in 0.2 s is 1.5 rad/s, allowed
+    one = np.array([home + [0.3, 0, 0, 0, 0, 0, 0]])
+    limit = float(chain.velocity_limits[0])
+    assert check_goal(home, one, GEN3, chain=chain, times=[0.2], max_speed_factor=1.1) == ""
+    # ... and 0.3 rad in 0.15 s is 2.0 rad/s, over 1.536: refused, from where the arm is
+    problem = check_goal(home, one, GEN3, what="the test motion", chain=chain, times=[0.15], max_speed_factor=1.1)
+    assert problem == (f"the test motion would move joint_1 at 2.00 rad/s from where the arm is to the first point, "
+                       f"faster than its limit {limit:.2f} rad/s (at most 1.1 times it), so it was not sent")
+    # between two later points: 0.3 rad then 0.3 more in 0.1 s (3 rad/s)
+    two = np.vstack([one[0], one[0] + [0.3, 0, 0, 0, 0, 0, 0]])
+    problem = check_goal(home, two, GEN3, chain=chain, times=[0.5, 0.6], max_speed_factor=1.1)
+    assert "would move joint_1 at 3.00 rad/s between points 1 and 2" in problem
+    # without times (or without a margin) no speed is checked; times that do not increase are refused
+    assert check_goal(home, one, GEN3, chain=chain) == ""
+    assert "times do not increase strictly" in check_goal(home, two, GEN3, chain=chain, times=[0.5, 0.5],
+                                                           max_speed_factor=1.1)

@@ -258,14 +258,24 @@ def test_a_rejected_goal_that_gets_no_reply_ends_held_naming_the_action_server(f
     driver, control = direct(fake, goal_timeout_factor=1.0, goal_timeout_margin_s=0.3, cancel_timeout_s=0.3)
     wait_for(lambda: driver._state is not None, what="a joint state")
     here = unwrap_near(fake.reading(), HOME, CONTINUOUS)
-    bad = here.copy()
-    bad[1] = 2.3  # joint_2 past its limit (2.24 rad): the controller refuses, rosbridge 2.1 says nothing
     chain = load_robot("kinova_gen3")
-    trajectory = plan_joint_motion(chain, here, here, dt=0.02)
-    trajectory = type(trajectory)(np.array([0.0, 1.0]), np.vstack([here, bad]), np.zeros((2, 7)))
+    bad = here.copy()
+    bad[1] = 2.3  # joint_2 past its limit (2.24 rad): the trajectory controller would take it; the driver does not
+    trajectory = type(plan_joint_motion(chain, here, here, dt=0.02))(np.array([0.0, 1.0]), np.vstack([here, bad]),
+                                                                     np.zeros((2, 7)))
+    sent = len(fake.goals)
     outcome = driver.run(Motion("skewer", GEN3, (("approach", trajectory),)))
+    assert outcome.stopped and len(fake.goals) == sent
+    assert control.reason.startswith("the skewer approach motion would take joint_2 to 2.300 rad at point 1, "
+                                     "outside its limits [-2.240, 2.240] rad, so it was not sent")
+    control.resume("monitor")
+    # the controller refuses a goal while it is not running, and rosbridge 2.1 says nothing of it
+    fake.watchdog.controller_active = False
+    near = here + [0.1, 0, 0, 0, 0, 0, 0]
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", plan_joint_motion(chain, here, near, dt=0.02)),)))
     driver.close()
     assert fake.goals[-1].status == "rejected" and not fake.goals[-1].answered
+    assert fake.goals[-1].reason == "Can't accept new action goals. Controller is not running."
     assert outcome.stopped and not outcome.done
     assert control.reason.startswith(f"the action server {TRAJECTORY} did not answer the skewer approach goal within")
 

@@ -252,11 +252,24 @@ def test_a_goal_the_robot_refuses_or_that_runs_too_long_holds_the_run(fake):
     fast = plan_joint_motion(chain, here, here + [0.3, 0, 0, 0, 0, 0, 0], dt=0.02)
     factor = 2.0 / np.max(np.abs(fast.velocities) / chain.velocity_limits)  # twice the fastest joint's limit
     rushed = type(fast)(fast.times / factor, fast.positions, fast.velocities * factor)
-    fake.options.like = "plain"  # a rosbridge that answers a rejected goal (kortex mode: tests/test_kortex_rehearsal.py)
+    driver.close()
+    driver, control = direct(fake, chain=True)  # (the robot model: its limits)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    sent = len(fake.goals)
     outcome = driver.run(Motion("skewer", GEN3, (("approach", rushed),)))
     driver.close()
-    assert outcome.stopped and control.reason.startswith("the robot refused the skewer approach motion: "
-                                                         "goal rejected: joint_1 would move at")
+    # the trajectory controller checks no speed (ros2_controllers' validate_trajectory_msg): the driver refuses it
+    assert outcome.stopped and len(fake.goals) == sent
+    assert control.reason.startswith("the skewer approach motion would move joint_1 at ")
+    assert "faster than its limit 1.40 rad/s (at most 1.1 times it), so it was not sent" in control.reason
+    driver, control = direct(fake)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.options.like = "plain"  # a rosbridge that answers a rejected goal (kortex mode: tests/test_kortex_rehearsal.py)
+    fake.press_estop()  # (an e-stop the driver is not told of: estop_topic unset)
+    outcome = driver.run(Motion("skewer", GEN3, (("approach", fast),)))
+    driver.close()
+    assert outcome.stopped and control.reason == ("the robot refused the skewer approach motion: goal rejected: the "
+                                                  "e-stop is pressed")
 
 
 def test_a_skill_mapped_to_an_action_of_its_own_is_one_goal_filled_from_its_template(fake):

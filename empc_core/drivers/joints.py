@@ -9,7 +9,11 @@ nearest the position the plan expects there (:func:`unwrap_near`). Joints with l
 
 :func:`check_goal` is what a goal must pass before it leaves: no joint moves more than π between
 consecutive points, or away from the measured start, and the flange's path stays within a
-length. A goal that fails is never sent; the reason names the joint and the numbers.
+length; with the robot model and the points' times, every point within the joints' position
+limits and no joint faster than its velocity limit (times a margin). The trajectory controller
+checks none of these (ros2_controllers' ``validate_trajectory_msg`` checks joint names, times and
+sizes only) and ros2_kortex forwards what it is given, so the driver does. A goal that fails is
+never sent; the reason names the joint and the numbers.
 """
 
 from __future__ import annotations
@@ -62,14 +66,18 @@ def flange_path_length(chain: Any, positions: np.ndarray, frame: str | None = No
 
 def check_goal(start: Any, points: Any, names: Sequence[str], *, what: str = "the motion",
                max_joint_step_rad: float = math.pi, chain: Any = None, max_path_m: float | None = None,
-               frame: str | None = None) -> str:
+               frame: str | None = None, times: Any = None, max_speed_factor: float | None = None) -> str:
     """Why the goal through ``points`` (K, n) [rad] must not be sent from the measured ``start``
     (n,) [rad] (joints ``names``), or ``""`` when it may.
 
     Refused: a joint that moves more than ``max_joint_step_rad`` (default π) between two
     consecutive points (the first from ``start``), or that is ever more than that from
-    ``start``; with ``chain`` and ``max_path_m``, a flange path (``frame``'s origin through
-    ``start`` and every point) longer than ``max_path_m`` [m]."""
+    ``start``; with ``chain``: a point outside a joint's position limits (``chain.lower``,
+    ``chain.upper``, 1e-6 rad of slack), with ``max_path_m`` a flange path (``frame``'s origin
+    through ``start`` and every point) longer than ``max_path_m`` [m], and with ``times`` (K,)
+    [s after the goal's start, the start at 0] and ``max_speed_factor`` a joint moving between
+    two points (the first from ``start``) faster than ``max_speed_factor`` times its velocity
+    limit (``chain.velocity_limits`` [rad/s])."""
     q0 = np.asarray(start, dtype=float)
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     if pts.size == 0:
@@ -86,6 +94,25 @@ def check_goal(start: Any, points: Any, names: Sequence[str], *, what: str = "th
     if away[k, j] > max_joint_step_rad:
         return (f"{what} would take {names[j]} {away[k, j]:.3f} rad from where the arm is ({q0[j]:.3f} → "
                 f"{pts[k, j]:.3f} rad at point {k + 1}; at most {max_joint_step_rad:.3f} rad), so it was not sent")
+    if chain is not None:
+        low, high = np.asarray(chain.lower, dtype=float), np.asarray(chain.upper, dtype=float)
+        outside = (pts < low - 1e-6) | (pts > high + 1e-6)
+        if outside.any():
+            k, j = (int(i[0]) for i in np.nonzero(outside))
+            return (f"{what} would take {names[j]} to {pts[k, j]:.3f} rad at point {k + 1}, outside its limits "
+                    f"[{low[j]:.3f}, {high[j]:.3f}] rad, so it was not sent")
+    if chain is not None and times is not None and max_speed_factor is not None:
+        t = np.concatenate([[0.0], np.asarray(times, dtype=float)])
+        dt = np.diff(t)
+        if np.any(dt <= 0):
+            return f"{what} has points whose times do not increase strictly from its start, so it was not sent"
+        speeds = steps / dt[:, None]
+        limit = np.asarray(chain.velocity_limits, dtype=float)
+        k, j = np.unravel_index(int(np.argmax(speeds / limit)), speeds.shape)
+        if speeds[k, j] > max_speed_factor * limit[j]:
+            where = "from where the arm is to the first point" if k == 0 else f"between points {k} and {k + 1}"
+            return (f"{what} would move {names[j]} at {speeds[k, j]:.2f} rad/s {where}, faster than its limit "
+                    f"{limit[j]:.2f} rad/s (at most {max_speed_factor:g} times it), so it was not sent")
     if chain is not None and max_path_m is not None:
         length = flange_path_length(chain, path, frame)
         if length > max_path_m:

@@ -119,6 +119,9 @@ class Ros2DriverOptions(_Strict):
                                                                   "joints, joint_1/3/5/7 on the Gen3)")
     max_flange_path_m: float = Field(1.0, gt=0, description="the longest flange path of one goal [m]; a longer goal "
                                                             "is not sent")
+    max_speed_factor: float = Field(1.1, ge=1, description="a goal moving a joint faster than this times its "
+                                                           "velocity limit is not sent (the trajectory controller "
+                                                           "checks no speed)")
     arrival_tolerance_rad: float = Field(0.05, gt=0, description="after a goal succeeded, the arm must be this "
                                                                  "close to its last point [rad], else the run holds")
     cancel_repeat_s: float = Field(0.1, gt=0, le=1, description="Stop repeats the cancel this often until the goal "
@@ -782,7 +785,8 @@ class Ros2Driver(Driver):
         sent = type(trajectory)(trajectory.times, trajectory.positions + shift, trajectory.velocities)
         problem = check_goal(reading, sent.positions[1:], names, what=f"the {what} motion",
                              chain=self._chain if self._chain is not None and self._chain.dof == len(names) else None,
-                             max_path_m=o.max_flange_path_m)
+                             max_path_m=o.max_flange_path_m, times=sent.times[1:],
+                             max_speed_factor=o.max_speed_factor)
         if problem:
             problem += ": bring the arm to its home pose, then press Continue"
         return sent, problem

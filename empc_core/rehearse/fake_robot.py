@@ -11,8 +11,10 @@ actions that take a set time), and ``call_service`` for rosapi (``/rosapi/topics
 ``/rosapi/get_ros_version``), whose answers reflect the real subscriptions: rosbridge's own
 (``/rosbridge_websocket``) while a client subscribes, and the robot's nodes registered with
 :meth:`FakeRobot.add_internal_subscriber` (the watchdog, ``/empc_watchdog``). A goal is checked
-against the robot model as a controller would refuse it (joint names, position limits, the speed
-between points and from the reported state) and played in real time (or ``speed`` times
+as the trajectory controller checks it (joint names, points, times increasing; ``like: plain``
+also refuses a position outside the limits or a speed over them, which ros2_controllers'
+``validate_trajectory_msg`` does not: like kortex such a goal is played as sent, and only the
+driver's own check keeps it from the arm) and played in real time (or ``speed`` times
 faster), publishing joint states and feedback; a cancel stops the arm where it is. The
 robot-side watchdog a lab deploys (``ros2/empc_watchdog``) runs here too, its own logic
 (:mod:`.fake_watchdog`): when the heartbeat has been silent for ``watchdog_s`` it cancels the goal
@@ -108,8 +110,9 @@ class FakeRobotOptions(BaseModel):
     feedback_hz: float = Field(10.0, gt=0, le=100, description="action feedback per second [Hz]")
     watchdog_s: float = Field(DEFAULT_TIMEOUT_S, ge=0, description="the watchdog cancels the goals after this long "
                                                                    "without a heartbeat [s] (0: no watchdog)")
-    max_speed_factor: float = Field(1.1, ge=1, description="refuse a goal moving a joint faster than this "
-                                                           "times its velocity limit")
+    max_speed_factor: float = Field(1.1, ge=1, description="plain: refuse a goal moving a joint faster than this "
+                                                           "times its velocity limit (like kortex, no speed or "
+                                                           "position limit is checked)")
     trajectory_action: str = "/joint_trajectory_controller/follow_joint_trajectory"
     trajectory_action_type: str = "control_msgs/action/FollowJointTrajectory"
     joint_states_topic: str = "/joint_states"
@@ -574,6 +577,9 @@ class FakeRobot:
             raise _Rejected("the trajectory holds a value that is not finite")
         if times[0] < 0 or np.any(np.diff(times) <= 0):
             raise _Rejected("time_from_start must increase strictly from >= 0")
+        record.joint_names, record.times, record.positions = tuple(map(str, names)), times, positions
+        if self.kortex:  # ros2_controllers' validate_trajectory_msg checks no position limit and no speed
+            return float(times[-1]) / self.options.speed
         chain = self.chain
         low, high = np.asarray(chain.lower), np.asarray(chain.upper)
         outside = np.flatnonzero(np.any((positions < low - 1e-6) | (positions > high + 1e-6), axis=0))
