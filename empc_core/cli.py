@@ -82,7 +82,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     check_recording_options(args)  # --mcap, --pictures (docs/cli.md)
 
-    session = _run_session(args, _run_config(args))
+    cfg = _run_config(args)
+    _check_run_files(args)
+    session = _run_session(args, cfg)
     reported: list[bool] = []
     interrupted = 0  # the exit code of the operator's signal (130 Ctrl-C, 143 SIGTERM)
 
@@ -168,6 +170,51 @@ def _run_config(args: argparse.Namespace):
     return cfg
 
 
+def _check_run_files(args: argparse.Namespace) -> None:
+    """Before the run, the files ``empc run`` writes: ``--log`` and ``--estimator-state`` can be
+    written where they are named, neither is the config nor the other, and an existing ``--log``
+    is a log of ``empc``'s (it is appended to): a wrong path loses nothing of what was there, and
+    is not found only after the person's session. :class:`ConfigError` naming the flag, the path
+    and what is allowed."""
+    config = Path(args.config).resolve()
+    named = [(flag, Path(p)) for flag, p in (("--log", args.log), ("--estimator-state", args.estimator_state)) if p]
+    for flag, path in named:
+        if path.resolve() == config:
+            raise ConfigError(f"{flag} {path}: it is the run config itself; give another file")
+        if path.is_dir():
+            raise ConfigError(f"{flag} {path}: a folder, not a file; give a file's path")
+        folder = next(p for p in path.resolve().parents if p.exists())
+        if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+            raise ConfigError(f"{flag} {path}: cannot be written ({folder} is not a folder this user can write); "
+                              "give a path in a writable folder")
+    if len(named) == 2 and named[0][1].resolve() == named[1][1].resolve():
+        raise ConfigError(f"--log and --estimator-state are the same file ({args.log}); give each its own")
+    if args.log and Path(args.log).is_file() and Path(args.log).stat().st_size:
+        with open(args.log, "rb") as f:
+            first = f.readline(1 << 20)
+        try:
+            event = json.loads(first)
+        except (UnicodeDecodeError, ValueError):
+            event = None
+        if not isinstance(event, dict) or "event" not in event:
+            raise ConfigError(f"--log {args.log}: the file exists and is not an empc log (its first line is not a "
+                              "JSON event); --log appends to it, so give a new file or the log of earlier sessions")
+
+
+def _check_saved_state(args: argparse.Namespace, state: dict | None, cfg) -> None:
+    """A saved estimator state another registered estimator wrote is refused: this run's would
+    start afresh and write over what that one learned of the person (:class:`ConfigError`)."""
+    from .plugins import get_registry
+
+    saved, wanted = (state or {}).get("estimator"), cfg.estimator.name
+    if saved is None or saved == wanted or saved not in get_registry().names("estimator"):
+        return
+    raise ConfigError(f"--estimator-state {args.estimator_state}: it is the state of the estimator {saved!r}, and "
+                      f"this run's is {wanted!r} (estimator.name in {args.config}); "
+                      f"the run would start afresh and write over what {saved!r} learned: run with a config whose "
+                      f"estimator is {saved!r}, or give another file")
+
+
 def _run_session(args: argparse.Namespace, cfg):
     """The session of ``empc run``: the step table (unless ``--quiet``), the ``--log``, the
     recording options and the estimator's saved state (``--estimator-state``)."""
@@ -184,6 +231,7 @@ def _run_session(args: argparse.Namespace, cfg):
         from .estimators import read_profile
 
         session.estimator_state = read_profile(args.estimator_state)
+        _check_saved_state(args, session.estimator_state, cfg)
     return session
 
 

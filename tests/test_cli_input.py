@@ -171,3 +171,71 @@ def test_what_the_commands_print_reads_plainly(tmp_path):
     assert reproduce.returncode == 0, reproduce.stderr
     assert f"wrote {out}/: the CSVs and PNGs of every table and figure, report.md, MANIFEST.json" in reproduce.stdout
     assert "the paper's claims: " in reproduce.stdout and " of 16 hold" in reproduce.stdout  # 1 rollout: some may not
+
+
+def _main(args, capsys, monkeypatch):
+    from empc_core.cli import main
+
+    monkeypatch.chdir(ROOT)
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    return code, capsys.readouterr()
+
+
+def test_a_run_refuses_before_it_starts_to_write_its_log_or_state_where_it_would_lose_something(
+        tmp_path, capsys, monkeypatch):
+    # every refusal comes before the session runs (nothing printed on stdout) and leaves every file as it was
+    config = tmp_path / "feeding.yaml"
+    config.write_text((ROOT / "configs/feeding.yaml").read_text())
+    state = tmp_path / "me.json"
+    state.write_text('{"estimator": "open_loop"}\n')
+    (tmp_path / "afile").write_text("x")
+    notes = tmp_path / "notes.txt"
+    notes.write_text("the participant's notes\n")
+    cases = [
+        (["--log", config], f"--log {config}: it is the run config itself; give another file"),
+        (["--estimator-state", config], f"--estimator-state {config}: it is the run config itself"),
+        (["--log", tmp_path], f"--log {tmp_path}: a folder, not a file; give a file's path"),
+        (["--log", tmp_path / "afile" / "run.jsonl"],
+         f"--log {tmp_path / 'afile' / 'run.jsonl'}: cannot be written ({tmp_path / 'afile'} is not a folder this user "
+         "can write); give a path in a writable folder"),
+        (["--estimator-state", tmp_path / "afile" / "me.json"], "is not a folder this user can write"),
+        (["--log", state, "--estimator-state", state],
+         f"--log and --estimator-state are the same file ({state}); give each its own"),
+        (["--log", notes], f"--log {notes}: the file exists and is not an empc log (its first line is not a JSON "
+                           "event); --log appends to it, so give a new file or the log of earlier sessions"),
+        (["--log", state], f"--log {state}: the file exists and is not an empc log"),
+    ]
+    before = {p: p.read_bytes() for p in (config, state, notes, tmp_path / "afile")}
+    for extra, message in cases:
+        code, out = _main(["run", config, "--quiet", *extra], capsys, monkeypatch)
+        assert code == 2 and message in out.err and "Traceback" not in out.err, (extra, out.err)
+        assert "metrics" not in out.out, extra
+    assert {p: p.read_bytes() for p in before} == before
+    # an empc log is appended to, as before
+    log = tmp_path / "run.jsonl"
+    for _ in range(2):
+        code, out = _main(["run", config, "--quiet", "--log", log], capsys, monkeypatch)
+        assert code == 0, out.err
+    assert sum(line.startswith('{"event": "session_start"') for line in log.read_text().splitlines()) == 2
+
+
+def test_a_saved_state_of_another_estimator_is_refused_and_kept(tmp_path, capsys, monkeypatch):
+    state = tmp_path / "me.json"
+    code, out = _main(["run", "configs/feeding_particle.yaml", "--quiet", "--estimator-state", state], capsys,
+                      monkeypatch)
+    assert code == 0 and "wrote the estimator's state (particle)" in out.out, out.err
+    saved = state.read_bytes()
+    code, out = _main(["run", "configs/feeding.yaml", "--quiet", "--estimator-state", state], capsys, monkeypatch)
+    assert code == 2 and "metrics" not in out.out
+    assert out.err.strip() == (
+        f"error: --estimator-state {state}: it is the state of the estimator 'particle', and this run's is "
+        "'open_loop' (estimator.name in configs/feeding.yaml); the run would start afresh and write over what "
+        "'particle' learned: run with a config whose estimator is 'particle', or give another file")
+    assert state.read_bytes() == saved
+    # the same estimator goes on from it
+    code, out = _main(["run", "configs/feeding_particle.yaml", "--quiet", "--estimator-state", state], capsys,
+                      monkeypatch)
+    assert code == 0 and state.read_bytes() != saved
