@@ -431,9 +431,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from .config import distinct
     from .experiments.compare import run_compare
 
     out = Path(args.out)
+    if args.tau_w:
+        try:
+            distinct(args.tau_w)
+        except ValueError as exc:
+            raise ConfigError(f"--tau-w: {exc}") from None
     if args.transparent:
         from .experiments.transparency import run_transparent_compare
 

@@ -8,10 +8,10 @@ path, the value and what is allowed.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .defaults import deep_merge, load_defaults
 from .errors import ConfigError
@@ -30,7 +30,27 @@ __all__ = [
     "load_run_config",
     "parse_run_config",
     "format_validation_error",
+    "distinct",
+    "DistinctFloats",
 ]
+
+
+def distinct(values: list[Any]) -> list[Any]:
+    """``values`` when none is given twice; else ``ValueError`` naming the first repeated one (a
+    grid or a list of conditions that repeats a value would count its rollouts twice in every
+    table and test)."""
+    seen: set = set()
+    for v in values:
+        if v in seen:
+            raise ValueError(f"{v:g} is given twice; give each value once (a repeated one would count its rollouts "
+                             "twice in the tables and tests)" if isinstance(v, float) else
+                             f"{v!r} is given twice; give each value once")
+        seen.add(v)
+    return values
+
+
+#: A list of numbers none of which is given twice (:func:`distinct`).
+DistinctFloats = Annotated[list[float], AfterValidator(distinct)]
 
 
 class _Strict(BaseModel):

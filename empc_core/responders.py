@@ -6,7 +6,7 @@ import sys
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .capabilities import ResponderBase
 from .domain import Answer, NoAnswer, QueryRequest, QuerySet
@@ -35,10 +35,18 @@ class TrueUserOptions(BaseModel):
     impact_factor: float = Field(1.0, ge=0, description="true K(q) over the calibrated K(q), clipped to [0, 1]")
     g0: float | None = Field(None, ge=0, le=1, description="true g_0 (default: the run's engagement.g0)")
     g0_range: tuple[float, float] | None = Field(
-        None, description="[lo, hi]: the true g_0 drawn per run from U(lo, hi) on a stream of its own")
+        None, description="[lo, hi] within [0, 1], lo <= hi: the true g_0 drawn per run from U(lo, hi) on a stream "
+                          "of its own")
     person_spread: float = Field(0.0, ge=0, le=2, description="log-sd σ of the person's own factors on λ_g and "
                                                                "every K(q) (mean one); 0: the person is the factors")
     person: int | None = Field(None, ge=0, description="the person's seed for person_spread (default: the run's)")
+
+    @field_validator("g0_range")
+    @classmethod
+    def _a_range_of_engagement(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and not 0.0 <= value[0] <= value[1] <= 1.0:
+            raise ValueError("must be [lo, hi] with 0 <= lo <= hi <= 1 (an engagement range)")
+        return value
 
 
 class SimulatedUserOptions(BaseModel):
@@ -52,7 +60,7 @@ class SimulatedUserOptions(BaseModel):
     angle_noise_rad: float = Field(0.0, ge=0, description="std of the noise on drawn angles [rad]")
     response_time_s: float = Field(5.0, ge=0, description="mean response time [s] (log-normal)")
     response_time_sigma: float = Field(0.3, ge=0, description="log-normal sigma of the response time")
-    seed: int = Field(0, description="seed of the persona's own randomness")
+    seed: int = Field(0, ge=0, description="seed of the persona's own randomness (a whole number >= 0)")
     true_user: TrueUserOptions = Field(default_factory=TrueUserOptions,
                                        description="the person's true λ_g, K(q), g_0 against the calibration")
     signals: ObservationOptions | None = Field(

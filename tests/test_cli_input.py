@@ -31,6 +31,8 @@ def empc(*args, **kw):
     (["compare", "configs/feeding.yaml", "--out", "x", "--tau-w", "nan"], "argument --tau-w: nan is not allowed; give a number in [0, 1]"),
     (["compare", "configs/feeding.yaml", "--out", "x", "--tau-w", "1.5"], "argument --tau-w: 1.5 is not allowed"),
     (["compare", "configs/feeding.yaml", "--out", "x", "--rollouts", "0"], "argument --rollouts: 0 is not allowed"),
+    (["compare", "configs/feeding.yaml", "--out", "x", "--tau-w", "0.5", "0.3", "0.5"],
+     "error: --tau-w: 0.5 is given twice; give each value once (a repeated one would count its rollouts twice"),
     (["replay", "run.jsonl", "--session", "0"], "argument --session: 0 is not allowed; give a whole number ≥ 1"),
     (["run", "configs/feeding.yaml", "--ui", "--port", "70000"], "argument --port: 70000 is not a port; give 0"),
 ])

@@ -131,6 +131,15 @@ def test_g_des_out_of_range(write):
         ("user: {g_des_schedule: [{step: 0, g_des: 0.3}]}", "user.g_des_schedule.0.step", "greater than or equal to 1"),
         ("seed: -1", "seed", "greater than or equal to 0"),
         ("user: {impacts: {shape_mcq: 1.3}}", "user.impacts", "must lie in [0, 1], got 1.3"),
+        # seeds of numpy's generators are whole numbers >= 0; a range of engagement lies in [0, 1], lo <= hi
+        ("responder: {name: simulated_user, options: {seed: -1}}", "responder.options.seed",
+         "greater than or equal to 0 (got -1)"),
+        ("estimator: {name: particle, options: {seed: -2}}", "estimator.options.seed", "greater than or equal to 0"),
+        ("responder: {name: simulated_user, options: {true_user: {g0_range: [0.5, 0.1]}}}",
+         "responder.options.true_user.g0_range",
+         "must be [lo, hi] with 0 <= lo <= hi <= 1 (an engagement range) (got [0.5, 0.1])"),
+        ("responder: {name: simulated_user, options: {true_user: {g0_range: [-1, 3]}}}",
+         "responder.options.true_user.g0_range", "(an engagement range) (got [-1, 3])"),
     ],
 )
 def test_bad_values_name_the_key_path(write, yaml_text, where, what):
@@ -354,3 +363,22 @@ def test_plugin_loading_records_a_duplicate_and_keeps_the_others():
     assert reg.get("policy", "empc").plugin == "empc"  # the built-in is kept
     assert reg.get("policy", "my_policy").plugin == "dup"
     assert "always_query" in reg.names("policy")
+
+
+def test_a_grid_that_repeats_a_value_is_refused_naming_it(tmp_path):
+    from pathlib import Path
+
+    import yaml
+
+    from empc_core.config import distinct
+    from empc_core.experiments.simulation import PAPER_SIMULATION, load_simulation_config
+
+    assert distinct([0.2, 0.5, 0.8]) == [0.2, 0.5, 0.8]
+    with pytest.raises(ValueError, match=r"^0.5 is given twice; give each value once"):
+        distinct([0.2, 0.5, 0.8, 0.5])
+    study = yaml.safe_load(Path(PAPER_SIMULATION).read_text())
+    study["grid"]["tau_w"] = study["grid"]["tau_w"] + study["grid"]["tau_w"][:1]
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study))
+    with pytest.raises(ConfigError, match=rf"{path}: grid.tau_w: .* is given twice"):
+        load_simulation_config(path)

@@ -114,6 +114,11 @@ def test_a_bad_robustness_config_names_the_file_and_key(tmp_path):
     path.write_text(yaml.safe_dump({**TINY, "factors": [1.0, -2.0]}))
     with pytest.raises(ConfigError, match=r"bad.yaml: factors: every factor must be > 0 \(got -2.0\)"):
         load_robustness_config(path)
+    # a repeated factor or persona would count its rollouts twice in every interval and target
+    for key, values, shown in (("factors", [0.5, 1.0, 1.0], "1"), ("g_des", [0.5, 0.5], "0.5")):
+        path.write_text(yaml.safe_dump({**TINY, key: values}))
+        with pytest.raises(ConfigError, match=rf"bad.yaml: {key}: {shown} is given twice; give each value once"):
+            load_robustness_config(path)
 
 
 def _recompute(rollouts_csv, differences_csv, targets_csv, margin):

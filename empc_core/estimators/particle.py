@@ -121,7 +121,7 @@ class ParticleOptions(BaseModel):
                                 "normal, N(0, I)")
     observation: ObservationOptions = Field(default_factory=ObservationOptions,
                                             description="the observation model the signals are weighed by")
-    seed: int = Field(0, description="seed of the filter's own randomness (mixed with the run's)")
+    seed: int = Field(0, ge=0, description="seed of the filter's own randomness (mixed with the run's; >= 0)")
 
 
 class ParticleEstimator(EstimatorBase):

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..compat import removed, removed_message
-from ..config import format_validation_error, parse_run_config, read_yaml
+from ..config import DistinctFloats, format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
 
@@ -52,7 +52,7 @@ class Targets(_Strict):
     no_harm: float = Field(ge=0, description="non-inferiority margin: at the no_harm_factors, the lower bound of the "
                                              "95 % interval of particle − open_loop above −no_harm × open_loop's "
                                              "mean, in every seed set and pooled")
-    no_harm_factors: list[float] = Field(default_factory=lambda: [1.0], min_length=1,
+    no_harm_factors: DistinctFloats = Field(default_factory=lambda: [1.0], min_length=1,
                                          description="the factors f where the no-harm target applies")
     coverage: tuple[float, float] = Field(description="the interval's coverage of the true g over the grid")
 
@@ -68,8 +68,8 @@ class RobustnessConfig(_Strict):
     """The packaged ``empc_core/defaults/robustness.yaml`` (or ``--config FILE``)."""
 
     base: dict[str, Any]
-    factors: list[float] = Field(min_length=1)
-    g_des: list[float] = Field(min_length=1)
+    factors: DistinctFloats = Field(min_length=1)
+    g_des: DistinctFloats = Field(min_length=1)
     rollouts: int = Field(ge=1, lt=_SESSION_SEED, description="seeded rollouts per cell and seed set")
     seeds: list[int] = Field(default_factory=lambda: [0], min_length=1,
                              description="the first seed of each seed set (rollouts S .. S + rollouts - 1)")

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..config import format_validation_error, parse_run_config, read_yaml
+from ..config import DistinctFloats, format_validation_error, parse_run_config, read_yaml
 from ..defaults import deep_merge
 from ..errors import ConfigError
 from ..shards import Condition, ExecutionSettings, canonical_json, run_conditions
@@ -41,7 +41,7 @@ class _Strict(BaseModel):
 
 class Tune(_Strict):
     option: str = Field(description="policy option chosen per condition")
-    values: list[float] = Field(min_length=1)
+    values: DistinctFloats = Field(min_length=1)
 
 
 class Method(_Strict):
@@ -51,9 +51,9 @@ class Method(_Strict):
 
 
 class Grid(_Strict):
-    g_des: list[float] = Field(min_length=1)
-    p_success: list[float] = Field(min_length=1)
-    tau_w: list[float] = Field(min_length=1)
+    g_des: DistinctFloats = Field(min_length=1)
+    p_success: DistinctFloats = Field(min_length=1)
+    tau_w: DistinctFloats = Field(min_length=1)
 
 
 class Cell(_Strict):
@@ -69,12 +69,12 @@ class ImpactSweep(_Strict):
     method: str
     hard: str
     easy: str
-    values: list[float] = Field(min_length=1)
+    values: DistinctFloats = Field(min_length=1)
 
 
 class LambdaSweep(_Strict):
     method: str
-    values: list[float] = Field(min_length=1)
+    values: DistinctFloats = Field(min_length=1)
 
 
 class Appendix(_Strict):
