@@ -181,7 +181,7 @@ def _check_run_files(args: argparse.Namespace) -> None:
     for flag, path in named:
         if path.resolve() == config:
             raise ConfigError(f"{flag} {path}: it is the run config itself; give another file")
-        if path.is_dir():
+        if path.is_dir() and flag != "--log":  # (a folder as --log: the log's own refusal, observers.JsonlLog)
             raise ConfigError(f"{flag} {path}: a folder, not a file; give a file's path")
         folder = next(p for p in path.resolve().parents if p.exists())
         if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):

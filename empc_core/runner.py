@@ -17,7 +17,26 @@ from .models import EngagementParams, WorkloadModel
 from .plugins import Registry, get_registry
 from .session import Session, TaskSettings, UserTargets
 
-__all__ = ["build_session"]
+__all__ = ["build_session", "check_components"]
+
+
+def check_components(cfg: RunConfig, where: str, built: set[str]) -> None:
+    """Build ``cfg``'s session once per distinct set of components, so that a bad name or option
+    of its domain, policy, responder, estimator, driver or observers is a :class:`ConfigError`
+    naming ``where`` before any rollout runs (in a command of many conditions, not in a shard's
+    worker). ``built`` holds the signatures already built (the run config without its seed and
+    targets, which no component's construction reads); it is updated."""
+    import json
+
+    resolved = cfg.model_dump(mode="json")
+    resolved.pop("seed", None)
+    user = resolved.get("user") or {}
+    for key in ("g_des", "tau_w", "g_des_schedule"):
+        user.pop(key, None)
+    signature = json.dumps(resolved, sort_keys=True)
+    if signature not in built:
+        build_session(cfg, where)
+        built.add(signature)
 
 
 def _estimator_factory(reg: Registry, cfg: RunConfig, responder: Any, source: str):

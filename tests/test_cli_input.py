@@ -199,7 +199,8 @@ def test_a_run_refuses_before_it_starts_to_write_its_log_or_state_where_it_would
     cases = [
         (["--log", config], f"--log {config}: it is the run config itself; give another file"),
         (["--estimator-state", config], f"--estimator-state {config}: it is the run config itself"),
-        (["--log", tmp_path], f"--log {tmp_path}: a folder, not a file; give a file's path"),
+        (["--log", tmp_path], f"{tmp_path}: is a directory; --log takes a file to append the session to"),
+        (["--estimator-state", tmp_path], f"--estimator-state {tmp_path}: a folder, not a file; give a file's path"),
         (["--log", tmp_path / "afile" / "run.jsonl"],
          f"--log {tmp_path / 'afile' / 'run.jsonl'}: cannot be written ({tmp_path / 'afile'} is not a folder this user "
          "can write); give a path in a writable folder"),

@@ -122,7 +122,8 @@ def run_compare(config: str | Path, out: Path, study_path: str | Path | None = N
     command = compare_command(config, study_path, rollouts, tau_values if tau_w else None, retries)
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare", command, settings,  # (every method meets the same seeds: run them together)
-                   progress=f"compare: {len(jobs)} conditions × {rollouts}" if progress else None, seeds_together=True)
+                   progress=f"compare: {len(jobs)} conditions × {rollouts}" if progress else None, seeds_together=True,
+                   source=f"{config} with the methods of {study_path or PAPER_SIMULATION}")
     elapsed = time.perf_counter() - t0
     tuned = {m: spec.tune.values for m, spec in study.methods.items() if spec.tune is not None}
     res = StudyResults.from_jobs(raw, tuned)

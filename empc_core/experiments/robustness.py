@@ -117,6 +117,19 @@ def load_robustness_config(path: str | Path | None = None) -> RobustnessConfig:
                           f"({', '.join(f'{f:g}' for f in cfg.factors)})")
     parse_run_config(cfg.base, f"{p}: base")  # fail before any work, naming the file
     seed_sets(cfg.seeds, cfg.rollouts, str(p))
+    unused = sorted(set(cfg.estimator_options) - set(cfg.estimators) - {"open_loop"})
+    if unused:
+        raise ConfigError(f"{p}: estimator_options: {unused[0]!r} is not one of the estimators "
+                          f"({', '.join(cfg.estimators)}); its options would be ignored")
+    lo, hi = cfg.targets.coverage
+    if not 0 <= lo <= hi <= 1:
+        raise ConfigError(f"{p}: targets.coverage: must be [lo, hi] with 0 <= lo <= hi <= 1, got [{lo:g}, {hi:g}]")
+    from ..runner import check_components
+
+    built: set[str] = set()
+    for cell in robustness_cells(cfg, 1, seeds=cfg.seeds[:1]):  # every method's components, built once each
+        where = f"{p}: base with {cell.method} at f = {cell.factor:g}, g_des = {cell.g_des:g}"
+        check_components(parse_run_config(cell.run, where), where, built)
     return cfg
 
 

@@ -193,19 +193,28 @@ def job_label(key: tuple) -> str:
 
 
 def run_jobs(jobs: list[Job], out: str | Path, kind: str, command: str, settings: ExecutionSettings | None = None,
-             progress: str | None = None, seeds_together: bool = False) -> dict[tuple, np.ndarray]:
+             progress: str | None = None, seeds_together: bool = False,
+             source: str | None = None) -> dict[tuple, np.ndarray]:
     """Metrics of every rollout of every job, ``key -> array (rollouts, 4)`` in ``METRIC_NAMES``
     order, run as shards on ``settings``' executor (resuming what ``out/.shards`` holds of the
     same command); ``progress`` labels a bar (on stderr) counting rollouts; ``seeds_together``:
-    see :func:`~empc_core.shards.run.run_conditions`.
+    see :func:`~empc_core.shards.run.run_conditions`. Before any rollout, every job's run config
+    is checked and its components built once per distinct set
+    (:func:`~empc_core.runner.check_components`): a bad one is a :class:`ConfigError` naming
+    ``source`` (the files the jobs come from; default ``kind``) and the job.
 
     Jobs whose run configs are the same once merged over the defaults (a sweep value equal to
     the base, e.g. λ_g = 1/60) run once and share their rows."""
+    from ..runner import check_components
+
     conditions: list[Condition] = []
     index: dict[str, int] = {}
     which = []
+    built: set[str] = set()
     for job in jobs:
-        resolved = parse_run_config(job.run, f"{kind}: {job_label(job.key)}").model_dump(mode="json")
+        cfg = parse_run_config(job.run, f"{source or kind} ({job_label(job.key)})")
+        check_components(cfg, f"{source or kind} ({job_label(job.key)})", built)
+        resolved = cfg.model_dump(mode="json")
         key = canonical_json([resolved, job.rollouts])
         if key not in index:
             index[key] = len(conditions)
@@ -237,7 +246,7 @@ def run_simulation(config: str | Path | None, out: Path, rollouts: int | None = 
     t0 = time.perf_counter()
     command = f"empc reproduce --config {path} --rollouts {n}"
     results = run_jobs(jobs, out, "reproduce", command, settings,
-                       progress=f"reproduce: {len(jobs)} conditions × {n}" if progress else None)
+                       progress=f"reproduce: {len(jobs)} conditions × {n}" if progress else None, source=str(path))
     elapsed = time.perf_counter() - t0
     return write_outputs(cfg, results, Path(out), rollouts=n, elapsed_s=elapsed, settings=settings,
                          config_path=str(path))

@@ -307,7 +307,7 @@ def run_transparent_compare(config: str | Path, out: Path, study_path: str | Pat
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "compare-transparent", command, settings,  # (as compare: the same seeds together)
                    progress=f"compare --transparent: {len(jobs)} conditions × {rollouts}" if progress else None,
-                   seeds_together=True)
+                   seeds_together=True, source=f"{config} with the methods of {study_path or PAPER_STUDY}")
     elapsed = time.perf_counter() - t0
     res = StudyResults.from_jobs(raw, {m: s.tune.values for m, s in methods.items() if s.tune is not None})
     domain = run.get("domain", {}).get("name", "?")
@@ -333,7 +333,8 @@ def run_transparency_study(out: Path, config: str | Path | None = None, rollouts
     command = f"empc reproduce --transparent --config {path} --rollouts {n}"
     t0 = time.perf_counter()
     raw = run_jobs(jobs, out, "reproduce-transparent", command, settings,
-                   progress=f"reproduce --transparent: {len(jobs)} conditions × {n}" if progress else None)
+                   progress=f"reproduce --transparent: {len(jobs)} conditions × {n}" if progress else None,
+                   source=str(path))
     elapsed = time.perf_counter() - t0
     res = StudyResults.from_jobs(raw, {m: s.tune.values for m, s in cfg.methods.items() if s.tune is not None})
     intro = (f"{n} seeded rollouts per condition, the same seeds for every method; g_des "

@@ -54,7 +54,7 @@ def load_sweep(path: str | Path, validate_components: bool = True) -> Sweep:
     """Read and check ``path``; every problem is a :class:`ConfigError` naming the file, the key
     path, the value and what is allowed. ``validate_components`` also builds each point's
     domain, policy and responder once, so that their options are checked before any work."""
-    from ..runner import build_session
+    from ..runner import check_components
 
     path = Path(path)
     try:
@@ -81,14 +81,7 @@ def load_sweep(path: str | Path, validate_components: bool = True) -> Sweep:
         where = f"{path}: sweep point {i} ({describe_point(point)})"
         cfg = parse_run_config(run, where)
         resolved = cfg.model_dump(mode="json")
-        if validate_components:
-            import json
-
-            signature = json.dumps([resolved["domain"], resolved["policy"], resolved["responder"],
-                                    resolved["observers"], resolved["task"]["steps"], resolved["user"]["impacts"]],
-                                   sort_keys=True)
-            if signature not in built:  # each distinct set of components is built once
-                build_session(cfg, where)
-                built.add(signature)
+        if validate_components:  # (each distinct set of components is built once)
+            check_components(cfg, where, built)
         runs.append(resolved)
     return Sweep(path, spec, tuple(spec.sweep), tuple(points), tuple(runs))
