@@ -163,6 +163,39 @@ def test_a_wrongly_typed_or_missing_topic_refuses_the_start_naming_it():
         robot.stop()
 
 
+def test_only_the_watchdogs_own_node_on_the_heartbeat_lets_the_run_start():
+    # rosapi lists every node subscribing: `ros2 bag record -a` is no watchdog
+    fake = kortex(without=["watchdog"])
+    try:
+        fake.add_internal_subscriber("/empc/heartbeat", "/rosbag2_recorder", "std_msgs/msg/Header")
+        driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, rosapi_timeout_s=1))
+        with pytest.raises(DriverError) as caught:
+            driver.begin_run(DriverRun(RunControl()))
+        driver.close()
+    finally:
+        fake.stop()
+    assert ("the watchdog /empc_watchdog does not subscribe to the heartbeat /empc/heartbeat; rosapi lists "
+            "/rosbag2_recorder, which is not the watchdog") in str(caught.value)
+    assert "set the driver's watchdog_node to its node's full name" in str(caught.value)
+    fake = kortex()  # the watchdog runs as /empc_watchdog; the lab said it runs under another name
+    try:
+        driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, watchdog_node="/lab/empc_watchdog"))
+        with pytest.raises(DriverError, match="the watchdog /lab/empc_watchdog does not subscribe to the heartbeat "
+                                              "/empc/heartbeat; rosapi lists /empc_watchdog, which is not"):
+            driver.begin_run(DriverRun(RunControl()))
+        driver.close()
+        fake.add_internal_subscriber("/empc/heartbeat", "/lab/empc_watchdog", "std_msgs/msg/Header")
+        driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, watchdog_node="/lab/empc_watchdog"))
+        driver.begin_run(DriverRun(RunControl()))
+        assert driver.watchdogs == ["/lab/empc_watchdog"]
+        assert "watchdog heard (/lab/empc_watchdog subscribes to /empc/heartbeat)" in driver.link_state()
+        driver.close()
+    finally:
+        fake.stop()
+    with pytest.raises(ValueError, match="watchdog_node must be a node's full name"):
+        Ros2DriverOptions(watchdog_node="empc_watchdog")
+
+
 def test_a_rejected_goal_that_gets_no_reply_ends_held_naming_the_action_server(fake):
     driver, control = direct(fake, goal_timeout_factor=1.0, goal_timeout_margin_s=0.3, cancel_timeout_s=0.3)
     wait_for(lambda: driver._state is not None, what="a joint state")
@@ -253,6 +286,73 @@ def test_rosapi_lists_what_the_robot_offers_and_who_listens(fake):
     fake.remove_internal_subscriber("/empc/heartbeat", "/empc_watchdog")
     assert fake.subscribers("/empc/heartbeat") == []
     assert wrap_to_pi(fake.positions).tolist() == fake.reading().tolist()
+
+
+def test_rosapi_lists_a_topic_only_a_client_subscribes_to_and_who_publishes_each_topic():
+    # rosbridge subscribes with the client's type to a topic nothing publishes
+    # (internal/subscribers.py) and rosapi's get_topics_and_types then lists it: here the fault
+    # controller is not running (ros2_kortex starts it only with use_internal_bus_gripper_comm)
+    fake = kortex(without=["fault_topic"])
+    try:
+        fault = "/fault_controller/internal_fault"
+        assert fault not in fake.graph_topics()
+        driver, _ = direct(fake, check_graph=False)
+        wait_for(lambda: fault in fake.graph_topics(), what="the bridge's subscription in the graph")
+        assert fake.graph_topics()[fault] == "example_interfaces/msg/Bool"  # the type the client gave
+        assert driver.rosapi("topics")["types"][driver.rosapi("topics")["topics"].index(fault)] == \
+            "example_interfaces/msg/Bool"
+        assert fake.subscribers(fault) == ["/rosbridge_websocket"]
+        assert driver.rosapi("publishers", {"topic": fault}) == {"publishers": []}  # nothing publishes it
+        assert fake.publishers("/joint_states") == ["/joint_state_broadcaster"]
+        wait_for(lambda: fake.publishers("/empc/heartbeat"), what="the heartbeat's advertisement")
+        assert fake.publishers("/empc/heartbeat") == ["/rosbridge_websocket"]  # advertised by a client
+        assert {"/joint_state_broadcaster", "/empc_watchdog"} <= set(fake.publishers("/rosout"))
+        driver.close()
+        wait_for(lambda: fault not in fake.graph_topics(), what="the subscription to go with its client")
+    finally:
+        fake.stop()
+    fake = kortex()
+    try:
+        assert fake._rosapi("/rosapi/publishers", {"topic": "/fault_controller/internal_fault"}) == \
+            (True, {"publishers": ["/fault_controller"]})  # picknik_reset_fault_controller's ~/internal_fault
+    finally:
+        fake.stop()
+
+
+def test_a_topic_nothing_on_the_robot_publishes_refuses_the_start_though_a_client_subscribes_to_it():
+    fake = kortex(without=["fault_topic"])
+    try:  # another client (the monitor, an earlier run still connected) subscribes to the fault topic
+        other, _ = direct(fake, check_graph=False)
+        wait_for(lambda: "/fault_controller/internal_fault" in fake.graph_topics(), what="its subscription")
+        driver = Ros2Driver(Ros2DriverOptions(url=fake.url, connect_timeout_s=5, rosapi_timeout_s=1))
+        with pytest.raises(DriverError) as caught:
+            driver.begin_run(DriverRun(RunControl()))
+        driver.close()
+        other.close()
+    finally:
+        fake.stop()
+    message = str(caught.value)
+    assert ("nothing on the robot publishes topic /fault_controller/internal_fault (expected "
+            "example_interfaces/msg/Bool; rosapi lists no publisher for it") in message
+    assert "ros2_kortex's kortex_control.launch.py starts fault_controller only with use_internal_bus_gripper_comm" \
+        in message
+
+
+def test_after_a_reconnection_a_topic_only_the_driver_subscribes_to_holds_the_run(fake):
+    # after a reconnection the driver's own subscriptions are in the graph: the fault topic is
+    # listed even when the fault controller did not come back
+    driver, control = direct(fake)
+    wait_for(lambda: driver._state is not None, what="a joint state")
+    fake.options.without = ["fault_topic"]  # the robot comes back without its fault controller
+    fake.drop("close", down_s=0.5)
+    wait_for(lambda: control.stopped_by == "robot", what="the hold")
+    wait_for(lambda: driver.connected, timeout=20, what="the reconnection")
+    wait_for(lambda: driver._graph_problem.startswith("after the reconnection, "), timeout=10, what="the check")
+    assert "/fault_controller/internal_fault" in driver._graph_problem  # (missing, or as below: roslibpy's race)
+    wait_for(lambda: "/fault_controller/internal_fault" in fake.graph_topics(), what="the driver's resubscription")
+    driver._recheck_graph()  # (what a reconnection runs, once roslibpy has subscribed again)
+    assert "nothing on the robot publishes topic /fault_controller/internal_fault" in driver._graph_problem
+    driver.close()
 
 
 def test_a_run_under_the_driver_logs_the_measured_arm_and_its_export_only_goes_forward(fake, tmp_path):

@@ -33,11 +33,15 @@ def config_for(url: str, tmp_path: Path, **options) -> Path:
     return path
 
 
-def checked(tmp_path, home=HOME, **options):
+def checked(tmp_path, home=HOME, prepare=None, driver=None, **options):
+    """The checks against a fake robot of ``options`` (``prepare(fake)`` once it serves; ``driver``:
+    the driver's options)."""
     fake = FakeRobot(load_robot("kinova_gen3"), home, FakeRobotOptions(port=0, **options))
     fake.start()
     try:
-        checks, ok = preflight(config_for(fake.url, tmp_path))
+        if prepare is not None:
+            prepare(fake)
+        checks, ok = preflight(config_for(fake.url, tmp_path, **(driver or {})))
     finally:
         fake.stop()
     return {c.name: c for c in checks}, ok
@@ -56,8 +60,11 @@ def test_every_check_passes_against_the_fake_robot(tmp_path):
 
 @pytest.mark.parametrize("part, failing, message", [
     ("rosapi", "rosapi", "rosapi did not answer /rosapi/get_ros_version within 1 s"),
-    ("joint_states", "topics", "topic /joint_states is missing (expected sensor_msgs/msg/JointState)"),
-    ("fault_topic", "topics", "topic /fault_controller/internal_fault is missing (expected example_interfaces/msg/Bool)"),
+    # (the driver subscribes before the checks: rosapi lists the topic, and nothing publishes it)
+    ("joint_states", "topics", "nothing on the robot publishes topic /joint_states (expected "
+                               "sensor_msgs/msg/JointState; rosapi lists no publisher for it"),
+    ("fault_topic", "topics", "nothing on the robot publishes topic /fault_controller/internal_fault (expected "
+                              "example_interfaces/msg/Bool; rosapi lists no publisher for it"),
     ("trajectory_action", "actions", "action /joint_trajectory_controller/follow_joint_trajectory has no server"),
     ("watchdog", "watchdog", "nothing on the robot subscribes to the heartbeat /empc/heartbeat"),
     ("cancel", "stop", "the robot did not report the goal cancelled within 2 s of Stop"),
@@ -69,8 +76,29 @@ def test_each_check_fails_with_its_own_message_without_its_part(tmp_path, part, 
     if part == "joint_states":  # and the freshness check says so too, in its own words
         assert checks["joint states"].status == "FAIL"
         assert checks["joint states"].detail.startswith("no joint state of joint_1, joint_2")
+    if part == "fault_topic":  # and says what likely causes it
+        assert "starts fault_controller only with use_internal_bus_gripper_comm:=true" in checks[failing].detail
     earlier = CHECKS[:CHECKS.index(failing)]
     assert all(checks[name].status == "ok" for name in earlier)
+
+
+def test_the_watchdog_check_wants_the_watchdogs_own_node_not_any_subscriber(tmp_path):
+    def recorder(fake):  # `ros2 bag record -a` subscribes to every topic, the heartbeat too
+        fake.add_internal_subscriber("/empc/heartbeat", "/rosbag2_recorder", "std_msgs/msg/Header")
+
+    checks, ok = checked(tmp_path, prepare=recorder)
+    assert ok and checks["watchdog"].detail == ("/empc_watchdog subscribes to /empc/heartbeat; also /rosbag2_recorder "
+                                                "(not the watchdog)")
+    checks, ok = checked(tmp_path, prepare=recorder, without=["watchdog"])
+    assert not ok and checks["watchdog"].status == "FAIL"
+    assert checks["watchdog"].detail.startswith(
+        "the watchdog /empc_watchdog does not subscribe to the heartbeat /empc/heartbeat; rosapi lists "
+        "/rosbag2_recorder, which is not the watchdog: without the watchdog the arm does not stop")
+    assert "set the driver's watchdog_node to its node's full name" in checks["watchdog"].detail
+    checks, ok = checked(tmp_path, driver={"watchdog_node": "/lab/empc_watchdog"})
+    assert not ok and checks["watchdog"].detail.startswith(
+        "the watchdog /lab/empc_watchdog does not subscribe to the heartbeat /empc/heartbeat; rosapi lists "
+        "/empc_watchdog, which is not the watchdog")
 
 
 def test_a_wrongly_typed_fault_topic_and_an_arm_away_from_home_fail_their_checks(tmp_path):

@@ -6,9 +6,12 @@ earlier one failed), for the run config's ``ros2`` driver:
 1. ``rosbridge``: the WebSocket answers at the driver's ``url``;
 2. ``rosapi``: ``/rosapi/get_ros_version`` answers (the ROS distribution; rosbridge's own version
    cannot be read through rosapi: docs/robots.md says which it must be);
-3. ``topics``: every topic the driver subscribes to is there with the type it expects;
+3. ``topics``: every topic the driver subscribes to is there with the type it expects, and a
+   node other than rosbridge publishes it (rosapi lists a topic once a client subscribes to it,
+   as the driver has by then);
 4. ``actions``: every action server the driver sends goals to is there;
-5. ``watchdog``: something on the robot subscribes to the heartbeat;
+5. ``watchdog``: the watchdog's node (the driver's ``watchdog_node``) subscribes to the heartbeat
+   (any other subscriber is named, and does not count);
 6. ``joint states``: one came within ``state_timeout_s``;
 7. ``start pose``: the arm is within ``start_tolerance_rad`` of the domain's home pose;
 8. ``stop``: Stop → cancel round trip on a goal that holds the arm where it is.
@@ -138,15 +141,17 @@ def _graph_checks(driver: Any, record: Callable[[str, bool | None, str], bool]) 
     try:
         topics = driver.rosapi("topics")
         problems = topic_problems(driver.expected_topics(), topics.get("topics", []), topics.get("types", []))
+        problems += driver.publisher_problems(topics)
         check("topics", not problems, "; ".join(problems) or ", ".join(f"{t} ({k})" for t, k in
                                                                         driver.expected_topics().items()))
         servers = driver.rosapi("action_servers").get("action_servers", [])
         problems = action_problems(driver.expected_actions(), servers)
         check("actions", not problems, "; ".join(problems) or ", ".join(driver.expected_actions()))
         subscribers = driver.rosapi("subscribers", {"topic": o.heartbeat_topic}).get("subscribers", [])
-        problem = listener_problem(o.heartbeat_topic, subscribers)
-        check("watchdog", not problem, problem or f"{', '.join(listeners(subscribers))} subscribes to "
-                                                  f"{o.heartbeat_topic}")
+        problem = listener_problem(o.heartbeat_topic, subscribers, o.watchdog_node)
+        others = [s for s in listeners(subscribers) if s != o.watchdog_node]
+        also = f"; also {', '.join(others)} (not the watchdog)" if others else ""
+        check("watchdog", not problem, problem or f"{o.watchdog_node} subscribes to {o.heartbeat_topic}{also}")
     except DriverError as exc:
         for name in ("topics", "actions", "watchdog"):
             if name not in done:

@@ -1,10 +1,11 @@
 """The ``ros2`` driver: a ROS 2 robot through rosbridge (roslibpy ≥ 2.1, the optional extra ``ros``).
 
 * At connect, rosapi is asked (:mod:`.graph`) for the type of every topic the driver subscribes
-  to, for every action server it sends goals to and for who subscribes to the heartbeat; a topic
-  missing or of another type, a missing action server or nobody on the robot listening to the
-  heartbeat (``require_watchdog``) refuses the start, naming it. ``empc preflight`` runs the same
-  checks one by one (:mod:`.preflight`).
+  to and who publishes it, for every action server it sends goals to and for who subscribes to
+  the heartbeat; a topic missing, of another type or published by nothing but rosbridge (rosapi
+  lists a topic a client subscribes to), a missing action server or the watchdog's node
+  (``watchdog_node``) not among the heartbeat's subscribers (``require_watchdog``) refuses the
+  start, naming it. ``empc preflight`` runs the same checks one by one (:mod:`.preflight`).
 * Each segment of a motion is a ``control_msgs/action/FollowJointTrajectory`` goal on
   ``trajectory_action`` (default the Gen3's ``/joint_trajectory_controller/follow_joint_trajectory``,
   joints ``joint_1`` … ``joint_7``), sent only when the arm is within ``start_tolerance_rad`` of
@@ -57,7 +58,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .base import Driver, DriverError, DriverRun
 from .goals import TemplateError, fill_template, follow_joint_trajectory_goal, heartbeat_msg
-from .graph import ROSAPI, action_problems, listener_problem, listeners, topic_problems
+from .graph import (FAULT_HINT, ROSAPI, WATCHDOG_NODE, action_problems, listener_problem, publisher_problem,
+                    topic_problems)
 from .joints import check_goal, continuous_mask, unwrap_near
 from .motion import Motion, MotionOutcome
 
@@ -102,10 +104,15 @@ class Ros2DriverOptions(_Strict):
                                                                              "controller publishes example_interfaces/msg/Bool)")
     estop_topic: str | None = Field(None, description="a Bool; true (pressed) holds the run")
     estop_topic_type: str = Field("std_msgs/msg/Bool", description="its type")
-    check_graph: bool = Field(True, description="at connect, ask rosapi for every topic's type and every action "
-                                                "server, and refuse to start when one is missing or of another type")
-    require_watchdog: bool = Field(True, description="refuse to start when nothing on the robot subscribes to the "
-                                                     "heartbeat (rosapi's /rosapi/subscribers)")
+    check_graph: bool = Field(True, description="at connect, ask rosapi for every topic's type and publishers and "
+                                                "every action server, and refuse to start when one is missing, of "
+                                                "another type or published by nothing but rosbridge")
+    require_watchdog: bool = Field(True, description="refuse to start when the watchdog's node (watchdog_node) does "
+                                                     "not subscribe to the heartbeat (rosapi's /rosapi/subscribers)")
+    watchdog_node: str = Field(WATCHDOG_NODE, description="the robot-side watchdog's node, its full name as "
+                                                          "rosapi lists it (the shipped ros2/empc_watchdog's: "
+                                                          "/empc_watchdog); another subscriber of the heartbeat "
+                                                          "is no watchdog")
     rosapi_timeout_s: float = Field(3.0, gt=0, description="how long a rosapi call may take at connect [s]")
     state_throttle_ms: int = Field(50, ge=0, le=1000, description="joint states at most this often [ms] (rosbridge's "
                                                                   "throttle_rate: 20 Hz, not the controller's 1 kHz)")
@@ -138,6 +145,14 @@ class Ros2DriverOptions(_Strict):
     ping_timeout_s: float = Field(2.0, gt=0, description="a link whose pings go unanswered this long is lost [s]")
     reconnect_max_delay_s: float = Field(5.0, gt=0, description="longest wait between reconnection attempts [s]")
     skills: dict[str, SkillAction] = Field(default_factory=dict, description="skills sent to actions of their own")
+
+    @field_validator("watchdog_node")
+    @classmethod
+    def _node_name(cls, node: str) -> str:
+        if not node.startswith("/") or node.endswith("/") or " " in node:
+            raise ValueError(f"watchdog_node must be a node's full name, as rosapi lists it (e.g. {WATCHDOG_NODE}, "
+                             f"/lab/empc_watchdog), not {node!r}")
+        return node
 
     @field_validator("url")
     @classmethod
@@ -339,9 +354,27 @@ class Ros2Driver(Driver):
                               "rosapi running beside rosbridge (rosbridge_websocket_launch.xml starts both)?") from None
         return dict(answer)
 
+    def publisher_problems(self, topics: dict[str, Any]) -> list[str]:
+        """Each topic the driver subscribes to that ``topics`` (``/rosapi/topics``' answer) lists
+        with the expected type and that nothing but rosbridge publishes (``/rosapi/publishers``):
+        rosapi lists a topic once a client subscribes to it, publisher or not. The fault topic's
+        problem says what likely causes it (:data:`~.graph.FAULT_HINT`)."""
+        graph = dict(zip(topics.get("topics", []), topics.get("types", [])))
+        problems = []
+        for topic, kind in self.expected_topics().items():
+            if graph.get(topic) != kind:  # (missing or of another type: topic_problems says so)
+                continue
+            publishers = self.rosapi("publishers", {"topic": topic}).get("publishers", [])
+            hint = FAULT_HINT if topic == self.options.fault_topic else ""
+            problem = publisher_problem(topic, kind, publishers, hint)
+            if problem:
+                problems.append(problem)
+        return problems
+
     def _check_graph(self) -> None:
-        """Refuse to start (:class:`DriverError`) when a topic or action the run uses is missing
-        or of another type, or nothing on the robot listens to the heartbeat."""
+        """Refuse to start (:class:`DriverError`) when a topic or action the run uses is missing,
+        of another type or published by nothing but rosbridge, or the watchdog's node does not
+        listen to the heartbeat."""
         o = self.options
         if not (o.check_graph or o.require_watchdog):
             return
@@ -351,12 +384,13 @@ class Ros2Driver(Driver):
         if o.check_graph:
             topics = self.rosapi("topics")
             problems += topic_problems(self.expected_topics(), topics.get("topics", []), topics.get("types", []))
+            problems += self.publisher_problems(topics)
             servers = self.rosapi("action_servers").get("action_servers", [])
             problems += action_problems(self.expected_actions(), servers)
         if o.require_watchdog:
             subscribers = self.rosapi("subscribers", {"topic": o.heartbeat_topic}).get("subscribers", [])
-            self.watchdogs = listeners(subscribers)
-            problem = listener_problem(o.heartbeat_topic, subscribers)
+            self.watchdogs = [s for s in subscribers if s == o.watchdog_node]
+            problem = listener_problem(o.heartbeat_topic, subscribers, o.watchdog_node)
             if problem:
                 problems.append(problem)
         if problems:

@@ -7,10 +7,13 @@ over WebSocket, JSON: ``advertise`` / ``publish`` (the run's heartbeat), ``subsc
 e-stop Bools), ``send_action_goal`` / ``cancel_action_goal`` answered with ``action_feedback`` and
 ``action_result`` (a ``control_msgs/action/FollowJointTrajectory`` controller, and named skill
 actions that take a set time), and ``call_service`` for rosapi (``/rosapi/topics``,
-``/rosapi/topic_type``, ``/rosapi/subscribers``, ``/rosapi/action_servers``,
+``/rosapi/topic_type``, ``/rosapi/subscribers``, ``/rosapi/publishers``, ``/rosapi/action_servers``,
 ``/rosapi/get_ros_version``), whose answers reflect the real subscriptions: rosbridge's own
 (``/rosbridge_websocket``) while a client subscribes, and the robot's nodes registered with
-:meth:`FakeRobot.add_internal_subscriber` (the watchdog, ``/empc_watchdog``). A goal is checked
+:meth:`FakeRobot.add_internal_subscriber` (the watchdog, ``/empc_watchdog``). Like rosapi, its
+topics include one only a client subscribes to (rosbridge subscribes with the client's type even
+when nothing publishes it); its publishers are the robot's nodes (``/joint_state_broadcaster``,
+the fault controller) and rosbridge for what a client advertises. A goal is checked
 against the robot model as a controller would refuse it (joint names, position limits, the speed
 between points and from the reported state) and played in real time (or ``speed`` times
 faster), publishing joint states and feedback; a cancel stops the arm where it is. The
@@ -283,17 +286,58 @@ class FakeRobot:
         if topic in self._advertised:
             return self._advertised[topic]
         types = [t for t in self._internal_subs.get(topic, {}).values() if t]
-        return types[0] if types else None
+        return types[0] if types else self._client_subscribed().get(topic)
+
+    def _client_subscribed(self) -> dict[str, str]:
+        """The topics clients subscribe to, with the type each subscription gave: rosbridge's
+        subscription (``internal/subscribers.py``) makes one with that type even when nothing
+        publishes the topic, and the graph then holds it."""
+        topics: dict[str, str] = {}
+        for (topic, conn), sub in self._sub_options.items():
+            if conn in self._subs.get(topic, ()) and sub.get("type"):
+                topics.setdefault(topic, str(sub["type"]))
+        return topics
 
     def graph_topics(self) -> dict[str, str]:
-        """Every topic in the graph (published, advertised through the bridge, or subscribed by
-        a node of the robot's) with its type, as ``/rosapi/topics`` lists them."""
+        """Every topic in the graph (published, advertised through the bridge, subscribed by a
+        node of the robot's or by a client through the bridge) with its type, as
+        ``/rosapi/topics`` lists them (``proxy.py`` ``get_topics_and_types``: publishers and
+        subscribers alike)."""
         topics = dict(self._own_topics())
         topics.update({t: k for t, k in self._advertised.items() if t not in topics})
         for topic, nodes in self._internal_subs.items():
             if nodes and topic not in topics:
                 topics[topic] = next((k for k in nodes.values() if k), "")
+        topics.update({t: k for t, k in self._client_subscribed().items() if t not in topics})
         return topics
+
+    def _own_publishers(self) -> dict[str, str]:
+        """The node publishing each of the robot's own topics (ros2_control names a controller's
+        node after the controller: picknik_reset_fault_controller's ``~/internal_fault`` is
+        ``/fault_controller/internal_fault``)."""
+        o = self.options
+        nodes = {o.joint_states_topic: "/joint_state_broadcaster"}
+        if o.fault_topic:
+            nodes[o.fault_topic] = o.fault_topic.rsplit("/", 1)[0] or "/fault_controller"
+        if o.estop_topic:
+            nodes[o.estop_topic] = "/estop_monitor"
+        return nodes
+
+    def publishers(self, topic: str) -> list[str]:
+        """The node names publishing ``topic``, as ``/rosapi/publishers`` lists them: the robot's
+        own nodes for its topics (``/rosout`` and ``/parameter_events``: every node's), and
+        rosbridge's for a topic a client advertised through it; none for a topic only
+        subscribed to."""
+        own = self._own_topics()
+        nodes: set[str] = set()
+        if topic in ("/rosout", "/parameter_events"):
+            nodes = {n for t, n in self._own_publishers().items() if t in own}
+            nodes |= {n for subs in self._internal_subs.values() for n in subs} | {ROSBRIDGE_NODE, "/rosapi"}
+        elif topic in own:
+            nodes.add(self._own_publishers().get(topic, "/robot"))
+        if topic in self._advertised:
+            nodes.add(ROSBRIDGE_NODE)
+        return sorted(nodes)
 
     def subscribers(self, topic: str) -> list[str]:
         """The node names subscribing to ``topic``, as ``/rosapi/subscribers`` lists them: the
@@ -319,6 +363,8 @@ class FakeRobot:
             return True, {"type": topics.get(str(args.get("topic", "")), "")}
         if service == "/rosapi/subscribers":
             return True, {"subscribers": self.subscribers(str(args.get("topic", "")))}
+        if service == "/rosapi/publishers":
+            return True, {"publishers": self.publishers(str(args.get("topic", "")))}
         if service == "/rosapi/action_servers":
             return True, {"action_servers": self.action_servers()}
         if service == "/rosapi/get_ros_version":
