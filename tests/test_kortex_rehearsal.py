@@ -516,7 +516,8 @@ def test_ctrl_c_while_a_stop_awaits_the_robots_confirmation_cancels_again_at_the
     # operator presses Ctrl-C while the driver waits: the run's end cancels the goal again, waits
     # again and says the robot did not confirm (before, the goal was forgotten: nothing more was
     # sent and nothing said)
-    robot = kortex(without=["cancel"], speed=1.0)
+    # (the watchdog would cancel once the held run's heartbeat stops: not within this test's second)
+    robot = kortex(without=["cancel"], speed=1.0, watchdog_s=30.0)
     try:
         session = feeding(robot, steps=2, cancel_timeout_s=0.5)
         driver = session.driver

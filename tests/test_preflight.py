@@ -101,6 +101,20 @@ def test_the_watchdog_check_wants_the_watchdogs_own_node_not_any_subscriber(tmp_
         "/empc_watchdog, which is not the watchdog")
 
 
+def test_the_stop_check_fails_when_every_client_cancel_is_dropped_though_the_watchdog_works(tmp_path):
+    # the watchdog cancels when the heartbeat stops (0.4 s): the check keeps the heartbeat beating
+    # until the cancel is confirmed or timed out, so only Stop's own cancel can pass it
+    held = {}
+    checks, ok = checked(tmp_path, prepare=lambda fake: held.update(fake=fake), without=["cancel"])
+    fake = held["fake"]
+    assert not ok and checks["stop"].status == "FAIL", checks["stop"].line
+    assert checks["stop"].detail.startswith("the robot did not report the goal cancelled within 2 s of Stop")
+    hold = fake.goals[-1]
+    # Stop's cancel came and was dropped; the goal ran out its 2 s holding the arm, the watchdog silent
+    assert hold.cancel_received_at is not None and hold.status == "succeeded", (hold.status, hold.reason)
+    assert not [t for t, _ in fake.watchdog.requests if hold.received_at < t < hold.ended_at]
+
+
 def test_a_wrongly_typed_fault_topic_and_an_arm_away_from_home_fail_their_checks(tmp_path):
     checks, ok = checked(tmp_path, fault_topic_type="std_msgs/msg/Bool")
     assert not ok and checks["topics"].detail == (

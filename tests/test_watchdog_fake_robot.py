@@ -286,3 +286,28 @@ def test_a_skill_goal_is_cancelled_by_the_watchdog_too(fake):
     assert goal.status == "canceled" and goal.reason.startswith("canceled by the watchdog: no heartbeat for 0.4")
     assert sorted(r.action for _, r in requests(fake, CancelRequest, after=lost)) == ["/AcquireFood", TRAJ]
     assert goal.ended_at - fake.heartbeats[-1] < 0.4 + 0.1
+
+
+@pytest.mark.realtime
+def test_without_cancel_the_clients_cancels_are_dropped_and_the_watchdog_still_cancels():
+    # `without: [cancel]` is a rosbridge that drops every client cancel; the watchdog calls the
+    # action's own cancel service, which works (so preflight's stop check can fail while it does)
+    import threading
+
+    fake = start_fake_robot(without=["cancel"], speed=1.0)
+    try:
+        driver, control = direct(fake, chain=True, cancel_timeout_s=1.5)
+        motion = Motion("skewer", GEN3, (("approach", trajectory(offset=0.6)),))
+        thread = threading.Thread(target=lambda: driver.run(motion), daemon=True)
+        thread.start()
+        wait_for(lambda: any(g.status == "executing" and g.accepted_at for g in fake.goals), what="the goal")
+        goal = fake.goals[-1]
+        control.stop("tablet")  # Stop: its cancels are dropped, and the heartbeat stops
+        wait_for(lambda: goal.status != "executing", timeout=5, what="the watchdog")
+        thread.join(5)
+        driver.close()
+    finally:
+        fake.stop()
+    assert goal.cancel_received_at is not None  # the client's cancel came, and was dropped
+    assert goal.status == "canceled" and goal.reason.startswith("canceled by the watchdog: no heartbeat for 0.4")
+    assert goal.ended_at - fake.heartbeats[-1] < 0.4 + 0.1

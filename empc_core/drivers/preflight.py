@@ -14,7 +14,9 @@ earlier one failed), for the run config's ``ros2`` driver:
    (any other subscriber is named, and does not count);
 6. ``joint states``: one came within ``state_timeout_s``;
 7. ``start pose``: the arm is within ``start_tolerance_rad`` of the domain's home pose;
-8. ``stop``: Stop → cancel round trip on a goal that holds the arm where it is.
+8. ``stop``: Stop → cancel round trip on a goal that holds the arm where it is; the heartbeat
+   goes on until the cancel is confirmed or timed out (``heartbeat_through_stop``), so the
+   robot's watchdog cannot be the one that cancels: this checks the direct path alone.
 
 :func:`preflight` returns the lines and whether every check passed; the command exits 1 when one
 failed. Nothing moves: the only goal is one that holds the arm where it is, and it is cancelled.
@@ -186,7 +188,9 @@ def _arm_checks(driver: Any, control: Any, home: Any, record: Callable[[str, boo
 
 def _stop_check(driver: Any, control: Any, chain: Any, q: np.ndarray,
                 record: Callable[[str, bool | None, str], bool]) -> None:
-    """A goal that holds the arm where it is for 2 s, cancelled by Stop 0.2 s after it left."""
+    """A goal that holds the arm where it is for 2 s, cancelled by Stop 0.2 s after it left; the
+    heartbeat beats on until the cancel is confirmed or timed out (a watchdog cancelling on a
+    silent heartbeat would otherwise pass the check with every client cancel dropped)."""
     from ..robots.trajectory import JointTrajectory
 
     o = driver.options
@@ -199,10 +203,11 @@ def _stop_check(driver: Any, control: Any, chain: Any, q: np.ndarray,
     while driver._goal is None and time.monotonic() < deadline and thread.is_alive():
         time.sleep(0.005)
     time.sleep(0.2)
-    pressed = time.monotonic()
-    control.stop("preflight", "the Stop round trip")
-    thread.join(o.cancel_timeout_s + 3.0)
-    took = time.monotonic() - pressed
+    with driver.heartbeat_through_stop(o.cancel_timeout_s + 3.0):
+        pressed = time.monotonic()
+        control.stop("preflight", "the Stop round trip")
+        thread.join(o.cancel_timeout_s + 3.0)
+        took = time.monotonic() - pressed
     outcome = out.get("outcome")
     if outcome is None or not outcome.stopped:
         record("stop", False, f"the hold goal did not end stopped ({outcome.reason if outcome else 'no outcome'})")

@@ -50,7 +50,8 @@ import math
 import threading
 import time
 import uuid
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Iterator
 from urllib.parse import urlparse
 
 import numpy as np
@@ -236,6 +237,7 @@ class Ros2Driver(Driver):
         self._graph_problem = ""  # (after a reconnection, until the graph is checked again)
         self.cancel_confirmed: bool | None = None  # whether the robot ended the last cancelled goal
         self.cancels_sent = 0  # cancels sent for it
+        self._beat_through_stop_until = 0.0  # (monotonic [s]) preflight's stop check: see heartbeat_through_stop
 
     needs_robot = True
 
@@ -577,6 +579,28 @@ class Ros2Driver(Driver):
         return (control is not None and not control.stopped and not control.closed and self.connected
                 and not self._fault and not self._estop and not self._closed.is_set())
 
+    @contextmanager
+    def heartbeat_through_stop(self, limit_s: float) -> Iterator[None]:
+        """For ``empc preflight``'s ``stop`` check only: within this block, for at most ``limit_s``
+        [s], the heartbeat goes on while the run is held by Stop (never while disconnected,
+        closing, faulted or e-stopped), so the robot's watchdog, which cancels when the heartbeat
+        stops, cannot be what ends the goal: the check sees whether Stop's own cancel reached the
+        robot. When the block ends, the heartbeat stops (the run is held) and the watchdog cancels
+        whatever still runs."""
+        self._beat_through_stop_until = time.monotonic() + limit_s
+        try:
+            yield
+        finally:
+            self._beat_through_stop_until = 0.0
+
+    def _may_beat(self) -> bool:
+        """Whether a heartbeat may go out now: the run may move, or (:meth:`heartbeat_through_stop`)
+        it is held by Stop only."""
+        if self.may_move():
+            return True
+        return (time.monotonic() < self._beat_through_stop_until and self.connected and not self._fault
+                and not self._estop and not self._closed.is_set())
+
     def _heartbeat_loop(self) -> None:
         period = 1.0 / self.options.heartbeat_hz
         due = time.monotonic()
@@ -587,15 +611,15 @@ class Ros2Driver(Driver):
             due = max(due, time.monotonic() - period)
 
     def _beat_now(self) -> None:
-        """Publish one heartbeat, if the run may move (any thread)."""
+        """Publish one heartbeat, if the run may move (any thread; :meth:`_may_beat`)."""
         ros = self._ros
-        if ros is None or not self.may_move():
+        if ros is None or not self._may_beat():
             return
         message = self._roslibpy.Message({"op": "publish", "topic": self.options.heartbeat_topic,
                                           "msg": heartbeat_msg(), "latch": False})
 
         def send(proto: Any) -> Any:
-            if self.may_move():  # checked again as it goes out: never a heartbeat queued across a drop
+            if self._may_beat():  # checked again as it goes out: never a heartbeat queued across a drop
                 proto.send_ros_message(message)
                 with self._lock:
                     self.heartbeats += 1

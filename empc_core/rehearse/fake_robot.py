@@ -70,7 +70,9 @@ log = logging.getLogger(__name__)
 GOAL_STATUS = {"unknown": 0, "accepted": 1, "executing": 2, "canceling": 3, "succeeded": 4, "canceled": 5,
                "aborted": 6}
 
-#: Parts of the robot the fake robot can be started without (``without``), to see a check fail.
+#: Parts of the robot the fake robot can be started without (``without``), to see a check fail
+#: (``cancel``: the clients' cancels are dropped, as by a rosbridge that drops them; the watchdog's,
+#: through the action's own cancel service, still work).
 PARTS = ("rosapi", "joint_states", "fault_topic", "trajectory_action", "watchdog", "cancel")
 
 

@@ -7,9 +7,11 @@ robot heard (their receipt times), each action's goals as ``action_msgs/msg/Goal
 values, and answers its requests as the real servers would: a cancel of every goal of the
 trajectory controller (or of a skill action) ends the goal in progress ``canceled`` and answers
 ``ERROR_NONE`` with the goals cancelled (``rcl_action_process_cancel_request``); an action the
-fake robot does not offer has no cancel service; deactivating the trajectory controller aborts
-its goal and makes it refuse new ones ("Can't accept new action goals. Controller is not
-running.", ``JointTrajectoryController``) until :meth:`FakeWatchdog.reactivate`; deactivating it
+fake robot does not offer has no cancel service (``without: [cancel]`` drops only the clients'
+cancels, those that come through rosbridge: the watchdog calls the action's own cancel service,
+so it still cancels, as it would on a robot whose rosbridge drops cancels); deactivating the
+trajectory controller aborts its goal and makes it refuse new ones ("Can't accept new action
+goals. Controller is not running.", ``JointTrajectoryController``) until :meth:`FakeWatchdog.reactivate`; deactivating it
 again answers ``ok = false`` (``STRICT``). :meth:`FakeWatchdog.rehearse_cancels` makes the next
 cancels go wrong (rejected, or unanswered), to rehearse the retries and the last resort.
 """
@@ -141,8 +143,6 @@ class FakeWatchdog:
             or request.action in fake.options.skills
         if not offered:
             logic.on_request_failed(request.id, f"no service {request.service}", now)
-            return
-        if self._without("cancel"):  # a robot that ignores cancels ignores the watchdog's too
             return
         if self._rehearsed:
             answer = self._rehearsed.popleft()
