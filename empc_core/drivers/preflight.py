@@ -6,12 +6,17 @@ earlier one failed), for the run config's ``ros2`` driver:
 1. ``rosbridge``: the WebSocket answers at the driver's ``url``;
 2. ``rosapi``: ``/rosapi/get_ros_version`` answers (the ROS distribution; rosbridge's own version
    cannot be read through rosapi: docs/robots.md says which it must be);
-3. ``topics``: every topic the driver subscribes to is there with the type it expects;
+3. ``topics``: every topic the driver subscribes to is there with the type it expects, and a
+   node other than rosbridge publishes it (rosapi lists a topic once a client subscribes to it,
+   as the driver has by then);
 4. ``actions``: every action server the driver sends goals to is there;
-5. ``watchdog``: something on the robot subscribes to the heartbeat;
+5. ``watchdog``: the watchdog's node (the driver's ``watchdog_node``) subscribes to the heartbeat
+   (any other subscriber is named, and does not count);
 6. ``joint states``: one came within ``state_timeout_s``;
 7. ``start pose``: the arm is within ``start_tolerance_rad`` of the domain's home pose;
-8. ``stop``: Stop → cancel round trip on a goal that holds the arm where it is.
+8. ``stop``: Stop → cancel round trip on a goal that holds the arm where it is; the heartbeat
+   goes on until the cancel is confirmed or timed out (``heartbeat_through_stop``), so the
+   robot's watchdog cannot be the one that cancels: this checks the direct path alone.
 
 :func:`preflight` returns the lines and whether every check passed; the command exits 1 when one
 failed. Nothing moves: the only goal is one that holds the arm where it is, and it is cancelled.
@@ -138,15 +143,17 @@ def _graph_checks(driver: Any, record: Callable[[str, bool | None, str], bool]) 
     try:
         topics = driver.rosapi("topics")
         problems = topic_problems(driver.expected_topics(), topics.get("topics", []), topics.get("types", []))
+        problems += driver.publisher_problems(topics)
         check("topics", not problems, "; ".join(problems) or ", ".join(f"{t} ({k})" for t, k in
                                                                         driver.expected_topics().items()))
         servers = driver.rosapi("action_servers").get("action_servers", [])
         problems = action_problems(driver.expected_actions(), servers)
         check("actions", not problems, "; ".join(problems) or ", ".join(driver.expected_actions()))
         subscribers = driver.rosapi("subscribers", {"topic": o.heartbeat_topic}).get("subscribers", [])
-        problem = listener_problem(o.heartbeat_topic, subscribers)
-        check("watchdog", not problem, problem or f"{', '.join(listeners(subscribers))} subscribes to "
-                                                  f"{o.heartbeat_topic}")
+        problem = listener_problem(o.heartbeat_topic, subscribers, o.watchdog_node)
+        others = [s for s in listeners(subscribers) if s != o.watchdog_node]
+        also = f"; also {', '.join(others)} (not the watchdog)" if others else ""
+        check("watchdog", not problem, problem or f"{o.watchdog_node} subscribes to {o.heartbeat_topic}{also}")
     except DriverError as exc:
         for name in ("topics", "actions", "watchdog"):
             if name not in done:
@@ -181,7 +188,9 @@ def _arm_checks(driver: Any, control: Any, home: Any, record: Callable[[str, boo
 
 def _stop_check(driver: Any, control: Any, chain: Any, q: np.ndarray,
                 record: Callable[[str, bool | None, str], bool]) -> None:
-    """A goal that holds the arm where it is for 2 s, cancelled by Stop 0.2 s after it left."""
+    """A goal that holds the arm where it is for 2 s, cancelled by Stop 0.2 s after it left; the
+    heartbeat beats on until the cancel is confirmed or timed out (a watchdog cancelling on a
+    silent heartbeat would otherwise pass the check with every client cancel dropped)."""
     from ..robots.trajectory import JointTrajectory
 
     o = driver.options
@@ -194,10 +203,11 @@ def _stop_check(driver: Any, control: Any, chain: Any, q: np.ndarray,
     while driver._goal is None and time.monotonic() < deadline and thread.is_alive():
         time.sleep(0.005)
     time.sleep(0.2)
-    pressed = time.monotonic()
-    control.stop("preflight", "the Stop round trip")
-    thread.join(o.cancel_timeout_s + 3.0)
-    took = time.monotonic() - pressed
+    with driver.heartbeat_through_stop(o.cancel_timeout_s + 3.0):
+        pressed = time.monotonic()
+        control.stop("preflight", "the Stop round trip")
+        thread.join(o.cancel_timeout_s + 3.0)
+        took = time.monotonic() - pressed
     outcome = out.get("outcome")
     if outcome is None or not outcome.stopped:
         record("stop", False, f"the hold goal did not end stopped ({outcome.reason if outcome else 'no outcome'})")

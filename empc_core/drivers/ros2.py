@@ -1,10 +1,11 @@
 """The ``ros2`` driver: a ROS 2 robot through rosbridge (roslibpy ≥ 2.1, the optional extra ``ros``).
 
 * At connect, rosapi is asked (:mod:`.graph`) for the type of every topic the driver subscribes
-  to, for every action server it sends goals to and for who subscribes to the heartbeat; a topic
-  missing or of another type, a missing action server or nobody on the robot listening to the
-  heartbeat (``require_watchdog``) refuses the start, naming it. ``empc preflight`` runs the same
-  checks one by one (:mod:`.preflight`).
+  to and who publishes it, for every action server it sends goals to and for who subscribes to
+  the heartbeat; a topic missing, of another type or published by nothing but rosbridge (rosapi
+  lists a topic a client subscribes to), a missing action server or the watchdog's node
+  (``watchdog_node``) not among the heartbeat's subscribers (``require_watchdog``) refuses the
+  start, naming it. ``empc preflight`` runs the same checks one by one (:mod:`.preflight`).
 * Each segment of a motion is a ``control_msgs/action/FollowJointTrajectory`` goal on
   ``trajectory_action`` (default the Gen3's ``/joint_trajectory_controller/follow_joint_trajectory``,
   joints ``joint_1`` … ``joint_7``), sent only when the arm is within ``start_tolerance_rad`` of
@@ -49,7 +50,8 @@ import math
 import threading
 import time
 import uuid
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Iterator
 from urllib.parse import urlparse
 
 import numpy as np
@@ -57,7 +59,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .base import Driver, DriverError, DriverRun
 from .goals import TemplateError, fill_template, follow_joint_trajectory_goal, heartbeat_msg
-from .graph import ROSAPI, action_problems, listener_problem, listeners, topic_problems
+from .graph import (FAULT_HINT, ROSAPI, WATCHDOG_NODE, action_problems, listener_problem, publisher_problem,
+                    topic_problems)
 from .joints import check_goal, continuous_mask, unwrap_near
 from .motion import Motion, MotionOutcome
 from ..robots.trajectory import JointTrajectory
@@ -105,10 +108,15 @@ class Ros2DriverOptions(_Strict):
                                                                              "controller publishes example_interfaces/msg/Bool)")
     estop_topic: str | None = Field(None, description="a Bool; true (pressed) holds the run")
     estop_topic_type: str = Field("std_msgs/msg/Bool", description="its type")
-    check_graph: bool = Field(True, description="at connect, ask rosapi for every topic's type and every action "
-                                                "server, and refuse to start when one is missing or of another type")
-    require_watchdog: bool = Field(True, description="refuse to start when nothing on the robot subscribes to the "
-                                                     "heartbeat (rosapi's /rosapi/subscribers)")
+    check_graph: bool = Field(True, description="at connect, ask rosapi for every topic's type and publishers and "
+                                                "every action server, and refuse to start when one is missing, of "
+                                                "another type or published by nothing but rosbridge")
+    require_watchdog: bool = Field(True, description="refuse to start when the watchdog's node (watchdog_node) does "
+                                                     "not subscribe to the heartbeat (rosapi's /rosapi/subscribers)")
+    watchdog_node: str = Field(WATCHDOG_NODE, description="the robot-side watchdog's node, its full name as "
+                                                          "rosapi lists it (the shipped ros2/empc_watchdog's: "
+                                                          "/empc_watchdog); another subscriber of the heartbeat "
+                                                          "is no watchdog")
     rosapi_timeout_s: float = Field(3.0, gt=0, description="how long a rosapi call may take at connect [s]")
     state_throttle_ms: int = Field(50, ge=0, le=1000, description="joint states at most this often [ms] (rosbridge's "
                                                                   "throttle_rate: 20 Hz, not the controller's 1 kHz)")
@@ -144,6 +152,14 @@ class Ros2DriverOptions(_Strict):
     ping_timeout_s: float = Field(2.0, gt=0, description="a link whose pings go unanswered this long is lost [s]")
     reconnect_max_delay_s: float = Field(5.0, gt=0, description="longest wait between reconnection attempts [s]")
     skills: dict[str, SkillAction] = Field(default_factory=dict, description="skills sent to actions of their own")
+
+    @field_validator("watchdog_node")
+    @classmethod
+    def _node_name(cls, node: str) -> str:
+        if not node.startswith("/") or node.endswith("/") or " " in node:
+            raise ValueError(f"watchdog_node must be a node's full name, as rosapi lists it (e.g. {WATCHDOG_NODE}, "
+                             f"/lab/empc_watchdog), not {node!r}")
+        return node
 
     @field_validator("url")
     @classmethod
@@ -233,6 +249,7 @@ class Ros2Driver(Driver):
         self._graph_problem = ""  # (after a reconnection, until the graph is checked again)
         self.cancel_confirmed: bool | None = None  # whether the robot ended the last cancelled goal
         self.cancels_sent = 0  # cancels sent for it
+        self._beat_through_stop_until = 0.0  # (monotonic [s]) preflight's stop check: see heartbeat_through_stop
 
     needs_robot = True
 
@@ -351,9 +368,27 @@ class Ros2Driver(Driver):
                               "rosapi running beside rosbridge (rosbridge_websocket_launch.xml starts both)?") from None
         return dict(answer)
 
+    def publisher_problems(self, topics: dict[str, Any]) -> list[str]:
+        """Each topic the driver subscribes to that ``topics`` (``/rosapi/topics``' answer) lists
+        with the expected type and that nothing but rosbridge publishes (``/rosapi/publishers``):
+        rosapi lists a topic once a client subscribes to it, publisher or not. The fault topic's
+        problem says what likely causes it (:data:`~.graph.FAULT_HINT`)."""
+        graph = dict(zip(topics.get("topics", []), topics.get("types", [])))
+        problems = []
+        for topic, kind in self.expected_topics().items():
+            if graph.get(topic) != kind:  # (missing or of another type: topic_problems says so)
+                continue
+            publishers = self.rosapi("publishers", {"topic": topic}).get("publishers", [])
+            hint = FAULT_HINT if topic == self.options.fault_topic else ""
+            problem = publisher_problem(topic, kind, publishers, hint)
+            if problem:
+                problems.append(problem)
+        return problems
+
     def _check_graph(self) -> None:
-        """Refuse to start (:class:`DriverError`) when a topic or action the run uses is missing
-        or of another type, or nothing on the robot listens to the heartbeat."""
+        """Refuse to start (:class:`DriverError`) when a topic or action the run uses is missing,
+        of another type or published by nothing but rosbridge, or the watchdog's node does not
+        listen to the heartbeat."""
         o = self.options
         if not (o.check_graph or o.require_watchdog):
             return
@@ -363,12 +398,13 @@ class Ros2Driver(Driver):
         if o.check_graph:
             topics = self.rosapi("topics")
             problems += topic_problems(self.expected_topics(), topics.get("topics", []), topics.get("types", []))
+            problems += self.publisher_problems(topics)
             servers = self.rosapi("action_servers").get("action_servers", [])
             problems += action_problems(self.expected_actions(), servers)
         if o.require_watchdog:
             subscribers = self.rosapi("subscribers", {"topic": o.heartbeat_topic}).get("subscribers", [])
-            self.watchdogs = listeners(subscribers)
-            problem = listener_problem(o.heartbeat_topic, subscribers)
+            self.watchdogs = [s for s in subscribers if s == o.watchdog_node]
+            problem = listener_problem(o.heartbeat_topic, subscribers, o.watchdog_node)
             if problem:
                 problems.append(problem)
         if problems:
@@ -555,6 +591,28 @@ class Ros2Driver(Driver):
         return (control is not None and not control.stopped and not control.closed and self.connected
                 and not self._fault and not self._estop and not self._closed.is_set())
 
+    @contextmanager
+    def heartbeat_through_stop(self, limit_s: float) -> Iterator[None]:
+        """For ``empc preflight``'s ``stop`` check only: within this block, for at most ``limit_s``
+        [s], the heartbeat goes on while the run is held by Stop (never while disconnected,
+        closing, faulted or e-stopped), so the robot's watchdog, which cancels when the heartbeat
+        stops, cannot be what ends the goal: the check sees whether Stop's own cancel reached the
+        robot. When the block ends, the heartbeat stops (the run is held) and the watchdog cancels
+        whatever still runs."""
+        self._beat_through_stop_until = time.monotonic() + limit_s
+        try:
+            yield
+        finally:
+            self._beat_through_stop_until = 0.0
+
+    def _may_beat(self) -> bool:
+        """Whether a heartbeat may go out now: the run may move, or (:meth:`heartbeat_through_stop`)
+        it is held by Stop only."""
+        if self.may_move():
+            return True
+        return (time.monotonic() < self._beat_through_stop_until and self.connected and not self._fault
+                and not self._estop and not self._closed.is_set())
+
     def _heartbeat_loop(self) -> None:
         period = 1.0 / self.options.heartbeat_hz
         due = time.monotonic()
@@ -565,15 +623,15 @@ class Ros2Driver(Driver):
             due = max(due, time.monotonic() - period)
 
     def _beat_now(self) -> None:
-        """Publish one heartbeat, if the run may move (any thread)."""
+        """Publish one heartbeat, if the run may move (any thread; :meth:`_may_beat`)."""
         ros = self._ros
-        if ros is None or not self.may_move():
+        if ros is None or not self._may_beat():
             return
         message = self._roslibpy.Message({"op": "publish", "topic": self.options.heartbeat_topic,
                                           "msg": heartbeat_msg(), "latch": False})
 
         def send(proto: Any) -> Any:
-            if self.may_move():  # checked again as it goes out: never a heartbeat queued across a drop
+            if self._may_beat():  # checked again as it goes out: never a heartbeat queued across a drop
                 proto.send_ros_message(message)
                 with self._lock:
                     self.heartbeats += 1
