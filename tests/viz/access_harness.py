@@ -96,6 +96,44 @@ FOCUS_CONTRAST = """() => {
           halo: halo ? ratio(ring, halo) : null, worst, body: el === document.body};
 }"""
 
+# The label of every green ("go") button on screen against its own background, measured from
+# the DOM: its colour and its background as computed (the button's background over its
+# ancestors'), their contrast as WCAG defines it, whether it is off (aria-disabled or disabled)
+# and its border's style. axe skips a control that is off, so its label is measured here.
+GO_LABELS = """() => {
+  const parse = (c) => { const m = /rgba?\\(([^)]+)\\)/.exec(c || ''); if (!m) return null;
+    const p = m[1].split(/[ ,\\/]+/).filter(Boolean).map(Number); return [p[0], p[1], p[2], p.length > 3 ? p[3] : 1]; };
+  const lin = (v) => { v /= 255; return v <= 0.03928 ? v / 12.92 : Math.pow((v + 0.055) / 1.055, 2.4); };
+  const lum = (c) => 0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2]);
+  const ratio = (a, b) => { const [x, y] = [lum(a), lum(b)].sort((p, q) => q - p); return (x + 0.05) / (y + 0.05); };
+  const over = (top, under) => under.map((v, i) => top[i] * top[3] + v * (1 - top[3]));
+  const seen = (el) => el.getClientRects().length > 0 && !el.closest('[hidden]');
+  const behind = (node) => {
+    const layers = [];
+    for (let n = node; n; n = n.parentElement) {
+      const c = parse(getComputedStyle(n).backgroundColor);
+      if (c && c[3] > 0) { layers.push(c); if (c[3] >= 1) break; }
+    }
+    let color = [255, 255, 255];
+    for (const c of layers.reverse()) color = over(c, color);
+    return color;
+  };
+  return [...document.querySelectorAll('button.go')].filter(seen).map((b) => {
+    const s = getComputedStyle(b), back = behind(b), ink = over(parse(s.color), back);
+    return {name: b.textContent.trim(), off: b.getAttribute('aria-disabled') === 'true' || b.disabled,
+            color: s.color, background: `rgb(${back.map(Math.round).join(', ')})`, ratio: ratio(ink, back),
+            border: s.borderTopStyle, opacity: Number(s.opacity), contrast: document.documentElement.dataset.contrast};
+  });
+}"""
+
+
+def go_label(page, name: str) -> dict:
+    """The green button ``name`` on screen, measured (:data:`GO_LABELS`)."""
+    found = [b for b in page.evaluate(GO_LABELS) if b["name"] == name]
+    assert len(found) == 1, (name, page.evaluate(GO_LABELS))
+    return found[0]
+
+
 # Large text without loss of content or function: nothing wider than the screen, no text cut
 # off in a box that hides what overflows, every control fits the space above the Stop bar (so
 # scrolled to, it is whole there), the Stop bar's words inside it.

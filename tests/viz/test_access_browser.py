@@ -29,6 +29,7 @@ from access_harness import (  # noqa: E402
     feeding_run,
     focus_rings,
     focused,
+    go_label,
     keyboard_through,
     right_answer,
     scan_through,
@@ -42,7 +43,9 @@ from ui_harness import (  # noqa: E402
     picture,
     picture_domain,
     picture_session,
+    safety_runs,
     tablet_page,
+    unlocked,
     wait_for,
 )
 
@@ -486,6 +489,90 @@ def test_the_focus_ring_contrasts_at_least_three_to_one_with_what_is_behind_it(r
     names = {r["name"] for r in measured}
     assert {"More time", "Spot 1", "Send my drawing", "Round", "Aa: text size, colours and reading aloud"} <= names
     assert min(r["worst"] for r in measured) >= 3.0
+
+
+@pytest.fixture
+def held_runs(tmp_path):
+    """Picture-domain runs watched by the safety watchdog (they wait for Start): ui_harness.SafetyRun."""
+    yield from safety_runs(tmp_path)
+
+
+def test_a_go_button_not_usable_yet_is_readable_in_high_contrast(held_runs, tablet, chromium, tmp_path):
+    # every green button that is off for a moment (locked) or until there is something to send:
+    # its label at least 4.5:1 against its background, and a dashed border that says it is off;
+    # axe skips a control that is off, so the colours are measured from the DOM (GO_LABELS)
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    measured: list[dict] = []
+
+    def off(page, name: str, shot: str) -> None:
+        label = go_label(page, name)
+        assert label["off"] and label["contrast"] == "high", label
+        page.screenshot(path=str(shots / f"{shot}.png"))
+        measured.append(label)
+
+    run = held_runs(steps=3, start=False, tablet={"lock_ms": 300, "high_contrast": True, "link_timeout_s": 10.0},
+                    domain={"name": "picture", "options": {"plan": ["poke"]}})
+    page = tablet_page(chromium, run.tablet.local_url, "tablet")
+    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
+    run.thread.start()
+    page.get_by_role("heading", name="Ready when you are").wait_for()
+    off(page, "Start", "start")  # for its first second
+    start = enabled(page.get_by_role("button", name="Start", exact=True))
+    usable = go_label(page, "Start")  # and once usable: black on yellow, a solid border
+    assert not usable["off"] and usable["ratio"] >= 4.5 and usable["border"] == "solid", usable
+    page.screenshot(path=str(shots / "start_usable.png"))
+    start.tap()
+    page.get_by_text("Question 1").first.wait_for()
+    off(page, "Send my drawing", "send")  # no point placed yet
+    # how involved: "Use this" until another level is chosen, then locked for a moment (the
+    # choice and the measure in one go: the lock is lock_ms)
+    page.locator("#involve-open").tap()
+    page.get_by_role("heading", name="How involved do you want to be?").wait_for()
+    off(page, "Use this", "use_this")
+    chosen = page.evaluate("""() => { const b = document.querySelector('#levels button[aria-pressed="false"]');
+        b.click(); return b.dataset.words; }""")
+    off(page, f"Use “{chosen}”", "use_level")
+    page.get_by_role("button", name="Back, no change").tap()
+    # Stop: Continue takes no press for a second
+    page.get_by_role("button", name="Stop the robot").tap()
+    page.get_by_role("heading", name="Stopped").wait_for()
+    off(page, "Continue", "continue")
+    enabled(page.get_by_role("button", name="Continue")).tap()
+    # a reload over the open question, the drawing sent: Go on takes no press for a second
+    page.get_by_text("Question 1").first.wait_for()
+    page.reload()
+    page.get_by_text("The connection dropped for ").first.wait_for()
+    unlocked(page)
+    box = page.locator("#q-pad").bounding_box()
+    page.touchscreen.tap(box["x"] + box["width"] * 0.4, box["y"] + box["height"] * 0.6)
+    enabled(page.get_by_role("button", name="Send my drawing")).tap()
+    page.get_by_role("heading", name="Thank you. Your answer is in").wait_for()
+    off(page, "Go on", "go_on")
+    # a study's form items: "Save and go on" until an answer is chosen, "I'm ready. Start" for a second
+    form_tablet = tablet(high_contrast=True, lock_ms=300)
+    forms = tablet_page(chromium, form_tablet.local_url, "phone")
+    asked = threading.Thread(target=form_tablet.ask_form, daemon=True,
+                             args=({"kind": "rating", "prompt": "How easy was that?", "anchors": ["hard"] * 5},
+                                   lambda value: None))
+    asked.start()
+    forms.get_by_text("How easy was that?").first.wait_for()
+    off(forms, "Save and go on", "save")
+    form_tablet.submit(0, form_tablet.form.number, 3)
+    asked.join(5)
+    asked = threading.Thread(target=form_tablet.ask_form, daemon=True,
+                             args=({"kind": "ready", "prompt": "Ready for the next part?"}, lambda value: None))
+    asked.start()
+    forms.get_by_text("Ready for the next part?").first.wait_for()
+    off(forms, "I'm ready. Start", "ready")
+    form_tablet.submit(0, form_tablet.form.number, True)
+    asked.join(5)
+    names = [m["name"] for m in measured]
+    assert names == ["Start", "Send my drawing", "Use this", f"Use “{chosen}”", "Continue", "Go on",
+                     "Save and go on", "I'm ready. Start"]
+    for label in measured:
+        assert label["ratio"] >= 4.5, label  # WCAG 1.4.3 (AA), though an inactive control is exempt from it
+        assert label["border"] == "dashed" and label["opacity"] == 1.0, label  # it still looks off
 
 
 def right_value(run, q):
