@@ -124,6 +124,43 @@ def test_an_answer_the_domain_cannot_use_is_asked_again_with_its_reason(tablet, 
     assert "asked_again" not in box["answer"].details and "check of an answer" in caplog.text
 
 
+def test_an_answer_sent_again_with_its_key_lands_once_whatever_the_connection(tablet):
+    # a page that lost its link just after sending an answer sends it again with the same key
+    # (tests/viz/test_reconnect_browser.py): the first that arrives counts, a copy changes nothing
+    reason = "Please tap nearer the middle."
+    req = request("points", frozenset({"poke"}), truth=None, fields={"points": 1})
+    req.check = lambda value: reason if value["points"][0][0] < 10 else None
+    t = tablet()
+    thread, box = ask_in_thread(t, req)
+    number = t.current.number
+    near, far = {"points": [[3.0, 4.0]]}, {"points": [[12.0, 4.0]]}
+    # a copy of an answer asked again is not asked again twice
+    assert t.submit(1, number, near, key="1.1.a") == f"again: {reason}"
+    assert t.submit(2, number, near, key="1.1.a") == f"again: {reason}"
+    assert len(t.current.again) == 1 and not t.current.outcome
+    # a copy of the answer taken: the same result, on any connection, and nothing else changes
+    assert t.submit(1, number, far, key="1.2.a") == "accepted"
+    assert t.submit(2, number, far, key="1.2.a") == "accepted"
+    assert t.submit(2, number, far, key="2.1.b") == "stale"  # another answer (a second tablet): stale as before
+    assert t.submit(2, number, far) == "stale"
+    thread.join(5)
+    assert box["answer"].value == far and t.last.answered_by == 1
+    assert box["answer"].details["asked_again"] == [{"reason": reason, "value": near}]
+    # a refused answer's key is not kept: the same answer, sent again, is judged afresh
+    thread, box = ask_in_thread(t, request())
+    number = t.current.number
+    assert t.submit(1, number, "purple", key="1.3.a").startswith("invalid: ")
+    assert t.submit(1, number, "red", key="1.3.a") == "accepted"
+    thread.join(5)
+    assert box["answer"].value == "red"
+    # a key that is not a short string is no key
+    thread, box = ask_in_thread(t, request())
+    number = t.current.number
+    assert t.submit(1, number, "red", key=["1"]) == "accepted"
+    assert t.submit(1, number, "red", key=["1"]) == "stale"
+    thread.join(5)
+
+
 def test_an_engagement_only_question_lapses_with_proceed_and_shows_the_time_left(tablet, caplog):
     t = tablet(on_timeout="proceed", timeout_s=0.6)
     thread, box = ask_in_thread(t, request())

@@ -157,6 +157,7 @@ class TabletResponder(ResponderBase):
         self.form: FormQuestion | None = None
         self._ended: str | None = None
         self._controls: set[int] = set()
+        self._taken: dict[tuple[Any, str], str] = {}  # (number, key) of each answer taken → its result
 
     # -- serving ---------------------------------------------------------------------------
 
@@ -381,13 +382,37 @@ class TabletResponder(ResponderBase):
         question.answer.details = details
         return question.answer
 
-    def submit(self, connection: int, number: Any, value: Any) -> str:
+    def submit(self, connection: int, number: Any, value: Any, key: Any = None) -> str:
         """An answer from page ``connection`` to question ``number``: ``"accepted"`` for the
         first valid one; ``"stale"`` when that question is no longer open (answered elsewhere,
         lapsed, replaced); ``"stopped"`` while the run is stopped (but for a drop the tablet came
         back from: the person answers, then presses Go on); ``"invalid: why"``; ``"again: why"``
         for a well-formed answer the domain cannot use (its request's ``check``): the question
-        stays open, shows why and waits for another answer."""
+        stays open, shows why and waits for another answer.
+
+        ``key``: the page's own name for this answer (a string). A page that lost its link just
+        after sending an answer sends it again, with the same key, when its question is still
+        open; an answer whose key was taken already (``"accepted"`` or ``"again: why"``) changes
+        nothing and gets the same result again, however often and on whichever connection it
+        arrives: it lands once."""
+        key = key if isinstance(key, str) and 0 < len(key) <= 100 else None
+        with self._lock:
+            if key is not None and (number, key) in self._taken:
+                log.info("tablet: question %s: an answer sent again (key %s) was taken already", number, key)
+                return self._taken[number, key]
+        result = self._submit(connection, number, value)
+        if key is None:
+            return result
+        with self._lock:
+            if result == "accepted" or result.startswith("again: "):
+                self._taken[number, key] = result
+                while len(self._taken) > 100:  # (only the last few can come again)
+                    del self._taken[next(iter(self._taken))]
+            # (a copy that arrived at the same time on another connection: "stale" to it, the first's result)
+            return self._taken.get((number, key), result)
+
+    def _submit(self, connection: int, number: Any, value: Any) -> str:
+        """:meth:`submit` without its key."""
         with self._lock:
             form = self.form
             if form is not None and form.number == number and not form.outcome:

@@ -7,8 +7,9 @@ Routes (every one needs the run's token, ``?t=TOKEN``; anything else is 403):
 * ``GET /static/{file}`` — its CSS and JavaScript;
 * ``GET /image/{number}/{image|context}.png`` — a question's pictures;
 * ``WS /ws`` — the page's connection: the server pushes the whole view (JSON) whenever it
-  changes, the page sends answers, Stop, Continue and the desired engagement. The WebSocket
-  must also come from the tablet's own origin.
+  changes, the page sends answers (each with a key of its own: a copy the page sends again
+  after a reconnection lands once, :meth:`TabletResponder.submit`), Stop, Continue and the
+  desired engagement. The WebSocket must also come from the tablet's own origin.
 
 The server never blocks the session: the session thread only marks the view as changed, and
 each connection's sender sends the latest view (bursts of changes are sent once).
@@ -335,7 +336,8 @@ class TabletServer:
             return {"type": "error", "message": "not a tablet message"}
         handlers: dict[str, Callable[[], dict[str, Any] | None]] = {
             "answer": lambda: {"type": "ack", "number": message.get("number"),
-                               "result": self.tablet.submit(conn, message.get("number"), message.get("value"))},
+                               "result": self.tablet.submit(conn, message.get("number"), message.get("value"),
+                                                          message.get("key"))},
             "stop": lambda: {"type": "ack", "for": "stop", "result": self.tablet.press_stop("tablet")},
             "continue": lambda: {"type": "ack", "for": "continue", "result": self.tablet.press_continue("tablet")},
             "g_des": lambda: {"type": "ack", "for": "g_des", "result": self.tablet.choose_g_des(message.get("value"))},

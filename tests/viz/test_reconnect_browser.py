@@ -4,6 +4,8 @@ shown again (a locked screen: the visibility API) and a link that freezes for tw
 proxy on 127.0.0.1 that stops forwarding), each in the middle of a drawing with one point
 placed. The same question comes back with the point, the robot stays held until the person
 answers and presses Go on, the answer lands once, and the log shows the drop and its length.
+And a drawing sent just as the browser goes offline: the page sends it again by itself once the
+link is back, and it lands once.
 
 With ``EMPC_TABLET_SHOTS=docs/tablet`` the screens are saved there (``<device>_reconnect.png``,
 ``<device>_go_on.png``, ``<device>_start.png``, ``<device>_turn.png``); else in the test's
@@ -26,6 +28,7 @@ from ui_harness import (  # noqa: E402
     StallingProxy,
     axe_violations,
     browser_mark,
+    enabled,
     safety_runs,
     tablet_page,
     wait_for,
@@ -214,3 +217,33 @@ def test_a_reload_with_nothing_open_says_what_happened_and_what_to_press(runs, c
     wait_for(lambda: len(run.events("motion")) > moved, what="the run to go on after Go on")
     assert run.events("continue")[-1]["source"] == "tablet"
     assert len(run.tablet.drops) == 1 and run.tablet.drops[0]["question"] is None
+
+
+def test_a_drawing_sent_just_as_the_link_drops_is_sent_again_and_lands_once(runs, chromium, shots):
+    # the browser goes offline, then the person sends their drawing: the page still thinks the
+    # link is up (nothing has been missed yet), so the answer goes into a link that carries
+    # nothing; the page finds the link lost, reconnects when the network is back, sees the
+    # question still open and sends the same answer again, without a second tap
+    run = drawing_run(runs)
+    page = tablet_page(chromium, run.tablet.local_url, "tablet")
+    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
+    run.thread.start()
+    start(page, shots, "tablet", axe=False)
+    place_point(page)
+    kept = draft(page)
+    assert kept is not None and len(kept["marks"]) == 1
+    page.context.set_offline(True)
+    page.wait_for_timeout(200)
+    page.get_by_role("button", name="Send my drawing").tap()
+    time.sleep(2.8)
+    assert run.events("answer") == [] and run.tablet.current is not None and not run.tablet.current.outcome
+    page.context.set_offline(False)
+    # back: the question's answer is in, without another tap, and the robot waits for Go on
+    page.get_by_role("heading", name="Thank you. Your answer is in").wait_for(timeout=8000)
+    assert run.tablet.last.number == 1 and run.tablet.last.outcome == "answered"
+    assert run.tablet.last.answer.value["points"] == kept["marks"]
+    assert len(run.tablet.drops) == 1 and run.tablet.drops[0]["question"] == 1
+    enabled(page.get_by_role("button", name="Go on")).tap()
+    page.get_by_text("Question 2").first.wait_for()
+    answers = [e for e in run.events("answer") if e["query_id"] == 1]
+    assert len(answers) == 1 and answers[0]["answered"] and answers[0]["value"]["points"] == kept["marks"]

@@ -15,7 +15,9 @@
 // (sessionStorage, by the server's instance and the question's number), so a reload, a locked
 // screen or a dropped link brings the same question back with their drawing. While the robot
 // waits after such a drop, the question says so in one line; the person answers, then presses
-// "Go on" (the server lets the robot move only then).
+// "Go on" (the server lets the robot move only then). An answer is kept until its ack comes: one
+// sent into a link that had just gone is sent again after the reconnection, with the same key,
+// if its question is still open (the server takes an answer once, whatever the copies).
 //
 // Access: every screen works with Tab / Shift-Tab / Enter / Space and the arrow keys; the
 // focus goes to each new screen's first control and never drops to the page; Escape stops the
@@ -59,6 +61,9 @@
   let shown = null;          // number of the question on screen
   let lockedUntil = 0;
   let sent = null;           // number of the question whose answer was sent
+  let pending = null;        // that answer until its ack comes: {number, message}, the message with its key
+  let resend = false;        // a reconnection: the first view says whether to send `pending` again
+  let answers = 0;           // answers sent by this page (a part of each one's key)
   let marks = [];            // placed points [x, y] in image pixels
   let markSpots = [];        // for each mark, the index of the numbered spot it came from, or null
   let angle = null;
@@ -141,18 +146,20 @@
       retryMs = 250;
       linkUp = true;
       everConnected = true;
-      // an answer sent just before the link went may never have arrived: the view now says
-      // whether its question is still open, and then it can be sent again (once)
-      sent = null;
-      updateLock();
+      // an answer sent just before the link went may never have arrived (no ack came): the
+      // first view says whether its question is still open, and then it is sent again (once,
+      // with the same key: the server takes an answer once whatever the times it arrives)
+      resend = pending !== null;
+      if (!resend) { sent = null; updateLock(); }
       return;
     }
-    if (message.type === "view") { render(message); return; }
+    if (message.type === "view") { render(message); if (resend) sendAgain(); return; }
     if (message.type === "ack") { acknowledged(message); }
   }
   function restart() {
     // another server (the study command restarted): nothing on screen belongs to it
     shown = null; sent = null; told = null; view = null; formValue = null; pendingLevel = null;
+    pending = null; resend = false;
     $("q-controls").replaceChildren();
     $("q-spots").replaceChildren();
     $("f-controls").replaceChildren();
@@ -677,7 +684,7 @@
     sent = view.form.number;
     updateLock();
     setNotice("Saving your answer…");
-    send({ type: "answer", number: view.form.number, value: value });
+    sendAnswer(view.form.number, value);
   }
 
   // -- a drawing: numbered spots, a tap, or the arrow keys; named directions for an angle -----
@@ -1022,10 +1029,33 @@
     sent = q.number;
     updateLock();
     setNotice("Sending your answer…");
-    if (!send({ type: "answer", number: q.number, value: value })) { sent = null; updateLock(); }
+    if (!sendAnswer(q.number, value)) { sent = null; updateLock(); }
+  }
+  function sendAnswer(number, value) {
+    // an answer (a question's or a form item's), kept with its key until its ack comes: a link
+    // that carried nothing since it was sent (it went just then) has it sent again (sendAgain)
+    answers += 1;
+    const key = `${connection}.${answers}.${Date.now().toString(36)}`;
+    const message = { type: "answer", number: number, value: value, key: key };
+    pending = { number: number, message: message };
+    if (send(message)) return true;
+    pending = null;
+    return false;
+  }
+  function sendAgain() {
+    // the first view after a reconnection: the answer that had no ack goes again, once, if its
+    // question (or form item) is still open; else it is forgotten (the view tells what became of it)
+    resend = false;
+    const p = pending;
+    const open = !!p && ((view.phase === "question" && view.question.number === p.number)
+                         || (view.phase === "form" && view.form.number === p.number));
+    if (open && send(p.message)) return;
+    pending = null;
+    if (p && sent === p.number) { sent = null; updateLock(); }
   }
 
   function acknowledged(message) {
+    if (!message.for && pending && pending.number === message.number) pending = null;  // (an answer's ack)
     if (message.for === "more_time") {
       if (message.result === "added") setNotice(`✓ More time: ${Math.round(view.access.more_time.add_s)} s added.`);
       else if (message.result === "no more") setNotice("No more time can be added to this question.", true);
