@@ -602,3 +602,20 @@ def test_the_tablet_says_who_ended_the_run_a_person_at_ctrl_c_the_computer_at_si
     assert words[signal.SIGINT] == "The experimenter ended the run. The robot stays where it is and will not move by itself."
     assert words[signal.SIGTERM] == ("The computer running the robot ended the run. The robot stays where it is and will "
                                      "not move by itself. Please tell the experimenter.")
+
+
+def test_a_stop_from_the_monitor_is_the_experimenters_as_everywhere_else_on_the_page():
+    # the page calls the person at the other computer "the experimenter" ("call the
+    # experimenter", "Please tell the experimenter"): a Stop from their monitor says so too
+    with picture_domain():
+        session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
+    tab = session.responder
+    tab.bind(session)
+    try:
+        assert tab.press_stop("monitor") == "stopped"
+        view = tab.view()
+        assert view["phase"] == "stopped" and view["stopped_by"] == "monitor"
+        assert view["stop_text"] == "Stopped by the experimenter. The robot will not move until you press Continue."
+        assert "operator" not in view["stop_text"]
+    finally:
+        tab.close()

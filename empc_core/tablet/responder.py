@@ -714,5 +714,5 @@ class TabletResponder(ResponderBase):
         if source == "error":  # the run ended on an exception (empc_core.session)
             return ("The run stopped because of an error. The robot stays where it is and will not move by itself. "
                     "Please tell the experimenter.")
-        who = "you" if source == "tablet" else "the operator" if source == "monitor" else source
+        who = "you" if source == "tablet" else "the experimenter" if source == "monitor" else source
         return f"Stopped by {who}. The robot will not move until you press Continue."
