@@ -85,9 +85,7 @@ def test_every_module_a_rollout_runs_is_in_the_digest(tmp_path):
     loaded = [Path(f).resolve() for f in json.loads(out.stdout.strip().splitlines()[-1]) if f]
     ours = [f for f in loaded if ROOT in f.parents and ".venv" not in f.parts]
     assert any("empc_feeding" in f.parts for f in ours) and any("empc_core" in f.parts for f in ours)
-    from empc_core.plugins import get_registry
-
-    folders = package_dirs(["empc_core"] + [i.source for i in get_registry().plugins.values() if i.source != "built-in"])
+    folders = package_dirs(shard_code.rollout_packages())
     outside = [f for f in ours if not any(folder in f.parents for folder in folders)]
     assert outside == []
     assert shard_code.CODE_SUFFIXES[0] == ".py"

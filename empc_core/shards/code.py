@@ -3,8 +3,9 @@ other code is never resumed.
 
 A package version says little while a package is being edited (an editable install keeps its
 version through every edit), so the name of a shard also carries a digest of the source of
-every package a rollout can run: the core (``empc_core``) and the top-level package of every
-installed plugin, each file's path and bytes (Python and the YAML data it reads). It covers
+every package a rollout can run: the core (``empc_core``, with ``empc_watchdog``, the
+robot-side watchdog's package it ships and whose names its driver reads) and the top-level
+package of every installed plugin, each file's path and bytes (Python and the YAML data it reads). It covers
 more than a rollout needs (an edit to the tablet changes it too): a shard is then computed
 again, never reused stale.
 """
@@ -17,7 +18,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["CODE_SUFFIXES", "package_dirs", "code_digest", "rollout_code_digest"]
+__all__ = ["CODE_SUFFIXES", "package_dirs", "code_digest", "rollout_packages", "rollout_code_digest"]
 
 CODE_SUFFIXES = (".py", ".yaml", ".yml", ".json")
 """The files of a package that make up the code a rollout runs (its data files included)."""
@@ -55,12 +56,16 @@ def code_digest(folders: Iterable[Path]) -> str:
     return digest.hexdigest()
 
 
-@lru_cache(maxsize=1)
-def rollout_code_digest() -> str:
-    """:func:`code_digest` of the core and of every installed plugin's package (computed once
-    per process)."""
+def rollout_packages() -> list[str]:
+    """The modules whose top-level packages a rollout can run: the core, the watchdog's package
+    it ships and every installed plugin's."""
     from ..plugins import get_registry
 
-    modules = ["empc_core"] + [info.source for name, info in sorted(get_registry().plugins.items())
-                               if info.source != "built-in"]
-    return code_digest(package_dirs(modules))
+    return ["empc_core", "empc_watchdog"] + [info.source for name, info in sorted(get_registry().plugins.items())
+                                             if info.source != "built-in"]
+
+
+@lru_cache(maxsize=1)
+def rollout_code_digest() -> str:
+    """:func:`code_digest` of :func:`rollout_packages` (computed once per process)."""
+    return code_digest(package_dirs(rollout_packages()))
