@@ -4,6 +4,8 @@ registered through the same hooks a third-party plugin uses."""
 
 from __future__ import annotations
 
+from pydantic import BaseModel, ConfigDict
+
 from .control.baselines import (
     AlwaysQuery,
     NeverQuery,
@@ -49,8 +51,15 @@ def _empc_variant(name: str, **flags):
     return _with_options(factory, EMPCOptions)
 
 
+class NoOptions(BaseModel):
+    """The options of a policy that has none: any key is refused, naming it (a key a policy
+    does not read was taken silently, e.g. ``periodic``'s ``period``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
 def _plain(cls):
-    return lambda options: cls()
+    return _with_options(lambda options: cls(), NoOptions)
 
 
 @hookimpl

@@ -382,3 +382,28 @@ def test_a_grid_that_repeats_a_value_is_refused_naming_it(tmp_path):
     path.write_text(yaml.safe_dump(study))
     with pytest.raises(ConfigError, match=rf"{path}: grid.tau_w: .* is given twice"):
         load_simulation_config(path)
+
+
+def test_a_table_point_off_the_grid_is_refused_before_the_study_runs(tmp_path):
+    from pathlib import Path
+
+    import yaml
+
+    from empc_core.experiments.simulation import PAPER_SIMULATION, load_simulation_config
+
+    for key, field, value in (("table1", "p_success", 0.85), ("table1", "tau_w", 0.55), ("fig3b", "g_des", 0.3)):
+        study = yaml.safe_load(Path(PAPER_SIMULATION).read_text())
+        study[key][field] = value
+        path = tmp_path / "study.yaml"
+        path.write_text(yaml.safe_dump(study))
+        with pytest.raises(ConfigError, match=rf"{path}: {key}.{field}: {value:g} is not on the grid \(grid.{field}: "):
+            load_simulation_config(path)
+
+
+@pytest.mark.parametrize("policy", ["always_query", "never_query", "task_confidence_aware", "random", "periodic"])
+def test_a_policy_without_options_refuses_any_naming_the_key(write, policy):
+    path = write(f"""
+        domain: {{name: feeding}}
+        policy: {{name: {policy}, options: {{period: 0}}}}
+    """)
+    assert f"{path}: policy.options.period: unknown key 'period'" in error_of(path)

@@ -114,6 +114,14 @@ class SimulationConfig(_Strict):
             bad = [n for n in names if n not in known]
             if bad:
                 raise ValueError(f"{where} names unknown methods {bad}; methods are {sorted(known)}")
+        # the tables read their points from the grid's results: a point off the grid has none
+        grid = self.grid
+        for where, value, axis, values in (("table1.p_success", self.table1.p_success, "p_success", grid.p_success),
+                                           ("table1.tau_w", self.table1.tau_w, "tau_w", grid.tau_w),
+                                           ("fig3b.g_des", self.fig3b.g_des, "g_des", grid.g_des)):
+            if value not in values:
+                raise ValueError(f"{where}: {value:g} is not on the grid (grid.{axis}: "
+                                 f"{', '.join(f'{v:g}' for v in values)}); the table has no results there")
         return self
 
 
