@@ -20,6 +20,7 @@ Writes, in the report folder:
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -129,10 +130,16 @@ def _participant_rows(root: Path, p: Any, threshold: float,
     frame_rows: list[dict[str, Any]] = []
     step_rows: list[list[Any]] = []
     problems: list[list[Any]] = []
+    declined = _declined_camera(sub)
+    if declined:  # (head poses of a person who said no to the camera are never analysed)
+        return frame_rows, step_rows, [[p.pid, "", "", "no_consent", declined]]
     calibration = load_calibration(sub / CALIBRATION_FILE)
     if calibration is None:
-        problems.append([p.pid, "", "", "no_calibration", f"{sub / CALIBRATION_FILE}: no gaze calibration; every "
-                         "frame with a face counts as no hit"])
+        cal = sub / CALIBRATION_FILE
+        found = "holds no complete calibration (cut or damaged?)" if cal.exists() and cal.stat().st_size else \
+            "no gaze calibration"
+        problems.append([p.pid, "", "", "no_calibration", f"{cal}: {found}; every frame with a face counts as no "
+                         "hit"])
     for k, condition in enumerate(p.info["order"], 1):
         path = sub / frames_file(k, condition)
         if not path.exists():
@@ -144,6 +151,23 @@ def _participant_rows(root: Path, p: Any, threshold: float,
         step_rows += steps
         problems += found
     return frame_rows, step_rows, problems
+
+
+def _declined_camera(sub: Path) -> str:
+    """Why the participant's head poses in ``sub`` must not be analysed (``""``: they may): their
+    ``consent.json`` (written when the study asked, ``gaze:`` in the study file) says no to the
+    camera, or cannot be read. Without that file (a study that did not ask) nothing is refused."""
+    path = sub / "consent.json"
+    if not path.exists():
+        return ""
+    try:
+        consent = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f"{path}: not readable ({exc}); without the participant's consent their head poses are not analysed"
+    if not isinstance(consent, dict) or consent.get("camera") is not True:
+        return (f"{path}: the participant did not consent to the camera; their head poses are not analysed (files of "
+                "them should not exist: check how they came there)")
+    return ""
 
 
 def _run_rows(p: Any, k: int, condition: str, path: Path, calibration: Any, threshold: float,

@@ -180,3 +180,25 @@ def test_a_folder_without_head_poses_is_refused(tmp_path):
     run_simulated(load_study(study_file), study_file, tmp_path / "s", 1)
     with pytest.raises(ConfigError, match="no participant has per-frame head poses"):
         gaze_report(tmp_path / "s", tmp_path / "r")
+
+
+@pytest.mark.slow
+def test_a_participant_who_declined_the_camera_is_never_analysed(simulated_study, tmp_path):
+    import shutil
+
+    from empc_core.gaze.report import gaze_report
+
+    folder = tmp_path / "study"
+    shutil.copytree(simulated_study, folder)
+    consent = folder / "sim-002" / "consent.json"
+    data = json.loads(consent.read_text())
+    consent.write_text(json.dumps({**data, "camera": False}))  # head poses there, yet the person said no
+    (folder / "sim-003" / "gaze_calibration.jsonl").write_text('{"event": "gaze_calibration", "targ')  # cut
+    out = tmp_path / "report"
+    gaze_report(folder, out)
+    with open(out / "gaze_frames.csv", newline="") as fh:
+        people = {r["participant"] for r in csv.DictReader(fh)}
+    assert "sim-002" not in people and {"sim-001", "sim-003"} <= people
+    text = (out / "gaze_problems.csv").read_text()
+    assert f"{consent}: the participant did not consent to the camera; their head poses are not analysed" in text
+    assert "gaze_calibration.jsonl: holds no complete calibration (cut or damaged?)" in text
