@@ -124,6 +124,18 @@ def test_a_profile_carries_lambda_and_impacts_and_is_checked(tmp_path):
     other = QuerySet([EASY])
     with pytest.raises(ConfigError, match="queries"):
         ParticleEstimator(ParticleOptions(particles=100), EstimatorContext(PARAMS, other, profile=profile))
+    # what the filter never writes is refused, naming it: a value that is not finite, a K(q) outside [0, 1],
+    # a missing key
+    for key, change, message in (
+            ("lambda_g", lambda v: [float("nan")] + v[1:], r"lambda_g holds a value that is not a finite number \(nan\)"),
+            ("weights", lambda v: [float("inf")] + v[1:], r"weights holds a value that is not a finite number \(inf\)"),
+            ("impacts", lambda v: [[5.0] + v[0][1:]] + v[1:], r"impacts must lie in \[0, 1\] .*, got 5$")):
+        with pytest.raises(ConfigError, match="estimator state: " + message):
+            ParticleEstimator(ParticleOptions(particles=100),
+                              EstimatorContext(PARAMS, QUERIES, profile={**profile, key: change(profile[key])}))
+    with pytest.raises(ConfigError, match="^estimator state: not the particle filter's: it has no 'impacts'$"):
+        ParticleEstimator(ParticleOptions(particles=100), EstimatorContext(
+            PARAMS, QUERIES, profile={k: v for k, v in profile.items() if k != "impacts"}))
 
 
 def test_a_share_of_the_particles_is_the_calibration():

@@ -361,13 +361,22 @@ class ParticleEstimator(EstimatorBase):
             w = np.asarray(profile["weights"], dtype=float)
             # (a profile written before the calibration hypothesis: every particle is H1's)
             cal = np.asarray(profile.get("calibrated", [False] * len(profile["weights"])), dtype=bool)
-        except (KeyError, TypeError, ValueError) as exc:
+        except KeyError as exc:
+            raise ConfigError(f"estimator state: not the particle filter's: it has no {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
             raise ConfigError(f"estimator state: not the particle filter's ({exc})") from None
         if names != self.names:
             raise ConfigError(f"estimator state: its queries {names} are not this domain's {self.names}")
         if lam.ndim != 1 or k.shape != (lam.size, len(self.names)) or w.shape != lam.shape or cal.shape != lam.shape \
                 or np.any(lam <= 0) or np.any(w < 0) or not w.sum() > 0:
             raise ConfigError("estimator state: lambda_g, impacts, calibrated and weights do not fit together")
+        for name, values in (("lambda_g", lam), ("impacts", k), ("weights", w)):
+            if not np.all(np.isfinite(values)):
+                raise ConfigError(f"estimator state: {name} holds a value that is not a finite number "
+                                  f"({float(values[~np.isfinite(values)].flat[0])}); the filter never writes one")
+        if np.any((k < 0) | (k > 1)):
+            raise ConfigError(f"estimator state: impacts must lie in [0, 1] (K(q), as the filter writes them), got "
+                              f"{k[(k < 0) | (k > 1)].flat[0]:g}")
         w = w / w.sum()
         if lam.size != n:  # another particle count: draw n from the saved ones
             idx = self.rng.choice(lam.size, size=n, p=w)
