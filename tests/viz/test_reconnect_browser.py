@@ -60,9 +60,9 @@ def drawing_run(runs, link_timeout_s: float = 1.5):
 
 
 def draft(page) -> dict | None:
-    """The drawing the page keeps on the device (sessionStorage), of the question on screen."""
-    text = page.evaluate("""() => { for (let i = 0; i < sessionStorage.length; i++) {
-        const k = sessionStorage.key(i); if (k.startsWith('empc-draft:')) return sessionStorage.getItem(k); }
+    """The drawing the page keeps on the device (localStorage), of the question on screen."""
+    text = page.evaluate("""() => { for (let i = 0; i < localStorage.length; i++) {
+        const k = localStorage.key(i); if (k.startsWith('empc-draft:')) return localStorage.getItem(k); }
         return null; }""")
     return None if text is None else json.loads(text)
 
@@ -194,6 +194,33 @@ def test_the_person_finds_their_question_again_and_the_robot_waits_for_their_go_
     finally:
         if proxy is not None:
             proxy.close()
+
+
+def test_a_tab_closed_and_opened_again_brings_back_the_drawing(runs, chromium, shots):
+    # the drawing is kept on the device, not in the tab: a person who closed the tab (or whose
+    # browser dropped it) and opens the tablet's address again finds their point where they put it
+    run = drawing_run(runs, link_timeout_s=5.0)
+    page = tablet_page(chromium, run.tablet.local_url, "phone")
+    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
+    run.thread.start()
+    start(page, shots, "phone", axe=False)
+    place_point(page)
+    kept = draft(page)
+    assert kept is not None and len(kept["marks"]) == 1
+    context = page.context
+    page.close()
+    page = context.new_page()
+    page.goto(run.tablet.local_url)
+    page.get_by_text("The connection dropped for ").first.wait_for(timeout=8000)
+    assert page.locator("#q-title").inner_text().startswith("Question 1")
+    page.get_by_text("Point placed. Tap again to move it.").first.wait_for()
+    assert draft(page) == kept
+    page.wait_for_timeout(LOCK_MS + 100)
+    page.get_by_role("button", name="Send my drawing").tap()
+    page.get_by_role("heading", name="Thank you. Your answer is in").wait_for()
+    page.get_by_role("button", name="Go on").tap()
+    answers = wait_for(lambda: run.events("answer"), what="the logged answer")
+    assert len(answers) == 1 and answers[0]["value"]["points"] == kept["marks"]
 
 
 @pytest.mark.parametrize("device", ["phone", "tablet"])

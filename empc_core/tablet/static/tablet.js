@@ -12,7 +12,7 @@
 // at once (the robot is held) and connects again the moment it is shown.
 //
 // Coming back: what the person has drawn on the open question is kept on this device
-// (sessionStorage, by the server's instance and the question's number), so a reload, a locked
+// (localStorage, by the server's instance and the question's number), so a reload, a locked
 // screen or a dropped link brings the same question back with their drawing. While the robot
 // waits after such a drop, the question says so in one line; the person answers, then presses
 // "Go on" (the server lets the robot move only then). An answer is kept until its ack comes: one
@@ -83,7 +83,7 @@
   let scan = window.TabletScan.create({ mode: "off" });
   let scanConfig = "";
   let asleep = false;        // the page is hidden: no connection until it is shown again
-  const DRAFT = "empc-draft:"; // sessionStorage key prefix of a question's drawing
+  const DRAFT = "empc-draft:"; // localStorage key prefix of a question's drawing
 
   // -- the connection ----------------------------------------------------------------------
   function connect() {
@@ -854,18 +854,18 @@
     const q = view && view.question;
     if (!q || q.number !== shown || q.form !== "points") return;
     try {
-      sessionStorage.setItem(draftKey(q.number), JSON.stringify({ marks, markSpots, angle }));
+      localStorage.setItem(draftKey(q.number), JSON.stringify({ marks, markSpots, angle }));
     } catch (e) { /* storage full or off: the drawing is only in memory */ }
   }
   function restoreDraft(q) {
     // a drawing of this question kept from before a reload; drawings of other questions go
     let kept = null;
     try {
-      for (let i = sessionStorage.length - 1; i >= 0; i--) {
-        const key = sessionStorage.key(i);
-        if (key && key.startsWith(DRAFT) && key !== draftKey(q.number)) sessionStorage.removeItem(key);
+      for (let i = localStorage.length - 1; i >= 0; i--) {
+        const key = localStorage.key(i);
+        if (key && key.startsWith(DRAFT) && key !== draftKey(q.number)) localStorage.removeItem(key);
       }
-      kept = JSON.parse(sessionStorage.getItem(draftKey(q.number)) || "null");
+      kept = JSON.parse(localStorage.getItem(draftKey(q.number)) || "null");
     } catch (e) { kept = null; }
     if (!kept || q.form !== "points" || !Array.isArray(kept.marks)) return;
     const inside = (p) => Array.isArray(p) && p.length === 2 && p.every(Number.isFinite)
@@ -877,7 +877,7 @@
     if (q.angle && Number.isFinite(kept.angle)) angle = Math.min(Math.max(kept.angle, q.angle.min), q.angle.max);
   }
   function forgetDraft(number) {
-    try { sessionStorage.removeItem(draftKey(number)); } catch (e) { /* nothing kept */ }
+    try { localStorage.removeItem(draftKey(number)); } catch (e) { /* nothing kept */ }
   }
 
   function redraw() {
