@@ -603,6 +603,7 @@ def test_largest_text_and_high_contrast_lose_nothing_and_are_kept_for_the_partic
     kb.screen("settings")
     kb.choose("Done")
     assert visible_screen(page) == "stopped" and focused(page)["id"] == "settings-open"
+    assert page.evaluate("() => window.scrollY") == 0  # back at the screen's top, not where the settings ended
     kb.screen("stopped")
     kb.choose("Start")
     for _ in range(3):  # a few questions at 200 %, each control reachable and whole above the Stop bar

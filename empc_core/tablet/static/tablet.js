@@ -1238,6 +1238,9 @@
     closeSettings();
     if (view) render(view);
     layout();
+    // back at the top of the screen it was opened over (at the largest text the settings scroll
+    // far down; the person should not have to scroll back up to their question), "Aa" in view
+    window.scrollTo(0, 0);
     $("settings-open").focus({ preventScroll: true });
   });
   prefs.onVoices(() => { if (settingsOpen) renderSettings(); });
