@@ -350,7 +350,7 @@
     involveOver = view.phase === "question" ? view.question.number : null;
     pendingLevel = null;
     render(view);
-    announce("How involved do you want to be? Choose one, then press Use this.");
+    announce("How involved do you want to be? Choose one, then press the Use button below.");
     window.scrollTo(0, 0);
   }
   function closeInvolve() {
