@@ -95,7 +95,7 @@ def compare_command(config: str | Path, study_path: str | Path | None, rollouts:
     """The ``empc compare`` command a comparison's outputs record (its shards are named by it);
     ``tau_values`` None when the default ``τ_w`` was used."""
     return (f"empc compare {config}" + (" --transparent" if transparent else "")
-            + f" --study {study_path or PAPER_SIMULATION} --rollouts {rollouts}"
+            + f" --simulation-study {study_path or PAPER_SIMULATION} --rollouts {rollouts}"
             + (f" --tau-w {' '.join(map(str, tau_values))}" if tau_values is not None else "")
             + prediction_flag(retries))
 

@@ -315,7 +315,7 @@ def run_transparent_compare(config: str | Path, out: Path, study_path: str | Pat
              f"for every method, each persona's g_des for the whole task, the run config's p_success; "
              f"{settings.describe()}, {elapsed:.1f} s.")
     _write(out, f"Transparent E-MPC against E-MPC and the baselines on `{domain}`",
-           command.replace(" --study " + str(PAPER_STUDY), "") + f" --out {out}", intro,
+           command.replace(" --simulation-study " + str(PAPER_STUDY), "") + f" --out {out}", intro,
            _Results(res, [None], tau_values), list(methods), g_values, study.significance_level, margin)
 
 
