@@ -205,6 +205,8 @@ def test_run_refuses_a_file_it_cannot_use(tmp_path, make, fragment):
     (["run", "{ROOT}/configs/feeding.yaml", "--quiet", "--log", "{d}/one.jsonl/x.jsonl"], "one.jsonl/x.jsonl"),
     (["reproduce", "--out", "/dev/full/study", "--rollouts", "1"], "cannot write results here: Not a directory"),
     (["compare", "{ROOT}/configs/feeding.yaml", "--out", "{d}/one.jsonl/cmp"], "cannot write results here"),
+    (["study", "run", "{ROOT}/configs/study_paper.yaml", "--out", "{d}/one.jsonl", "--simulated", "1"],
+     "one.jsonl: a file, not a folder: the study's participants each get a folder in it; choose another --out"),
 ])
 def test_every_command_refuses_what_it_cannot_use(tmp_path, args, fragment):
     (tmp_path / "junk.jsonl").write_text("not json\n[\n", encoding="utf-8")

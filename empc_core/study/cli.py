@@ -95,6 +95,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .schema import load_study
 
     study = load_study(args.study)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: a file, not a folder: the study's participants each get a folder in it; "
+                          "choose another --out")
     if args.simulated:
         if args.ui or args.host or args.port is not None or args.monitor_host:
             raise ConfigError("--simulated runs headless; --ui, --host, --port and --monitor-host are for a participant")

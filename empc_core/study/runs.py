@@ -19,6 +19,14 @@ def simulated_id(index: int) -> str:
 
 
 def _query_names(study: StudyConfig, source: str) -> list[str]:
+    """The domain's query types, after what a rehearsal with simulated participants would not
+    otherwise meet is checked, naming ``source``: every level of the study builds, the
+    calibration's items and ``simulated.impacts`` name query types of the domain, and the
+    study's own responder (the tablet, which a rehearsal replaces) takes its options."""
+    from pydantic import ValidationError
+
+    from ..config import format_validation_error
+    from ..plugins import get_registry
     from ..runner import build_session
     from .protocol import condition_config
 
@@ -36,6 +44,18 @@ def _query_names(study: StudyConfig, source: str) -> list[str]:
             if item.maps_to.startswith("impacts.") and item.maps_to[8:] not in names:
                 raise ConfigError(f"{source}: calibration item {item.id!r}: maps_to {item.maps_to!r} names no query "
                                   f"type of the domain; it has {names}")
+        unknown = [q for q in study.simulated.impacts if q not in names]
+        if unknown:
+            raise ConfigError(f"{source}: simulated.impacts: {unknown[0]!r} is not a query type of the domain; it has "
+                              f"{names}")
+        own = condition_config(study, source, study.conditions[0].name, {}, 0, level).responder
+        entry = get_registry().get("responder", own.name)
+        if entry.options_model is not None:
+            try:
+                entry.options_model.model_validate(own.options)
+            except ValidationError as exc:
+                raise ConfigError(format_validation_error(exc, source, "run.responder.options.",
+                                                          entry.options_model)) from None
     return names
 
 

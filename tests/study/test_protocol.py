@@ -181,3 +181,18 @@ def test_study_file_errors_name_the_key_and_what_is_allowed():
     bad = {**base, "conditions": [{"name": "X", "policy": {"name": "empc"}, "colour": 1}]}
     with pytest.raises(ConfigError, match=r"conditions.0.colour: unknown key 'colour'; allowed keys: name, policy"):
         parse_study(bad, "s.yaml")
+
+
+def test_a_rehearsal_refuses_what_the_real_run_would_refuse_before_anyone_starts(tmp_path):
+    # simulated participants answer through simulated_user, so the study's own responder (the
+    # tablet) is checked apart; an impact range of a query the domain lacks would go unused
+    base = load_study(SHORT).model_dump(mode="json", exclude_none=True)
+    run = {**base["run"], "responder": {"name": "tablet", "options": {"on_timeout": "wiat"}}}
+    with pytest.raises(ConfigError, match=r"s.yaml: run.responder.options.on_timeout: Input should be 'wait' or "
+                                          r"'proceed' \(got 'wiat'\)"):
+        run_simulated(parse_study({**base, "run": run}, "s.yaml"), "s.yaml", tmp_path / "a", 1)
+    simulated = {**base.get("simulated", {}), "impacts": {"draw_pointz": [0.5, 0.6]}}
+    with pytest.raises(ConfigError, match=r"s.yaml: simulated.impacts: 'draw_pointz' is not a query type of the "
+                                          r"domain; it has \["):
+        run_simulated(parse_study({**base, "simulated": simulated}, "s.yaml"), "s.yaml", tmp_path / "b", 1)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
