@@ -32,6 +32,9 @@ def output_paths(out: Path, indices: list[int], split: bool) -> list[Path]:
 
 def _check_target(path: Path, fmt: str, force: bool) -> None:
     if not path.exists():
+        folder = next(p for p in path.resolve().parents if p.exists())
+        if not folder.is_dir():
+            raise ConfigError(f"--to {path}: cannot be written ({folder} is a file, not a folder); give another --to")
         return
     if not force:
         raise ConfigError(f"{path}: exists; give --force to replace it, or another --to")
@@ -53,7 +56,7 @@ def _write(sessions: list[LoggedSession], target: Path, fmt: str, log: Path,
         try:
             with os.fdopen(fd, "wb") as fh:
                 recording = Recording(McapSink(fh), str(log), robot_loader, warn)
-                _feed(recording, sessions)
+                _feed(recording, sessions, log)
                 recording.finish()
                 fh.flush()
                 os.fsync(fh.fileno())
@@ -69,7 +72,7 @@ def _write(sessions: list[LoggedSession], target: Path, fmt: str, log: Path,
     try:
         folder = holder / target.name
         recording = Recording(Rosbag2Sink(folder), str(log), robot_loader, warn)
-        _feed(recording, sessions)
+        _feed(recording, sessions, log)
         recording.finish()
         if target.exists():  # checked by _check_target: a rosbag2 folder the user asked to replace
             shutil.rmtree(target)
@@ -79,11 +82,20 @@ def _write(sessions: list[LoggedSession], target: Path, fmt: str, log: Path,
     return recording.messages
 
 
-def _feed(recording: Recording, sessions: list[LoggedSession]) -> None:
+def _feed(recording: Recording, sessions: list[LoggedSession], log: Path) -> None:
+    """Every event of ``sessions`` to ``recording``; an event whose fields the export cannot read
+    (a missing one, text where a number belongs) is a :class:`ConfigError` naming the log's line
+    (the output, written through a temporary path, is then not written)."""
     for session in sessions:
         recording.begin(session.index)
-        for event in session.events:
-            recording.feed(event)
+        for number, event in zip(session.lines, session.events):
+            try:
+                recording.feed(event)
+            except (KeyError, TypeError, ValueError) as exc:
+                what = f"it has no {exc.args[0]!r}" if isinstance(exc, KeyError) else str(exc)
+                raise ConfigError(f"{log}:{number}: this {event.get('event')!r} event cannot be exported ({what}); "
+                                  "the line was changed, or not written by `empc run --log` (docs/cli.md lists "
+                                  "every event's fields); no file written") from None
 
 
 def export_log(log: str | Path, out: str | Path, fmt: str = "mcap", split: bool = False, session: int | None = None,

@@ -95,6 +95,9 @@ def test_missing_times_and_bad_arguments_are_refused_plainly(tmp_path, capsys):
     assert run(capsys, log, "--to", tmp_path / "s.mcap", "--force")[0] == 0
     code, _, err = run(capsys, log, "--to", log)
     assert code == 2 and "is the log itself" in err
+    code, _, err = run(capsys, log, "--to", log / "x.mcap")
+    assert code == 2 and err == f"error: --to {log / 'x.mcap'}: cannot be written ({log} is a file, not a folder); " \
+                                "give another --to\n"
     (tmp_path / "folder").mkdir()
     (tmp_path / "folder" / "keep.txt").write_text("mine", encoding="utf-8")
     code, _, err = run(capsys, log, "--to", tmp_path / "folder", "--format", "rosbag2", "--force")
@@ -115,6 +118,16 @@ def test_missing_times_and_bad_arguments_are_refused_plainly(tmp_path, capsys):
                           "(seconds since the epoch); the event takes the time of the one before it") in err
     (query,) = [m for m in read_mcap(tmp_path / "l.mcap") if m["topic"] == "/events/query"]
     assert query["log_time"] == 1_000_010_000_000
+    # a field the export reads, of the wrong type: refused as the replay refuses it, nothing written
+    events = small_session()
+    step = next(i for i, e in enumerate(events) if e["event"] == "step_end")
+    events[step]["engagement"] = "high"
+    write_log(tmp_path / "typed.jsonl", events)
+    code, _, err = run(capsys, tmp_path / "typed.jsonl", "--to", tmp_path / "t.mcap")
+    assert code == 2 and not (tmp_path / "t.mcap").exists()
+    assert err == (f"error: {tmp_path / 'typed.jsonl'}:{step + 1}: this 'step_end' event cannot be exported (could "
+                   "not convert string to float: 'high'); the line was changed, or not written by `empc run --log` "
+                   "(docs/cli.md lists every event's fields); no file written\n")
 
 
 @pytest.mark.subprocess
