@@ -34,6 +34,10 @@ def empc(*args, **kw):
     (["compare", "configs/feeding.yaml", "--out", "x", "--tau-w", "0.5", "0.3", "0.5"],
      "error: --tau-w: 0.5 is given twice; give each value once (a repeated one would count its rollouts twice"),
     (["replay", "run.jsonl", "--session", "0"], "argument --session: 0 is not allowed; give a whole number ≥ 1"),
+    (["study", "gaze", "x", "--out", "x", "--max-gap", "-1"], "argument --max-gap: -1 is not allowed; give seconds in"),
+    (["study", "gaze", "x", "--out", "x", "--threshold", "nan"], "argument --threshold: nan is not allowed"),
+    (["study", "attach-video", "x", "--participant", "P1", "--run", "1", "--video", "v.avi", "--tolerance", "0"],
+     "argument --tolerance: 0 is not allowed; give seconds in (0, 3600]"),
     (["run", "configs/feeding.yaml", "--ui", "--port", "70000"], "argument --port: 70000 is not a port; give 0"),
 ])
 def test_bad_values_are_refused_before_anything_runs(args, message, tmp_path, capsys, monkeypatch):

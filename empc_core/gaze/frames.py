@@ -147,6 +147,10 @@ def read_frames_csv(path: str | Path) -> Frames:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read it ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"{path}: line {line}: not UTF-8 text (byte {exc.start}); the file was changed, or not "
+                          "written by empc") from None
     reader = csv.reader(text.splitlines())
     header = next(reader, None)
     if header != FRAME_FIELDS:

@@ -202,3 +202,16 @@ def test_a_participant_who_declined_the_camera_is_never_analysed(simulated_study
     text = (out / "gaze_problems.csv").read_text()
     assert f"{consent}: the participant did not consent to the camera; their head poses are not analysed" in text
     assert "gaze_calibration.jsonl: holds no complete calibration (cut or damaged?)" in text
+
+
+def test_a_frames_file_that_is_not_utf8_is_refused_naming_its_line(tmp_path):
+    from empc_core.errors import ConfigError
+    from empc_core.gaze.frames import read_frames_csv, write_frames_csv
+
+    path = tmp_path / "gaze-1-EMPC.csv"
+    write_frames_csv(path, [[1.0, 1, 0.1, 0.2, 0.3, 0.5], [2.0, 1, 0.1, 0.2, 0.3, 0.5]])
+    assert len(read_frames_csv(path)) == 2
+    with open(path, "ab") as fh:
+        fh.write(b"3.0,1,\xff\xfe,0,0,0\n")
+    with pytest.raises(ConfigError, match=rf"^{path}: line 4: not UTF-8 text \(byte \d+\); the file was changed"):
+        read_frames_csv(path)
