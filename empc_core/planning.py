@@ -4,10 +4,10 @@ and a person can see why it asked. The schema is documented in ``docs/cli.md``."
 from __future__ import annotations
 
 import json
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .config import EngagementConfig, TaskConfig, WorkloadConfig, format_validation_error
 from .control.policy import DecisionState
@@ -33,7 +33,7 @@ class _Strict(BaseModel):
 class QuerySpec(InteractionSpec):
     """An interaction type of the state: its name and the shared schema (:class:`InteractionSpec`)."""
 
-    name: str
+    name: str = Field(min_length=1)
 
 
 class EngagementNow(_Strict):
@@ -51,9 +51,11 @@ class PlanRequest(_Strict):
 
     queries: list[QuerySpec] = Field(min_length=1)
     skills: list[str] = Field(min_length=1, description="skill of the current step, then of each later step")
-    attempt: int = Field(0, ge=0, description="retries already used at this step")
+    attempt: int = Field(0, ge=0, strict=True, description="retries already used at this step (at most "
+                                                           "task.max_retries)")
     confidence: float = Field(ge=0, le=1)
-    predicted_confidence: list[float | None] = Field(default_factory=list, description="for the later steps")
+    predicted_confidence: list[Annotated[float, Field(ge=0, le=1)] | None] = Field(
+        default_factory=list, description="for the later steps: none, or one per later step (None: unknown)")
     g_des: float = Field(ge=0, le=1)
     tau_w: float = Field(ge=0, le=1)
     engagement: EngagementNow
@@ -62,6 +64,17 @@ class PlanRequest(_Strict):
     engagement_model: EngagementConfig
     workload: WorkloadConfig
     policy: PolicySpec = Field(default_factory=PolicySpec)
+
+    @model_validator(mode="after")
+    def _fits(self) -> "PlanRequest":
+        if self.attempt > self.task.max_retries:
+            raise ValueError(f"attempt: {self.attempt} is more than task.max_retries ({self.task.max_retries}): the "
+                             "step has no such attempt")
+        later = len(self.skills) - 1
+        if self.predicted_confidence and len(self.predicted_confidence) != later:
+            raise ValueError(f"predicted_confidence: {len(self.predicted_confidence)} value(s) for {later} later "
+                             "step(s) (skills after the first); give one per later step, or none")
+        return self
 
 
 def _defaults() -> dict[str, Any]:
@@ -114,8 +127,16 @@ def plan_from_json(text: str, source: str = "<stdin>") -> dict[str, Any]:
     def refuse(constant: str):
         raise ConfigError(f"{source}: {constant} is not a finite number; JSON states take finite numbers only")
 
+    def once(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        seen: dict[str, Any] = {}
+        for key, value in pairs:
+            if key in seen:
+                raise ConfigError(f"{source}: the key {key!r} is given twice in one object; give it once")
+            seen[key] = value
+        return seen
+
     try:
-        data = json.loads(text, parse_constant=refuse)
+        data = json.loads(text, parse_constant=refuse, object_pairs_hook=once)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{source}: invalid JSON: {exc}") from None
     except RecursionError:

@@ -130,3 +130,21 @@ def test_a_plan_state_with_nan_or_too_many_sequences_is_refused():
     assert time.process_time() - start < 5
     with pytest.raises(ConfigError, match="nested too deeply"):
         plan_from_json("[" * 100_000, "state.json")
+    # what JSON or a lax reading would take without a word: a key twice, a number as text or a flag, an attempt the
+    # step has not, a predicted confidence out of range or not one per later step, a query without a name
+    text = json.dumps(state)
+    for bad, message in (
+            (text[:-1] + ', "g_des": 0.2}', "state.json: the key 'g_des' is given twice in one object; give it once"),
+            (json.dumps({**state, "attempt": "0"}), "state.json: attempt: Input should be a valid integer (got '0')"),
+            (json.dumps({**state, "attempt": True}), "state.json: attempt: Input should be a valid integer (got True)"),
+            (json.dumps({**state, "attempt": 3}), "state.json: attempt: 3 is more than task.max_retries (2)"),
+            (json.dumps({**state, "predicted_confidence": [2.0, 0.5, 0.5, 0.5, 0.5]}),
+             "state.json: predicted_confidence.0: Input should be less than or equal to 1 (got 2.0)"),
+            (json.dumps({**state, "predicted_confidence": [0.5]}),
+             "state.json: predicted_confidence: 1 value(s) for 5 later step(s)"),
+            (json.dumps({**state, "queries": [{**state["queries"][0], "name": ""}, state["queries"][1]]}),
+             "state.json: queries.0.name: String should have at least 1 character")):
+        with pytest.raises(ConfigError) as caught:
+            plan_from_json(bad, "state.json")
+        assert str(caught.value).startswith(message), (message, str(caught.value))
+    assert plan_from_json(json.dumps({**state, "predicted_confidence": [0.5, None, 0.7, 1, 0.2]}), "state.json")
