@@ -494,7 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .export.cli import add_export_parser
     from .study.cli import add_study_parser
 
-    add_study_parser(sub, _POSITIVE, _port)
+    add_study_parser(sub, _POSITIVE, _port, _number)
     add_export_parser(sub, _POSITIVE)
     _add_plugin_commands(parser, sub)
     return parser

@@ -13,10 +13,10 @@ from ..errors import ConfigError
 __all__ = ["add_study_parser"]
 
 
-def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
-    from ..cli import _fraction, _number  # (the command's argument types: a value refused naming what is allowed)
-
-    seconds = _number(0, 86400, what="seconds")
+def add_study_parser(sub: Any, positive: Any, port: Any, number: Any) -> None:
+    """The ``study`` command's parser, with the ``empc`` command's argument types (``number(low,
+    high, ...)``: a number refused outside its interval, naming what is allowed)."""
+    fraction, seconds = number(0, 1), number(0, 86400, what="seconds")
     p = sub.add_parser("study", help="a user study: run participants, analyze, power (docs/study.md)")
     study_sub = p.add_subparsers(dest="study_command", required=True)
 
@@ -51,7 +51,7 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
     g.add_argument("folder", type=Path, help="the --out folder of `empc study run`")
     g.add_argument("--out", type=Path, required=True, help="report folder")
     g.add_argument("--study", type=Path, default=None, help="the study file (default: the one the participants ran)")
-    g.add_argument("--threshold", type=_fraction, default=None,
+    g.add_argument("--threshold", type=fraction, default=None,
                    help="|g_t - g_des| above it is deviated (default: the study file's gaze.threshold, else 0.3)")
     g.add_argument("--max-gap", type=seconds, default=10.0,
                    help="report a face lost for longer than this many seconds (default 10)")
@@ -67,7 +67,7 @@ def add_study_parser(sub: Any, positive: Any, port: Any) -> None:
                    help="the video's first frame on the log's clock (seconds since the epoch)")
     v.add_argument("--sync-at", type=float, default=None,
                    help="seconds into the video where the run's sync mark (the tablet's flash) is seen")
-    v.add_argument("--tolerance", type=_number(0, 3600, open_low=True, what="seconds"), default=1.0,
+    v.add_argument("--tolerance", type=number(0, 3600, open_low=True, what="seconds"), default=1.0,
                    help="largest allowed clock mismatch [s] (default 1)")
     v.set_defaults(func=_cmd_attach_video)
 
