@@ -740,3 +740,42 @@ def test_read_aloud_speaks_each_new_question_where_a_voice_exists_and_says_when_
     assert spoken[0] == "Questions will be read aloud."
     assert spoken[-1] == "Question 2. Where should I poke it, and at what angle?"
 
+
+
+def test_the_start_and_the_end_of_a_drawing_are_told_in_words_not_numbers(runs, chromium):
+    # the spots are numbered 1, 2, ...: the start and the end of a two-point answer are said
+    # in words, seen under the chosen spots and in the hint, so a spot's number is never read
+    # as the order
+    run = runs(feeding_config(seed=3, steps=12, on_timeout="wait"))
+    page = tablet_page(chromium, run.url, "phone")
+    run.start()
+    enabled(page.get_by_role("button", name="Start", exact=True))
+    page.keyboard.press("Enter")
+
+    def two_points():
+        q = run.tablet.current
+        return q is not None and q.request.query.form == "points" and (q.request.fields or {}).get("points") == 2 \
+            and q.request.fields.get("candidates")
+
+    wait_for(lambda: run.tablet.current is not None, what="a question")
+    while not two_points():
+        number = run.tablet.current.number
+        run.tablet.submit(0, number, right_value(run, run.tablet.current))
+        wait_for(lambda: run.tablet.current is not None and run.tablet.current.number != number, timeout=30,
+                 what="the next question")
+    page.locator("#q-title", has_text=f"Question {run.tablet.current.number}").wait_for()
+    hint = page.locator("#q-hint")
+    assert hint.inner_text().startswith("Tap the picture where to start.") and "(1)" not in hint.inner_text()
+    unlocked(page)
+    spots = page.locator("#q-spots button")
+    last = spots.count() - 1
+    role = "(el) => getComputedStyle(el, '::after').content"
+    spots.nth(last).click()  # the start at the highest number, the end at spot 1: the words say which is which
+    assert hint.inner_text().startswith("Now tap where to end.")
+    spots.nth(0).click()
+    assert spots.nth(last).evaluate(role) == '"start"' and spots.nth(0).evaluate(role) == '"end"'
+    assert spots.nth(last).get_attribute("aria-label") == f"Spot {last + 1}, the start"
+    assert spots.nth(1).evaluate(role) == "none"
+    assert hint.inner_text().startswith("Both points are placed: the start and the end.")
+    spots.nth(last).click()  # taken back: its word goes with it
+    assert spots.nth(last).evaluate(role) == "none"

@@ -842,7 +842,8 @@
     const n = marks.length;
     const spots = view && view.question && view.question.candidates ? " Or choose a numbered spot." : "";
     const then = angle !== null ? ` ${angleWords()}` : "";
-    if (wanted === 2) return n === 0 ? `Tap the picture where to start (1).${spots}` : n === 1 ? `Now tap where to end (2).${spots}` : "Both points are placed. Tap again to move the end.";
+    // (the start and the end in words: the spots' numbers are the spots' own, not the order)
+    if (wanted === 2) return n === 0 ? `Tap the picture where to start.${spots}` : n === 1 ? `Now tap where to end.${spots}` : "Both points are placed: the start and the end. Tap again to move the end.";
     if (wanted === 1) return n === 0 ? `Tap the picture to place the point.${spots}` : `Point placed. Tap again to move it.${then}`;
     if (wanted) return `Tap the picture: ${n} of ${wanted} points placed.`;
     return `Tap the picture to place points: ${n} placed.`;
@@ -898,6 +899,9 @@
       b.setAttribute("aria-pressed", String(at >= 0));
       const role = at < 0 ? "" : wantedPoints() === 2 ? (at === 0 ? ", the start" : ", the end") : ", chosen";
       b.setAttribute("aria-label", `Spot ${Number(b.dataset.spot) + 1}${role}`);
+      // seen as well as heard: a chosen spot of a two-point answer carries the word under it
+      if (at >= 0 && wantedPoints() === 2) b.dataset.role = at === 0 ? "start" : "end";
+      else delete b.dataset.role;
     }
     updateLock();
     drawMarks();
@@ -941,7 +945,16 @@
       ctx.fillStyle = "#ffd54a"; ctx.fill();
       ctx.lineWidth = 3; ctx.strokeStyle = "#1a1a1a"; ctx.stroke();
       ctx.fillStyle = "#1a1a1a"; ctx.font = "bold 18px system-ui, sans-serif";
-      ctx.textAlign = "center"; ctx.textBaseline = "middle"; ctx.fillText(String(i + 1), p[0], p[1] + 1);
+      ctx.textAlign = "center"; ctx.textBaseline = "middle";
+      if (wantedPoints() === 2) {  // the start and the end in words, under the mark (not numbers, which the spots have)
+        const word = i === 0 ? "start" : "end";
+        ctx.fillText(i === 0 ? "S" : "E", p[0], p[1] + 1);
+        ctx.font = "bold 16px system-ui, sans-serif";
+        ctx.lineWidth = 5; ctx.strokeStyle = "#ffffff"; ctx.strokeText(word, p[0], p[1] + 32);
+        ctx.fillStyle = "#1a1a1a"; ctx.fillText(word, p[0], p[1] + 32);
+      } else {
+        ctx.fillText(String(i + 1), p[0], p[1] + 1);
+      }
     });
     if (cursor && document.activeElement === $("q-pad")) {
       // the keyboard's cursor: a ring with a cross, dark inside light, seen on any picture
