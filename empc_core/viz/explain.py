@@ -19,7 +19,14 @@ def status_markdown(state: MonitorState, mode: str = "running") -> str:
     ``mode`` says what the run is doing until it has finished."""
     if not state.events:
         return "**Waiting for the session to start…**"
-    run = "finished" if state.finished else f"**stopped** by the {state.stopped_by}" if state.stopped_by else mode
+    if state.finished:
+        run = "finished"
+    elif mode.startswith("**stopped**"):  # the live run's own words: its reason and what Continue does
+        run = mode
+    elif state.stopped_by:  # (a replay, or a frame before the live control is read): the logged stop and its reason
+        run = f"**stopped** by the {state.stopped_by}" + (f": {state.stop_reason}" if state.stop_reason else "")
+    else:
+        run = mode
     lines = [
         f"**Step {state.t} / {state.steps}** · attempt {state.attempt + 1} · {run}",
         "",

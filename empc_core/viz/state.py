@@ -42,6 +42,7 @@ class MonitorState:
     last_query_event: dict[str, Any] | None = None
     answered: list[tuple[dict[str, Any], dict[str, Any]]] = field(default_factory=list)
     stopped_by: str | None = None
+    stop_reason: str = ""  # the logged stop's reason (e.g. the watchdog's, before Start)
     robot: str | None = None
     robot_home: list[float] | None = None
     decision: dict[str, Any] | None = None
@@ -78,7 +79,7 @@ class MonitorState:
             self.t = self.attempt = self.retries_used = 0
             self.decision = self.last_answer = self.metrics = None
             self.last_query, self.last_query_id, self.outcome, self.finished = None, None, "", False
-            self.stopped_by, self.last_query_event, self.answered = None, None, []
+            self.stopped_by, self.stop_reason, self.last_query_event, self.answered = None, "", None, []
             self.robot, self.robot_home = event.get("robot"), event.get("robot_home")
             self.plan, self.revisions = [str(x) for x in event.get("targets") or []], []
             self.measured, self.measured_names, self._measured_pending = None, (), None
@@ -134,8 +135,9 @@ class MonitorState:
             self.outcome_at = (int(event["t"]), int(event["attempt"]))
         elif kind == STOP.name:
             self.stopped_by = str(event.get("source", "?"))
+            self.stop_reason = str(event.get("reason") or "")
         elif kind == CONTINUE.name:
-            self.stopped_by = None
+            self.stopped_by, self.stop_reason = None, ""
         elif kind == SESSION_END.name:
             self.metrics = event.get("metrics")
             self.finished = True

@@ -79,6 +79,20 @@ def test_state_and_text_follow_a_logged_session(tmp_path):
     assert f"{forced['explanation']['cost']:.4f}" in explained
 
 
+def test_a_stop_is_shown_with_its_reason_and_the_live_runs_own_words_win():
+    # before Start the watchdog holds the run, with a reason: the operator reads it, not just who
+    state = MonitorState()
+    state.apply({"event": "session_start", "T": 6, "queries": ["mcq"], "g_des": 0.5, "tau_w": 0.5, "domain": "d",
+                 "policy": "p"})
+    state.apply({"event": "stop", "source": "watchdog", "reason": "waiting for the person to press Start on the tablet"})
+    assert "**stopped** by the watchdog: waiting for the person to press Start on the tablet" in status_markdown(state)
+    # the live monitor's words (the control's reason and what Continue does) are the ones shown
+    live = status_markdown(state, "**stopped** by the watchdog: waiting for Start (Continue resumes)")
+    assert "**stopped** by the watchdog: waiting for Start (Continue resumes)" in live
+    state.apply({"event": "continue", "source": "tablet"})
+    assert "stopped" not in status_markdown(state) and state.stop_reason == ""
+
+
 def test_decision_text_without_an_explanation():
     assert "no plan to explain" in decision_markdown(decision(2, query="mcq"))
     assert decision_markdown(None) == "No decision yet."
