@@ -3,6 +3,7 @@ g_des rule, the plain words, and the web server's access control (every request 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import threading
@@ -562,14 +563,24 @@ def test_the_last_screen_reaches_the_page_before_the_tablet_stops_serving():
         assert views[-1]["status"]["text"] == "That's everything. Thank you!"
 
 
-def test_the_tablet_offers_no_continue_over_the_stop_of_a_run_that_ended_early():
-    # the session's own stop at Ctrl-C, SIGTERM or an error is final: the page hides Continue
-    # (tablet.js) and a Continue sent anyway changes nothing
+@contextlib.contextmanager
+def bound_tablet():
+    """A picture session answered on the tablet, its tablet bound to it (not serving a run);
+    (session, tablet), closed afterwards."""
     with picture_domain():
         session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
     tab = session.responder
     tab.bind(session)
     try:
+        yield session, tab
+    finally:
+        tab.close()
+
+
+def test_the_tablet_offers_no_continue_over_the_stop_of_a_run_that_ended_early():
+    # the session's own stop at Ctrl-C, SIGTERM or an error is final: the page hides Continue
+    # (tablet.js) and a Continue sent anyway changes nothing
+    with bound_tablet() as (session, tab):
         assert tab.view()["can_continue"] is True
         session.control.stop("error", "an error: RuntimeError: the plate camera stopped", final=True)
         view = tab.view()
@@ -578,8 +589,6 @@ def test_the_tablet_offers_no_continue_over_the_stop_of_a_run_that_ended_early()
                                      "move by itself. Please tell the experimenter.")
         tab.press_continue()
         assert session.control.stopped_by == "error"
-    finally:
-        tab.close()
 
 
 def test_the_tablet_says_who_ended_the_run_a_person_at_ctrl_c_the_computer_at_sigterm():
@@ -590,15 +599,9 @@ def test_the_tablet_says_who_ended_the_run_a_person_at_ctrl_c_the_computer_at_si
 
     words = {}
     for signum in (signal.SIGINT, signal.SIGTERM):
-        with picture_domain():
-            session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
-        tab = session.responder
-        tab.bind(session)
-        try:
+        with bound_tablet() as (session, tab):
             session.control.stop("operator", REASONS[signum], final=True)
             words[signum] = tab.view()["stop_text"]
-        finally:
-            tab.close()
     assert words[signal.SIGINT] == "The experimenter ended the run. The robot stays where it is and will not move by itself."
     assert words[signal.SIGTERM] == ("The computer running the robot ended the run. The robot stays where it is and will "
                                      "not move by itself. Please tell the experimenter.")
@@ -607,15 +610,9 @@ def test_the_tablet_says_who_ended_the_run_a_person_at_ctrl_c_the_computer_at_si
 def test_a_stop_from_the_monitor_is_the_experimenters_as_everywhere_else_on_the_page():
     # the page calls the person at the other computer "the experimenter" ("call the
     # experimenter", "Please tell the experimenter"): a Stop from their monitor says so too
-    with picture_domain():
-        session = picture_session(None, responder={"name": "tablet", "options": {"port": 0}})
-    tab = session.responder
-    tab.bind(session)
-    try:
+    with bound_tablet() as (_, tab):
         assert tab.press_stop("monitor") == "stopped"
         view = tab.view()
         assert view["phase"] == "stopped" and view["stopped_by"] == "monitor"
         assert view["stop_text"] == "Stopped by the experimenter. The robot will not move until you press Continue."
         assert "operator" not in view["stop_text"]
-    finally:
-        tab.close()

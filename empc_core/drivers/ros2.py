@@ -73,6 +73,9 @@ GEN3_JOINTS = tuple(f"joint_{i}" for i in range(1, 8))
 _SUCCEEDED, _CANCELED, _ABORTED = 4, 5, 6
 #: The duration [s] of the goal that holds the arm where it is (:meth:`Ros2Driver._anchor`).
 _ANCHOR_S = 0.2
+#: What the hold's reason says when that goal could not be sent or did not end well.
+_NOT_HELD = ("The controller may still command the motion's end: clearing a fault on the robot would move the arm "
+             "there. Keep clear of the arm. ")
 _STATUS_WORDS = {0: "unknown", 1: "accepted", 2: "executing", 3: "canceling", 4: "succeeded", 5: "canceled",
                  6: "aborted"}
 
@@ -898,8 +901,7 @@ class Ros2Driver(Driver):
             log.error("driver ros2: after the %s motion, no joint state to hold the arm where it is: the trajectory "
                       "controller may still command the motion's end, and clearing a fault would move the arm there",
                       what)
-            return ("The controller may still command the motion's end: clearing a fault on the robot would move "
-                    "the arm there. Keep clear of the arm. ")
+            return _NOT_HELD
         reading = np.array([state[n] for n in names], dtype=float)  # (as reported: the controller starts there)
         hold = JointTrajectory(np.array([0.0, _ANCHOR_S]), np.vstack([reading, reading]), np.zeros((2, reading.size)))
         goal = self._send_goal(o.trajectory_action, o.trajectory_action_type,
@@ -916,8 +918,7 @@ class Ros2Driver(Driver):
         log.error("driver ros2: after the %s motion, the goal holding the arm where it is did not succeed (%s): the "
                   "trajectory controller may still command the motion's end, and clearing a fault would move the arm "
                   "there", what, goal.result if ended else "no answer")
-        return ("The controller may still command the motion's end: clearing a fault on the robot would move the "
-                "arm there. Keep clear of the arm. ")
+        return _NOT_HELD
 
     def _await(self, goal: _Goal, limit: float, what: str, played: float, duration: float, phase: str,
                motion: Motion) -> MotionOutcome | None:

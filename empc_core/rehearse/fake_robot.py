@@ -625,14 +625,6 @@ class FakeRobot:
             raise _Rejected("the trajectory holds a value that is not finite")
         if times[0] < 0 or np.any(np.diff(times) <= 0):
             raise _Rejected("time_from_start must increase strictly from >= 0")
-        record.joint_names, record.times, record.positions = tuple(map(str, names)), times, positions
-        if self.kortex:  # ros2_controllers' validate_trajectory_msg checks no position limit and no speed
-            return float(times[-1]) / self.options.speed
-        chain = self.chain
-        low, high = np.asarray(chain.lower), np.asarray(chain.upper)
-        outside = np.flatnonzero(np.any((positions < low - 1e-6) | (positions > high + 1e-6), axis=0))
-        if outside.size:
-            raise _Rejected(f"{self.joint_names[outside[0]]} leaves its position limits")
         all_times = np.concatenate([[0.0], times])
         all_positions = np.vstack([self.reading(), positions])  # (kortex: from the wrapped reading, as the JTC)
         dt = np.diff(all_times)
@@ -640,16 +632,28 @@ class FakeRobot:
             if np.max(np.abs(all_positions[1] - all_positions[0])) > 1e-3:
                 raise _Rejected("the first point is at time 0 but not where the arm is")
             dt, all_positions = dt[1:], all_positions[1:]
-        speeds = np.abs(np.diff(all_positions, axis=0)) / dt[:, None]
+        if not self.kortex:  # (ros2_controllers' validate_trajectory_msg checks neither: like kortex, played as sent)
+            self._refuse_beyond_limits(positions, all_positions, dt, len(points))
+        record.joint_names, record.times, record.positions = tuple(map(str, names)), times, positions
+        return float(times[-1]) / self.options.speed
+
+    def _refuse_beyond_limits(self, positions: np.ndarray, path: np.ndarray, dt: np.ndarray, points: int) -> None:
+        """``like: plain``: refuse a goal whose ``positions`` (K, n) [rad] leave the joints' limits,
+        or that moves a joint along ``path`` (from where the arm is, (K+1, n) or (K, n)) in steps
+        of ``dt`` [s] faster than ``max_speed_factor`` times its velocity limit."""
+        chain = self.chain
+        low, high = np.asarray(chain.lower), np.asarray(chain.upper)
+        outside = np.flatnonzero(np.any((positions < low - 1e-6) | (positions > high + 1e-6), axis=0))
+        if outside.size:
+            raise _Rejected(f"{self.joint_names[outside[0]]} leaves its position limits")
+        speeds = np.abs(np.diff(path, axis=0)) / dt[:, None]
         limit = np.asarray(chain.velocity_limits) * self.options.max_speed_factor
         worst = np.unravel_index(int(np.argmax(speeds / limit)), speeds.shape)
         if speeds[worst] > limit[worst[1]]:
-            where = "from where the arm is to the first point" if worst[0] == 0 and dt.size == len(points) else \
+            where = "from where the arm is to the first point" if worst[0] == 0 and dt.size == points else \
                 f"between points {worst[0]} and {worst[0] + 1}"
             raise _Rejected(f"{self.joint_names[worst[1]]} would move at {speeds[worst]:.2f} rad/s {where}; its "
                             f"limit is {limit[worst[1]] / self.options.max_speed_factor:.2f} rad/s")
-        record.joint_names, record.times, record.positions = tuple(map(str, names)), times, positions
-        return float(times[-1]) / self.options.speed
 
     async def _play(self, goal: _Goal) -> None:
         o = self.options

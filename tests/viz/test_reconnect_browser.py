@@ -102,6 +102,20 @@ def place_point(page) -> None:
     page.get_by_text("Point placed. Tap again to move it.").first.wait_for()
 
 
+def a_point_placed(runs, chromium, shots: Path, device: str, link_timeout_s: float = 1.5):
+    """A drawing run started on a ``device`` page, the first question's point placed: (run,
+    page, the drawing the page keeps)."""
+    run = drawing_run(runs, link_timeout_s=link_timeout_s)
+    page = tablet_page(chromium, run.tablet.local_url, device)
+    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
+    run.thread.start()
+    start(page, shots, device, axe=False)
+    place_point(page)
+    kept = draft(page)
+    assert kept is not None and len(kept["marks"]) == 1
+    return run, page, kept
+
+
 @pytest.mark.parametrize("how", ["reload", "hidden", "freeze"])
 @pytest.mark.parametrize("device", ["phone", "tablet"])
 def test_the_person_finds_their_question_again_and_the_robot_waits_for_their_go_on(runs, chromium, shots,
@@ -199,14 +213,7 @@ def test_the_person_finds_their_question_again_and_the_robot_waits_for_their_go_
 def test_a_tab_closed_and_opened_again_brings_back_the_drawing(runs, chromium, shots):
     # the drawing is kept on the device, not in the tab: a person who closed the tab (or whose
     # browser dropped it) and opens the tablet's address again finds their point where they put it
-    run = drawing_run(runs, link_timeout_s=5.0)
-    page = tablet_page(chromium, run.tablet.local_url, "phone")
-    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
-    run.thread.start()
-    start(page, shots, "phone", axe=False)
-    place_point(page)
-    kept = draft(page)
-    assert kept is not None and len(kept["marks"]) == 1
+    run, page, kept = a_point_placed(runs, chromium, shots, "phone", link_timeout_s=5.0)
     context = page.context
     page.close()
     page = context.new_page()
@@ -251,14 +258,7 @@ def test_a_drawing_sent_just_as_the_link_drops_is_sent_again_and_lands_once(runs
     # link is up (nothing has been missed yet), so the answer goes into a link that carries
     # nothing; the page finds the link lost, reconnects when the network is back, sees the
     # question still open and sends the same answer again, without a second tap
-    run = drawing_run(runs)
-    page = tablet_page(chromium, run.tablet.local_url, "tablet")
-    wait_for(lambda: run.tablet.connections == 1, what="the page to connect")
-    run.thread.start()
-    start(page, shots, "tablet", axe=False)
-    place_point(page)
-    kept = draft(page)
-    assert kept is not None and len(kept["marks"]) == 1
+    run, page, kept = a_point_placed(runs, chromium, shots, "tablet")
     page.context.set_offline(True)
     page.wait_for_timeout(200)
     page.get_by_role("button", name="Send my drawing").tap()
